@@ -1,0 +1,1 @@
+//! The bake pipeline: load -> weld per mesh -> estimate -> scatter -> pack -> write.

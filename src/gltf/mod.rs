@@ -1,0 +1,1 @@
+//! glTF reading and lossless writing (JSON edited, binary data kept byte-identical).

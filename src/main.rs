@@ -1,0 +1,41 @@
+//! The `curvbake` command: argument parsing plus one library call per subcommand.
+
+use clap::{Parser, Subcommand};
+use curvbake::cli;
+
+#[derive(Parser)]
+#[command(
+    name = "curvbake",
+    version,
+    about = "Bake per-vertex mean curvature into glTF; curvature-lighting shader snippets"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Compute curvature and write a glTF with it as a vertex attribute.
+    Bake(cli::bake::BakeArgs),
+    /// Print meshes, primitives and attributes (with curvature ranges) as a table.
+    Inspect(cli::inspect::InspectArgs),
+    /// Print a WGSL or GLSL snippet of the curvature lighting model.
+    Shader(cli::shader::ShaderArgs),
+    /// Accuracy-vs-time sweep of the estimator settings over analytic surfaces.
+    Bench(cli::bench::BenchArgs),
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Bake(args) => cli::bake::run(args),
+        Command::Inspect(args) => cli::inspect::run(args),
+        Command::Shader(args) => cli::shader::run(args),
+        Command::Bench(args) => cli::bench::run(args),
+    };
+    if let Err(e) = result {
+        eprintln!("curvbake: error: {e}");
+        std::process::exit(1);
+    }
+}

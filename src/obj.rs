@@ -1,0 +1,1 @@
+//! OBJ loading (tobj) with n-gons triangulated by constrained Delaunay (spade).

@@ -1,0 +1,166 @@
+//! Which lighting effects a material calls for, and their parameters.
+//!
+//! A material calls for effects through its glTF extras:
+//! `"curvature_lighting": {"diffuse_gain": {"alpha", "mu", "sigma"},
+//! "ambient_attenuation": {"lambda", "gamma"}}`. Either key may be absent.
+
+use crate::{bail, Result};
+use serde_json::{json, Map, Value};
+
+/// The key under a material's `extras` that holds its effects.
+pub const EXTRAS_KEY: &str = "curvature_lighting";
+
+/// Diffuse gain `G_D(C) = 1 + alpha * exp(-(C + mu)^2 / sigma)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DiffuseGain {
+    pub alpha: f64,
+    pub mu: f64,
+    pub sigma: f64,
+}
+
+/// Ambient attenuation `A_A(C) = 1 - clamp(lambda * C, 0, 1)^(2 * gamma)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AmbientAttenuation {
+    pub lambda: f64,
+    pub gamma: f64,
+}
+
+/// The effects one material (or a whole scene, as a union) calls for.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Effects {
+    pub diffuse_gain: Option<DiffuseGain>,
+    pub ambient_attenuation: Option<AmbientAttenuation>,
+}
+
+impl DiffuseGain {
+    /// Defaults for scale-free (bbox-normalised) curvature; tune per asset.
+    pub const DEFAULT: DiffuseGain = DiffuseGain {
+        alpha: 0.5,
+        mu: -2.0,
+        sigma: 4.0,
+    };
+}
+
+impl AmbientAttenuation {
+    /// Defaults for scale-free (bbox-normalised) curvature; tune per asset.
+    pub const DEFAULT: AmbientAttenuation = AmbientAttenuation {
+        lambda: 0.1,
+        gamma: 1.0,
+    };
+}
+
+impl Effects {
+    /// True when no effect is called for (the material shades as the standard model).
+    pub fn is_empty(&self) -> bool {
+        self.diffuse_gain.is_none() && self.ambient_attenuation.is_none()
+    }
+
+    /// Effects named in a comma list (`diffuse-gain,ambient-attenuation`), with default parameters.
+    pub fn from_list(list: &str) -> Result<Effects> {
+        let mut e = Effects::default();
+        for name in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+            match name {
+                "diffuse-gain" => e.diffuse_gain = Some(DiffuseGain::DEFAULT),
+                "ambient-attenuation" => e.ambient_attenuation = Some(AmbientAttenuation::DEFAULT),
+                other => {
+                    bail!("unknown effect '{other}' (expected diffuse-gain or ambient-attenuation)")
+                }
+            }
+        }
+        Ok(e)
+    }
+
+    /// Reads `extras.curvature_lighting` of a glTF material object; no key means no effects.
+    pub fn from_material(material: &Value) -> Result<Effects> {
+        match material.get("extras").and_then(|x| x.get(EXTRAS_KEY)) {
+            None => Ok(Effects::default()),
+            Some(v) => Effects::from_json(v),
+        }
+    }
+
+    /// Parses the `curvature_lighting` object itself (also the format of a profile file).
+    pub fn from_json(v: &Value) -> Result<Effects> {
+        let Some(obj) = v.as_object() else {
+            bail!("'{EXTRAS_KEY}' must be an object")
+        };
+        let num = |o: &Map<String, Value>, effect: &str, key: &str| -> Result<f64> {
+            match o.get(key).and_then(Value::as_f64) {
+                Some(x) if x.is_finite() => Ok(x),
+                _ => bail!("'{EXTRAS_KEY}.{effect}.{key}' must be a finite number"),
+            }
+        };
+        let mut e = Effects::default();
+        for (k, val) in obj {
+            let Some(o) = val.as_object() else {
+                bail!("'{EXTRAS_KEY}.{k}' must be an object")
+            };
+            match k.as_str() {
+                "diffuse_gain" => {
+                    let g = DiffuseGain {
+                        alpha: num(o, k, "alpha")?,
+                        mu: num(o, k, "mu")?,
+                        sigma: num(o, k, "sigma")?,
+                    };
+                    if g.sigma <= 0.0 {
+                        bail!("'{EXTRAS_KEY}.diffuse_gain.sigma' must be > 0, got {}", g.sigma);
+                    }
+                    e.diffuse_gain = Some(g);
+                }
+                "ambient_attenuation" => {
+                    let a = AmbientAttenuation { lambda: num(o, k, "lambda")?, gamma: num(o, k, "gamma")? };
+                    if a.gamma <= 0.0 {
+                        bail!("'{EXTRAS_KEY}.ambient_attenuation.gamma' must be > 0, got {}", a.gamma);
+                    }
+                    e.ambient_attenuation = Some(a);
+                }
+                other => bail!("unknown effect '{EXTRAS_KEY}.{other}' (expected diffuse_gain or ambient_attenuation)"),
+            }
+        }
+        Ok(e)
+    }
+
+    /// The `curvature_lighting` JSON object for these effects.
+    pub fn to_json(&self) -> Value {
+        let mut m = Map::new();
+        if let Some(g) = self.diffuse_gain {
+            m.insert(
+                "diffuse_gain".into(),
+                json!({"alpha": g.alpha, "mu": g.mu, "sigma": g.sigma}),
+            );
+        }
+        if let Some(a) = self.ambient_attenuation {
+            m.insert(
+                "ambient_attenuation".into(),
+                json!({"lambda": a.lambda, "gamma": a.gamma}),
+            );
+        }
+        Value::Object(m)
+    }
+
+    /// Union of two effect sets (which effects any of them calls for); `self` wins on parameters.
+    pub fn union(&self, other: &Effects) -> Effects {
+        Effects {
+            diffuse_gain: self.diffuse_gain.or(other.diffuse_gain),
+            ambient_attenuation: self.ambient_attenuation.or(other.ambient_attenuation),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn round_trips_through_json_and_rejects_bad_values() {
+        let e = Effects::from_list("diffuse-gain,ambient-attenuation").unwrap();
+        assert_eq!(Effects::from_json(&e.to_json()).unwrap(), e);
+        let bad = json!({"diffuse_gain": {"alpha": 1.0, "mu": 0.0, "sigma": 0.0}});
+        assert!(Effects::from_json(&bad)
+            .unwrap_err()
+            .to_string()
+            .contains("sigma"));
+        assert!(Effects::from_list("glow").is_err());
+        let m = json!({"name": "snow", "extras": {"other": 1}});
+        assert!(Effects::from_material(&m).unwrap().is_empty());
+    }
+}

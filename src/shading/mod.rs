@@ -1,0 +1,3 @@
+//! The curvature lighting model, its WGSL/GLSL snippets and the naga-IR reference evaluator.
+
+pub mod effects;
