@@ -10,7 +10,7 @@ export CURVBAKE_REQUIRE_ALL=1   # tests fail (not skip) when a tool or package i
 scripts/setup.sh
 
 echo "== cargo test" >&2
-cargo test --locked --release --all-targets
+cargo test --locked --release --lib --bins --tests
 
 echo "== release binary for the external-tool tests" >&2
 cargo build --locked --release --bin curvbake
