@@ -1,0 +1,2 @@
+//! Curvature speed benchmark (in progress).
+fn main() {}
