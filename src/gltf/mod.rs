@@ -1,1 +1,92 @@
 //! glTF reading and lossless writing (JSON edited, binary data kept byte-identical).
+//!
+//! # The in-memory model: [`Document`]
+//!
+//! ```text
+//! pub struct Document {
+//!     pub json: serde_json::Value,   // the glTF JSON, key order preserved (preserve_order)
+//!     pub buffers: Vec<Vec<u8>>,     // bytes of json["buffers"][i], same index, len >= byteLength
+//!     pub path: PathBuf,             // the file it came from (errors, relative URIs)
+//!     pub kind: SourceKind,          // Gltf | Glb | Obj
+//! }
+//! ```
+//!
+//! Every reader produces a `Document`: [`read::load`] for .gltf/.glb, `crate::obj` for .obj
+//! (which builds the JSON itself and puts all its data in one buffer without a `uri`, exactly
+//! like a GLB's BIN chunk). The bake edits `json` and appends to `buffers[0]`; the writer
+//! ([`write`]) serialises it as .gltf + .bin or .glb. Nothing here knows about curvature.
+//!
+//! Module map: [`safety`] (URI policy, refused extensions, size limits), [`datauri`] (base64
+//! data URIs), [`glb`] (the binary container), [`read`] (file -> Document), [`accessor`]
+//! (bounds-checked accessor decoding, sparse, normalized, quantized), [`geometry`] (primitive
+//! modes -> triangle lists), [`scene`] (node transforms, non-uniform scale), [`append`]
+//! (new accessors/bufferViews into buffer 0), [`pack`] (attribute packing modes),
+//! [`materials`] (effects written into material extras), [`write`] (serialise, atomic write).
+
+pub mod accessor;
+pub mod append;
+pub mod datauri;
+pub mod geometry;
+pub mod glb;
+pub mod materials;
+pub mod pack;
+pub mod read;
+pub mod safety;
+pub mod scene;
+pub mod write;
+
+use crate::Result;
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+
+/// Where a [`Document`] came from. Decides nothing about the output format (the output
+/// path's extension does); used for messages and for where buffer 0's bytes live.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SourceKind {
+    /// A .gltf JSON file (buffers external files or data URIs).
+    Gltf,
+    /// A .glb binary container (buffer 0 may be the BIN chunk).
+    Glb,
+    /// Converted from Wavefront OBJ in memory (buffer 0 holds all data, no `uri`).
+    Obj,
+}
+
+/// An in-memory glTF asset: JSON plus the bytes of every buffer. See the module docs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Document {
+    /// The glTF JSON with key order preserved.
+    pub json: Value,
+    /// `buffers[i]` holds the bytes of `json["buffers"][i]`; at least `byteLength` long.
+    pub buffers: Vec<Vec<u8>>,
+    /// The file this document was read from (for error messages and relative URIs).
+    pub path: PathBuf,
+    pub kind: SourceKind,
+}
+
+impl Document {
+    /// The folder relative URIs resolve against.
+    pub fn base_dir(&self) -> &Path {
+        self.path.parent().unwrap_or(Path::new("."))
+    }
+
+    /// `json[key]` as an array slice, or empty when absent.
+    pub fn array(&self, key: &str) -> &[Value] {
+        array(&self.json, key)
+    }
+}
+
+/// `v[key]` as an array slice, or empty when absent or not an array.
+pub fn array<'a>(v: &'a Value, key: &str) -> &'a [Value] {
+    v.get(key)
+        .and_then(Value::as_array)
+        .map(Vec::as_slice)
+        .unwrap_or(&[])
+}
+
+/// Reads only the JSON of a .gltf or .glb file (no buffers loaded, no URIs touched).
+///
+/// For callers that need materials or other JSON-only data (e.g. `shader --scene`).
+/// Errors name the file; a GLB container is validated as in [`read::load`].
+pub fn read_json(path: &Path) -> Result<Value> {
+    read::read_json(path)
+}

@@ -1,0 +1,393 @@
+//! Bounds-checked accessor decoding: strided views, sparse substitution, normalized and
+//! KHR_mesh_quantization integer components, all decoded by component type here (not by the
+//! `gltf` crate's reader, which misreads quantized positions).
+//!
+//! Invariant: every byte range is checked against its bufferView and buffer before any read,
+//! and no allocation is made whose size is not backed by data already in memory (accessors
+//! without a bufferView are capped by [`safety::MAX_UNBACKED_ELEMENTS`]).
+
+use super::read::{usize_field, usize_field_or};
+use super::{safety, Document};
+use crate::{bail, Context, Result};
+use serde_json::Value;
+
+pub const BYTE: u32 = 5120;
+pub const UNSIGNED_BYTE: u32 = 5121;
+pub const SHORT: u32 = 5122;
+pub const UNSIGNED_SHORT: u32 = 5123;
+pub const UNSIGNED_INT: u32 = 5125;
+pub const FLOAT: u32 = 5126;
+
+/// An accessor's declared layout (from its JSON, validated).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Layout {
+    pub component_type: u32,
+    pub normalized: bool,
+    pub count: usize,
+    /// Components per element (SCALAR 1 ... MAT4 16).
+    pub components: usize,
+    /// Rows per matrix column (equals `components` for non-matrix types).
+    pub rows: usize,
+    /// The accessor `type` string.
+    pub kind: String,
+}
+
+/// A decoded accessor: `count * components` values, element-major, as f64.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Decoded {
+    pub layout: Layout,
+    pub values: Vec<f64>,
+}
+
+impl Decoded {
+    /// Element `i` as a slice of `components` values.
+    pub fn element(&self, i: usize) -> &[f64] {
+        let c = self.layout.components;
+        &self.values[i * c..(i + 1) * c]
+    }
+}
+
+/// Bytes of one component of `component_type`.
+pub fn component_size(component_type: u32) -> Result<usize> {
+    Ok(match component_type {
+        BYTE | UNSIGNED_BYTE => 1,
+        SHORT | UNSIGNED_SHORT => 2,
+        UNSIGNED_INT | FLOAT => 4,
+        other => bail!("unknown componentType {other}"),
+    })
+}
+
+/// Short name of a component type for tables ("f32", "u16", ...).
+pub fn component_name(component_type: u32) -> &'static str {
+    match component_type {
+        BYTE => "i8",
+        UNSIGNED_BYTE => "u8",
+        SHORT => "i16",
+        UNSIGNED_SHORT => "u16",
+        UNSIGNED_INT => "u32",
+        FLOAT => "f32",
+        _ => "?",
+    }
+}
+
+/// (components, rows per column) of an accessor `type`.
+pub fn type_shape(kind: &str) -> Result<(usize, usize)> {
+    Ok(match kind {
+        "SCALAR" => (1, 1),
+        "VEC2" => (2, 2),
+        "VEC3" => (3, 3),
+        "VEC4" => (4, 4),
+        "MAT2" => (4, 2),
+        "MAT3" => (9, 3),
+        "MAT4" => (16, 4),
+        other => bail!("unknown accessor type '{other}'"),
+    })
+}
+
+/// Reads and validates the layout of accessor `index`.
+pub fn layout(doc: &Document, index: usize) -> Result<Layout> {
+    let acc = accessor_json(doc, index)?;
+    let component_type = usize_field(acc, "componentType")? as u32;
+    component_size(component_type)?;
+    let kind = acc
+        .get("type")
+        .and_then(Value::as_str)
+        .ok_or_else(|| crate::Error::new("'type' is missing"))?
+        .to_string();
+    let (components, rows) = type_shape(&kind)?;
+    let normalized = acc
+        .get("normalized")
+        .and_then(Value::as_bool)
+        .unwrap_or(false);
+    if normalized && component_type == UNSIGNED_INT {
+        bail!("normalized UNSIGNED_INT components are not allowed by glTF");
+    }
+    Ok(Layout {
+        component_type,
+        normalized: normalized && component_type != FLOAT,
+        count: usize_field(acc, "count")?,
+        components,
+        rows,
+        kind,
+    })
+}
+
+fn accessor_json(doc: &Document, index: usize) -> Result<&Value> {
+    let all = doc.array("accessors");
+    all.get(index).ok_or_else(|| {
+        crate::Error::new(format!(
+            "accessor {index} does not exist ({} accessors)",
+            all.len()
+        ))
+    })
+}
+
+/// Decodes accessor `index` to f64 (normalized integers mapped per the glTF spec, others
+/// converted exactly), applying sparse substitution.
+///
+/// Requires nothing of the caller; every violation is an error that names the accessor.
+/// Cost: O(count * components) time and one allocation of that size, made only after the
+/// backing bytes were proven to exist.
+pub fn decode(doc: &Document, index: usize) -> Result<Decoded> {
+    decode_inner(doc, index).with_context(|| format!("accessor {index}"))
+}
+
+fn decode_inner(doc: &Document, index: usize) -> Result<Decoded> {
+    let acc = accessor_json(doc, index)?;
+    let layout = layout(doc, index)?;
+    let csize = component_size(layout.component_type)?;
+    let n = layout.count;
+    let mut values: Vec<f64>;
+    match acc.get("bufferView") {
+        Some(bv) => {
+            let bv = bv
+                .as_u64()
+                .ok_or_else(|| crate::Error::new("'bufferView' must be an integer"))?
+                as usize;
+            let offset = usize_field_or(acc, "byteOffset", 0)?;
+            let (col_stride, elem_size) = element_size(&layout, csize);
+            let (bytes, stride) = view_bytes(doc, bv)?;
+            let stride = stride.unwrap_or(elem_size);
+            if stride < elem_size {
+                bail!("bufferView {bv} byteStride {stride} is smaller than the element size {elem_size}");
+            }
+            if n > 0 {
+                let need = (n - 1)
+                    .checked_mul(stride)
+                    .and_then(|x| x.checked_add(offset))
+                    .and_then(|x| x.checked_add(elem_size));
+                match need {
+                    Some(need) if need <= bytes.len() => {}
+                    _ => bail!(
+                        "count {n} (stride {stride}, byteOffset {offset}) needs more than the {} bytes of bufferView {bv}",
+                        bytes.len()
+                    ),
+                }
+            }
+            values = Vec::with_capacity(n * layout.components);
+            for i in 0..n {
+                let e = offset + i * stride;
+                for c in 0..layout.components {
+                    let (col, row) = (c / layout.rows, c % layout.rows);
+                    let at = e + col * col_stride + row * csize;
+                    values.push(component(
+                        &bytes[at..at + csize],
+                        layout.component_type,
+                        layout.normalized,
+                    ));
+                }
+            }
+        }
+        None => {
+            if n > safety::MAX_UNBACKED_ELEMENTS {
+                bail!(
+                    "count {n} without a bufferView exceeds the limit of {} elements",
+                    safety::MAX_UNBACKED_ELEMENTS
+                );
+            }
+            values = vec![0.0; n * layout.components];
+        }
+    }
+    if let Some(sparse) = acc.get("sparse") {
+        apply_sparse(doc, sparse, &layout, csize, &mut values).context("sparse")?;
+    }
+    Ok(Decoded { layout, values })
+}
+
+/// (column stride, element size) in bytes; matrix columns start on 4-byte boundaries.
+fn element_size(layout: &Layout, csize: usize) -> (usize, usize) {
+    let cols = layout.components / layout.rows;
+    if cols == 1 {
+        (0, layout.components * csize)
+    } else {
+        let col = (layout.rows * csize + 3) & !3;
+        (col, col * cols)
+    }
+}
+
+/// The bytes of bufferView `bv` (bounds-checked against its buffer) and its byteStride.
+pub fn view_bytes(doc: &Document, bv: usize) -> Result<(&[u8], Option<usize>)> {
+    let views = doc.array("bufferViews");
+    let view = views.get(bv).ok_or_else(|| {
+        crate::Error::new(format!(
+            "bufferView {bv} does not exist ({} bufferViews)",
+            views.len()
+        ))
+    })?;
+    let buffer = usize_field(view, "buffer").with_context(|| format!("bufferView {bv}"))?;
+    let data = doc.buffers.get(buffer).ok_or_else(|| {
+        crate::Error::new(format!("bufferView {bv} refers to missing buffer {buffer}"))
+    })?;
+    let offset =
+        usize_field_or(view, "byteOffset", 0).with_context(|| format!("bufferView {bv}"))?;
+    let len = usize_field(view, "byteLength").with_context(|| format!("bufferView {bv}"))?;
+    match offset.checked_add(len) {
+        Some(end) if end <= data.len() => {}
+        _ => bail!(
+            "bufferView {bv} (byteOffset {offset}, byteLength {len}) exceeds the {} bytes of buffer {buffer}",
+            data.len()
+        ),
+    }
+    let stride = match view.get("byteStride") {
+        None => None,
+        Some(s) => match s.as_u64() {
+            Some(s) if (4..=252).contains(&s) && s % 4 == 0 => Some(s as usize),
+            _ => bail!("bufferView {bv} byteStride {s} is not a multiple of 4 in 4..=252"),
+        },
+    };
+    Ok((&data[offset..offset + len], stride))
+}
+
+fn apply_sparse(
+    doc: &Document,
+    sparse: &Value,
+    layout: &Layout,
+    csize: usize,
+    values: &mut [f64],
+) -> Result<()> {
+    let s = usize_field(sparse, "count")?;
+    if s > layout.count {
+        bail!("count {s} exceeds the accessor's count {}", layout.count);
+    }
+    let ind = sparse
+        .get("indices")
+        .ok_or_else(|| crate::Error::new("'indices' is missing"))?;
+    let val = sparse
+        .get("values")
+        .ok_or_else(|| crate::Error::new("'values' is missing"))?;
+    let ict = usize_field(ind, "componentType").context("indices")? as u32;
+    if !matches!(ict, UNSIGNED_BYTE | UNSIGNED_SHORT | UNSIGNED_INT) {
+        bail!("indices componentType {ict} is not an unsigned integer type");
+    }
+    let isize = component_size(ict)?;
+    let (ibytes, _) = view_bytes(doc, usize_field(ind, "bufferView").context("indices")?)?;
+    let ioff = usize_field_or(ind, "byteOffset", 0).context("indices")?;
+    let (vbytes, _) = view_bytes(doc, usize_field(val, "bufferView").context("values")?)?;
+    let voff = usize_field_or(val, "byteOffset", 0).context("values")?;
+    let (col_stride, elem) = element_size(layout, csize);
+    if s.checked_mul(isize)
+        .and_then(|x| x.checked_add(ioff))
+        .is_none_or(|e| e > ibytes.len())
+    {
+        bail!(
+            "{s} indices need more than the {} bytes of their bufferView",
+            ibytes.len()
+        );
+    }
+    if s.checked_mul(elem)
+        .and_then(|x| x.checked_add(voff))
+        .is_none_or(|e| e > vbytes.len())
+    {
+        bail!(
+            "{s} values need more than the {} bytes of their bufferView",
+            vbytes.len()
+        );
+    }
+    let c = layout.components;
+    for k in 0..s {
+        let at = ioff + k * isize;
+        let target = component(&ibytes[at..at + isize], ict, false) as usize;
+        if target >= layout.count {
+            bail!(
+                "index {target} at position {k} is out of range (count {})",
+                layout.count
+            );
+        }
+        for j in 0..c {
+            let (col, row) = (j / layout.rows, j % layout.rows);
+            let at = voff + k * elem + col * col_stride + row * csize;
+            values[target * c + j] = component(
+                &vbytes[at..at + csize],
+                layout.component_type,
+                layout.normalized,
+            );
+        }
+    }
+    Ok(())
+}
+
+/// One little-endian component as f64; normalized integers per glTF 2.0 section 3.11.
+fn component(b: &[u8], ct: u32, normalized: bool) -> f64 {
+    match ct {
+        BYTE => {
+            let v = b[0] as i8 as f64;
+            if normalized {
+                (v / 127.0).max(-1.0)
+            } else {
+                v
+            }
+        }
+        UNSIGNED_BYTE => {
+            let v = b[0] as f64;
+            if normalized {
+                v / 255.0
+            } else {
+                v
+            }
+        }
+        SHORT => {
+            let v = i16::from_le_bytes([b[0], b[1]]) as f64;
+            if normalized {
+                (v / 32767.0).max(-1.0)
+            } else {
+                v
+            }
+        }
+        UNSIGNED_SHORT => {
+            let v = u16::from_le_bytes([b[0], b[1]]) as f64;
+            if normalized {
+                v / 65535.0
+            } else {
+                v
+            }
+        }
+        UNSIGNED_INT => u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64,
+        _ => f32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64,
+    }
+}
+
+/// Decodes an index accessor (unsigned integer SCALAR) to u32.
+pub fn decode_indices(doc: &Document, index: usize) -> Result<Vec<u32>> {
+    let d = decode(doc, index)?;
+    let l = &d.layout;
+    if l.components != 1
+        || !matches!(
+            l.component_type,
+            UNSIGNED_BYTE | UNSIGNED_SHORT | UNSIGNED_INT
+        )
+        || l.normalized
+    {
+        bail!(
+            "accessor {index}: indices must be unnormalized unsigned integer SCALAR, got {} {}",
+            component_name(l.component_type),
+            l.kind
+        );
+    }
+    Ok(d.values.iter().map(|&v| v as u32).collect())
+}
+
+/// Decodes a VEC3 position-like accessor to `[f64; 3]`, refusing NaN and infinity.
+///
+/// `what` names the attribute in errors ("POSITION", "target 2 POSITION").
+pub fn decode_vec3(doc: &Document, index: usize, what: &str) -> Result<Vec<[f64; 3]>> {
+    let d = decode(doc, index)?;
+    if d.layout.kind != "VEC3" {
+        bail!(
+            "accessor {index} ({what}) must be VEC3, got {}",
+            d.layout.kind
+        );
+    }
+    let mut out = Vec::with_capacity(d.layout.count);
+    for (i, p) in d.values.chunks_exact(3).enumerate() {
+        if !p.iter().all(|x| x.is_finite()) {
+            bail!(
+                "accessor {index} ({what}): element {i} is not finite ({}, {}, {})",
+                p[0],
+                p[1],
+                p[2]
+            );
+        }
+        out.push([p[0], p[1], p[2]]);
+    }
+    Ok(out)
+}

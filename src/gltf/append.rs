@@ -1,0 +1,188 @@
+//! New float accessors appended to buffer 0: bytes 4-byte aligned at the end of the buffer,
+//! a bufferView with target ARRAY_BUFFER, an accessor with exact min/max, and the buffer's
+//! `byteLength` updated. Existing bytes are never moved or changed.
+
+use super::read::usize_field;
+use super::Document;
+use crate::{bail, Result};
+use serde_json::{json, Map, Value};
+
+pub const ARRAY_BUFFER: u64 = 34962;
+
+/// Makes sure buffer 0 exists (an empty one without `uri` if the asset had no buffers).
+pub fn ensure_buffer0(doc: &mut Document) -> Result<()> {
+    let obj = doc
+        .json
+        .as_object_mut()
+        .ok_or_else(|| crate::Error::new("glTF JSON is not an object"))?;
+    let buffers = obj
+        .entry("buffers")
+        .or_insert_with(|| Value::Array(Vec::new()));
+    let Some(buffers) = buffers.as_array_mut() else {
+        bail!("'buffers' is not an array")
+    };
+    if buffers.is_empty() {
+        buffers.push(json!({"byteLength": 0}));
+        doc.buffers = vec![Vec::new()];
+    }
+    Ok(())
+}
+
+fn array_mut<'a>(doc: &'a mut Document, key: &str) -> Result<&'a mut Vec<Value>> {
+    let obj = doc
+        .json
+        .as_object_mut()
+        .ok_or_else(|| crate::Error::new("glTF JSON is not an object"))?;
+    obj.entry(key)
+        .or_insert_with(|| Value::Array(Vec::new()))
+        .as_array_mut()
+        .ok_or_else(|| crate::Error::new(format!("'{key}' is not an array")))
+}
+
+/// True when accessor `acc`'s bufferView is referenced by nothing else (no other accessor,
+/// sparse section, image, or anything under an `extensions` object), so its slot can be
+/// reused when the accessor is rewritten.
+fn view_exclusive_to(doc: &Document, acc: usize) -> Option<usize> {
+    let accessors = doc.array("accessors");
+    let bv = accessors.get(acc)?.get("bufferView")?.as_u64()? as usize;
+    if accessors.get(acc)?.get("sparse").is_some() {
+        return None;
+    }
+    for (i, a) in accessors.iter().enumerate() {
+        let uses = |v: Option<&Value>| v.and_then(Value::as_u64) == Some(bv as u64);
+        let sparse = a.get("sparse");
+        if (i != acc && uses(a.get("bufferView")))
+            || uses(
+                sparse
+                    .and_then(|s| s.get("indices"))
+                    .and_then(|s| s.get("bufferView")),
+            )
+            || uses(
+                sparse
+                    .and_then(|s| s.get("values"))
+                    .and_then(|s| s.get("bufferView")),
+            )
+        {
+            return None;
+        }
+    }
+    if doc
+        .array("images")
+        .iter()
+        .any(|im| im.get("bufferView").and_then(Value::as_u64) == Some(bv as u64))
+    {
+        return None;
+    }
+    // Extensions may refer to bufferViews by keys we do not know; be conservative.
+    if doc.json.get("extensions").is_some()
+        || doc
+            .array("bufferViews")
+            .iter()
+            .any(|v| v.get("extensions").is_some())
+    {
+        return None;
+    }
+    let view = doc.array("bufferViews").get(bv)?;
+    (view.get("buffer")?.as_u64()? == 0).then_some(bv)
+}
+
+/// Appends `values` (element-major, `components` per element) as a float accessor of `kind`
+/// ("SCALAR", "VEC2", "VEC3", "VEC4") and returns its index.
+///
+/// Requires finite values (checked; a non-finite value is an error, never written). With
+/// `replace = Some(i)`, accessor slot `i` is overwritten instead of a new one appended (and
+/// its bufferView slot too when nothing else uses it): this is how a re-bake replaces its
+/// attribute without renumbering anything. min/max are computed from the f32 values as
+/// stored. Cost: O(values) time, bytes appended to buffer 0.
+pub fn push_f32(
+    doc: &mut Document,
+    values: &[f32],
+    components: usize,
+    kind: &str,
+    replace: Option<usize>,
+) -> Result<usize> {
+    if components == 0 || values.len() % components != 0 {
+        bail!(
+            "internal: {} values do not form {kind} elements",
+            values.len()
+        );
+    }
+    if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+        bail!(
+            "internal: refusing to write non-finite value at element {}",
+            i / components
+        );
+    }
+    ensure_buffer0(doc)?;
+    let count = values.len() / components;
+    let reuse_view = replace.and_then(|a| view_exclusive_to(doc, a));
+
+    let buf = &mut doc.buffers[0];
+    let declared = usize_field(&doc.json["buffers"][0], "byteLength")?;
+    if declared != buf.len() {
+        bail!(
+            "internal: buffer 0 byteLength {declared} != its {} bytes",
+            buf.len()
+        );
+    }
+    buf.resize((buf.len() + 3) & !3, 0);
+    let offset = buf.len();
+    buf.reserve(values.len() * 4);
+    for v in values {
+        buf.extend_from_slice(&v.to_le_bytes());
+    }
+    let new_len = buf.len();
+    doc.json["buffers"][0]["byteLength"] = json!(new_len);
+
+    let mut view = Map::new();
+    view.insert("buffer".into(), json!(0));
+    view.insert("byteOffset".into(), json!(offset));
+    view.insert("byteLength".into(), json!(values.len() * 4));
+    view.insert("target".into(), json!(ARRAY_BUFFER));
+    let views = array_mut(doc, "bufferViews")?;
+    let bv = match reuse_view {
+        Some(bv) => {
+            views[bv] = Value::Object(view);
+            bv
+        }
+        None => {
+            views.push(Value::Object(view));
+            views.len() - 1
+        }
+    };
+
+    let mut min = vec![f32::INFINITY; components];
+    let mut max = vec![f32::NEG_INFINITY; components];
+    for e in values.chunks_exact(components) {
+        for c in 0..components {
+            min[c] = min[c].min(e[c]);
+            max[c] = max[c].max(e[c]);
+        }
+    }
+    let mut acc = Map::new();
+    acc.insert("bufferView".into(), json!(bv));
+    acc.insert("componentType".into(), json!(super::accessor::FLOAT));
+    acc.insert("count".into(), json!(count));
+    acc.insert("type".into(), json!(kind));
+    if count > 0 {
+        acc.insert(
+            "max".into(),
+            json!(max.iter().map(|&x| x as f64).collect::<Vec<_>>()),
+        );
+        acc.insert(
+            "min".into(),
+            json!(min.iter().map(|&x| x as f64).collect::<Vec<_>>()),
+        );
+    }
+    let accessors = array_mut(doc, "accessors")?;
+    Ok(match replace {
+        Some(i) if i < accessors.len() => {
+            accessors[i] = Value::Object(acc);
+            i
+        }
+        _ => {
+            accessors.push(Value::Object(acc));
+            accessors.len() - 1
+        }
+    })
+}

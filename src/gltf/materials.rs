@@ -1,0 +1,106 @@
+//! Writing effects into materials' `extras.curvature_lighting` (other extras keys kept), and
+//! reading which primitives' materials call for effects. The effect model itself lives in
+//! [`crate::shading::effects`].
+
+use crate::shading::effects::{Effects, EXTRAS_KEY};
+use crate::{bail, Context, Result};
+use serde_json::{Map, Value};
+
+/// Resolves `--material` selectors (an index, or an exact name) to material indices.
+///
+/// Every selector must match at least one material; a name matching several selects all of
+/// them. No selector selects every material (an asset without materials is then an error,
+/// since a primitive without a material cannot carry extras).
+pub fn select(json: &Value, selectors: &[String]) -> Result<Vec<usize>> {
+    let mats = super::array(json, "materials");
+    if selectors.is_empty() {
+        if mats.is_empty() {
+            bail!("the asset has no materials to set effects on");
+        }
+        return Ok((0..mats.len()).collect());
+    }
+    let mut out = Vec::new();
+    for s in selectors {
+        let found: Vec<usize> = match s.parse::<usize>() {
+            Ok(i) if i < mats.len() => vec![i],
+            Ok(i) => bail!("--material {i}: the asset has {} materials", mats.len()),
+            Err(_) => mats
+                .iter()
+                .enumerate()
+                .filter(|(_, m)| m.get("name").and_then(Value::as_str) == Some(s.as_str()))
+                .map(|(i, _)| i)
+                .collect(),
+        };
+        if found.is_empty() {
+            bail!("--material '{s}': no material has that name");
+        }
+        out.extend(found);
+    }
+    out.sort_unstable();
+    out.dedup();
+    Ok(out)
+}
+
+/// Sets `extras.curvature_lighting` of material `index` to `effects` (replacing that key only).
+///
+/// A material whose `extras` exists but is not an object cannot take the key: error.
+pub fn set_effects(json: &mut Value, index: usize, effects: &Effects) -> Result<()> {
+    let Some(mat) = json
+        .get_mut("materials")
+        .and_then(|m| m.get_mut(index))
+        .and_then(Value::as_object_mut)
+    else {
+        bail!("material {index} does not exist or is not an object")
+    };
+    let extras = mat
+        .entry("extras")
+        .or_insert_with(|| Value::Object(Map::new()));
+    let Some(extras) = extras.as_object_mut() else {
+        bail!("material {index}: 'extras' is not an object, cannot add '{EXTRAS_KEY}'")
+    };
+    extras.insert(EXTRAS_KEY.into(), effects.to_json());
+    Ok(())
+}
+
+/// Applies a profile file: either `{"materials": {"NAME_OR_INDEX": {effects...}, ...}}` or a
+/// bare effects object (`{"diffuse_gain": {...}, ...}`) applied to `selectors` (all materials
+/// when empty). Returns the materials changed.
+pub fn apply_profile(
+    json: &mut Value,
+    profile: &Value,
+    selectors: &[String],
+) -> Result<Vec<usize>> {
+    let mut changed = Vec::new();
+    match profile.get("materials") {
+        Some(Value::Object(map)) => {
+            for (sel, eff) in map {
+                let e =
+                    Effects::from_json(eff).with_context(|| format!("profile material '{sel}'"))?;
+                for i in select(json, std::slice::from_ref(sel))? {
+                    set_effects(json, i, &e)?;
+                    changed.push(i);
+                }
+            }
+        }
+        Some(_) => bail!("profile 'materials' must be an object of material name/index -> effects"),
+        None => {
+            let e = Effects::from_json(profile).context("profile")?;
+            for i in select(json, selectors)? {
+                set_effects(json, i, &e)?;
+                changed.push(i);
+            }
+        }
+    }
+    changed.sort_unstable();
+    changed.dedup();
+    Ok(changed)
+}
+
+/// Effects of every material, in index order (materials without the key call for none).
+pub fn material_effects(json: &Value) -> Result<Vec<Effects>> {
+    super::array(json, "materials")
+        .iter()
+        .enumerate()
+        .map(|(i, m)| Effects::from_material(m).with_context(|| format!("material {i}")))
+        .collect()
+}

@@ -1,0 +1,164 @@
+//! .gltf / .glb file -> [`Document`]: JSON parsed with key order kept, every buffer loaded
+//! after its URI passed [`safety`] and its length was checked against `byteLength`.
+
+use super::{datauri, glb, safety, Document, SourceKind};
+use crate::{bail, Context, Result};
+use serde_json::Value;
+use std::path::Path;
+
+/// What the reader may touch.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ReadOptions {
+    /// Accept absolute and `..` URIs (network URIs are refused regardless).
+    pub allow_external_uris: bool,
+}
+
+/// Loads a .gltf or .glb (detected by content, not extension) with all its buffers.
+///
+/// Image URIs are checked by the same policy but not read. Compressed geometry is refused.
+/// Errors are prefixed with the file path. Cost: reads the file and every buffer once.
+pub fn load(path: &Path, opts: ReadOptions) -> Result<Document> {
+    load_inner(path, opts).with_context(|| path.display())
+}
+
+fn load_inner(path: &Path, opts: ReadOptions) -> Result<Document> {
+    let bytes = std::fs::read(path).context("cannot read file")?;
+    let (json, bin, kind) = split(&bytes)?;
+    safety::refuse_compression(&json)?;
+    if json
+        .get("asset")
+        .and_then(|a| a.get("version"))
+        .and_then(Value::as_str)
+        != Some("2.0")
+    {
+        bail!("not a glTF 2.0 asset (asset.version must be \"2.0\")");
+    }
+    let mut doc = Document {
+        json,
+        buffers: Vec::new(),
+        path: path.to_path_buf(),
+        kind,
+    };
+    let base = doc.base_dir().to_path_buf();
+    let mut buffers = Vec::new();
+    for (i, b) in doc.array("buffers").iter().enumerate() {
+        let data = load_buffer(&base, i, b, bin, opts).with_context(|| format!("buffer {i}"))?;
+        buffers.push(data);
+    }
+    for (i, img) in doc.array("images").iter().enumerate() {
+        if let Some(uri) = img.get("uri").and_then(Value::as_str) {
+            safety::classify_uri(uri, opts.allow_external_uris)
+                .with_context(|| format!("image {i}"))?;
+        }
+    }
+    doc.buffers = buffers;
+    Ok(doc)
+}
+
+/// JSON only, for callers that need no buffers. Errors are prefixed with the file path.
+pub fn read_json(path: &Path) -> Result<Value> {
+    (|| -> Result<Value> {
+        let bytes = std::fs::read(path).context("cannot read file")?;
+        Ok(split(&bytes)?.0)
+    })()
+    .with_context(|| path.display())
+}
+
+/// Parses the JSON (from a GLB's JSON chunk or the whole file) and returns the BIN chunk.
+fn split(bytes: &[u8]) -> Result<(Value, Option<&[u8]>, SourceKind)> {
+    let (text, bin, kind) = if glb::is_glb(bytes) {
+        let g = glb::parse(bytes)?;
+        (g.json, g.bin, SourceKind::Glb)
+    } else {
+        (bytes, None, SourceKind::Gltf)
+    };
+    let json: Value = serde_json::from_slice(text).context("glTF JSON does not parse")?;
+    if !json.is_object() {
+        bail!("glTF JSON is not an object");
+    }
+    Ok((json, bin, kind))
+}
+
+/// Usize from a JSON integer field, with a clear error when missing or not a non-negative int.
+pub fn usize_field(v: &Value, key: &str) -> Result<usize> {
+    match v.get(key) {
+        Some(x) => x
+            .as_u64()
+            .filter(|&n| n <= usize::MAX as u64)
+            .map(|n| n as usize)
+            .ok_or_else(|| {
+                crate::Error::new(format!("'{key}' must be a non-negative integer, got {x}"))
+            }),
+        None => bail!("'{key}' is missing"),
+    }
+}
+
+/// Like [`usize_field`] but `default` when absent.
+pub fn usize_field_or(v: &Value, key: &str, default: usize) -> Result<usize> {
+    if v.get(key).is_none() {
+        Ok(default)
+    } else {
+        usize_field(v, key)
+    }
+}
+
+fn load_buffer(
+    base: &Path,
+    index: usize,
+    b: &Value,
+    bin: Option<&[u8]>,
+    opts: ReadOptions,
+) -> Result<Vec<u8>> {
+    let len = usize_field(b, "byteLength")?;
+    let data: Vec<u8> = match b.get("uri") {
+        None => match (index, bin) {
+            (0, Some(bin)) => {
+                if bin.len() < len {
+                    bail!(
+                        "byteLength {len} exceeds the GLB BIN chunk's {} bytes",
+                        bin.len()
+                    );
+                }
+                bin[..len].to_vec()
+            }
+            _ => bail!("has no uri and is not the GLB BIN chunk"),
+        },
+        Some(Value::String(uri)) => match safety::classify_uri(uri, opts.allow_external_uris)? {
+            safety::UriKind::Data => {
+                let mut d = datauri::decode(uri)?;
+                if d.len() < len {
+                    bail!(
+                        "byteLength {len} exceeds the {} bytes of its data URI",
+                        d.len()
+                    );
+                }
+                d.truncate(len);
+                d
+            }
+            safety::UriKind::File(rel) => {
+                let file = safety::resolve(base, &rel);
+                let meta = std::fs::metadata(&file)
+                    .with_context(|| format!("cannot read '{}'", file.display()))?;
+                if meta.len() < len as u64 {
+                    bail!(
+                        "byteLength {len} exceeds the {} bytes of '{uri}'",
+                        meta.len()
+                    );
+                }
+                // Read exactly byteLength bytes: the file size already bounds the allocation.
+                let mut d = Vec::with_capacity(len);
+                std::fs::File::open(&file)
+                    .and_then(|f| {
+                        std::io::Read::read_to_end(&mut std::io::Read::take(f, len as u64), &mut d)
+                    })
+                    .with_context(|| format!("cannot read '{}'", file.display()))?;
+                if d.len() < len {
+                    bail!("'{uri}' ended after {} of {len} bytes", d.len());
+                }
+                d
+            }
+        },
+        Some(other) => bail!("uri must be a string, got {other}"),
+    };
+    Ok(data)
+}
