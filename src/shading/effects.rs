@@ -10,7 +10,8 @@ use serde_json::{json, Map, Value};
 /// The key under a material's `extras` that holds its effects.
 pub const EXTRAS_KEY: &str = "curvature_lighting";
 
-/// Diffuse gain `G_D(C) = 1 + alpha * exp(-(C + mu)^2 / sigma)`.
+/// Diffuse gain `G_D(C) = 1 + alpha * exp(-(C + mu)^2 / sigma)`: amplitude `alpha`, peak at
+/// `C = -mu`, bell width `sigma > 0` (see `shading::model` for the safe form).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DiffuseGain {
     pub alpha: f64,
@@ -18,7 +19,8 @@ pub struct DiffuseGain {
     pub sigma: f64,
 }
 
-/// Ambient attenuation `A_A(C) = 1 - clamp(lambda * C, 0, 1)^(2 * gamma)`.
+/// Ambient attenuation `A_A(C) = 1 - clamp(lambda * C, 0, 1)^(2 * gamma)`: 0 from
+/// `C = 1 / lambda` on, exponent `2 * gamma` with `gamma > 0`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AmbientAttenuation {
     pub lambda: f64,
@@ -33,7 +35,10 @@ pub struct Effects {
 }
 
 impl DiffuseGain {
-    /// Defaults for scale-free (bbox-normalised) curvature; tune per asset.
+    /// Defaults for scale-free (bounding-box-diagonal normalised) curvature, where a sphere
+    /// bakes to H = 2 * sqrt(3) ~ 3.5 (C ~ -3.5): the gain peaks (1.5x) at moderately concave
+    /// C = 2 and fades within about |C - 2| < 4, as the paper intends ("inscattering in medium
+    /// curvature regions"). A starting point; the paper tunes per model.
     pub const DEFAULT: DiffuseGain = DiffuseGain {
         alpha: 0.5,
         mu: -2.0,
@@ -42,7 +47,8 @@ impl DiffuseGain {
 }
 
 impl AmbientAttenuation {
-    /// Defaults for scale-free (bbox-normalised) curvature; tune per asset.
+    /// Defaults for scale-free curvature: ambient falls as 1 - (C / 10)^2 and is fully occluded
+    /// from C = 10 (strongly concave creases) on; convex regions (C < 0) keep all ambient.
     pub const DEFAULT: AmbientAttenuation = AmbientAttenuation {
         lambda: 0.1,
         gamma: 1.0,
@@ -55,15 +61,24 @@ impl Effects {
         self.diffuse_gain.is_none() && self.ambient_attenuation.is_none()
     }
 
-    /// Effects named in a comma list (`diffuse-gain,ambient-attenuation`), with default parameters.
+    /// Effects named in a comma list (`diffuse-gain,ambient-attenuation`), with default
+    /// parameters. `none` (alone) or an empty list means no effect. Names are case-sensitive.
     pub fn from_list(list: &str) -> Result<Effects> {
         let mut e = Effects::default();
-        for name in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+        let names: Vec<&str> = list
+            .split(',')
+            .map(str::trim)
+            .filter(|s| !s.is_empty())
+            .collect();
+        if names == ["none"] {
+            return Ok(e);
+        }
+        for name in names {
             match name {
                 "diffuse-gain" => e.diffuse_gain = Some(DiffuseGain::DEFAULT),
                 "ambient-attenuation" => e.ambient_attenuation = Some(AmbientAttenuation::DEFAULT),
                 other => {
-                    bail!("unknown effect '{other}' (expected diffuse-gain or ambient-attenuation)")
+                    bail!("unknown effect '{other}' (expected diffuse-gain, ambient-attenuation or none alone)")
                 }
             }
         }
@@ -160,6 +175,23 @@ mod tests {
             .to_string()
             .contains("sigma"));
         assert!(Effects::from_list("glow").is_err());
+        assert!(Effects::from_list("none").unwrap().is_empty());
+        assert!(Effects::from_list("none,diffuse-gain").is_err());
+        let g = Effects::from_list(" diffuse-gain ").unwrap();
+        assert_eq!(g.diffuse_gain, Some(DiffuseGain::DEFAULT));
+        assert_eq!(g.ambient_attenuation, None);
+        let bad = json!({"ambient_attenuation": {"lambda": 0.1, "gamma": 0.0}});
+        assert!(Effects::from_json(&bad)
+            .unwrap_err()
+            .to_string()
+            .contains("gamma"));
+        let missing = json!({"ambient_attenuation": {"lambda": 0.1}});
+        assert!(Effects::from_json(&missing)
+            .unwrap_err()
+            .to_string()
+            .contains("gamma"));
+        // Other extras keys are not touched by reading, and unknown effect names are refused.
+        assert!(Effects::from_json(&json!({"glow": {}})).is_err());
         let m = json!({"name": "snow", "extras": {"other": 1}});
         assert!(Effects::from_material(&m).unwrap().is_empty());
     }
