@@ -1,1 +1,0 @@
-//! OBJ loading (tobj) with n-gons triangulated by constrained Delaunay (spade).
