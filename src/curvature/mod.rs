@@ -4,6 +4,11 @@
 //! positive where the surface is convex with respect to its outward normal; a sphere of
 //! radius r with outward normals gives `H = +1/r`.
 
+use crate::mesh::normals::vertex_normals;
+use crate::mesh::topology::Topology;
+use crate::mesh::TriMesh;
+use crate::{bail, Result};
+
 pub mod cotan;
 pub mod quadric;
 pub mod smooth;
@@ -65,8 +70,13 @@ pub struct Options {
     /// Clamp values to [p, 100 - p] robust percentiles (e.g. Some(1.0)).
     pub clamp_percentile: Option<f64>,
     pub normalize: Normalize,
-    /// Also compute principal curvatures and directions (always computed by quadric).
+    /// Also return principal curvatures k1 >= k2 (both methods) and directions (quadric, and
+    /// cotan's fallback vertices). The quadric fit computes them anyway; this controls
+    /// whether they are stored (64 B per vertex).
     pub principal: bool,
+    /// Fit a constant term too, so the fitted surface approximates rather than interpolates
+    /// the vertex itself; reduces the effect of noise on the vertex's own position.
+    pub offset: bool,
 }
 
 /// Remembered combinations of options: fast, balanced (default), accurate.
@@ -117,4 +127,270 @@ pub struct Curvature {
     pub quality: Vec<Quality>,
     /// The factor the raw 1/mesh-unit values were multiplied by (1.0 for Normalize::None).
     pub normalization_factor: f64,
+}
+
+impl Preset {
+    /// The options this preset stands for (see [`Options::from_preset`]).
+    pub fn options(self) -> Options {
+        Options::from_preset(self)
+    }
+
+    /// Parses `fast`, `balanced` or `accurate` (case-insensitive).
+    pub fn parse(name: &str) -> Option<Preset> {
+        match name.to_ascii_lowercase().as_str() {
+            "fast" => Some(Preset::Fast),
+            "balanced" => Some(Preset::Balanced),
+            "accurate" => Some(Preset::Accurate),
+            _ => None,
+        }
+    }
+
+    /// The lower-case name accepted by [`Preset::parse`].
+    pub fn name(self) -> &'static str {
+        match self {
+            Preset::Fast => "fast",
+            Preset::Balanced => "balanced",
+            Preset::Accurate => "accurate",
+        }
+    }
+}
+
+impl Options {
+    /// The documented option set of each preset (measurements in the report / README):
+    /// - `Fast`: quadric degree 2 on the 2-ring, unweighted, no refit.
+    /// - `Balanced` (default): quadric degree 2 on the 2-ring, Gaussian weights, refit.
+    /// - `Accurate`: cubic jet on a ball of 3 mean edge lengths, Gaussian weights, refit.
+    ///
+    /// All: no smoothing, no clamping, `Normalize::None`, no principal output.
+    pub fn from_preset(preset: Preset) -> Options {
+        let base = Options {
+            method: Method::Quadric,
+            degree: 2,
+            neighborhood: Neighborhood::Rings(2),
+            gaussian_weights: false,
+            refit: false,
+            smoothing: Smoothing {
+                iterations: 0,
+                step: 0.5,
+                robust: false,
+            },
+            clamp_percentile: None,
+            normalize: Normalize::None,
+            principal: false,
+            offset: false,
+        };
+        match preset {
+            Preset::Fast => base,
+            Preset::Balanced => Options {
+                gaussian_weights: true,
+                refit: true,
+                ..base
+            },
+            Preset::Accurate => Options {
+                degree: 3,
+                neighborhood: Neighborhood::RadiusEdges(3.0),
+                gaussian_weights: true,
+                refit: true,
+                ..base
+            },
+        }
+    }
+
+    /// Checks the option ranges; returns a message naming the bad option.
+    pub fn validate(&self) -> Result<()> {
+        if !(2..=4).contains(&self.degree) {
+            bail!("curvature degree must be 2, 3 or 4, got {}", self.degree);
+        }
+        match self.neighborhood {
+            Neighborhood::Rings(0) => bail!("neighbourhood rings must be >= 1, got 0"),
+            Neighborhood::Radius(r) | Neighborhood::RadiusEdges(r)
+                if !(r.is_finite() && r > 0.0) =>
+            {
+                bail!("neighbourhood radius must be finite and > 0, got {r}")
+            }
+            _ => {}
+        }
+        let s = self.smoothing;
+        if s.iterations > 0 && !(s.step > 0.0 && s.step <= 1.0) {
+            bail!("smoothing step must be in (0, 1], got {}", s.step);
+        }
+        if let Some(p) = self.clamp_percentile {
+            if !(0.0..50.0).contains(&p) {
+                bail!("clamp percentile must be in [0, 50), got {p}");
+            }
+        }
+        if let Normalize::Length(l) = self.normalize {
+            if !(l.is_finite() && l > 0.0) {
+                bail!("normalisation length must be finite and > 0, got {l}");
+            }
+        }
+        Ok(())
+    }
+
+    /// The per-vertex fit parameters, with ball radii resolved to mesh units.
+    pub fn fit_params(&self, mean_edge_length: f64) -> quadric::FitParams {
+        let hood = match self.neighborhood {
+            Neighborhood::Rings(k) => quadric::Hood::Rings(k),
+            Neighborhood::Radius(r) => quadric::Hood::Ball(r),
+            Neighborhood::RadiusEdges(x) => quadric::Hood::Ball(x * mean_edge_length),
+        };
+        quadric::FitParams {
+            degree: self.degree,
+            hood,
+            gaussian_weights: self.gaussian_weights,
+            refit: self.refit,
+            offset: self.offset,
+        }
+    }
+}
+
+impl Default for Options {
+    /// The balanced preset.
+    fn default() -> Self {
+        Options::from_preset(Preset::Balanced)
+    }
+}
+
+impl From<Preset> for Options {
+    fn from(p: Preset) -> Self {
+        Options::from_preset(p)
+    }
+}
+
+/// Per-vertex mean curvature of `mesh` (and optionally principal curvatures), following
+/// `opts`: topology and normals, the chosen estimator, smoothing, percentile clamp, then
+/// normalisation (factor returned in the result).
+///
+/// Requires a valid mesh (finite positions, in-range indices) and valid options, else an
+/// error. Returns one finite value and [`Quality`] per vertex (isolated vertices: 0 with
+/// [`Fallback::Isolated`]). Deterministic and bit-identical for any rayon thread count.
+/// Cost: O(V m p^2) for the quadric (m points, p unknowns), O(T) for cotan; parallel.
+pub fn estimate(mesh: &TriMesh, opts: &Options) -> Result<Curvature> {
+    opts.validate()?;
+    let topo = Topology::build(mesh)?;
+    let normals = vertex_normals(&mesh.positions, &topo);
+    estimate_with(mesh, &topo, &normals, opts)
+}
+
+/// [`estimate`] with topology and normals supplied by the caller (e.g. to reuse them across
+/// several option sets). Requires both built from `mesh`.
+pub fn estimate_with(
+    mesh: &TriMesh,
+    topo: &Topology,
+    normals: &[[f64; 3]],
+    opts: &Options,
+) -> Result<Curvature> {
+    opts.validate()?;
+    if topo.vertex_count() != mesh.positions.len() || normals.len() != mesh.positions.len() {
+        bail!("topology/normals do not match the mesh's vertex count");
+    }
+    let pos = &mesh.positions;
+    let mel = match opts.neighborhood {
+        Neighborhood::RadiusEdges(_) => topo.mean_edge_length(pos),
+        _ => 0.0,
+    };
+    let params = opts.fit_params(mel);
+    let mut c = match opts.method {
+        Method::Quadric => quadric::estimate_all(pos, topo, normals, &params, opts.principal),
+        Method::Cotan => cotan::estimate_all(pos, topo, normals, &params, opts.principal),
+    };
+    let s = opts.smoothing;
+    if s.iterations > 0 {
+        let areas = smooth::vertex_areas(pos, topo);
+        c.mean = smooth::laplacian_smooth(&c.mean, topo, &areas, s.iterations, s.step, s.robust);
+    }
+    if let Some(p) = opts.clamp_percentile {
+        smooth::clamp_percentiles(&mut c.mean, p);
+    }
+    let factor = match opts.normalize {
+        Normalize::None => 1.0,
+        Normalize::BBox => {
+            let d = mesh.bbox_diagonal();
+            // A single point has no extent; leave values unscaled rather than zero them.
+            if d > 0.0 && d.is_finite() {
+                d
+            } else {
+                1.0
+            }
+        }
+        Normalize::Length(l) => l,
+    };
+    c.normalization_factor = factor;
+    // Every value written is finite: anything that is not (overflow at absurd scales) is
+    // zeroed and marked degenerate.
+    for (i, h) in c.mean.iter_mut().enumerate() {
+        *h *= factor;
+        if !h.is_finite() {
+            *h = 0.0;
+            c.quality[i].fallback = Fallback::Degenerate;
+        }
+    }
+    for k in c.k1.iter_mut().chain(c.k2.iter_mut()) {
+        *k *= factor;
+        if !k.is_finite() {
+            *k = 0.0;
+        }
+    }
+    Ok(c)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::shapes::{icosphere, relative_error, saddle};
+
+    #[test]
+    fn sphere_is_one_over_r_for_both_methods_and_every_preset() {
+        let s = icosphere(3, 2.0);
+        for p in [Preset::Fast, Preset::Balanced, Preset::Accurate] {
+            let c = estimate(&s.mesh, &p.options()).unwrap();
+            let e = relative_error(&c.mean, &s);
+            // Subdivision 3 is coarse (edge ~0.1 r): fast measures 0.020 here.
+            assert!(e < 0.04, "{p:?}: {e}");
+            assert!(
+                c.mean.iter().all(|&h| h > 0.0),
+                "outward normals give H > 0"
+            );
+        }
+        let c = estimate(
+            &s.mesh,
+            &Options {
+                method: Method::Cotan,
+                ..Options::default()
+            },
+        )
+        .unwrap();
+        assert!(relative_error(&c.mean, &s) < 0.02);
+    }
+
+    #[test]
+    fn flat_patch_is_zero_and_options_are_checked() {
+        let mut s = saddle(1.0, 8);
+        s.mesh.positions.iter_mut().for_each(|p| p[2] = 0.0);
+        let c = estimate(&s.mesh, &Options::default()).unwrap();
+        assert!(c.mean.iter().all(|h| h.abs() < 1e-9));
+        let bad = Options {
+            degree: 7,
+            ..Options::default()
+        };
+        assert!(estimate(&s.mesh, &bad).is_err());
+        let bad = Options {
+            neighborhood: Neighborhood::Radius(f64::NAN),
+            ..Options::default()
+        };
+        assert!(estimate(&s.mesh, &bad).is_err());
+        let mut m = s.mesh.clone();
+        m.triangles.push([0, 1, 100_000]);
+        let e = estimate(&m, &Options::default()).unwrap_err();
+        assert!(e.to_string().contains("out of range"), "{e}");
+    }
+
+    #[test]
+    fn presets_round_trip_by_name() {
+        for p in [Preset::Fast, Preset::Balanced, Preset::Accurate] {
+            assert_eq!(Preset::parse(p.name()), Some(p));
+            assert_eq!(Options::from(p), p.options());
+        }
+        assert_eq!(Options::default(), Preset::Balanced.options());
+    }
 }

@@ -1,1 +1,562 @@
-//! (in progress)
+//! Quadric (and cubic/quartic jet) height-function fits: the default estimator.
+//!
+//! At each vertex: a local frame (t1, t2, n) from the vertex normal, neighbourhood points
+//! centred on the vertex and scaled by the neighbourhood extent (so conditioning does not
+//! depend on mesh units or offset), a weighted least-squares fit of the height
+//! `z = a u^2 + b uv + c v^2 + d u + e v (+ cubic, quartic terms) (+ f)` by Householder QR in
+//! f64 (never the normal equations), optionally a second fit in the frame of the fitted
+//! normal, then mean and principal curvatures from the fitted surface's shape operator at
+//! the vertex, linear terms included. Sign: H > 0 where convex w.r.t. the normal.
+//!
+//! Fallback chain per vertex (recorded in [`Quality`]): requested degree -> degree 2 ->
+//! isotropic paraboloid `z = a (u^2 + v^2)` -> H = 0. A model is skipped when it has fewer
+//! points than unknowns ([`Fallback::TooFewPoints`]) or its condition estimate exceeds
+//! [`MAX_CONDITION`] ([`Fallback::Degenerate`]).
+
+use super::{Fallback, Quality};
+use crate::mesh::neighborhood::{k_ring, metric_ball, Scratch};
+use crate::mesh::topology::Topology;
+use crate::mesh::{add, cross, dot, normalized, scale, sub, CHUNK};
+use rayon::prelude::*;
+
+/// Fits whose estimated condition number (max/min |R_ii| of the QR factor, columns scaled to
+/// the unit neighbourhood) exceeds this are rejected: with f64 rounding ~1e-16 it still
+/// leaves ~1e-8 relative accuracy in the coefficients.
+pub const MAX_CONDITION: f64 = 1e8;
+
+/// Largest neighbourhood kept for a fit; farther points (in neighbourhood order, i.e. by
+/// ring) are dropped. Bounds the cost at extreme poles while leaving ordinary fits intact.
+pub const MAX_POINTS: usize = 1024;
+
+/// Neighbourhood rule resolved to mesh units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Hood {
+    Rings(u32),
+    Ball(f64),
+}
+
+/// Everything a per-vertex fit needs to know.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FitParams {
+    /// 2, 3 or 4.
+    pub degree: u8,
+    pub hood: Hood,
+    /// Gaussian weights exp(-d^2 / (2 sigma^2)), sigma = `GAUSS_SIGMA` x neighbourhood extent.
+    pub gaussian_weights: bool,
+    pub refit: bool,
+    /// Fit a constant term too (approximating instead of interpolating the vertex).
+    pub offset: bool,
+}
+
+/// Gaussian sigma relative to the neighbourhood extent (farthest tangent-plane distance).
+pub const GAUSS_SIGMA: f64 = 0.6;
+
+/// Curvature at one vertex.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VertexCurvature {
+    pub mean: f64,
+    pub k1: f64,
+    pub k2: f64,
+    pub dir1: [f64; 3],
+    pub dir2: [f64; 3],
+    pub quality: Quality,
+}
+
+impl VertexCurvature {
+    /// The value for a vertex with nothing to fit.
+    pub fn zero(points: u32, fallback: Fallback) -> Self {
+        VertexCurvature {
+            mean: 0.0,
+            k1: 0.0,
+            k2: 0.0,
+            dir1: [0.0; 3],
+            dir2: [0.0; 3],
+            quality: Quality {
+                points,
+                condition: 0.0,
+                fallback,
+            },
+        }
+    }
+}
+
+/// Number of polynomial unknowns of a height fit (no constant term).
+pub fn unknowns(degree: u8) -> usize {
+    match degree {
+        0 | 1 | 2 => 5,
+        3 => 9,
+        _ => 14,
+    }
+}
+
+/// Points (centre included) a neighbourhood should hold for a well-posed fit: the unknowns
+/// plus the centre plus a margin of 3 against near-degenerate configurations.
+pub fn min_points(p: &FitParams) -> usize {
+    unknowns(p.degree) + usize::from(p.offset) + 1 + 3
+}
+
+/// Reusable per-thread buffers; allocation happens only when a neighbourhood is larger than
+/// any seen before.
+#[derive(Debug, Default)]
+pub struct FitScratch {
+    pub hood: Scratch,
+    pub points: Vec<u32>,
+    local: Vec<[f64; 4]>,
+    a: Vec<f64>,
+    h: Vec<f64>,
+}
+
+impl FitScratch {
+    pub fn new() -> Self {
+        FitScratch::default()
+    }
+}
+
+/// Local orthonormal frame (t1, t2, n) around unit `n`; deterministic.
+fn frame(n: [f64; 3]) -> ([f64; 3], [f64; 3]) {
+    let axis = if n[0].abs() < 0.6 {
+        [1.0, 0.0, 0.0]
+    } else {
+        [0.0, 1.0, 0.0]
+    };
+    let t1 = normalized(sub(axis, scale(n, dot(axis, n)))).unwrap_or([0.0, 0.0, 1.0]);
+    (t1, cross(n, t1))
+}
+
+/// Least-squares plane normal of the points (smallest-eigenvalue eigenvector of their
+/// covariance); used only when the vertex normal is undefined. Orientation is arbitrary.
+fn pca_normal(positions: &[[f64; 3]], points: &[u32]) -> Option<[f64; 3]> {
+    if points.len() < 3 {
+        return None;
+    }
+    let o = positions[points[0] as usize];
+    let mut cov = nalgebra::Matrix3::<f64>::zeros();
+    let mut mean = nalgebra::Vector3::<f64>::zeros();
+    for &i in points {
+        let d = sub(positions[i as usize], o);
+        mean += nalgebra::Vector3::from(d);
+    }
+    mean /= points.len() as f64;
+    for &i in points {
+        let d = nalgebra::Vector3::from(sub(positions[i as usize], o)) - mean;
+        cov += d * d.transpose();
+    }
+    let eig = nalgebra::SymmetricEigen::new(cov);
+    let k = eig.eigenvalues.imin();
+    let v = eig.eigenvectors.column(k);
+    normalized([v[0], v[1], v[2]])
+}
+
+/// Height-function model: which monomials are fitted.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Model {
+    /// Complete polynomial of this degree without constant term.
+    Poly(u8),
+    /// z = a (u^2 + v^2).
+    Isotropic,
+}
+
+/// Fills `row` with the basis values at (u, v); returns the count. Order: u, v, u^2, uv,
+/// v^2, cubic, quartic. The constant (if any) is appended by the caller.
+#[inline]
+fn basis(model: Model, u: f64, v: f64, row: &mut [f64; 16]) -> usize {
+    match model {
+        Model::Isotropic => {
+            row[0] = u * u + v * v;
+            1
+        }
+        Model::Poly(d) => {
+            let (uu, uv, vv) = (u * u, u * v, v * v);
+            row[..5].copy_from_slice(&[u, v, uu, uv, vv]);
+            if d < 3 {
+                return 5;
+            }
+            row[5..9].copy_from_slice(&[uu * u, uu * v, u * vv, vv * v]);
+            if d < 4 {
+                return 9;
+            }
+            row[9..14].copy_from_slice(&[uu * uu, uu * uv, uu * vv, uv * vv, vv * vv]);
+            14
+        }
+    }
+}
+
+/// Result of one least-squares fit in a given frame (coefficients in mesh units).
+struct Jet {
+    /// First derivatives f_u, f_v and second derivatives f_uu, f_uv, f_vv at the vertex.
+    fu: f64,
+    fv: f64,
+    fuu: f64,
+    fuv: f64,
+    fvv: f64,
+    condition: f64,
+}
+
+enum FitError {
+    TooFewPoints,
+    Degenerate,
+}
+
+/// Householder QR least squares on column-major `a` (m rows, p + 1 columns, the last being
+/// the right-hand side). Writes the solution into `x[..p]`; returns the condition estimate
+/// max|R_ii| / min|R_ii| (infinite when rank-deficient). `h` is a length-m work vector.
+fn householder_solve(a: &mut [f64], m: usize, p: usize, h: &mut [f64], x: &mut [f64]) -> f64 {
+    let col = |j: usize| j * m;
+    let mut rmax: f64 = 0.0;
+    let mut rmin = f64::INFINITY;
+    for k in 0..p {
+        let ck = col(k);
+        let mut norm2 = 0.0;
+        for i in k..m {
+            norm2 += a[ck + i] * a[ck + i];
+        }
+        let norm = norm2.sqrt();
+        if !(norm > 0.0) {
+            return f64::INFINITY;
+        }
+        let x0 = a[ck + k];
+        let alpha = if x0 > 0.0 { -norm } else { norm };
+        // v = x - alpha e1, |v|^2 = 2 norm (norm + |x0|).
+        for i in k..m {
+            h[i] = a[ck + i];
+        }
+        h[k] -= alpha;
+        let vnorm2 = 2.0 * norm * (norm + x0.abs());
+        for j in k + 1..=p {
+            let cj = col(j);
+            let mut s = 0.0;
+            for i in k..m {
+                s += h[i] * a[cj + i];
+            }
+            let tau = 2.0 * s / vnorm2;
+            for i in k..m {
+                a[cj + i] -= tau * h[i];
+            }
+        }
+        a[ck + k] = alpha;
+        rmax = rmax.max(norm);
+        rmin = rmin.min(norm);
+    }
+    let cond = rmax / rmin;
+    if !(cond <= MAX_CONDITION) {
+        return f64::INFINITY;
+    }
+    let cb = col(p);
+    for k in (0..p).rev() {
+        let mut s = a[cb + k];
+        for j in k + 1..p {
+            s -= a[col(j) + k] * x[j];
+        }
+        x[k] = s / a[col(k) + k];
+    }
+    cond
+}
+
+/// One weighted least-squares fit of `model` in frame (t1, t2, n) at origin `o`.
+/// `points[0]` is the centre; it is used as a data row only when `offset` is set (otherwise
+/// the surface interpolates it by construction).
+#[allow(clippy::too_many_arguments)]
+fn fit_in_frame(
+    positions: &[[f64; 3]],
+    points: &[u32],
+    o: [f64; 3],
+    t1: [f64; 3],
+    t2: [f64; 3],
+    n: [f64; 3],
+    model: Model,
+    params: &FitParams,
+    s: &mut FitScratch,
+) -> Result<Jet, FitError> {
+    let first = if params.offset { 0 } else { 1 };
+    s.local.clear();
+    let mut extent2: f64 = 0.0;
+    for &i in &points[first..] {
+        let q = sub(positions[i as usize], o);
+        let (u, v, z) = (dot(q, t1), dot(q, t2), dot(q, n));
+        extent2 = extent2.max(u * u + v * v);
+        s.local.push([u, v, z, dot(q, q)]);
+    }
+    let mut row = [0.0f64; 16];
+    let p = basis(model, 0.0, 0.0, &mut row) + usize::from(params.offset);
+    let m = s.local.len();
+    if m < p {
+        return Err(FitError::TooFewPoints);
+    }
+    if !(extent2 > 0.0) {
+        return Err(FitError::Degenerate);
+    }
+    let ext = extent2.sqrt();
+    let inv = 1.0 / ext;
+    let inv_2sigma2 = 1.0 / (2.0 * GAUSS_SIGMA * GAUSS_SIGMA);
+    s.a.clear();
+    s.a.resize(m * (p + 1), 0.0);
+    if s.h.len() < m {
+        s.h.resize(m, 0.0);
+    }
+    for (r, l) in s.local.iter().enumerate() {
+        let (u, v, z) = (l[0] * inv, l[1] * inv, l[2] * inv);
+        let w = if params.gaussian_weights {
+            // Distance in 3-D, relative to the neighbourhood extent.
+            (-(l[3] * inv * inv) * inv_2sigma2).exp().sqrt()
+        } else {
+            1.0
+        };
+        let mut q = basis(model, u, v, &mut row);
+        if params.offset {
+            row[q] = 1.0;
+            q += 1;
+        }
+        for j in 0..q {
+            s.a[j * m + r] = w * row[j];
+        }
+        s.a[q * m + r] = w * z;
+    }
+    let mut x = [0.0f64; 16];
+    let cond = householder_solve(&mut s.a, m, p, &mut s.h, &mut x);
+    if !cond.is_finite() {
+        return Err(FitError::Degenerate);
+    }
+    // Undo the scaling: a coefficient of total order k scales by ext^(1 - k).
+    Ok(match model {
+        Model::Isotropic => {
+            let a = x[0] * inv;
+            Jet {
+                fu: 0.0,
+                fv: 0.0,
+                fuu: 2.0 * a,
+                fuv: 0.0,
+                fvv: 2.0 * a,
+                condition: cond,
+            }
+        }
+        Model::Poly(_) => Jet {
+            fu: x[0],
+            fv: x[1],
+            fuu: 2.0 * x[2] * inv,
+            fuv: x[3] * inv,
+            fvv: 2.0 * x[4] * inv,
+            condition: cond,
+        },
+    })
+}
+
+/// Mean and principal curvatures of the graph z = f(u, v) at the origin, world directions.
+fn shape_operator(
+    j: &Jet,
+    t1: [f64; 3],
+    t2: [f64; 3],
+    n: [f64; 3],
+) -> (f64, f64, f64, [f64; 3], [f64; 3]) {
+    let (d, e) = (j.fu, j.fv);
+    let (ee, ff, gg) = (1.0 + d * d, d * e, 1.0 + e * e);
+    let w2 = 1.0 + d * d + e * e;
+    let w = w2.sqrt();
+    let (l, m, nn) = (j.fuu / w, j.fuv / w, j.fvv / w);
+    // S = -I^{-1} II (our sign: positive where the surface bends away from +n).
+    let k = -1.0 / w2;
+    let s00 = k * (gg * l - ff * m);
+    let s01 = k * (gg * m - ff * nn);
+    let s10 = k * (ee * m - ff * l);
+    let s11 = k * (ee * nn - ff * m);
+    let h = 0.5 * (s00 + s11);
+    let det = s00 * s11 - s01 * s10;
+    let disc = (h * h - det).max(0.0).sqrt();
+    let (k1, k2) = (h + disc, h - disc);
+    let x_a = [s01, k1 - s00];
+    let x_b = [k1 - s11, s10];
+    let na = x_a[0] * x_a[0] + x_a[1] * x_a[1];
+    let nb = x_b[0] * x_b[0] + x_b[1] * x_b[1];
+    let x = if na.max(nb) <= 1e-24 * (k1 * k1 + k2 * k2) || na.max(nb) == 0.0 {
+        [1.0, 0.0] // umbilic: any tangent direction
+    } else if na >= nb {
+        x_a
+    } else {
+        x_b
+    };
+    // Tangent x_u = (1, 0, d), x_v = (0, 1, e) in the local frame.
+    let tl = [x[0], x[1], x[0] * d + x[1] * e];
+    let to_world = |v: [f64; 3]| add(add(scale(t1, v[0]), scale(t2, v[1])), scale(n, v[2]));
+    let dir1 = normalized(to_world(tl)).unwrap_or(t1);
+    let nf = normalized(to_world([-d, -e, 1.0])).unwrap_or(n);
+    let dir2 = normalized(cross(nf, dir1)).unwrap_or(t2);
+    (h, k1, k2, dir1, dir2)
+}
+
+/// Fits the chain of models at one vertex given its neighbourhood (`points[0]` = centre)
+/// and unit normal `n` (zero = undefined: a PCA normal is used and the vertex is marked
+/// [`Fallback::Degenerate`]).
+///
+/// Returns finite values always. Cost: O(m p^2) for m points and p unknowns, twice with
+/// refit; no allocation once `s` is warm.
+pub fn fit_vertex(
+    positions: &[[f64; 3]],
+    points: &[u32],
+    normal: [f64; 3],
+    params: &FitParams,
+    s: &mut FitScratch,
+) -> VertexCurvature {
+    let count = points.len() as u32;
+    let points = &points[..points.len().min(MAX_POINTS)];
+    let o = positions[points[0] as usize];
+    let mut fallback = Fallback::None;
+    let n = match normalized(normal) {
+        Some(n) => n,
+        None => match pca_normal(positions, points) {
+            Some(n) => {
+                fallback = Fallback::Degenerate;
+                n
+            }
+            None => return VertexCurvature::zero(count, Fallback::TooFewPoints),
+        },
+    };
+    let models: &[Model] = match params.degree {
+        0..=2 => &[Model::Poly(2), Model::Isotropic],
+        3 => &[Model::Poly(3), Model::Poly(2), Model::Isotropic],
+        _ => &[Model::Poly(4), Model::Poly(2), Model::Isotropic],
+    };
+    let (t1, t2) = frame(n);
+    for (level, &model) in models.iter().enumerate() {
+        match fit_in_frame(positions, points, o, t1, t2, n, model, params, s) {
+            Ok(jet) => {
+                let mut best = (jet, t1, t2, n);
+                if params.refit && model != Model::Isotropic {
+                    let j = &best.0;
+                    let to_world = add(add(scale(t1, -j.fu), scale(t2, -j.fv)), n);
+                    if let Some(n2) = normalized(to_world) {
+                        let (u1, u2) = frame(n2);
+                        if let Ok(j2) =
+                            fit_in_frame(positions, points, o, u1, u2, n2, model, params, s)
+                        {
+                            best = (j2, u1, u2, n2);
+                        }
+                    }
+                }
+                let (h, k1, k2, d1, d2) = shape_operator(&best.0, best.1, best.2, best.3);
+                if !(h.is_finite() && k1.is_finite() && k2.is_finite()) {
+                    continue;
+                }
+                return VertexCurvature {
+                    mean: h,
+                    k1,
+                    k2,
+                    dir1: d1,
+                    dir2: d2,
+                    quality: Quality {
+                        points: count,
+                        condition: best.0.condition,
+                        fallback,
+                    },
+                };
+            }
+            Err(e) => {
+                if level == 0 || fallback == Fallback::None {
+                    fallback = match e {
+                        FitError::TooFewPoints => Fallback::TooFewPoints,
+                        FitError::Degenerate => Fallback::Degenerate,
+                    };
+                }
+            }
+        }
+    }
+    VertexCurvature::zero(count, fallback)
+}
+
+/// Gathers the neighbourhood of `v` into `s.points` (centre first, topped up to
+/// [`min_points`]).
+pub fn gather(
+    positions: &[[f64; 3]],
+    topo: &Topology,
+    v: usize,
+    params: &FitParams,
+    s: &mut FitScratch,
+) {
+    let min = min_points(params);
+    match params.hood {
+        Hood::Rings(k) => k_ring(topo, v, k, min, &mut s.hood, &mut s.points),
+        Hood::Ball(r) => metric_ball(topo, positions, v, r, min, &mut s.hood, &mut s.points),
+    }
+}
+
+/// Curvature at vertex `v`: isolated vertices get zeros with [`Fallback::Isolated`].
+pub fn curvature_at(
+    positions: &[[f64; 3]],
+    topo: &Topology,
+    normals: &[[f64; 3]],
+    v: usize,
+    params: &FitParams,
+    s: &mut FitScratch,
+) -> VertexCurvature {
+    if topo.is_isolated(v) {
+        return VertexCurvature::zero(1, Fallback::Isolated);
+    }
+    gather(positions, topo, v, params, s);
+    let points = std::mem::take(&mut s.points);
+    let r = fit_vertex(positions, &points, normals[v], params, s);
+    s.points = points;
+    r
+}
+
+/// Per-vertex mean curvature and quality for all vertices; principal curvatures and
+/// directions too when `principal`.
+///
+/// Requires `topo` and `normals` built from `positions`. Deterministic and independent of the
+/// thread count (each vertex is a pure function of the mesh). Cost: O(V m p^2), parallel;
+/// memory: the outputs plus one [`FitScratch`] per work chunk.
+pub fn estimate_all(
+    positions: &[[f64; 3]],
+    topo: &Topology,
+    normals: &[[f64; 3]],
+    params: &FitParams,
+    principal: bool,
+) -> super::Curvature {
+    let n = topo.vertex_count();
+    let mut mean = vec![0.0; n];
+    let mut quality = vec![
+        Quality {
+            points: 0,
+            condition: 0.0,
+            fallback: Fallback::None
+        };
+        n
+    ];
+    let mut prin: Vec<([f64; 2], [f64; 3], [f64; 3])> = if principal {
+        vec![([0.0; 2], [0.0; 3], [0.0; 3]); n]
+    } else {
+        Vec::new()
+    };
+    let pchunk = if principal { CHUNK } else { 1 };
+    let mut prin_chunks: Vec<&mut [([f64; 2], [f64; 3], [f64; 3])]> =
+        prin.chunks_mut(pchunk).collect();
+    prin_chunks.resize_with(n.div_ceil(CHUNK), Default::default);
+    mean.par_chunks_mut(CHUNK)
+        .zip(quality.par_chunks_mut(CHUNK))
+        .zip(prin_chunks.into_par_iter())
+        .enumerate()
+        .for_each(|(c, ((ms, qs), ps))| {
+            let mut s = FitScratch::new();
+            for k in 0..ms.len() {
+                let r = curvature_at(positions, topo, normals, c * CHUNK + k, params, &mut s);
+                ms[k] = r.mean;
+                qs[k] = r.quality;
+                if !ps.is_empty() {
+                    ps[k] = ([r.k1, r.k2], r.dir1, r.dir2);
+                }
+            }
+        });
+    let (mut k1, mut k2, mut dir1, mut dir2) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    if principal {
+        k1 = prin.iter().map(|p| p.0[0]).collect();
+        k2 = prin.iter().map(|p| p.0[1]).collect();
+        dir1 = prin.iter().map(|p| p.1).collect();
+        dir2 = prin.iter().map(|p| p.2).collect();
+    }
+    super::Curvature {
+        mean,
+        k1,
+        k2,
+        dir1,
+        dir2,
+        quality,
+        normalization_factor: 1.0,
+    }
+}

@@ -1,1 +1,265 @@
-//! (in progress)
+//! Neighbourhoods for local fits: k-rings and metric balls grown over mesh edges.
+//!
+//! Both write into a caller-owned `Vec<u32>` (centre first) using a reusable
+//! [`Scratch`] set, so a parallel loop allocates once per work chunk, never per vertex.
+//! Both top up to a requested minimum number of points by adding further rings, because a
+//! fit with fewer points than unknowns is not a fit.
+
+use super::topology::Topology;
+use super::{dot, sub};
+
+/// Reusable visited-set for neighbourhood growth: an open-addressing hash set of vertex
+/// indices cleared in O(1) by bumping a generation stamp. Memory grows with the largest
+/// neighbourhood seen (8 B per slot, load <= 1/2), not with the mesh.
+#[derive(Debug, Default, Clone)]
+pub struct Scratch {
+    keys: Vec<u32>,
+    stamps: Vec<u32>,
+    stamp: u32,
+    len: usize,
+}
+
+impl Scratch {
+    pub fn new() -> Self {
+        Scratch::default()
+    }
+
+    fn clear(&mut self) {
+        self.len = 0;
+        self.stamp = self.stamp.wrapping_add(1);
+        if self.stamp == 0 {
+            self.stamps.iter_mut().for_each(|s| *s = 0);
+            self.stamp = 1;
+        }
+        if self.keys.is_empty() {
+            self.keys = vec![0; 64];
+            self.stamps = vec![0; 64];
+        }
+    }
+
+    #[inline]
+    fn slot(&self, v: u32) -> usize {
+        // Fibonacci hashing; table size is a power of two.
+        let mask = self.keys.len() - 1;
+        (v.wrapping_mul(0x9E37_79B9) as usize ^ (v as usize >> 7)) & mask
+    }
+
+    /// Inserts `v`; returns true if it was not present. `members` is the list of everything
+    /// inserted since the last clear (needed to rehash when growing).
+    #[inline]
+    fn insert(&mut self, v: u32, members: &[u32]) -> bool {
+        if 2 * (self.len + 1) > self.keys.len() {
+            self.grow(members);
+        }
+        let mask = self.keys.len() - 1;
+        let mut s = self.slot(v);
+        loop {
+            if self.stamps[s] != self.stamp {
+                self.stamps[s] = self.stamp;
+                self.keys[s] = v;
+                self.len += 1;
+                return true;
+            }
+            if self.keys[s] == v {
+                return false;
+            }
+            s = (s + 1) & mask;
+        }
+    }
+
+    fn grow(&mut self, members: &[u32]) {
+        let cap = self.keys.len() * 2;
+        self.keys = vec![0; cap];
+        self.stamps = vec![0; cap];
+        self.stamp = 1;
+        self.len = 0;
+        for &m in members {
+            self.insert(m, &[]);
+        }
+    }
+}
+
+/// Appends one ring: every not-yet-seen neighbour of `out[from..]`. Returns how many were added.
+fn grow_ring(topo: &Topology, from: usize, out: &mut Vec<u32>, scratch: &mut Scratch) -> usize {
+    let before = out.len();
+    for i in from..before {
+        let u = out[i] as usize;
+        for &w in topo.neighbors(u) {
+            if scratch.insert(w, out) {
+                out.push(w);
+            }
+        }
+    }
+    out.len() - before
+}
+
+/// Adds rings beyond the current set until it holds at least `min_points` or stops growing.
+fn top_up(
+    topo: &Topology,
+    mut ring_start: usize,
+    min_points: usize,
+    out: &mut Vec<u32>,
+    scratch: &mut Scratch,
+) {
+    while out.len() < min_points {
+        let start = out.len();
+        if grow_ring(topo, ring_start, out, scratch) == 0 {
+            break;
+        }
+        ring_start = start;
+    }
+}
+
+/// The vertices within `k` edge hops of `center` (centre first, then ring by ring, each ring
+/// in neighbour-list order), topped up with further rings to at least `min_points` points if
+/// the component allows.
+///
+/// Requires `k >= 1` (0 is treated as 1) and `center < topo.vertex_count()`. Writes into `out`
+/// (cleared first). Cost: O(points * valence); no allocation once `out`/`scratch` are warm.
+pub fn k_ring(
+    topo: &Topology,
+    center: usize,
+    k: u32,
+    min_points: usize,
+    scratch: &mut Scratch,
+    out: &mut Vec<u32>,
+) {
+    out.clear();
+    scratch.clear();
+    out.push(center as u32);
+    scratch.insert(center as u32, &[]);
+    let mut ring_start = 0;
+    for _ in 0..k.max(1) {
+        let start = out.len();
+        if grow_ring(topo, ring_start, out, scratch) == 0 {
+            return;
+        }
+        ring_start = start;
+    }
+    top_up(topo, ring_start, min_points, out, scratch);
+}
+
+/// The vertices reachable from `center` over edges without leaving the ball of Euclidean
+/// `radius` around it (centre first, breadth-first order), topped up with further rings to at
+/// least `min_points` points if the component allows.
+///
+/// Requires `center < topo.vertex_count()`; a non-positive or NaN radius gives just the
+/// centre before the top-up. Writes into `out` (cleared first). Cost: O(points * valence).
+pub fn metric_ball(
+    topo: &Topology,
+    positions: &[[f64; 3]],
+    center: usize,
+    radius: f64,
+    min_points: usize,
+    scratch: &mut Scratch,
+    out: &mut Vec<u32>,
+) {
+    out.clear();
+    scratch.clear();
+    out.push(center as u32);
+    scratch.insert(center as u32, &[]);
+    let c = positions[center];
+    let r2 = radius * radius;
+    let mut i = 0;
+    // Rejected vertices stay in `scratch` so each is tested once; the top-up below re-reaches
+    // them through `grow_ring`, which only sees what is not in the set, so clear and refill.
+    let mut rejected_any = false;
+    while i < out.len() {
+        let u = out[i] as usize;
+        for &w in topo.neighbors(u) {
+            if scratch.insert(w, out) {
+                let d = sub(positions[w as usize], c);
+                if dot(d, d) <= r2 {
+                    out.push(w);
+                } else {
+                    rejected_any = true;
+                }
+            }
+        }
+        i += 1;
+    }
+    if out.len() < min_points && rejected_any {
+        scratch.clear();
+        for k in 0..out.len() {
+            scratch.insert(out[k], &out[..k]);
+        }
+        top_up(topo, 0, min_points, out, scratch);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::TriMesh;
+
+    /// A strip of n quads (2n triangles) along x: vertices (i, 0) and (i, 1).
+    fn strip(n: u32) -> TriMesh {
+        let mut p = Vec::new();
+        for i in 0..=n {
+            p.push([i as f64, 0.0, 0.0]);
+            p.push([i as f64, 1.0, 0.0]);
+        }
+        let mut t = Vec::new();
+        for i in 0..n {
+            let (a, b, c, d) = (2 * i, 2 * i + 1, 2 * i + 2, 2 * i + 3);
+            t.push([a, c, b]);
+            t.push([b, c, d]);
+        }
+        TriMesh::new(p, t)
+    }
+
+    #[test]
+    fn rings_grow_by_hops_and_top_up() {
+        let m = strip(10);
+        let t = Topology::build(&m).unwrap();
+        let (mut s, mut out) = (Scratch::new(), Vec::new());
+        k_ring(&t, 0, 1, 0, &mut s, &mut out);
+        assert_eq!(out, vec![0, 1, 2]);
+        k_ring(&t, 0, 2, 0, &mut s, &mut out);
+        let mut sorted = out.clone();
+        sorted.sort();
+        assert_eq!(sorted, vec![0, 1, 2, 3, 4]);
+        k_ring(&t, 0, 1, 9, &mut s, &mut out);
+        assert!(out.len() >= 9 && out[0] == 0);
+        let mut d = out.clone();
+        d.sort();
+        d.dedup();
+        assert_eq!(d.len(), out.len(), "no duplicates");
+        // Whole component smaller than the request: stops, no infinite loop.
+        k_ring(&t, 0, 1, 1000, &mut s, &mut out);
+        assert_eq!(out.len(), 22);
+    }
+
+    #[test]
+    fn ball_respects_radius_then_tops_up() {
+        let m = strip(10);
+        let t = Topology::build(&m).unwrap();
+        let (mut s, mut out) = (Scratch::new(), Vec::new());
+        metric_ball(&t, &m.positions, 0, 2.05, 0, &mut s, &mut out);
+        for &v in &out {
+            let p = m.positions[v as usize];
+            assert!(p[0] * p[0] + p[1] * p[1] <= 2.05 * 2.05);
+        }
+        assert_eq!(out.len(), 5); // (0,0) (0,1) (1,0) (1,1) (2,0)
+        metric_ball(&t, &m.positions, 0, 2.05, 8, &mut s, &mut out);
+        assert!(out.len() >= 8);
+        let mut d = out.clone();
+        d.sort();
+        d.dedup();
+        assert_eq!(d.len(), out.len());
+    }
+
+    #[test]
+    fn scratch_survives_growth_over_many_queries() {
+        let m = strip(300);
+        let t = Topology::build(&m).unwrap();
+        let (mut s, mut out) = (Scratch::new(), Vec::new());
+        for v in 0..m.positions.len() {
+            k_ring(&t, v, 40, 0, &mut s, &mut out);
+            let mut d = out.clone();
+            d.sort();
+            d.dedup();
+            assert_eq!(d.len(), out.len());
+        }
+    }
+}
