@@ -101,6 +101,9 @@ fn b_atan(x: f32) -> f32 { return atan(x); }
 fn b_sinh(x: f32) -> f32 { return sinh(x); }
 fn b_cosh(x: f32) -> f32 { return cosh(x); }
 fn b_tanh(x: f32) -> f32 { return tanh(x); }
+fn b_asinh(x: f32) -> f32 { return asinh(x); }
+fn b_acosh(x: f32) -> f32 { return acosh(x); }
+fn b_atanh(x: f32) -> f32 { return atanh(x); }
 fn b_radians(x: f32) -> f32 { return radians(x); }
 fn b_degrees(x: f32) -> f32 { return degrees(x); }
 fn b_fract(x: f32) -> f32 { return fract(x); }
@@ -144,6 +147,9 @@ float b_atan(float x) { return atan(x); }
 float b_sinh(float x) { return sinh(x); }
 float b_cosh(float x) { return cosh(x); }
 float b_tanh(float x) { return tanh(x); }
+float b_asinh(float x) { return asinh(x); }
+float b_acosh(float x) { return acosh(x); }
+float b_atanh(float x) { return atanh(x); }
 float b_radians(float x) { return radians(x); }
 float b_degrees(float x) { return degrees(x); }
 float b_fract(float x) { return fract(x); }
@@ -220,6 +226,9 @@ fn unary_cases() -> Vec<(&'static str, F1)> {
         ("b_sinh", f32::sinh),
         ("b_cosh", f32::cosh),
         ("b_tanh", f32::tanh),
+        ("b_asinh", f32::asinh),
+        ("b_acosh", f32::acosh),
+        ("b_atanh", f32::atanh),
         ("b_radians", f32::to_radians),
         ("b_degrees", f32::to_degrees),
         ("b_fract", |x| x - x.floor()),
@@ -304,7 +313,7 @@ fn scalar_programs_are_bit_identical_in_wgsl_and_glsl() {
     let (wgsl, glsl) = scalar_programs();
     let mut names: Vec<String> = wgsl.function_names();
     names.retain(|n| n != "op_rem");
-    assert_eq!(names.len(), 39);
+    assert_eq!(names.len(), 42);
     let mut compared = 0;
     for name in &names {
         let arity = match name.as_str() {
@@ -574,12 +583,26 @@ fn sq(x: f32) -> f32 { return x * x; }
 fn hyp(a: f32, b: f32) -> f32 { return sqrt(sq(a) + sq(b)); }
 fn nested(x: f32) -> f32 { return hyp(sq(x), hyp(x, 1.0)); }
 
+fn bump(p: ptr<function, f32>, by: f32) { *p = *p + by; }
+fn bump_y(v: ptr<function, vec3<f32>>) { (*v).y += 1.0; }
+fn use_pointers(x: f32) -> vec3<f32> {
+    var t = x;
+    bump(&t, 2.0);
+    bump(&t, 0.5);
+    var v = vec3<f32>(t, t, t);
+    bump_y(&v);
+    let q = &v;
+    (*q).z = 7.0;
+    return v;
+}
+
 fn i_div(a: i32, b: i32) -> i32 { return a / b; }
 fn i_rem(a: i32, b: i32) -> i32 { return a % b; }
 fn i_ops(a: i32, b: i32) -> vec4<i32> { return vec4<i32>(a + b, a - b, a * b, -a); }
 fn i_bits(a: i32, b: i32) -> vec4<i32> { return vec4<i32>(a & b, a | b, a ^ b, ~a); }
 fn i_shift(a: i32, b: u32) -> vec2<i32> { return vec2<i32>(a << b, a >> b); }
 fn i_builtins(a: i32, b: i32) -> vec4<i32> { return vec4<i32>(abs(a), min(a, b), max(a, b), clamp(a, -5, 5)); }
+fn i_sign(a: i32) -> i32 { return sign(a); }
 fn u_ops(a: u32, b: u32) -> vec4<u32> { return vec4<u32>(a / b, a % b, a - b, a >> b); }
 fn c_casts(x: f32) -> vec4<i32> { return vec4<i32>(i32(x), i32(u32(x)), i32(x > 0.5), i32(bitcast<u32>(x) >> 23u)); }
 fn c_from_int(a: i32, u: u32, b: bool) -> vec3<f32> { return vec3<f32>(f32(a), f32(u), f32(b)); }
@@ -707,6 +730,7 @@ float nested(float x) { return hyp(sq(x), hyp(x, 1.0)); }
 int i_div(int a, int b) { return a / b; }
 ivec4 i_ops(int a, int b) { return ivec4(a + b, a - b, a * b, -a); }
 ivec4 i_bits(int a, int b) { return ivec4(a & b, a | b, a ^ b, ~a); }
+int i_sign(int a) { return sign(a); }
 ivec4 i_builtins(int a, int b) { return ivec4(abs(a), min(a, b), max(a, b), clamp(a, -5, 5)); }
 uint c_int_to_uint(int a) { return uint(a); }
 uint c_bitcast(float x) { return floatBitsToUint(x); }
@@ -1006,6 +1030,13 @@ fn user_function_calls_nest_and_glsl_out_parameters_write_back() {
             ((x * x) * (x * x) + inner * inner).sqrt()
         );
     }
+    assert_f32s(
+        &wgsl.call("use_pointers", &[f(1.0)]).unwrap(),
+        &[3.5, 4.5, 7.0],
+        "pointers",
+    );
+    let e = err_of(wgsl.call("bump", &[f(1.0), f(1.0)]));
+    assert!(e.contains("bump") && e.contains("pointer parameter"), "{e}");
     assert_eq!(call_f32(&glsl, "use_inout", &[1.5]), 6.0);
     assert_eq!(call_f32(&glsl, "use_out", &[2.25]), 20.25);
     assert_eq!(call_f32(&glsl, "use_out", &[-0.5]), -10.0 + 0.5);
@@ -1067,6 +1098,9 @@ fn integer_arithmetic_follows_wgsl_definitions() {
             p.call("i_builtins", &[i(i32::MIN), i(4)]).unwrap(),
             iv([i32::MIN, i32::MIN, 4, -5])
         );
+        for (a, want) in [(-7, -1), (0, 0), (3, 1), (i32::MIN, -1)] {
+            assert_eq!(p.call("i_sign", &[i(a)]).unwrap(), i(want));
+        }
         assert_eq!(p.call("c_int_to_uint", &[i(-1)]).unwrap(), u(u32::MAX));
         assert_eq!(p.call("c_bitcast", &[f(1.0)]).unwrap(), u(0x3f80_0000));
         assert_eq!(p.call("c_bitcast", &[f(-0.0)]).unwrap(), u(0x8000_0000));

@@ -397,13 +397,11 @@ pub fn gpu_smoothstep(lo: f32, hi: f32, x: f32) -> f32 {
     t * t * (3.0 - 2.0 * t)
 }
 
-/// `dot` as a left-to-right sum of rounded products (no fusing).
+/// `dot` as a left-to-right sum of rounded products (no fusing); 0 for empty operands.
 fn fdot(a: &[f32], b: &[f32]) -> f32 {
-    let mut s = a[0] * b[0];
-    for i in 1..a.len() {
-        s += a[i] * b[i];
-    }
-    s
+    let mut products = a.iter().zip(b).map(|(x, y)| x * y);
+    let first = products.next().unwrap_or(0.0);
+    products.fold(first, |s, p| s + p)
 }
 
 fn same_len(a: &[f32], b: &[f32]) -> R<()> {
