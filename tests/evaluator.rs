@@ -1385,3 +1385,96 @@ fn shared_program_is_bit_identical_in_wgsl_and_glsl() {
     }
     assert_eq!(compared, 64 * 13);
 }
+
+// ---------------------------------------------------------------------------------------------
+// The shipped snippets (their dense-grid agreement with the f64 model is in tests/snippets.rs).
+
+fn shipped(lang: Language) -> Program {
+    let file = match lang {
+        Language::Wgsl => "curvature_lighting.wgsl",
+        Language::Glsl => "curvature_lighting.glsl",
+    };
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("shader_snippets")
+        .join(file);
+    let src = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    Program::from_source(lang, &src).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+#[test]
+fn shipped_snippets_parse_and_give_expected_values() {
+    for lang in [Language::Wgsl, Language::Glsl] {
+        let p = shipped(lang);
+        for name in [
+            "curv_diffuse_gain",
+            "curv_ambient_attenuation",
+            "curv_from_baked",
+        ] {
+            assert!(
+                p.function_names().iter().any(|n| n == name),
+                "{lang:?}: {name}"
+            );
+        }
+        let gain = |c: f32, alpha: f32, mu: f32, sigma: f32| {
+            call_f32(&p, "curv_diffuse_gain", &[c, alpha, mu, sigma])
+        };
+        // G_D = 1 + alpha exp(-(C + mu)^2 / sigma): its peak 1 + alpha at C = -mu, 1 for
+        // alpha = 0, exp(-1) one "width" away.
+        assert_eq!(gain(0.0, 0.5, 0.0, 1.0), 1.5);
+        assert_eq!(gain(-0.3, 0.8, 0.3, 0.05), 1.8);
+        assert_eq!(gain(2.0, 0.0, 0.0, 1.0), 1.0);
+        assert_eq!(gain(1.0, 1.0, 0.0, 1.0), 1.0 + (-1.0f32).exp());
+        assert!((gain(1.0, 1.0, 0.0, 4.0) as f64 - (1.0 + (-0.25f64).exp())).abs() < 1e-6);
+        assert_eq!(gain(100.0, 1.0, 0.0, 1.0), 1.0);
+        let att = |c: f32, lambda: f32, gamma: f32| {
+            call_f32(&p, "curv_ambient_attenuation", &[c, lambda, gamma])
+        };
+        // A_A = 1 - clamp(lambda C, 0, 1)^(2 gamma).
+        assert_eq!(att(0.5, 1.0, 1.0), 0.75);
+        assert_eq!(att(0.25, 1.0, 0.25), 0.5);
+        assert_eq!(att(0.25, 2.0, 0.5), 0.5);
+        assert_eq!(att(0.0, 1.0, 1.0), 1.0);
+        // A negative base would be NaN in pow(); the snippet never lets one through.
+        assert_eq!(att(-5.0, 1.0, 1.0), 1.0);
+        assert_eq!(att(0.5, -1.0, 0.7), 1.0);
+        assert_eq!(att(1.0, 1.0, 1.0), 0.0);
+        assert_eq!(att(50.0, 1.0, 0.3), 0.0);
+        let baked = |h: f32, scale: f32| call_f32(&p, "curv_from_baked", &[h, scale]);
+        // C = -H * scale: convex (H > 0) becomes C < 0.
+        assert_eq!(baked(2.0, 0.5), -1.0);
+        assert_eq!(baked(-0.25, 4.0), 1.0);
+        assert_eq!(baked(3.0, 1.0), -3.0);
+        assert!(baked(1e38, 1e3).is_finite() && baked(1e38, 1e3) < 0.0);
+    }
+}
+
+#[test]
+fn shipped_snippets_are_finite_and_bit_identical_in_wgsl_and_glsl() {
+    let (wgsl, glsl) = (shipped(Language::Wgsl), shipped(Language::Glsl));
+    let cs = [
+        -3e38f32, -1e30, -10.0, -1.0, -0.25, -1e-30, -0.0, 0.0, 1e-40, 1e-30, 0.1, 0.5, 1.0, 2.0,
+        1e30, 3e38,
+    ];
+    let params = [0.0f32, 1e-30, 1e-6, 0.1, 0.5, 1.0, 3.0, 1e30];
+    let mut compared = 0;
+    let mut check = |name: &str, args: &[f32]| {
+        let a = call_f32(&wgsl, name, args);
+        let b = call_f32(&glsl, name, args);
+        assert!(a.is_finite(), "{name}{args:?} = {a}");
+        assert!(same(a, b), "{name}{args:?}: WGSL {a} vs GLSL {b}");
+        compared += 1;
+    };
+    for &c in &cs {
+        for &x in &params {
+            for &y in &params {
+                check("curv_diffuse_gain", &[c, x, -y, y]);
+                check("curv_diffuse_gain", &[c, -x, y, x]);
+                check("curv_ambient_attenuation", &[c, x, y]);
+                check("curv_ambient_attenuation", &[c, -x, y]);
+                check("curv_from_baked", &[c, x]);
+                check("curv_from_baked", &[c, -y]);
+            }
+        }
+    }
+    assert_eq!(compared, cs.len() * params.len() * params.len() * 6);
+}

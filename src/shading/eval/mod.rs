@@ -61,6 +61,8 @@ mod exec;
 mod math;
 mod value;
 
+/// The snippet language, one type for the whole `shading` module.
+pub use super::Language;
 pub use value::Value;
 
 use crate::{bail, Error, Result};
@@ -71,22 +73,6 @@ use std::collections::HashMap;
 pub const CALL_DEPTH_CAP: usize = 64;
 /// Maximum total loop iterations in one [`Program::call`]; more is reported as a runaway loop.
 pub const LOOP_ITERATION_CAP: u64 = 1_000_000;
-
-/// Source language of a snippet.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Language {
-    Wgsl,
-    Glsl,
-}
-
-impl Language {
-    fn name(self) -> &'static str {
-        match self {
-            Language::Wgsl => "WGSL",
-            Language::Glsl => "GLSL",
-        }
-    }
-}
 
 /// A parsed and validated shader module, ready to have its functions called.
 #[derive(Debug)]
