@@ -27,16 +27,6 @@ fn same(a: f32, b: f32) -> bool {
     a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
 }
 
-fn same_value(a: &Value, b: &Value) -> bool {
-    match (a, b) {
-        (Value::F32(x), Value::F32(y)) => same(*x, *y),
-        (Value::Vector(x), Value::Vector(y)) | (Value::Struct(x), Value::Struct(y)) => {
-            x.len() == y.len() && x.iter().zip(y).all(|(a, b)| same_value(a, b))
-        }
-        _ => a == b,
-    }
-}
-
 fn assert_f32s(got: &Value, want: &[f32], what: &str) {
     let g = got
         .to_f32s()
@@ -335,7 +325,11 @@ fn scalar_programs_are_bit_identical_in_wgsl_and_glsl() {
         for args in grid {
             let a = call_f32(&wgsl, name, &args);
             let b = call_f32(&glsl, name, &args);
-            assert!(same(a, b), "{name}{args:?}: WGSL {a} vs GLSL {b}");
+            assert_eq!(
+                a.to_bits(),
+                b.to_bits(),
+                "{name}{args:?}: WGSL {a} vs GLSL {b}"
+            );
             compared += 1;
         }
     }
@@ -1187,6 +1181,10 @@ fn unsupported_constructs_are_refused_with_the_construct_and_function_named() {
         "{e}"
     );
 
+    let over = "override k: f32 = 2.0; fn o(x: f32) -> f32 { return x * k; }";
+    let e = unsupported_error(Language::Wgsl, over, "o", &[f(1.0)]);
+    assert!(e.contains("'o'") && e.contains("override"), "{e}");
+
     let builtin = "fn bits(x: u32) -> u32 { return countOneBits(x); }";
     let e = unsupported_error(Language::Wgsl, builtin, "bits", &[Value::U32(5)]);
     assert!(e.contains("'bits'") && e.contains("CountOneBits"), "{e}");
@@ -1253,6 +1251,29 @@ fn bad_calls_are_errors_naming_function_and_parameter() {
         let e = err_of(p.call("shade", &[f(1.0), v3(0.0, 0.0, 1.0)]));
         assert!(e.contains("must be struct Light"), "{e}");
     }
+}
+
+#[test]
+fn glsl_overloads_resolve_by_argument_types_and_void_results_are_errors() {
+    let p = Program::from_glsl(
+        "float twice_of(float x) { return 2.0 * x; }\n\
+         vec2 twice_of(vec2 x) { return 2.0 * x; }\n\
+         void nothing(float x) { float y = x; }\n",
+    )
+    .unwrap();
+    assert_eq!(
+        p.function_names(),
+        vec!["twice_of".to_string(), "nothing".to_string()]
+    );
+    assert_eq!(p.call("twice_of", &[f(1.5)]).unwrap(), f(3.0));
+    assert_eq!(
+        p.call("twice_of", &[Value::vec_f32(&[1.0, -2.0])]).unwrap(),
+        Value::vec_f32(&[2.0, -4.0])
+    );
+    let e = err_of(p.call("twice_of", &[Value::I32(1)]));
+    assert!(e.contains("twice_of") && e.contains("i32 1"), "{e}");
+    let e = err_of(p.call("nothing", &[f(1.0)]));
+    assert!(e.contains("'nothing' returns no value"), "{e}");
 }
 
 #[test]
@@ -1378,7 +1399,7 @@ fn shared_program_is_bit_identical_in_wgsl_and_glsl() {
             for (name, args) in cases {
                 let a = wgsl.call(name, &args).unwrap();
                 let b = glsl.call(name, &args).unwrap();
-                assert!(same_value(&a, &b), "{name}({args:?}): WGSL {a} vs GLSL {b}");
+                assert!(a.bits_eq(&b), "{name}({args:?}): WGSL {a} vs GLSL {b}");
                 compared += 1;
             }
         }
@@ -1461,7 +1482,11 @@ fn shipped_snippets_are_finite_and_bit_identical_in_wgsl_and_glsl() {
         let a = call_f32(&wgsl, name, args);
         let b = call_f32(&glsl, name, args);
         assert!(a.is_finite(), "{name}{args:?} = {a}");
-        assert!(same(a, b), "{name}{args:?}: WGSL {a} vs GLSL {b}");
+        assert_eq!(
+            a.to_bits(),
+            b.to_bits(),
+            "{name}{args:?}: WGSL {a} vs GLSL {b}"
+        );
         compared += 1;
     };
     for &c in &cs {
