@@ -509,3 +509,35 @@ fn a_material_calling_for_a_subset_shades_as_that_subset_in_the_union_snippet() 
         }
     }
 }
+
+#[test]
+fn the_bevy_example_shader_is_valid_wgsl_against_the_snippet() {
+    // examples/bevy/curvature_material.wgsl with Bevy's imports replaced: the shipped snippet for
+    // `curvbake::lighting`, and stubs with Bevy 0.16's signatures for `bevy_pbr::mesh_functions`.
+    // naga (the WGSL front end Bevy uses) must parse and validate the result, so the example
+    // uses the snippet's real names, struct layout and argument types.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let material =
+        std::fs::read_to_string(root.join("examples/bevy/curvature_material.wgsl")).unwrap();
+    assert!(material.contains("#import curvbake::lighting::{"));
+    let body: String = material
+        .lines()
+        .filter(|l| !l.starts_with("#import"))
+        .map(|l| l.replace("#{MATERIAL_BIND_GROUP}", "2") + "\n")
+        .collect();
+    let stubs = "\
+fn get_world_from_local(instance_index: u32) -> mat4x4<f32> { return mat4x4<f32>(); }
+fn mesh_position_local_to_clip(world_from_local: mat4x4<f32>, vertex_position: vec4<f32>) -> vec4<f32> { return world_from_local * vertex_position; }
+fn mesh_normal_local_to_world(vertex_normal: vec3<f32>, instance_index: u32) -> vec3<f32> { return vertex_normal; }
+";
+    let src = format!("{}\n{stubs}\n{body}", shipped(Language::Wgsl));
+    let module =
+        naga::front::wgsl::parse_str(&src).unwrap_or_else(|e| panic!("{}", e.emit_to_string(&src)));
+    naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::all(),
+    )
+    .validate(&module)
+    .unwrap_or_else(|e| panic!("{}", e.emit_to_string(&src)));
+    assert_eq!(module.entry_points.len(), 2);
+}
