@@ -11,6 +11,7 @@
 //! `C = -H * scale` (see [`shading`]).
 
 pub mod bake;
+pub mod bench;
 pub mod cli;
 pub mod curvature;
 pub mod error;

@@ -1,10 +1,115 @@
-//! `curvbake bench`.
+//! `curvbake bench`: argument parsing for the accuracy-vs-time sweep ([`crate::bench`]).
 
-use crate::Result;
+use crate::bench::{self, cases::Surface, settings::Scope, Config};
+use crate::{Context, Result};
+use std::path::PathBuf;
 
+/// Sweep estimator settings over analytic surfaces; write Markdown, CSV, JSON and SVG plots.
 #[derive(clap::Args, Debug)]
-pub struct BenchArgs {}
+pub struct BenchArgs {
+    /// Output directory for bench.md, bench.csv, bench.json and bench-<size>.svg.
+    #[arg(long, default_value = "bench/results")]
+    pub out: PathBuf,
+    /// Target vertex counts, comma separated (10k, 100k, 1m, 2500).
+    /// Default 10k,100k,1m; with --quick 2k.
+    #[arg(long, value_delimiter = ',')]
+    pub sizes: Option<Vec<String>>,
+    /// Surfaces, comma separated: sphere, ellipsoid, torus, cylinder, saddle (default all).
+    #[arg(long, value_delimiter = ',')]
+    pub surfaces: Option<Vec<String>>,
+    /// Noise sigmas along the true normal in mean edge lengths, comma separated.
+    #[arg(long, value_delimiter = ',', default_value = "0,0.05,0.2")]
+    pub noise: Vec<f64>,
+    /// Small grid, small meshes, one run each: for tests and CI.
+    #[arg(long)]
+    pub quick: bool,
+    /// Sizes above this many vertices run only the presets, quadric 2-ring and cotan.
+    #[arg(long, default_value = "300k")]
+    pub full_grid_up_to: String,
+    /// Timed runs per setting (median reported). Default 5, 3 above 300k vertices, 1 with --quick.
+    #[arg(long)]
+    pub repeats: Option<u32>,
+    /// Worker threads for the estimator (default: all logical cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Seed of the normal noise.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Also write every mesh, its analytic H and selected estimates as .npy files here.
+    #[arg(long)]
+    pub export_meshes: Option<PathBuf>,
+    /// Setting ids whose estimates --export-meshes writes (default: presets, 2-ring, cotan).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "preset-fast,preset-balanced,preset-accurate,quadric-d2-rings2,cotan"
+    )]
+    pub export_settings: Vec<String>,
+    /// Run only these setting ids (comma separated, e.g. quadric-d2-rings2,preset-fast) at every size.
+    #[arg(long, value_delimiter = ',')]
+    pub only: Vec<String>,
+    /// No progress lines on stderr.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
 
-pub fn run(_args: BenchArgs) -> Result<()> {
-    Err(crate::Error::new("`bench` is not implemented yet"))
+pub fn run(args: BenchArgs) -> Result<()> {
+    let sizes = match &args.sizes {
+        Some(list) => list.clone(),
+        None if args.quick => vec!["2k".into()],
+        None => vec!["10k".into(), "100k".into(), "1m".into()],
+    };
+    let sizes = sizes
+        .iter()
+        .map(|s| bench::parse_size(s))
+        .collect::<Result<Vec<_>>>()?;
+    let surfaces = match &args.surfaces {
+        Some(list) => list
+            .iter()
+            .map(|s| Surface::parse(s))
+            .collect::<Result<Vec<_>>>()?,
+        None => Surface::ALL.to_vec(),
+    };
+    if let Some(bad) = args.noise.iter().find(|n| !n.is_finite() || **n < 0.0) {
+        crate::bail!("invalid --noise {bad}: sigmas must be finite and >= 0");
+    }
+    let config = Config {
+        sizes,
+        surfaces,
+        noise_levels: args.noise.clone(),
+        scope: if args.quick {
+            Scope::Quick
+        } else {
+            Scope::Full
+        },
+        large_above: bench::parse_size(&args.full_grid_up_to).context("--full-grid-up-to")?,
+        repeats: args.repeats.or(args.quick.then_some(1)),
+        seed: args.seed,
+        export_dir: args.export_meshes.clone(),
+        export_settings: args.export_settings.clone(),
+        only: args.only.clone(),
+    };
+    let command: Vec<String> = std::env::args()
+        .enumerate()
+        .map(|(i, a)| if i == 0 { "curvbake".into() } else { a })
+        .collect();
+    let quiet = args.quiet;
+    let mut progress = |line: &str| {
+        if !quiet {
+            eprintln!("{line}");
+        }
+    };
+    let report = match args.threads {
+        Some(0) => crate::bail!("--threads must be at least 1"),
+        Some(n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .map_err(|e| crate::Error::new(format!("cannot start {n} threads: {e}")))?
+            .install(|| bench::run(&config, command, &mut progress))?,
+        None => bench::run(&config, command, &mut progress)?,
+    };
+    for path in bench::report::write_all(&report, &args.out)? {
+        println!("{}", path.display());
+    }
+    Ok(())
 }

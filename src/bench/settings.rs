@@ -1,0 +1,204 @@
+//! The estimator settings the benchmark sweeps, built from the curvature core's options.
+
+use crate::curvature::{Method, Neighborhood, Normalize, Options, Preset, Smoothing};
+
+/// One named combination of estimator options.
+#[derive(Debug, Clone)]
+pub struct Setting {
+    /// Stable identifier used in CSV/JSON and in exported file names (`[a-z0-9-]`).
+    pub id: String,
+    /// Short text for plot labels (presets only), e.g. `balanced`.
+    pub tag: Option<String>,
+    pub options: Options,
+}
+
+/// Which part of the grid to run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Scope {
+    /// Everything: presets, quadric grid, cotan, smoothing variants.
+    Full,
+    /// Presets, quadric degree-2 2-ring and cotan: for very large meshes.
+    Large,
+    /// A handful, for tests and CI.
+    Quick,
+}
+
+/// The metric-ball radii swept, as multiples of the mean edge length.
+pub const RADII_EDGES: [f64; 3] = [1.5, 2.5, 3.5];
+/// Smoothing iteration counts swept on top of quadric 2-ring and cotan.
+pub const SMOOTHING_ITERATIONS: [u32; 4] = [2, 5, 10, 20];
+/// Step size of the smoothing variants (the core's documented default range is (0, 1]).
+pub const SMOOTHING_STEP: f64 = 0.5;
+
+/// The settings of `scope`, in a fixed order (presets first).
+///
+/// Every setting writes raw values (`Normalize::None`) so errors compare with the analytic H.
+pub fn settings(scope: Scope) -> Vec<Setting> {
+    let mut out: Vec<Setting> = [Preset::Fast, Preset::Balanced, Preset::Accurate]
+        .into_iter()
+        .map(|p| {
+            let name = p.name();
+            Setting {
+                id: format!("preset-{name}"),
+                tag: Some(name.to_string()),
+                options: raw(Options::from_preset(p)),
+            }
+        })
+        .collect();
+    let two_ring = quadric(2, Neighborhood::Rings(2), false);
+    let cotan = Options {
+        method: Method::Cotan,
+        ..two_ring
+    };
+    out.push(setting(two_ring));
+    out.push(setting(cotan));
+    match scope {
+        Scope::Large => {}
+        Scope::Quick => {
+            out.push(setting(quadric(3, Neighborhood::Rings(3), true)));
+            out.push(setting(smoothed(two_ring, 5, false)));
+        }
+        Scope::Full => {
+            for degree in [2u8, 3] {
+                let mut hoods: Vec<Neighborhood> = (1..=4).map(Neighborhood::Rings).collect();
+                hoods.extend(RADII_EDGES.iter().map(|&r| Neighborhood::RadiusEdges(r)));
+                for hood in hoods {
+                    for gaussian in [false, true] {
+                        let o = quadric(degree, hood, gaussian);
+                        if o != two_ring {
+                            out.push(setting(o));
+                        }
+                    }
+                }
+            }
+            for base in [two_ring, cotan] {
+                for n in SMOOTHING_ITERATIONS {
+                    out.push(setting(smoothed(base, n, false)));
+                }
+                out.push(setting(smoothed(base, 5, true)));
+            }
+        }
+    }
+    out
+}
+
+/// A plain quadric fit: no refit, smoothing, clamping or normalisation.
+pub fn quadric(degree: u8, neighborhood: Neighborhood, gaussian_weights: bool) -> Options {
+    raw(Options {
+        method: Method::Quadric,
+        degree,
+        neighborhood,
+        gaussian_weights,
+        refit: false,
+        smoothing: Smoothing {
+            iterations: 0,
+            step: SMOOTHING_STEP,
+            robust: false,
+        },
+        clamp_percentile: None,
+        ..Options::from_preset(Preset::Balanced)
+    })
+}
+
+fn smoothed(base: Options, iterations: u32, robust: bool) -> Options {
+    Options {
+        smoothing: Smoothing {
+            iterations,
+            step: SMOOTHING_STEP,
+            robust,
+        },
+        ..base
+    }
+}
+
+fn raw(o: Options) -> Options {
+    Options {
+        normalize: Normalize::None,
+        principal: false,
+        ..o
+    }
+}
+
+fn setting(options: Options) -> Setting {
+    Setting {
+        id: options_id(&options),
+        tag: None,
+        options,
+    }
+}
+
+/// A stable identifier describing `o`, e.g. `quadric-d2-rings2-gauss-smooth5`.
+pub fn options_id(o: &Options) -> String {
+    let mut id = match o.method {
+        Method::Cotan => "cotan".to_string(),
+        Method::Quadric => format!("quadric-d{}-{}", o.degree, neighborhood_id(o.neighborhood)),
+    };
+    if o.method == Method::Quadric && o.gaussian_weights {
+        id.push_str("-gauss");
+    }
+    if o.method == Method::Quadric && o.refit {
+        id.push_str("-refit");
+    }
+    if o.smoothing.iterations > 0 {
+        let kind = if o.smoothing.robust {
+            "robust"
+        } else {
+            "smooth"
+        };
+        id.push_str(&format!("-{kind}{}", o.smoothing.iterations));
+    }
+    if let Some(p) = o.clamp_percentile {
+        id.push_str(&format!("-clamp{}", format_number(p)));
+    }
+    id
+}
+
+/// `rings2`, `radius0.1` (mesh units) or `edges2.5` (multiples of the mean edge length).
+pub fn neighborhood_id(n: Neighborhood) -> String {
+    match n {
+        Neighborhood::Rings(k) => format!("rings{k}"),
+        Neighborhood::Radius(r) => format!("radius{}", format_number(r)),
+        Neighborhood::RadiusEdges(r) => format!("edges{}", format_number(r)),
+    }
+}
+
+/// Shortest decimal text of `x` without a trailing `.0`.
+fn format_number(x: f64) -> String {
+    let s = format!("{x}");
+    s.strip_suffix(".0").unwrap_or(&s).to_string()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ids_are_unique_and_file_safe_in_every_scope() {
+        for scope in [Scope::Full, Scope::Large, Scope::Quick] {
+            let s = settings(scope);
+            let mut ids: Vec<&str> = s.iter().map(|s| s.id.as_str()).collect();
+            assert!(ids.iter().all(|id| id
+                .chars()
+                .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '-' || c == '.')));
+            ids.sort();
+            let n = ids.len();
+            ids.dedup();
+            assert_eq!(ids.len(), n, "{scope:?} has duplicate ids");
+            assert!(s.iter().all(|s| s.options.normalize == Normalize::None));
+        }
+    }
+
+    #[test]
+    fn full_grid_covers_every_axis() {
+        let s = settings(Scope::Full);
+        // 3 presets + 2-ring + cotan + (2 degrees x 7 neighbourhoods x 2 weightings - 1) + 10 smoothed.
+        assert_eq!(s.len(), 3 + 2 + 27 + 10);
+        let has = |id: &str| s.iter().any(|s| s.id == id);
+        assert!(has("quadric-d2-rings2") && has("quadric-d3-rings4-gauss"));
+        assert!(
+            has("quadric-d2-edges2.5") && has("cotan-smooth20") && has("quadric-d2-rings2-robust5")
+        );
+        let large = settings(Scope::Large);
+        assert_eq!(large.len(), 5);
+    }
+}
