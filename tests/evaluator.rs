@@ -895,6 +895,18 @@ fn vector_arithmetic_swizzle_splat_compose_select_match_rust() {
 
 #[test]
 fn dynamic_index_out_of_range_is_an_error_not_a_guess() {
+    let p = Program::from_wgsl(
+        "fn pick(a: vec3<f32>, i: i32) -> f32 { return a[i]; }\n\
+         fn outer_pick(i: i32) -> f32 { return pick(vec3<f32>(1.0), i) * 2.0; }",
+    )
+    .unwrap();
+    assert_eq!(p.call("outer_pick", &[Value::I32(2)]).unwrap(), f(2.0));
+    let e = err_of(p.call("outer_pick", &[Value::I32(7)]));
+    assert!(
+        e.starts_with("function 'pick' (called from 'outer_pick'): expression [")
+            && e.ends_with("(Access): index 7 out of range 0..3"),
+        "{e}"
+    );
     let (wgsl, glsl) = programs();
     for p in [&wgsl, &glsl] {
         for i in [3, -1, 1000] {
@@ -1328,6 +1340,14 @@ fn loop_iteration_and_call_depth_caps_stop_runaway_programs() {
     );
     let e = err_of(p.call(&format!("level{CALL_DEPTH_CAP}"), &[f(0.0)]));
     assert!(e.contains("call depth exceeds"), "{e}");
+    // The chain is named once, outermost caller first, with its middle elided.
+    assert!(
+        e.starts_with(&format!(
+            "function 'level0' (called from 'level{CALL_DEPTH_CAP}' > "
+        )),
+        "{e}"
+    );
+    assert!(e.contains("more ...") && e.len() < 300, "{e}");
 
     // Recursion never reaches the evaluator: WGSL and naga's validator reject it.
     assert!(Program::from_wgsl("fn r(x: f32) -> f32 { return r(x); }").is_err());

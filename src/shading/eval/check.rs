@@ -140,7 +140,7 @@ fn check_block(block: &naga::Block) -> std::result::Result<(), String> {
                 check_block(body)?;
                 check_block(continuing)?;
             }
-            other => return Err(format!("the statement {}", statement_name(other))),
+            other => return Err(statement_name(other)),
         }
     }
     Ok(())

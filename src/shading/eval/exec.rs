@@ -44,6 +44,10 @@ struct Interp<'p> {
     /// Local variables of every active frame, outermost first.
     locals: Vec<Vec<Value>>,
     iterations: u64,
+    /// Names of the active functions, outermost first (for error messages).
+    names: Vec<&'p str>,
+    /// Whether an error already carries its call chain.
+    error_placed: bool,
 }
 
 /// Runs function `handle` with value arguments already checked against its parameters.
@@ -56,6 +60,8 @@ pub(super) fn call_function(
         program,
         locals: Vec::new(),
         iterations: 0,
+        names: Vec::new(),
+        error_placed: false,
     };
     let args = args.iter().cloned().map(Slot::Value).collect();
     match interp.run(handle, args, 0)? {
@@ -101,20 +107,34 @@ impl<'p> Interp<'p> {
     ) -> Result<Option<Slot>> {
         let program = self.program;
         let function = &program.module.functions[handle];
-        let name = function_name(function);
-        if depth >= CALL_DEPTH_CAP {
-            bail!("function '{name}': call depth exceeds {CALL_DEPTH_CAP} (runaway recursion?)");
-        }
-        let mut frame = Frame {
-            function,
-            index: self.locals.len(),
-            depth,
-            args,
-            cache: vec![None; function.expressions.len()],
+        self.names.push(function_name(function));
+        let result = if depth >= CALL_DEPTH_CAP {
+            Err(Error::new(format!(
+                "call depth exceeds {CALL_DEPTH_CAP} (runaway recursion?)"
+            )))
+        } else {
+            let mut frame = Frame {
+                function,
+                index: self.locals.len(),
+                depth,
+                args,
+                cache: vec![None; function.expressions.len()],
+            };
+            let result = self.enter(&mut frame);
+            self.locals.truncate(frame.index);
+            result
         };
-        let result = self.enter(&mut frame);
-        self.locals.truncate(frame.index);
-        result.map_err(|e| e.context(format!("function '{name}'")))
+        // The frame where an error arises names itself and its callers, once.
+        let result = result.map_err(|e| {
+            if self.error_placed {
+                e
+            } else {
+                self.error_placed = true;
+                e.context(call_chain(&self.names))
+            }
+        });
+        self.names.pop();
+        result
     }
 
     fn enter(&mut self, frame: &mut Frame<'p>) -> Result<Option<Slot>> {
@@ -389,6 +409,34 @@ impl<'p> Interp<'p> {
         *v = value;
         Ok(())
     }
+}
+
+/// "function 'inner'" or, for a nested call, "function 'inner' (called from 'outer' > 'mid')",
+/// eliding the middle of long chains.
+fn call_chain(names: &[&str]) -> String {
+    let Some((inner, callers)) = names.split_last() else {
+        return "function".to_string();
+    };
+    if callers.is_empty() {
+        return format!("function '{inner}'");
+    }
+    let quote = |ns: &[&str]| {
+        ns.iter()
+            .map(|n| format!("'{n}'"))
+            .collect::<Vec<_>>()
+            .join(" > ")
+    };
+    let chain = if callers.len() <= 6 {
+        quote(callers)
+    } else {
+        format!(
+            "{} > ... {} more ... > {}",
+            quote(&callers[..3]),
+            callers.len() - 6,
+            quote(&callers[callers.len() - 3..])
+        )
+    };
+    format!("function '{inner}' (called from {chain})")
 }
 
 /// Component `i` of a vector or member `i` of a struct; out of range is an error (WGSL would
