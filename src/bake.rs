@@ -1,1 +1,935 @@
-//! The bake pipeline: load -> weld per mesh -> estimate -> scatter -> pack -> write.
+//! The bake pipeline over an in-memory glTF [`Document`]:
+//! select primitives -> group (mesh + shared POSITION) -> decode -> weld by position across
+//! the group -> estimate -> scatter to split vertices -> (morph deltas) -> pack -> append.
+//!
+//! Invariants:
+//! - the document is only ever extended: new accessors/bufferViews appended (or curvbake's own
+//!   slots from a previous bake overwritten), attribute/target entries and `extras.curvbake`
+//!   set; nothing else in the JSON or in existing buffer bytes changes;
+//! - primitives that share a POSITION accessor are baked once, in one group, and all point at
+//!   the same curvature accessor;
+//! - every error names the mesh, primitive and accessor it came from; on error the caller
+//!   writes nothing.
+//! No file I/O here (see [`crate::gltf::read`] / [`crate::gltf::write`]).
+
+use crate::curvature::{self, Curvature, Fallback, Method, Neighborhood, Normalize, Options};
+use crate::gltf::pack::{self, Encoding, Pack};
+use crate::gltf::{accessor, append, array, geometry, materials, scene, Document};
+use crate::mesh::weld::weld_by_position;
+use crate::mesh::TriMesh;
+use crate::{bail, Context, Result};
+use serde_json::{json, Map, Value};
+use std::time::Instant;
+
+/// The key under a primitive's `extras` where the bake records what it did.
+pub const RECORD_KEY: &str = "curvbake";
+
+/// Everything the bake needs besides the document.
+#[derive(Debug, Clone)]
+pub struct BakeOptions {
+    pub curvature: Options,
+    /// Name of the preset the options started from (recorded; "custom" if none).
+    pub preset_name: String,
+    /// Custom attribute name (`_CURVATURE` by default); the principal attribute is
+    /// `<attribute>_PRINCIPAL`.
+    pub attribute: String,
+    pub pack: Pack,
+    /// Also bake a curvature delta per morph target.
+    pub morph_targets: bool,
+    /// Weld tolerance in mesh units (0 = positions must be bitwise equal).
+    pub weld_tolerance: f64,
+}
+
+impl Default for BakeOptions {
+    fn default() -> Self {
+        BakeOptions {
+            curvature: curvature::Preset::default().options(),
+            preset_name: "balanced".into(),
+            attribute: "_CURVATURE".into(),
+            pack: Pack::Custom,
+            morph_targets: false,
+            weld_tolerance: 0.0,
+        }
+    }
+}
+
+/// Summary statistics of baked values.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Stats {
+    pub min: f64,
+    pub max: f64,
+    pub p1: f64,
+    pub p5: f64,
+    pub p50: f64,
+    pub p95: f64,
+    pub p99: f64,
+}
+
+impl Stats {
+    /// Nearest-rank percentiles of `v` (empty -> all zero). Cost: O(n log n).
+    pub fn of(v: &[f64]) -> Stats {
+        if v.is_empty() {
+            return Stats::default();
+        }
+        let mut s = v.to_vec();
+        s.sort_by(f64::total_cmp);
+        let p =
+            |q: f64| s[(((q / 100.0) * (s.len() - 1) as f64).round() as usize).min(s.len() - 1)];
+        Stats {
+            min: s[0],
+            max: s[s.len() - 1],
+            p1: p(1.0),
+            p5: p(5.0),
+            p50: p(50.0),
+            p95: p(95.0),
+            p99: p(99.0),
+        }
+    }
+    fn to_json(self) -> Value {
+        json!({"min": self.min, "max": self.max, "p1": self.p1, "p5": self.p5, "p50": self.p50, "p95": self.p95, "p99": self.p99})
+    }
+}
+
+/// Seconds spent per stage (for the group a primitive was baked in).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Timings {
+    pub decode: f64,
+    pub weld: f64,
+    pub estimate: f64,
+    pub morph: f64,
+    pub write: f64,
+}
+
+/// What happened to one primitive.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PrimitiveReport {
+    pub mesh: usize,
+    pub primitive: usize,
+    pub mesh_name: Option<String>,
+    /// `None` when baked, else why it was skipped.
+    pub skipped: Option<String>,
+    /// Index of the group (primitives welded together); shared by its members.
+    pub group: Option<usize>,
+    pub vertices: usize,
+    /// Welded vertex count of the whole group.
+    pub welded_vertices: usize,
+    /// (fallback kind, count) over this primitive's vertices; only non-zero kinds.
+    pub fallbacks: Vec<(String, usize)>,
+    pub stats: Stats,
+    pub timings: Timings,
+    pub accessor: Option<usize>,
+}
+
+/// The bake report (`--report FILE.json` writes [`Report::to_json`]).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Report {
+    pub primitives: Vec<PrimitiveReport>,
+    pub non_uniform_instances: Vec<scene::NonUniformInstance>,
+    /// True when some material called for effects, so only those primitives were baked.
+    pub effects_filter: bool,
+    pub notes: Vec<String>,
+    pub normalization_factor: Vec<f64>,
+}
+
+impl Report {
+    pub fn baked(&self) -> usize {
+        self.primitives
+            .iter()
+            .filter(|p| p.skipped.is_none())
+            .count()
+    }
+
+    /// The report as JSON (schema in README: "Bake report").
+    pub fn to_json(&self) -> Value {
+        let prims: Vec<Value> = self
+            .primitives
+            .iter()
+            .map(|p| {
+                let mut m = Map::new();
+                m.insert("mesh".into(), json!(p.mesh));
+                m.insert("primitive".into(), json!(p.primitive));
+                m.insert("mesh_name".into(), json!(p.mesh_name));
+                match &p.skipped {
+                    Some(r) => {
+                        m.insert("status".into(), json!("skipped"));
+                        m.insert("reason".into(), json!(r));
+                    }
+                    None => {
+                        m.insert("status".into(), json!("baked"));
+                        m.insert("group".into(), json!(p.group));
+                        m.insert("accessor".into(), json!(p.accessor));
+                        m.insert("vertices".into(), json!(p.vertices));
+                        m.insert("welded_vertices".into(), json!(p.welded_vertices));
+                        let fb: Map<String, Value> = p.fallbacks.iter().map(|(k, n)| (k.clone(), json!(n))).collect();
+                        m.insert("fallbacks".into(), Value::Object(fb));
+                        m.insert("values".into(), p.stats.to_json());
+                        let t = p.timings;
+                        m.insert(
+                            "seconds".into(),
+                            json!({"decode": t.decode, "weld": t.weld, "estimate": t.estimate, "morph": t.morph, "write": t.write}),
+                        );
+                    }
+                }
+                Value::Object(m)
+            })
+            .collect();
+        json!({
+            "baked": self.baked(),
+            "skipped": self.primitives.len() - self.baked(),
+            "effects_filter": self.effects_filter,
+            "primitives": prims,
+            "non_uniform_scale": self.non_uniform_instances.iter().map(|n| json!({"node": n.node, "mesh": n.mesh, "scale": n.scale})).collect::<Vec<_>>(),
+            "notes": self.notes,
+        })
+    }
+}
+
+/// One primitive selected for baking.
+#[derive(Debug, Clone)]
+struct Prim {
+    mesh: usize,
+    prim: usize,
+    mode: u64,
+    position: usize,
+    indices: Option<usize>,
+    targets: Vec<Option<usize>>,
+}
+
+fn prim_json(doc: &Document, mesh: usize, prim: usize) -> &Value {
+    &doc.json["meshes"][mesh]["primitives"][prim]
+}
+
+fn opt_index(v: &Value, key: &str) -> Result<Option<usize>> {
+    match v.get(key) {
+        None => Ok(None),
+        Some(x) => x
+            .as_u64()
+            .map(|n| Some(n as usize))
+            .ok_or_else(|| crate::Error::new(format!("'{key}' must be an index, got {x}"))),
+    }
+}
+
+/// Bakes curvature into `doc` in place. `progress(done, total)` is called per group.
+///
+/// Requires a document from [`crate::gltf::read::load`] or `crate::obj`. Returns the report;
+/// on error `doc` may be partly edited and must be discarded (the CLI then writes nothing).
+/// Cost: dominated by [`curvature::estimate`] per group (plus one per morph target).
+pub fn bake(
+    doc: &mut Document,
+    opts: &BakeOptions,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<Report> {
+    if opts.pack == Pack::Custom {
+        pack::check_custom_name(&opts.attribute)?;
+    }
+    if opts.morph_targets && matches!(opts.pack, Pack::Color(_)) {
+        bail!("--morph-targets cannot be combined with --pack color:* (colour deltas would not blend to the right value); use custom or texcoord:N");
+    }
+    let mut report = Report {
+        non_uniform_instances: scene::non_uniform_instances(doc)?,
+        ..Default::default()
+    };
+    let mat_effects = materials::material_effects(&doc.json)?;
+    report.effects_filter = mat_effects.iter().any(|e| !e.is_empty());
+
+    // 1. Select primitives.
+    let mut selected: Vec<Prim> = Vec::new();
+    for (m, mesh) in doc.array("meshes").iter().enumerate() {
+        for (p, pj) in array(mesh, "primitives").iter().enumerate() {
+            let name = mesh.get("name").and_then(Value::as_str).map(str::to_string);
+            let skip = |reason: String| PrimitiveReport {
+                mesh: m,
+                primitive: p,
+                mesh_name: name.clone(),
+                skipped: Some(reason),
+                group: None,
+                vertices: 0,
+                welded_vertices: 0,
+                fallbacks: Vec::new(),
+                stats: Stats::default(),
+                timings: Timings::default(),
+                accessor: None,
+            };
+            let ctx = || format!("mesh {m} primitive {p}");
+            let mode = match pj.get("mode") {
+                None => geometry::TRIANGLES,
+                Some(v) => v.as_u64().ok_or_else(|| {
+                    crate::Error::new(format!("{}: 'mode' must be an integer", ctx()))
+                })?,
+            };
+            if !geometry::is_triangle_mode(mode) {
+                report.primitives.push(skip(format!(
+                    "mode {} has no surface",
+                    geometry::mode_name(mode)
+                )));
+                continue;
+            }
+            let Some(attrs) = pj.get("attributes").and_then(Value::as_object) else {
+                bail!("{}: 'attributes' is missing or not an object", ctx());
+            };
+            let Some(position) =
+                opt_index(&Value::Object(attrs.clone()), "POSITION").with_context(ctx)?
+            else {
+                report.primitives.push(skip("no POSITION attribute".into()));
+                continue;
+            };
+            if report.effects_filter {
+                let mat = opt_index(pj, "material").with_context(ctx)?;
+                let calls = mat
+                    .and_then(|i| mat_effects.get(i))
+                    .is_some_and(|e| !e.is_empty());
+                if !calls {
+                    let which = mat.map_or("the default material".to_string(), |i| {
+                        format!("material {i}")
+                    });
+                    report
+                        .primitives
+                        .push(skip(format!("{which} calls for no curvature effect")));
+                    continue;
+                }
+            }
+            let mut targets = Vec::new();
+            for t in array(pj, "targets") {
+                targets.push(opt_index(t, "POSITION").with_context(ctx)?);
+            }
+            selected.push(Prim {
+                mesh: m,
+                prim: p,
+                mode,
+                position,
+                indices: opt_index(pj, "indices").with_context(ctx)?,
+                targets,
+            });
+            report.primitives.push(skip(String::new())); // placeholder, filled below
+        }
+    }
+
+    // 2. Group: same mesh or same POSITION accessor (union-find over selected primitives).
+    let n = selected.len();
+    let mut parent: Vec<usize> = (0..n).collect();
+    fn find(p: &mut [usize], mut i: usize) -> usize {
+        while p[i] != i {
+            p[i] = p[p[i]];
+            i = p[i];
+        }
+        i
+    }
+    for i in 0..n {
+        for j in 0..i {
+            if selected[i].mesh == selected[j].mesh || selected[i].position == selected[j].position
+            {
+                let (a, b) = (find(&mut parent, i), find(&mut parent, j));
+                parent[a.max(b)] = a.min(b);
+            }
+        }
+    }
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    let mut group_of = vec![usize::MAX; n];
+    for i in 0..n {
+        let r = find(&mut parent, i);
+        if group_of[r] == usize::MAX {
+            group_of[r] = groups.len();
+            groups.push(Vec::new());
+        }
+        groups[group_of[r]].push(i);
+    }
+
+    // 3. Bake each group.
+    let total = groups.len();
+    let mut prim_reports: Vec<Option<PrimitiveReport>> = vec![None; n];
+    for (g, members) in groups.iter().enumerate() {
+        progress(g, total);
+        let first = &selected[members[0]];
+        let res = bake_group(
+            doc,
+            opts,
+            &selected,
+            members,
+            g,
+            &mut prim_reports,
+            &mut report.notes,
+        );
+        let f = res.map_err(|e| e.context(format!("mesh {}", first.mesh)))?;
+        report.normalization_factor.push(f);
+    }
+    progress(total, total);
+
+    // Fill the placeholders in selection order.
+    let mut k = 0;
+    for pr in report.primitives.iter_mut() {
+        if pr.skipped.as_deref() == Some("") {
+            *pr = prim_reports[k]
+                .take()
+                .expect("every selected primitive is reported");
+            k += 1;
+        }
+    }
+    Ok(report)
+}
+
+/// Positions of every distinct POSITION accessor of a group, concatenated, with offsets.
+struct GroupGeometry {
+    /// Distinct POSITION accessors in order of first use.
+    accessors: Vec<usize>,
+    /// Start of each accessor's vertices in `positions`.
+    offsets: Vec<usize>,
+    positions: Vec<[f64; 3]>,
+    triangles: Vec<[u32; 3]>,
+}
+
+fn group_geometry(doc: &Document, selected: &[Prim], members: &[usize]) -> Result<GroupGeometry> {
+    let mut gg = GroupGeometry {
+        accessors: Vec::new(),
+        offsets: Vec::new(),
+        positions: Vec::new(),
+        triangles: Vec::new(),
+    };
+    for &i in members {
+        let p = &selected[i];
+        let ctx = || format!("primitive {}", p.prim);
+        let slot = match gg.accessors.iter().position(|&a| a == p.position) {
+            Some(s) => s,
+            None => {
+                let pos = accessor::decode_vec3(doc, p.position, "POSITION").with_context(ctx)?;
+                gg.accessors.push(p.position);
+                gg.offsets.push(gg.positions.len());
+                gg.positions.extend(pos);
+                gg.accessors.len() - 1
+            }
+        };
+        let count = accessor::layout(doc, p.position)?.count;
+        let indices = match p.indices {
+            Some(ix) => Some(accessor::decode_indices(doc, ix).with_context(ctx)?),
+            None => None,
+        };
+        let tris = geometry::triangles(p.mode, indices.as_deref(), count).with_context(|| {
+            format!(
+                "primitive {}: accessor {}",
+                p.prim,
+                p.indices.map_or("(none)".into(), |i| i.to_string())
+            )
+        })?;
+        let off = gg.offsets[slot] as u32;
+        gg.triangles
+            .extend(tris.into_iter().map(|t| t.map(|v| v + off)));
+    }
+    if gg.positions.len() > u32::MAX as usize {
+        bail!("{} vertices exceed the u32 range", gg.positions.len());
+    }
+    Ok(gg)
+}
+
+fn fallback_name(f: Fallback) -> &'static str {
+    match f {
+        Fallback::None => "none",
+        Fallback::TooFewPoints => "too_few_points",
+        Fallback::Degenerate => "degenerate",
+        Fallback::Isolated => "isolated",
+        Fallback::Boundary => "boundary",
+    }
+}
+
+/// Bakes one group; returns the normalisation factor used.
+#[allow(clippy::too_many_arguments)]
+fn bake_group(
+    doc: &mut Document,
+    opts: &BakeOptions,
+    selected: &[Prim],
+    members: &[usize],
+    g: usize,
+    out: &mut [Option<PrimitiveReport>],
+    notes: &mut Vec<String>,
+) -> Result<f64> {
+    let mut t = Timings::default();
+    let clock = Instant::now();
+    let gg = group_geometry(doc, selected, members)?;
+    t.decode = clock.elapsed().as_secs_f64();
+
+    let clock = Instant::now();
+    let welded =
+        weld_by_position(&gg.positions, &gg.triangles, opts.weld_tolerance).context("welding")?;
+    t.weld = clock.elapsed().as_secs_f64();
+
+    let clock = Instant::now();
+    let curv =
+        curvature::estimate(&welded.mesh, &opts.curvature).context("estimating curvature")?;
+    t.estimate = clock.elapsed().as_secs_f64();
+    check_finite(&curv.mean, "mean curvature")?;
+    let factor = curv.normalization_factor;
+    let scatter = |v: &[f64]| -> Vec<f64> { welded.remap.iter().map(|&w| v[w as usize]).collect() };
+    let mean = scatter(&curv.mean);
+    let principal = if opts.curvature.principal
+        && curv.k1.len() == curv.mean.len()
+        && curv.k2.len() == curv.mean.len()
+    {
+        check_finite(&curv.k1, "k1")?;
+        check_finite(&curv.k2, "k2")?;
+        Some((scatter(&curv.k1), scatter(&curv.k2)))
+    } else {
+        if opts.curvature.principal {
+            notes.push(format!(
+                "group {g}: the {:?} estimator returned no principal curvatures",
+                opts.curvature.method
+            ));
+        }
+        None
+    };
+
+    // Morph targets: curvature of the fully applied target minus the base, in the base's units.
+    let clock = Instant::now();
+    let morphs = if opts.morph_targets {
+        morph_deltas(doc, opts, selected, members, &gg, &welded, &curv, g, notes)?
+    } else {
+        Vec::new()
+    };
+    t.morph = clock.elapsed().as_secs_f64();
+
+    // Write: one accessor per distinct POSITION accessor (and per COLOR_0 source for colour).
+    let clock = Instant::now();
+    let max_abs = mean.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let enc = match opts.pack {
+        Pack::Color(_) => Some(pack::color_encoding(max_abs)),
+        _ => None,
+    };
+    let semantic = opts.pack.semantic(&opts.attribute);
+    let principal_name = format!("{}_PRINCIPAL", opts.attribute);
+    let mut written: Vec<((usize, Option<usize>), usize)> = Vec::new(); // (pos acc, color src) -> acc
+    let mut written_principal: Vec<(usize, usize)> = Vec::new();
+    let mut written_morph: Vec<((usize, usize), usize)> = Vec::new();
+    let mut per_prim: Vec<(usize, usize, Vec<f64>)> = Vec::new(); // (member idx, acc, values)
+    for &i in members {
+        let p = &selected[i];
+        let slot = gg
+            .accessors
+            .iter()
+            .position(|&a| a == p.position)
+            .expect("accessor in group");
+        let (lo, hi) = (
+            gg.offsets[slot],
+            gg.offsets
+                .get(slot + 1)
+                .copied()
+                .unwrap_or(gg.positions.len()),
+        );
+        let values = &mean[lo..hi];
+        let pj = prim_json(doc, p.mesh, p.prim).clone();
+        let ctx = || format!("primitive {}", p.prim);
+        let previous = previous_accessor(&pj, &semantic);
+        let color_src = match opts.pack {
+            Pack::Color(_) => opt_index(&pj["attributes"], "COLOR_0").with_context(ctx)?,
+            _ => None,
+        };
+        check_slot_free(&pj, &semantic, previous, opts.pack).with_context(ctx)?;
+        let key = (p.position, color_src);
+        let acc = match written.iter().find(|(k, _)| *k == key) {
+            Some(&(_, a)) => a,
+            None => {
+                let (data, comps) = match opts.pack {
+                    Pack::Color(ch) => {
+                        // Re-baking our own COLOR_0 keeps its other channels (they are copies).
+                        let base = match color_src {
+                            Some(c) => {
+                                let d = accessor::decode(doc, c).with_context(ctx)?;
+                                if !(d.layout.kind == "VEC3" || d.layout.kind == "VEC4")
+                                    || d.layout.count != values.len()
+                                {
+                                    bail!("primitive {}: COLOR_0 accessor {c} is not VEC3/VEC4 with {} elements", p.prim, values.len());
+                                }
+                                Some(d)
+                            }
+                            None => None,
+                        };
+                        pack::color_values(
+                            values,
+                            base.as_ref()
+                                .map(|d| (d.values.as_slice(), d.layout.components)),
+                            ch,
+                            enc.expect("colour encoding"),
+                        )
+                    }
+                    other => pack::plain_values(other, values),
+                };
+                let kind = ["", "SCALAR", "VEC2", "VEC3", "VEC4"][comps];
+                let a = append::push_f32(doc, &data, comps, kind, previous).with_context(ctx)?;
+                written.push((key, a));
+                a
+            }
+        };
+        set_attribute(doc, p.mesh, p.prim, None, &semantic, acc)?;
+        if let Some((k1, k2)) = &principal {
+            let pa = match written_principal.iter().find(|(k, _)| *k == p.position) {
+                Some(&(_, a)) => a,
+                None => {
+                    let data: Vec<f32> = (lo..hi)
+                        .flat_map(|v| [k1[v] as f32, k2[v] as f32])
+                        .collect();
+                    let prev = previous_accessor(&pj, &principal_name);
+                    let a = append::push_f32(doc, &data, 2, "VEC2", prev).with_context(ctx)?;
+                    written_principal.push((p.position, a));
+                    a
+                }
+            };
+            set_attribute(doc, p.mesh, p.prim, None, &principal_name, pa)?;
+        }
+        for (ti, delta) in morphs.iter().enumerate() {
+            let Some(delta) = delta else { continue };
+            let key = (p.position, ti);
+            let ma = match written_morph.iter().find(|(k, _)| *k == key) {
+                Some(&(_, a)) => a,
+                None => {
+                    let (data, comps) = pack::plain_values(opts.pack, &delta[lo..hi]);
+                    let prev = pj
+                        .get("targets")
+                        .and_then(|t| t.get(ti))
+                        .and_then(|t| t.get(&semantic))
+                        .and_then(Value::as_u64)
+                        .map(|a| a as usize)
+                        .filter(|&a| recorded_accessors(&pj).contains(&a));
+                    let a =
+                        append::push_f32(doc, &data, comps, ["", "SCALAR", "VEC2"][comps], prev)
+                            .with_context(ctx)?;
+                    written_morph.push((key, a));
+                    a
+                }
+            };
+            set_attribute(doc, p.mesh, p.prim, Some(ti), &semantic, ma)?;
+        }
+        per_prim.push((i, acc, values.to_vec()));
+    }
+
+    // Records and reports.
+    for (i, acc, values) in per_prim {
+        let p = &selected[i];
+        let st = Stats::of(&values);
+        let mut rec = Map::new();
+        rec.insert(
+            "generator".into(),
+            json!(concat!("curvbake ", env!("CARGO_PKG_VERSION"))),
+        );
+        rec.insert("quantity".into(), json!("mean_curvature"));
+        rec.insert(
+            "sign".into(),
+            json!("H = (k1 + k2) / 2, positive where convex w.r.t. the outward normal"),
+        );
+        rec.insert("attribute".into(), json!(semantic));
+        rec.insert("pack".into(), json!(opts.pack.to_string()));
+        rec.insert("accessor".into(), json!(acc));
+        rec.insert("range".into(), json!({"min": st.min, "max": st.max}));
+        if let Some(e) = enc {
+            rec.insert("encoding".into(), encoding_json(e, opts.pack));
+        }
+        rec.insert(
+            "normalization".into(),
+            normalization_json(opts.curvature.normalize, factor),
+        );
+        rec.insert("method".into(), json!(method_name(opts.curvature.method)));
+        rec.insert("preset".into(), json!(opts.preset_name));
+        rec.insert(
+            "options".into(),
+            options_json(&opts.curvature, opts.weld_tolerance),
+        );
+        rec.insert("welded_vertices".into(), json!(welded.mesh.positions.len()));
+        let pj = prim_json(doc, p.mesh, p.prim);
+        if principal.is_some() {
+            let pa = pj["attributes"][&principal_name].clone();
+            rec.insert(
+                "principal".into(),
+                json!({"attribute": principal_name, "accessor": pa, "components": ["k1", "k2"]}),
+            );
+        }
+        if !morphs.is_empty() {
+            let list: Vec<Value> = morphs
+                .iter()
+                .enumerate()
+                .filter(|(_, d)| d.is_some())
+                .map(|(ti, _)| json!({"target": ti, "accessor": pj["targets"][ti][&semantic].clone()}))
+                .collect();
+            rec.insert("morph_targets".into(), Value::Array(list));
+        }
+        set_record(doc, p.mesh, p.prim, Value::Object(rec))?;
+
+        let mut fb: Vec<(String, usize)> = Vec::new();
+        let slot = gg
+            .accessors
+            .iter()
+            .position(|&a| a == p.position)
+            .expect("accessor in group");
+        let (lo, hi) = (
+            gg.offsets[slot],
+            gg.offsets
+                .get(slot + 1)
+                .copied()
+                .unwrap_or(gg.positions.len()),
+        );
+        for v in lo..hi {
+            let f = curv.quality[welded.remap[v] as usize].fallback;
+            if f != Fallback::None {
+                let name = fallback_name(f);
+                match fb.iter_mut().find(|(k, _)| k == name) {
+                    Some((_, n)) => *n += 1,
+                    None => fb.push((name.to_string(), 1)),
+                }
+            }
+        }
+        fb.sort();
+        out[i] = Some(PrimitiveReport {
+            mesh: p.mesh,
+            primitive: p.prim,
+            mesh_name: doc.json["meshes"][p.mesh]
+                .get("name")
+                .and_then(Value::as_str)
+                .map(str::to_string),
+            skipped: None,
+            group: Some(g),
+            vertices: hi - lo,
+            welded_vertices: welded.mesh.positions.len(),
+            fallbacks: fb,
+            stats: st,
+            timings: t,
+            accessor: Some(acc),
+        });
+    }
+    t.write = clock.elapsed().as_secs_f64();
+    for &i in members {
+        if let Some(r) = out[i].as_mut() {
+            r.timings.write = t.write;
+        }
+    }
+    Ok(factor)
+}
+
+fn check_finite(v: &[f64], what: &str) -> Result<()> {
+    if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+        bail!("internal: estimator returned a non-finite {what} at welded vertex {i}");
+    }
+    Ok(())
+}
+
+/// Accessors a previous curvbake bake recorded for this primitive.
+fn recorded_accessors(pj: &Value) -> Vec<usize> {
+    let Some(rec) = pj.get("extras").and_then(|e| e.get(RECORD_KEY)) else {
+        return Vec::new();
+    };
+    let mut out: Vec<usize> = Vec::new();
+    let mut push = |v: Option<&Value>| {
+        if let Some(a) = v.and_then(Value::as_u64) {
+            out.push(a as usize);
+        }
+    };
+    push(rec.get("accessor"));
+    push(rec.get("principal").and_then(|p| p.get("accessor")));
+    for m in array(rec, "morph_targets") {
+        push(m.get("accessor"));
+    }
+    out
+}
+
+/// The accessor slot to overwrite for `semantic`: only one curvbake itself wrote (recorded in
+/// the primitive's extras), so a user's own data is never overwritten.
+fn previous_accessor(pj: &Value, semantic: &str) -> Option<usize> {
+    let cur = pj.get("attributes")?.get(semantic)?.as_u64()? as usize;
+    recorded_accessors(pj).contains(&cur).then_some(cur)
+}
+
+/// Refuses to replace an attribute that holds the user's data (TEXCOORD_N, or a custom name
+/// that was not written by curvbake). COLOR_0 is different: its other channels are kept.
+fn check_slot_free(pj: &Value, semantic: &str, previous: Option<usize>, pack: Pack) -> Result<()> {
+    let exists = pj.get("attributes").and_then(|a| a.get(semantic)).is_some();
+    if !exists || previous.is_some() || matches!(pack, Pack::Color(_)) {
+        return Ok(());
+    }
+    if let Pack::TexCoord(_) = pack {
+        bail!("{semantic} already holds data that curvbake did not write; choose another --pack texcoord:N");
+    }
+    // A custom attribute of the same name from another tool: replace it, it is what was asked.
+    Ok(())
+}
+
+fn set_attribute(
+    doc: &mut Document,
+    mesh: usize,
+    prim: usize,
+    target: Option<usize>,
+    semantic: &str,
+    acc: usize,
+) -> Result<()> {
+    let pj = &mut doc.json["meshes"][mesh]["primitives"][prim];
+    let obj = match target {
+        None => pj.get_mut("attributes"),
+        Some(t) => pj.get_mut("targets").and_then(|ts| ts.get_mut(t)),
+    };
+    let Some(obj) = obj.and_then(Value::as_object_mut) else {
+        bail!("mesh {mesh} primitive {prim}: attributes/targets is not an object");
+    };
+    obj.insert(semantic.to_string(), json!(acc));
+    Ok(())
+}
+
+/// Puts the record in the primitive's extras (created if absent), or the mesh's extras when
+/// the primitive's extras is not an object.
+fn set_record(doc: &mut Document, mesh: usize, prim: usize, rec: Value) -> Result<()> {
+    let pj = doc.json["meshes"][mesh]["primitives"][prim]
+        .as_object_mut()
+        .ok_or_else(|| {
+            crate::Error::new(format!("mesh {mesh} primitive {prim} is not an object"))
+        })?;
+    let extras = pj
+        .entry("extras")
+        .or_insert_with(|| Value::Object(Map::new()));
+    match extras.as_object_mut() {
+        Some(e) => {
+            e.insert(RECORD_KEY.into(), rec);
+            Ok(())
+        }
+        None => {
+            bail!("mesh {mesh} primitive {prim}: 'extras' is not an object, cannot record the bake")
+        }
+    }
+}
+
+fn method_name(m: Method) -> &'static str {
+    match m {
+        Method::Quadric => "quadric",
+        Method::Cotan => "cotan",
+    }
+}
+
+fn encoding_json(e: Encoding, pack: Pack) -> Value {
+    json!({"channel": pack.to_string().trim_start_matches("color:"), "decode": "H = stored * scale + offset", "scale": e.scale, "offset": e.offset})
+}
+
+fn normalization_json(n: Normalize, factor: f64) -> Value {
+    let mode = match n {
+        Normalize::None => json!("none"),
+        Normalize::BBox => json!("bbox"),
+        Normalize::Length(l) => json!(format!("length={l}")),
+    };
+    json!({"mode": mode, "factor": factor, "units": if matches!(n, Normalize::None) { "1/mesh units" } else { "scale-free (1/mesh units times factor)" }})
+}
+
+/// The estimator options as recorded in `extras.curvbake.options`.
+pub fn options_json(o: &Options, weld_tolerance: f64) -> Value {
+    let nb = match o.neighborhood {
+        Neighborhood::Rings(k) => json!({"rings": k}),
+        Neighborhood::Radius(r) => json!({"radius": r}),
+        Neighborhood::RadiusEdges(x) => json!({"radius_edges": x}),
+    };
+    json!({
+        "method": method_name(o.method),
+        "degree": o.degree,
+        "neighborhood": nb,
+        "gaussian_weights": o.gaussian_weights,
+        "refit": o.refit,
+        "smoothing": {"iterations": o.smoothing.iterations, "step": o.smoothing.step, "robust": o.smoothing.robust},
+        "clamp_percentile": o.clamp_percentile,
+        "offset": o.offset,
+        "weld_tolerance": weld_tolerance,
+    })
+}
+
+/// Per target: the curvature delta per group vertex (None when the target cannot be baked).
+#[allow(clippy::too_many_arguments)]
+fn morph_deltas(
+    doc: &Document,
+    opts: &BakeOptions,
+    selected: &[Prim],
+    members: &[usize],
+    gg: &GroupGeometry,
+    welded: &crate::mesh::weld::Welded,
+    base: &Curvature,
+    g: usize,
+    notes: &mut Vec<String>,
+) -> Result<Vec<Option<Vec<f64>>>> {
+    let counts: Vec<usize> = members.iter().map(|&i| selected[i].targets.len()).collect();
+    let nt = counts[0];
+    if nt == 0 {
+        return Ok(Vec::new());
+    }
+    if counts.iter().any(|&c| c != nt) {
+        notes.push(format!(
+            "group {g}: primitives have different morph target counts; no curvature deltas"
+        ));
+        return Ok(Vec::new());
+    }
+    // Same factor as the base so deltas are in the base's units.
+    let mut topts = opts.curvature;
+    if !matches!(topts.normalize, Normalize::None) {
+        topts.normalize = Normalize::Length(base.normalization_factor);
+    }
+    let mut out = Vec::with_capacity(nt);
+    for t in 0..nt {
+        // One target accessor per distinct base accessor; primitives sharing a base must agree.
+        let mut tacc: Vec<Option<usize>> = vec![None; gg.accessors.len()];
+        let mut consistent = true;
+        for &i in members {
+            let p = &selected[i];
+            let slot = gg
+                .accessors
+                .iter()
+                .position(|&a| a == p.position)
+                .expect("accessor in group");
+            match (tacc[slot], p.targets[t]) {
+                (None, x) => tacc[slot] = x,
+                (Some(a), Some(b)) if a == b => {}
+                _ => consistent = false,
+            }
+        }
+        if !consistent {
+            notes.push(format!(
+                "group {g}: target {t} differs between primitives sharing POSITION; no delta"
+            ));
+            out.push(None);
+            continue;
+        }
+        if tacc.iter().all(Option::is_none) {
+            out.push(Some(vec![0.0; gg.positions.len()])); // geometry unchanged -> delta 0
+            continue;
+        }
+        let mut moved = gg.positions.clone();
+        for (slot, a) in tacc.iter().enumerate() {
+            let Some(a) = *a else { continue };
+            let d = accessor::decode_vec3(doc, a, &format!("target {t} POSITION"))?;
+            let lo = gg.offsets[slot];
+            let hi = gg
+                .offsets
+                .get(slot + 1)
+                .copied()
+                .unwrap_or(gg.positions.len());
+            if d.len() != hi - lo {
+                bail!(
+                    "accessor {a} (target {t} POSITION) has {} elements, its base has {}",
+                    d.len(),
+                    hi - lo
+                );
+            }
+            for (v, dv) in moved[lo..hi].iter_mut().zip(&d) {
+                for c in 0..3 {
+                    v[c] += dv[c];
+                }
+                if !v.iter().all(|x| x.is_finite()) {
+                    bail!("accessor {a} (target {t} POSITION): applied target is not finite");
+                }
+            }
+        }
+        // Welded topology of the base; each welded vertex takes its first split vertex's position.
+        let mut wpos = vec![[0.0; 3]; welded.mesh.positions.len()];
+        let mut seen = vec![false; wpos.len()];
+        for (v, &w) in welded.remap.iter().enumerate() {
+            if !seen[w as usize] {
+                seen[w as usize] = true;
+                wpos[w as usize] = moved[v];
+            }
+        }
+        let tm = TriMesh::new(wpos, welded.mesh.triangles.clone());
+        let c = curvature::estimate(&tm, &topts).with_context(|| format!("target {t}"))?;
+        check_finite(&c.mean, "target mean curvature")?;
+        out.push(Some(
+            welded
+                .remap
+                .iter()
+                .map(|&w| c.mean[w as usize] - base.mean[w as usize])
+                .collect(),
+        ));
+    }
+    Ok(out)
+}
