@@ -734,6 +734,16 @@ fn previous_accessor(pj: &Value, semantic: &str) -> Option<usize> {
 /// Refuses to replace an attribute that holds the user's data (TEXCOORD_N, or a custom name
 /// that was not written by curvbake). COLOR_0 is different: its other channels are kept.
 fn check_slot_free(pj: &Value, semantic: &str, previous: Option<usize>, pack: Pack) -> Result<()> {
+    if let Pack::TexCoord(n) = pack {
+        // glTF requires TEXCOORD_0..TEXCOORD_N-1 to exist before TEXCOORD_N.
+        if let Some(k) = (0..n).find(|k| {
+            pj.get("attributes")
+                .and_then(|a| a.get(format!("TEXCOORD_{k}")))
+                .is_none()
+        }) {
+            bail!("has no TEXCOORD_{k}, so {semantic} would break the continuity glTF requires of TEXCOORD sets; use --pack texcoord:{k}");
+        }
+    }
     let exists = pj.get("attributes").and_then(|a| a.get(semantic)).is_some();
     if !exists || previous.is_some() || matches!(pack, Pack::Color(_)) {
         return Ok(());

@@ -409,6 +409,15 @@ fn packing_modes_write_where_asked_and_record_the_range() {
         "{e}"
     );
     assert!(!dir.join("bad.glb").exists());
+    // texcoord:2 without a TEXCOORD_1 would break the continuity of TEXCOORD sets: refused.
+    let e = bake(&input, &dir.join("bad.glb"), &["--pack", "texcoord:2"])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("no TEXCOORD_1") && e.contains("texcoord:1"),
+        "{e}"
+    );
+    assert!(!dir.join("bad.glb").exists());
 
     // color:a on a mesh without COLOR_0: white RGB, alpha = encoded value, decodable.
     let (cj, cb, _) = bake_glb(&input, &dir, "color", &["--pack", "color:a"]);

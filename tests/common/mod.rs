@@ -435,10 +435,10 @@ pub fn quantized_sphere(normalized: bool) -> Builder {
     let (lo, hi): (Vec<f64>, Vec<f64>) = (0..3)
         .map(|c| {
             let it = q.iter().map(|v| v[c] as f64);
-            let d = if normalized { 32767.0 } else { 1.0 };
+            // min/max hold raw component values, also for normalized accessors (spec 3.6.2).
             (
-                it.clone().fold(f64::MAX, f64::min) / d,
-                it.fold(f64::MIN, f64::max) / d,
+                it.clone().fold(f64::MAX, f64::min),
+                it.fold(f64::MIN, f64::max),
             )
         })
         .unzip();
