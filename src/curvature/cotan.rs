@@ -19,14 +19,16 @@ use crate::mesh::{cross, dot, norm, normalized, sub, CHUNK};
 use rayon::prelude::*;
 use std::f64::consts::PI;
 
-/// Cotangent mean curvature H and angle-deficit Gaussian curvature K at interior vertex `v`,
-/// or `None` when the rule above sends the vertex to the fallback.
+/// Cotangent mean curvature H and (when `gaussian`; else 0) the angle-deficit Gaussian
+/// curvature K at interior vertex `v`, or `None` when the rule above sends the vertex to the
+/// fallback.
 /// Cost: O(valence); no allocation.
 pub fn cotan_at(
     positions: &[[f64; 3]],
     topo: &Topology,
     normal: [f64; 3],
     v: usize,
+    gaussian: bool,
 ) -> Option<(f64, f64)> {
     if topo.flags[v] != 0 {
         return None; // boundary, non-manifold or isolated
@@ -65,13 +67,19 @@ pub fn cotan_at(
         } else {
             (dot(ea, ea) * cot_b + dot(eb, eb) * cot_a) / 8.0
         };
-        angle += a2.atan2(dot(ea, eb));
+        if gaussian {
+            angle += a2.atan2(dot(ea, eb));
+        }
     }
     if !(area > 0.0) {
         return None;
     }
     let h = dot(lap, n) / (4.0 * area);
-    let k = (2.0 * PI - angle) / area;
+    let k = if gaussian {
+        (2.0 * PI - angle) / area
+    } else {
+        0.0
+    };
     (h.is_finite() && k.is_finite()).then_some((h, k))
 }
 
@@ -114,7 +122,7 @@ pub fn estimate_all(
             let mut s: Option<FitScratch> = None;
             for k in 0..ms.len() {
                 let v = c * CHUNK + k;
-                let r = match cotan_at(positions, topo, normals[v], v) {
+                let r = match cotan_at(positions, topo, normals[v], v, principal) {
                     Some((h, kg)) => {
                         let d = (h * h - kg).max(0.0).sqrt();
                         VertexCurvature {

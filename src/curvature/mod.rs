@@ -156,12 +156,23 @@ impl Preset {
 }
 
 impl Options {
-    /// The documented option set of each preset (measurements in the report / README):
-    /// - `Fast`: quadric degree 2 on the 2-ring, unweighted, no refit.
-    /// - `Balanced` (default): quadric degree 2 on the 2-ring, Gaussian weights, refit.
-    /// - `Accurate`: cubic jet on a ball of 3 mean edge lengths, Gaussian weights, refit.
+    /// The documented option set of each preset, chosen from the accuracy sweep in
+    /// tests/accuracy.rs (relative error, clean / noise 0.05 / 0.2 mean edge lengths, on
+    /// icosphere-5 sphere, ellipsoid (1, 0.7, 0.4), torus (1, 0.4) 256 x 128):
     ///
-    /// All: no smoothing, no clamping, `Normalize::None`, no principal output.
+    /// - `Fast`: degree-2 quadric on the 2-ring, unweighted, no refit. The seed's method and
+    ///   libigl's: sphere 0.00126, ellipsoid 0.00263, torus 0.00206 clean; noise 0.05 gives
+    ///   71-148 % (a 2-ring is too small to average noise out). Fastest.
+    /// - `Balanced` (default): degree-2 with a constant term on a metric ball of 4 mean edge
+    ///   lengths, Gaussian weights, refit, then 8 robust smoothing steps (step 0.5). Clean
+    ///   0.005 / 0.030 / 0.013, noise 0.05: 0.038 / 0.041 / 0.049, noise 0.2: 0.14 / 0.11 /
+    ///   0.17. Robust on noisy and scanned meshes, a few % on clean ones.
+    /// - `Accurate`: degree-4 jet on the 3-ring, Gaussian weights, refit. Clean 0.000008 /
+    ///   0.000076 / 0.000035 (the quartic terms remove the bias a quadric has on a sphere);
+    ///   sensitive to noise (100-220 % at 0.05), so for clean (CAD, procedural) meshes.
+    ///
+    /// (Degree 3 measured no better than degree 2 on these symmetric neighbourhoods.)
+    /// All presets: no clamping, `Normalize::None`, no principal output, quadric method.
     pub fn from_preset(preset: Preset) -> Options {
         let base = Options {
             method: Method::Quadric,
@@ -182,13 +193,20 @@ impl Options {
         match preset {
             Preset::Fast => base,
             Preset::Balanced => Options {
+                neighborhood: Neighborhood::RadiusEdges(4.0),
                 gaussian_weights: true,
                 refit: true,
+                offset: true,
+                smoothing: Smoothing {
+                    iterations: 8,
+                    step: 0.5,
+                    robust: true,
+                },
                 ..base
             },
             Preset::Accurate => Options {
-                degree: 3,
-                neighborhood: Neighborhood::RadiusEdges(3.0),
+                degree: 4,
+                neighborhood: Neighborhood::Rings(3),
                 gaussian_weights: true,
                 refit: true,
                 ..base
@@ -342,11 +360,17 @@ mod tests {
     #[test]
     fn sphere_is_one_over_r_for_both_methods_and_every_preset() {
         let s = icosphere(3, 2.0);
-        for p in [Preset::Fast, Preset::Balanced, Preset::Accurate] {
+        // Subdivision 3 is coarse (edge ~0.1 r). Measured: fast 0.020, accurate 0.0021,
+        // balanced 0.086 (its ball of 4 edge lengths spans ~25 degrees of arc here; the
+        // price of its noise robustness on coarse meshes).
+        for (p, bound) in [
+            (Preset::Fast, 0.03),
+            (Preset::Balanced, 0.12),
+            (Preset::Accurate, 0.004),
+        ] {
             let c = estimate(&s.mesh, &p.options()).unwrap();
             let e = relative_error(&c.mean, &s);
-            // Subdivision 3 is coarse (edge ~0.1 r): fast measures 0.020 here.
-            assert!(e < 0.04, "{p:?}: {e}");
+            assert!(e < bound, "{p:?}: {e}");
             assert!(
                 c.mean.iter().all(|&h| h > 0.0),
                 "outward normals give H > 0"

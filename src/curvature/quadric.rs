@@ -102,8 +102,10 @@ pub struct FitScratch {
     pub hood: Scratch,
     pub points: Vec<u32>,
     local: Vec<[f64; 4]>,
-    a: Vec<f64>,
-    h: Vec<f64>,
+    rows6: Vec<[f64; 6]>,
+    rows8: Vec<[f64; 8]>,
+    rows12: Vec<[f64; 12]>,
+    rows16: Vec<[f64; 16]>,
 }
 
 impl FitScratch {
@@ -159,7 +161,7 @@ enum Model {
 /// Fills `row` with the basis values at (u, v); returns the count. Order: u, v, u^2, uv,
 /// v^2, cubic, quartic. The constant (if any) is appended by the caller.
 #[inline]
-fn basis(model: Model, u: f64, v: f64, row: &mut [f64; 16]) -> usize {
+fn basis(model: Model, u: f64, v: f64, row: &mut [f64]) -> usize {
     match model {
         Model::Isotropic => {
             row[0] = u * u + v * v;
@@ -197,43 +199,58 @@ enum FitError {
     Degenerate,
 }
 
-/// Householder QR least squares on column-major `a` (m rows, p + 1 columns, the last being
-/// the right-hand side). Writes the solution into `x[..p]`; returns the condition estimate
-/// max|R_ii| / min|R_ii| (infinite when rank-deficient). `h` is a length-m work vector.
-fn householder_solve(a: &mut [f64], m: usize, p: usize, h: &mut [f64], x: &mut [f64]) -> f64 {
-    let col = |j: usize| j * m;
+/// Householder QR least squares on `rows` (m rows of width W; columns `0..p` the design
+/// matrix, column `p` the right-hand side, the rest zero). Writes the solution into `x[..p]`
+/// and returns the condition estimate max|R_ii| / min|R_ii| (infinite when rank-deficient or
+/// above [`MAX_CONDITION`]).
+///
+/// Reflections are applied to whole fixed-width rows, so the inner loops are branch-free
+/// W-wide multiply-adds the compiler vectorises; entries below the diagonal are left as
+/// garbage that is never read again.
+fn householder_solve<const W: usize>(rows: &mut [[f64; W]], p: usize, x: &mut [f64; 16]) -> f64 {
+    let m = rows.len();
     let mut rmax: f64 = 0.0;
     let mut rmin = f64::INFINITY;
+    let mut h = [0.0f64; MAX_STACK_ROWS];
+    let mut h_heap: Vec<f64> = Vec::new();
+    let h: &mut [f64] = if m <= MAX_STACK_ROWS {
+        &mut h[..m]
+    } else {
+        h_heap.resize(m, 0.0);
+        &mut h_heap
+    };
     for k in 0..p {
-        let ck = col(k);
         let mut norm2 = 0.0;
         for i in k..m {
-            norm2 += a[ck + i] * a[ck + i];
+            h[i] = rows[i][k];
+            norm2 += h[i] * h[i];
         }
         let norm = norm2.sqrt();
         if !(norm > 0.0) {
             return f64::INFINITY;
         }
-        let x0 = a[ck + k];
+        let x0 = h[k];
         let alpha = if x0 > 0.0 { -norm } else { norm };
         // v = x - alpha e1, |v|^2 = 2 norm (norm + |x0|).
-        for i in k..m {
-            h[i] = a[ck + i];
-        }
         h[k] -= alpha;
-        let vnorm2 = 2.0 * norm * (norm + x0.abs());
-        for j in k + 1..=p {
-            let cj = col(j);
-            let mut s = 0.0;
-            for i in k..m {
-                s += h[i] * a[cj + i];
-            }
-            let tau = 2.0 * s / vnorm2;
-            for i in k..m {
-                a[cj + i] -= tau * h[i];
+        let inv_vnorm2 = 1.0 / (2.0 * norm * (norm + x0.abs()));
+        let mut acc = [0.0f64; W];
+        for i in k..m {
+            let (hi, r) = (h[i], &rows[i]);
+            for j in 0..W {
+                acc[j] += hi * r[j];
             }
         }
-        a[ck + k] = alpha;
+        for a in acc.iter_mut() {
+            *a *= 2.0 * inv_vnorm2;
+        }
+        for i in k..m {
+            let (hi, r) = (h[i], &mut rows[i]);
+            for j in 0..W {
+                r[j] -= hi * acc[j];
+            }
+        }
+        rows[k][k] = alpha;
         rmax = rmax.max(norm);
         rmin = rmin.min(norm);
     }
@@ -241,16 +258,18 @@ fn householder_solve(a: &mut [f64], m: usize, p: usize, h: &mut [f64], x: &mut [
     if !(cond <= MAX_CONDITION) {
         return f64::INFINITY;
     }
-    let cb = col(p);
     for k in (0..p).rev() {
-        let mut s = a[cb + k];
+        let mut s = rows[k][p];
         for j in k + 1..p {
-            s -= a[col(j) + k] * x[j];
+            s -= rows[k][j] * x[j];
         }
-        x[k] = s / a[col(k) + k];
+        x[k] = s / rows[k][k];
     }
     cond
 }
+
+/// Rows up to this count keep the Householder work vector on the stack.
+const MAX_STACK_ROWS: usize = 128;
 
 /// One weighted least-squares fit of `model` in frame (t1, t2, n) at origin `o`.
 /// `points[0]` is the centre; it is used as a data row only when `offset` is set (otherwise
@@ -277,46 +296,26 @@ fn fit_in_frame(
         s.local.push([u, v, z, dot(q, q)]);
     }
     let mut row = [0.0f64; 16];
-    let p = basis(model, 0.0, 0.0, &mut row) + usize::from(params.offset);
-    let m = s.local.len();
-    if m < p {
+    let p = basis(model, 0.0, 0.0, &mut row[..]) + usize::from(params.offset);
+    if s.local.len() < p {
         return Err(FitError::TooFewPoints);
     }
     if !(extent2 > 0.0) {
         return Err(FitError::Degenerate);
     }
-    let ext = extent2.sqrt();
-    let inv = 1.0 / ext;
-    let inv_2sigma2 = 1.0 / (2.0 * GAUSS_SIGMA * GAUSS_SIGMA);
-    s.a.clear();
-    s.a.resize(m * (p + 1), 0.0);
-    if s.h.len() < m {
-        s.h.resize(m, 0.0);
-    }
-    for (r, l) in s.local.iter().enumerate() {
-        let (u, v, z) = (l[0] * inv, l[1] * inv, l[2] * inv);
-        let w = if params.gaussian_weights {
-            // Distance in 3-D, relative to the neighbourhood extent.
-            (-(l[3] * inv * inv) * inv_2sigma2).exp().sqrt()
-        } else {
-            1.0
-        };
-        let mut q = basis(model, u, v, &mut row);
-        if params.offset {
-            row[q] = 1.0;
-            q += 1;
-        }
-        for j in 0..q {
-            s.a[j * m + r] = w * row[j];
-        }
-        s.a[q * m + r] = w * z;
-    }
+    let inv = 1.0 / extent2.sqrt();
     let mut x = [0.0f64; 16];
-    let cond = householder_solve(&mut s.a, m, p, &mut s.h, &mut x);
+    let local = &s.local;
+    let cond = match p + 1 {
+        0..=6 => fill_and_solve::<6>(local, inv, model, params, p, &mut s.rows6, &mut x),
+        7..=8 => fill_and_solve::<8>(local, inv, model, params, p, &mut s.rows8, &mut x),
+        9..=12 => fill_and_solve::<12>(local, inv, model, params, p, &mut s.rows12, &mut x),
+        _ => fill_and_solve::<16>(local, inv, model, params, p, &mut s.rows16, &mut x),
+    };
     if !cond.is_finite() {
         return Err(FitError::Degenerate);
     }
-    // Undo the scaling: a coefficient of total order k scales by ext^(1 - k).
+    // Undo the scaling: a coefficient of total order k scales by extent^(1 - k).
     Ok(match model {
         Model::Isotropic => {
             let a = x[0] * inv;
@@ -338,6 +337,45 @@ fn fit_in_frame(
             condition: cond,
         },
     })
+}
+
+/// Builds the scaled, weighted design rows (width W) from local coordinates and solves.
+fn fill_and_solve<const W: usize>(
+    local: &[[f64; 4]],
+    inv: f64,
+    model: Model,
+    params: &FitParams,
+    p: usize,
+    rows: &mut Vec<[f64; W]>,
+    x: &mut [f64; 16],
+) -> f64 {
+    let inv_2sigma2 = 1.0 / (2.0 * GAUSS_SIGMA * GAUSS_SIGMA);
+    rows.clear();
+    for l in local {
+        let (u, v, z) = (l[0] * inv, l[1] * inv, l[2] * inv);
+        let w = if params.gaussian_weights {
+            // sqrt of exp(-d^2 / (2 sigma^2)), d the 3-D distance relative to the extent.
+            (-(l[3] * inv * inv) * (0.5 * inv_2sigma2)).exp()
+        } else {
+            1.0
+        };
+        // Write straight into the row: assembling on the stack and copying stalls on
+        // store-to-load forwarding.
+        rows.push([0.0f64; W]);
+        let r = rows.last_mut().expect("just pushed");
+        let mut q = basis(model, u, v, &mut r[..]);
+        if params.offset {
+            r[q] = 1.0;
+            q += 1;
+        }
+        r[q] = z;
+        if params.gaussian_weights {
+            for e in r[..=q].iter_mut() {
+                *e *= w;
+            }
+        }
+    }
+    householder_solve::<W>(rows, p, x)
 }
 
 /// Mean and principal curvatures of the graph z = f(u, v) at the origin, world directions.

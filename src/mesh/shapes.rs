@@ -128,6 +128,94 @@ fn unit_icosphere(subdivisions: u32) -> TriMesh {
     TriMesh::new(p, f)
 }
 
+/// Geodesic sphere of `frequency` f >= 1: each icosahedron face split into f^2 triangles
+/// (class I), vertices projected to the sphere; 10 f^2 + 2 vertices, so sizes can be chosen
+/// freely (f = 32: 10242, f = 100: 100002, f = 316: 998562). Normals p / r, H = 1 / r.
+pub fn geodesic_sphere(frequency: u32, radius: f64) -> AnalyticSurface {
+    let f = frequency.max(1);
+    let base = unit_icosphere(0);
+    let corners = base.positions.clone();
+    let mut p: Vec<[f64; 3]> = corners.clone();
+    // Edge points are keyed by (low, high, step from low) so both faces share them.
+    let mut edge_pts: HashMap<(u32, u32, u32), u32> = HashMap::new();
+    let mut tris = Vec::with_capacity(base.triangles.len() * (f * f) as usize);
+    let lerp = |a: [f64; 3], b: [f64; 3], c: [f64; 3], i: u32, j: u32| {
+        let (wi, wj) = (i as f64 / f as f64, j as f64 / f as f64);
+        let wa = 1.0 - wi - wj;
+        [
+            wa * a[0] + wi * b[0] + wj * c[0],
+            wa * a[1] + wi * b[1] + wj * c[1],
+            wa * a[2] + wi * b[2] + wj * c[2],
+        ]
+    };
+    for &[a, b, c] in &base.triangles {
+        // Grid index (i, j): i steps towards b, j towards c, i + j <= f.
+        let mut id = vec![0u32; ((f + 1) * (f + 2) / 2) as usize];
+        let slot = |i: u32, j: u32| (j * (f + 1) - j * (j.saturating_sub(1)) / 2 + i) as usize;
+        for j in 0..=f {
+            for i in 0..=f - j {
+                let k = f - i - j;
+                // Which corners is this point between? (on an edge when one weight is 0)
+                let edge = if j == 0 {
+                    Some((a, b, i))
+                } else if i == 0 {
+                    Some((a, c, j))
+                } else if k == 0 {
+                    Some((b, c, j))
+                } else {
+                    None
+                };
+                let v = match edge {
+                    Some((u, _, 0)) => u,
+                    Some((_, w, t)) if t == f => w,
+                    Some((u, w, t)) => {
+                        let (lo, hi, s) = if u < w { (u, w, t) } else { (w, u, f - t) };
+                        *edge_pts.entry((lo, hi, s)).or_insert_with(|| {
+                            let q = lerp(
+                                corners[lo as usize],
+                                corners[hi as usize],
+                                corners[hi as usize],
+                                s,
+                                0,
+                            );
+                            p.push(normalized(q).unwrap());
+                            (p.len() - 1) as u32
+                        })
+                    }
+                    None => {
+                        let q = lerp(
+                            corners[a as usize],
+                            corners[b as usize],
+                            corners[c as usize],
+                            i,
+                            j,
+                        );
+                        p.push(normalized(q).unwrap());
+                        (p.len() - 1) as u32
+                    }
+                };
+                id[slot(i, j)] = v;
+            }
+        }
+        for j in 0..f {
+            for i in 0..f - j {
+                tris.push([id[slot(i, j)], id[slot(i + 1, j)], id[slot(i, j + 1)]]);
+                if i + j + 1 < f {
+                    tris.push([
+                        id[slot(i + 1, j)],
+                        id[slot(i + 1, j + 1)],
+                        id[slot(i, j + 1)],
+                    ]);
+                }
+            }
+        }
+    }
+    let normals = p.clone();
+    p.iter_mut().for_each(|q| *q = scale(*q, radius));
+    let n = p.len();
+    closed(TriMesh::new(p, tris), normals, vec![1.0 / radius; n])
+}
+
 /// Icosphere of the given radius: normals p / r, H = 1 / r.
 pub fn icosphere(subdivisions: u32, radius: f64) -> AnalyticSurface {
     let mut m = unit_icosphere(subdivisions);
@@ -385,6 +473,15 @@ mod tests {
             }
         }
         assert_eq!(icosphere(5, 1.0).mesh.positions.len(), 10242);
+        for f in [1, 2, 7] {
+            let g = geodesic_sphere(f, 1.0);
+            assert_eq!(g.mesh.positions.len() as u32, 10 * f * f + 2);
+            assert_eq!(g.mesh.triangles.len() as u32, 20 * f * f);
+            let t = Topology::build(&g.mesh).unwrap();
+            assert!(t.flags.iter().all(|&x| x == 0) && t.degenerate_triangles == 0);
+            let n = vertex_normals(&g.mesh.positions, &t);
+            assert!(n.iter().zip(&g.normals).all(|(a, b)| dot(*a, *b) > 0.9));
+        }
         for s in [cylinder(1.0, 2.0, 16, 8), saddle(1.0, 8)] {
             let t = Topology::build(&s.mesh).unwrap();
             let n = vertex_normals(&s.mesh.positions, &t);

@@ -1,0 +1,186 @@
+//! Accuracy of the curvature estimators on analytic surfaces (library level).
+//!
+//! Surfaces as in the curvature-core issue: icosphere subdivision 5 (r = 1), the same
+//! scaled to an ellipsoid (1, 0.7, 0.4), torus R = 1, r = 0.4 on 256 x 128, an open
+//! cylinder and a saddle patch; noise is Gaussian along the true normal with sigma in mean
+//! edge lengths (seed 42). Metric: `relative_error` = sqrt(mean((|h| - |H|)^2)) / mean|H|
+//! over scored vertices. Reference figures measured for libigl `principal_curvature`
+//! (radius 2) on the clean surfaces: sphere 0.00126, ellipsoid 0.00263, torus 0.00206.
+//!
+//! Bounds are our measured values (in comments) with a margin of roughly 1.5-3x, so a
+//! regression fails while rounding/platform differences do not.
+
+use curvbake::curvature::{estimate, Method, Options, Preset};
+use curvbake::mesh::shapes::{
+    add_normal_noise, cylinder, ellipsoid, icosphere, relative_error, relative_error_p95, saddle,
+    torus, AnalyticSurface,
+};
+
+const LIBIGL: [(&str, f64); 3] = [
+    ("sphere", 0.00126),
+    ("ellipsoid", 0.00263),
+    ("torus", 0.00206),
+];
+
+fn issue_surface(name: &str) -> AnalyticSurface {
+    match name {
+        "sphere" => icosphere(5, 1.0),
+        "ellipsoid" => ellipsoid(5, [1.0, 0.7, 0.4]),
+        "torus" => torus(1.0, 0.4, 256, 128),
+        "cylinder" => cylinder(1.0, 4.0, 64, 64),
+        "saddle" => saddle(1.0, 64),
+        _ => unreachable!(),
+    }
+}
+
+fn noisy(name: &str, sigma: f64) -> AnalyticSurface {
+    let mut s = issue_surface(name);
+    add_normal_noise(&mut s, sigma, 42);
+    s
+}
+
+fn error(s: &AnalyticSurface, opts: &Options) -> f64 {
+    let c = estimate(&s.mesh, opts).expect("analytic surfaces are valid");
+    assert!(c.mean.iter().all(|h| h.is_finite()));
+    relative_error(&c.mean, s)
+}
+
+fn cotan() -> Options {
+    Options {
+        method: Method::Cotan,
+        ..Preset::Fast.options()
+    }
+}
+
+#[test]
+fn accurate_preset_is_at_most_half_of_libigl_on_clean_surfaces() {
+    // Measured: sphere 0.000008, ellipsoid 0.000076, torus 0.000035 (degree-4 jet, 3-ring).
+    let measured_bound = [3e-5, 2.5e-4, 1.2e-4];
+    for ((name, igl), bound) in LIBIGL.iter().zip(measured_bound) {
+        let e = error(&issue_surface(name), &Preset::Accurate.options());
+        assert!(e <= 0.5 * igl, "{name}: {e} > half of libigl {igl}");
+        assert!(e <= bound, "{name}: {e} > measured bound {bound}");
+    }
+}
+
+#[test]
+fn quadric_two_ring_is_no_worse_than_libigl() {
+    // Measured (fast preset = unweighted degree-2 fit on the 2-ring): 0.001261, 0.002627,
+    // 0.002057 — libigl's figures to their three reported digits (libigl fits the same
+    // quadric), so the bound is the figure plus its rounding half-unit (5e-6).
+    for (name, igl) in LIBIGL {
+        let e = error(&issue_surface(name), &Preset::Fast.options());
+        assert!(e <= igl + 5e-6, "{name}: {e} vs libigl {igl}");
+    }
+}
+
+#[test]
+fn cotan_matches_its_known_behaviour_on_clean_surfaces() {
+    // Cotan is exact on the symmetric icosphere and cylinder tessellations (measured
+    // 0.000001 and < 1e-6), near exact on the regular torus grid (0.000091), and limited by
+    // the non-uniform triangles of the scaled icosphere (ellipsoid 0.002838) and the saddle
+    // grid (0.000675). The cylinder's end rings take the documented quadric fallback.
+    for (name, bound) in [
+        ("sphere", 1e-5),
+        ("ellipsoid", 0.0045),
+        ("torus", 3e-4),
+        ("cylinder", 1e-5),
+        ("saddle", 0.0015),
+    ] {
+        let e = error(&issue_surface(name), &cotan());
+        assert!(e <= bound, "{name}: cotan {e} > {bound}");
+    }
+}
+
+#[test]
+fn clean_open_patches_and_other_presets() {
+    // Measured: fast cylinder 0.006333 saddle 0.011036; balanced sphere 0.005215, ellipsoid
+    // 0.029736, torus 0.012592, cylinder 0.020658, saddle 0.048550 (its large, smoothed
+    // ball trades clean accuracy for noise robustness); accurate cylinder 0.000157, saddle
+    // 0.000026.
+    let cases = [
+        ("cylinder", Preset::Fast, 0.01),
+        ("saddle", Preset::Fast, 0.017),
+        ("sphere", Preset::Balanced, 0.008),
+        ("ellipsoid", Preset::Balanced, 0.045),
+        ("torus", Preset::Balanced, 0.019),
+        ("cylinder", Preset::Balanced, 0.031),
+        ("saddle", Preset::Balanced, 0.073),
+        ("cylinder", Preset::Accurate, 5e-4),
+        ("saddle", Preset::Accurate, 1e-4),
+    ];
+    for (name, preset, bound) in cases {
+        let e = error(&issue_surface(name), &preset.options());
+        assert!(e <= bound, "{name} {preset:?}: {e} > {bound}");
+    }
+}
+
+#[test]
+fn balanced_stays_under_ten_percent_at_noise_sigma_0_05() {
+    // Measured at sigma = 0.05 edge: balanced sphere 0.0376, ellipsoid 0.0409, torus 0.0487,
+    // cylinder 0.0433; the 2-ring fit (fast) is 0.71 - 1.48 (torus: 148 %), cotan 2.3 - 5.4.
+    for name in ["sphere", "ellipsoid", "torus", "cylinder"] {
+        let s = noisy(name, 0.05);
+        let e = error(&s, &Preset::Balanced.options());
+        assert!(e < 0.10, "{name}: balanced {e} at sigma 0.05");
+        assert!(e < 0.07, "{name}: balanced {e} regressed from ~0.04-0.05");
+        if name == "torus" {
+            let c = estimate(&s.mesh, &Preset::Balanced.options()).unwrap();
+            assert!(relative_error_p95(&c.mean, &s) < 0.2);
+            let two_ring = error(&s, &Preset::Fast.options());
+            assert!(two_ring > 1.0, "2-ring fits exceed 100 % here: {two_ring}");
+        }
+    }
+}
+
+#[test]
+fn balanced_degrades_gracefully_at_noise_sigma_0_2() {
+    // Measured at sigma = 0.2 edge: sphere 0.145, ellipsoid 0.110, torus 0.170, cylinder
+    // 0.146 (fast: 2.8 - 6.4).
+    for name in ["sphere", "ellipsoid", "torus", "cylinder"] {
+        let e = error(&noisy(name, 0.2), &Preset::Balanced.options());
+        assert!(e < 0.25, "{name}: balanced {e} at sigma 0.2");
+    }
+}
+
+#[test]
+fn signs_follow_the_convention() {
+    // Convex: every vertex of the sphere and ellipsoid is positive, for every method.
+    for s in [icosphere(4, 1.0), ellipsoid(4, [1.0, 0.7, 0.4])] {
+        for opts in [
+            Preset::Fast.options(),
+            Preset::Balanced.options(),
+            Preset::Accurate.options(),
+            cotan(),
+        ] {
+            let c = estimate(&s.mesh, &opts).unwrap();
+            assert!(c.mean.iter().all(|&h| h > 0.0), "{:?}", opts.method);
+        }
+    }
+    // Saddle: the sign follows the analytic H wherever |H| is not tiny.
+    let s = saddle(1.0, 64);
+    for opts in [Preset::Fast.options(), Preset::Accurate.options(), cotan()] {
+        let c = estimate(&s.mesh, &opts).unwrap();
+        let mut checked = 0;
+        for v in 0..s.mean.len() {
+            if s.interior[v] && s.mean[v].abs() > 0.02 {
+                assert_eq!(c.mean[v] > 0.0, s.mean[v] > 0.0, "vertex {v}");
+                checked += 1;
+            }
+        }
+        assert!(checked > 1000);
+    }
+    // Torus with R < 2r: H < 0 on the inner ring (and positive outside).
+    let s = torus(1.0, 0.6, 128, 64);
+    for opts in [Preset::Fast.options(), Preset::Balanced.options(), cotan()] {
+        let c = estimate(&s.mesh, &opts).unwrap();
+        let mut negative = 0;
+        for v in 0..s.mean.len() {
+            if s.mean[v].abs() > 0.1 {
+                assert_eq!(c.mean[v] > 0.0, s.mean[v] > 0.0, "vertex {v}");
+                negative += usize::from(s.mean[v] < 0.0);
+            }
+        }
+        assert!(negative > 500, "inner ring scored");
+    }
+}
