@@ -11,8 +11,10 @@
 //
 // Sign: the baked vertex attribute (_CURVATURE) is mean curvature H, positive on CONVEX
 // regions; convert it with C = curv_from_baked(h, scale) = -h * scale, where scale maps
-// the baked values into the units the parameters were tuned in (1 if tuned on the
-// baked values; `curvbake inspect` shows the normalisation recorded at bake time).
+// the baked values into the units the parameters were tuned in: 1 if tuned on the
+// baked values. curvbake's default parameters suit scale-free values (`curvbake bake
+// --normalize bbox`); for a raw bake (1/mesh units) use the bounding-box diagonal.
+// The bake records its normalisation in the primitive's extras.curvbake.
 //
 // Safe on every GPU: every output is finite for every finite f32 input.
 //   G_D: sigma is used as max(sigma, 1e-6); the exponent is floored at -100 (a change

@@ -345,8 +345,11 @@ fn curv_from_baked_matches_the_model() {
     }
 }
 
+/// (n, l, ambient, diffuse, specular).
+type Light = ([f32; 3], [f32; 3], [f32; 3], [f32; 3], [f32; 3]);
+
 /// A few lighting configurations: unit normals and lights, positive colour terms.
-fn lights() -> Vec<([f32; 3], [f32; 3], [f32; 3], [f32; 3], [f32; 3])> {
+fn lights() -> Vec<Light> {
     let n = [0.0f32, 0.6, 0.8];
     vec![
         (

@@ -35,7 +35,8 @@ pub struct Effects {
 }
 
 impl DiffuseGain {
-    /// Defaults for scale-free (bounding-box-diagonal normalised) curvature, where a sphere
+    /// Defaults for scale-free curvature (`curvbake bake --normalize bbox`: H times the
+    /// bounding-box diagonal; for a raw bake use `curv_from_baked(h, diagonal)`), where a sphere
     /// bakes to H = 2 * sqrt(3) ~ 3.5 (C ~ -3.5): the gain peaks (1.5x) at moderately concave
     /// C = 2 and fades within about |C - 2| < 4, as the paper intends ("inscattering in medium
     /// curvature regions"). A starting point; the paper tunes per model.

@@ -126,8 +126,10 @@ fn header(lang: Language, k: Chosen) -> String {
              //\n\
              // Sign: the baked vertex attribute (_CURVATURE) is mean curvature H, positive on CONVEX\n\
              // regions; convert it with C = curv_from_baked(h, scale) = -h * scale, where scale maps\n\
-             // the baked values into the units the parameters were tuned in (1 if tuned on the\n\
-             // baked values; `curvbake inspect` shows the normalisation recorded at bake time).\n\
+             // the baked values into the units the parameters were tuned in: 1 if tuned on the\n\
+             // baked values. curvbake's default parameters suit scale-free values (`curvbake bake\n\
+             // --normalize bbox`); for a raw bake (1/mesh units) use the bounding-box diagonal.\n\
+             // The bake records its normalisation in the primitive's extras.curvbake.\n\
              //\n\
              // Safe on every GPU: every output is finite for every finite f32 input.\n"
         ));
