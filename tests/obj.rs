@@ -691,6 +691,26 @@ fn faces_without_texcoords_or_normals_get_none_instead_of_borrowed_ones() {
 }
 
 #[test]
+fn crlf_relative_indices_and_w_coordinates_are_read_like_lf() {
+    let dir = temp_dir("crlf");
+    let lf = "o Quad\nv 0 0 0\nv 2 0 0 2\nv 1 1 0\nv 0 1 0\nvt 0 0\nf -4/1 -3/1 -2/1 -1/1\n";
+    let a = load_obj(&write(&dir, "lf.obj", lf)).unwrap();
+    let b = load_obj(&write(&dir, "crlf.obj", &lf.replace('\n', "\r\n"))).unwrap();
+    assert_eq!(a.json["meshes"], b.json["meshes"]);
+    assert_eq!(a.buffers, b.buffers);
+    assert_eq!(
+        a.json["meshes"][0]["name"], "Quad",
+        "no trailing CR in names"
+    );
+    let prim = primitive(&a, 0, 0);
+    assert_eq!(prim.triangles.len(), 2);
+    assert!(
+        prim.positions.contains(&[1.0, 0.0, 0.0]),
+        "v 2 0 0 2 divides by w"
+    );
+}
+
+#[test]
 fn material_library_outside_the_folder_is_not_read() {
     let dir = temp_dir("mtl-escape");
     let path = write(
