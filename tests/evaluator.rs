@@ -248,7 +248,7 @@ fn ternary_cases() -> Vec<(&'static str, F3)> {
     vec![
         ("b_clamp", |x, lo, hi| min_num(max_num(x, lo), hi)),
         ("b_mix", |a, b, t| a * (1.0 - t) + b * t),
-        ("b_fma", f32::mul_add),
+        ("b_fma", |a, b, c| a * b + c),
     ]
 }
 
@@ -399,16 +399,13 @@ fn clamp_with_lo_above_hi_and_nan_follows_min_max_definition() {
 fn sign_round_step_smoothstep_inversesqrt_exp_edges() {
     let (wgsl, glsl) = scalar_programs();
     for p in [&wgsl, &glsl] {
-        // sign(0) is 0 on GPUs (Rust's signum(0.0) is 1); the sign of zero is kept.
-        assert_eq!(call_f32(p, "b_sign", &[0.0]).to_bits(), 0.0f32.to_bits());
-        assert_eq!(
-            call_f32(p, "b_sign", &[-0.0]).to_bits(),
-            (-0.0f32).to_bits()
-        );
+        // sign(+-0) and sign(NaN) are +0 on lavapipe/llvmpipe (Rust's signum gives 1 and NaN).
+        assert_eq!(call_f32(p, "b_sign", &[0.0]).to_bits(), 0);
+        assert_eq!(call_f32(p, "b_sign", &[-0.0]).to_bits(), 0);
+        assert_eq!(call_f32(p, "b_sign", &[f32::NAN]).to_bits(), 0);
         assert_eq!(call_f32(p, "b_sign", &[-3.5]), -1.0);
         assert_eq!(call_f32(p, "b_sign", &[1e-40]), 1.0);
         assert_eq!(call_f32(p, "b_sign", &[f32::NEG_INFINITY]), -1.0);
-        assert!(call_f32(p, "b_sign", &[f32::NAN]).is_nan());
         // round: ties to even (Rust's round goes away from zero).
         assert_eq!(call_f32(p, "b_round", &[2.5]), 2.0);
         assert_eq!(call_f32(p, "b_round", &[3.5]), 4.0);
@@ -439,9 +436,10 @@ fn sign_round_step_smoothstep_inversesqrt_exp_edges() {
         assert_eq!(call_f32(p, "b_log", &[0.0]), f32::NEG_INFINITY);
         assert!(call_f32(p, "b_log", &[-1.0]).is_nan());
         assert_eq!(call_f32(p, "b_fract", &[-1.25]), 0.75);
-        // fma rounds once: (1 + 2^-23)(1 - 2^-23) - 1 = -2^-46 exactly, unfused it is 0.
+        // fma is not fused (as on lavapipe/llvmpipe): (1 + 2^-23)(1 - 2^-23) rounds to 1, so the
+        // result is 0, not the exact -2^-46.
         let e = f32::EPSILON;
-        assert_eq!(call_f32(p, "b_fma", &[1.0 + e, 1.0 - e, -1.0]), -(e * e));
+        assert_eq!(call_f32(p, "b_fma", &[1.0 + e, 1.0 - e, -1.0]).to_bits(), 0);
     }
 }
 
@@ -1522,4 +1520,81 @@ fn shipped_snippets_are_finite_and_bit_identical_in_wgsl_and_glsl() {
         }
     }
     assert_eq!(compared, cs.len() * params.len() * params.len() * 6);
+}
+
+// ---------------------------------------------------------------------------------------------
+// The GPU-semantics table, shared with tests/python/test_eval_semantics_gpu.py, which checks the
+// same cases on lavapipe and llvmpipe.
+
+/// A value of tests/eval_semantics.json: a number or "nan", "inf", "-inf", "-0".
+fn table_value(v: &serde_json::Value) -> f32 {
+    match v {
+        serde_json::Value::Number(n) => n.as_f64().expect("number") as f32,
+        serde_json::Value::String(s) => match s.as_str() {
+            "nan" => f32::NAN,
+            "inf" => f32::INFINITY,
+            "-inf" => f32::NEG_INFINITY,
+            "-0" => -0.0,
+            other => panic!("bad table value {other}"),
+        },
+        other => panic!("bad table value {other}"),
+    }
+}
+
+#[test]
+fn gpu_semantics_table_cases_give_the_expected_values_in_both_languages() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/eval_semantics.json");
+    let table: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let cases = table["cases"].as_array().unwrap();
+    assert!(cases.len() >= 50, "{} cases", cases.len());
+    let mut wgsl = String::new();
+    let mut glsl = String::new();
+    for (i, case) in cases.iter().enumerate() {
+        if let Some(e) = case["wgsl"].as_str() {
+            wgsl.push_str(&format!(
+                "fn case{i}(a: f32, b: f32, c: f32) -> f32 {{ return {e}; }}\n"
+            ));
+        }
+        if let Some(e) = case["glsl"].as_str() {
+            glsl.push_str(&format!(
+                "float case{i}(float a, float b, float c) {{ return {e}; }}\n"
+            ));
+        }
+    }
+    let wgsl = Program::from_wgsl(&wgsl).unwrap();
+    let glsl = Program::from_glsl(&glsl).unwrap();
+    let mut checked = 0;
+    for (i, case) in cases.iter().enumerate() {
+        let name = case["name"].as_str().unwrap();
+        let args: Vec<f32> = case["args"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(table_value)
+            .collect();
+        let want = table_value(&case["expect"]);
+        let mut results = Vec::new();
+        for (lang, p) in [("wgsl", &wgsl), ("glsl", &glsl)] {
+            if case[lang].is_null() {
+                continue;
+            }
+            let got = call_f32(p, &format!("case{i}"), &args);
+            let ok = if want.is_nan() {
+                got.is_nan()
+            } else {
+                got.to_bits() == want.to_bits()
+            };
+            assert!(
+                ok,
+                "{name} ({lang}, {args:?}): got {got:e}, table says {want:e}"
+            );
+            results.push(got);
+            checked += 1;
+        }
+        if let [a, b] = results[..] {
+            assert_eq!(a.to_bits(), b.to_bits(), "{name}: WGSL and GLSL differ");
+        }
+    }
+    assert!(checked >= 95, "{checked}");
 }

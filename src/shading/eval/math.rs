@@ -380,14 +380,15 @@ pub fn gpu_clamp(x: f32, lo: f32, hi: f32) -> f32 {
     gpu_min(gpu_max(x, lo), hi)
 }
 
-/// `sign`: -1, +-0 or 1; NaN stays NaN (Rust's `signum(0.0)` is 1, wrong here).
+/// `sign`: 1 above 0, -1 below, +0 otherwise (for -0 and NaN too, as lavapipe and llvmpipe
+/// give; Rust's `signum` gives 1 for +0 and NaN for NaN).
 fn fsign(x: f32) -> f32 {
     if x > 0.0 {
         1.0
     } else if x < 0.0 {
         -1.0
     } else {
-        x
+        0.0
     }
 }
 
@@ -516,7 +517,9 @@ pub(super) fn math(fun: MathFunction, args: &[&Value]) -> R<Value> {
                 other => return Err(format!("sign of {}", other.describe())),
             })
         }),
-        M::Fma => f3(f32::mul_add),
+        // a * b + c with two roundings: lavapipe and llvmpipe do not fuse (measured); the specs
+        // allow either.
+        M::Fma => f3(|a, b, c| a * b + c),
         // GLSL: mix(x, y, a) = x * (1 - a) + y * a; a may be a scalar with vector x, y.
         M::Mix => f3(|x, y, a| x * (1.0 - a) + y * a),
         // WGSL: step(edge, x) = 1 if edge <= x else 0 (naga: arg = edge, arg1 = x).

@@ -29,31 +29,37 @@
 //! function, whatever the arguments. Nothing panics on any input.
 //!
 //! # GPU semantics (where Rust's differ; each op is computed and rounded in f32)
+//! Edge cases marked "measured" are in `tests/eval_semantics.json`, checked here
+//! (tests/evaluator.rs) and on Mesa's lavapipe (WGSL via wgpu) and llvmpipe (GLSL 330 via
+//! moderngl) by tests/python/test_eval_semantics_gpu.py. Where the specs leave a result
+//! undefined, the evaluator keeps the non-finite value a plain implementation gives, so a snippet
+//! that relies on it fails its finite-output tests.
+//!
 //! | construct | evaluator | why |
 //! |---|---|---|
-//! | `pow(x, y)` | `exp2(y * log2(x))`: NaN for x < 0, `pow(0, y<0)` = inf, `pow(0, 0)` = NaN | GLSL (4.60 §8.2) and WGSL leave x < 0 (and x = 0 with y <= 0) undefined and give pow the precision of `exp2(y * log2(x))`; llvmpipe/lavapipe return NaN; Rust's `powf(-2, 2)` = 4 |
-//! | `clamp(x, lo, hi)` | `min(max(x, lo), hi)`, also for lo > hi (gives hi) | SPIR-V `FClamp` and Mesa compute it so; WGSL allows this or the median of the three; GLSL leaves lo > hi undefined |
-//! | `min`/`max` | IEEE 754-2019 minimumNumber/maximumNumber: a NaN operand yields the other one; -0 < +0 | WGSL and GLSL allow either for NaN and for zeros of both signs; Rust's `f32::min` leaves the zero sign unspecified |
-//! | `saturate(x)` | `clamp(x, 0, 1)`; NaN gives 0, -0 gives +0 | follows from the clamp definition |
-//! | `normalize(v)` | `v / length(v)`; the zero vector gives NaN (0/0) | WGSL/GLSL definition; drivers often compute `v * inverseSqrt(dot(v, v))` (last-bit differences, also NaN at 0) |
-//! | `length(v)` | `sqrt(dot(v, v))` (overflows to inf for huge v); scalar: `abs(x)` | WGSL definition |
-//! | `inverseSqrt(x)` | `1 / sqrt(x)`: inf at 0, NaN below 0 | undefined for x <= 0 in the specs; what IEEE ops give |
-//! | `sign(x)` | -1, 0 (keeping the sign of zero) or 1; NaN stays NaN | Rust's `signum(0.0)` is 1 |
-//! | `round(x)` | ties to even | WGSL; GLSL `round` lets ties go either way, naga maps it (and `roundEven`) to the same op |
-//! | `fract(x)` | `x - floor(x)` (may give 1.0 for tiny negative x) | WGSL/GLSL definition |
-//! | `step(edge, x)` | `edge <= x ? 1 : 0` (NaN gives 0) | WGSL definition, used for GLSL too (GLSL's wording "0 if x < edge, else 1" would give 1 for NaN) |
-//! | `smoothstep(lo, hi, x)` | `t = clamp((x - lo) / (hi - lo), 0, 1); t * t * (3 - 2 t)` | WGSL/GLSL definition; lo = hi is not special-cased |
-//! | `mix(x, y, a)` | `x * (1 - a) + y * a` | GLSL definition (WGSL gives it as an example) |
-//! | `fma(a, b, c)` | fused, one rounding | GPUs may or may not fuse; the fused result is the exact one rounded |
+//! | `pow(x, y)` | `exp2(y * log2(x))`: NaN for x < 0; `pow(0, y<0)` = inf, `pow(0, 0)` = NaN | GLSL (4.60 §8.2) and WGSL leave x < 0 and x = 0 with y <= 0 undefined, giving pow the precision of `exp2(y * log2(x))`; measured: NaN for x < 0 on both drivers (Rust's `powf(-2, 2)` = 4), but 0 for x = 0, y <= 0 |
+//! | `clamp(x, lo, hi)` | `min(max(x, lo), hi)`, also for lo > hi (gives hi) | SPIR-V `FClamp` and Mesa compute it so (measured); WGSL allows this or the median; GLSL leaves lo > hi undefined |
+//! | `min`/`max` | IEEE 754-2019 minimumNumber/maximumNumber: a NaN operand yields the other one; -0 < +0 | measured on both drivers; the specs allow either; Rust's `f32::min` leaves the zero sign unspecified |
+//! | `saturate(x)` | `clamp(x, 0, 1)`: NaN gives 0, -0 gives +0 | measured |
+//! | `normalize(v)` | `v / length(v)`; the zero vector gives NaN (0/0) | WGSL/GLSL definition; measured |
+//! | `length(v)` | `sqrt(dot(v, v))`, so huge v overflows to inf; scalar: `abs(x)` | WGSL definition; measured |
+//! | `inverseSqrt(x)` | `1 / sqrt(x)`: inf at 0, NaN below 0 | undefined for x <= 0 in the specs; measured |
+//! | `sign(x)` | 1 above 0, -1 below, +0 otherwise (also for -0 and NaN) | measured; Rust's `signum` gives 1 for 0 and NaN for NaN |
+//! | `round(x)` | ties to even | WGSL; GLSL lets ties go either way, naga maps `round` and `roundEven` to one op; measured |
+//! | `fract(x)` | `x - floor(x)` (1.0 for tiny negative x) | WGSL/GLSL definition; measured |
+//! | `step(edge, x)` | `edge <= x ? 1 : 0` (NaN gives 0) | WGSL text; llvmpipe agrees, lavapipe gives 1 for NaN (naga emits SPIR-V `Step`, `x < edge ? 0 : 1`) |
+//! | `smoothstep(lo, hi, x)` | `t = clamp((x - lo) / (hi - lo), 0, 1); t * t * (3 - 2 t)` | WGSL/GLSL definition, lo >= hi not special-cased; measured |
+//! | `mix(x, y, a)` | `x * (1 - a) + y * a` | GLSL definition (WGSL's example); measured |
+//! | `fma(a, b, c)` | `a * b + c`, two roundings | measured: lavapipe does not fuse; the specs allow either |
 //! | `dot`, `length`, `cross`, ... | products and sums left to right, each rounded, no fusing | the specs fix neither order nor fusing; this is the plain reading |
-//! | f32 `%` | `x - y * trunc(x / y)` | WGSL definition; GLSL `mod` becomes `x - y * floor(x / y)` in naga's IR |
-//! | i32/u32 `/` by 0, `MIN / -1` | the dividend | WGSL defines it so (GLSL leaves it undefined) |
-//! | i32/u32 `%` by 0, `MIN % -1` | 0 | WGSL |
+//! | f32 `%` | `x - y * trunc(x / y)` | WGSL definition; GLSL `mod` becomes `x - y * floor(x / y)` in naga's IR; measured |
+//! | i32/u32 `/` by 0, `MIN / -1` | the dividend | WGSL (naga polyfills it; measured); GLSL leaves it undefined (llvmpipe: 0) |
+//! | i32/u32 `%` by 0, `MIN % -1` | 0 | WGSL; GLSL undefined (llvmpipe: -1) |
 //! | integer `+ - *`, negate, `abs(MIN)` | wrap around | WGSL two's complement |
 //! | shifts | shift amount taken mod 32 | WGSL runtime rule |
-//! | f32 -> i32/u32 | round toward zero, saturating; NaN gives 0 | WGSL leaves NaN indeterminate; Rust's `as` |
-//! | exp/log/trig | Rust's f32 functions (IEEE: `exp` overflow = inf, `log(0)` = -inf, `log(x<0)` = NaN) | the specs only bound the error |
-//! | denormals | kept | drivers may flush them; no snippet depends on them |
+//! | f32 -> i32/u32 | round toward zero; out of range gives the nearest value; NaN gives 0 | WGSL; naga clamps to [-2^31, 2147483520] first (lavapipe: 2147483520 for 1e10); GLSL undefined |
+//! | exp/log/trig | Rust's f32 functions (`exp` overflow = inf, `log(0)` = -inf, `log(x<0)` = NaN) | the specs only bound the error; edges measured |
+//! | denormals | kept | lavapipe keeps them, llvmpipe's GL flushes them to zero (measured) |
 //! | dynamic index out of range | error | WGSL clamps or returns an indeterminate value; never guessed |
 //!
 //! Constant expressions (`const` declarations, literal-only operations) are folded by naga while
