@@ -7,6 +7,12 @@ use std::io::Write;
 use std::path::PathBuf;
 
 #[derive(clap::Args, Debug)]
+#[command(after_help = "Examples:\n  \
+  curvbake shader --lang wgsl > curvature_lighting.wgsl\n  \
+  curvbake shader --lang glsl --effects diffuse-gain\n  \
+  curvbake shader --lang glsl --scene lit.glb > lit_lighting.glsl\n  \
+  curvbake shader --eval-grid inputs.json > reference.json\n\n\
+The snippet's header states the model, its safe form and the sign convention (C = -H * scale).")]
 pub struct ShaderArgs {
     /// Shader language: wgsl or glsl (GLSL ES 3.00 / 330 core; you supply the #version line).
     #[arg(long, value_name = "wgsl|glsl", required_unless_present = "eval_grid")]
@@ -20,7 +26,11 @@ pub struct ShaderArgs {
     #[arg(long, value_name = "FILE")]
     pub scene: Option<PathBuf>,
     /// Instead of a snippet, evaluate the f64 reference model at the inputs in this JSON file
-    /// and print the results as JSON (format: `curvbake::shading::grid`).
+    /// and print the results as JSON. Input: {"diffuse_gain": [[c, alpha, mu, sigma], ...],
+    /// "ambient_attenuation": [[c, lambda, gamma], ...], "from_baked": [[h, scale], ...], "shade":
+    /// [[c, n3, l3, ambient3, diffuse3, specular3, alpha, mu, sigma, lambda, gamma], ...],
+    /// "standard": [[n3, l3, ambient3, diffuse3, specular3], ...]}, any
+    /// subset of keys; output: the same keys with one result per row.
     #[arg(long, value_name = "FILE.json", conflicts_with_all = ["lang", "effects", "scene"])]
     pub eval_grid: Option<PathBuf>,
 }
