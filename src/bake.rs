@@ -646,7 +646,12 @@ fn bake_group(
                 .collect();
             rec.insert("morph_targets".into(), Value::Array(list));
         }
-        set_record(doc, p.mesh, p.prim, Value::Object(rec))?;
+        if !set_record(doc, p.mesh, p.prim, Value::Object(rec))? {
+            notes.push(format!(
+                "mesh {} primitive {}: its extras is not a JSON object, so the bake record was not written there (a re-bake will add new accessors)",
+                p.mesh, p.prim
+            ));
+        }
 
         let mut fb: Vec<(String, usize)> = Vec::new();
         let slot = gg
@@ -775,9 +780,10 @@ fn set_attribute(
     Ok(())
 }
 
-/// Puts the record in the primitive's extras (created if absent), or the mesh's extras when
-/// the primitive's extras is not an object.
-fn set_record(doc: &mut Document, mesh: usize, prim: usize, rec: Value) -> Result<()> {
+/// Puts the record in the primitive's extras (created if absent). glTF allows `extras` of any
+/// JSON type; when the primitive's is not an object it is left as it is and `false` returned
+/// (the caller notes that the bake is unrecorded there).
+fn set_record(doc: &mut Document, mesh: usize, prim: usize, rec: Value) -> Result<bool> {
     let pj = doc.json["meshes"][mesh]["primitives"][prim]
         .as_object_mut()
         .ok_or_else(|| {
@@ -789,11 +795,9 @@ fn set_record(doc: &mut Document, mesh: usize, prim: usize, rec: Value) -> Resul
     match extras.as_object_mut() {
         Some(e) => {
             e.insert(RECORD_KEY.into(), rec);
-            Ok(())
+            Ok(true)
         }
-        None => {
-            bail!("mesh {mesh} primitive {prim}: 'extras' is not an object, cannot record the bake")
-        }
+        None => Ok(false),
     }
 }
 

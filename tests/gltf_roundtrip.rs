@@ -833,3 +833,78 @@ fn report_has_counts_percentiles_and_timings() {
     }
     assert!(p["fallbacks"].is_object());
 }
+
+#[test]
+fn referenced_files_are_copied_when_the_output_goes_elsewhere() {
+    let dir = temp_dir("copies");
+    let src = dir.join("in");
+    std::fs::create_dir_all(src.join("extra")).unwrap();
+    std::fs::create_dir_all(src.join("tex")).unwrap();
+    let mut b = seam_split_sphere(false);
+    let second: Vec<u8> = (0..64u8).collect();
+    let png = curvbake::gltf::datauri::base64_decode(PNG_1X1.as_bytes()).unwrap();
+    b.json["buffers"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({"byteLength": 64, "uri": "extra/second.bin"}));
+    b.json["bufferViews"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({"buffer": 1, "byteLength": 64}));
+    b.json["images"] = json!([{"uri": "tex/albedo%20map.png"}]);
+    std::fs::write(src.join("m.bin"), &b.bin).unwrap();
+    std::fs::write(src.join("extra/second.bin"), &second).unwrap();
+    std::fs::write(src.join("tex/albedo map.png"), &png).unwrap();
+    let input = write_fixture(&src, "m.gltf", &b.gltf_external("m.bin"));
+    let snapshot = |d: &Path| -> Vec<(String, Vec<u8>)> {
+        let mut v = Vec::new();
+        for sub in ["", "extra", "tex"] {
+            if let Ok(rd) = std::fs::read_dir(d.join(sub)) {
+                for e in rd {
+                    let p = e.unwrap().path();
+                    if p.is_file() {
+                        v.push((p.display().to_string(), std::fs::read(&p).unwrap()));
+                    }
+                }
+            }
+        }
+        v.sort();
+        v
+    };
+    let before = snapshot(&src);
+    for (name, ext) in [("out", "gltf"), ("out2", "glb")] {
+        let out_dir = dir.join(name);
+        std::fs::create_dir_all(&out_dir).unwrap();
+        let out = out_dir.join(format!("baked.{ext}"));
+        bake(&input, &out, &[]).unwrap();
+        assert_eq!(
+            std::fs::read(out_dir.join("extra/second.bin")).unwrap(),
+            second
+        );
+        assert_eq!(
+            std::fs::read(out_dir.join("tex/albedo map.png")).unwrap(),
+            png
+        );
+        let oj = read_json_any(&out);
+        assert_eq!(oj["buffers"][1]["uri"], json!("extra/second.bin"));
+        assert_eq!(oj["images"][0]["uri"], json!("tex/albedo%20map.png"));
+        // The output loads with every buffer resolved.
+        curvbake::gltf::read::load(&out, Default::default()).unwrap();
+    }
+    // Into the input's own folder: nothing is copied, only the output and its .bin appear.
+    bake(&input, &src.join("baked.gltf"), &[]).unwrap();
+    let after = snapshot(&src);
+    let new: Vec<&String> = after
+        .iter()
+        .map(|(p, _)| p)
+        .filter(|p| !before.iter().any(|(q, _)| q == *p))
+        .collect();
+    assert_eq!(new.len(), 2, "{new:?}");
+    for (p, bytes) in &before {
+        assert_eq!(
+            &after.iter().find(|(q, _)| q == p).unwrap().1,
+            bytes,
+            "{p} unchanged"
+        );
+    }
+}

@@ -26,10 +26,13 @@ pub fn run(a: InspectArgs) -> Result<()> {
 }
 
 fn fmt_num(x: f64) -> String {
-    if x == x.trunc() && x.abs() < 1e9 {
+    let a = x.abs();
+    if x == x.trunc() && a < 1e9 {
         format!("{x}")
-    } else {
+    } else if (1e-3..1e6).contains(&a) {
         format!("{x:.6}")
+    } else {
+        format!("{x:.4e}")
     }
 }
 

@@ -383,6 +383,7 @@ pub fn generated_fixtures() -> Vec<(&'static str, Vec<u8>)> {
         ("multi_primitive.glb", multi_primitive().glb()),
         ("morph_sphere.gltf", morph_sphere().gltf_embedded()),
         ("lines_and_points.glb", lines_and_points().glb()),
+        ("extras_and_extensions.glb", extras_and_extensions().glb()),
     ]
 }
 
@@ -646,5 +647,43 @@ pub fn lines_and_points() -> Builder {
         ],
     );
     b.json["nodes"][0]["scale"] = json!([1.0, 2.0, 1.0]);
+    b
+}
+
+/// A 1 x 1 PNG (for an image stored in a bufferView).
+pub const PNG_1X1: &str = "iVBORw0KGgoAAAANSUhEUgAAAAEAAAABCAYAAAAfFcSJAAAADUlEQVR42mNkYPhfDwAChwGA60e6kgAAAABJRU5ErkJggg==";
+
+/// Everything a lossless writer must keep: unknown extensions (root, material, primitive),
+/// extras of every shape (object, array, string) at many levels, an image in a bufferView
+/// with a texture and sampler, asset copyright, a primitive whose extras is a string (so the
+/// bake cannot put its record there).
+pub fn extras_and_extensions() -> Builder {
+    let mut b = seam_split_sphere(true);
+    let png = curvbake::gltf::datauri::base64_decode(PNG_1X1.as_bytes()).unwrap();
+    let iv = b.view(&png, None, None);
+    let j = &mut b.json;
+    j["asset"]["copyright"] = json!("CC0-1.0");
+    j["asset"]["extras"] = json!({"pipeline": ["a", "b"]});
+    j["extensionsUsed"] = json!(["EXT_curvbake_test_root", "EXT_curvbake_test_material"]);
+    j["extensions"] = json!({"EXT_curvbake_test_root": {"flag": true, "list": [1, 2.5, "x"]}});
+    j["images"] = json!([{"bufferView": iv, "mimeType": "image/png", "name": "pixel"}]);
+    j["samplers"] = json!([{"magFilter": 9729, "minFilter": 9987, "extras": ["sampler", 1]}]);
+    j["textures"] = json!([{"source": 0, "sampler": 0}]);
+    j["materials"] = json!([{
+        "name": "painted",
+        "pbrMetallicRoughness": {"baseColorTexture": {"index": 0, "texCoord": 0}, "metallicFactor": 0.0},
+        "extensions": {"EXT_curvbake_test_material": {"strength": 0.25}},
+        "extras": {"artist": "n/a", "tags": ["x"], "nested": {"deep": {"deeper": null}}}
+    }]);
+    j["meshes"][0]["primitives"][0]["material"] = json!(0);
+    j["meshes"][0]["primitives"][0]["extras"] = json!({"existing": 1});
+    j["meshes"][0]["extras"] = json!({"lod": 0});
+    j["nodes"][0]["extras"] = json!("node extras as a string");
+    j["nodes"][0]["translation"] = json!([0.5, 0.0, -0.25]);
+    j["scenes"][0]["name"] = json!("main");
+    let (p, t) = uv_sphere(0.5, 6, 12, false);
+    let mut prim = b.tri_primitive(&p, &t);
+    prim["extras"] = json!("string extras");
+    b.mesh("string_extras", vec![prim]);
     b
 }
