@@ -1005,7 +1005,7 @@ fn control_flow_if_loops_switch_select_logic() {
         assert_eq!(call_f32(p, "cf_if", &[f32::NAN]), 1.0);
         assert_eq!(ci(p, "cf_for", 0), 0.0);
         assert_eq!(ci(p, "cf_for", 3), 3.0);
-        assert_eq!(ci(p, "cf_for", 6), (0 + 1 + 2 + 4 + 5) as f32);
+        assert_eq!(ci(p, "cf_for", 6), (1 + 2 + 4 + 5) as f32);
         assert_eq!(call_f32(p, "cf_while", &[0.5]), 0.5);
         assert_eq!(call_f32(p, "cf_while", &[8.0]), 1.0 + 300.0);
         assert_eq!(call_f32(p, "cf_while", &[1e30]), 1e30 / 1024.0 + 1000.0);

@@ -125,16 +125,8 @@ fn binary_scalar(op: BinaryOperator, a: &Value, b: &Value) -> R<Value> {
                 B::Subtract => I32(x.wrapping_sub(y)),
                 B::Multiply => I32(x.wrapping_mul(y)),
                 // WGSL: division by zero and MIN / -1 give the dividend; remainder gives 0.
-                B::Divide => I32(if y == 0 || (x == i32::MIN && y == -1) {
-                    x
-                } else {
-                    x / y
-                }),
-                B::Modulo => I32(if y == 0 || (x == i32::MIN && y == -1) {
-                    0
-                } else {
-                    x % y
-                }),
+                B::Divide => I32(x.checked_div(y).unwrap_or(x)),
+                B::Modulo => I32(x.checked_rem(y).unwrap_or(0)),
                 B::And => I32(x & y),
                 B::InclusiveOr => I32(x | y),
                 B::ExclusiveOr => I32(x ^ y),
@@ -149,8 +141,8 @@ fn binary_scalar(op: BinaryOperator, a: &Value, b: &Value) -> R<Value> {
                 B::Add => U32(x.wrapping_add(y)),
                 B::Subtract => U32(x.wrapping_sub(y)),
                 B::Multiply => U32(x.wrapping_mul(y)),
-                B::Divide => U32(if y == 0 { x } else { x / y }),
-                B::Modulo => U32(if y == 0 { 0 } else { x % y }),
+                B::Divide => U32(x.checked_div(y).unwrap_or(x)),
+                B::Modulo => U32(x.checked_rem(y).unwrap_or(0)),
                 B::And => U32(x & y),
                 B::InclusiveOr => U32(x | y),
                 B::ExclusiveOr => U32(x ^ y),
@@ -590,8 +582,8 @@ pub(super) fn math(fun: MathFunction, args: &[&Value]) -> R<Value> {
             let (n, i, nref) = (f32s(args[0])?, f32s(args[1])?, f32s(args[2])?);
             same_len(&n, &i)?;
             same_len(&n, &nref)?;
-            let flip = !(fdot(&nref, &i) < 0.0);
-            let out: Vec<f32> = n.iter().map(|x| if flip { -x } else { *x }).collect();
+            let keep = fdot(&nref, &i) < 0.0;
+            let out: Vec<f32> = n.iter().map(|x| if keep { *x } else { -x }).collect();
             Ok(Value::vec_f32(&out))
         }
         // reflect(I, N) = I - 2 * dot(N, I) * N.
