@@ -213,8 +213,8 @@ fn curv_ambient_attenuation(c: f32, lambda: f32, gamma: f32) -> f32 {
 
 # --- GLSL 330 core on llvmpipe --------------------------------------------------------------------
 
-def glsl_vertex(arity: int, outputs: int, call: str) -> str:
-    snippet = (SNIPPETS / "curvature_lighting.glsl").read_text()
+def glsl_vertex(arity: int, outputs: int, call: str, snippet: str | None = None) -> str:
+    snippet = snippet or (SNIPPETS / "curvature_lighting.glsl").read_text()
     vecs = (arity + 3) // 4
     decl = "\n".join(f"in vec4 i{k};" for k in range(vecs))
     loads = "\n".join(f"    a[{j}] = i{j // 4}[{j % 4}];" for j in range(arity))
@@ -246,10 +246,10 @@ def gl():
     ctx.release()
 
 
-def run_glsl(ctx, name: str, inputs: np.ndarray) -> np.ndarray:
+def run_glsl(ctx, name: str, inputs: np.ndarray, snippet: str | None = None) -> np.ndarray:
     arity, outputs, call = FUNCTIONS[name]
     vecs = (arity + 3) // 4
-    prog = ctx.program(vertex_shader=glsl_vertex(arity, outputs, call), varyings=["o_result"])
+    prog = ctx.program(vertex_shader=glsl_vertex(arity, outputs, call, snippet), varyings=["o_result"])
     padded = np.zeros((len(inputs), vecs * 4), dtype=np.float32)
     padded[:, :arity] = inputs
     vbo = ctx.buffer(padded.tobytes())
@@ -270,6 +270,32 @@ def test_glsl_on_llvmpipe_matches_the_model(gl, grid, name):
     inputs, want = grid[name]
     got = run_glsl(gl, name, inputs)
     assert_matches(name, got, want, inputs, "GLSL/llvmpipe")
+
+
+def emitted(lang: str, effects: str) -> str:
+    proc = subprocess.run([curvbake_bin(), "shader", "--lang", lang, "--effects", effects], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    return proc.stdout
+
+
+# The effect-subset snippets (`curvbake shader --effects X`) on the same drivers: the functions
+# each one holds match the model too.
+SUBSET_CASES = [
+    ("diffuse-gain", "diffuse_gain"),
+    ("diffuse-gain", "from_baked"),
+    ("ambient-attenuation", "ambient_attenuation"),
+    ("ambient-attenuation", "from_baked"),
+]
+
+
+@pytest.mark.parametrize("effects,name", SUBSET_CASES)
+def test_subset_snippets_on_lavapipe_and_llvmpipe(device, gl, grid, effects, name):
+    inputs, want = grid[name]
+    wgsl, glsl = emitted("wgsl", effects), emitted("glsl", effects)
+    other = "ambient_attenuation" if effects == "diffuse-gain" else "diffuse_gain"
+    assert f"curv_{other}" not in wgsl and f"curv_{other}" not in glsl
+    assert_matches(name, run_wgsl(device, name, inputs, snippet=wgsl), want, inputs, f"WGSL[{effects}]/lavapipe")
+    assert_matches(name, run_glsl(gl, name, inputs, snippet=glsl), want, inputs, f"GLSL[{effects}]/llvmpipe")
 
 
 def test_grid_covers_the_edges(grid):
