@@ -7,7 +7,7 @@ use crate::Result;
 /// An analytic surface family of the curvature core.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Surface {
-    /// Icosphere, radius 1 (H = 1).
+    /// Geodesic (class I) sphere, radius 1 (H = 1): any size 10 f^2 + 2.
     Sphere,
     /// Icosphere scaled by (1, 0.7, 0.4).
     Ellipsoid,
@@ -77,15 +77,20 @@ pub fn icosphere_level(target: usize) -> u32 {
         .unwrap_or(5)
 }
 
-/// Builds `surface` with about `target` vertices (icospheres: the nearest subdivision level;
-/// grids: the nearest grid). Requires `target >= 100`.
+/// Builds `surface` with about `target` vertices (the ellipsoid, a scaled icosphere: the
+/// nearest subdivision level; the others: the nearest frequency or grid). Requires
+/// `target >= 100`.
 pub fn build(surface: Surface, target: usize) -> Result<Case> {
     if target < 100 {
         crate::bail!("bench size {target} is too small: use at least 100 vertices");
     }
     let t = target as f64;
     let analytic = match surface {
-        Surface::Sphere => shapes::icosphere(icosphere_level(target), 1.0),
+        // 10 f^2 + 2 vertices.
+        Surface::Sphere => {
+            let f = ((t - 2.0) / 10.0).sqrt().round().max(1.0) as u32;
+            shapes::geodesic_sphere(f, 1.0)
+        }
         Surface::Ellipsoid => shapes::ellipsoid(icosphere_level(target), [1.0, 0.7, 0.4]),
         // nu x nv vertices with nu = 2 nv (the core's 256 x 128 proportions).
         Surface::Torus => {
@@ -158,7 +163,12 @@ mod tests {
         assert_eq!(icosphere_level(10_000), 5);
         assert_eq!(icosphere_level(100_000), 7);
         assert_eq!(icosphere_level(1_000_000), 8);
-        for s in [Surface::Torus, Surface::Cylinder, Surface::Saddle] {
+        for s in [
+            Surface::Sphere,
+            Surface::Torus,
+            Surface::Cylinder,
+            Surface::Saddle,
+        ] {
             for target in [2_000usize, 10_000, 100_000] {
                 let n = build(s, target).unwrap().mesh.vertex_count() as f64;
                 assert!(

@@ -38,8 +38,10 @@ pub struct Config {
     pub scope: Scope,
     /// Sizes above this many vertices run [`Scope::Large`] (unless `scope` is Quick).
     pub large_above: usize,
-    /// Timed runs per setting; `None` = 5 below 300k vertices, 3 above.
-    pub repeats: Option<u32>,
+    /// Most timed runs per setting (the median is reported).
+    pub repeats: u32,
+    /// Stop repeating a setting once its runs took this many seconds (at least one run).
+    pub time_budget: f64,
     /// Seed of the normal noise (the same seed gives the same meshes).
     pub seed: u64,
     /// Write every mesh (and the estimates of `export_settings`) here as `.npy`.
@@ -58,6 +60,18 @@ pub struct Machine {
     pub threads: usize,
     pub os: String,
     pub curvbake_version: String,
+    /// /proc/loadavg (1, 5, 15 min) when the run started and when it ended: other processes
+    /// competing for the cores inflate the times, and this says how much there were.
+    pub load_average_start: String,
+    pub load_average_end: String,
+}
+
+/// The first three fields of /proc/loadavg, or `unknown`.
+fn load_average() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .ok()
+        .map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
+        .unwrap_or_else(|| "unknown".into())
 }
 
 /// One (size, surface, noise, setting) measurement.
@@ -182,6 +196,8 @@ pub fn machine() -> Machine {
         threads: rayon::current_num_threads(),
         os: format!("{} {}", std::env::consts::OS, std::env::consts::ARCH),
         curvbake_version: env!("CARGO_PKG_VERSION").into(),
+        load_average_start: load_average(),
+        load_average_end: String::new(),
     }
 }
 
@@ -197,7 +213,7 @@ pub fn run(
     if config.sizes.is_empty() || config.surfaces.is_empty() || config.noise_levels.is_empty() {
         crate::bail!("bench needs at least one size, surface and noise level");
     }
-    let machine = machine();
+    let mut machine = machine();
     let mut records = Vec::new();
     let mut all_settings: Vec<Setting> = Vec::new();
     let mut export_cases = Vec::new();
@@ -225,7 +241,7 @@ pub fn run(
                 all_settings.push(s.clone());
             }
         }
-        let repeats = config.repeats.unwrap_or(if size > 300_000 { 3 } else { 5 });
+        let repeats = config.repeats;
         for &surface in &config.surfaces {
             let clean = cases::build(surface, size)?;
             for &noise in &config.noise_levels {
@@ -233,7 +249,7 @@ pub fn run(
                 let started = std::time::Instant::now();
                 let mut exported = Vec::new();
                 for setting in &list {
-                    let (record, values) = measure(&case, setting, size, repeats, machine.threads)?;
+                    let (record, values) = measure(&case, setting, size, config, machine.threads)?;
                     if config.export_dir.is_some() && config.export_settings.contains(&setting.id) {
                         exported.push((setting.id.clone(), values));
                     }
@@ -248,7 +264,7 @@ pub fn run(
                     )?);
                 }
                 progress(&format!(
-                    "bench: {} {} ({} vertices) {}: {} settings x {repeats} runs in {:.1} s",
+                    "bench: {} {} ({} vertices) {}: {} settings x <= {repeats} runs in {:.1} s",
                     size_label(size),
                     surface.name(),
                     case.mesh.vertex_count(),
@@ -259,6 +275,7 @@ pub fn run(
             }
         }
     }
+    machine.load_average_end = load_average();
     mark_record_fronts(&mut records);
     let summary = summarize(&records);
     if let Some(dir) = &config.export_dir {
@@ -267,10 +284,10 @@ pub fn run(
     Ok(Report {
         machine,
         command,
-        repeats_note: match config.repeats {
-            Some(r) => format!("{r} runs"),
-            None => "5 runs (3 above 300k vertices)".into(),
-        },
+        repeats_note: format!(
+            "up to {} runs (fewer once a setting's runs took {} s; at least 1)",
+            config.repeats, config.time_budget
+        ),
         surfaces: config
             .surfaces
             .iter()
@@ -293,11 +310,14 @@ fn measure(
     case: &Case,
     setting: &Setting,
     size: usize,
-    repeats: u32,
+    config: &Config,
     threads: usize,
 ) -> Result<(Record, Vec<f64>)> {
     let o: &Options = &setting.options;
-    let (curv, seconds) = timing::time_runs(repeats, || estimate(&case.mesh, o)).map_err(|e| {
+    let (curv, seconds) = timing::time_runs(config.repeats, config.time_budget, || {
+        estimate(&case.mesh, o)
+    })
+    .map_err(|e| {
         e.context(format!(
             "bench {} {} noise {}: setting {}",
             size_label(size),

@@ -115,13 +115,16 @@ pub fn markdown(report: &Report) -> String {
     let _ = writeln!(s, "# curvbake bench: accuracy against time\n");
     let _ = writeln!(
         s,
-        "Measured with `{}` (curvbake {}) on {} ({} logical cores, {} rayon threads, {}).",
+        "Measured with `{}` (curvbake {}) on {} ({} logical cores, {} rayon threads, {}; \
+         load average {} at the start, {} at the end).",
         report.command.join(" "),
         m.curvbake_version,
         m.cpu,
         m.logical_cores,
         m.threads,
-        m.os
+        m.os,
+        m.load_average_start,
+        m.load_average_end
     );
     let _ = writeln!(
         s,

@@ -82,7 +82,9 @@ pub fn settings(scope: Scope) -> Vec<Setting> {
     out
 }
 
-/// A plain quadric fit: no refit, smoothing, clamping or normalisation.
+/// A plain height-function fit through the vertex (no constant term, no refit, smoothing,
+/// clamping or normalisation): with degree 2 on the 2-ring, the seed's, libigl's and MeshLab's
+/// estimator.
 pub fn quadric(degree: u8, neighborhood: Neighborhood, gaussian_weights: bool) -> Options {
     raw(Options {
         method: Method::Quadric,
@@ -90,13 +92,14 @@ pub fn quadric(degree: u8, neighborhood: Neighborhood, gaussian_weights: bool) -
         neighborhood,
         gaussian_weights,
         refit: false,
+        offset: false,
         smoothing: Smoothing {
             iterations: 0,
             step: SMOOTHING_STEP,
             robust: false,
         },
         clamp_percentile: None,
-        ..Options::from_preset(Preset::Balanced)
+        ..Options::from_preset(Preset::Fast)
     })
 }
 
@@ -135,6 +138,9 @@ pub fn options_id(o: &Options) -> String {
     };
     if o.method == Method::Quadric && o.gaussian_weights {
         id.push_str("-gauss");
+    }
+    if o.method == Method::Quadric && o.offset {
+        id.push_str("-offset");
     }
     if o.method == Method::Quadric && o.refit {
         id.push_str("-refit");

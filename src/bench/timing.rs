@@ -2,22 +2,28 @@
 
 use std::time::Instant;
 
-/// Runs `f` `repeats` times (at least once) and returns the last result with the wall-clock
-/// seconds of every run, in run order.
+/// Runs `f` up to `max_runs` times (at least once), stopping early once the runs so far took
+/// `budget_seconds` in total, and returns the last result with the wall-clock seconds of every
+/// run, in run order.
 ///
-/// The first run is timed like the others (no warm-up is discarded): the caller decides how
-/// many repeats make the median robust. Propagates the first error `f` returns.
+/// The budget keeps slow settings on huge meshes from dominating a sweep (one 12 s run is
+/// measured once, a 10 ms run five times). The first run is timed like the others (no warm-up
+/// is discarded). Propagates the first error `f` returns.
 pub fn time_runs<T, E>(
-    repeats: u32,
+    max_runs: u32,
+    budget_seconds: f64,
     mut f: impl FnMut() -> Result<T, E>,
 ) -> Result<(T, Vec<f64>), E> {
-    let repeats = repeats.max(1);
-    let mut seconds = Vec::with_capacity(repeats as usize);
+    let max_runs = max_runs.max(1);
+    let mut seconds = Vec::with_capacity(max_runs as usize);
     let mut last = None;
-    for _ in 0..repeats {
+    let mut total = 0.0;
+    while seconds.len() < max_runs as usize && (seconds.is_empty() || total < budget_seconds) {
         let start = Instant::now();
         let value = f()?;
-        seconds.push(start.elapsed().as_secs_f64());
+        let dt = start.elapsed().as_secs_f64();
+        seconds.push(dt);
+        total += dt;
         last = Some(value);
     }
     Ok((last.expect("at least one run"), seconds))
@@ -52,15 +58,27 @@ mod tests {
     #[test]
     fn time_runs_counts_and_propagates_errors() {
         let mut calls = 0;
-        let (v, t) = time_runs::<_, ()>(4, || {
+        let (v, t) = time_runs::<_, ()>(4, f64::INFINITY, || {
             calls += 1;
             Ok(calls)
         })
         .unwrap();
         assert_eq!((v, t.len()), (4, 4));
+        // A zero budget still runs once.
+        let (_, t) = time_runs::<_, ()>(4, 0.0, || Ok(())).unwrap();
+        assert_eq!(t.len(), 1);
+        // Runs stop as soon as the budget is used up: every run but the last started under
+        // budget, and the last one reached it (whatever the machine's speed).
+        let (_, t) = time_runs::<_, ()>(100, 0.02, || {
+            std::thread::sleep(std::time::Duration::from_millis(4));
+            Ok(())
+        })
+        .unwrap();
+        let before_last: f64 = t[..t.len() - 1].iter().sum();
+        assert!(t.len() < 100 && before_last < 0.02 && before_last + t[t.len() - 1] >= 0.02);
         assert!(t.iter().all(|s| *s >= 0.0));
         let mut calls = 0;
-        let r: Result<(u32, _), &str> = time_runs(5, || {
+        let r: Result<(u32, _), &str> = time_runs(5, f64::INFINITY, || {
             calls += 1;
             if calls == 2 {
                 Err("boom")

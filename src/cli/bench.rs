@@ -26,9 +26,12 @@ pub struct BenchArgs {
     /// Sizes above this many vertices run only the presets, quadric 2-ring and cotan.
     #[arg(long, default_value = "300k")]
     pub full_grid_up_to: String,
-    /// Timed runs per setting (median reported). Default 5, 3 above 300k vertices, 1 with --quick.
+    /// Most timed runs per setting (the median is reported). Default 5; 1 with --quick.
     #[arg(long)]
     pub repeats: Option<u32>,
+    /// Seconds after which a setting is not run again (it always runs at least once).
+    #[arg(long, default_value_t = 2.0)]
+    pub time_budget: f64,
     /// Worker threads for the estimator (default: all logical cores).
     #[arg(long)]
     pub threads: Option<usize>,
@@ -73,6 +76,12 @@ pub fn run(args: BenchArgs) -> Result<()> {
     if let Some(bad) = args.noise.iter().find(|n| !n.is_finite() || **n < 0.0) {
         crate::bail!("invalid --noise {bad}: sigmas must be finite and >= 0");
     }
+    if !(args.time_budget.is_finite() && args.time_budget >= 0.0) {
+        crate::bail!(
+            "invalid --time-budget {}: seconds must be finite and >= 0",
+            args.time_budget
+        );
+    }
     let config = Config {
         sizes,
         surfaces,
@@ -83,7 +92,11 @@ pub fn run(args: BenchArgs) -> Result<()> {
             Scope::Full
         },
         large_above: bench::parse_size(&args.full_grid_up_to).context("--full-grid-up-to")?,
-        repeats: args.repeats.or(args.quick.then_some(1)),
+        repeats: args
+            .repeats
+            .unwrap_or(if args.quick { 1 } else { 5 })
+            .max(1),
+        time_budget: args.time_budget,
         seed: args.seed,
         export_dir: args.export_meshes.clone(),
         export_settings: args.export_settings.clone(),

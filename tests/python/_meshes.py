@@ -30,16 +30,18 @@ _WIDTH = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT4": 16}
 
 
 def curvbake_bin() -> str:
-    """The curvbake binary: $CURVBAKE_BIN (set by scripts/test-all.sh) or the release build."""
+    """The curvbake binary for scripts run outside pytest (peers.py): $CURVBAKE_BIN or the
+    release build. Tests pass conftest's `curvbake_exe` fixture to `run_curvbake` instead."""
     path = os.environ.get("CURVBAKE_BIN") or str(REPO / "target" / "release" / "curvbake")
     if not Path(path).is_file():
         raise FileNotFoundError(f"curvbake binary not found at {path}; run `cargo build --release`")
     return path
 
 
-def run_curvbake(*args: str, timeout: float = 600) -> subprocess.CompletedProcess:
-    """Runs the curvbake CLI; raises with its stderr when it exits non-zero."""
-    proc = subprocess.run([curvbake_bin(), *map(str, args)], capture_output=True, text=True, timeout=timeout)
+def run_curvbake(*args, exe=None, timeout: float = 600) -> subprocess.CompletedProcess:
+    """Runs the curvbake CLI (`exe`, default `curvbake_bin()`); raises with its stderr when it
+    exits non-zero."""
+    proc = subprocess.run([str(exe or curvbake_bin()), *map(str, args)], capture_output=True, text=True, timeout=timeout)
     if proc.returncode != 0:
         raise RuntimeError(f"curvbake {' '.join(map(str, args))} failed ({proc.returncode}): {proc.stderr.strip()}")
     return proc

@@ -86,7 +86,10 @@ def fmt(x: float) -> str:
     return f"{x:.{digits}f}"
 
 
-def verdict(ok: bool) -> str:
+def verdict(ok) -> str:
+    """PASS / MISS, or `not measured` when the run had no mesh of the target's size (None)."""
+    if ok is None:
+        return "not measured (no mesh of >= 500k vertices in this run)"
     return "PASS" if ok else "**MISS**"
 
 
@@ -240,14 +243,14 @@ def build_report(bench, cases, bake, threads, seconds) -> dict:
             "seconds_per_million_max": max(per_million), "seconds_per_million_by_surface":
                 {r["surface"] + f" n{r['noise']}": r["seconds_median"] / r["vertices"] * 1e6 for r in big},
             "worst_case": f"{worst['surface']} noise {worst['noise']}",
-            "pass": top >= 500_000 and max(per_million) <= 0.3,
+            "pass": max(per_million) <= 0.3 if top >= 500_000 else None,
         })
     if bake:
         per_million = {k: v / bake["vertices"] * 1e6 for k, v in bake["runs"].items()}
         targets.append({
             "target": "whole .glb bake of 1M vertices <= 1 s (CLI wall time, read + estimate + write)",
             "vertices": bake["vertices"], "seconds": bake["runs"], "seconds_per_million": per_million,
-            "pass": bake["vertices"] >= 500_000 and per_million["default (balanced)"] <= 1.0,
+            "pass": per_million["default (balanced)"] <= 1.0 if bake["vertices"] >= 500_000 else None,
         })
 
     # Target 3: per noise level, the best curvbake setting no slower than libigl r2 (on every

@@ -21,10 +21,10 @@ SVG = "{http://www.w3.org/2000/svg}"
 
 
 @pytest.fixture(scope="module")
-def quick(tmp_path_factory):
+def quick(tmp_path_factory, curvbake_exe):
     out = tmp_path_factory.mktemp("bench")
     export = tmp_path_factory.mktemp("export")
-    proc = M.run_curvbake("bench", "--quick", "--out", out, "--export-meshes", export, "--quiet", timeout=300)
+    proc = M.run_curvbake("bench", "--quick", "--out", out, "--export-meshes", export, "--quiet", exe=curvbake_exe, timeout=300)
     return {
         "out": out,
         "export": export,
@@ -68,12 +68,13 @@ def test_values_are_finite_and_plausible(quick):
         assert 0 < r["evaluated"] <= r["vertices"]
         if r["surface"] in ("cylinder", "saddle"):
             assert r["evaluated"] < r["vertices"], "open patches exclude boundary vertices"
-    # Sanity of the measurement itself: on clean closed surfaces every setting is within 20 %,
-    # and noise makes the 2-ring fit worse.
+    # Sanity of the measurement itself: on clean closed surfaces the unsmoothed estimators
+    # (quadric 2-ring, cotan) are within 10 % even on these coarse meshes, and noise makes
+    # the 2-ring fit worse.
     recs = quick["json"]["records"]
     for r in recs:
-        if r["noise"] == 0 and r["surface"] in ("sphere", "ellipsoid", "torus"):
-            assert r["error"] < 0.2, r
+        if r["noise"] == 0 and r["surface"] in ("sphere", "ellipsoid", "torus") and r["setting"] in ("quadric-d2-rings2", "cotan"):
+            assert r["error"] < 0.1, r
     for s in SURFACES:
         e = {r["noise"]: r["error"] for r in recs if r["surface"] == s and r["setting"] == "quadric-d2-rings2"}
         assert e[0.0] < e[0.05] < e[0.2], (s, e)
