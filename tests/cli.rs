@@ -229,7 +229,7 @@ fn options_are_recorded_in_the_primitive_extras() {
         ),
         (
             vec!["--preset", "accurate"],
-            json!({"degree": 3, "neighborhood": {"radius_edges": 3.0}}),
+            curvbake::bake::options_json(&curvbake::curvature::Preset::Accurate.options(), 0.0),
         ),
     ];
     for (extra, want) in cases {

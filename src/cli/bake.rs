@@ -40,7 +40,7 @@ pub struct BakeArgs {
     /// Neighbourhood ball of radius X times the mean edge length.
     #[arg(long)]
     pub radius_edges: Option<f64>,
-    /// Fit degree: 2 (quadric) or 3 (cubic jet).
+    /// Fit degree: 2 (quadric), 3 (cubic jet) or 4 (quartic jet).
     #[arg(long)]
     pub degree: Option<u8>,
     /// Iterations of area-weighted Laplacian smoothing of the curvature field.
@@ -128,8 +128,8 @@ pub fn options_from_args(a: &BakeArgs) -> Result<BakeOptions> {
         o.neighborhood = Neighborhood::RadiusEdges(x);
     }
     if let Some(d) = a.degree {
-        if d != 2 && d != 3 {
-            bail!("--degree must be 2 or 3, got {d}");
+        if !(2..=4).contains(&d) {
+            bail!("--degree must be 2 (quadric), 3 (cubic jet) or 4 (quartic jet), got {d}");
         }
         o.degree = d;
     }
