@@ -293,7 +293,12 @@ fn fit_in_frame(
         let q = sub(positions[i as usize], o);
         let (u, v, z) = (dot(q, t1), dot(q, t2), dot(q, n));
         extent2 = extent2.max(u * u + v * v);
-        s.local.push([u, v, z, dot(q, q)]);
+        let d2 = if params.gaussian_weights {
+            dot(q, q)
+        } else {
+            0.0
+        };
+        s.local.push([u, v, z, d2]);
     }
     let mut row = [0.0f64; 16];
     let p = basis(model, 0.0, 0.0, &mut row[..]) + usize::from(params.offset);

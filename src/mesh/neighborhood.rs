@@ -9,12 +9,12 @@ use super::topology::Topology;
 use super::{dot, sub};
 
 /// Reusable visited-set for neighbourhood growth: an open-addressing hash set of vertex
-/// indices cleared in O(1) by bumping a generation stamp. Memory grows with the largest
+/// indices cleared in O(1) by bumping a generation stamp. Each slot is one u64
+/// (stamp << 32 | vertex), so a probe is one load. Memory grows with the largest
 /// neighbourhood seen (8 B per slot, load <= 1/2), not with the mesh.
 #[derive(Debug, Default, Clone)]
 pub struct Scratch {
-    keys: Vec<u32>,
-    stamps: Vec<u32>,
+    slots: Vec<u64>,
     stamp: u32,
     len: usize,
 }
@@ -28,53 +28,52 @@ impl Scratch {
         self.len = 0;
         self.stamp = self.stamp.wrapping_add(1);
         if self.stamp == 0 {
-            self.stamps.iter_mut().for_each(|s| *s = 0);
+            self.slots.iter_mut().for_each(|s| *s = 0);
             self.stamp = 1;
         }
-        if self.keys.is_empty() {
-            self.keys = vec![0; 64];
-            self.stamps = vec![0; 64];
+        if self.slots.is_empty() {
+            self.slots = vec![0; 64];
         }
     }
 
+    /// Makes room for `extra` more inserts without rehashing mid-ring. `members` is
+    /// everything inserted since the last clear.
     #[inline]
-    fn slot(&self, v: u32) -> usize {
-        // Fibonacci hashing; table size is a power of two.
-        let mask = self.keys.len() - 1;
-        (v.wrapping_mul(0x9E37_79B9) as usize ^ (v as usize >> 7)) & mask
+    fn reserve(&mut self, extra: usize, members: &[u32]) {
+        if 2 * (self.len + extra) > self.slots.len() {
+            let mut cap = self.slots.len().max(64);
+            while 2 * (self.len + extra) > cap {
+                cap *= 2;
+            }
+            self.slots = vec![0; cap];
+            self.stamp = 1;
+            self.len = 0;
+            for &m in members {
+                self.insert(m);
+            }
+        }
     }
 
-    /// Inserts `v`; returns true if it was not present. `members` is the list of everything
-    /// inserted since the last clear (needed to rehash when growing).
+    /// Inserts `v`; returns true if it was not present. Requires a prior [`Scratch::reserve`]
+    /// covering this insert.
     #[inline]
-    fn insert(&mut self, v: u32, members: &[u32]) -> bool {
-        if 2 * (self.len + 1) > self.keys.len() {
-            self.grow(members);
-        }
-        let mask = self.keys.len() - 1;
-        let mut s = self.slot(v);
+    fn insert(&mut self, v: u32) -> bool {
+        let mask = self.slots.len() - 1;
+        // Fibonacci hashing; the table size is a power of two.
+        let mut s = (v.wrapping_mul(0x9E37_79B9) ^ (v >> 15)) as usize & mask;
+        let tag = u64::from(self.stamp) << 32;
+        let want = tag | u64::from(v);
         loop {
-            if self.stamps[s] != self.stamp {
-                self.stamps[s] = self.stamp;
-                self.keys[s] = v;
+            let e = self.slots[s];
+            if e & !0xFFFF_FFFF != tag {
+                self.slots[s] = want;
                 self.len += 1;
                 return true;
             }
-            if self.keys[s] == v {
+            if e == want {
                 return false;
             }
             s = (s + 1) & mask;
-        }
-    }
-
-    fn grow(&mut self, members: &[u32]) {
-        let cap = self.keys.len() * 2;
-        self.keys = vec![0; cap];
-        self.stamps = vec![0; cap];
-        self.stamp = 1;
-        self.len = 0;
-        for &m in members {
-            self.insert(m, &[]);
         }
     }
 }
@@ -82,10 +81,15 @@ impl Scratch {
 /// Appends one ring: every not-yet-seen neighbour of `out[from..]`. Returns how many were added.
 fn grow_ring(topo: &Topology, from: usize, out: &mut Vec<u32>, scratch: &mut Scratch) -> usize {
     let before = out.len();
+    let candidates: usize = out[from..before]
+        .iter()
+        .map(|&u| topo.neighbors(u as usize).len())
+        .sum();
+    scratch.reserve(candidates, out);
     for i in from..before {
         let u = out[i] as usize;
         for &w in topo.neighbors(u) {
-            if scratch.insert(w, out) {
+            if scratch.insert(w) {
                 out.push(w);
             }
         }
@@ -127,7 +131,8 @@ pub fn k_ring(
     out.clear();
     scratch.clear();
     out.push(center as u32);
-    scratch.insert(center as u32, &[]);
+    scratch.reserve(1, &[]);
+    scratch.insert(center as u32);
     let mut ring_start = 0;
     for _ in 0..k.max(1) {
         let start = out.len();
@@ -157,17 +162,21 @@ pub fn metric_ball(
     out.clear();
     scratch.clear();
     out.push(center as u32);
-    scratch.insert(center as u32, &[]);
+    scratch.reserve(1, &[]);
+    scratch.insert(center as u32);
     let c = positions[center];
     let r2 = radius * radius;
     let mut i = 0;
     // Rejected vertices stay in `scratch` so each is tested once; the top-up below re-reaches
     // them through `grow_ring`, which only sees what is not in the set, so clear and refill.
+    // Rejected vertices are not in `out`, so reserve with slack: a rehash (which only
+    // re-inserts `out`) may forget them, which just means testing them again.
     let mut rejected_any = false;
     while i < out.len() {
         let u = out[i] as usize;
+        scratch.reserve(topo.neighbors(u).len(), out);
         for &w in topo.neighbors(u) {
-            if scratch.insert(w, out) {
+            if scratch.insert(w) {
                 let d = sub(positions[w as usize], c);
                 if dot(d, d) <= r2 {
                     out.push(w);
@@ -180,8 +189,9 @@ pub fn metric_ball(
     }
     if out.len() < min_points && rejected_any {
         scratch.clear();
-        for k in 0..out.len() {
-            scratch.insert(out[k], &out[..k]);
+        scratch.reserve(out.len(), &[]);
+        for &v in out.iter() {
+            scratch.insert(v);
         }
         top_up(topo, 0, min_points, out, scratch);
     }

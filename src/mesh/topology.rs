@@ -141,45 +141,34 @@ impl Topology {
             buf.truncate(out);
             flags
         };
+        // One pass: each fixed chunk of vertices writes its flags and counts in place and
+        // returns its neighbour lists, concatenated in chunk order below (deterministic).
         let mut counts = vec![0u32; n];
         let mut flags = vec![0u8; n];
-        counts
+        let parts: Vec<Vec<u32>> = counts
             .par_chunks_mut(CHUNK)
             .zip(flags.par_chunks_mut(CHUNK))
             .enumerate()
-            .for_each(|(c, (cs, fs))| {
+            .map(|(c, (cs, fs))| {
                 let mut buf = Vec::new();
+                let mut out = Vec::with_capacity(cs.len() * 7);
                 for k in 0..cs.len() {
                     fs[k] = ring(c * CHUNK + k, &mut buf);
                     cs[k] = buf.len() as u32;
+                    out.extend_from_slice(&buf);
                 }
-            });
+                out
+            })
+            .collect();
         let mut neighbor_offsets = vec![0u32; n + 1];
         for v in 0..n {
             neighbor_offsets[v + 1] = neighbor_offsets[v] + counts[v];
         }
         drop(counts);
-        let mut neighbors = vec![0u32; neighbor_offsets[n] as usize];
-        // Split the output at chunk boundaries so chunks fill disjoint slices in parallel.
-        let mut parts: Vec<(usize, &mut [u32])> = Vec::with_capacity(n / CHUNK + 1);
-        let mut rest: &mut [u32] = &mut neighbors;
-        for c0 in (0..n).step_by(CHUNK) {
-            let c1 = (c0 + CHUNK).min(n);
-            let len = (neighbor_offsets[c1] - neighbor_offsets[c0]) as usize;
-            let (head, tail) = rest.split_at_mut(len);
-            parts.push((c0, head));
-            rest = tail;
+        let mut neighbors = Vec::with_capacity(neighbor_offsets[n] as usize);
+        for p in parts {
+            neighbors.extend_from_slice(&p);
         }
-        parts.into_par_iter().for_each(|(c0, out)| {
-            let mut buf = Vec::new();
-            let base = neighbor_offsets[c0] as usize;
-            let c1 = (c0 + CHUNK).min(n);
-            for v in c0..c1 {
-                ring(v, &mut buf);
-                let s = neighbor_offsets[v] as usize - base;
-                out[s..s + buf.len()].copy_from_slice(&buf);
-            }
-        });
 
         Ok(Topology {
             triangles,
