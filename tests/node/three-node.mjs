@@ -5,12 +5,13 @@
 // - Buffer URIs resolved to bytes: Node's fetch has no file:// support, so the LoadingManager's URL
 //   modifier turns each relative buffer URI into a data: URI of the file's bytes (data: URIs, as
 //   in the Khronos samples, are fetched as they are).
-// Textures would need ImageLoader/ImageBitmap polyfills; the corpus has none, so a texture
-// request fails the load loudly instead of being faked.
+// - Textures: Node has no image decoder (three would need `self.URL`, ImageBitmap or an <img>).
+//   Textures cannot change vertex attributes, so a loader plugin answers every texture request
+//   with an empty THREE.Texture; everything else (meshes, attributes, materials) loads as usual.
 
 import fs from 'node:fs';
 import path from 'node:path';
-import { LoadingManager } from 'three';
+import { LoadingManager, Texture } from 'three';
 import { GLTFLoader } from 'three/examples/jsm/loaders/GLTFLoader.js';
 
 globalThis.ProgressEvent ??= class ProgressEvent extends Event {
@@ -32,6 +33,8 @@ export function loadWithThree(file) {
     return `data:application/octet-stream;base64,${fs.readFileSync(local).toString('base64')}`;
   });
   const loader = new GLTFLoader(manager);
+  // Plugins registered here are asked before the parser's own texture loading.
+  loader.register(() => ({ name: 'curvbake_tests_no_image_decoding', loadTexture: () => Promise.resolve(new Texture()) }));
   const bytes = fs.readFileSync(file);
   const data = bytes.buffer.slice(bytes.byteOffset, bytes.byteOffset + bytes.byteLength);
   return new Promise((resolve, reject) => loader.parse(data, `${dir}/`, resolve, reject));
