@@ -15,7 +15,7 @@
 //!   `(C + mu)^2` from overflowing and `exp` from underflowing into denormals.
 //! - `A_A`: `x = clamp(lambda * C, 0, 1)` (with `C` first clamped to [-1, 1] when `|lambda| > 1`,
 //!   which leaves `x` unchanged and keeps the product finite), `A_A = 1` when `x < X_MIN`, else
-//!   `1 - x^(2 * max(gamma, GAMMA_MIN))`. So `A_A = 1` where `lambda * C <= 0`, `0` where
+//!   `max(1 - x^(2 * max(gamma, GAMMA_MIN)), 0)`. So `A_A = 1` where `lambda * C <= 0`, `0` where
 //!   `lambda * C >= 1`, the paper's value in between. GPUs leave `pow` undefined for a negative or
 //!   zero base (lavapipe/llvmpipe return NaN), hence the clamp and the `X_MIN` cut, which also
 //!   makes the result independent of denormal flushing.
@@ -64,7 +64,9 @@ pub fn ambient_attenuation(c: f64, lambda: f64, gamma: f64) -> f64 {
     if x < X_MIN {
         1.0
     } else {
-        1.0 - x.powf(2.0 * gamma.max(GAMMA_MIN))
+        // The max is a no-op here (x <= 1); the snippets need it where a GPU's pow(x ~ 1, y)
+        // overshoots 1 within its error bound.
+        (1.0 - x.powf(2.0 * gamma.max(GAMMA_MIN))).max(0.0)
     }
 }
 

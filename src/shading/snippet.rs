@@ -211,8 +211,9 @@ fn curv_ambient_attenuation(c: f32, lambda: f32, gamma: f32) -> f32 {
     let cc = select(c, clamp(c, -1.0, 1.0), abs(lambda) > 1.0);
     let x = clamp(lambda * cc, 0.0, 1.0);
     // pow() is undefined for a negative or zero base: lambda * C below 1e-37 counts as 0.
+    // pow's error bound lets it exceed 1 slightly near x = 1; max keeps A_A >= 0.
     let p = pow(max(x, 1e-37), 2.0 * max(gamma, 1e-3));
-    return select(1.0 - p, 1.0, x < 1e-37);
+    return select(max(1.0 - p, 0.0), 1.0, x < 1e-37);
 }
 ";
 
@@ -225,8 +226,9 @@ float curv_ambient_attenuation(float c, float lambda, float gamma) {
     float cc = abs(lambda) > 1.0 ? clamp(c, -1.0, 1.0) : c;
     float x = clamp(lambda * cc, 0.0, 1.0);
     // pow() is undefined for a negative or zero base: lambda * C below 1e-37 counts as 0.
+    // pow's error bound lets it exceed 1 slightly near x = 1; max keeps A_A >= 0.
     float p = pow(max(x, 1e-37), 2.0 * max(gamma, 1e-3));
-    return x < 1e-37 ? 1.0 : 1.0 - p;
+    return x < 1e-37 ? 1.0 : max(1.0 - p, 0.0);
 }
 ";
 
