@@ -496,7 +496,8 @@ fn bake_group(
     let mut written: Vec<((usize, Option<usize>), usize)> = Vec::new(); // (pos acc, color src) -> acc
     let mut written_principal: Vec<(usize, usize)> = Vec::new();
     let mut written_morph: Vec<((usize, usize), usize)> = Vec::new();
-    let mut per_prim: Vec<(usize, usize, Vec<f64>)> = Vec::new(); // (member idx, acc, values)
+    // (member index, accessor, values, COLOR_0 before curvbake)
+    let mut per_prim: Vec<(usize, usize, Vec<f64>, Option<usize>)> = Vec::new();
     for &i in members {
         let p = &selected[i];
         let slot = gg
@@ -520,6 +521,19 @@ fn bake_group(
             _ => None,
         };
         check_slot_free(&pj, &semantic, previous, opts.pack).with_context(ctx)?;
+        let old_rec = pj.get("extras").and_then(|e| e.get(RECORD_KEY)).cloned();
+        // The user's own COLOR_0 before any curvbake colour bake (restored if a later bake
+        // packs elsewhere): carried over from the previous record when COLOR_0 is ours.
+        let color_original = match (opts.pack, previous) {
+            (Pack::Color(_), Some(_)) => old_rec
+                .as_ref()
+                .and_then(|r| r.get("replaced"))
+                .and_then(|r| r.get("COLOR_0"))
+                .and_then(Value::as_u64)
+                .map(|a| a as usize),
+            (Pack::Color(_), None) => color_src,
+            _ => None,
+        };
         let key = (p.position, color_src);
         let acc = match written.iter().find(|(k, _)| *k == key) {
             Some(&(_, a)) => a,
@@ -594,11 +608,25 @@ fn bake_group(
             };
             set_attribute(doc, p.mesh, p.prim, Some(ti), &semantic, ma)?;
         }
-        per_prim.push((i, acc, values.to_vec()));
+        let mut now: Vec<(Option<usize>, String)> = vec![(None, semantic.clone())];
+        if principal.is_some() {
+            now.push((None, principal_name.clone()));
+        }
+        now.extend(
+            morphs
+                .iter()
+                .enumerate()
+                .filter(|(_, d)| d.is_some())
+                .map(|(t, _)| (Some(t), semantic.clone())),
+        );
+        if let Some(old) = &old_rec {
+            remove_stale(doc, p.mesh, p.prim, old, &now)?;
+        }
+        per_prim.push((i, acc, values.to_vec(), color_original));
     }
 
     // Records and reports.
-    for (i, acc, values) in per_prim {
+    for (i, acc, values, color_original) in per_prim {
         let p = &selected[i];
         let st = Stats::of(&values);
         let mut rec = Map::new();
@@ -617,6 +645,7 @@ fn bake_group(
         rec.insert("range".into(), json!({"min": st.min, "max": st.max}));
         if let Some(e) = enc {
             rec.insert("encoding".into(), encoding_json(e, opts.pack));
+            rec.insert("replaced".into(), json!({ "COLOR_0": color_original }));
         }
         rec.insert(
             "normalization".into(),
@@ -777,6 +806,71 @@ fn set_attribute(
         bail!("mesh {mesh} primitive {prim}: attributes/targets is not an object");
     };
     obj.insert(semantic.to_string(), json!(acc));
+    Ok(())
+}
+
+/// After a re-bake, removes attribute entries the previous bake (`old` record) wrote and this
+/// one did not rewrite (`now`: (target, name) pairs), so no stale curvature is left behind:
+/// e.g. `_CURVATURE_PRINCIPAL` after a re-bake without --principal, or `_CURVATURE` after a
+/// switch to texcoord packing. A COLOR_0 that curvbake replaced gets the user's original back
+/// (or is removed when curvbake created it). Entries that no longer point at the recorded
+/// accessor were changed by someone else and are left alone.
+fn remove_stale(
+    doc: &mut Document,
+    mesh: usize,
+    prim: usize,
+    old: &Value,
+    now: &[(Option<usize>, String)],
+) -> Result<()> {
+    let mut stale: Vec<(Option<usize>, String, u64)> = Vec::new();
+    let name = old.get("attribute").and_then(Value::as_str).unwrap_or("");
+    if let Some(a) = old.get("accessor").and_then(Value::as_u64) {
+        stale.push((None, name.to_string(), a));
+    }
+    if let Some(pr) = old.get("principal") {
+        if let (Some(n), Some(a)) = (
+            pr.get("attribute").and_then(Value::as_str),
+            pr.get("accessor").and_then(Value::as_u64),
+        ) {
+            stale.push((None, n.to_string(), a));
+        }
+    }
+    for m in array(old, "morph_targets") {
+        if let (Some(t), Some(a)) = (
+            m.get("target").and_then(Value::as_u64),
+            m.get("accessor").and_then(Value::as_u64),
+        ) {
+            stale.push((Some(t as usize), name.to_string(), a));
+        }
+    }
+    let restore = old
+        .get("replaced")
+        .and_then(|r| r.get("COLOR_0"))
+        .and_then(Value::as_u64);
+    let pj = &mut doc.json["meshes"][mesh]["primitives"][prim];
+    for (target, n, a) in stale {
+        if n.is_empty() || now.iter().any(|(t, m)| *t == target && *m == n) {
+            continue;
+        }
+        let obj = match target {
+            None => pj.get_mut("attributes"),
+            Some(t) => pj.get_mut("targets").and_then(|ts| ts.get_mut(t)),
+        };
+        let Some(obj) = obj.and_then(Value::as_object_mut) else {
+            continue;
+        };
+        if obj.get(&n).and_then(Value::as_u64) != Some(a) {
+            continue;
+        }
+        match (target, n.as_str(), restore) {
+            (None, "COLOR_0", Some(orig)) => {
+                obj.insert(n, json!(orig));
+            }
+            _ => {
+                obj.shift_remove(&n);
+            }
+        }
+    }
     Ok(())
 }
 

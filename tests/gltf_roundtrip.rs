@@ -82,8 +82,10 @@ fn seam_split_sphere_equals_welded_twin_and_shows_no_seam() {
     let dir = temp_dir("seam");
     let split = write_fixture(&dir, "split.glb", &seam_split_sphere(true).glb());
     let welded = write_fixture(&dir, "welded.glb", &seam_split_sphere(false).glb());
-    let (js, bs, rs) = bake_glb(&split, &dir, "split_out", &[]);
-    let (jw, bw, _) = bake_glb(&welded, &dir, "welded_out", &[]);
+    // The 2-ring quadric (fast preset) is fixed here: presets are tuned for dense meshes and
+    // may change; this test is about seams, with a sanity check of the values.
+    let (js, bs, rs) = bake_glb(&split, &dir, "split_out", &["--preset", "fast"]);
+    let (jw, bw, _) = bake_glb(&welded, &dir, "welded_out", &["--preset", "fast"]);
     let hs = curvature_of(&js, &bs, 0, 0, "_CURVATURE");
     let hw = curvature_of(&jw, &bw, 0, 0, "_CURVATURE");
     let (ps, _) = uv_sphere(1.0, 12, 24, true);
@@ -375,6 +377,54 @@ fn rebaking_replaces_the_attribute_and_reuses_its_slots() {
     assert_eq!(
         curvature_of(&j1, &b1, 0, 0, "_CURVATURE"),
         curvature_of(&j3, &b3, 0, 0, "_CURVATURE")
+    );
+}
+
+#[test]
+fn rebaking_with_other_options_leaves_no_stale_curvature() {
+    let dir = temp_dir("stale");
+    let input = write_fixture(&dir, "s.glb", &seam_split_sphere(true).glb());
+    let a = dir.join("a.glb");
+    let b = dir.join("b.glb");
+    bake(&input, &a, &["--principal"]).unwrap();
+    bake(&a, &b, &[]).unwrap();
+    let attrs = &read_json_any(&b)["meshes"][0]["primitives"][0]["attributes"];
+    assert!(attrs.get("_CURVATURE_PRINCIPAL").is_none(), "{attrs}");
+    assert!(attrs.get("_CURVATURE").is_some());
+    // custom -> texcoord:1: the old custom attribute goes.
+    let c = dir.join("c.glb");
+    bake(&a, &c, &["--pack", "texcoord:1"]).unwrap();
+    let attrs = &read_json_any(&c)["meshes"][0]["primitives"][0]["attributes"];
+    assert!(
+        attrs.get("_CURVATURE").is_none() && attrs.get("TEXCOORD_1").is_some(),
+        "{attrs}"
+    );
+    // color (created COLOR_0) -> custom: COLOR_0 removed again.
+    let d = dir.join("d.glb");
+    let e = dir.join("e.glb");
+    bake(&input, &d, &["--pack", "color:a"]).unwrap();
+    bake(&d, &e, &[]).unwrap();
+    let attrs = &read_json_any(&e)["meshes"][0]["primitives"][0]["attributes"];
+    assert!(
+        attrs.get("COLOR_0").is_none() && attrs.get("_CURVATURE").is_some(),
+        "{attrs}"
+    );
+    // color on an asset with its own COLOR_0 -> custom: the original COLOR_0 comes back.
+    let boxin = root("fixtures/gltf-samples/BoxVertexColors.gltf");
+    let orig = read_json_any(&boxin)["meshes"][0]["primitives"][0]["attributes"]["COLOR_0"].clone();
+    let f = dir.join("f.glb");
+    let g = dir.join("g.glb");
+    let h = dir.join("h.glb");
+    bake(&boxin, &f, &["--pack", "color:r"]).unwrap();
+    assert_ne!(
+        read_json_any(&f)["meshes"][0]["primitives"][0]["attributes"]["COLOR_0"],
+        orig
+    );
+    bake(&f, &g, &["--pack", "color:b"]).unwrap();
+    bake(&g, &h, &[]).unwrap();
+    assert_eq!(
+        read_json_any(&h)["meshes"][0]["primitives"][0]["attributes"]["COLOR_0"],
+        orig
     );
 }
 

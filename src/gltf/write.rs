@@ -92,7 +92,7 @@ pub fn finish(doc: &Document, format: Format, bin_name: &str) -> Result<(Value, 
     b0.insert("byteLength".into(), json!(bytes.len()));
     match format {
         Format::Glb => {
-            b0.remove("uri");
+            b0.shift_remove("uri");
             let bytes = merge_data_uri_buffers(doc, &mut json, bytes)?;
             json["buffers"][0]["byteLength"] = json!(bytes.len());
             Ok((json, Some(bytes)))
