@@ -5,7 +5,7 @@
 - ``read_obj``: OBJ ``v`` positions and triangles in file order (the welded mesh curvbake
   estimates on), without any library re-indexing.
 - ``relative_error`` / ``relative_error_p95``: the curvature core's error metric on |H|.
-- ``meshlab_mean_curvature``: a MeshLab filter run in a child process (see _meshlab_worker.py).
+- ``meshlab_curvatures``: MeshLab filters run in a child process (see _meshlab_worker.py).
 - ``load_export``: the analytic meshes written by ``curvbake bench --export-meshes DIR``.
 - ``match_by_position``: maps split vertices (glTF seams) to welded ones.
 """
@@ -177,25 +177,31 @@ def match_by_position(split: np.ndarray, welded: np.ndarray, tolerance: float) -
 # --- MeshLab in a child process ---------------------------------------------------------------
 
 
-def meshlab_mean_curvature(V: np.ndarray, F: np.ndarray, method: str, timeout: float = 900) -> tuple[np.ndarray, float]:
-    """MeshLab's per-vertex mean curvature ('quadric' = Quadric Fitting, 'meyer' = discrete
-    Meyer), computed in a child Python process. Returns (values, filter seconds).
+def meshlab_curvatures(V: np.ndarray, F: np.ndarray, methods, repeats: int = 1, timeout: float = 1800) -> dict:
+    """MeshLab's per-vertex mean curvature for each of `methods` ('quadric' = Quadric Fitting,
+    'meyer' = discrete Meyer), computed in one child Python process. Returns
+    {method: (values, median filter seconds over `repeats` runs)}.
 
     Raises RuntimeError (with the child's stderr) when the child crashes or fails."""
     with tempfile.TemporaryDirectory(prefix="curvbake-meshlab-") as tmp:
-        v_path, f_path, out_path = (os.path.join(tmp, n) for n in ("V.npy", "F.npy", "out.npy"))
+        v_path, f_path = os.path.join(tmp, "V.npy"), os.path.join(tmp, "F.npy")
         np.save(v_path, np.ascontiguousarray(V, dtype=np.float64))
         np.save(f_path, np.ascontiguousarray(F, dtype=np.int32))
         proc = subprocess.run(
-            [sys.executable, str(HERE / "_meshlab_worker.py"), v_path, f_path, method, out_path],
+            [sys.executable, str(HERE / "_meshlab_worker.py"), v_path, f_path, tmp, str(repeats), *methods],
             capture_output=True,
             text=True,
             timeout=timeout,
         )
         if proc.returncode != 0:
-            raise RuntimeError(f"MeshLab '{method}' child exited with {proc.returncode}: {proc.stderr.strip()[-2000:]}")
-        seconds = json.loads(proc.stdout.strip().splitlines()[-1])["seconds"]
-        return np.load(out_path), float(seconds)
+            raise RuntimeError(f"MeshLab {methods} child exited with {proc.returncode}: {proc.stderr.strip()[-2000:]}")
+        timings = json.loads(proc.stdout.strip().splitlines()[-1])
+        return {m: (np.load(os.path.join(tmp, f"{m}.npy")), float(np.median(timings[m]))) for m in methods}
+
+
+def meshlab_mean_curvature(V: np.ndarray, F: np.ndarray, method: str) -> tuple[np.ndarray, float]:
+    """One MeshLab method in a child process: (values, filter seconds). See `meshlab_curvatures`."""
+    return meshlab_curvatures(V, F, [method])[method]
 
 
 # --- bench export -----------------------------------------------------------------------------

@@ -49,28 +49,32 @@ def parse_size(text: str) -> int:
     return int(t.rstrip("km")) * factor
 
 
-def run_peer(name: str, V: np.ndarray, F: np.ndarray, repeats: int) -> tuple[np.ndarray, float]:
-    """One peer's H and its median seconds over `repeats` runs."""
+def run_libigl(radius: int, V: np.ndarray, F: np.ndarray, repeats: int) -> tuple[np.ndarray, float]:
+    """libigl principal_curvature H = (k1 + k2) / 2 and its median seconds over `repeats` runs."""
+    import igl
+
+    F64 = np.ascontiguousarray(F, dtype=np.int64)
     times, values = [], None
     for _ in range(repeats):
-        if name.startswith("libigl"):
-            import igl
-
-            radius = int(name.split("-r")[1])
-            F64 = np.ascontiguousarray(F, dtype=np.int64)
-            start = time.perf_counter()
-            _, _, pv1, pv2, _ = igl.principal_curvature(V, F64, radius)
-            times.append(time.perf_counter() - start)
-            values = 0.5 * (pv1 + pv2)
-        else:
-            values, seconds = M.meshlab_mean_curvature(V, F, name.split("-")[1])
-            times.append(seconds)
+        start = time.perf_counter()
+        _, _, pv1, pv2, _ = igl.principal_curvature(V, F64, radius)
+        times.append(time.perf_counter() - start)
+        values = 0.5 * (pv1 + pv2)
     return np.asarray(values, dtype=np.float64), statistics.median(times)
 
 
-def time_bake(glb: Path, out: Path, flags: list[str], repeats: int) -> float:
+def run_peers(V: np.ndarray, F: np.ndarray, repeats: int) -> dict:
+    """Every peer on one mesh: {name: (values, median seconds)}; MeshLab in one child process."""
+    out = {"libigl-r2": run_libigl(2, V, F, repeats), "libigl-r5": run_libigl(5, V, F, repeats)}
+    ml = M.meshlab_curvatures(V, F, ["quadric", "meyer"], repeats)
+    out["meshlab-quadric"], out["meshlab-meyer"] = ml["quadric"], ml["meyer"]
+    return out
+
+
+def time_bake(glb: Path, out: Path, flags: list[str], repeats: int, budget: float = 10.0) -> float:
+    """Median CLI wall time of up to `repeats` bakes (fewer once they took `budget` seconds)."""
     times = []
-    for _ in range(repeats):
+    while len(times) < max(1, repeats) and (not times or sum(times) < budget):
         start = time.perf_counter()
         M.run_curvbake("bake", str(glb), "-o", str(out), *flags)
         times.append(time.perf_counter() - start)
@@ -146,9 +150,10 @@ def run(args, work: Path, export: Path) -> int:
         repeats = args.peer_repeats if n < 50_000 else 1
         entry = {k: case[k] for k in ("size", "surface", "noise", "vertices")}
         entry["peers"] = {}
+        print(f"peers: {case['dir']} ({n} vertices, {repeats} runs each) ...", file=sys.stderr, flush=True)
+        results = run_peers(V, F, repeats)
         for peer in PEERS:
-            print(f"peers: {case['dir']} {peer} ...", file=sys.stderr, flush=True)
-            h, seconds = run_peer(peer, V, F, repeats)
+            h, seconds = results[peer]
             entry["peers"][peer] = {
                 "error": M.relative_error(h, H, mask),
                 "error_p95": M.relative_error_p95(h, H, mask),

@@ -174,3 +174,24 @@ def test_export_reproduces_the_metric_and_the_noise(quick):
         d = np.linalg.norm(V - V0, axis=1)
         # |N(0, sigma^2)| has RMS sigma: the displacement is sigma x the clean mean edge length.
         assert np.sqrt(np.mean(d**2)) == pytest.approx(case["noise"] * edge, rel=0.1), case["dir"]
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--sizes", "10x"], 'invalid size "10x"'),
+        (["--surfaces", "cube"], 'unknown surface "cube"'),
+        (["--only", "quadric-d9-rings2"], 'unknown setting id "quadric-d9-rings2"'),
+        (["--noise=-0.1"], "invalid --noise -0.1"),
+        (["--sizes", "50"], "bench size 50 is too small"),
+    ],
+)
+def test_bad_arguments_fail_with_one_line_and_write_nothing(tmp_path, curvbake_exe, args, message):
+    import subprocess
+
+    out = tmp_path / "results"
+    proc = subprocess.run([str(curvbake_exe), "bench", "--quick", "--out", str(out), *args], capture_output=True, text=True)
+    assert proc.returncode != 0
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("curvbake: error:") and message in lines[0], proc.stderr
+    assert not out.exists()
