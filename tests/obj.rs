@@ -775,6 +775,8 @@ fn errors_name_file_and_line() {
         e.contains("line 4") && e.contains("face parse error"),
         "{e}"
     );
+    let e = load_err("colors", "v 0 0 0 1 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+    assert!(e.contains("vertex colours"), "{e}");
     let e = load_err("empty", "# nothing\nv 0 0 0\n");
     assert!(e.contains("no polygons"), "{e}");
     let dir = temp_dir("utf8");

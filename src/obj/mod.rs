@@ -230,13 +230,17 @@ fn parse_with_tobj(
 fn describe_tobj_error(bytes: &[u8], e: tobj::LoadError, line: usize) -> Error {
     use tobj::LoadError as E;
     match e {
-        E::FaceVertexOutOfBounds
-        | E::FaceTexCoordOutOfBounds
-        | E::FaceNormalOutOfBounds
-        | E::FaceColorOutOfBounds => match find_bad_face_index(bytes) {
-            Some((line, msg)) => Error::new(format!("line {line}: {msg}")),
-            None => Error::new(format!("{e} (in the object ending at line {line})")),
-        },
+        // tobj keeps one colour list for all `v` lines; it runs short when only some have one.
+        E::FaceColorOutOfBounds => Error::new(
+            "some 'v' lines carry vertex colours (v x y z r g b) and others do not; \
+             give every vertex a colour or none (tobj cannot read mixed colours)",
+        ),
+        E::FaceVertexOutOfBounds | E::FaceTexCoordOutOfBounds | E::FaceNormalOutOfBounds => {
+            match find_bad_face_index(bytes) {
+                Some((line, msg)) => Error::new(format!("line {line}: {msg}")),
+                None => Error::new(format!("{e} (in the object ending at line {line})")),
+            }
+        }
         E::ReadError => Error::new(format!("line {line}: cannot read (not UTF-8 text?)")),
         _ => {
             let text = line_text(bytes, line);

@@ -88,6 +88,17 @@ for (const entry of corpus.entries) {
         }
       }
 
+      // Morph deltas (--morph-targets): in the file per target, but three.js only loads
+      // POSITION/NORMAL/COLOR_0 morph attributes, so it drops them (README engine note).
+      for (const [t, target] of (prim.targets ?? []).entries()) {
+        if (target[record.attribute] === undefined) continue;
+        const delta = readAccessor(asset, target[record.attribute]);
+        assert.equal(delta.count, expected.count, `${key}: target ${t} delta count`);
+        assert.ok(delta.values.every(Number.isFinite), `${key}: target ${t} delta finite`);
+        const morphNames = Object.keys(mesh.geometry.morphAttributes);
+        assert.ok(morphNames.every((n) => ['position', 'normal', 'color'].includes(n)), `three morph attributes: ${morphNames}`);
+      }
+
       // The values themselves: finite, and the accessor's min/max exact (spec requirement for
       // engines that use them for quantisation or culling).
       const ch = channelOf(record);
