@@ -184,3 +184,52 @@ fn signs_follow_the_convention() {
         assert!(negative > 500, "inner ring scored");
     }
 }
+
+#[test]
+fn principal_curvatures_and_directions_on_the_cylinder_and_ellipsoid() {
+    // Cylinder r = 1: k1 = 1 around, k2 = 0 along the axis (dir2 = +-z).
+    let s = cylinder(1.0, 4.0, 64, 64);
+    for method in [Method::Quadric, Method::Cotan] {
+        let opts = Options {
+            method,
+            principal: true,
+            ..Preset::Fast.options()
+        };
+        let c = estimate(&s.mesh, &opts).unwrap();
+        for v in (0..s.mean.len()).filter(|&v| s.interior[v]) {
+            assert!(c.k1[v] >= c.k2[v]);
+            // Measured worst interior: quadric k1 0.987, |k2| 0.004; cotan exact.
+            assert!((c.k1[v] - 1.0).abs() < 0.03, "{method:?} k1 {}", c.k1[v]);
+            assert!(c.k2[v].abs() < 0.03, "{method:?} k2 {}", c.k2[v]);
+            if method == Method::Quadric {
+                assert!(
+                    c.dir2[v][2].abs() > 0.999,
+                    "dir2 along the axis: {:?}",
+                    c.dir2[v]
+                );
+                let p = s.mesh.positions[v];
+                let around = [-p[1], p[0], 0.0];
+                let d = c.dir1[v];
+                assert!((d[0] * around[0] + d[1] * around[1]).abs() > 0.999);
+            }
+        }
+    }
+    // Ellipsoid pole (0, 0, 0.4): k = c / a^2 = 0.4 and c / b^2 = 0.816 (accurate preset).
+    let s = ellipsoid(5, [1.0, 0.7, 0.4]);
+    let c = estimate(
+        &s.mesh,
+        &Options {
+            principal: true,
+            ..Preset::Accurate.options()
+        },
+    )
+    .unwrap();
+    let pole = (0..s.mean.len())
+        .max_by(|&a, &b| s.mesh.positions[a][2].total_cmp(&s.mesh.positions[b][2]))
+        .unwrap();
+    assert!(s.mesh.positions[pole][2] > 0.3999);
+    assert!((c.k1[pole] - 0.4 / 0.49).abs() < 1e-3, "{}", c.k1[pole]);
+    assert!((c.k2[pole] - 0.4).abs() < 1e-3, "{}", c.k2[pole]);
+    // k1 (the larger) bends along y (the shorter semi-axis b = 0.7).
+    assert!(c.dir1[pole][1].abs() > 0.99, "{:?}", c.dir1[pole]);
+}

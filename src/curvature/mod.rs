@@ -156,23 +156,27 @@ impl Preset {
 }
 
 impl Options {
-    /// The documented option set of each preset, chosen from the accuracy sweep in
-    /// tests/accuracy.rs (relative error, clean / noise 0.05 / 0.2 mean edge lengths, on
-    /// icosphere-5 sphere, ellipsoid (1, 0.7, 0.4), torus (1, 0.4) 256 x 128):
+    /// The documented option set of each preset, chosen from the accuracy sweep behind
+    /// tests/accuracy.rs (relative error clean / noise 0.05 / noise 0.2 mean edge lengths,
+    /// on the icosphere-5 sphere, the ellipsoid (1, 0.7, 0.4), the torus (1, 0.4) 256 x 128):
     ///
-    /// - `Fast`: degree-2 quadric on the 2-ring, unweighted, no refit. The seed's method and
-    ///   libigl's: sphere 0.00126, ellipsoid 0.00263, torus 0.00206 clean; noise 0.05 gives
-    ///   71-148 % (a 2-ring is too small to average noise out). Fastest.
-    /// - `Balanced` (default): degree-2 with a constant term on a metric ball of 4 mean edge
-    ///   lengths, Gaussian weights, refit, then 8 robust smoothing steps (step 0.5). Clean
-    ///   0.005 / 0.030 / 0.013, noise 0.05: 0.038 / 0.041 / 0.049, noise 0.2: 0.14 / 0.11 /
-    ///   0.17. Robust on noisy and scanned meshes, a few % on clean ones.
-    /// - `Accurate`: degree-4 jet on the 3-ring, Gaussian weights, refit. Clean 0.000008 /
-    ///   0.000076 / 0.000035 (the quartic terms remove the bias a quadric has on a sphere);
-    ///   sensitive to noise (100-220 % at 0.05), so for clean (CAD, procedural) meshes.
+    /// - `Fast`: degree-2 quadric on the 2-ring, unweighted. The seed's method and libigl's:
+    ///   sphere 0.00126, ellipsoid 0.00263, torus 0.00206 clean; noise 0.05 gives 71-148 %
+    ///   (a 2-ring is too small to average noise out). Fastest fit.
+    /// - `Balanced` (default): degree 2 plus a constant term on a metric ball of 4 mean edge
+    ///   lengths, Gaussian weights, then 8 robust smoothing steps (step 0.5). Clean 0.005 /
+    ///   0.030 / 0.013; noise 0.05: 0.038 / 0.041 / 0.049; noise 0.2: 0.14 / 0.11 / 0.17.
+    ///   Robust on noisy and scanned meshes at a few % on clean ones; on coarse meshes (under
+    ///   ~10 edges across a feature) the wide ball under-estimates (8.6 % on a 642-vertex
+    ///   sphere).
+    /// - `Accurate`: degree-4 jet on the 3-ring, Gaussian weights. Clean 0.000008 / 0.000076 /
+    ///   0.000035 (the quartic terms remove the bias a quadric has on a sphere); sensitive to
+    ///   noise (100-220 % at 0.05), so for clean (CAD, procedural, subdivided) meshes.
     ///
-    /// (Degree 3 measured no better than degree 2 on these symmetric neighbourhoods.)
-    /// All presets: no clamping, `Normalize::None`, no principal output, quadric method.
+    /// Measured and left out: degree 3 is no better than degree 2 on these symmetric
+    /// neighbourhoods; `refit` changes none of the figures above in the 4th digit (the
+    /// shape operator already accounts for the linear terms) at twice the cost.
+    /// All presets: quadric method, no clamping, `Normalize::None`, no principal output.
     pub fn from_preset(preset: Preset) -> Options {
         let base = Options {
             method: Method::Quadric,
@@ -195,7 +199,6 @@ impl Options {
             Preset::Balanced => Options {
                 neighborhood: Neighborhood::RadiusEdges(4.0),
                 gaussian_weights: true,
-                refit: true,
                 offset: true,
                 smoothing: Smoothing {
                     iterations: 8,
@@ -208,7 +211,6 @@ impl Options {
                 degree: 4,
                 neighborhood: Neighborhood::Rings(3),
                 gaussian_weights: true,
-                refit: true,
                 ..base
             },
         }
@@ -407,6 +409,38 @@ mod tests {
         m.triangles.push([0, 1, 100_000]);
         let e = estimate(&m, &Options::default()).unwrap_err();
         assert!(e.to_string().contains("out of range"), "{e}");
+    }
+
+    #[test]
+    fn normalisation_scales_by_the_returned_factor() {
+        let s = icosphere(2, 2.0);
+        let raw = estimate(&s.mesh, &Options::default()).unwrap();
+        assert_eq!(raw.normalization_factor, 1.0);
+        let bb = Options {
+            normalize: Normalize::BBox,
+            ..Options::default()
+        };
+        let c = estimate(&s.mesh, &bb).unwrap();
+        let d = s.mesh.bbox_diagonal();
+        assert!((d - 4.0 * 3f64.sqrt()).abs() < 1e-9); // icosphere spans [-2, 2]^3
+        assert_eq!(c.normalization_factor, d);
+        for (a, b) in c.mean.iter().zip(&raw.mean) {
+            assert_eq!(*a, b * d);
+        }
+        let l = Options {
+            normalize: Normalize::Length(0.25),
+            ..Options::default()
+        };
+        let c = estimate(&s.mesh, &l).unwrap();
+        assert_eq!(c.normalization_factor, 0.25);
+        assert!(estimate(
+            &s.mesh,
+            &Options {
+                normalize: Normalize::Length(0.0),
+                ..l
+            }
+        )
+        .is_err());
     }
 
     #[test]

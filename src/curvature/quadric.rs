@@ -24,9 +24,7 @@ use rayon::prelude::*;
 /// leaves ~1e-8 relative accuracy in the coefficients.
 pub const MAX_CONDITION: f64 = 1e8;
 
-/// Largest neighbourhood kept for a fit; farther points (in neighbourhood order, i.e. by
-/// ring) are dropped. Bounds the cost at extreme poles while leaving ordinary fits intact.
-pub const MAX_POINTS: usize = 1024;
+pub use crate::mesh::neighborhood::MAX_POINTS;
 
 /// Neighbourhood rule resolved to mesh units.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -439,7 +437,7 @@ pub fn fit_vertex(
     s: &mut FitScratch,
 ) -> VertexCurvature {
     let count = points.len() as u32;
-    let points = &points[..points.len().min(MAX_POINTS)];
+    let points = &points[..points.len().min(MAX_POINTS)]; // already capped by the gatherers
     let o = positions[points[0] as usize];
     let mut fallback = Fallback::None;
     let n = match normalized(normal) {

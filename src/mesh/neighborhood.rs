@@ -8,6 +8,12 @@
 use super::topology::Topology;
 use super::{dot, sub};
 
+/// Largest neighbourhood gathered: growth stops once this many points are collected (the
+/// rest of the ring is dropped, in neighbour order). Bounds the cost of absurd radii or
+/// ring counts (a ball covering the whole mesh would make the estimate quadratic) while
+/// leaving real fits intact (a 3-ring at a valence-256 pole is ~800 points).
+pub const MAX_POINTS: usize = 1024;
+
 /// Reusable visited-set for neighbourhood growth: an open-addressing hash set of vertex
 /// indices cleared in O(1) by bumping a generation stamp. Each slot is one u64
 /// (stamp << 32 | vertex), so a probe is one load. Memory grows with the largest
@@ -86,11 +92,14 @@ fn grow_ring(topo: &Topology, from: usize, out: &mut Vec<u32>, scratch: &mut Scr
         .map(|&u| topo.neighbors(u as usize).len())
         .sum();
     scratch.reserve(candidates, out);
-    for i in from..before {
+    'grow: for i in from..before {
         let u = out[i] as usize;
         for &w in topo.neighbors(u) {
             if scratch.insert(w) {
                 out.push(w);
+                if out.len() >= MAX_POINTS {
+                    break 'grow;
+                }
             }
         }
     }
@@ -105,7 +114,7 @@ fn top_up(
     out: &mut Vec<u32>,
     scratch: &mut Scratch,
 ) {
-    while out.len() < min_points {
+    while out.len() < min_points && out.len() < MAX_POINTS {
         let start = out.len();
         if grow_ring(topo, ring_start, out, scratch) == 0 {
             break;
@@ -118,8 +127,9 @@ fn top_up(
 /// in neighbour-list order), topped up with further rings to at least `min_points` points if
 /// the component allows.
 ///
-/// Requires `k >= 1` (0 is treated as 1) and `center < topo.vertex_count()`. Writes into `out`
-/// (cleared first). Cost: O(points * valence); no allocation once `out`/`scratch` are warm.
+/// Requires `k >= 1` (0 is treated as 1) and `center < topo.vertex_count()`. Writes at most
+/// [`MAX_POINTS`] into `out` (cleared first). Cost: O(points * valence); no allocation once
+/// `out`/`scratch` are warm.
 pub fn k_ring(
     topo: &Topology,
     center: usize,
@@ -135,6 +145,9 @@ pub fn k_ring(
     scratch.insert(center as u32);
     let mut ring_start = 0;
     for _ in 0..k.max(1) {
+        if out.len() >= MAX_POINTS {
+            return;
+        }
         let start = out.len();
         if grow_ring(topo, ring_start, out, scratch) == 0 {
             return;
@@ -149,7 +162,8 @@ pub fn k_ring(
 /// least `min_points` points if the component allows.
 ///
 /// Requires `center < topo.vertex_count()`; a non-positive or NaN radius gives just the
-/// centre before the top-up. Writes into `out` (cleared first). Cost: O(points * valence).
+/// centre before the top-up. Writes at most [`MAX_POINTS`] into `out` (cleared first).
+/// Cost: O(points * valence).
 pub fn metric_ball(
     topo: &Topology,
     positions: &[[f64; 3]],
@@ -172,13 +186,13 @@ pub fn metric_ball(
     // Rejected vertices are not in `out`, so reserve with slack: a rehash (which only
     // re-inserts `out`) may forget them, which just means testing them again.
     let mut rejected_any = false;
-    while i < out.len() {
+    while i < out.len() && out.len() < MAX_POINTS {
         let u = out[i] as usize;
         scratch.reserve(topo.neighbors(u).len(), out);
         for &w in topo.neighbors(u) {
             if scratch.insert(w) {
                 let d = sub(positions[w as usize], c);
-                if dot(d, d) <= r2 {
+                if dot(d, d) <= r2 && out.len() < MAX_POINTS {
                     out.push(w);
                 } else {
                     rejected_any = true;
@@ -257,6 +271,19 @@ mod tests {
         d.sort();
         d.dedup();
         assert_eq!(d.len(), out.len());
+    }
+
+    #[test]
+    fn absurd_sizes_are_capped() {
+        let m = strip(2000);
+        let t = Topology::build(&m).unwrap();
+        let (mut s, mut out) = (Scratch::new(), Vec::new());
+        k_ring(&t, 0, u32::MAX, 0, &mut s, &mut out);
+        assert_eq!(out.len(), MAX_POINTS);
+        metric_ball(&t, &m.positions, 0, f64::INFINITY, 0, &mut s, &mut out);
+        assert_eq!(out.len(), MAX_POINTS);
+        k_ring(&t, 0, 1, usize::MAX, &mut s, &mut out);
+        assert_eq!(out.len(), MAX_POINTS);
     }
 
     #[test]
