@@ -194,7 +194,20 @@ def run(args, work: Path, export: Path) -> int:
             print(f"peers: bake {glb.name} {label} ...", file=sys.stderr, flush=True)
             bake["runs"][label] = time_bake(glb, out, flags, args.bake_repeats)
 
+    # Per-core view: the 2-ring on one thread, clean spheres, against single-threaded libigl.
+    single = []
+    one_dir = work / "one-thread"
+    M.run_curvbake("bench", "--sizes", args.sizes, "--surfaces", "sphere", "--noise", "0", "--threads", "1",
+                   "--only", TWO_RING, "--out", str(one_dir), "-q", timeout=3600)
+    for r in json.loads((one_dir / "bench.json").read_text())["records"]:
+        c = next((c for c in cases if (c["size"], c["surface"], c["noise"]) == (r["size"], "sphere", 0.0)), None)
+        if c is not None:
+            single.append({"size": r["size"], "vertices": r["vertices"], "curvbake_ns_per_vertex": r["ns_per_vertex"],
+                           "libigl_r2_ns_per_vertex": c["peers"]["libigl-r2"]["ns_per_vertex"],
+                           "speedup": c["peers"]["libigl-r2"]["ns_per_vertex"] / r["ns_per_vertex"]})
+
     report = build_report(bench, cases, bake, threads, time.time() - started)
+    report["single_thread"] = single
     (args.out / "peers.json").write_text(json.dumps(report, indent=1) + "\n")
     (args.out / "peers.md").write_text(markdown(report))
     print(str(args.out / "peers.md"))
@@ -364,6 +377,12 @@ def markdown(rep) -> str:
         for c in cs:
             vals = [c["curvbake"].get(n) or c["peers"].get(n) for n in names]
             out.append(f"| {c['surface']} | " + " | ".join(fmt(v["error"]) if v else "–" for v in vals) + " |")
+        out.append("")
+    if rep.get("single_thread"):
+        out.append("## Per core: quadric 2-ring on one thread (clean sphere)\n")
+        out.append("| size | vertices | curvbake 1 thread ns/vertex | libigl r2 ns/vertex | libigl ÷ curvbake |\n|---|---:|---:|---:|---:|")
+        for r in rep["single_thread"]:
+            out.append(f"| {r['size']} | {r['vertices']} | {r['curvbake_ns_per_vertex']:.0f} | {r['libigl_r2_ns_per_vertex']:.0f} | {r['speedup']:.1f} |")
         out.append("")
     scale = [c for c in rep["cases"] if c["surface"] == "sphere" and c["noise"] == 0]
     if scale:
