@@ -19,6 +19,7 @@ use crate::mesh::weld::weld_by_position;
 use crate::mesh::TriMesh;
 use crate::{bail, Context, Result};
 use serde_json::{json, Map, Value};
+use std::collections::HashMap;
 use std::time::Instant;
 
 /// The key under a primitive's `extras` where the bake records what it did.
@@ -314,13 +315,16 @@ pub fn bake(
         }
         i
     }
+    // Union each primitive with the first one of its mesh and the first one using its POSITION
+    // accessor: O(n) with two maps, and roots stay the lowest index (deterministic order).
+    let mut first_of_mesh: HashMap<usize, usize> = HashMap::new();
+    let mut first_of_position: HashMap<usize, usize> = HashMap::new();
     for i in 0..n {
-        for j in 0..i {
-            if selected[i].mesh == selected[j].mesh || selected[i].position == selected[j].position
-            {
-                let (a, b) = (find(&mut parent, i), find(&mut parent, j));
-                parent[a.max(b)] = a.min(b);
-            }
+        let m = *first_of_mesh.entry(selected[i].mesh).or_insert(i);
+        let q = *first_of_position.entry(selected[i].position).or_insert(i);
+        for j in [m, q] {
+            let (a, b) = (find(&mut parent, i), find(&mut parent, j));
+            parent[a.max(b)] = a.min(b);
         }
     }
     let mut groups: Vec<Vec<usize>> = Vec::new();

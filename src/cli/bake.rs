@@ -11,6 +11,8 @@ use crate::shading::effects::Effects;
 use crate::{bail, Context, Result};
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Arc;
 use std::time::Instant;
 
 #[derive(clap::Args, Debug, Clone)]
@@ -201,40 +203,66 @@ pub fn apply_effect_flags(doc: &mut Document, a: &BakeArgs) -> Result<Vec<usize>
     Ok(changed)
 }
 
-/// A one-line progress bar on stderr, drawn only when stderr is a terminal.
+/// A one-line progress bar on stderr, drawn only when stderr is a terminal (and not -q).
+///
+/// A background thread redraws it every 100 ms after the first half second (small bakes
+/// never show it), so a single long mesh still shows elapsed time; the bake itself only
+/// stores counters. Cleared when the bake ends.
 struct Progress {
-    enabled: bool,
-    start: Instant,
-    drawn: bool,
+    done: Arc<AtomicUsize>,
+    total: Arc<AtomicUsize>,
+    stop: Arc<AtomicBool>,
+    thread: Option<std::thread::JoinHandle<()>>,
 }
 
 impl Progress {
     fn new(quiet: bool) -> Progress {
-        Progress {
-            enabled: !quiet && std::io::stderr().is_terminal(),
-            start: Instant::now(),
-            drawn: false,
+        let mut p = Progress {
+            done: Arc::new(AtomicUsize::new(0)),
+            total: Arc::new(AtomicUsize::new(0)),
+            stop: Arc::new(AtomicBool::new(false)),
+            thread: None,
+        };
+        if quiet || !std::io::stderr().is_terminal() {
+            return p;
         }
+        let (done, total, stop) = (p.done.clone(), p.total.clone(), p.stop.clone());
+        p.thread = Some(std::thread::spawn(move || {
+            let start = Instant::now();
+            let mut drawn = false;
+            while !stop.load(Ordering::Relaxed) {
+                std::thread::sleep(std::time::Duration::from_millis(100));
+                let t = start.elapsed().as_secs_f64();
+                let n = total.load(Ordering::Relaxed);
+                if t < 0.5 || n == 0 || stop.load(Ordering::Relaxed) {
+                    continue;
+                }
+                let d = done.load(Ordering::Relaxed).min(n);
+                let width = 30;
+                let filled = d * width / n;
+                let bar = "#".repeat(filled) + &"-".repeat(width - filled);
+                let _ = write!(
+                    std::io::stderr(),
+                    "\rbaking [{bar}] {d}/{n} mesh groups {t:.1}s"
+                );
+                let _ = std::io::stderr().flush();
+                drawn = true;
+            }
+            if drawn {
+                let _ = write!(std::io::stderr(), "\r{}\r", " ".repeat(72));
+                let _ = std::io::stderr().flush();
+            }
+        }));
+        p
     }
-    fn update(&mut self, done: usize, total: usize) {
-        // Small bakes finish before a bar would be readable: wait half a second.
-        if !self.enabled || total == 0 || self.start.elapsed().as_secs_f64() < 0.5 {
-            return;
-        }
-        let width = 30;
-        let filled = done * width / total;
-        let bar: String = "#".repeat(filled) + &"-".repeat(width - filled);
-        let _ = write!(
-            std::io::stderr(),
-            "\rbaking [{bar}] {done}/{total} meshes {:.1}s",
-            self.start.elapsed().as_secs_f64()
-        );
-        let _ = std::io::stderr().flush();
-        self.drawn = true;
+    fn update(&self, done: usize, total: usize) {
+        self.total.store(total, Ordering::Relaxed);
+        self.done.store(done, Ordering::Relaxed);
     }
     fn finish(&mut self) {
-        if self.drawn {
-            let _ = write!(std::io::stderr(), "\r{}\r", " ".repeat(70));
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
         }
     }
 }
