@@ -1164,14 +1164,13 @@ fn unsupported_constructs_are_refused_with_the_construct_and_function_named() {
     let e = unsupported_error(Language::Wgsl, discard, "k", &[f(1.0)]);
     assert!(e.contains("'k'") && e.contains("discard"), "{e}");
 
-    let matrix = r#"
-        fn m(a: f32) -> f32 {
-            let m = mat2x2<f32>(a, 0.0, 0.0, a);
-            return (m * vec2<f32>(1.0, 1.0)).x;
-        }
-    "#;
-    let e = unsupported_error(Language::Wgsl, matrix, "m", &[f(1.0)]);
-    assert!(e.contains("'m'") && e.contains("mat2x2"), "{e}");
+    let half = "enable f16;\nfn h(x: f32) -> f32 { let y = f16(x); return f32(y * y); }";
+    let e = unsupported_error(Language::Wgsl, half, "h", &[f(1.0)]);
+    assert!(e.contains("'h'") && e.contains("f16"), "{e}");
+
+    let modf = "fn fr(x: f32) -> f32 { return modf(x).fract; }";
+    let e = unsupported_error(Language::Wgsl, modf, "fr", &[f(1.5)]);
+    assert!(e.contains("'fr'") && e.contains("Modf"), "{e}");
 
     let global = "var<private> g: f32 = 1.0; fn r(x: f32) -> f32 { return g + x; }";
     let e = unsupported_error(Language::Wgsl, global, "r", &[f(1.0)]);
@@ -1195,13 +1194,24 @@ fn unsupported_constructs_are_refused_with_the_construct_and_function_named() {
     let e = unsupported_error(Language::Wgsl, over, "o", &[f(1.0)]);
     assert!(e.contains("'o'") && e.contains("override"), "{e}");
 
+    // naga types outerProduct's result with rows and columns swapped relative to GLSL: refused.
+    let outer = "mat2 op(vec2 c, vec2 r) { return outerProduct(c, r); }";
+    let e = unsupported_error(Language::Glsl, outer, "op", &[v2(1.0, 2.0), v2(3.0, 4.0)]);
+    assert!(e.contains("'op'") && e.contains("Outer"), "{e}");
+
     let builtin = "fn bits(x: u32) -> u32 { return countOneBits(x); }";
     let e = unsupported_error(Language::Wgsl, builtin, "bits", &[Value::U32(5)]);
     assert!(e.contains("'bits'") && e.contains("CountOneBits"), "{e}");
 
-    let array = "fn a(i: i32) -> f32 { var xs = array<f32, 3>(1.0, 2.0, 3.0); return xs[i]; }";
-    let e = unsupported_error(Language::Wgsl, array, "a", &[Value::I32(1)]);
-    assert!(e.contains("'a'") && e.contains("array"), "{e}");
+    let storage = r#"
+        @group(0) @binding(0) var<storage, read> xs: array<f32>;
+        fn a(i: i32) -> f32 { return xs[i]; }
+    "#;
+    let e = unsupported_error(Language::Wgsl, storage, "a", &[Value::I32(1)]);
+    assert!(
+        e.contains("'a'") && e.contains("global variable 'xs'") && e.contains("storage"),
+        "{e}"
+    );
 
     let glsl_texture = r#"
         layout(set = 0, binding = 0) uniform texture2D tex;
@@ -1597,4 +1607,286 @@ fn gpu_semantics_table_cases_give_the_expected_values_in_both_languages() {
         }
     }
     assert!(checked >= 95, "{checked}");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Matrices and fixed-size arrays.
+
+const MATRIX_WGSL: &str = r#"
+const WEIGHTS = array<f32, 4>(0.5, 0.25, 2.0, 4.0);
+struct Kernel { taps: array<vec2<f32>, 2>, gain: f32 }
+
+fn m_vec(a: vec2<f32>, b: vec2<f32>, v: vec2<f32>) -> vec2<f32> { return mat2x2<f32>(a, b) * v; }
+fn v_mat(a: vec2<f32>, b: vec2<f32>, v: vec2<f32>) -> vec2<f32> { return v * mat2x2<f32>(a, b); }
+fn m_mat(a: vec2<f32>, b: vec2<f32>, c: vec2<f32>, d: vec2<f32>) -> mat2x2<f32> {
+    return mat2x2<f32>(a, b) * mat2x2<f32>(c, d);
+}
+fn m_sum(a: vec2<f32>, b: vec2<f32>, s: f32) -> mat2x2<f32> {
+    let m = mat2x2<f32>(a, b);
+    return m + m * s - 2.0 * m;
+}
+fn m_tbn(t: vec3<f32>, b: vec3<f32>, n: vec3<f32>, v: vec3<f32>) -> vec3<f32> { return mat3x3<f32>(t, b, n) * v; }
+fn m_rect(a: vec3<f32>, b: vec3<f32>, v: vec2<f32>) -> vec3<f32> { return mat2x3<f32>(a, b) * v; }
+fn m_transpose(a: vec3<f32>, b: vec3<f32>) -> mat3x2<f32> { return transpose(mat2x3<f32>(a, b)); }
+fn m_det2(a: vec2<f32>, b: vec2<f32>) -> f32 { return determinant(mat2x2<f32>(a, b)); }
+fn m_det3(a: vec3<f32>, b: vec3<f32>, c: vec3<f32>) -> f32 { return determinant(mat3x3<f32>(a, b, c)); }
+fn m_det4(a: vec4<f32>, b: vec4<f32>, c: vec4<f32>, d: vec4<f32>) -> f32 {
+    return determinant(mat4x4<f32>(a, b, c, d));
+}
+fn m_store(x: f32) -> mat2x2<f32> {
+    var m = mat2x2<f32>();
+    m[1][0] = x;
+    m[0] = vec2<f32>(1.0, 2.0);
+    return m;
+}
+fn m_index(a: vec2<f32>, b: vec2<f32>, i: i32) -> vec2<f32> { let m = mat2x2<f32>(a, b); return m[i]; }
+
+fn a_sum(n: i32) -> f32 {
+    var s = 0.0;
+    for (var i = 0; i < n; i++) {
+        s += WEIGHTS[i];
+    }
+    return s;
+}
+fn a_local(x: f32, i: i32) -> f32 {
+    var xs = array<f32, 3>(x, 2.0 * x, 3.0 * x);
+    xs[1] = -1.0;
+    return xs[i];
+}
+fn a_zero(i: i32) -> f32 { var xs: array<f32, 5>; xs[4] = 9.0; return xs[i]; }
+fn a_kernel(k: Kernel) -> f32 { return (k.taps[0].y + k.taps[1].x) * k.gain; }
+fn a_make(x: f32) -> Kernel {
+    var k: Kernel;
+    k.taps[1] = vec2<f32>(x, -x);
+    k.gain = 3.0;
+    return k;
+}
+"#;
+
+const MATRIX_GLSL: &str = r#"
+const float WEIGHTS[4] = float[4](0.5, 0.25, 2.0, 4.0);
+struct Kernel { vec2 taps[2]; float gain; };
+
+vec2 m_vec(vec2 a, vec2 b, vec2 v) { return mat2(a, b) * v; }
+vec2 v_mat(vec2 a, vec2 b, vec2 v) { return v * mat2(a, b); }
+mat2 m_mat(vec2 a, vec2 b, vec2 c, vec2 d) { return mat2(a, b) * mat2(c, d); }
+mat2 m_sum(vec2 a, vec2 b, float s) {
+    mat2 m = mat2(a, b);
+    return m + m * s - 2.0 * m;
+}
+vec3 m_tbn(vec3 t, vec3 b, vec3 n, vec3 v) { return mat3(t, b, n) * v; }
+vec3 m_rect(vec3 a, vec3 b, vec2 v) { return mat2x3(a, b) * v; }
+mat3x2 m_transpose(vec3 a, vec3 b) { return transpose(mat2x3(a, b)); }
+float m_det2(vec2 a, vec2 b) { return determinant(mat2(a, b)); }
+float m_det3(vec3 a, vec3 b, vec3 c) { return determinant(mat3(a, b, c)); }
+float m_det4(vec4 a, vec4 b, vec4 c, vec4 d) { return determinant(mat4(a, b, c, d)); }
+mat2 m_store(float x) {
+    mat2 m = mat2(0.0);
+    m[1][0] = x;
+    m[0] = vec2(1.0, 2.0);
+    return m;
+}
+vec2 m_index(vec2 a, vec2 b, int i) { mat2 m = mat2(a, b); return m[i]; }
+
+float a_sum(int n) {
+    float s = 0.0;
+    for (int i = 0; i < n; i++) {
+        s += WEIGHTS[i];
+    }
+    return s;
+}
+float a_local(float x, int i) {
+    float xs[3] = float[3](x, 2.0 * x, 3.0 * x);
+    xs[1] = -1.0;
+    return xs[i];
+}
+float a_kernel(Kernel k) { return (k.taps[0].y + k.taps[1].x) * k.gain; }
+"#;
+
+fn v2(x: f32, y: f32) -> Value {
+    Value::vec_f32(&[x, y])
+}
+
+fn v4(x: f32, y: f32, z: f32, w: f32) -> Value {
+    Value::vec_f32(&[x, y, z, w])
+}
+
+fn matrix_programs() -> (Program, Program) {
+    (
+        Program::from_wgsl(MATRIX_WGSL).expect("matrix WGSL"),
+        Program::from_glsl(MATRIX_GLSL).expect("matrix GLSL"),
+    )
+}
+
+#[test]
+fn matrices_multiply_transpose_and_take_determinants_column_major() {
+    let (wgsl, glsl) = matrix_programs();
+    for p in [&wgsl, &glsl] {
+        let c = |n: &str, a: &[Value]| p.call(n, a).unwrap();
+        // Columns a = (1, 2), b = (3, 4): M = [[1, 3], [2, 4]] (rows), M v = v.x a + v.y b.
+        let (a, b) = (v2(1.0, 2.0), v2(3.0, 4.0));
+        assert_f32s(
+            &c("m_vec", &[a.clone(), b.clone(), v2(5.0, 6.0)]),
+            &[23.0, 34.0],
+            "M v",
+        );
+        assert_f32s(
+            &c("v_mat", &[a.clone(), b.clone(), v2(5.0, 6.0)]),
+            &[17.0, 39.0],
+            "v M",
+        );
+        // [[1, 3], [2, 4]] * [[5, 7], [6, 8]] = [[23, 31], [34, 46]], as columns.
+        let mm = c("m_mat", &[a.clone(), b.clone(), v2(5.0, 6.0), v2(7.0, 8.0)]);
+        assert_eq!(mm, Value::Matrix(vec![v2(23.0, 34.0), v2(31.0, 46.0)]));
+        let s = 0.75f32;
+        let want: Vec<f32> = [1.0f32, 2.0, 3.0, 4.0]
+            .iter()
+            .map(|&x| x + x * s - 2.0 * x)
+            .collect();
+        assert_f32s(
+            &c("m_sum", &[a.clone(), b.clone(), f(s)]),
+            &want,
+            "M + M s - 2 M",
+        );
+        // A TBN basis maps tangent-space (x, y, z) to x t + y b + z n.
+        let (t, bt, n) = (v3(0.0, 0.0, -1.0), v3(0.0, 1.0, 0.0), v3(1.0, 0.0, 0.0));
+        assert_f32s(
+            &c("m_tbn", &[t, bt, n, v3(2.0, 3.0, 4.0)]),
+            &[4.0, 3.0, -2.0],
+            "TBN",
+        );
+        assert_f32s(
+            &c(
+                "m_rect",
+                &[v3(1.0, 2.0, 3.0), v3(4.0, 5.0, 6.0), v2(1.0, -1.0)],
+            ),
+            &[-3.0, -3.0, -3.0],
+            "mat2x3 * vec2",
+        );
+        assert_eq!(
+            c("m_transpose", &[v3(1.0, 2.0, 3.0), v3(4.0, 5.0, 6.0)]),
+            Value::Matrix(vec![v2(1.0, 4.0), v2(2.0, 5.0), v2(3.0, 6.0)])
+        );
+        assert_eq!(c("m_det2", &[a.clone(), b.clone()]), f(-2.0));
+        let (x, y, z) = (v3(2.0, 0.0, 1.0), v3(1.0, 3.0, 2.0), v3(1.0, 1.0, 1.0));
+        // Columns (2,0,1), (1,3,2), (1,1,1) are rows (2,1,1), (0,3,1), (1,2,1):
+        // 2 (3 - 2) - 1 (0 - 1) + 1 (0 - 3) = 0.
+        assert_eq!(c("m_det3", &[x, y, z]), f(0.0));
+        assert_eq!(
+            c(
+                "m_det3",
+                &[v3(1.0, 0.0, 0.0), v3(0.0, 2.0, 0.0), v3(5.0, 7.0, 3.0)]
+            ),
+            f(6.0)
+        );
+        let det4 = c(
+            "m_det4",
+            &[
+                v4(1.0, 0.0, 2.0, -1.0),
+                v4(3.0, 0.0, 0.0, 5.0),
+                v4(2.0, 1.0, 4.0, -3.0),
+                v4(1.0, 0.0, 5.0, 0.0),
+            ],
+        );
+        // Rows (1,3,2,1), (0,0,1,0), (2,0,4,5), (-1,5,-3,0); expanding along row 2 gives
+        // -det[(1,3,1), (2,0,5), (-1,5,0)] = -(1(0-25) - 3(0+5) + 1(10-0)) = 30.
+        assert_eq!(det4, f(30.0));
+        assert_eq!(
+            c("m_store", &[f(7.0)]),
+            Value::Matrix(vec![v2(1.0, 2.0), v2(7.0, 0.0)])
+        );
+        assert_eq!(c("m_index", &[a.clone(), b.clone(), Value::I32(1)]), b);
+        let e = err_of(p.call("m_index", &[a.clone(), b.clone(), Value::I32(2)]));
+        assert!(e.contains("m_index") && e.contains("out of range"), "{e}");
+        // Matrix arguments are checked like any other.
+        let e = err_of(p.call("m_det2", &[a.clone(), v3(1.0, 2.0, 3.0)]));
+        assert!(e.contains("must be vec2<f32>"), "{e}");
+    }
+}
+
+#[test]
+fn fixed_size_arrays_index_store_and_pass_in_structs() {
+    let (wgsl, glsl) = matrix_programs();
+    for p in [&wgsl, &glsl] {
+        let ci = |n: &str, i: i32| p.call(n, &[Value::I32(i)]).unwrap();
+        assert_eq!(ci("a_sum", 0), f(0.0));
+        assert_eq!(ci("a_sum", 2), f(0.75));
+        assert_eq!(ci("a_sum", 4), f(6.75));
+        let e = err_of(p.call("a_sum", &[Value::I32(5)]));
+        assert!(
+            e.contains("a_sum") && e.contains("index 4 out of range 0..4"),
+            "{e}"
+        );
+        let local = |x: f32, i: i32| p.call("a_local", &[f(x), Value::I32(i)]).unwrap();
+        assert_eq!(local(1.5, 0), f(1.5));
+        assert_eq!(local(1.5, 1), f(-1.0));
+        assert_eq!(local(1.5, 2), f(4.5));
+        let kernel = p
+            .make_struct(
+                "Kernel",
+                &[
+                    ("gain", f(2.0)),
+                    ("taps", Value::Array(vec![v2(1.0, 2.0), v2(3.0, 4.0)])),
+                ],
+            )
+            .unwrap();
+        assert_eq!(p.call("a_kernel", &[kernel]).unwrap(), f(10.0));
+        let e = p
+            .make_struct(
+                "Kernel",
+                &[("gain", f(2.0)), ("taps", Value::Array(vec![v2(1.0, 2.0)]))],
+            )
+            .unwrap_err();
+        assert!(
+            e.to_string().contains("'taps' must be array<vec2<f32>, 2>"),
+            "{e}"
+        );
+    }
+    assert_eq!(wgsl.call("a_zero", &[Value::I32(4)]).unwrap(), f(9.0));
+    assert_eq!(wgsl.call("a_zero", &[Value::I32(0)]).unwrap(), f(0.0));
+    let k = wgsl.call("a_make", &[f(1.5)]).unwrap();
+    assert_eq!(
+        wgsl.field(&k, "Kernel", "taps").unwrap(),
+        &Value::Array(vec![v2(0.0, 0.0), v2(1.5, -1.5)])
+    );
+    assert_eq!(wgsl.field(&k, "Kernel", "gain").unwrap(), &f(3.0));
+}
+
+#[test]
+fn matrix_and_array_programs_are_bit_identical_in_wgsl_and_glsl() {
+    let (wgsl, glsl) = matrix_programs();
+    let xs = [-2.5f32, -0.0, 0.1, 1.0, 3.7, 1e20, f32::NAN];
+    let mut compared = 0;
+    for &x in &xs {
+        for &y in &xs {
+            let cases: Vec<(&str, Vec<Value>)> = vec![
+                ("m_vec", vec![v2(x, y), v2(y, 0.3), v2(1.7, x)]),
+                ("v_mat", vec![v2(x, y), v2(y, 0.3), v2(1.7, x)]),
+                ("m_mat", vec![v2(x, y), v2(y, 0.3), v2(1.7, x), v2(0.9, y)]),
+                ("m_sum", vec![v2(x, y), v2(y, 0.3), f(x)]),
+                (
+                    "m_tbn",
+                    vec![v3(x, y, 0.2), v3(y, 0.3, x), v3(0.1, x, y), v3(x, 1.0, y)],
+                ),
+                ("m_det3", vec![v3(x, y, 0.2), v3(y, 0.3, x), v3(0.1, x, y)]),
+                (
+                    "m_det4",
+                    vec![
+                        v4(x, y, 0.2, 1.0),
+                        v4(y, 0.3, x, 2.0),
+                        v4(0.1, x, y, 3.0),
+                        v4(x, 1.0, y, 0.5),
+                    ],
+                ),
+                ("a_local", vec![f(x), Value::I32(2)]),
+            ];
+            for (name, args) in cases {
+                let a = wgsl.call(name, &args).unwrap();
+                let b = glsl.call(name, &args).unwrap();
+                assert!(a.bits_eq(&b), "{name}({args:?}): WGSL {a} vs GLSL {b}");
+                compared += 1;
+            }
+        }
+    }
+    assert_eq!(compared, 49 * 8);
 }

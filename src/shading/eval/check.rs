@@ -3,7 +3,7 @@
 //! message whatever the arguments, instead of only when an unsupported branch happens to run.
 
 use super::math::math_arity;
-use super::value::inner_name;
+use super::value::{array_len, inner_name, MAX_ARRAY_LEN};
 use crate::{Error, Result};
 use naga::{AddressSpace, Expression, Function, Literal, Module, ScalarKind, Statement, TypeInner};
 
@@ -193,7 +193,8 @@ fn check_expression(module: &Module, expr: &Expression) -> std::result::Result<(
 }
 
 /// `Err(description)` unless values of this type are supported: 32-bit scalars and bool,
-/// vectors of them, structs of supported members, and pointers to such in function space.
+/// vectors of them, f32 matrices, fixed-size arrays and structs of supported types, and
+/// pointers to such in function space.
 fn check_type(module: &Module, inner: &TypeInner) -> std::result::Result<(), String> {
     let scalar_ok = |s: naga::Scalar| {
         matches!(
@@ -208,6 +209,16 @@ fn check_type(module: &Module, inner: &TypeInner) -> std::result::Result<(), Str
     };
     match inner {
         TypeInner::Scalar(s) | TypeInner::Vector { scalar: s, .. } if scalar_ok(*s) => Ok(()),
+        TypeInner::Matrix { scalar, .. }
+            if scalar.kind == ScalarKind::Float && scalar.width == 4 =>
+        {
+            Ok(())
+        }
+        TypeInner::Array { base, size, .. }
+            if array_len(*size).is_some_and(|n| n <= MAX_ARRAY_LEN) =>
+        {
+            check_type(module, &module.types[*base].inner)
+        }
         TypeInner::Struct { members, .. } => {
             for m in members {
                 check_type(module, &module.types[m.ty].inner)?;

@@ -398,7 +398,7 @@ impl<'p> Interp<'p> {
             .ok_or_else(|| Error::new("dangling pointer"))?;
         for &i in &p.path {
             v = match v {
-                Value::Vector(cs) | Value::Struct(cs) => {
+                Value::Vector(cs) | Value::Matrix(cs) | Value::Array(cs) | Value::Struct(cs) => {
                     let n = cs.len();
                     cs.get_mut(i as usize)
                         .ok_or_else(|| Error::new(format!("index {i} out of range 0..{n}")))?
@@ -439,14 +439,17 @@ fn call_chain(names: &[&str]) -> String {
     format!("function '{inner}' (called from {chain})")
 }
 
-/// Component `i` of a vector or member `i` of a struct; out of range is an error (WGSL would
-/// clamp or return an indeterminate value; the evaluator never guesses).
+/// Component `i` of a vector, column `i` of a matrix, element `i` of an array or member `i` of
+/// a struct; out of range is an error (WGSL would clamp or return an indeterminate value; the
+/// evaluator never guesses).
 fn component(v: &Value, i: u32) -> Result<&Value> {
     match v {
-        Value::Vector(cs) | Value::Struct(cs) => match cs.get(i as usize) {
-            Some(c) => Ok(c),
-            None => bail!("index {i} out of range 0..{}", cs.len()),
-        },
+        Value::Vector(cs) | Value::Matrix(cs) | Value::Array(cs) | Value::Struct(cs) => {
+            match cs.get(i as usize) {
+                Some(c) => Ok(c),
+                None => bail!("index {i} out of range 0..{}", cs.len()),
+            }
+        }
         other => bail!("index {i} into {}", other.describe()),
     }
 }
@@ -523,6 +526,24 @@ fn pure(
                     }
                     Value::Vector(flat)
                 }
+                // Matrices are composed from their column vectors.
+                TypeInner::Matrix { columns, rows, .. } => {
+                    let ok = parts.len() == *columns as usize
+                        && parts
+                            .iter()
+                            .all(|p| matches!(p, Value::Vector(cs) if cs.len() == *rows as usize));
+                    if !ok {
+                        bail!(
+                            "mat{}x{} composed from {} parts that are not all vec{} columns",
+                            *columns as u8,
+                            *rows as u8,
+                            parts.len(),
+                            *rows as u8
+                        );
+                    }
+                    Value::Matrix(parts)
+                }
+                TypeInner::Array { .. } => Value::Array(parts),
                 TypeInner::Struct { .. } => Value::Struct(parts),
                 other => bail!(
                     "compose of unsupported type {}",

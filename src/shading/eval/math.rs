@@ -9,10 +9,14 @@ use naga::{BinaryOperator, MathFunction, RelationalFunction, ScalarKind, UnaryOp
 
 type R<T> = Result<T, String>;
 
-/// Applies `f` to each component of a scalar or vector.
+/// Applies `f` to each component of a scalar, vector or matrix.
 fn map1(v: &Value, f: &mut dyn FnMut(&Value) -> R<Value>) -> R<Value> {
     match v {
         Value::Vector(cs) => Ok(Value::Vector(cs.iter().map(f).collect::<R<_>>()?)),
+        Value::Matrix(cs) => Ok(Value::Matrix(
+            cs.iter().map(|c| map1(c, f)).collect::<R<_>>()?,
+        )),
+        Value::Array(_) => Err("an array operand".to_string()),
         Value::Struct(_) => Err("a struct operand".to_string()),
         scalar => f(scalar),
     }
@@ -31,7 +35,9 @@ fn map_n(args: &[&Value], f: &mut dyn FnMut(&[&Value]) -> R<Value>) -> R<Value> 
                 }
                 _ => {}
             },
-            Value::Struct(_) => return Err("a struct operand".to_string()),
+            Value::Struct(_) | Value::Array(_) | Value::Matrix(_) => {
+                return Err(format!("a {} operand", a.describe()))
+            }
             _ => {}
         }
     }
@@ -89,9 +95,98 @@ pub(super) fn unary(op: UnaryOperator, v: &Value) -> R<Value> {
     })
 }
 
-/// Binary operators, component-wise with scalar broadcast. Matrix products are not supported.
+/// Binary operators, component-wise with scalar broadcast; for matrices the linear-algebra
+/// products and component-wise sums.
 pub(super) fn binary(op: BinaryOperator, a: &Value, b: &Value) -> R<Value> {
+    if matches!(a, Value::Matrix(_)) || matches!(b, Value::Matrix(_)) {
+        return matrix_binary(op, a, b);
+    }
     map_n(&[a, b], &mut |xs| binary_scalar(op, xs[0], xs[1]))
+}
+
+/// `matrix +- matrix`, `matrix * scalar`, `matrix * vector`, `vector * matrix`,
+/// `matrix * matrix`. Sums run left to right over the shared dimension, each step rounded.
+fn matrix_binary(op: BinaryOperator, a: &Value, b: &Value) -> R<Value> {
+    use BinaryOperator as B;
+    let columns = |m: &[Value]| m.iter().map(f32s).collect::<R<Vec<Vec<f32>>>>();
+    match (op, a, b) {
+        (B::Add | B::Subtract, Value::Matrix(x), Value::Matrix(y)) if x.len() == y.len() => {
+            let sum = x.iter().zip(y).map(|(c, d)| binary(op, c, d));
+            Ok(Value::Matrix(sum.collect::<R<_>>()?))
+        }
+        (B::Multiply, Value::Matrix(m), Value::F32(_)) => Ok(Value::Matrix(
+            m.iter().map(|c| binary(op, c, b)).collect::<R<_>>()?,
+        )),
+        (B::Multiply, Value::F32(_), Value::Matrix(m)) => Ok(Value::Matrix(
+            m.iter().map(|c| binary(op, a, c)).collect::<R<_>>()?,
+        )),
+        (B::Multiply, Value::Matrix(m), Value::Vector(_)) => {
+            Ok(Value::vec_f32(&mat_vec(&columns(m)?, &f32s(b)?)?))
+        }
+        (B::Multiply, Value::Vector(_), Value::Matrix(m)) => {
+            let v = f32s(a)?;
+            let mut out = Vec::with_capacity(m.len());
+            for c in columns(m)? {
+                same_len(&v, &c)?;
+                out.push(fdot(&v, &c));
+            }
+            Ok(Value::vec_f32(&out))
+        }
+        (B::Multiply, Value::Matrix(x), Value::Matrix(y)) => {
+            let left = columns(x)?;
+            let mut out = Vec::with_capacity(y.len());
+            for c in columns(y)? {
+                out.push(Value::vec_f32(&mat_vec(&left, &c)?));
+            }
+            Ok(Value::Matrix(out))
+        }
+        _ => Err(format!("{op:?} on {} and {}", a.describe(), b.describe())),
+    }
+}
+
+/// `M * v` for M given by columns: `col0 * v0 + col1 * v1 + ...`, left to right.
+fn mat_vec(cols: &[Vec<f32>], v: &[f32]) -> R<Vec<f32>> {
+    let rows = cols.first().map_or(0, Vec::len);
+    if cols.len() != v.len() || rows == 0 || cols.iter().any(|c| c.len() != rows) {
+        return Err(format!(
+            "a {}-column matrix times a vec{}",
+            cols.len(),
+            v.len()
+        ));
+    }
+    Ok((0..rows)
+        .map(|r| {
+            let mut s = cols[0][r] * v[0];
+            for k in 1..cols.len() {
+                s += cols[k][r] * v[k];
+            }
+            s
+        })
+        .collect())
+}
+
+/// Determinant of a square matrix given by columns, by cofactor expansion along the first
+/// row, terms summed left to right.
+fn determinant(cols: &[Vec<f32>]) -> f32 {
+    let n = cols.len();
+    if n == 1 {
+        return cols[0][0];
+    }
+    let mut det = 0.0f32;
+    for j in 0..n {
+        // The minor without column j and row 0.
+        let minor: Vec<Vec<f32>> = (0..n)
+            .filter(|&k| k != j)
+            .map(|k| cols[k][1..].to_vec())
+            .collect();
+        let term = cols[j][0] * determinant(&minor);
+        det = match j {
+            0 => term,
+            _ if j % 2 == 1 => det - term,
+            _ => det + term,
+        };
+    }
+    det
 }
 
 fn binary_scalar(op: BinaryOperator, a: &Value, b: &Value) -> R<Value> {
@@ -281,6 +376,8 @@ pub(super) fn bitcast(v: &Value, kind: ScalarKind) -> R<Value> {
 }
 
 /// Number of arguments of the math built-ins this evaluator implements; `None` = unsupported.
+/// `Outer` (GLSL `outerProduct`) is left out on purpose: naga 31 types its result with columns
+/// and rows swapped relative to GLSL, so any answer would be a guess.
 pub(super) fn math_arity(fun: MathFunction) -> Option<usize> {
     use MathFunction as M;
     Some(match fun {
@@ -313,7 +410,9 @@ pub(super) fn math_arity(fun: MathFunction) -> Option<usize> {
         | M::Normalize
         | M::Sign
         | M::Sqrt
-        | M::InverseSqrt => 1,
+        | M::InverseSqrt
+        | M::Transpose
+        | M::Determinant => 1,
         M::Min
         | M::Max
         | M::Atan2
@@ -610,6 +709,28 @@ pub(super) fn math(fun: MathFunction, args: &[&Value]) -> R<Value> {
             };
             Ok(Value::vec_f32(&out))
         }
+        M::Transpose => match args[0] {
+            Value::Matrix(m) => {
+                let cols = m.iter().map(f32s).collect::<R<Vec<Vec<f32>>>>()?;
+                let rows = cols.first().map_or(0, Vec::len);
+                Ok(Value::Matrix(
+                    (0..rows)
+                        .map(|r| Value::vec_f32(&cols.iter().map(|c| c[r]).collect::<Vec<_>>()))
+                        .collect(),
+                ))
+            }
+            other => Err(format!("transpose of {}", other.describe())),
+        },
+        M::Determinant => match args[0] {
+            Value::Matrix(m) => {
+                let cols = m.iter().map(f32s).collect::<R<Vec<Vec<f32>>>>()?;
+                if cols.is_empty() || cols.iter().any(|c| c.len() != cols.len()) {
+                    return Err(format!("determinant of {}", args[0].describe()));
+                }
+                Ok(Value::F32(determinant(&cols)))
+            }
+            other => Err(format!("determinant of {}", other.describe())),
+        },
         _ => Err(format!("built-in {fun:?}")),
     }
 }

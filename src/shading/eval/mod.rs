@@ -15,18 +15,21 @@
 //! and `void main() {}` is appended, as naga's glsl-in needs; it is parsed as a fragment stage.
 //!
 //! # Supported subset
-//! Scalars and vectors of f32/i32/u32/bool and structs of those; literals, constants and global
-//! constant expressions, zero values, compose, splat, swizzle, access/access-index (vector
-//! components, struct fields, through pointers to local variables too), unary/binary operators,
-//! comparisons, logical operators, select, relational all/any/isNan/isInf, casts (`As`), bitcasts
-//! between 32-bit types, local variables (load/store), if/else, switch, loops (break, continue,
-//! break-if; at most [`LOOP_ITERATION_CAP`] iterations per call), return, calls to user functions
-//! (nesting at most [`CALL_DEPTH_CAP`] deep; naga's validator already rejects recursion), GLSL
-//! `out`/`inout` parameters (pointers to the caller's locals), and the math built-ins listed in
-//! `math.rs`. Before any call, the function and everything it calls are checked for constructs
-//! outside this subset (textures, globals, atomics, derivatives, matrices, arrays, discard,
-//! barriers, f16/f64, unlisted built-ins); any one is an error naming the construct and the
-//! function, whatever the arguments. Nothing panics on any input.
+//! Scalars and vectors of f32/i32/u32/bool, f32 matrices (column-major), fixed-size arrays and
+//! structs of those; literals, constants and global constant expressions, zero values, compose,
+//! splat, swizzle, access/access-index (vector components, matrix columns, array elements, struct
+//! fields, through pointers to local variables too), unary/binary operators (matrix products and
+//! sums included), comparisons, logical operators, select, relational all/any/isNan/isInf, casts
+//! (`As`), bitcasts between 32-bit types, local variables (load/store), if/else, switch, loops
+//! (break, continue, break-if; at most [`LOOP_ITERATION_CAP`] iterations per call), return, calls
+//! to user functions (nesting at most [`CALL_DEPTH_CAP`] deep; naga's validator already rejects
+//! recursion), GLSL `out`/`inout` parameters (pointers to the caller's locals), and the math
+//! built-ins listed in `math.rs` (with `transpose` and `determinant`). Before any call, the
+//! function and everything it calls are checked for constructs outside this subset (textures,
+//! global variables of any address space, atomics, derivatives, overrides, runtime-sized arrays,
+//! discard, barriers, f16/f64, unlisted built-ins such as `modf`, `countOneBits`, `inverse` or
+//! `outerProduct`); any one is an error naming the construct and the function, whatever the
+//! arguments. No input makes the evaluator panic.
 //!
 //! # GPU semantics (where Rust's differ; each op is computed and rounded in f32)
 //! Edge cases marked "measured" are in `tests/eval_semantics.json`, checked here
@@ -51,7 +54,7 @@
 //! | `smoothstep(lo, hi, x)` | `t = clamp((x - lo) / (hi - lo), 0, 1); t * t * (3 - 2 t)` | WGSL/GLSL definition, lo >= hi not special-cased; measured |
 //! | `mix(x, y, a)` | `x * (1 - a) + y * a` | GLSL definition (WGSL's example); measured |
 //! | `fma(a, b, c)` | `a * b + c`, two roundings | measured: lavapipe does not fuse; the specs allow either |
-//! | `dot`, `length`, `cross`, ... | products and sums left to right, each rounded, no fusing | the specs fix neither order nor fusing; this is the plain reading |
+//! | `dot`, `length`, `cross`, `M * v`, `determinant`, ... | products and sums left to right, each rounded, no fusing (`M * v` = `col0 v0 + col1 v1 + ...`; determinant by cofactors along the first row) | the specs fix neither order nor fusing; this is the plain reading |
 //! | f32 `%` | `x - y * trunc(x / y)` | WGSL definition; GLSL `mod` becomes `x - y * floor(x / y)` in naga's IR; measured |
 //! | i32/u32 `/` by 0, `MIN / -1` | the dividend | WGSL (naga polyfills it; measured); GLSL leaves it undefined (llvmpipe: 0) |
 //! | i32/u32 `%` by 0, `MIN % -1` | 0 | WGSL; GLSL undefined (llvmpipe: -1) |
@@ -182,7 +185,8 @@ impl Program {
     }
 
     /// Calls function `name` with `args` (checked against its parameter types: `Value::F32` for
-    /// `f32`, `Value::Vector` of scalars for vectors, `Value::Struct` in member order) and
+    /// `f32`, `Value::Vector` of scalars for vectors, `Value::Matrix` of column vectors,
+    /// `Value::Array` of elements, `Value::Struct` of members in declaration order) and
     /// evaluates it in f32 with GPU semantics (module docs). Errors: unknown function, wrong
     /// argument count or type, any unsupported construct in the function or its callees,
     /// runaway loops and over-deep calls. Cost: proportional to the operations executed.

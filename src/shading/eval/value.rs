@@ -3,8 +3,8 @@
 use naga::{Handle, Module, ScalarKind, TypeInner};
 use std::fmt;
 
-/// A shader value: a 32-bit scalar, a vector of scalars, or a struct (members in declaration
-/// order). Matrices, arrays and 16/64-bit types are not supported.
+/// A shader value: a 32-bit scalar, a vector of scalars, an f32 matrix, a fixed-size array or
+/// a struct. 16/64-bit types and runtime-sized arrays are not supported.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Value {
     F32(f32),
@@ -13,6 +13,10 @@ pub enum Value {
     Bool(bool),
     /// 2 to 4 scalars of one type.
     Vector(Vec<Value>),
+    /// 2 to 4 columns, each a `Vector` of f32 (column-major, as in WGSL and GLSL).
+    Matrix(Vec<Value>),
+    /// Elements of a fixed-size array.
+    Array(Vec<Value>),
     /// Struct members in declaration order.
     Struct(Vec<Value>),
 }
@@ -31,11 +35,19 @@ impl Value {
         }
     }
 
-    /// The components of a vector of f32 (or a single f32) as a plain vector.
+    /// The f32 components of an f32, a vector of f32, a matrix (column by column) or an array
+    /// of those, in memory order; `None` for anything holding a non-f32.
     pub fn to_f32s(&self) -> Option<Vec<f32>> {
         match self {
             Value::F32(x) => Some(vec![*x]),
             Value::Vector(cs) => cs.iter().map(Value::as_f32).collect(),
+            Value::Matrix(cs) | Value::Array(cs) => {
+                let mut out = Vec::new();
+                for c in cs {
+                    out.extend(c.to_f32s()?);
+                }
+                Some(out)
+            }
             _ => None,
         }
     }
@@ -44,7 +56,10 @@ impl Value {
     pub fn bits_eq(&self, other: &Value) -> bool {
         match (self, other) {
             (Value::F32(a), Value::F32(b)) => a.to_bits() == b.to_bits(),
-            (Value::Vector(a), Value::Vector(b)) | (Value::Struct(a), Value::Struct(b)) => {
+            (Value::Vector(a), Value::Vector(b))
+            | (Value::Matrix(a), Value::Matrix(b))
+            | (Value::Array(a), Value::Array(b))
+            | (Value::Struct(a), Value::Struct(b)) => {
                 a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.bits_eq(y))
             }
             _ => self == other,
@@ -62,7 +77,25 @@ impl Value {
                 Some(c) => format!("vec{}<{}>", cs.len(), c.scalar_name()),
                 None => "empty vector".to_string(),
             },
+            Value::Matrix(cs) => match cs.first() {
+                Some(Value::Vector(rows)) => format!("mat{}x{}<f32>", cs.len(), rows.len()),
+                _ => "malformed matrix".to_string(),
+            },
+            Value::Array(xs) => match xs.first() {
+                Some(x) => format!("array<{}, {}>", x.describe_type(), xs.len()),
+                None => "empty array".to_string(),
+            },
             Value::Struct(ms) => format!("struct with {} member(s)", ms.len()),
+        }
+    }
+
+    /// The type part of [`Value::describe`]: `f32`, `vec3<f32>`, ...
+    fn describe_type(&self) -> String {
+        match self {
+            Value::F32(_) | Value::I32(_) | Value::U32(_) | Value::Bool(_) => {
+                self.scalar_name().to_string()
+            }
+            other => other.describe(),
         }
     }
 
@@ -73,6 +106,8 @@ impl Value {
             Value::U32(_) => "u32",
             Value::Bool(_) => "bool",
             Value::Vector(_) => "vector",
+            Value::Matrix(_) => "matrix",
+            Value::Array(_) => "array",
             Value::Struct(_) => "struct",
         }
     }
@@ -85,11 +120,12 @@ impl fmt::Display for Value {
             Value::I32(x) => write!(f, "{x}i"),
             Value::U32(x) => write!(f, "{x}u"),
             Value::Bool(x) => write!(f, "{x}"),
-            Value::Vector(cs) | Value::Struct(cs) => {
-                let open = if matches!(self, Value::Vector(_)) {
-                    "vec("
-                } else {
-                    "{"
+            Value::Vector(cs) | Value::Matrix(cs) | Value::Array(cs) | Value::Struct(cs) => {
+                let (open, close) = match self {
+                    Value::Vector(_) => ("vec(", ")"),
+                    Value::Matrix(_) => ("mat(", ")"),
+                    Value::Array(_) => ("[", "]"),
+                    _ => ("{", "}"),
                 };
                 f.write_str(open)?;
                 for (i, c) in cs.iter().enumerate() {
@@ -98,7 +134,7 @@ impl fmt::Display for Value {
                     }
                     write!(f, "{c}")?;
                 }
-                f.write_str(if open == "{" { "}" } else { ")" })
+                f.write_str(close)
             }
         }
     }
@@ -126,6 +162,29 @@ pub(super) fn matches_inner(module: &Module, inner: &TypeInner, v: &Value) -> bo
         (TypeInner::Vector { size, scalar }, Value::Vector(cs)) => {
             cs.len() == *size as usize && cs.iter().all(|c| matches_scalar(*scalar, c))
         }
+        (
+            TypeInner::Matrix {
+                columns,
+                rows,
+                scalar,
+            },
+            Value::Matrix(cs),
+        ) => {
+            cs.len() == *columns as usize
+                && cs.iter().all(|c| {
+                    matches_inner(
+                        module,
+                        &TypeInner::Vector {
+                            size: *rows,
+                            scalar: *scalar,
+                        },
+                        c,
+                    )
+                })
+        }
+        (TypeInner::Array { base, size, .. }, Value::Array(xs)) => {
+            array_len(*size) == Some(xs.len()) && xs.iter().all(|x| matches_type(module, *base, x))
+        }
         (TypeInner::Struct { members, .. }, Value::Struct(ms)) => {
             members.len() == ms.len()
                 && members
@@ -152,11 +211,24 @@ pub(super) fn inner_name(module: &Module, inner: &TypeInner) -> String {
         TypeInner::Vector { size, scalar } => {
             format!("vec{}<{}>", *size as u8, scalar_type_name(*scalar))
         }
-        TypeInner::Matrix { columns, rows, .. } => {
-            format!("mat{}x{}", *columns as u8, *rows as u8)
-        }
+        TypeInner::Matrix {
+            columns,
+            rows,
+            scalar,
+        } => format!(
+            "mat{}x{}<{}>",
+            *columns as u8,
+            *rows as u8,
+            scalar_type_name(*scalar)
+        ),
         TypeInner::Struct { .. } => "struct".to_string(),
-        TypeInner::Array { base, .. } => format!("array<{}>", type_name(module, *base)),
+        TypeInner::Array { base, size, .. } => match array_len(*size) {
+            Some(n) => format!("array<{}, {n}>", type_name(module, *base)),
+            None => format!(
+                "array<{}> (runtime- or override-sized)",
+                type_name(module, *base)
+            ),
+        },
         TypeInner::Pointer { base, .. } => format!("ptr<{}>", type_name(module, *base)),
         TypeInner::ValuePointer { scalar, .. } => format!("ptr<{}>", scalar_type_name(*scalar)),
         TypeInner::Atomic(s) => format!("atomic<{}>", scalar_type_name(*s)),
@@ -177,6 +249,18 @@ pub(super) fn scalar_type_name(s: naga::Scalar) -> String {
     }
 }
 
+/// Largest fixed-size array the evaluator materialises (shader arrays are small; a bigger one
+/// is refused rather than allocated).
+pub(super) const MAX_ARRAY_LEN: usize = 1 << 16;
+
+/// The length of a fixed-size array, `None` for runtime- or override-sized ones.
+pub(super) fn array_len(size: naga::ArraySize) -> Option<usize> {
+    match size {
+        naga::ArraySize::Constant(n) => Some(n.get() as usize),
+        _ => None,
+    }
+}
+
 /// The zero value of a supported type (uninitialised locals, `ZeroValue`).
 pub(super) fn zero_value(module: &Module, ty: Handle<naga::Type>) -> Result<Value, String> {
     zero_inner(module, &module.types[ty].inner)
@@ -188,6 +272,18 @@ pub(super) fn zero_inner(module: &Module, inner: &TypeInner) -> Result<Value, St
         TypeInner::Vector { size, scalar } => {
             Value::Vector(vec![zero_scalar(*scalar)?; *size as usize])
         }
+        TypeInner::Matrix {
+            columns,
+            rows,
+            scalar,
+        } if scalar.kind == ScalarKind::Float && scalar.width == 4 => Value::Matrix(vec![
+            Value::Vector(vec![Value::F32(0.0); *rows as usize]);
+            *columns as usize
+        ]),
+        TypeInner::Array { base, size, .. } => match array_len(*size) {
+            Some(n) if n <= MAX_ARRAY_LEN => Value::Array(vec![zero_value(module, *base)?; n]),
+            _ => return Err(format!("type {}", inner_name(module, inner))),
+        },
         TypeInner::Struct { members, .. } => Value::Struct(
             members
                 .iter()
