@@ -958,3 +958,56 @@ fn referenced_files_are_copied_when_the_output_goes_elsewhere() {
         );
     }
 }
+
+#[test]
+fn bare_profiles_apply_to_the_selected_materials_and_materials_need_effects() {
+    let dir = temp_dir("profile");
+    let input = write_fixture(&dir, "m.glb", &multi_primitive().glb());
+    let prof = dir.join("bare.json");
+    std::fs::write(
+        &prof,
+        r#"{"ambient_attenuation": {"lambda": 0.5, "gamma": 1.5}}"#,
+    )
+    .unwrap();
+    let (j, _, r) = bake_glb(
+        &input,
+        &dir,
+        "bare",
+        &["--profile", prof.to_str().unwrap(), "--material", "1"],
+    );
+    assert_eq!(
+        j["materials"][1]["extras"]["curvature_lighting"],
+        json!({"ambient_attenuation": {"lambda": 0.5, "gamma": 1.5}})
+    );
+    assert_eq!(j["materials"][1]["extras"]["keep"], json!("me"));
+    assert_eq!(r["baked"], json!(1));
+    // A material that already calls for effects in the input is honoured without any flag.
+    let called = write_fixture(
+        &dir,
+        "called.glb",
+        &std::fs::read(dir.join("bare.out.glb")).unwrap(),
+    );
+    let (_, _, r2) = bake_glb(&called, &dir, "called", &[]);
+    assert_eq!(r2["effects_filter"], json!(true));
+    assert_eq!(r2["baked"], json!(1));
+    // --material alone is a mistake, not a silent no-op.
+    let e = bake(&input, &dir.join("x.glb"), &["--material", "1"])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("--material needs --effects or --profile"), "{e}");
+    let bad = dir.join("bad.json");
+    std::fs::write(
+        &bad,
+        r#"{"diffuse_gain": {"alpha": 1, "mu": 0, "sigma": 0}}"#,
+    )
+    .unwrap();
+    let e = bake(
+        &input,
+        &dir.join("x.glb"),
+        &["--profile", bad.to_str().unwrap()],
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("sigma") && e.contains("bad.json"), "{e}");
+    assert!(!dir.join("x.glb").exists());
+}

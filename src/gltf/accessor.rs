@@ -391,3 +391,79 @@ pub fn decode_vec3(doc: &Document, index: usize, what: &str) -> Result<Vec<[f64;
     }
     Ok(out)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::gltf::SourceKind;
+    use serde_json::json;
+
+    fn doc(json: Value, bin: Vec<u8>) -> Document {
+        Document {
+            json,
+            buffers: vec![bin],
+            path: "test.glb".into(),
+            kind: SourceKind::Glb,
+        }
+    }
+
+    #[test]
+    fn normalized_integers_follow_the_spec_and_clamp_minus_one() {
+        // i8 -128 and -127 both decode to -1; u8 255 -> 1; i16 -32768 -> -1; u16 65535 -> 1.
+        let bin = vec![0x80, 0x81, 0x7f, 0xff, 0x00, 0x80, 0xff, 0xff];
+        let d = doc(
+            json!({"bufferViews": [{"buffer": 0, "byteLength": 8}], "accessors": [
+                {"bufferView": 0, "componentType": BYTE, "normalized": true, "count": 3, "type": "SCALAR"},
+                {"bufferView": 0, "byteOffset": 3, "componentType": UNSIGNED_BYTE, "normalized": true, "count": 1, "type": "SCALAR"},
+                {"bufferView": 0, "byteOffset": 4, "componentType": SHORT, "normalized": true, "count": 1, "type": "SCALAR"},
+                {"bufferView": 0, "byteOffset": 6, "componentType": UNSIGNED_SHORT, "normalized": true, "count": 1, "type": "SCALAR"},
+                {"bufferView": 0, "byteOffset": 6, "componentType": UNSIGNED_SHORT, "count": 1, "type": "SCALAR"}
+            ]}),
+            bin,
+        );
+        assert_eq!(decode(&d, 0).unwrap().values, vec![-1.0, -1.0, 1.0]);
+        assert_eq!(decode(&d, 1).unwrap().values, vec![1.0]);
+        assert_eq!(decode(&d, 2).unwrap().values, vec![-1.0]);
+        assert_eq!(decode(&d, 3).unwrap().values, vec![1.0]);
+        assert_eq!(decode(&d, 4).unwrap().values, vec![65535.0]);
+    }
+
+    #[test]
+    fn matrix_columns_are_padded_to_four_bytes() {
+        // MAT2 of u8: each 2-byte column starts on a 4-byte boundary (element size 8).
+        let bin = vec![1, 2, 0, 0, 3, 4, 0, 0, 5, 6, 0, 0, 7, 8, 0, 0];
+        let d = doc(
+            json!({"bufferViews": [{"buffer": 0, "byteLength": 16}], "accessors": [
+                {"bufferView": 0, "componentType": UNSIGNED_BYTE, "count": 2, "type": "MAT2"}
+            ]}),
+            bin,
+        );
+        assert_eq!(
+            decode(&d, 0).unwrap().values,
+            vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0]
+        );
+    }
+
+    #[test]
+    fn counts_beyond_the_view_and_overflowing_offsets_are_errors() {
+        let d = doc(
+            json!({"bufferViews": [{"buffer": 0, "byteLength": 12}], "accessors": [
+                {"bufferView": 0, "componentType": FLOAT, "count": 2, "type": "VEC3"},
+                {"bufferView": 0, "byteOffset": u64::MAX, "componentType": FLOAT, "count": 1, "type": "VEC3"},
+                {"bufferView": 0, "componentType": FLOAT, "count": u64::MAX, "type": "VEC3"}
+            ]}),
+            vec![0; 12],
+        );
+        for a in 0..3 {
+            let e = decode(&d, a).unwrap_err().to_string();
+            assert!(
+                e.contains(&format!("accessor {a}")) && e.contains("bufferView 0"),
+                "{e}"
+            );
+        }
+        assert!(decode(&d, 7)
+            .unwrap_err()
+            .to_string()
+            .contains("does not exist"));
+    }
+}
