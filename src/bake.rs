@@ -274,6 +274,13 @@ pub fn bake(
                 report.primitives.push(skip("no POSITION attribute".into()));
                 continue;
             };
+            let count = accessor::layout(doc, position).with_context(ctx)?.count;
+            if count == 0 {
+                report
+                    .primitives
+                    .push(skip("POSITION has no vertices".into()));
+                continue;
+            }
             if report.effects_filter {
                 let mat = opt_index(pj, "material").with_context(ctx)?;
                 let calls = mat

@@ -735,6 +735,19 @@ fn points_and_lines_are_skipped_and_non_uniform_scale_reported() {
         .get("_CURVATURE")
         .is_none());
     assert_eq!(r["non_uniform_scale"][0]["node"], json!(0));
+    // A primitive with an empty POSITION accessor is skipped (an empty accessor is invalid).
+    let mut b = lines_and_points();
+    let empty = b.accessor(json!({"componentType": FLOAT, "count": 0, "type": "VEC3"}));
+    b.json["meshes"][0]["primitives"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({"attributes": {"POSITION": empty}}));
+    let e = write_fixture(&dir, "empty.glb", &b.glb());
+    let (_, _, r) = bake_glb(&e, &dir, "empty", &[]);
+    assert_eq!(
+        r["primitives"][3]["reason"],
+        json!("POSITION has no vertices")
+    );
     assert_eq!(r["non_uniform_scale"][0]["scale"], json!([1.0, 2.0, 1.0]));
 }
 
