@@ -1890,3 +1890,20 @@ fn matrix_and_array_programs_are_bit_identical_in_wgsl_and_glsl() {
     }
     assert_eq!(compared, 49 * 8);
 }
+
+#[test]
+fn programs_are_shareable_across_threads_with_identical_results() {
+    fn assert_send_sync<T: Send + Sync>() {}
+    assert_send_sync::<Program>();
+    assert_send_sync::<Value>();
+    // One parsed program serves many threads (e.g. a rayon grid); no call mutates it.
+    let (wgsl, _) = programs();
+    let one = wgsl.call("light_roundtrip", &[f(0.37)]).unwrap();
+    let results: Vec<Value> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..4)
+            .map(|_| s.spawn(|| wgsl.call("light_roundtrip", &[f(0.37)]).unwrap()))
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    assert!(results.iter().all(|r| r.bits_eq(&one)));
+}
