@@ -260,6 +260,7 @@ impl Options {
             gaussian_weights: self.gaussian_weights,
             refit: self.refit,
             offset: self.offset,
+            directions: self.principal,
         }
     }
 }

@@ -44,6 +44,9 @@ pub struct FitParams {
     pub refit: bool,
     /// Fit a constant term too (approximating instead of interpolating the vertex).
     pub offset: bool,
+    /// Compute principal directions (otherwise `dir1`/`dir2` are left zero: saves the
+    /// normalisations when only curvature values are wanted).
+    pub directions: bool,
 }
 
 /// Gaussian sigma relative to the neighbourhood extent (farthest tangent-plane distance).
@@ -104,6 +107,7 @@ pub struct FitScratch {
     rows8: Vec<[f64; 8]>,
     rows12: Vec<[f64; 12]>,
     rows16: Vec<[f64; 16]>,
+    h: Vec<f64>,
 }
 
 impl FitScratch {
@@ -158,7 +162,7 @@ enum Model {
 
 /// Fills `row` with the basis values at (u, v); returns the count. Order: u, v, u^2, uv,
 /// v^2, cubic, quartic. The constant (if any) is appended by the caller.
-#[inline]
+#[inline(always)]
 fn basis(model: Model, u: f64, v: f64, row: &mut [f64]) -> usize {
     match model {
         Model::Isotropic => {
@@ -200,28 +204,30 @@ enum FitError {
 /// Householder QR least squares on `rows` (m rows of width W; columns `0..p` the design
 /// matrix, column `p` the right-hand side, the rest zero). Writes the solution into `x[..p]`
 /// and returns the condition estimate max|R_ii| / min|R_ii| (infinite when rank-deficient or
-/// above [`MAX_CONDITION`]).
+/// above [`MAX_CONDITION`]). `h` is a reusable work vector (grown to m).
 ///
 /// Reflections are applied to whole fixed-width rows, so the inner loops are branch-free
 /// W-wide multiply-adds the compiler vectorises; entries below the diagonal are left as
 /// garbage that is never read again.
-fn householder_solve<const W: usize>(rows: &mut [[f64; W]], p: usize, x: &mut [f64; 16]) -> f64 {
+#[inline(always)]
+fn householder_solve<const W: usize>(
+    rows: &mut [[f64; W]],
+    p: usize,
+    h: &mut Vec<f64>,
+    x: &mut [f64; 16],
+) -> f64 {
     let m = rows.len();
     let mut rmax: f64 = 0.0;
     let mut rmin = f64::INFINITY;
-    let mut h = [0.0f64; MAX_STACK_ROWS];
-    let mut h_heap: Vec<f64> = Vec::new();
-    let h: &mut [f64] = if m <= MAX_STACK_ROWS {
-        &mut h[..m]
-    } else {
-        h_heap.resize(m, 0.0);
-        &mut h_heap
-    };
+    if h.len() < m {
+        h.resize(m, 0.0);
+    }
+    // Squared norm of column k below the diagonal; the update loop of step k computes the
+    // one for column k + 1 on the way, saving a pass over the rows.
+    let mut norm2: f64 = rows.iter().map(|r| r[0] * r[0]).sum();
     for k in 0..p {
-        let mut norm2 = 0.0;
         for i in k..m {
             h[i] = rows[i][k];
-            norm2 += h[i] * h[i];
         }
         let norm = norm2.sqrt();
         if !(norm > 0.0) {
@@ -242,12 +248,18 @@ fn householder_solve<const W: usize>(rows: &mut [[f64; W]], p: usize, x: &mut [f
         for a in acc.iter_mut() {
             *a *= 2.0 * inv_vnorm2;
         }
+        let next = (k + 1).min(W - 1);
+        let mut next2 = 0.0;
         for i in k..m {
             let (hi, r) = (h[i], &mut rows[i]);
             for j in 0..W {
                 r[j] -= hi * acc[j];
             }
+            if i > k {
+                next2 += r[next] * r[next];
+            }
         }
+        norm2 = next2;
         rows[k][k] = alpha;
         rmax = rmax.max(norm);
         rmin = rmin.min(norm);
@@ -265,9 +277,6 @@ fn householder_solve<const W: usize>(rows: &mut [[f64; W]], p: usize, x: &mut [f
     }
     cond
 }
-
-/// Rows up to this count keep the Householder work vector on the stack.
-const MAX_STACK_ROWS: usize = 128;
 
 /// One weighted least-squares fit of `model` in frame (t1, t2, n) at origin `o`.
 /// `points[0]` is the centre; it is used as a data row only when `offset` is set (otherwise
@@ -290,7 +299,11 @@ fn fit_in_frame(
     for &i in &points[first..] {
         let q = sub(positions[i as usize], o);
         let (u, v, z) = (dot(q, t1), dot(q, t2), dot(q, n));
-        extent2 = extent2.max(u * u + v * v);
+        let r2 = u * u + v * v;
+        // Plain compare (inputs are finite): f64::max's NaN handling lengthens this chain.
+        if r2 > extent2 {
+            extent2 = r2;
+        }
         let d2 = if params.gaussian_weights {
             dot(q, q)
         } else {
@@ -310,10 +323,28 @@ fn fit_in_frame(
     let mut x = [0.0f64; 16];
     let local = &s.local;
     let cond = match p + 1 {
-        0..=6 => fill_and_solve::<6>(local, inv, model, params, p, &mut s.rows6, &mut x),
-        7..=8 => fill_and_solve::<8>(local, inv, model, params, p, &mut s.rows8, &mut x),
-        9..=12 => fill_and_solve::<12>(local, inv, model, params, p, &mut s.rows12, &mut x),
-        _ => fill_and_solve::<16>(local, inv, model, params, p, &mut s.rows16, &mut x),
+        0..=6 => fill_and_solve::<6>(local, inv, model, params, p, &mut s.rows6, &mut s.h, &mut x),
+        7..=8 => fill_and_solve::<8>(local, inv, model, params, p, &mut s.rows8, &mut s.h, &mut x),
+        9..=12 => fill_and_solve::<12>(
+            local,
+            inv,
+            model,
+            params,
+            p,
+            &mut s.rows12,
+            &mut s.h,
+            &mut x,
+        ),
+        _ => fill_and_solve::<16>(
+            local,
+            inv,
+            model,
+            params,
+            p,
+            &mut s.rows16,
+            &mut s.h,
+            &mut x,
+        ),
     };
     if !cond.is_finite() {
         return Err(FitError::Degenerate);
@@ -343,6 +374,10 @@ fn fit_in_frame(
 }
 
 /// Builds the scaled, weighted design rows (width W) from local coordinates and solves.
+///
+/// Dispatches to an AVX2 build of the same code when the CPU has it (twice the SIMD width
+/// for the row updates). Results are bit-identical either way: the operations and their
+/// order are the same, only the vector width differs, and FMA contraction is not enabled.
 fn fill_and_solve<const W: usize>(
     local: &[[f64; 4]],
     inv: f64,
@@ -350,6 +385,43 @@ fn fill_and_solve<const W: usize>(
     params: &FitParams,
     p: usize,
     rows: &mut Vec<[f64; W]>,
+    h: &mut Vec<f64>,
+    x: &mut [f64; 16],
+) -> f64 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            return unsafe { fill_and_solve_avx2::<W>(local, inv, model, params, p, rows, h, x) };
+        }
+    }
+    fill_and_solve_impl::<W>(local, inv, model, params, p, rows, h, x)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn fill_and_solve_avx2<const W: usize>(
+    local: &[[f64; 4]],
+    inv: f64,
+    model: Model,
+    params: &FitParams,
+    p: usize,
+    rows: &mut Vec<[f64; W]>,
+    h: &mut Vec<f64>,
+    x: &mut [f64; 16],
+) -> f64 {
+    fill_and_solve_impl::<W>(local, inv, model, params, p, rows, h, x)
+}
+
+#[inline(always)]
+fn fill_and_solve_impl<const W: usize>(
+    local: &[[f64; 4]],
+    inv: f64,
+    model: Model,
+    params: &FitParams,
+    p: usize,
+    rows: &mut Vec<[f64; W]>,
+    h: &mut Vec<f64>,
     x: &mut [f64; 16],
 ) -> f64 {
     let inv_2sigma2 = 1.0 / (2.0 * GAUSS_SIGMA * GAUSS_SIGMA);
@@ -378,11 +450,12 @@ fn fill_and_solve<const W: usize>(
             }
         }
     }
-    householder_solve::<W>(rows, p, x)
+    householder_solve::<W>(rows, p, h, x)
 }
 
 /// Mean and principal curvatures of the graph z = f(u, v) at the origin, world directions.
 fn shape_operator(
+    directions: bool,
     j: &Jet,
     t1: [f64; 3],
     t2: [f64; 3],
@@ -403,6 +476,9 @@ fn shape_operator(
     let det = s00 * s11 - s01 * s10;
     let disc = (h * h - det).max(0.0).sqrt();
     let (k1, k2) = (h + disc, h - disc);
+    if !directions {
+        return (h, k1, k2, [0.0; 3], [0.0; 3]);
+    }
     let x_a = [s01, k1 - s00];
     let x_b = [k1 - s11, s10];
     let na = x_a[0] * x_a[0] + x_a[1] * x_a[1];
@@ -472,7 +548,8 @@ pub fn fit_vertex(
                         }
                     }
                 }
-                let (h, k1, k2, d1, d2) = shape_operator(&best.0, best.1, best.2, best.3);
+                let (h, k1, k2, d1, d2) =
+                    shape_operator(params.directions, &best.0, best.1, best.2, best.3);
                 if !(h.is_finite() && k1.is_finite() && k2.is_finite()) {
                     continue;
                 }

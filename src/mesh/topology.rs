@@ -62,19 +62,13 @@ impl Topology {
         mesh.validate()?;
         let n = mesh.positions.len();
         let pos = &mesh.positions;
-        let keep: Vec<bool> = mesh
-            .triangles
-            .par_iter()
-            .map(|&t| !is_degenerate(pos, t))
-            .collect();
+        // Order-preserving parallel filter (rayon's collect keeps input order).
         let triangles: Vec<[u32; 3]> = mesh
             .triangles
-            .iter()
-            .zip(&keep)
-            .filter(|(_, &k)| k)
-            .map(|(t, _)| *t)
+            .par_iter()
+            .copied()
+            .filter(|&t| !is_degenerate(pos, t))
             .collect();
-        drop(keep);
         let degenerate_triangles = mesh.triangles.len() - triangles.len();
         if triangles.len() * 3 > u32::MAX as usize {
             bail!(
