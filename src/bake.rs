@@ -22,6 +22,9 @@ use serde_json::{json, Map, Value};
 use std::collections::HashMap;
 use std::time::Instant;
 
+/// Decoded bytes every mesh may use regardless of the asset's size (see [`group_geometry`]).
+pub const MIN_DECODE_BUDGET: usize = 16 << 20;
+
 /// The key under a primitive's `extras` where the bake records what it did.
 pub const RECORD_KEY: &str = "curvbake";
 
@@ -395,23 +398,52 @@ fn group_geometry(doc: &Document, selected: &[Prim], members: &[usize]) -> Resul
         positions: Vec::new(),
         triangles: Vec::new(),
     };
+    // Accessors may alias the same bytes, so "every count is backed by data" alone does not
+    // bound memory: 10 000 primitives over one 1 M-vertex view would decode 10^10 vertices.
+    // Decoded data per group is therefore capped relative to the asset's real bytes (a valid
+    // asset decodes at most ~4x its buffer bytes: f32 -> f64, u16 -> [u32; 3] / 3).
+    let buffer_bytes: usize = doc.buffers.iter().map(Vec::len).sum();
+    let budget = buffer_bytes
+        .saturating_mul(16)
+        .saturating_add(MIN_DECODE_BUDGET);
     for &i in members {
         let p = &selected[i];
         let ctx = || format!("primitive {}", p.prim);
-        let slot = match gg.accessors.iter().position(|&a| a == p.position) {
-            Some(s) => s,
-            None => {
-                let pos = accessor::decode_vec3(doc, p.position, "POSITION").with_context(ctx)?;
+        // Decode first (each accessor alone is bounded by its own bytes and gets the precise
+        // error), then check the group's total against the budget before keeping it.
+        let known = gg.accessors.iter().position(|&a| a == p.position);
+        let pos = match known {
+            Some(_) => None,
+            None => Some(accessor::decode_vec3(doc, p.position, "POSITION").with_context(ctx)?),
+        };
+        let count = accessor::layout(doc, p.position).with_context(ctx)?.count;
+        let indices = match p.indices {
+            Some(ix) => Some(accessor::decode_indices(doc, ix).with_context(ctx)?),
+            None => None,
+        };
+        let icount = indices.as_ref().map_or(count, Vec::len);
+        let new_vertices = pos.as_ref().map_or(0, Vec::len);
+        let decoded =
+            (gg.positions.len() + new_vertices) * 24 + (gg.triangles.len() * 3 + icount) * 4;
+        if decoded > budget {
+            bail!(
+                "primitive {}: the mesh's primitives would decode {decoded} bytes from {buffer_bytes} bytes of buffers \
+                 (accessors alias the same data implausibly often); refusing",
+                p.prim
+            );
+        }
+        if gg.positions.len() + new_vertices > u32::MAX as usize {
+            bail!("primitive {}: more than 2^32 vertices in one mesh", p.prim);
+        }
+        let slot = match (known, pos) {
+            (Some(s), _) => s,
+            (None, Some(pos)) => {
                 gg.accessors.push(p.position);
                 gg.offsets.push(gg.positions.len());
                 gg.positions.extend(pos);
                 gg.accessors.len() - 1
             }
-        };
-        let count = accessor::layout(doc, p.position)?.count;
-        let indices = match p.indices {
-            Some(ix) => Some(accessor::decode_indices(doc, ix).with_context(ctx)?),
-            None => None,
+            (None, None) => unreachable!("decoded above"),
         };
         let tris = geometry::triangles(p.mode, indices.as_deref(), count).with_context(|| {
             format!(
@@ -423,9 +455,6 @@ fn group_geometry(doc: &Document, selected: &[Prim], members: &[usize]) -> Resul
         let off = gg.offsets[slot] as u32;
         gg.triangles
             .extend(tris.into_iter().map(|t| t.map(|v| v + off)));
-    }
-    if gg.positions.len() > u32::MAX as usize {
-        bail!("{} vertices exceed the u32 range", gg.positions.len());
     }
     Ok(gg)
 }

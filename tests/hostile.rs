@@ -228,6 +228,29 @@ fn claimed_sizes_beyond_the_data_are_errors_not_allocations() {
 }
 
 #[test]
+fn aliased_accessors_cannot_amplify_memory() {
+    // 4000 primitives in one mesh, each with its own POSITION accessor over the same 3 kB of
+    // positions: every count is backed by data, but decoding all of them would need ~25 MB
+    // from a 12 kB file. Refused before the budget is exceeded.
+    let mut b = sphere();
+    let pos = b.json["accessors"][0].clone();
+    let ind = b.json["meshes"][0]["primitives"][0]["indices"].clone();
+    let mut prims = Vec::new();
+    for _ in 0..4000 {
+        let a = b.accessor(pos.clone());
+        prims.push(json!({"attributes": {"POSITION": a}, "indices": ind}));
+    }
+    b.json["meshes"][0]["primitives"] = Value::Array(prims);
+    let e = refused(
+        "alias",
+        &[("m.glb", b.glb())],
+        &[],
+        &["mesh 0", "primitive", "alias"],
+    );
+    assert!(e.contains("refusing"), "{e}");
+}
+
+#[test]
 fn non_finite_positions_and_bad_indices_name_mesh_primitive_and_accessor() {
     for (case, bits) in [
         ("nan", f32::NAN.to_le_bytes()),

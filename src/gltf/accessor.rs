@@ -84,8 +84,12 @@ pub fn type_shape(kind: &str) -> Result<(usize, usize)> {
     })
 }
 
-/// Reads and validates the layout of accessor `index`.
+/// Reads and validates the layout of accessor `index` (errors name the accessor).
 pub fn layout(doc: &Document, index: usize) -> Result<Layout> {
+    layout_inner(doc, index).with_context(|| format!("accessor {index}"))
+}
+
+fn layout_inner(doc: &Document, index: usize) -> Result<Layout> {
     let acc = accessor_json(doc, index)?;
     let component_type = usize_field(acc, "componentType")? as u32;
     component_size(component_type)?;
@@ -114,12 +118,8 @@ pub fn layout(doc: &Document, index: usize) -> Result<Layout> {
 
 fn accessor_json(doc: &Document, index: usize) -> Result<&Value> {
     let all = doc.array("accessors");
-    all.get(index).ok_or_else(|| {
-        crate::Error::new(format!(
-            "accessor {index} does not exist ({} accessors)",
-            all.len()
-        ))
-    })
+    all.get(index)
+        .ok_or_else(|| crate::Error::new(format!("does not exist ({} accessors)", all.len())))
 }
 
 /// Decodes accessor `index` to f64 (normalized integers mapped per the glTF spec, others
@@ -134,7 +134,7 @@ pub fn decode(doc: &Document, index: usize) -> Result<Decoded> {
 
 fn decode_inner(doc: &Document, index: usize) -> Result<Decoded> {
     let acc = accessor_json(doc, index)?;
-    let layout = layout(doc, index)?;
+    let layout = layout_inner(doc, index)?;
     let csize = component_size(layout.component_type)?;
     let n = layout.count;
     let mut values: Vec<f64>;
