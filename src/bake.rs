@@ -348,7 +348,15 @@ pub fn bake(
         groups[group_of[r]].push(i);
     }
 
-    // 3. Bake each group.
+    // 3. Bake each group. Accessors may alias the same bytes, so "every count is backed by
+    // data" alone does not bound memory or time: 10 000 primitives over one 1 M-vertex view
+    // would decode 10^10 vertices. Decoded geometry over the whole bake is therefore capped
+    // relative to the asset's real bytes (a valid asset decodes each accessor once, at most
+    // ~12x its stored size: u8 strip indices -> [u32; 3]).
+    let buffer_bytes: usize = doc.buffers.iter().map(Vec::len).sum();
+    let mut budget = buffer_bytes
+        .saturating_mul(16)
+        .saturating_add(MIN_DECODE_BUDGET);
     let total = groups.len();
     let mut prim_reports: Vec<Option<PrimitiveReport>> = vec![None; n];
     for (g, members) in groups.iter().enumerate() {
@@ -362,6 +370,7 @@ pub fn bake(
             g,
             &mut prim_reports,
             &mut report.notes,
+            &mut budget,
         );
         let f = res.map_err(|e| e.context(format!("mesh {}", first.mesh)))?;
         report.normalization_factor.push(f);
@@ -391,21 +400,22 @@ struct GroupGeometry {
     triangles: Vec<[u32; 3]>,
 }
 
-fn group_geometry(doc: &Document, selected: &[Prim], members: &[usize]) -> Result<GroupGeometry> {
+/// Decodes a group's positions and triangles; `budget` is the decoded-byte allowance left for
+/// the whole bake (see [`bake`]), reduced by what this group uses.
+fn group_geometry(
+    doc: &Document,
+    selected: &[Prim],
+    members: &[usize],
+    budget: &mut usize,
+) -> Result<GroupGeometry> {
     let mut gg = GroupGeometry {
         accessors: Vec::new(),
         offsets: Vec::new(),
         positions: Vec::new(),
         triangles: Vec::new(),
     };
-    // Accessors may alias the same bytes, so "every count is backed by data" alone does not
-    // bound memory: 10 000 primitives over one 1 M-vertex view would decode 10^10 vertices.
-    // Decoded data per group is therefore capped relative to the asset's real bytes (a valid
-    // asset decodes at most ~4x its buffer bytes: f32 -> f64, u16 -> [u32; 3] / 3).
     let buffer_bytes: usize = doc.buffers.iter().map(Vec::len).sum();
-    let budget = buffer_bytes
-        .saturating_mul(16)
-        .saturating_add(MIN_DECODE_BUDGET);
+    let total_budget = *budget;
     for &i in members {
         let p = &selected[i];
         let ctx = || format!("primitive {}", p.prim);
@@ -425,9 +435,9 @@ fn group_geometry(doc: &Document, selected: &[Prim], members: &[usize]) -> Resul
         let new_vertices = pos.as_ref().map_or(0, Vec::len);
         let decoded =
             (gg.positions.len() + new_vertices) * 24 + (gg.triangles.len() * 3 + icount) * 4;
-        if decoded > budget {
+        if decoded > *budget {
             bail!(
-                "primitive {}: the mesh's primitives would decode {decoded} bytes from {buffer_bytes} bytes of buffers \
+                "primitive {}: decoding it would exceed the {total_budget}-byte budget for an asset with {buffer_bytes} bytes of buffers \
                  (accessors alias the same data implausibly often); refusing",
                 p.prim
             );
@@ -456,6 +466,7 @@ fn group_geometry(doc: &Document, selected: &[Prim], members: &[usize]) -> Resul
         gg.triangles
             .extend(tris.into_iter().map(|t| t.map(|v| v + off)));
     }
+    *budget -= (gg.positions.len() * 24 + gg.triangles.len() * 12).min(*budget);
     Ok(gg)
 }
 
@@ -479,10 +490,11 @@ fn bake_group(
     g: usize,
     out: &mut [Option<PrimitiveReport>],
     notes: &mut Vec<String>,
+    budget: &mut usize,
 ) -> Result<f64> {
     let mut t = Timings::default();
     let clock = Instant::now();
-    let gg = group_geometry(doc, selected, members)?;
+    let gg = group_geometry(doc, selected, members, budget)?;
     t.decode = clock.elapsed().as_secs_f64();
 
     let clock = Instant::now();
@@ -518,7 +530,9 @@ fn bake_group(
     // Morph targets: curvature of the fully applied target minus the base, in the base's units.
     let clock = Instant::now();
     let morphs = if opts.morph_targets {
-        morph_deltas(doc, opts, selected, members, &gg, &welded, &curv, g, notes)?
+        morph_deltas(
+            doc, opts, selected, members, &gg, &welded, &curv, g, notes, budget,
+        )?
     } else {
         Vec::new()
     };
