@@ -1390,6 +1390,27 @@ fn glsl_version_lines_are_replaced_and_names_listed() {
         assert_eq!(p.function_names(), vec!["twice_it".to_string()]);
         assert_eq!(call_f32(&p, "twice_it", &[1.25]), 2.5);
     }
+    // A whole shader keeps its own main (a commented-out one does not count).
+    // Its globals do not stop the functions that do not use them (naga's glsl-in lists every
+    // global in every function).
+    let whole = "#version 330 core\nout vec4 color;\n\
+                 layout(std140, binding = 0) uniform Params { float k; };\n\
+                 float helper(float x) { return x + 0.5; }\n\
+                 float scaled(float x) { return k * x; }\n\
+                 void main() { color = vec4(helper(1.0) + scaled(2.0)); }\n";
+    let p = Program::from_glsl(whole).unwrap();
+    assert_eq!(
+        p.function_names(),
+        vec!["helper".to_string(), "scaled".to_string()]
+    );
+    assert_eq!(call_f32(&p, "helper", &[1.0]), 1.5);
+    let e = err_of(p.call("scaled", &[f(1.0)]));
+    assert!(e.contains("'scaled'") && e.contains("uniform"), "{e}");
+    let commented = format!("// void main() {{ }}\n/* void main() */ {body}");
+    assert_eq!(
+        call_f32(&Program::from_glsl(&commented).unwrap(), "twice_it", &[3.0]),
+        6.0
+    );
     let (wgsl, glsl) = programs();
     let w = wgsl.function_names();
     let g = glsl.function_names();

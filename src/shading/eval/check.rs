@@ -91,19 +91,40 @@ fn check_function(
             )
         })?;
     }
+    // An expression that is never emitted (a constant, argument, ...) is only evaluated where
+    // it is used; naga's glsl-in adds every module constant and global to every function, so
+    // unused ones must not count. (Emitted expressions run whether used or not: they count.)
+    let counts = |h: naga::Handle<Expression>, expr: &Expression| {
+        info[h].ref_count > 0 || !expression_is_pre_emitted(expr)
+    };
     // Statements and specific expressions first, so a texture sample or an atomic is reported
     // as such rather than as the global variable it reads.
     check_block(&function.body)?;
-    for (_, expr) in function.expressions.iter() {
-        if !matches!(expr, Expression::GlobalVariable(_)) {
-            check_expression(module, expr)?;
+    for (h, expr) in function.expressions.iter() {
+        if counts(h, expr) {
+            check_expression(expr)?;
         }
     }
+    // A global may be named and indexed (an address: naga's glsl-in does so for every member
+    // of an anonymous uniform block), but not read, written or queried.
     for (_, expr) in function.expressions.iter() {
-        check_expression(module, expr)?;
+        if let Expression::GlobalVariable(g) = expr {
+            if !info[*g].is_empty() {
+                return Err(global_description(module, *g));
+            }
+        }
     }
-    for (h, expr) in function.expressions.iter() {
+    for (h, expr) in function.expressions.iter().filter(|&(h, e)| counts(h, e)) {
         let ty = info[h].ty.inner_with(&module.types);
+        let global_address = match ty {
+            TypeInner::Pointer { space, .. } | TypeInner::ValuePointer { space, .. } => {
+                *space != AddressSpace::Function
+            }
+            _ => matches!(expr, Expression::GlobalVariable(_)),
+        };
+        if global_address {
+            continue;
+        }
         check_type(module, ty).map_err(|t| {
             format!(
                 "{t} (in expression [{}], {})",
@@ -113,6 +134,20 @@ fn check_function(
         })?;
     }
     Ok(())
+}
+
+/// Expressions naga evaluates before execution or on function entry, never in an `Emit`.
+fn expression_is_pre_emitted(expr: &Expression) -> bool {
+    matches!(
+        expr,
+        Expression::Literal(_)
+            | Expression::Constant(_)
+            | Expression::Override(_)
+            | Expression::ZeroValue(_)
+            | Expression::FunctionArgument(_)
+            | Expression::GlobalVariable(_)
+            | Expression::LocalVariable(_)
+    )
 }
 
 fn check_block(block: &naga::Block) -> std::result::Result<(), String> {
@@ -146,7 +181,7 @@ fn check_block(block: &naga::Block) -> std::result::Result<(), String> {
     Ok(())
 }
 
-fn check_expression(module: &Module, expr: &Expression) -> std::result::Result<(), String> {
+fn check_expression(expr: &Expression) -> std::result::Result<(), String> {
     match expr {
         Expression::Literal(lit) => match lit {
             Literal::F32(_)
@@ -163,15 +198,9 @@ fn check_expression(module: &Module, expr: &Expression) -> std::result::Result<(
             Some(_) => Ok(()),
             None => Err(format!("the built-in {fun:?}")),
         },
-        Expression::GlobalVariable(g) => {
-            let var = &module.global_variables[*g];
-            Err(format!(
-                "the global variable '{}' (address space {})",
-                var.name.as_deref().unwrap_or("?"),
-                address_space_name(var.space)
-            ))
-        }
-        Expression::Constant(_)
+        // Globals are checked by use (see `check_function`).
+        Expression::GlobalVariable(_)
+        | Expression::Constant(_)
         | Expression::ZeroValue(_)
         | Expression::Compose { .. }
         | Expression::Access { .. }
@@ -235,6 +264,16 @@ fn check_type(module: &Module, inner: &TypeInner) -> std::result::Result<(), Str
         }
         other => Err(format!("type {}", inner_name(module, other))),
     }
+}
+
+/// "the global variable 'name' (address space uniform)" for messages.
+pub(super) fn global_description(module: &Module, g: naga::Handle<naga::GlobalVariable>) -> String {
+    let var = &module.global_variables[g];
+    format!(
+        "the global variable '{}' (address space {})",
+        var.name.as_deref().unwrap_or("<unnamed>"),
+        address_space_name(var.space)
+    )
 }
 
 fn address_space_name(space: AddressSpace) -> String {

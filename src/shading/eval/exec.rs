@@ -7,11 +7,13 @@ use super::{math, Program, CALL_DEPTH_CAP, LOOP_ITERATION_CAP};
 use crate::{bail, Error, Result};
 use naga::{Expression, Function, Handle, Literal, Module, Statement, SwitchValue, TypeInner};
 
-/// What an expression evaluates to: a value, or a pointer into a local variable.
+/// What an expression evaluates to: a value, a pointer into a local variable, or the address
+/// of (a part of) a global variable, which may be computed but never read or written.
 #[derive(Debug, Clone)]
 enum Slot {
     Value(Value),
     Pointer(Pointer),
+    Global(Handle<naga::GlobalVariable>),
 }
 
 /// A pointer to (a component or member of) a local variable of some active call frame.
@@ -67,7 +69,7 @@ pub(super) fn call_function(
     match interp.run(handle, args, 0)? {
         None => Ok(None),
         Some(Slot::Value(v)) => Ok(Some(v)),
-        Some(Slot::Pointer(_)) => bail!("function returned a pointer"),
+        Some(Slot::Pointer(_) | Slot::Global(_)) => bail!("function returned a pointer"),
     }
 }
 
@@ -308,6 +310,11 @@ impl<'p> Interp<'p> {
                 "{} is a pointer where a value is needed",
                 expression_context(frame.function, h)
             ),
+            Slot::Global(g) => bail!(
+                "{} reads {}, which the reference evaluator does not support",
+                expression_context(frame.function, h),
+                super::check::global_description(&self.program.module, g)
+            ),
         }
     }
 
@@ -326,6 +333,11 @@ impl<'p> Interp<'p> {
                 expression_context(frame.function, h),
                 v.describe()
             ),
+            Slot::Global(g) => bail!(
+                "{} accesses {}, which the reference evaluator does not support",
+                expression_context(frame.function, h),
+                super::check::global_description(&self.program.module, g)
+            ),
         }
     }
 
@@ -338,6 +350,7 @@ impl<'p> Interp<'p> {
                 Some(s) => s.clone(),
                 None => bail!("function argument {i} not passed"),
             },
+            Expression::GlobalVariable(g) => Slot::Global(*g),
             Expression::LocalVariable(lv) => Slot::Pointer(Pointer {
                 frame: frame.index,
                 local: lv.index(),
@@ -375,6 +388,8 @@ impl<'p> Interp<'p> {
                 Slot::Pointer(p)
             }
             Slot::Value(v) => Slot::Value(component(&v, i)?.clone()),
+            // Only an address: nothing is read.
+            Slot::Global(g) => Slot::Global(g),
         })
     }
 

@@ -25,11 +25,12 @@
 //! to user functions (nesting at most [`CALL_DEPTH_CAP`] deep; naga's validator already rejects
 //! recursion), GLSL `out`/`inout` parameters (pointers to the caller's locals), and the math
 //! built-ins listed in `math.rs` (with `transpose` and `determinant`). Before any call, the
-//! function and everything it calls are checked for constructs outside this subset (textures,
-//! global variables of any address space, atomics, derivatives, overrides, runtime-sized arrays,
+//! function and everything it calls are checked for constructs outside this subset (textures, reads
+//! and writes of global variables in any address space (uniforms, storage, private; a function that
+//! merely sits beside them is fine), atomics, derivatives, overrides, runtime-sized arrays,
 //! discard, barriers, f16/f64, unlisted built-ins such as `modf`, `countOneBits`, `inverse` or
 //! `outerProduct`); any one is an error naming the construct and the function, whatever the
-//! arguments. No input makes the evaluator panic.
+//! arguments. The interpreter never panics: every failure is an `Err`.
 //!
 //! # GPU semantics (where Rust's differ; each op is computed and rounded in f32)
 //! Edge cases marked "measured" are in `tests/eval_semantics.json`, checked here
@@ -322,7 +323,8 @@ impl Program {
 }
 
 /// The GLSL text handed to naga: version line swapped for (or preceded by) `#version 450`, and
-/// an empty `main` appended. Replacing in place keeps naga's line numbers equal to the snippet's.
+/// an empty `main` appended unless the source defines one (a whole shader, not a snippet).
+/// Replacing in place keeps naga's line numbers equal to the snippet's.
 fn glsl_for_naga(src: &str) -> String {
     let mut out = String::with_capacity(src.len() + 40);
     let mut replaced = false;
@@ -338,6 +340,43 @@ fn glsl_for_naga(src: &str) -> String {
     if !replaced {
         out.insert_str(0, "#version 450\n");
     }
-    out.push_str("void main() {}\n");
+    if !defines_main(src) {
+        out.push_str("void main() {}\n");
+    }
+    out
+}
+
+/// Whether GLSL source (outside comments) defines `void main(`.
+fn defines_main(src: &str) -> bool {
+    let code = strip_comments(src);
+    code.match_indices("main").any(|(i, _)| {
+        let before = code[..i].trim_end();
+        let after = code[i + 4..].trim_start();
+        let starts_word = before
+            .strip_suffix("void")
+            .is_some_and(|b| !b.ends_with(|c: char| c.is_alphanumeric() || c == '_'));
+        starts_word && before.len() < i && after.starts_with('(')
+    })
+}
+
+/// GLSL source with `//` and `/* */` comments replaced by spaces.
+fn strip_comments(src: &str) -> String {
+    let mut out = String::with_capacity(src.len());
+    let mut rest = src;
+    while !rest.is_empty() {
+        if let Some(r) = rest.strip_prefix("//") {
+            let end = r.find('\n').unwrap_or(r.len());
+            out.push(' ');
+            rest = &r[end..];
+        } else if let Some(r) = rest.strip_prefix("/*") {
+            let end = r.find("*/").map_or(r.len(), |e| e + 2);
+            out.push(' ');
+            rest = &r[end..];
+        } else {
+            let c = rest.chars().next().unwrap_or(' ');
+            out.push(c);
+            rest = &rest[c.len_utf8()..];
+        }
+    }
     out
 }
