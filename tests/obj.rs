@@ -711,6 +711,59 @@ fn crlf_relative_indices_and_w_coordinates_are_read_like_lf() {
 }
 
 #[test]
+fn vertex_colours_become_color_0_only_when_every_vertex_has_one() {
+    let dir = temp_dir("colours");
+    let path = write(
+        &dir,
+        "c.obj",
+        "v 0 0 0 1 0 0\nv 1 0 0 0 0.5 0\nv 1 1 0 0 0 2\nv 0 1 0 -1 1 1\nf 1 2 3 4\n",
+    );
+    let doc = load_obj(&path).unwrap();
+    assert_well_formed(&doc);
+    let p = &doc.json["meshes"][0]["primitives"][0];
+    let (c, width) = accessor(&doc, p["attributes"]["COLOR_0"].as_u64().unwrap() as usize);
+    assert_eq!(width, 3);
+    let prim = primitive(&doc, 0, 0);
+    // Vertex order follows first use; match colours through the positions.
+    let expected = [
+        ([0.0, 0.0, 0.0], [1.0, 0.0, 0.0]),
+        ([1.0, 0.0, 0.0], [0.0, 0.5, 0.0]),
+        ([1.0, 1.0, 0.0], [0.0, 0.0, 1.0]), // 2 clamped to glTF's [0, 1]
+        ([0.0, 1.0, 0.0], [0.0, 1.0, 1.0]), // -1 clamped
+    ];
+    for (pos, rgb) in expected {
+        let v = prim.positions.iter().position(|q| *q == pos).unwrap();
+        assert_eq!(&c[3 * v..3 * v + 3], &rgb);
+    }
+    // Colours on some lines only: not written (tobj would attach them to the wrong vertices),
+    // with a warning; or, where tobj's colour list runs short, a clear error.
+    let path = write(
+        &dir,
+        "partial.obj",
+        "v 0 0 0 1 0 0\nv 1 0 0 0 1 0\nv 0 1 0 0 0 1\nv 5 5 5\nf 1 2 3\n",
+    );
+    let (doc, stats) = load_obj_with_stats(&path).unwrap();
+    assert!(doc.json["meshes"][0]["primitives"][0]["attributes"]
+        .get("COLOR_0")
+        .is_none());
+    assert!(
+        stats.warnings[0].contains("only 3 of 4"),
+        "{:?}",
+        stats.warnings
+    );
+    let path = write(
+        &dir,
+        "short.obj",
+        "v 0 0 0\nv 1 0 0\nv 0 1 0 0 1 0\nf 1 2 3\n",
+    );
+    let e = load_obj(&path).unwrap_err().to_string();
+    assert!(
+        e.contains("short.obj") && e.contains("vertex colours"),
+        "{e}"
+    );
+}
+
+#[test]
 fn material_library_outside_the_folder_is_not_read() {
     let dir = temp_dir("mtl-escape");
     let path = write(

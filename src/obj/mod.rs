@@ -8,9 +8,10 @@
 //!   one node, all nodes in scene 0; within a mesh, one primitive per material (`usemtl`);
 //! - a glTF vertex per distinct OBJ index triplet `v/vt/vn` in a primitive, so UV and normal seams
 //!   split vertices exactly where the OBJ says (positions repeat across the split);
-//! - POSITION (with min/max), NORMAL (renormalised; zero normals repaired from faces) and
-//!   TEXCOORD_0 (`v` flipped to glTF's top-left origin: `1 - v`), u16 or u32 indices, mode
-//!   TRIANGLES; all data in buffer 0 with no `uri`, 4-byte aligned views;
+//! - POSITION (with min/max), NORMAL (renormalised; zero normals repaired from faces),
+//!   TEXCOORD_0 (`v` flipped to glTF's top-left origin: `1 - v`) and COLOR_0 (float RGB from
+//!   `v x y z r g b`, clamped to [0, 1], when every `v` line has a colour), u16 or u32 indices,
+//!   mode TRIANGLES; all data in buffer 0 with no `uri`, 4-byte aligned views;
 //! - MTL materials used by faces become glTF materials (name, `Kd`, `d`; no textures), faces with
 //!   no material get one shared default (non-metallic white);
 //! - `asset.extras.curvbake_obj_import` records what was repaired (polygon fallbacks, dropped
@@ -82,6 +83,7 @@ pub fn obj_bytes_to_document(bytes: &[u8], path: &Path) -> Result<(Document, Obj
     let mut stats = ObjStats::default();
     let (models, materials) = parse_with_tobj(bytes, path, &mut stats)?;
     check_finite(bytes, &models)?;
+    let colors = use_vertex_colors(bytes, &models, &mut stats);
 
     let stem = path
         .file_stem()
@@ -103,7 +105,10 @@ pub fn obj_bytes_to_document(bytes: &[u8], path: &Path) -> Result<(Document, Obj
             faces_total
         ];
     }
-    let mut builder = Builder::default();
+    let mut builder = Builder {
+        colors,
+        ..Builder::default()
+    };
     let mut face_cursor = 0usize;
     // Consecutive models with one name are one object/group split by `usemtl`: one mesh.
     let mut i = 0;
@@ -341,12 +346,40 @@ fn face_attribute_flags(bytes: &[u8]) -> Vec<FaceFlags> {
     flags
 }
 
+/// Whether to write COLOR_0: only when every `v` line carries a colour (`v x y z r g b`). tobj
+/// keeps one colour list for all positions, so with colours on some lines only they would be
+/// attached to the wrong vertices; then colours are dropped with a warning.
+fn use_vertex_colors(bytes: &[u8], models: &[tobj::Model], stats: &mut ObjStats) -> bool {
+    if models.iter().all(|m| m.mesh.vertex_color.is_empty()) {
+        return false;
+    }
+    let text = String::from_utf8_lossy(bytes);
+    let (mut lines, mut colored) = (0usize, 0usize);
+    for line in text.lines() {
+        let mut words = line.split_whitespace();
+        if words.next() == Some("v") {
+            lines += 1;
+            colored += usize::from(words.count() >= 6);
+        }
+    }
+    if colored == lines {
+        return true;
+    }
+    stats.warnings.push(format!(
+        "only {colored} of {lines} 'v' lines carry a vertex colour: colours not written"
+    ));
+    false
+}
+
 /// Fails, naming the line, when any position, normal or texcoord used by a face is NaN or
 /// infinite (tobj parses "nan"/"inf" and f32 overflow such as 1e39 without complaint).
 fn check_finite(bytes: &[u8], models: &[tobj::Model]) -> Result<()> {
     let bad = models.iter().any(|m| {
         let finite = |v: &[f32]| v.iter().all(|x| x.is_finite());
-        !(finite(&m.mesh.positions) && finite(&m.mesh.normals) && finite(&m.mesh.texcoords))
+        !(finite(&m.mesh.positions)
+            && finite(&m.mesh.normals)
+            && finite(&m.mesh.texcoords)
+            && finite(&m.mesh.vertex_color))
     });
     if !bad {
         return Ok(());
@@ -355,7 +388,8 @@ fn check_finite(bytes: &[u8], models: &[tobj::Model]) -> Result<()> {
     for (k, line) in text.lines().enumerate() {
         let mut words = line.split_whitespace();
         let (kind, n) = match words.next() {
-            Some("v") => ("position", 3),
+            // x y z, then w or r g b.
+            Some("v") => ("position or colour", 6),
             Some("vn") => ("normal", 3),
             Some("vt") => ("texcoord", 2),
             _ => continue,
@@ -380,24 +414,37 @@ struct PrimitiveData {
     positions: Vec<[f32; 3]>,
     normals: Vec<[f32; 3]>,
     texcoords: Vec<[f32; 2]>,
+    colors: Vec<[f32; 3]>,
     triangles: Vec<[u32; 3]>,
     /// (position, texcoord, normal) indices of the model -> vertex; u32::MAX = absent.
     vertex_of: HashMap<(u32, u32, u32), u32>,
 }
 
 impl PrimitiveData {
-    /// The vertex for an OBJ index triplet, created (position, flipped texcoord, normal) on
-    /// first use. `position` is the triplet's position, already looked up.
+    /// The vertex for an OBJ index triplet, created (position, flipped texcoord, normal, and
+    /// the position's colour when `colors`) on first use. `position` is the triplet's position,
+    /// already looked up.
     fn vertex(
         &mut self,
         key: (u32, u32, u32),
         position: [f64; 3],
         mesh: &tobj::Mesh,
+        colors: bool,
     ) -> Result<u32> {
         if let Some(&v) = self.vertex_of.get(&key) {
             return Ok(v);
         }
-        let (_, ti, ni) = key;
+        let (pi, ti, ni) = key;
+        if colors {
+            let c = pi as usize * 3;
+            let rgb = mesh
+                .vertex_color
+                .get(c..c + 3)
+                .ok_or_else(|| Error::new("vertex colour index out of range"))?;
+            // glTF colours are linear [0, 1]; OBJ's are unconstrained.
+            self.colors
+                .push([rgb[0], rgb[1], rgb[2]].map(|x| x.clamp(0.0, 1.0)));
+        }
         if ti != u32::MAX {
             let t = ti as usize * 2;
             let uv = mesh
@@ -434,6 +481,8 @@ struct Builder {
     materials: Vec<Value>,
     /// tobj material index (None = no material) -> glTF material index.
     material_index: HashMap<Option<usize>, usize>,
+    /// Write COLOR_0 from the `v` lines' colours (see [`use_vertex_colors`]).
+    colors: bool,
 }
 
 impl Builder {
@@ -456,7 +505,7 @@ impl Builder {
             add_faces(
                 name,
                 &model.mesh,
-                mat,
+                (mat, self.colors),
                 model_flags,
                 &mut prims,
                 &mut face_number,
@@ -580,6 +629,10 @@ impl Builder {
             let uv = self.push_float_accessor(&prim.texcoords, false);
             attributes.insert("TEXCOORD_0".into(), json!(uv));
         }
+        if !prim.colors.is_empty() {
+            let color = self.push_float_accessor(&prim.colors, false);
+            attributes.insert("COLOR_0".into(), json!(color));
+        }
         // u16 indices when they fit, as exporters do; u32 otherwise.
         let flat = prim.triangles.iter().flatten();
         let (bytes, component): (Vec<u8>, u32) = if prim.positions.len() <= u16::MAX as usize {
@@ -645,13 +698,14 @@ fn import_record(stats: &ObjStats) -> Value {
 /// primitive, so faces with and without texcoords/normals go to different primitives).
 type Layout = (Option<usize>, bool, bool);
 
-/// Adds the faces of one tobj mesh (material `mat`, per-face `flags`) to the primitive of each
-/// face's layout in `prims`: splits vertices by index triplet and triangulates each face.
-/// `face_number` counts faces across the object (for notes and for indexing `flags`).
+/// Adds the faces of one tobj mesh (material `mat`, colours or not, per-face `flags`) to the
+/// primitive of each face's layout in `prims`: splits vertices by index triplet and
+/// triangulates each face. `face_number` counts faces across the object (for notes and for
+/// indexing `flags`).
 fn add_faces(
     object: &str,
     mesh: &tobj::Mesh,
-    mat: Option<usize>,
+    (mat, colors): (Option<usize>, bool),
     flags: &[FaceFlags],
     prims: &mut Vec<(Layout, PrimitiveData)>,
     face_number: &mut usize,
@@ -763,7 +817,8 @@ fn add_faces(
         for t in &local {
             let mut tri = [0u32; 3];
             for (slot, &k) in tri.iter_mut().zip(t) {
-                *slot = prim.vertex(corner_key[k as usize], corner_pos[k as usize], mesh)?;
+                *slot =
+                    prim.vertex(corner_key[k as usize], corner_pos[k as usize], mesh, colors)?;
             }
             prim.triangles.push(tri);
         }

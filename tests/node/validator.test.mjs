@@ -28,12 +28,20 @@ async function validate(file) {
   });
 }
 
-/** The input's accessors that a baked primitive used as COLOR_0 (color packing replaces them). */
-function replacedColorAccessors(input) {
-  if (input.endsWith('.obj')) return new Set();
-  const asset = readAsset(input);
+/**
+ * The accessors that were COLOR_0 before the bake (color packing replaces them). Read from the
+ * input for glTF, and for OBJ (whose glTF exists only in memory) from the same input's
+ * custom-pack output, which keeps every imported accessor at its index.
+ */
+function replacedColorAccessors(entry) {
+  const source = entry.input.endsWith('.obj')
+    ? corpus.entries.find((e) => e.input === entry.input && e.variant.name === 'glb' && e.result.ok)?.output
+    : entry.input;
   const out = new Set();
-  for (const m of asset.json.meshes ?? []) for (const p of m.primitives) if (p.attributes.COLOR_0 !== undefined) out.add(`/accessors/${p.attributes.COLOR_0}`);
+  if (!source) return out;
+  for (const m of readAsset(source).json.meshes ?? []) {
+    for (const p of m.primitives) if (p.attributes.COLOR_0 !== undefined) out.add(`/accessors/${p.attributes.COLOR_0}`);
+  }
   return out;
 }
 
@@ -49,7 +57,7 @@ function expectedNew(entry, issue) {
   if (issue.code !== 'UNUSED_OBJECT' || issue.severity === 0 || issue.severity === 1) return false;
   const pack = entry.variant.args[entry.variant.args.indexOf('--pack') + 1] ?? 'custom';
   if (/^\/meshes\/\d+\/primitives\/\d+\/attributes\/TEXCOORD_1$/.test(issue.pointer) && pack === 'texcoord:1') return true;
-  if (pack.startsWith('color:') && replacedColorAccessors(entry.input).has(issue.pointer)) return true;
+  if (pack.startsWith('color:') && replacedColorAccessors(entry).has(issue.pointer)) return true;
   if (entry.input.endsWith('.obj') && /\/attributes\/TEXCOORD_0$/.test(issue.pointer)) return true;
   return false;
 }
