@@ -530,9 +530,7 @@ fn bake_group(
     // Morph targets: curvature of the fully applied target minus the base, in the base's units.
     let clock = Instant::now();
     let morphs = if opts.morph_targets {
-        morph_deltas(
-            doc, opts, selected, members, &gg, &welded, &curv, g, notes, budget,
-        )?
+        morph_deltas(doc, opts, selected, members, &gg, &welded, &curv, g, notes)?
     } else {
         Vec::new()
     };
