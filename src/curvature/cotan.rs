@@ -12,6 +12,9 @@
 //! take the quadric fit instead, recorded as [`Fallback::Boundary`] (or the fit's own
 //! fallback when that also failed).
 
+// `!(x > 0.0)` is deliberate throughout: it is also true for NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use super::quadric::{curvature_at, FitParams, FitScratch, VertexCurvature};
 use super::{Curvature, Fallback, Quality};
 use crate::mesh::topology::Topology;

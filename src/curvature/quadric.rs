@@ -13,6 +13,9 @@
 //! points than unknowns ([`Fallback::TooFewPoints`]) or its condition estimate exceeds
 //! [`MAX_CONDITION`] ([`Fallback::Degenerate`]).
 
+// `!(x > 0.0)` is deliberate throughout: it is also true for NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use super::{Fallback, Quality};
 use crate::mesh::neighborhood::{k_ring, metric_ball, Scratch};
 use crate::mesh::topology::Topology;
@@ -84,7 +87,7 @@ impl VertexCurvature {
 /// Number of polynomial unknowns of a height fit (no constant term).
 pub fn unknowns(degree: u8) -> usize {
     match degree {
-        0 | 1 | 2 => 5,
+        0..=2 => 5,
         3 => 9,
         _ => 14,
     }
@@ -378,6 +381,7 @@ fn fit_in_frame(
 /// Dispatches to an AVX2 build of the same code when the CPU has it (twice the SIMD width
 /// for the row updates). Results are bit-identical either way: the operations and their
 /// order are the same, only the vector width differs, and FMA contraction is not enabled.
+#[allow(clippy::too_many_arguments)]
 fn fill_and_solve<const W: usize>(
     local: &[[f64; 4]],
     inv: f64,
@@ -400,6 +404,7 @@ fn fill_and_solve<const W: usize>(
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
 unsafe fn fill_and_solve_avx2<const W: usize>(
     local: &[[f64; 4]],
     inv: f64,
@@ -414,6 +419,7 @@ unsafe fn fill_and_solve_avx2<const W: usize>(
 }
 
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn fill_and_solve_impl<const W: usize>(
     local: &[[f64; 4]],
     inv: f64,
@@ -614,6 +620,9 @@ pub fn curvature_at(
     r
 }
 
+/// (k1, k2), dir1, dir2 of one vertex.
+type Principal = ([f64; 2], [f64; 3], [f64; 3]);
+
 /// Per-vertex mean curvature and quality for all vertices; principal curvatures and
 /// directions too when `principal`.
 ///
@@ -637,14 +646,13 @@ pub fn estimate_all(
         };
         n
     ];
-    let mut prin: Vec<([f64; 2], [f64; 3], [f64; 3])> = if principal {
+    let mut prin: Vec<Principal> = if principal {
         vec![([0.0; 2], [0.0; 3], [0.0; 3]); n]
     } else {
         Vec::new()
     };
     let pchunk = if principal { CHUNK } else { 1 };
-    let mut prin_chunks: Vec<&mut [([f64; 2], [f64; 3], [f64; 3])]> =
-        prin.chunks_mut(pchunk).collect();
+    let mut prin_chunks: Vec<&mut [Principal]> = prin.chunks_mut(pchunk).collect();
     prin_chunks.resize_with(n.div_ceil(CHUNK), Default::default);
     mean.par_chunks_mut(CHUNK)
         .zip(quality.par_chunks_mut(CHUNK))

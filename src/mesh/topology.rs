@@ -4,6 +4,9 @@
 //! counted. Neighbour lists are sorted by vertex index, which makes every consumer's
 //! iteration order (and hence floating-point summation order) a function of the mesh alone.
 
+// `!(x > 0.0)` is deliberate throughout: it is also true for NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use super::{cross, dot, sub, TriMesh, CHUNK};
 use crate::{bail, Result};
 use rayon::prelude::*;
