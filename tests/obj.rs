@@ -702,6 +702,8 @@ fn crlf_relative_indices_and_w_coordinates_are_read_like_lf() {
         a.json["meshes"][0]["name"], "Quad",
         "no trailing CR in names"
     );
+    let bom = load_obj(&write(&dir, "bom.obj", &format!("\u{feff}{}", &lf[7..]))).unwrap();
+    assert_eq!(bom.buffers, a.buffers, "a UTF-8 BOM before 'v' is ignored");
     let prim = primitive(&a, 0, 0);
     assert_eq!(prim.triangles.len(), 2);
     assert!(

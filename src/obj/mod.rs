@@ -80,6 +80,8 @@ pub fn load_obj_with_stats(path: &Path) -> Result<(Document, ObjStats)> {
 /// Converts OBJ text (already read from `path`; `path` locates `mtllib` files and names the
 /// document) into a glTF document. Errors carry the line number but not the file name.
 pub fn obj_bytes_to_document(bytes: &[u8], path: &Path) -> Result<(Document, ObjStats)> {
+    // A UTF-8 byte order mark would turn the first statement into an unknown keyword.
+    let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
     let mut stats = ObjStats::default();
     let (models, materials) = parse_with_tobj(bytes, path, &mut stats)?;
     check_finite(bytes, &models)?;
