@@ -72,7 +72,11 @@ fn split(bytes: &[u8]) -> Result<(Value, Option<&[u8]>, SourceKind)> {
     } else {
         (bytes, None, SourceKind::Gltf)
     };
-    let json: Value = serde_json::from_slice(text).context("glTF JSON does not parse")?;
+    // Tolerate what real exporters write although the spec says otherwise: a UTF-8 BOM, and
+    // a GLB JSON chunk padded with NUL bytes instead of spaces.
+    let text = text.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(text);
+    let end = text.iter().rposition(|&c| c != 0).map_or(0, |e| e + 1);
+    let json: Value = serde_json::from_slice(&text[..end]).context("glTF JSON does not parse")?;
     if !json.is_object() {
         bail!("glTF JSON is not an object");
     }
@@ -161,4 +165,28 @@ fn load_buffer(
         Some(other) => bail!("uri must be a string, got {other}"),
     };
     Ok(data)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bom_and_nul_padding_are_tolerated() {
+        let (j, bin, kind) = split(b"\xEF\xBB\xBF{\"asset\": {\"version\": \"2.0\"}}").unwrap();
+        assert_eq!(
+            (j["asset"]["version"].as_str(), bin, kind),
+            (Some("2.0"), None, SourceKind::Gltf)
+        );
+        let mut g = glb::write(b"{\"asset\":{\"version\":\"2.0\"}}", None).unwrap();
+        // Replace the space padding by NULs, as some exporters do.
+        let n = g.len();
+        for b in &mut g[n - 3..] {
+            if *b == b' ' {
+                *b = 0;
+            }
+        }
+        assert!(split(&g).is_ok());
+        assert!(split(b"{\"a\": 1} x").is_err());
+    }
 }
