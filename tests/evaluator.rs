@@ -1172,13 +1172,6 @@ fn unsupported_constructs_are_refused_with_the_construct_and_function_named() {
     let e = unsupported_error(Language::Wgsl, modf, "fr", &[f(1.5)]);
     assert!(e.contains("'fr'") && e.contains("Modf"), "{e}");
 
-    let global = "var<private> g: f32 = 1.0; fn r(x: f32) -> f32 { return g + x; }";
-    let e = unsupported_error(Language::Wgsl, global, "r", &[f(1.0)]);
-    assert!(
-        e.contains("'r'") && e.contains("global variable 'g'"),
-        "{e}"
-    );
-
     let uniform = r#"
         struct U { k: f32 }
         @group(0) @binding(0) var<uniform> params: U;
@@ -1927,4 +1920,46 @@ fn programs_are_shareable_across_threads_with_identical_results() {
         handles.into_iter().map(|h| h.join().unwrap()).collect()
     });
     assert!(results.iter().all(|r| r.bits_eq(&one)));
+}
+
+#[test]
+fn private_globals_are_per_call_state_starting_from_their_initialisers() {
+    let wgsl = Program::from_wgsl(
+        "var<private> counter: f32 = 1.0;\n\
+         var<private> table: array<f32, 3> = array<f32, 3>(0.5, 1.5, 2.5);\n\
+         var<private> unset: vec2<f32>;\n\
+         fn bump(by: f32) { counter += by; }\n\
+         fn bump_ptr(p: ptr<private, f32>) { *p = *p * 2.0; }\n\
+         fn run(x: f32, i: i32) -> f32 {\n\
+             bump(x);\n\
+             bump_ptr(&counter);\n\
+             table[i] = table[i] + counter;\n\
+             unset.y = 4.0;\n\
+             return table[i] + unset.x + unset.y;\n\
+         }",
+    )
+    .unwrap();
+    // counter = (1 + 2) * 2 = 6; table[1] = 1.5 + 6; + 0 + 4.
+    let run = |x: f32, i: i32| wgsl.call("run", &[f(x), Value::I32(i)]).unwrap();
+    assert_eq!(run(2.0, 1), f(11.5));
+    // Every call is a fresh invocation: the same answer again, not an accumulated one.
+    assert_eq!(run(2.0, 1), f(11.5));
+    assert_eq!(run(0.5, 2), f(2.5 + 3.0 + 4.0));
+    let e = err_of(wgsl.call("run", &[f(1.0), Value::I32(3)]));
+    assert!(
+        e.contains("'run'") && e.contains("index 3 out of range 0..3"),
+        "{e}"
+    );
+
+    // GLSL globals without `const` are private in naga's IR.
+    let glsl = Program::from_glsl(
+        "vec3 LUMA = vec3(0.25, 0.5, 0.125);\n\
+         float state;\n\
+         float luma(vec3 c) { return dot(c, LUMA); }\n\
+         float accumulate(float x) { state += x; state += x; return state; }\n",
+    )
+    .unwrap();
+    assert_eq!(glsl.call("luma", &[v3(4.0, 2.0, 8.0)]).unwrap(), f(3.0));
+    assert_eq!(glsl.call("accumulate", &[f(1.25)]).unwrap(), f(2.5));
+    assert_eq!(glsl.call("accumulate", &[f(1.25)]).unwrap(), f(2.5));
 }

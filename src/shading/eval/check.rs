@@ -105,11 +105,16 @@ fn check_function(
             check_expression(expr)?;
         }
     }
-    // A global may be named and indexed (an address: naga's glsl-in does so for every member
-    // of an anonymous uniform block), but not read, written or queried.
+    // A private global is per-invocation state like a local. Any other global may be named and
+    // indexed (an address: naga's glsl-in does so for every member of an anonymous uniform
+    // block), but not read, written or queried.
     for (_, expr) in function.expressions.iter() {
         if let Expression::GlobalVariable(g) = expr {
-            if !info[*g].is_empty() {
+            let var = &module.global_variables[*g];
+            if var.space == AddressSpace::Private {
+                check_type(module, &module.types[var.ty].inner)
+                    .map_err(|t| format!("{} of {t}", global_description(module, *g)))?;
+            } else if !info[*g].is_empty() {
                 return Err(global_description(module, *g));
             }
         }
@@ -118,7 +123,7 @@ fn check_function(
         let ty = info[h].ty.inner_with(&module.types);
         let global_address = match ty {
             TypeInner::Pointer { space, .. } | TypeInner::ValuePointer { space, .. } => {
-                *space != AddressSpace::Function
+                !evaluated_space(*space)
             }
             _ => matches!(expr, Expression::GlobalVariable(_)),
         };
@@ -223,7 +228,7 @@ fn check_expression(expr: &Expression) -> std::result::Result<(), String> {
 
 /// `Err(description)` unless values of this type are supported: 32-bit scalars and bool,
 /// vectors of them, f32 matrices, fixed-size arrays and structs of supported types, and
-/// pointers to such in function space.
+/// pointers to such in the function and private spaces.
 fn check_type(module: &Module, inner: &TypeInner) -> std::result::Result<(), String> {
     let scalar_ok = |s: naga::Scalar| {
         matches!(
@@ -254,16 +259,21 @@ fn check_type(module: &Module, inner: &TypeInner) -> std::result::Result<(), Str
             }
             Ok(())
         }
-        TypeInner::Pointer { base, space } if *space == AddressSpace::Function => {
+        TypeInner::Pointer { base, space } if evaluated_space(*space) => {
             check_type(module, &module.types[*base].inner)
         }
         TypeInner::ValuePointer { scalar, space, .. }
-            if *space == AddressSpace::Function && scalar_ok(*scalar) =>
+            if evaluated_space(*space) && scalar_ok(*scalar) =>
         {
             Ok(())
         }
         other => Err(format!("type {}", inner_name(module, other))),
     }
+}
+
+/// Address spaces whose variables the evaluator holds: function locals and private globals.
+fn evaluated_space(space: AddressSpace) -> bool {
+    matches!(space, AddressSpace::Function | AddressSpace::Private)
 }
 
 /// "the global variable 'name' (address space uniform)" for messages.

@@ -7,8 +7,9 @@ use super::{math, Program, CALL_DEPTH_CAP, LOOP_ITERATION_CAP};
 use crate::{bail, Error, Result};
 use naga::{Expression, Function, Handle, Literal, Module, Statement, SwitchValue, TypeInner};
 
-/// What an expression evaluates to: a value, a pointer into a local variable, or the address
-/// of (a part of) a global variable, which may be computed but never read or written.
+/// What an expression evaluates to: a value, a pointer into a local or private variable, or
+/// the address of (a part of) another global (uniform, storage, texture, ...), which may be
+/// computed but never read or written.
 #[derive(Debug, Clone)]
 enum Slot {
     Value(Value),
@@ -16,12 +17,20 @@ enum Slot {
     Global(Handle<naga::GlobalVariable>),
 }
 
-/// A pointer to (a component or member of) a local variable of some active call frame.
+/// A pointer to (a component, column, element or member of) a variable.
 #[derive(Debug, Clone)]
 struct Pointer {
-    frame: usize,
-    local: usize,
+    root: Root,
     path: Vec<u32>,
+}
+
+/// The variable a [`Pointer`] points into.
+#[derive(Debug, Clone, Copy)]
+enum Root {
+    /// Local variable `local` of the active call frame `frame`.
+    Local { frame: usize, local: usize },
+    /// A private-address-space global (per-invocation state), by global variable index.
+    Private(usize),
 }
 
 /// How a statement left control flow.
@@ -45,6 +54,9 @@ struct Interp<'p> {
     program: &'p Program,
     /// Local variables of every active frame, outermost first.
     locals: Vec<Vec<Value>>,
+    /// Private globals by index, set to their initial value when first touched: every
+    /// invocation starts from the initialisers.
+    privates: Vec<Option<Value>>,
     iterations: u64,
     /// Names of the active functions, outermost first (for error messages).
     names: Vec<&'p str>,
@@ -61,6 +73,7 @@ pub(super) fn call_function(
     let mut interp = Interp {
         program,
         locals: Vec::new(),
+        privates: vec![None; program.module.global_variables.len()],
         iterations: 0,
         names: Vec::new(),
         error_placed: false,
@@ -350,10 +363,21 @@ impl<'p> Interp<'p> {
                 Some(s) => s.clone(),
                 None => bail!("function argument {i} not passed"),
             },
-            Expression::GlobalVariable(g) => Slot::Global(*g),
+            Expression::GlobalVariable(g) => {
+                if program.module.global_variables[*g].space == naga::AddressSpace::Private {
+                    Slot::Pointer(Pointer {
+                        root: Root::Private(g.index()),
+                        path: Vec::new(),
+                    })
+                } else {
+                    Slot::Global(*g)
+                }
+            }
             Expression::LocalVariable(lv) => Slot::Pointer(Pointer {
-                frame: frame.index,
-                local: lv.index(),
+                root: Root::Local {
+                    frame: frame.index,
+                    local: lv.index(),
+                },
                 path: Vec::new(),
             }),
             Expression::Load { pointer } => {
@@ -393,12 +417,47 @@ impl<'p> Interp<'p> {
         })
     }
 
-    fn read(&self, p: &Pointer) -> Result<Value> {
-        let mut v = self
-            .locals
-            .get(p.frame)
-            .and_then(|f| f.get(p.local))
-            .ok_or_else(|| Error::new("dangling pointer"))?;
+    /// The variable `root` points at; a private global gets its initial value on first use.
+    fn variable(&mut self, root: Root) -> Result<&mut Value> {
+        match root {
+            Root::Local { frame, local } => self
+                .locals
+                .get_mut(frame)
+                .and_then(|f| f.get_mut(local))
+                .ok_or_else(|| Error::new("dangling pointer")),
+            Root::Private(g) => {
+                let module = &self.program.module;
+                let Some(slot) = self.privates.get_mut(g) else {
+                    bail!("dangling pointer");
+                };
+                if slot.is_none() {
+                    let (handle, var) = module
+                        .global_variables
+                        .iter()
+                        .nth(g)
+                        .ok_or_else(|| Error::new("dangling pointer"))?;
+                    let initial = match var.init {
+                        Some(init) => match self.program.global_values.get(init.index()) {
+                            Some(Ok(v)) => v.clone(),
+                            Some(Err(e)) => return Err(e.clone()),
+                            None => bail!("initialiser of a private global missing"),
+                        },
+                        None => zero_value(module, var.ty).map_err(|what| {
+                            Error::new(format!(
+                                "{} has unsupported {what}",
+                                super::check::global_description(module, handle)
+                            ))
+                        })?,
+                    };
+                    *slot = Some(initial);
+                }
+                slot.as_mut().ok_or_else(|| Error::new("dangling pointer"))
+            }
+        }
+    }
+
+    fn read(&mut self, p: &Pointer) -> Result<Value> {
+        let mut v: &Value = self.variable(p.root)?;
         for &i in &p.path {
             v = component(v, i)?;
         }
@@ -406,11 +465,7 @@ impl<'p> Interp<'p> {
     }
 
     fn write(&mut self, p: &Pointer, value: Value) -> Result<()> {
-        let mut v = self
-            .locals
-            .get_mut(p.frame)
-            .and_then(|f| f.get_mut(p.local))
-            .ok_or_else(|| Error::new("dangling pointer"))?;
+        let mut v = self.variable(p.root)?;
         for &i in &p.path {
             v = match v {
                 Value::Vector(cs) | Value::Matrix(cs) | Value::Array(cs) | Value::Struct(cs) => {

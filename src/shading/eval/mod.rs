@@ -20,17 +20,18 @@
 //! splat, swizzle, access/access-index (vector components, matrix columns, array elements, struct
 //! fields, through pointers to local variables too), unary/binary operators (matrix products and
 //! sums included), comparisons, logical operators, select, relational all/any/isNan/isInf, casts
-//! (`As`), bitcasts between 32-bit types, local variables (load/store), if/else, switch, loops
-//! (break, continue, break-if; at most [`LOOP_ITERATION_CAP`] iterations per call), return, calls
-//! to user functions (nesting at most [`CALL_DEPTH_CAP`] deep; naga's validator already rejects
-//! recursion), GLSL `out`/`inout` parameters (pointers to the caller's locals), and the math
-//! built-ins listed in `math.rs` (with `transpose` and `determinant`). Before any call, the
-//! function and everything it calls are checked for constructs outside this subset (textures, reads
-//! and writes of global variables in any address space (uniforms, storage, private; a function that
-//! merely sits beside them is fine), atomics, derivatives, overrides, runtime-sized arrays,
-//! discard, barriers, f16/f64, unlisted built-ins such as `modf`, `countOneBits`, `inverse` or
-//! `outerProduct`); any one is an error naming the construct and the function, whatever the
-//! arguments. The interpreter never panics: every failure is an `Err`.
+//! (`As`), bitcasts between 32-bit types, local variables and private globals (load/store; each
+//! call is a fresh invocation starting from the initialisers), if/else, switch, loops (break,
+//! continue, break-if; at most [`LOOP_ITERATION_CAP`] iterations per call), return, calls to user
+//! functions (nesting at most [`CALL_DEPTH_CAP`] deep; naga's validator already rejects recursion),
+//! GLSL `out`/`inout` parameters (pointers to the caller's locals), and the math built-ins listed
+//! in `math.rs` (with `transpose` and `determinant`). Before any call, the function and everything
+//! it calls are checked for constructs outside this subset (textures, reads and writes of uniform,
+//! storage and other non-private globals (a function that merely sits beside them is fine),
+//! atomics, derivatives, overrides, runtime-sized arrays, discard, barriers, f16/f64, unlisted
+//! built-ins such as `modf`, `countOneBits`, `inverse` or `outerProduct`); any one is an error
+//! naming the construct and the function, whatever the arguments. The interpreter never panics:
+//! every failure is an `Err`.
 //!
 //! # GPU semantics (where Rust's differ; each op is computed and rounded in f32)
 //! Edge cases marked "measured" are in `tests/eval_semantics.json`, checked here
@@ -65,6 +66,7 @@
 //! | exp/log/trig | Rust's f32 functions (`exp` overflow = inf, `log(0)` = -inf, `log(x<0)` = NaN) | the specs only bound the error; edges measured |
 //! | denormals | kept | lavapipe keeps them, llvmpipe's GL flushes them to zero (measured) |
 //! | dynamic index out of range | error | WGSL clamps or returns an indeterminate value; never guessed |
+//! | variables read before written | 0 (zero value of the type) | WGSL zero-initialises; GLSL leaves them undefined |
 //!
 //! Constant expressions (`const` declarations, literal-only operations) are folded by naga while
 //! parsing, as a driver's compiler would fold them (WGSL abstract numerics in f64); the
