@@ -17,6 +17,7 @@
 
 use super::quadric::{curvature_at, FitParams, FitScratch, VertexCurvature};
 use super::{Curvature, Fallback, Quality};
+use crate::mesh::normals::vertex_normal;
 use crate::mesh::topology::Topology;
 use crate::mesh::{cross, dot, norm, normalized, sub, CHUNK};
 use rayon::prelude::*;
@@ -91,7 +92,8 @@ pub fn cotan_at(
 /// `k = H +- sqrt(max(H^2 - K, 0))`) when `principal`; directions are not produced by this
 /// estimator except at fallback vertices (left zero elsewhere, so `dir1`/`dir2` stay empty).
 ///
-/// Requires `topo`, `normals` from `positions`. Deterministic, thread-count independent.
+/// Requires `topo` from `positions`; `normals` from them too, or empty to compute each on
+/// the fly. Deterministic, thread-count independent.
 /// Cost: O(T) parallel plus the fits at fallback vertices; memory: the outputs only.
 pub fn estimate_all(
     positions: &[[f64; 3]],
@@ -125,7 +127,11 @@ pub fn estimate_all(
             let mut s: Option<FitScratch> = None;
             for k in 0..ms.len() {
                 let v = c * CHUNK + k;
-                let r = match cotan_at(positions, topo, normals[v], v, principal) {
+                let normal = match normals.get(v) {
+                    Some(&n) => n,
+                    None => vertex_normal(positions, topo, v),
+                };
+                let r = match cotan_at(positions, topo, normal, v, principal) {
                     Some((h, kg)) => {
                         let d = (h * h - kg).max(0.0).sqrt();
                         VertexCurvature {

@@ -18,6 +18,7 @@
 
 use super::{Fallback, Quality};
 use crate::mesh::neighborhood::{k_ring, metric_ball, Scratch};
+use crate::mesh::normals::vertex_normal;
 use crate::mesh::topology::Topology;
 use crate::mesh::{add, cross, dot, normalized, scale, sub, CHUNK};
 use rayon::prelude::*;
@@ -602,6 +603,8 @@ pub fn gather(
 }
 
 /// Curvature at vertex `v`: isolated vertices get zeros with [`Fallback::Isolated`].
+/// `normals` may be empty: the vertex normal is then computed on the fly
+/// ([`vertex_normal`]), which saves a pass and 24 B per vertex.
 pub fn curvature_at(
     positions: &[[f64; 3]],
     topo: &Topology,
@@ -615,7 +618,11 @@ pub fn curvature_at(
     }
     gather(positions, topo, v, params, s);
     let points = std::mem::take(&mut s.points);
-    let r = fit_vertex(positions, &points, normals[v], params, s);
+    let normal = match normals.get(v) {
+        Some(&n) => n,
+        None => vertex_normal(positions, topo, v),
+    };
+    let r = fit_vertex(positions, &points, normal, params, s);
     s.points = points;
     r
 }
@@ -626,8 +633,8 @@ type Principal = ([f64; 2], [f64; 3], [f64; 3]);
 /// Per-vertex mean curvature and quality for all vertices; principal curvatures and
 /// directions too when `principal`.
 ///
-/// Requires `topo` and `normals` built from `positions`. Deterministic and independent of the
-/// thread count (each vertex is a pure function of the mesh). Cost: O(V m p^2), parallel;
+/// Requires `topo` built from `positions`, and `normals` from them too or empty (computed on
+/// the fly). Deterministic and independent of the thread count (each vertex is a pure function of the mesh). Cost: O(V m p^2), parallel;
 /// memory: the outputs plus one [`FitScratch`] per work chunk.
 pub fn estimate_all(
     positions: &[[f64; 3]],
