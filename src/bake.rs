@@ -3,13 +3,16 @@
 //! the group -> estimate -> scatter to split vertices -> (morph deltas) -> pack -> append.
 //!
 //! Invariants:
-//! - the document is only ever extended: new accessors/bufferViews appended (or curvbake's own
+//! - the document is only extended: new accessors/bufferViews appended (or curvbake's own
 //!   slots from a previous bake overwritten), attribute/target entries and `extras.curvbake`
-//!   set; nothing else in the JSON or in existing buffer bytes changes;
+//!   set; on a re-bake, entries the previous curvbake bake wrote and this one does not are
+//!   removed (a COLOR_0 it replaced is restored); nothing else in the JSON or in existing
+//!   buffer bytes changes;
 //! - primitives that share a POSITION accessor are baked once, in one group, and all point at
 //!   the same curvature accessor;
 //! - every error names the mesh, primitive and accessor it came from; on error the caller
 //!   writes nothing.
+//!
 //! No file I/O here (see [`crate::gltf::read`] / [`crate::gltf::write`]).
 
 use crate::curvature::{self, Curvature, Fallback, Method, Neighborhood, Normalize, Options};
@@ -329,9 +332,9 @@ pub fn bake(
     // accessor: O(n) with two maps, and roots stay the lowest index (deterministic order).
     let mut first_of_mesh: HashMap<usize, usize> = HashMap::new();
     let mut first_of_position: HashMap<usize, usize> = HashMap::new();
-    for i in 0..n {
-        let m = *first_of_mesh.entry(selected[i].mesh).or_insert(i);
-        let q = *first_of_position.entry(selected[i].position).or_insert(i);
+    for (i, p) in selected.iter().enumerate() {
+        let m = *first_of_mesh.entry(p.mesh).or_insert(i);
+        let q = *first_of_position.entry(p.position).or_insert(i);
         for j in [m, q] {
             let (a, b) = (find(&mut parent, i), find(&mut parent, j));
             parent[a.max(b)] = a.min(b);
