@@ -612,7 +612,7 @@ fn objects_groups_and_materials_become_meshes_nodes_and_primitives() {
         vn 0 0 2\nvn 0 0 0\n\
         o Plain\nf 1 2 3\n\
         o Box\nusemtl red\nf 1//1 2//1 3//1\nusemtl glass\nf 1//1 3//1 4//1\n\
-        g Lid\nf 5//2 6//2 3//2 4//2\nl 1 2\nf 1 2 1\n";
+        g Lid\nf 5//2 6//2 3//2 4//2\nl 1 2\nl 1 2 3 4 5\nf 1 2 1\n";
     let path = write(&dir, "scene.obj", text);
     let (doc, stats) = load_obj_with_stats(&path).unwrap();
     assert_well_formed(&doc);
@@ -657,7 +657,10 @@ fn objects_groups_and_materials_become_meshes_nodes_and_primitives() {
         primitive(&doc, 0, 0).normals.is_none(),
         "'f 1 2 3' has no normals"
     );
-    assert_eq!(stats.points_and_lines, 1);
+    assert_eq!(
+        stats.points_and_lines, 2,
+        "polylines are not faces, however long"
+    );
     assert_eq!(stats.polygons_degenerate, 1, "f 1 2 1 dropped");
     assert_eq!(stats.triangles, 5);
 }

@@ -48,7 +48,7 @@ pub struct ObjStats {
     /// Faces dropped because they have no area (fewer than three distinct corners, collinear) or
     /// are triangles repeating a vertex.
     pub polygons_degenerate: usize,
-    /// `f`/`l` statements with one or two corners (points, lines), skipped.
+    /// `l` polylines and `f` statements with fewer than three corners, skipped (not faces).
     pub points_and_lines: usize,
     /// Vertex normals that were zero or non-finite and were replaced by the face normal.
     pub normals_repaired: usize,
@@ -102,7 +102,8 @@ pub fn obj_bytes_to_document(bytes: &[u8], path: &Path) -> Result<(Document, Obj
         flags = vec![
             FaceFlags {
                 uv: true,
-                normal: true
+                normal: true,
+                line: false
             };
             faces_total
         ];
@@ -320,6 +321,8 @@ fn face_count(mesh: &tobj::Mesh) -> usize {
 struct FaceFlags {
     uv: bool,
     normal: bool,
+    /// An `l` statement: a polyline, never a face (tobj reads `l a b c ...` as a polygon).
+    line: bool,
 }
 
 /// Per `f`/`l` statement in file order (tobj's face order): does every corner name a texcoord
@@ -331,12 +334,14 @@ fn face_attribute_flags(bytes: &[u8]) -> Vec<FaceFlags> {
     let mut flags = Vec::new();
     for line in text.lines() {
         let mut words = line.split_whitespace();
-        if !matches!(words.next(), Some("f") | Some("l")) {
+        let keyword = words.next();
+        if !matches!(keyword, Some("f") | Some("l")) {
             continue;
         }
         let mut f = FaceFlags {
             uv: true,
             normal: true,
+            line: keyword == Some("l"),
         };
         for corner in words {
             let mut parts = corner.split('/').skip(1);
@@ -751,7 +756,7 @@ fn add_faces(
             bail!("face arities exceed the index list (malformed faces)");
         }
         *face_number += 1;
-        if arity < 3 {
+        if arity < 3 || face_flags.line {
             stats.points_and_lines += 1;
             start = end;
             continue;
