@@ -353,6 +353,95 @@ mod tests {
         assert!(out.is_empty());
     }
 
+    /// xorshift64: deterministic randomness without a dependency.
+    fn rng(state: &mut u64) -> f64 {
+        *state ^= *state << 13;
+        *state ^= *state >> 7;
+        *state ^= *state << 17;
+        (*state >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    #[test]
+    fn random_angle_sorted_polygons_are_covered_exactly() {
+        // Random angles (sorted) and radii around the origin: mostly concave polygons.
+        let mut s = 0x1234_5678_9abc_def1u64;
+        let mut fans = 0;
+        for case in 0..2000 {
+            let n = 4 + (rng(&mut s) * 40.0) as usize;
+            let mut angles: Vec<f64> = (0..n)
+                .map(|_| rng(&mut s) * std::f64::consts::TAU)
+                .collect();
+            angles.sort_by(f64::total_cmp);
+            angles.dedup_by(|a, b| (*a - *b).abs() < 1e-6);
+            let c: Vec<[f64; 3]> = angles
+                .iter()
+                .map(|a| {
+                    let r = 0.2 + rng(&mut s);
+                    [r * a.cos(), r * a.sin(), 0.0]
+                })
+                .collect();
+            let mut out = Vec::new();
+            let outcome = triangulate_polygon(&c, &mut out);
+            let pts: Vec<[f64; 2]> = c.iter().map(|p| [p[0], p[1]]).collect();
+            let area = signed_area2(&pts) / 2.0;
+            // With the origin inside, the outline is star-shaped (simple); with it outside (an
+            // angular gap over pi) it may cross itself. No panic either way, and a CDT result
+            // must cover the outline exactly.
+            match outcome {
+                PolygonOutcome::Cdt => {
+                    assert_eq!(out.len(), c.len() - 2, "case {case}");
+                    let sum: f64 = out.iter().map(|&t| area2(&c, t) / 2.0).sum();
+                    // Wound like the outline (clockwise when the origin is outside it).
+                    assert!(
+                        out.iter().all(|&t| area2(&c, t) * area > 0.0),
+                        "case {case}: winding"
+                    );
+                    assert!(
+                        (sum - area).abs() <= 1e-9 * area.abs(),
+                        "case {case}: {sum} vs {area}"
+                    );
+                }
+                PolygonOutcome::Fan(_) => {
+                    fans += 1;
+                    assert_eq!(out.len(), c.len() - 2);
+                }
+                other => panic!("case {case}: {other:?}"),
+            }
+        }
+        assert!(
+            fans < 200,
+            "{fans} of 2000 fell back: most outlines are simple"
+        );
+    }
+
+    #[test]
+    fn random_garbage_polygons_never_panic() {
+        // Self-intersecting, repeated, collinear and tiny-scale corners in 3D.
+        let mut s = 0xdead_beef_cafe_f00du64;
+        for _ in 0..3000 {
+            let n = 3 + (rng(&mut s) * 12.0) as usize;
+            let scale = 10f64.powi((rng(&mut s) * 60.0) as i32 - 30);
+            let mut c: Vec<[f64; 3]> = Vec::with_capacity(n);
+            for k in 0..n {
+                let p = match (rng(&mut s) * 4.0) as u32 {
+                    0 if k > 0 => c[(rng(&mut s) * k as f64) as usize], // repeat a corner
+                    1 => {
+                        let t = rng(&mut s);
+                        [t, 2.0 * t, 3.0 * t] // on a line
+                    }
+                    _ => [rng(&mut s), rng(&mut s), rng(&mut s) * 0.1],
+                };
+                c.push(p.map(|x| x * scale));
+            }
+            let mut out = Vec::new();
+            let o = triangulate_polygon(&c, &mut out);
+            assert!(out.iter().flatten().all(|&i| (i as usize) < n));
+            if o == PolygonOutcome::Degenerate {
+                assert!(out.is_empty());
+            }
+        }
+    }
+
     #[test]
     fn tilted_planar_hexagon_is_triangulated_in_its_plane() {
         // Regular hexagon in the plane x + y + z = 1 (not axis-aligned).
