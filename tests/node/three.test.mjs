@@ -74,6 +74,9 @@ for (const entry of corpus.entries) {
           if (got !== want) assert.fail(`${key}: vertex ${i} component ${k}: three ${got} != file ${want}`);
         }
       }
+      // three turns on vertexColors whenever COLOR_0 exists: with --pack color:* the curvature
+      // tints the material unless the app turns it off (README engine note).
+      if (record.attribute === 'COLOR_0') assert.equal(mesh.material.vertexColors, true, `${key}: vertexColors`);
       // Principal curvatures too, when written.
       const principalName = Object.keys(prim.attributes).find((n) => n.endsWith('_PRINCIPAL'));
       if (principalName) {
