@@ -89,8 +89,8 @@ pub fn cotan_at(
 
 /// Cotangent curvature for every vertex, with the boundary rule of this module; `fallback`
 /// configures the quadric fit used there. k1, k2 (from H and the angle-deficit K,
-/// `k = H +- sqrt(max(H^2 - K, 0))`) when `principal`; directions are not produced by this
-/// estimator except at fallback vertices (left zero elsewhere, so `dir1`/`dir2` stay empty).
+/// `k = H +- sqrt(max(H^2 - K, 0))`) when `principal`; this estimator gives no directions, so
+/// `dir1`/`dir2` stay empty (use the quadric method for directions).
 ///
 /// Requires `topo` from `positions`; `normals` from them too, or empty to compute each on
 /// the fly. Deterministic, thread-count independent.
