@@ -17,7 +17,8 @@ pub struct Setting {
 pub enum Scope {
     /// Everything: presets, quadric grid, cotan, smoothing variants.
     Full,
-    /// Presets, quadric degree-2 2-ring and cotan: for very large meshes.
+    /// Presets, quadric degree-2 2-ring, cotan, and both with 20 smoothing steps: for very
+    /// large meshes.
     Large,
     /// A handful, for tests and CI.
     Quick,
@@ -53,7 +54,11 @@ pub fn settings(scope: Scope) -> Vec<Setting> {
     out.push(setting(two_ring));
     out.push(setting(cotan));
     match scope {
-        Scope::Large => {}
+        // The settings on the noisy-mesh Pareto front at 10k and 100k: cheap, so kept at 1M.
+        Scope::Large => {
+            out.push(setting(smoothed(two_ring, 20, false)));
+            out.push(setting(smoothed(cotan, 20, false)));
+        }
         Scope::Quick => {
             out.push(setting(quadric(3, Neighborhood::Rings(3), true)));
             out.push(setting(smoothed(two_ring, 5, false)));
@@ -205,6 +210,9 @@ mod tests {
             has("quadric-d2-edges2.5") && has("cotan-smooth20") && has("quadric-d2-rings2-robust5")
         );
         let large = settings(Scope::Large);
-        assert_eq!(large.len(), 5);
+        assert_eq!(large.len(), 7);
+        assert!(large
+            .iter()
+            .all(|l| s.iter().any(|f| f.id == l.id && f.options == l.options)));
     }
 }

@@ -23,7 +23,8 @@ pub struct BenchArgs {
     /// Small grid, small meshes, one run each: for tests and CI.
     #[arg(long)]
     pub quick: bool,
-    /// Sizes above this many vertices run only the presets, quadric 2-ring and cotan.
+    /// Sizes above this many vertices run only the presets, quadric 2-ring and cotan (plain
+    /// and with 20 smoothing steps).
     #[arg(long, default_value = "300k")]
     pub full_grid_up_to: String,
     /// Most timed runs per setting (the median is reported). Default 5; 1 with --quick.
