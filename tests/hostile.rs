@@ -117,13 +117,18 @@ fn uris_outside_the_folder_are_refused_unless_allowed() {
         &["image 0", "--allow-external-uris"],
     );
 
-    // With --allow-external-uris a `..` buffer is read, and the bake succeeds.
+    // With --allow-external-uris a `..` buffer is read, and the bake succeeds; buffer 0 is
+    // embedded in the GLB, and the `..` image (not copied) is reported.
     let dir = temp_dir("hostile-allowed");
     let sub = dir.join("sub");
+    let other = dir.join("other");
     std::fs::create_dir_all(&sub).unwrap();
+    std::fs::create_dir_all(&other).unwrap();
     std::fs::write(dir.join("m.bin"), &b.bin).unwrap();
-    std::fs::write(sub.join("m.gltf"), gltf_with_uri(&b, "../m.bin")).unwrap();
-    let out = sub.join("o.glb");
+    let with_img = with_json(&b, |j| j["images"] = json!([{"uri": "../tex.png"}]));
+    std::fs::write(sub.join("m.gltf"), gltf_with_uri(&with_img, "../m.bin")).unwrap();
+    let out = other.join("o.glb");
+    let rep = other.join("r.json");
     let o = curvbake(
         &[
             "bake",
@@ -131,11 +136,21 @@ fn uris_outside_the_folder_are_refused_unless_allowed() {
             "-o",
             out.to_str().unwrap(),
             "--allow-external-uris",
+            "--report",
+            rep.to_str().unwrap(),
         ],
         &[],
     );
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(out.exists());
+    assert!(read_json_any(&out)["buffers"][0].get("uri").is_none());
+    let r: Value = serde_json::from_slice(&std::fs::read(&rep).unwrap()).unwrap();
+    let notes = r["notes"].to_string();
+    assert!(
+        notes.contains("image 0") && notes.contains("not copied"),
+        "{notes}"
+    );
+    assert!(stderr(&o).contains("image 0"), "{}", stderr(&o));
 }
 
 #[test]

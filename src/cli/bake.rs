@@ -277,10 +277,10 @@ pub fn run(a: BakeArgs) -> Result<()> {
     let mut progress = Progress::new(a.quiet);
     let report = bake::bake(&mut doc, &opts, &mut |d, t| progress.update(d, t));
     progress.finish();
-    let report = report.with_context(|| input_file.clone())?;
+    let mut report = report.with_context(|| input_file.clone())?;
     let mut protected = vec![a.input.clone()];
     protected.extend(write::referenced_files(&doc));
-    write::write(
+    let notes = write::write(
         &doc,
         &a.output,
         &WriteOptions {
@@ -288,6 +288,7 @@ pub fn run(a: BakeArgs) -> Result<()> {
             protected,
         },
     )?;
+    report.notes.extend(notes);
     if let Some(rp) = &a.report {
         let mut j = report.to_json();
         j["input"] = serde_json::json!(input_file);

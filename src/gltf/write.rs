@@ -177,12 +177,13 @@ fn uri_escape(name: &str) -> String {
 /// Writes `doc` to `path` as .glb or .gltf (by extension). See the module docs for the policy.
 ///
 /// Cost: serialises the JSON once, writes buffer 0 once, copies referenced relative files when
-/// the output folder differs from the input's.
-pub fn write(doc: &Document, path: &Path, opts: &WriteOptions) -> Result<()> {
+/// the output folder differs from the input's. Returns notes for the user (URIs that could not
+/// be made to resolve from the output folder).
+pub fn write(doc: &Document, path: &Path, opts: &WriteOptions) -> Result<Vec<String>> {
     write_inner(doc, path, opts).with_context(|| format!("writing {}", path.display()))
 }
 
-fn write_inner(doc: &Document, path: &Path, opts: &WriteOptions) -> Result<()> {
+fn write_inner(doc: &Document, path: &Path, opts: &WriteOptions) -> Result<Vec<String>> {
     let format = Format::from_path(path)?;
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
@@ -213,7 +214,8 @@ fn write_inner(doc: &Document, path: &Path, opts: &WriteOptions) -> Result<()> {
             files.push((path.to_path_buf(), text));
         }
     }
-    files.splice(0..0, copies(doc, &json, &dir)?);
+    let (copied, notes) = copies(doc, &json, &dir)?;
+    files.splice(0..0, copied);
 
     let protected: Vec<PathBuf> = opts
         .protected
@@ -230,21 +232,29 @@ fn write_inner(doc: &Document, path: &Path, opts: &WriteOptions) -> Result<()> {
             }
         }
     }
-    atomic_write_all(&files)
+    atomic_write_all(&files)?;
+    Ok(notes)
 }
 
 /// Relative files (other than buffer 0, which is re-homed) that must exist beside the output:
 /// copied when the output folder is not the input's folder. Identical existing files are left.
-fn copies(doc: &Document, json: &Value, out_dir: &Path) -> Result<Vec<(PathBuf, Vec<u8>)>> {
+/// Also returns notes for relative URIs outside the input folder (read only with
+/// --allow-external-uris): they are not copied and may not resolve from the output folder.
+fn copies(
+    doc: &Document,
+    json: &Value,
+    out_dir: &Path,
+) -> Result<(Vec<(PathBuf, Vec<u8>)>, Vec<String>)> {
     let same = match (doc.base_dir().canonicalize(), out_dir.canonicalize()) {
         (Ok(a), Ok(b)) => a == b,
         _ => false,
     };
+    let mut notes = Vec::new();
     if same {
-        return Ok(Vec::new());
+        return Ok((Vec::new(), notes));
     }
     let mut out = Vec::new();
-    for key in ["buffers", "images"] {
+    for (key, what) in [("buffers", "buffer"), ("images", "image")] {
         for (i, b) in super::array(json, key).iter().enumerate() {
             if key == "buffers" && i == 0 {
                 continue;
@@ -254,25 +264,32 @@ fn copies(doc: &Document, json: &Value, out_dir: &Path) -> Result<Vec<(PathBuf, 
             };
             // Only contained relative paths are copied; absolute ones still resolve as they are.
             let Ok(safety::UriKind::File(rel)) = safety::classify_uri(uri, false) else {
+                if let Ok(safety::UriKind::File(p)) = safety::classify_uri(uri, true) {
+                    if !p.is_absolute() {
+                        notes.push(format!(
+                            "{what} {i}: URI '{uri}' leaves the input folder; not copied, it may not resolve from the output folder"
+                        ));
+                    }
+                }
                 continue;
             };
             let src = doc.base_dir().join(&rel);
             let dst = out_dir.join(&rel);
             let data = std::fs::read(&src)
-                .with_context(|| format!("{key} {i}: cannot read '{}'", src.display()))?;
+                .with_context(|| format!("{what} {i}: cannot read '{}'", src.display()))?;
             if let Ok(existing) = std::fs::read(&dst) {
                 if existing == data {
                     continue;
                 }
                 bail!(
-                    "{key} {i}: '{}' exists with different content; not overwriting",
+                    "{what} {i}: '{}' exists with different content; not overwriting",
                     dst.display()
                 );
             }
             out.push((dst, data));
         }
     }
-    Ok(out)
+    Ok((out, notes))
 }
 
 /// Writes every file to a temporary sibling, then renames them into place (last file last).
