@@ -148,10 +148,10 @@ pub struct Report {
     pub summary: Vec<SummaryRow>,
 }
 
-/// `10k`, `1m`, `2500` for a vertex count.
+/// `10k`, `1M`, `2500` for a vertex count.
 pub fn size_label(n: usize) -> String {
     if n >= 1_000_000 && n % 1_000_000 == 0 {
-        format!("{}m", n / 1_000_000)
+        format!("{}M", n / 1_000_000)
     } else if n >= 1000 && n % 1000 == 0 {
         format!("{}k", n / 1000)
     } else {
@@ -172,7 +172,7 @@ pub fn parse_size(text: &str) -> Result<usize> {
     match digits.parse::<usize>() {
         Ok(n) if n > 0 => Ok(n * factor),
         _ => crate::bail!(
-            "invalid size {text:?}: expected a vertex count like 10k, 100k, 1m or 2500"
+            "invalid size {text:?}: expected a vertex count like 10k, 100k, 1M or 2500"
         ),
     }
 }
@@ -465,7 +465,7 @@ mod tests {
         assert_eq!(parse_size("2500").unwrap(), 2500);
         assert!(parse_size("0").is_err() && parse_size("ten").is_err() && parse_size("k").is_err());
         assert_eq!(size_label(100_000), "100k");
-        assert_eq!(size_label(1_000_000), "1m");
+        assert_eq!(size_label(1_000_000), "1M");
         assert_eq!(size_label(2500), "2500");
     }
 

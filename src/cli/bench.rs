@@ -10,8 +10,8 @@ pub struct BenchArgs {
     /// Output directory for bench.md, bench.csv, bench.json and bench-<size>.svg.
     #[arg(long, default_value = "bench/results")]
     pub out: PathBuf,
-    /// Target vertex counts, comma separated (10k, 100k, 1m, 2500).
-    /// Default 10k,100k,1m; with --quick 2k.
+    /// Target vertex counts, comma separated (10k, 100k, 1M, 2500).
+    /// Default 10k,100k,1M; with --quick 2k.
     #[arg(long, value_delimiter = ',')]
     pub sizes: Option<Vec<String>>,
     /// Surfaces, comma separated: sphere, ellipsoid, torus, cylinder, saddle (default all).
@@ -61,7 +61,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
     let sizes = match &args.sizes {
         Some(list) => list.clone(),
         None if args.quick => vec!["2k".into()],
-        None => vec!["10k".into(), "100k".into(), "1m".into()],
+        None => vec!["10k".into(), "100k".into(), "1M".into()],
     };
     let sizes = sizes
         .iter()

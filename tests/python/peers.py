@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """curvbake against its peers, on the same meshes, in the same run.
 
-    .venv/bin/python tests/python/peers.py [--sizes 10k,100k,1m] [--out bench/results]
+    .venv/bin/python tests/python/peers.py [--sizes 10k,100k,1M] [--out bench/results]
 
 1. Runs `curvbake bench --export-meshes WORK` (the full accuracy-vs-time sweep, which also
    writes bench/results/bench.{md,csv,json} and the plots) so curvbake's figures and the exact
@@ -99,7 +99,7 @@ def verdict(ok) -> str:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--sizes", default="10k,100k,1m")
+    ap.add_argument("--sizes", default="10k,100k,1M")
     ap.add_argument("--out", default="bench/results", type=Path)
     ap.add_argument("--all-peers-up-to", default="300k", help="above this size peers run only on --large-surfaces")
     ap.add_argument("--large-surfaces", default="sphere")
@@ -258,7 +258,8 @@ def build_report(bench, cases, bake, threads, seconds) -> dict:
         targets.append({
             "target": "quadric 2-ring fit on 1M vertices <= 0.3 s",
             "size": big[0]["size"], "vertices": sorted({r["vertices"] for r in big}),
-            "seconds_per_million_max": max(per_million), "seconds_per_million_by_surface":
+            "seconds_per_million_max": max(per_million),
+            "seconds_per_million_median": float(np.median(per_million)), "seconds_per_million_by_surface":
                 {r["surface"] + f" n{r['noise']}": r["seconds_median"] / r["vertices"] * 1e6 for r in big},
             "worst_case": f"{worst['surface']} noise {worst['noise']}",
             "pass": max(per_million) <= 0.3 if top >= 500_000 else None,
@@ -327,7 +328,8 @@ def markdown(rep) -> str:
             got = f"speed-up ≥ {t['min_speedup']:.1f}x, error ratio ≤ {t['max_error_ratio']:.3f}"
         elif "seconds_per_million_max" in t:
             where = f"{t['size']} ({', '.join(map(str, t['vertices']))} vertices)"
-            got = f"{t['seconds_per_million_max']:.3f} s per 1M vertices (worst: {t['worst_case']})"
+            got = (f"{t['seconds_per_million_max']:.3f} s per 1M vertices in the worst of {len(t['seconds_per_million_by_surface'])} "
+                   f"meshes ({t['worst_case']}), median {t['seconds_per_million_median']:.3f} s")
         elif "seconds_per_million" in t:
             where = f"{t['vertices']} vertices"
             got = ", ".join(f"{k}: {v:.2f} s ({t['seconds_per_million'][k]:.2f} s/1M)" for k, v in t["seconds"].items())
