@@ -432,19 +432,12 @@ fn fill_and_solve_impl<const W: usize>(
     x: &mut [f64; 16],
 ) -> f64 {
     let inv_2sigma2 = 1.0 / (2.0 * GAUSS_SIGMA * GAUSS_SIGMA);
+    // Rows are written in place (assembling on the stack and copying stalls on
+    // store-to-load forwarding); resize once instead of pushing per row.
     rows.clear();
-    for l in local {
+    rows.resize(local.len(), [0.0f64; W]);
+    for (r, l) in rows.iter_mut().zip(local) {
         let (u, v, z) = (l[0] * inv, l[1] * inv, l[2] * inv);
-        let w = if params.gaussian_weights {
-            // sqrt of exp(-d^2 / (2 sigma^2)), d the 3-D distance relative to the extent.
-            (-(l[3] * inv * inv) * (0.5 * inv_2sigma2)).exp()
-        } else {
-            1.0
-        };
-        // Write straight into the row: assembling on the stack and copying stalls on
-        // store-to-load forwarding.
-        rows.push([0.0f64; W]);
-        let r = rows.last_mut().expect("just pushed");
         let mut q = basis(model, u, v, &mut r[..]);
         if params.offset {
             r[q] = 1.0;
@@ -452,6 +445,8 @@ fn fill_and_solve_impl<const W: usize>(
         }
         r[q] = z;
         if params.gaussian_weights {
+            // sqrt of exp(-d^2 / (2 sigma^2)), d the 3-D distance relative to the extent.
+            let w = (-(l[3] * inv * inv) * (0.5 * inv_2sigma2)).exp();
             for e in r[..=q].iter_mut() {
                 *e *= w;
             }
