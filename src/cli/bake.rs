@@ -297,7 +297,7 @@ pub fn run(a: BakeArgs) -> Result<()> {
         j["seconds_total"] = serde_json::json!(start.elapsed().as_secs_f64());
         let mut text = serde_json::to_vec_pretty(&j)?;
         text.push(b'\n');
-        std::fs::write(rp, text).with_context(|| format!("--report {}", rp.display()))?;
+        write::atomic_write(rp, text).with_context(|| format!("--report {}", rp.display()))?;
     }
     if !a.quiet {
         print_summary(&report, &a, start.elapsed().as_secs_f64());

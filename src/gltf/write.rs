@@ -292,6 +292,11 @@ fn copies(
     Ok((out, notes))
 }
 
+/// Writes one file atomically (temporary sibling, then rename), e.g. a report.
+pub fn atomic_write(path: &Path, data: Vec<u8>) -> Result<()> {
+    atomic_write_all(&[(path.to_path_buf(), data)])
+}
+
 /// Writes every file to a temporary sibling, then renames them into place (last file last).
 /// On any failure all temporaries are removed and no destination has been touched (renames are
 /// the final step and happen in order).
