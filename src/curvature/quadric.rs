@@ -466,10 +466,11 @@ fn shape_operator(
     let (d, e) = (j.fu, j.fv);
     let (ee, ff, gg) = (1.0 + d * d, d * e, 1.0 + e * e);
     let w2 = 1.0 + d * d + e * e;
-    let w = w2.sqrt();
-    let (l, m, nn) = (j.fuu / w, j.fuv / w, j.fvv / w);
+    // One division for all of them (this runs once per vertex on the hot path).
+    let inv_w = 1.0 / w2.sqrt();
+    let (l, m, nn) = (j.fuu * inv_w, j.fuv * inv_w, j.fvv * inv_w);
     // S = -I^{-1} II (our sign: positive where the surface bends away from +n).
-    let k = -1.0 / w2;
+    let k = -(inv_w * inv_w);
     let s00 = k * (gg * l - ff * m);
     let s01 = k * (gg * m - ff * nn);
     let s10 = k * (ee * m - ff * l);
