@@ -139,42 +139,55 @@ fn decode_inner(doc: &Document, index: usize) -> Result<Decoded> {
     let n = layout.count;
     let mut values: Vec<f64>;
     match acc.get("bufferView") {
-        Some(bv) => {
-            let bv = bv
-                .as_u64()
-                .ok_or_else(|| crate::Error::new("'bufferView' must be an integer"))?
-                as usize;
-            let offset = usize_field_or(acc, "byteOffset", 0)?;
-            let (col_stride, elem_size) = element_size(&layout, csize);
-            let (bytes, stride) = view_bytes(doc, bv)?;
-            let stride = stride.unwrap_or(elem_size);
-            if stride < elem_size {
-                bail!("bufferView {bv} byteStride {stride} is smaller than the element size {elem_size}");
-            }
-            if n > 0 {
-                let need = (n - 1)
-                    .checked_mul(stride)
-                    .and_then(|x| x.checked_add(offset))
-                    .and_then(|x| x.checked_add(elem_size));
-                match need {
-                    Some(need) if need <= bytes.len() => {}
-                    _ => bail!(
-                        "count {n} (stride {stride}, byteOffset {offset}) needs more than the {} bytes of bufferView {bv}",
-                        bytes.len()
-                    ),
-                }
-            }
+        Some(_) => {
+            let (bytes, offset, stride, elem_size, col_stride) = region(doc, acc, &layout, csize)?;
             values = Vec::with_capacity(n * layout.components);
-            for i in 0..n {
-                let e = offset + i * stride;
-                for c in 0..layout.components {
-                    let (col, row) = (c / layout.rows, c % layout.rows);
-                    let at = e + col * col_stride + row * csize;
-                    values.push(component(
-                        &bytes[at..at + csize],
-                        layout.component_type,
-                        layout.normalized,
-                    ));
+            let comps = layout.components;
+            // Fast paths for the common layouts (float attributes, u16/u32 indices): one
+            // element slice per vertex, no per-component dispatch. Same results as the
+            // general path below (which handles normalized ints and matrix padding).
+            let plain = comps == layout.rows && !layout.normalized;
+            match (plain, layout.component_type) {
+                (true, FLOAT) => {
+                    for i in 0..n {
+                        let e = &bytes[offset + i * stride..offset + i * stride + elem_size];
+                        values.extend(
+                            e.chunks_exact(4)
+                                .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64),
+                        );
+                    }
+                }
+                (true, UNSIGNED_INT) => {
+                    for i in 0..n {
+                        let e = &bytes[offset + i * stride..offset + i * stride + elem_size];
+                        values.extend(
+                            e.chunks_exact(4)
+                                .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64),
+                        );
+                    }
+                }
+                (true, UNSIGNED_SHORT) => {
+                    for i in 0..n {
+                        let e = &bytes[offset + i * stride..offset + i * stride + elem_size];
+                        values.extend(
+                            e.chunks_exact(2)
+                                .map(|b| u16::from_le_bytes([b[0], b[1]]) as f64),
+                        );
+                    }
+                }
+                _ => {
+                    for i in 0..n {
+                        let e = offset + i * stride;
+                        for c in 0..comps {
+                            let (col, row) = (c / layout.rows, c % layout.rows);
+                            let at = e + col * col_stride + row * csize;
+                            values.push(component(
+                                &bytes[at..at + csize],
+                                layout.component_type,
+                                layout.normalized,
+                            ));
+                        }
+                    }
                 }
             }
         }
@@ -192,6 +205,43 @@ fn decode_inner(doc: &Document, index: usize) -> Result<Decoded> {
         apply_sparse(doc, sparse, &layout, csize, &mut values).context("sparse")?;
     }
     Ok(Decoded { layout, values })
+}
+
+/// The bytes behind a bufferView-backed accessor, with every bound checked:
+/// (view bytes, byteOffset, stride, element size, matrix column stride). Guarantees that
+/// `offset + (count - 1) * stride + element size <= bytes.len()`.
+fn region<'a>(
+    doc: &'a Document,
+    acc: &Value,
+    layout: &Layout,
+    csize: usize,
+) -> Result<(&'a [u8], usize, usize, usize, usize)> {
+    let bv = acc
+        .get("bufferView")
+        .and_then(Value::as_u64)
+        .ok_or_else(|| crate::Error::new("'bufferView' must be an integer"))? as usize;
+    let offset = usize_field_or(acc, "byteOffset", 0)?;
+    let (col_stride, elem_size) = element_size(layout, csize);
+    let (bytes, stride) = view_bytes(doc, bv)?;
+    let stride = stride.unwrap_or(elem_size);
+    if stride < elem_size {
+        bail!("bufferView {bv} byteStride {stride} is smaller than the element size {elem_size}");
+    }
+    let n = layout.count;
+    if n > 0 {
+        let need = (n - 1)
+            .checked_mul(stride)
+            .and_then(|x| x.checked_add(offset))
+            .and_then(|x| x.checked_add(elem_size));
+        match need {
+            Some(need) if need <= bytes.len() => {}
+            _ => bail!(
+                "count {n} (stride {stride}, byteOffset {offset}) needs more than the {} bytes of bufferView {bv}",
+                bytes.len()
+            ),
+        }
+    }
+    Ok((bytes, offset, stride, elem_size, col_stride))
 }
 
 /// (column stride, element size) in bytes; matrix columns start on 4-byte boundaries.
@@ -348,6 +398,36 @@ fn component(b: &[u8], ct: u32, normalized: bool) -> f64 {
 
 /// Decodes an index accessor (unsigned integer SCALAR) to u32.
 pub fn decode_indices(doc: &Document, index: usize) -> Result<Vec<u32>> {
+    let l = layout(doc, index)?;
+    let acc = accessor_json(doc, index)?;
+    let plain = acc.get("sparse").is_none() && acc.get("bufferView").is_some();
+    if plain && l.kind == "SCALAR" && !l.normalized {
+        // Direct integer read (no f64 round trip): the common case, 6M indices per 1M vertices.
+        let csize = component_size(l.component_type)?;
+        let (bytes, offset, stride, _, _) =
+            region(doc, acc, &l, csize).with_context(|| format!("accessor {index}"))?;
+        let at = |i: usize| offset + i * stride;
+        let out: Option<Vec<u32>> = match l.component_type {
+            UNSIGNED_BYTE => Some((0..l.count).map(|i| bytes[at(i)] as u32).collect()),
+            UNSIGNED_SHORT => Some(
+                (0..l.count)
+                    .map(|i| u16::from_le_bytes([bytes[at(i)], bytes[at(i) + 1]]) as u32)
+                    .collect(),
+            ),
+            UNSIGNED_INT => Some(
+                (0..l.count)
+                    .map(|i| {
+                        let b = &bytes[at(i)..at(i) + 4];
+                        u32::from_le_bytes([b[0], b[1], b[2], b[3]])
+                    })
+                    .collect(),
+            ),
+            _ => None,
+        };
+        if let Some(v) = out {
+            return Ok(v);
+        }
+    }
     let d = decode(doc, index)?;
     let l = &d.layout;
     if l.components != 1
