@@ -13,7 +13,8 @@
 //!
 //! Every reader produces a `Document`: [`read::load`] for .gltf/.glb, `crate::obj` for .obj
 //! (which builds the JSON itself and puts all its data in one buffer without a `uri`, exactly
-//! like a GLB's BIN chunk). The bake edits `json` and appends to `buffers[0]`; the writer
+//! like a GLB's BIN chunk; its `byteLength` must equal `buffers[0].len()`, as the readers
+//! guarantee by truncating to `byteLength`). The bake edits `json` and appends to `buffers[0]`; the writer
 //! ([`write`]) serialises it as .gltf + .bin or .glb. Nothing here knows about curvature.
 //!
 //! Module map: [`safety`] (URI policy, refused extensions, size limits), [`datauri`] (base64
