@@ -735,6 +735,15 @@ fn points_and_lines_are_skipped_and_non_uniform_scale_reported() {
         .get("_CURVATURE")
         .is_none());
     assert_eq!(r["non_uniform_scale"][0]["node"], json!(0));
+    // EXT_mesh_gpu_instancing instances with non-uniform SCALE are reported too.
+    let mut b = seam_split_sphere(false);
+    let sc = b.vec3(&[[1.0, 1.0, 1.0], [2.0, 2.0, 2.0], [1.0, 3.0, 1.0]]);
+    b.json["nodes"][0]["extensions"] =
+        json!({"EXT_mesh_gpu_instancing": {"attributes": {"SCALE": sc}}});
+    b.json["extensionsUsed"] = json!(["EXT_mesh_gpu_instancing"]);
+    let inst = write_fixture(&dir, "inst.glb", &b.glb());
+    let (_, _, ri) = bake_glb(&inst, &dir, "inst", &[]);
+    assert_eq!(ri["non_uniform_scale"][0]["scale"], json!([1.0, 3.0, 1.0]));
     // A primitive with an empty POSITION accessor is skipped (an empty accessor is invalid).
     let mut b = lines_and_points();
     let empty = b.accessor(json!({"componentType": FLOAT, "count": 0, "type": "VEC3"}));

@@ -90,8 +90,49 @@ fn local_matrix(node: &Value) -> Result<Mat4> {
     Ok(r)
 }
 
-/// Every node (reachable from any scene, or any root node when scenes are absent) that draws a
-/// mesh with a world scale whose axes differ by more than 1e-4 relative.
+/// True when the axes of a scale differ by more than 1e-4 relative.
+fn non_uniform(s: [f64; 3]) -> bool {
+    let lo = s.iter().cloned().fold(f64::MAX, f64::min);
+    let hi = s.iter().cloned().fold(0.0, f64::max);
+    hi > 0.0 && (hi - lo) / hi > 1e-4
+}
+
+/// The first non-uniform world scale among a node's EXT_mesh_gpu_instancing instances (the
+/// per-instance SCALE accessor times the node's own world matrix), if any. Instance rotations
+/// are ignored: a rotated non-uniform scale is still non-uniform, which is all we report.
+fn instancing_scale(doc: &Document, node: &Value, world: &Mat4) -> Result<Option<[f64; 3]>> {
+    let Some(acc) = node
+        .get("extensions")
+        .and_then(|e| e.get("EXT_mesh_gpu_instancing"))
+        .and_then(|e| e.get("attributes"))
+        .and_then(|a| a.get("SCALE"))
+    else {
+        return Ok(None);
+    };
+    let acc =
+        acc.as_u64()
+            .ok_or_else(|| crate::Error::new("SCALE must be an accessor index"))? as usize;
+    let d = super::accessor::decode(doc, acc)?;
+    if d.layout.kind != "VEC3" {
+        bail!("accessor {acc} (SCALE) must be VEC3");
+    }
+    let base =
+        [0, 1, 2].map(|c| (world[c][0].powi(2) + world[c][1].powi(2) + world[c][2].powi(2)).sqrt());
+    for e in d.values.chunks_exact(3) {
+        let s = [
+            base[0] * e[0].abs(),
+            base[1] * e[1].abs(),
+            base[2] * e[2].abs(),
+        ];
+        if non_uniform(s) {
+            return Ok(Some(s));
+        }
+    }
+    Ok(None)
+}
+
+/// Every node that draws a mesh with a world scale whose axes differ by more than 1e-4
+/// relative (its own transform chain, or any of its EXT_mesh_gpu_instancing instances).
 ///
 /// Node cycles or a node with two parents are errors (the glTF hierarchy must be a forest).
 /// Cost: O(nodes).
@@ -135,11 +176,15 @@ pub fn non_uniform_instances(doc: &Document) -> Result<Vec<NonUniformInstance>> 
             let mesh =
                 usize_field(&nodes[i], "mesh").map_err(|e| e.context(format!("node {i}")))?;
             let s = [0, 1, 2].map(|c| (m[c][0].powi(2) + m[c][1].powi(2) + m[c][2].powi(2)).sqrt());
-            let (lo, hi) = (
-                s.iter().cloned().fold(f64::MAX, f64::min),
-                s.iter().cloned().fold(0.0, f64::max),
-            );
-            if hi > 0.0 && (hi - lo) / hi > 1e-4 {
+            if non_uniform(s) {
+                out.push(NonUniformInstance {
+                    node: i,
+                    mesh,
+                    scale: s,
+                });
+            } else if let Some(s) = instancing_scale(doc, &nodes[i], &m)
+                .map_err(|e| e.context(format!("node {i} EXT_mesh_gpu_instancing")))?
+            {
                 out.push(NonUniformInstance {
                     node: i,
                     mesh,
