@@ -1033,3 +1033,63 @@ fn bare_profiles_apply_to_the_selected_materials_and_materials_need_effects() {
     assert!(e.contains("sigma") && e.contains("bad.json"), "{e}");
     assert!(!dir.join("x.glb").exists());
 }
+
+#[test]
+fn weld_tolerance_joins_nearly_equal_seam_vertices() {
+    let dir = temp_dir("weldtol");
+    // The seam-split sphere with the duplicated seam column moved by 1e-5: an exact weld
+    // leaves the seam open, a 1e-4 tolerance closes it.
+    let (mut p, t) = uv_sphere(1.0, 12, 24, true);
+    let (pw, _) = uv_sphere(1.0, 12, 24, false);
+    let mut seen = Vec::new();
+    for v in p.iter_mut() {
+        if seen.contains(v) && v[0].abs() + v[1].abs() > 1e-9 {
+            v[0] += 1e-5; // a later duplicate (the u = 1 column), not a pole
+        } else {
+            seen.push(*v);
+        }
+    }
+    let mut b = Builder::new();
+    let prim = b.tri_primitive(&p, &t);
+    b.mesh("nearly_split", vec![prim]);
+    let input = write_fixture(&dir, "n.glb", &b.glb());
+    let (_, _, exact) = bake_glb(&input, &dir, "exact", &[]);
+    let (j, bin, tol) = bake_glb(&input, &dir, "tol", &["--weld-tolerance", "1e-4"]);
+    assert!(exact["primitives"][0]["welded_vertices"].as_u64().unwrap() > pw.len() as u64);
+    assert_eq!(tol["primitives"][0]["welded_vertices"], json!(pw.len()));
+    let h = curvature_of(&j, &bin, 0, 0, "_CURVATURE");
+    for (i, a) in p.iter().enumerate() {
+        for (k, c) in p.iter().enumerate() {
+            let d = ((a[0] - c[0]).powi(2) + (a[1] - c[1]).powi(2) + (a[2] - c[2]).powi(2)).sqrt();
+            if i != k && d < 1e-4 {
+                assert_eq!(h[i], h[k], "seam vertices {i} and {k}");
+            }
+        }
+    }
+}
+
+#[test]
+fn morph_deltas_use_the_base_normalisation() {
+    let dir = temp_dir("morphnorm");
+    let input = write_fixture(&dir, "m.gltf", &morph_sphere().gltf_embedded());
+    let (j, b, _) = bake_glb(
+        &input,
+        &dir,
+        "m",
+        &["--morph-targets", "--normalize", "bbox"],
+    );
+    let p = &j["meshes"][0]["primitives"][0];
+    let d = read_f32_accessor(
+        &j,
+        &b,
+        p["targets"][0]["_CURVATURE"].as_u64().unwrap() as usize,
+    );
+    let h = curvature_of(&j, &b, 0, 0, "_CURVATURE");
+    // Same factor (the base's diagonal) for the target: doubling the radius halves the value.
+    for (x, dx) in h.iter().zip(&d) {
+        assert!(
+            (x + dx - x / 2.0).abs() < 1e-5 * x.abs().max(1.0),
+            "H {x} + delta {dx}"
+        );
+    }
+}
