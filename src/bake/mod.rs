@@ -13,13 +13,25 @@
 //! - every error names the mesh, primitive and accessor it came from; on error the caller
 //!   writes nothing.
 //!
-//! No file I/O here (see [`crate::gltf::read`] / [`crate::gltf::write`]).
+//! No file I/O here (see [`crate::gltf::read`] / [`crate::gltf::write`]). Files: this one
+//! (selection, grouping, per-group bake), [`report`] (what happened, `--report` JSON),
+//! [`record`] (the `extras.curvbake` record and re-bake bookkeeping), [`morph`] (morph
+//! target curvature deltas).
 
-use crate::curvature::{self, Curvature, Fallback, Method, Neighborhood, Normalize, Options};
-use crate::gltf::pack::{self, Encoding, Pack};
+mod morph;
+mod record;
+mod report;
+
+use morph::morph_deltas;
+use record::*;
+pub use record::{options_json, RECORD_KEY};
+use report::fallback_name;
+pub use report::{PrimitiveReport, Report, Stats, Timings};
+
+use crate::curvature::{self, Fallback, Options};
+use crate::gltf::pack::{self, Pack};
 use crate::gltf::{accessor, append, array, geometry, materials, scene, Document};
 use crate::mesh::weld::weld_by_position;
-use crate::mesh::TriMesh;
 use crate::{bail, Context, Result};
 use serde_json::{json, Map, Value};
 use std::collections::HashMap;
@@ -27,9 +39,6 @@ use std::time::Instant;
 
 /// Decoded bytes every mesh may use regardless of the asset's size (see [`group_geometry`]).
 pub const MIN_DECODE_BUDGET: usize = 16 << 20;
-
-/// The key under a primitive's `extras` where the bake records what it did.
-pub const RECORD_KEY: &str = "curvbake";
 
 /// Everything the bake needs besides the document.
 #[derive(Debug, Clone)]
@@ -57,137 +66,6 @@ impl Default for BakeOptions {
             morph_targets: false,
             weld_tolerance: 0.0,
         }
-    }
-}
-
-/// Summary statistics of baked values.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Stats {
-    pub min: f64,
-    pub max: f64,
-    pub p1: f64,
-    pub p5: f64,
-    pub p50: f64,
-    pub p95: f64,
-    pub p99: f64,
-}
-
-impl Stats {
-    /// Nearest-rank percentiles of `v` (empty -> all zero). Cost: O(n log n).
-    pub fn of(v: &[f64]) -> Stats {
-        if v.is_empty() {
-            return Stats::default();
-        }
-        let mut s = v.to_vec();
-        s.sort_by(f64::total_cmp);
-        let p =
-            |q: f64| s[(((q / 100.0) * (s.len() - 1) as f64).round() as usize).min(s.len() - 1)];
-        Stats {
-            min: s[0],
-            max: s[s.len() - 1],
-            p1: p(1.0),
-            p5: p(5.0),
-            p50: p(50.0),
-            p95: p(95.0),
-            p99: p(99.0),
-        }
-    }
-    fn to_json(self) -> Value {
-        json!({"min": self.min, "max": self.max, "p1": self.p1, "p5": self.p5, "p50": self.p50, "p95": self.p95, "p99": self.p99})
-    }
-}
-
-/// Seconds spent per stage (for the group a primitive was baked in).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Timings {
-    pub decode: f64,
-    pub weld: f64,
-    pub estimate: f64,
-    pub morph: f64,
-    pub write: f64,
-}
-
-/// What happened to one primitive.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PrimitiveReport {
-    pub mesh: usize,
-    pub primitive: usize,
-    pub mesh_name: Option<String>,
-    /// `None` when baked, else why it was skipped.
-    pub skipped: Option<String>,
-    /// Index of the group (primitives welded together); shared by its members.
-    pub group: Option<usize>,
-    pub vertices: usize,
-    /// Welded vertex count of the whole group.
-    pub welded_vertices: usize,
-    /// (fallback kind, count) over this primitive's vertices; only non-zero kinds.
-    pub fallbacks: Vec<(String, usize)>,
-    pub stats: Stats,
-    pub timings: Timings,
-    pub accessor: Option<usize>,
-}
-
-/// The bake report (`--report FILE.json` writes [`Report::to_json`]).
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct Report {
-    pub primitives: Vec<PrimitiveReport>,
-    pub non_uniform_instances: Vec<scene::NonUniformInstance>,
-    /// True when some material called for effects, so only those primitives were baked.
-    pub effects_filter: bool,
-    pub notes: Vec<String>,
-    pub normalization_factor: Vec<f64>,
-}
-
-impl Report {
-    pub fn baked(&self) -> usize {
-        self.primitives
-            .iter()
-            .filter(|p| p.skipped.is_none())
-            .count()
-    }
-
-    /// The report as JSON (schema in README: "Bake report").
-    pub fn to_json(&self) -> Value {
-        let prims: Vec<Value> = self
-            .primitives
-            .iter()
-            .map(|p| {
-                let mut m = Map::new();
-                m.insert("mesh".into(), json!(p.mesh));
-                m.insert("primitive".into(), json!(p.primitive));
-                m.insert("mesh_name".into(), json!(p.mesh_name));
-                match &p.skipped {
-                    Some(r) => {
-                        m.insert("status".into(), json!("skipped"));
-                        m.insert("reason".into(), json!(r));
-                    }
-                    None => {
-                        m.insert("status".into(), json!("baked"));
-                        m.insert("group".into(), json!(p.group));
-                        m.insert("accessor".into(), json!(p.accessor));
-                        m.insert("vertices".into(), json!(p.vertices));
-                        m.insert("welded_vertices".into(), json!(p.welded_vertices));
-                        let fb: Map<String, Value> = p.fallbacks.iter().map(|(k, n)| (k.clone(), json!(n))).collect();
-                        m.insert("fallbacks".into(), Value::Object(fb));
-                        m.insert("values".into(), p.stats.to_json());
-                        let t = p.timings;
-                        m.insert(
-                            "seconds".into(),
-                            json!({"decode": t.decode, "weld": t.weld, "estimate": t.estimate, "morph": t.morph, "write": t.write}),
-                        );
-                    }
-                }
-                Value::Object(m)
-            })
-            .collect();
-        json!({
-            "baked": self.baked(),
-            "skipped": self.primitives.len() - self.baked(),
-            "effects_filter": self.effects_filter,
-            "primitives": prims,
-            "non_uniform_scale": self.non_uniform_instances.iter().map(|n| json!({"node": n.node, "mesh": n.mesh, "scale": n.scale})).collect::<Vec<_>>(),
-            "notes": self.notes,
-        })
     }
 }
 
@@ -471,16 +349,6 @@ fn group_geometry(
     }
     *budget -= (gg.positions.len() * 24 + gg.triangles.len() * 12).min(*budget);
     Ok(gg)
-}
-
-fn fallback_name(f: Fallback) -> &'static str {
-    match f {
-        Fallback::None => "none",
-        Fallback::TooFewPoints => "too_few_points",
-        Fallback::Degenerate => "degenerate",
-        Fallback::Isolated => "isolated",
-        Fallback::Boundary => "boundary",
-    }
 }
 
 /// Bakes one group; returns the normalisation factor used.
@@ -794,56 +662,6 @@ fn check_finite(v: &[f64], what: &str) -> Result<()> {
     Ok(())
 }
 
-/// Accessors a previous curvbake bake recorded for this primitive.
-fn recorded_accessors(pj: &Value) -> Vec<usize> {
-    let Some(rec) = pj.get("extras").and_then(|e| e.get(RECORD_KEY)) else {
-        return Vec::new();
-    };
-    let mut out: Vec<usize> = Vec::new();
-    let mut push = |v: Option<&Value>| {
-        if let Some(a) = v.and_then(Value::as_u64) {
-            out.push(a as usize);
-        }
-    };
-    push(rec.get("accessor"));
-    push(rec.get("principal").and_then(|p| p.get("accessor")));
-    for m in array(rec, "morph_targets") {
-        push(m.get("accessor"));
-    }
-    out
-}
-
-/// The accessor slot to overwrite for `semantic`: only one curvbake itself wrote (recorded in
-/// the primitive's extras), so a user's own data is never overwritten.
-fn previous_accessor(pj: &Value, semantic: &str) -> Option<usize> {
-    let cur = pj.get("attributes")?.get(semantic)?.as_u64()? as usize;
-    recorded_accessors(pj).contains(&cur).then_some(cur)
-}
-
-/// Refuses to replace an attribute that holds the user's data (TEXCOORD_N, or a custom name
-/// that was not written by curvbake). COLOR_0 is different: its other channels are kept.
-fn check_slot_free(pj: &Value, semantic: &str, previous: Option<usize>, pack: Pack) -> Result<()> {
-    if let Pack::TexCoord(n) = pack {
-        // glTF requires TEXCOORD_0..TEXCOORD_N-1 to exist before TEXCOORD_N.
-        if let Some(k) = (0..n).find(|k| {
-            pj.get("attributes")
-                .and_then(|a| a.get(format!("TEXCOORD_{k}")))
-                .is_none()
-        }) {
-            bail!("has no TEXCOORD_{k}, so {semantic} would break the continuity glTF requires of TEXCOORD sets; use --pack texcoord:{k}");
-        }
-    }
-    let exists = pj.get("attributes").and_then(|a| a.get(semantic)).is_some();
-    if !exists || previous.is_some() || matches!(pack, Pack::Color(_)) {
-        return Ok(());
-    }
-    if let Pack::TexCoord(_) = pack {
-        bail!("{semantic} already holds data that curvbake did not write; choose another --pack texcoord:N");
-    }
-    // A custom attribute of the same name from another tool: replace it, it is what was asked.
-    Ok(())
-}
-
 fn set_attribute(
     doc: &mut Document,
     mesh: usize,
@@ -862,237 +680,4 @@ fn set_attribute(
     };
     obj.insert(semantic.to_string(), json!(acc));
     Ok(())
-}
-
-/// After a re-bake, removes attribute entries the previous bake (`old` record) wrote and this
-/// one did not rewrite (`now`: (target, name) pairs), so no stale curvature is left behind:
-/// e.g. `_CURVATURE_PRINCIPAL` after a re-bake without --principal, or `_CURVATURE` after a
-/// switch to texcoord packing. A COLOR_0 that curvbake replaced gets the user's original back
-/// (or is removed when curvbake created it). Entries that no longer point at the recorded
-/// accessor were changed by someone else and are left alone.
-fn remove_stale(
-    doc: &mut Document,
-    mesh: usize,
-    prim: usize,
-    old: &Value,
-    now: &[(Option<usize>, String)],
-) -> Result<()> {
-    let mut stale: Vec<(Option<usize>, String, u64)> = Vec::new();
-    let name = old.get("attribute").and_then(Value::as_str).unwrap_or("");
-    if let Some(a) = old.get("accessor").and_then(Value::as_u64) {
-        stale.push((None, name.to_string(), a));
-    }
-    if let Some(pr) = old.get("principal") {
-        if let (Some(n), Some(a)) = (
-            pr.get("attribute").and_then(Value::as_str),
-            pr.get("accessor").and_then(Value::as_u64),
-        ) {
-            stale.push((None, n.to_string(), a));
-        }
-    }
-    for m in array(old, "morph_targets") {
-        if let (Some(t), Some(a)) = (
-            m.get("target").and_then(Value::as_u64),
-            m.get("accessor").and_then(Value::as_u64),
-        ) {
-            stale.push((Some(t as usize), name.to_string(), a));
-        }
-    }
-    let restore = old
-        .get("replaced")
-        .and_then(|r| r.get("COLOR_0"))
-        .and_then(Value::as_u64);
-    let pj = &mut doc.json["meshes"][mesh]["primitives"][prim];
-    for (target, n, a) in stale {
-        if n.is_empty() || now.iter().any(|(t, m)| *t == target && *m == n) {
-            continue;
-        }
-        let obj = match target {
-            None => pj.get_mut("attributes"),
-            Some(t) => pj.get_mut("targets").and_then(|ts| ts.get_mut(t)),
-        };
-        let Some(obj) = obj.and_then(Value::as_object_mut) else {
-            continue;
-        };
-        if obj.get(&n).and_then(Value::as_u64) != Some(a) {
-            continue;
-        }
-        match (target, n.as_str(), restore) {
-            (None, "COLOR_0", Some(orig)) => {
-                obj.insert(n, json!(orig));
-            }
-            _ => {
-                obj.shift_remove(&n);
-            }
-        }
-    }
-    Ok(())
-}
-
-/// Puts the record in the primitive's extras (created if absent). glTF allows `extras` of any
-/// JSON type; when the primitive's is not an object it is left as it is and `false` returned
-/// (the caller notes that the bake is unrecorded there).
-fn set_record(doc: &mut Document, mesh: usize, prim: usize, rec: Value) -> Result<bool> {
-    let pj = doc.json["meshes"][mesh]["primitives"][prim]
-        .as_object_mut()
-        .ok_or_else(|| {
-            crate::Error::new(format!("mesh {mesh} primitive {prim} is not an object"))
-        })?;
-    let extras = pj
-        .entry("extras")
-        .or_insert_with(|| Value::Object(Map::new()));
-    match extras.as_object_mut() {
-        Some(e) => {
-            e.insert(RECORD_KEY.into(), rec);
-            Ok(true)
-        }
-        None => Ok(false),
-    }
-}
-
-fn method_name(m: Method) -> &'static str {
-    match m {
-        Method::Quadric => "quadric",
-        Method::Cotan => "cotan",
-    }
-}
-
-fn encoding_json(e: Encoding, pack: Pack) -> Value {
-    json!({"channel": pack.to_string().trim_start_matches("color:"), "decode": "H = stored * scale + offset", "scale": e.scale, "offset": e.offset})
-}
-
-fn normalization_json(n: Normalize, factor: f64) -> Value {
-    let mode = match n {
-        Normalize::None => json!("none"),
-        Normalize::BBox => json!("bbox"),
-        Normalize::Length(l) => json!(format!("length={l}")),
-    };
-    json!({"mode": mode, "factor": factor, "units": if matches!(n, Normalize::None) { "1/mesh units" } else { "scale-free (1/mesh units times factor)" }})
-}
-
-/// The estimator options as recorded in `extras.curvbake.options`.
-pub fn options_json(o: &Options, weld_tolerance: f64) -> Value {
-    let nb = match o.neighborhood {
-        Neighborhood::Rings(k) => json!({"rings": k}),
-        Neighborhood::Radius(r) => json!({"radius": r}),
-        Neighborhood::RadiusEdges(x) => json!({"radius_edges": x}),
-    };
-    json!({
-        "method": method_name(o.method),
-        "degree": o.degree,
-        "neighborhood": nb,
-        "gaussian_weights": o.gaussian_weights,
-        "refit": o.refit,
-        "smoothing": {"iterations": o.smoothing.iterations, "step": o.smoothing.step, "robust": o.smoothing.robust},
-        "clamp_percentile": o.clamp_percentile,
-        "offset": o.offset,
-        "weld_tolerance": weld_tolerance,
-    })
-}
-
-/// Per target: the curvature delta per group vertex (None when the target cannot be baked).
-#[allow(clippy::too_many_arguments)]
-fn morph_deltas(
-    doc: &Document,
-    opts: &BakeOptions,
-    selected: &[Prim],
-    members: &[usize],
-    gg: &GroupGeometry,
-    welded: &crate::mesh::weld::Welded,
-    base: &Curvature,
-    g: usize,
-    notes: &mut Vec<String>,
-) -> Result<Vec<Option<Vec<f64>>>> {
-    let counts: Vec<usize> = members.iter().map(|&i| selected[i].targets.len()).collect();
-    let nt = counts[0];
-    if nt == 0 {
-        return Ok(Vec::new());
-    }
-    if counts.iter().any(|&c| c != nt) {
-        notes.push(format!(
-            "group {g}: primitives have different morph target counts; no curvature deltas"
-        ));
-        return Ok(Vec::new());
-    }
-    // Same factor as the base so deltas are in the base's units.
-    let mut topts = opts.curvature;
-    if !matches!(topts.normalize, Normalize::None) {
-        topts.normalize = Normalize::Length(base.normalization_factor);
-    }
-    let mut out = Vec::with_capacity(nt);
-    for t in 0..nt {
-        // One target accessor per distinct base accessor; primitives sharing a base must agree.
-        let mut tacc: Vec<Option<usize>> = vec![None; gg.accessors.len()];
-        let mut consistent = true;
-        for &i in members {
-            let p = &selected[i];
-            let slot = gg
-                .accessors
-                .iter()
-                .position(|&a| a == p.position)
-                .expect("accessor in group");
-            match (tacc[slot], p.targets[t]) {
-                (None, x) => tacc[slot] = x,
-                (Some(a), Some(b)) if a == b => {}
-                _ => consistent = false,
-            }
-        }
-        if !consistent {
-            notes.push(format!(
-                "group {g}: target {t} differs between primitives sharing POSITION; no delta"
-            ));
-            out.push(None);
-            continue;
-        }
-        if tacc.iter().all(Option::is_none) {
-            out.push(Some(vec![0.0; gg.positions.len()])); // geometry unchanged -> delta 0
-            continue;
-        }
-        let mut moved = gg.positions.clone();
-        for (slot, a) in tacc.iter().enumerate() {
-            let Some(a) = *a else { continue };
-            let d = accessor::decode_vec3(doc, a, &format!("target {t} POSITION"))?;
-            let lo = gg.offsets[slot];
-            let hi = gg
-                .offsets
-                .get(slot + 1)
-                .copied()
-                .unwrap_or(gg.positions.len());
-            if d.len() != hi - lo {
-                bail!(
-                    "accessor {a} (target {t} POSITION) has {} elements, its base has {}",
-                    d.len(),
-                    hi - lo
-                );
-            }
-            for (v, dv) in moved[lo..hi].iter_mut().zip(&d) {
-                for c in 0..3 {
-                    v[c] += dv[c];
-                }
-                if !v.iter().all(|x| x.is_finite()) {
-                    bail!("accessor {a} (target {t} POSITION): applied target is not finite");
-                }
-            }
-        }
-        // Welded topology of the base; each welded vertex takes its first split vertex's position.
-        let mut wpos = vec![[0.0; 3]; welded.mesh.positions.len()];
-        let mut seen = vec![false; wpos.len()];
-        for (v, &w) in welded.remap.iter().enumerate() {
-            if !seen[w as usize] {
-                seen[w as usize] = true;
-                wpos[w as usize] = moved[v];
-            }
-        }
-        let tm = TriMesh::new(wpos, welded.mesh.triangles.clone());
-        let c = curvature::estimate(&tm, &topts).with_context(|| format!("target {t}"))?;
-        check_finite(&c.mean, "target mean curvature")?;
-        out.push(Some(
-            welded
-                .remap
-                .iter()
-                .map(|&w| c.mean[w as usize] - base.mean[w as usize])
-                .collect(),
-        ));
-    }
-    Ok(out)
 }

@@ -1,0 +1,115 @@
+//! Morph targets: the curvature of each fully applied target minus the base, on the base's
+//! welded topology and in the base's units, so engines that blend morphs blend curvature.
+
+use super::{check_finite, BakeOptions, GroupGeometry, Prim};
+use crate::curvature::{self, Curvature, Normalize};
+use crate::gltf::{accessor, Document};
+use crate::mesh::TriMesh;
+use crate::{bail, Context, Result};
+
+/// Per target: the curvature delta per group vertex (None when the target cannot be baked).
+#[allow(clippy::too_many_arguments)]
+pub(super) fn morph_deltas(
+    doc: &Document,
+    opts: &BakeOptions,
+    selected: &[Prim],
+    members: &[usize],
+    gg: &GroupGeometry,
+    welded: &crate::mesh::weld::Welded,
+    base: &Curvature,
+    g: usize,
+    notes: &mut Vec<String>,
+) -> Result<Vec<Option<Vec<f64>>>> {
+    let counts: Vec<usize> = members.iter().map(|&i| selected[i].targets.len()).collect();
+    let nt = counts[0];
+    if nt == 0 {
+        return Ok(Vec::new());
+    }
+    if counts.iter().any(|&c| c != nt) {
+        notes.push(format!(
+            "group {g}: primitives have different morph target counts; no curvature deltas"
+        ));
+        return Ok(Vec::new());
+    }
+    // Same factor as the base so deltas are in the base's units.
+    let mut topts = opts.curvature;
+    if !matches!(topts.normalize, Normalize::None) {
+        topts.normalize = Normalize::Length(base.normalization_factor);
+    }
+    let mut out = Vec::with_capacity(nt);
+    for t in 0..nt {
+        // One target accessor per distinct base accessor; primitives sharing a base must agree.
+        let mut tacc: Vec<Option<usize>> = vec![None; gg.accessors.len()];
+        let mut consistent = true;
+        for &i in members {
+            let p = &selected[i];
+            let slot = gg
+                .accessors
+                .iter()
+                .position(|&a| a == p.position)
+                .expect("accessor in group");
+            match (tacc[slot], p.targets[t]) {
+                (None, x) => tacc[slot] = x,
+                (Some(a), Some(b)) if a == b => {}
+                _ => consistent = false,
+            }
+        }
+        if !consistent {
+            notes.push(format!(
+                "group {g}: target {t} differs between primitives sharing POSITION; no delta"
+            ));
+            out.push(None);
+            continue;
+        }
+        if tacc.iter().all(Option::is_none) {
+            out.push(Some(vec![0.0; gg.positions.len()])); // geometry unchanged -> delta 0
+            continue;
+        }
+        let mut moved = gg.positions.clone();
+        for (slot, a) in tacc.iter().enumerate() {
+            let Some(a) = *a else { continue };
+            let d = accessor::decode_vec3(doc, a, &format!("target {t} POSITION"))?;
+            let lo = gg.offsets[slot];
+            let hi = gg
+                .offsets
+                .get(slot + 1)
+                .copied()
+                .unwrap_or(gg.positions.len());
+            if d.len() != hi - lo {
+                bail!(
+                    "accessor {a} (target {t} POSITION) has {} elements, its base has {}",
+                    d.len(),
+                    hi - lo
+                );
+            }
+            for (v, dv) in moved[lo..hi].iter_mut().zip(&d) {
+                for c in 0..3 {
+                    v[c] += dv[c];
+                }
+                if !v.iter().all(|x| x.is_finite()) {
+                    bail!("accessor {a} (target {t} POSITION): applied target is not finite");
+                }
+            }
+        }
+        // Welded topology of the base; each welded vertex takes its first split vertex's position.
+        let mut wpos = vec![[0.0; 3]; welded.mesh.positions.len()];
+        let mut seen = vec![false; wpos.len()];
+        for (v, &w) in welded.remap.iter().enumerate() {
+            if !seen[w as usize] {
+                seen[w as usize] = true;
+                wpos[w as usize] = moved[v];
+            }
+        }
+        let tm = TriMesh::new(wpos, welded.mesh.triangles.clone());
+        let c = curvature::estimate(&tm, &topts).with_context(|| format!("target {t}"))?;
+        check_finite(&c.mean, "target mean curvature")?;
+        out.push(Some(
+            welded
+                .remap
+                .iter()
+                .map(|&w| c.mean[w as usize] - base.mean[w as usize])
+                .collect(),
+        ));
+    }
+    Ok(out)
+}

@@ -1,0 +1,147 @@
+//! What a bake did, per primitive: counts, fallbacks, value percentiles and stage timings;
+//! [`Report::to_json`] is the `--report` file.
+
+use crate::curvature::Fallback;
+use crate::gltf::scene;
+use serde_json::{json, Map, Value};
+
+/// Summary statistics of baked values.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Stats {
+    pub min: f64,
+    pub max: f64,
+    pub p1: f64,
+    pub p5: f64,
+    pub p50: f64,
+    pub p95: f64,
+    pub p99: f64,
+}
+
+impl Stats {
+    /// Nearest-rank percentiles of `v` (empty -> all zero). Cost: O(n log n).
+    pub fn of(v: &[f64]) -> Stats {
+        if v.is_empty() {
+            return Stats::default();
+        }
+        let mut s = v.to_vec();
+        s.sort_by(f64::total_cmp);
+        let p =
+            |q: f64| s[(((q / 100.0) * (s.len() - 1) as f64).round() as usize).min(s.len() - 1)];
+        Stats {
+            min: s[0],
+            max: s[s.len() - 1],
+            p1: p(1.0),
+            p5: p(5.0),
+            p50: p(50.0),
+            p95: p(95.0),
+            p99: p(99.0),
+        }
+    }
+    fn to_json(self) -> Value {
+        json!({"min": self.min, "max": self.max, "p1": self.p1, "p5": self.p5, "p50": self.p50, "p95": self.p95, "p99": self.p99})
+    }
+}
+
+/// Seconds spent per stage (for the group a primitive was baked in).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Timings {
+    pub decode: f64,
+    pub weld: f64,
+    pub estimate: f64,
+    pub morph: f64,
+    pub write: f64,
+}
+
+/// What happened to one primitive.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PrimitiveReport {
+    pub mesh: usize,
+    pub primitive: usize,
+    pub mesh_name: Option<String>,
+    /// `None` when baked, else why it was skipped.
+    pub skipped: Option<String>,
+    /// Index of the group (primitives welded together); shared by its members.
+    pub group: Option<usize>,
+    pub vertices: usize,
+    /// Welded vertex count of the whole group.
+    pub welded_vertices: usize,
+    /// (fallback kind, count) over this primitive's vertices; only non-zero kinds.
+    pub fallbacks: Vec<(String, usize)>,
+    pub stats: Stats,
+    pub timings: Timings,
+    pub accessor: Option<usize>,
+}
+
+/// The bake report (`--report FILE.json` writes [`Report::to_json`]).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Report {
+    pub primitives: Vec<PrimitiveReport>,
+    pub non_uniform_instances: Vec<scene::NonUniformInstance>,
+    /// True when some material called for effects, so only those primitives were baked.
+    pub effects_filter: bool,
+    pub notes: Vec<String>,
+    pub normalization_factor: Vec<f64>,
+}
+
+impl Report {
+    pub fn baked(&self) -> usize {
+        self.primitives
+            .iter()
+            .filter(|p| p.skipped.is_none())
+            .count()
+    }
+
+    /// The report as JSON (schema in README: "Bake report").
+    pub fn to_json(&self) -> Value {
+        let prims: Vec<Value> = self
+            .primitives
+            .iter()
+            .map(|p| {
+                let mut m = Map::new();
+                m.insert("mesh".into(), json!(p.mesh));
+                m.insert("primitive".into(), json!(p.primitive));
+                m.insert("mesh_name".into(), json!(p.mesh_name));
+                match &p.skipped {
+                    Some(r) => {
+                        m.insert("status".into(), json!("skipped"));
+                        m.insert("reason".into(), json!(r));
+                    }
+                    None => {
+                        m.insert("status".into(), json!("baked"));
+                        m.insert("group".into(), json!(p.group));
+                        m.insert("accessor".into(), json!(p.accessor));
+                        m.insert("vertices".into(), json!(p.vertices));
+                        m.insert("welded_vertices".into(), json!(p.welded_vertices));
+                        let fb: Map<String, Value> = p.fallbacks.iter().map(|(k, n)| (k.clone(), json!(n))).collect();
+                        m.insert("fallbacks".into(), Value::Object(fb));
+                        m.insert("values".into(), p.stats.to_json());
+                        let t = p.timings;
+                        m.insert(
+                            "seconds".into(),
+                            json!({"decode": t.decode, "weld": t.weld, "estimate": t.estimate, "morph": t.morph, "write": t.write}),
+                        );
+                    }
+                }
+                Value::Object(m)
+            })
+            .collect();
+        json!({
+            "baked": self.baked(),
+            "skipped": self.primitives.len() - self.baked(),
+            "effects_filter": self.effects_filter,
+            "primitives": prims,
+            "non_uniform_scale": self.non_uniform_instances.iter().map(|n| json!({"node": n.node, "mesh": n.mesh, "scale": n.scale})).collect::<Vec<_>>(),
+            "notes": self.notes,
+        })
+    }
+}
+
+pub(super) fn fallback_name(f: Fallback) -> &'static str {
+    match f {
+        Fallback::None => "none",
+        Fallback::TooFewPoints => "too_few_points",
+        Fallback::Degenerate => "degenerate",
+        Fallback::Isolated => "isolated",
+        Fallback::Boundary => "boundary",
+    }
+}
