@@ -25,15 +25,15 @@ mod report;
 use morph::morph_deltas;
 use record::*;
 pub use record::{options_json, RECORD_KEY};
-use report::fallback_name;
+use report::fallback_counts;
 pub use report::{PrimitiveReport, Report, Stats, Timings};
 
-use crate::curvature::{self, Fallback, Options};
+use crate::curvature::{self, Options};
 use crate::gltf::pack::{self, Pack};
 use crate::gltf::{accessor, append, array, geometry, materials, scene, Document};
 use crate::mesh::weld::weld_by_position;
 use crate::{bail, Context, Result};
-use serde_json::{json, Map, Value};
+use serde_json::{json, Value};
 use std::collections::HashMap;
 use std::time::Instant;
 
@@ -281,6 +281,23 @@ struct GroupGeometry {
     triangles: Vec<[u32; 3]>,
 }
 
+impl GroupGeometry {
+    /// (slot, first vertex, end vertex) of POSITION accessor `position` in the group arrays.
+    fn span(&self, position: usize) -> (usize, usize, usize) {
+        let slot = self
+            .accessors
+            .iter()
+            .position(|&a| a == position)
+            .expect("every member's POSITION accessor is in its group");
+        let end = self
+            .offsets
+            .get(slot + 1)
+            .copied()
+            .unwrap_or(self.positions.len());
+        (slot, self.offsets[slot], end)
+    }
+}
+
 /// Decodes a group's positions and triangles; `budget` is the decoded-byte allowance left for
 /// the whole bake (see [`bake`]), reduced by what this group uses.
 fn group_geometry(
@@ -423,18 +440,7 @@ fn bake_group(
     let mut per_prim: Vec<(usize, usize, Vec<f64>, Option<usize>)> = Vec::new();
     for &i in members {
         let p = &selected[i];
-        let slot = gg
-            .accessors
-            .iter()
-            .position(|&a| a == p.position)
-            .expect("accessor in group");
-        let (lo, hi) = (
-            gg.offsets[slot],
-            gg.offsets
-                .get(slot + 1)
-                .copied()
-                .unwrap_or(gg.positions.len()),
-        );
+        let (_, lo, hi) = gg.span(p.position);
         let values = &mean[lo..hi];
         let pj = prim_json(doc, p.mesh, p.prim).clone();
         let ctx = || format!("primitive {}", p.prim);
@@ -552,83 +558,37 @@ fn bake_group(
     for (i, acc, values, color_original) in per_prim {
         let p = &selected[i];
         let st = Stats::of(&values);
-        let mut rec = Map::new();
-        rec.insert(
-            "generator".into(),
-            json!(concat!("curvbake ", env!("CARGO_PKG_VERSION"))),
+        let targets: Vec<usize> = morphs
+            .iter()
+            .enumerate()
+            .filter(|(_, d)| d.is_some())
+            .map(|(t, _)| t)
+            .collect();
+        let rec = build_record(
+            &RecordInputs {
+                opts,
+                semantic: &semantic,
+                accessor: acc,
+                stats: st,
+                encoding: enc,
+                color_original,
+                factor,
+                welded_vertices: welded.mesh.positions.len(),
+                principal: principal.as_ref().map(|_| principal_name.as_str()),
+                morph_targets: &targets,
+                has_morphs: !morphs.is_empty(),
+            },
+            prim_json(doc, p.mesh, p.prim),
         );
-        rec.insert("quantity".into(), json!("mean_curvature"));
-        rec.insert(
-            "sign".into(),
-            json!("H = (k1 + k2) / 2, positive where convex w.r.t. the outward normal"),
-        );
-        rec.insert("attribute".into(), json!(semantic));
-        rec.insert("pack".into(), json!(opts.pack.to_string()));
-        rec.insert("accessor".into(), json!(acc));
-        rec.insert("range".into(), json!({"min": st.min, "max": st.max}));
-        if let Some(e) = enc {
-            rec.insert("encoding".into(), encoding_json(e, opts.pack));
-            rec.insert("replaced".into(), json!({ "COLOR_0": color_original }));
-        }
-        rec.insert(
-            "normalization".into(),
-            normalization_json(opts.curvature.normalize, factor),
-        );
-        rec.insert("method".into(), json!(method_name(opts.curvature.method)));
-        rec.insert("preset".into(), json!(opts.preset_name));
-        rec.insert(
-            "options".into(),
-            options_json(&opts.curvature, opts.weld_tolerance),
-        );
-        rec.insert("welded_vertices".into(), json!(welded.mesh.positions.len()));
-        let pj = prim_json(doc, p.mesh, p.prim);
-        if principal.is_some() {
-            let pa = pj["attributes"][&principal_name].clone();
-            rec.insert(
-                "principal".into(),
-                json!({"attribute": principal_name, "accessor": pa, "components": ["k1", "k2"]}),
-            );
-        }
-        if !morphs.is_empty() {
-            let list: Vec<Value> = morphs
-                .iter()
-                .enumerate()
-                .filter(|(_, d)| d.is_some())
-                .map(|(ti, _)| json!({"target": ti, "accessor": pj["targets"][ti][&semantic].clone()}))
-                .collect();
-            rec.insert("morph_targets".into(), Value::Array(list));
-        }
-        if !set_record(doc, p.mesh, p.prim, Value::Object(rec))? {
+        if !set_record(doc, p.mesh, p.prim, rec)? {
             notes.push(format!(
                 "mesh {} primitive {}: its extras is not a JSON object, so the bake record was not written there (a re-bake will add new accessors)",
                 p.mesh, p.prim
             ));
         }
 
-        let mut fb: Vec<(String, usize)> = Vec::new();
-        let slot = gg
-            .accessors
-            .iter()
-            .position(|&a| a == p.position)
-            .expect("accessor in group");
-        let (lo, hi) = (
-            gg.offsets[slot],
-            gg.offsets
-                .get(slot + 1)
-                .copied()
-                .unwrap_or(gg.positions.len()),
-        );
-        for v in lo..hi {
-            let f = curv.quality[welded.remap[v] as usize].fallback;
-            if f != Fallback::None {
-                let name = fallback_name(f);
-                match fb.iter_mut().find(|(k, _)| k == name) {
-                    Some((_, n)) => *n += 1,
-                    None => fb.push((name.to_string(), 1)),
-                }
-            }
-        }
-        fb.sort();
+        let (_, lo, hi) = gg.span(p.position);
+        let fb = fallback_counts(&curv.quality, &welded.remap[lo..hi]);
         out[i] = Some(PrimitiveReport {
             mesh: p.mesh,
             primitive: p.prim,

@@ -43,11 +43,7 @@ pub(super) fn morph_deltas(
         let mut consistent = true;
         for &i in members {
             let p = &selected[i];
-            let slot = gg
-                .accessors
-                .iter()
-                .position(|&a| a == p.position)
-                .expect("accessor in group");
+            let (slot, _, _) = gg.span(p.position);
             match (tacc[slot], p.targets[t]) {
                 (None, x) => tacc[slot] = x,
                 (Some(a), Some(b)) if a == b => {}
@@ -69,12 +65,7 @@ pub(super) fn morph_deltas(
         for (slot, a) in tacc.iter().enumerate() {
             let Some(a) = *a else { continue };
             let d = accessor::decode_vec3(doc, a, &format!("target {t} POSITION"))?;
-            let lo = gg.offsets[slot];
-            let hi = gg
-                .offsets
-                .get(slot + 1)
-                .copied()
-                .unwrap_or(gg.positions.len());
+            let (_, lo, hi) = gg.span(gg.accessors[slot]);
             if d.len() != hi - lo {
                 bail!(
                     "accessor {a} (target {t} POSITION) has {} elements, its base has {}",

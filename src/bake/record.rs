@@ -2,6 +2,7 @@
 //! packing, accessors) and the re-bake bookkeeping built on it: which slots are curvbake's to
 //! overwrite, and which stale entries to remove.
 
+use super::{BakeOptions, Stats};
 use crate::curvature::{Method, Neighborhood, Normalize, Options};
 use crate::gltf::pack::{Encoding, Pack};
 use crate::gltf::{array, Document};
@@ -10,6 +11,78 @@ use serde_json::{json, Map, Value};
 
 /// The key under a primitive's `extras` where the bake records what it did.
 pub const RECORD_KEY: &str = "curvbake";
+
+/// What one primitive's record says (see [`build_record`]).
+pub(super) struct RecordInputs<'a> {
+    pub opts: &'a BakeOptions,
+    pub semantic: &'a str,
+    pub accessor: usize,
+    pub stats: Stats,
+    /// Colour packing only.
+    pub encoding: Option<Encoding>,
+    /// Colour packing only: the user's COLOR_0 accessor before curvbake (None: created).
+    pub color_original: Option<usize>,
+    pub factor: f64,
+    pub welded_vertices: usize,
+    /// The principal attribute's name when written.
+    pub principal: Option<&'a str>,
+    /// Targets that received a delta, and whether morph deltas were asked for at all.
+    pub morph_targets: &'a [usize],
+    pub has_morphs: bool,
+}
+
+/// The `extras.curvbake` record (schema in README "Output format"); accessor indices of the
+/// principal and morph attributes are read from the primitive `pj` as written.
+pub(super) fn build_record(r: &RecordInputs, pj: &Value) -> Value {
+    let o = r.opts;
+    let mut rec = Map::new();
+    rec.insert(
+        "generator".into(),
+        json!(concat!("curvbake ", env!("CARGO_PKG_VERSION"))),
+    );
+    rec.insert("quantity".into(), json!("mean_curvature"));
+    rec.insert(
+        "sign".into(),
+        json!("H = (k1 + k2) / 2, positive where convex w.r.t. the outward normal"),
+    );
+    rec.insert("attribute".into(), json!(r.semantic));
+    rec.insert("pack".into(), json!(o.pack.to_string()));
+    rec.insert("accessor".into(), json!(r.accessor));
+    rec.insert(
+        "range".into(),
+        json!({"min": r.stats.min, "max": r.stats.max}),
+    );
+    if let Some(e) = r.encoding {
+        rec.insert("encoding".into(), encoding_json(e, o.pack));
+        rec.insert("replaced".into(), json!({ "COLOR_0": r.color_original }));
+    }
+    rec.insert(
+        "normalization".into(),
+        normalization_json(o.curvature.normalize, r.factor),
+    );
+    rec.insert("method".into(), json!(method_name(o.curvature.method)));
+    rec.insert("preset".into(), json!(o.preset_name));
+    rec.insert(
+        "options".into(),
+        options_json(&o.curvature, o.weld_tolerance),
+    );
+    rec.insert("welded_vertices".into(), json!(r.welded_vertices));
+    if let Some(name) = r.principal {
+        rec.insert(
+            "principal".into(),
+            json!({"attribute": name, "accessor": pj["attributes"][name].clone(), "components": ["k1", "k2"]}),
+        );
+    }
+    if r.has_morphs {
+        let list: Vec<Value> = r
+            .morph_targets
+            .iter()
+            .map(|&t| json!({"target": t, "accessor": pj["targets"][t][r.semantic].clone()}))
+            .collect();
+        rec.insert("morph_targets".into(), Value::Array(list));
+    }
+    Value::Object(rec)
+}
 
 /// Accessors a previous curvbake bake recorded for this primitive.
 pub(super) fn recorded_accessors(pj: &Value) -> Vec<usize> {
@@ -152,18 +225,18 @@ pub(super) fn set_record(doc: &mut Document, mesh: usize, prim: usize, rec: Valu
     }
 }
 
-pub(super) fn method_name(m: Method) -> &'static str {
+fn method_name(m: Method) -> &'static str {
     match m {
         Method::Quadric => "quadric",
         Method::Cotan => "cotan",
     }
 }
 
-pub(super) fn encoding_json(e: Encoding, pack: Pack) -> Value {
+fn encoding_json(e: Encoding, pack: Pack) -> Value {
     json!({"channel": pack.to_string().trim_start_matches("color:"), "decode": "H = stored * scale + offset", "scale": e.scale, "offset": e.offset})
 }
 
-pub(super) fn normalization_json(n: Normalize, factor: f64) -> Value {
+fn normalization_json(n: Normalize, factor: f64) -> Value {
     let mode = match n {
         Normalize::None => json!("none"),
         Normalize::BBox => json!("bbox"),

@@ -1,7 +1,7 @@
 //! What a bake did, per primitive: counts, fallbacks, value percentiles and stage timings;
 //! [`Report::to_json`] is the `--report` file.
 
-use crate::curvature::Fallback;
+use crate::curvature::{Fallback, Quality};
 use crate::gltf::scene;
 use serde_json::{json, Map, Value};
 
@@ -136,7 +136,7 @@ impl Report {
     }
 }
 
-pub(super) fn fallback_name(f: Fallback) -> &'static str {
+fn fallback_name(f: Fallback) -> &'static str {
     match f {
         Fallback::None => "none",
         Fallback::TooFewPoints => "too_few_points",
@@ -144,4 +144,22 @@ pub(super) fn fallback_name(f: Fallback) -> &'static str {
         Fallback::Isolated => "isolated",
         Fallback::Boundary => "boundary",
     }
+}
+
+/// (fallback kind, count) over the vertices whose welded indices are `remap`, non-zero kinds
+/// only, sorted by name.
+pub(super) fn fallback_counts(quality: &[Quality], remap: &[u32]) -> Vec<(String, usize)> {
+    let mut fb: Vec<(String, usize)> = Vec::new();
+    for &w in remap {
+        let f = quality[w as usize].fallback;
+        if f != Fallback::None {
+            let name = fallback_name(f);
+            match fb.iter_mut().find(|(k, _)| k == name) {
+                Some((_, n)) => *n += 1,
+                None => fb.push((name.to_string(), 1)),
+            }
+        }
+    }
+    fb.sort();
+    fb
 }
