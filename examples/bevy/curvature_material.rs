@@ -36,8 +36,11 @@ fn main() {
     App::new()
         .add_plugins(
             DefaultPlugins.set(
-                // glTF attribute `_CURVATURE` -> mesh attribute ATTRIBUTE_CURVATURE.
-                GltfPlugin::default().add_custom_vertex_attribute("_CURVATURE", ATTRIBUTE_CURVATURE),
+                // glTF attribute `_CURVATURE` -> mesh attribute ATTRIBUTE_CURVATURE. Bevy's loader
+                // compares custom names with one leading underscore stripped (the gltf crate
+                // reads `_CURVATURE` as `Semantic::Extras("CURVATURE")`), so register it
+                // without the underscore.
+                GltfPlugin::default().add_custom_vertex_attribute("CURVATURE", ATTRIBUTE_CURVATURE),
             ),
         )
         .add_plugins(MaterialPlugin::<CurvatureMaterial>::default())
