@@ -13,7 +13,7 @@
 use curvbake::curvature::{estimate, Method, Options, Preset};
 use curvbake::mesh::shapes::{
     add_normal_noise, cylinder, ellipsoid, icosphere, relative_error, relative_error_p95, saddle,
-    torus, AnalyticSurface,
+    torus, uv_sphere, AnalyticSurface,
 };
 
 const LIBIGL: [(&str, f64); 3] = [
@@ -94,18 +94,19 @@ fn cotan_matches_its_known_behaviour_on_clean_surfaces() {
 
 #[test]
 fn clean_open_patches_and_other_presets() {
-    // Measured: fast cylinder 0.006333 saddle 0.011036; balanced sphere 0.005215, ellipsoid
-    // 0.029736, torus 0.012592, cylinder 0.020658, saddle 0.048550 (its large, smoothed
-    // ball trades clean accuracy for noise robustness); accurate cylinder 0.000157, saddle
-    // 0.000026.
+    // Measured: fast cylinder 0.006333 saddle 0.011036; balanced (2-ring + 15 smoothing
+    // steps) sphere 0.001261, ellipsoid 0.016793, torus 0.004507, cylinder 0.006396, saddle
+    // 0.041006 (smoothing blurs the varying H of the ellipsoid and saddle; the previous
+    // ball-based balanced preset measured 0.005215, 0.029736, 0.012592, 0.020658, 0.048550,
+    // and the bounds stay below those); accurate cylinder 0.000157, saddle 0.000026.
     let cases = [
         ("cylinder", Preset::Fast, 0.01),
         ("saddle", Preset::Fast, 0.017),
-        ("sphere", Preset::Balanced, 0.008),
-        ("ellipsoid", Preset::Balanced, 0.045),
-        ("torus", Preset::Balanced, 0.019),
-        ("cylinder", Preset::Balanced, 0.031),
-        ("saddle", Preset::Balanced, 0.073),
+        ("sphere", Preset::Balanced, 0.0025),
+        ("ellipsoid", Preset::Balanced, 0.025),
+        ("torus", Preset::Balanced, 0.0075),
+        ("cylinder", Preset::Balanced, 0.01),
+        ("saddle", Preset::Balanced, 0.048),
         ("cylinder", Preset::Accurate, 5e-4),
         ("saddle", Preset::Accurate, 1e-4),
     ];
@@ -117,13 +118,15 @@ fn clean_open_patches_and_other_presets() {
 
 #[test]
 fn balanced_stays_under_ten_percent_at_noise_sigma_0_05() {
-    // Measured at sigma = 0.05 edge: balanced sphere 0.0376, ellipsoid 0.0409, torus 0.0487,
-    // cylinder 0.0433; the 2-ring fit (fast) is 0.71 - 1.48 (torus: 148 %), cotan 2.3 - 5.4.
+    // Measured at sigma = 0.05 edge: balanced sphere 0.0296, ellipsoid 0.0412, torus 0.0633
+    // (p95 0.128), cylinder 0.0580; the 2-ring fit (fast) is 0.71 - 1.48 (torus: 148 %),
+    // cotan 2.3 - 5.4. Fifteen smoothing steps are what brings the 2-ring under 10 % here
+    // (10 steps: torus 0.107).
     for name in ["sphere", "ellipsoid", "torus", "cylinder"] {
         let s = noisy(name, 0.05);
         let e = error(&s, &Preset::Balanced.options());
         assert!(e < 0.10, "{name}: balanced {e} at sigma 0.05");
-        assert!(e < 0.07, "{name}: balanced {e} regressed from ~0.04-0.05");
+        assert!(e < 0.085, "{name}: balanced {e} regressed from ~0.03-0.063");
         if name == "torus" {
             let c = estimate(&s.mesh, &Preset::Balanced.options()).unwrap();
             assert!(relative_error_p95(&c.mean, &s) < 0.2);
@@ -135,11 +138,34 @@ fn balanced_stays_under_ten_percent_at_noise_sigma_0_05() {
 
 #[test]
 fn balanced_degrades_gracefully_at_noise_sigma_0_2() {
-    // Measured at sigma = 0.2 edge: sphere 0.145, ellipsoid 0.110, torus 0.170, cylinder
-    // 0.146 (fast: 2.8 - 6.4).
+    // Measured at sigma = 0.2 edge: sphere 0.122, ellipsoid 0.176, torus 0.253, cylinder
+    // 0.226 (fast: 2.8 - 6.4; the previous ball-based balanced preset 0.11 - 0.17, the one
+    // place it was better).
     for name in ["sphere", "ellipsoid", "torus", "cylinder"] {
         let e = error(&noisy(name, 0.2), &Preset::Balanced.options());
-        assert!(e < 0.25, "{name}: balanced {e} at sigma 0.2");
+        assert!(e < 0.35, "{name}: balanced {e} at sigma 0.2");
+    }
+}
+
+#[test]
+fn balanced_keeps_the_two_ring_accuracy_on_coarse_meshes() {
+    // Game assets are often coarse. Measured: icosphere subdivision 2 (642 vertices) 0.0844,
+    // subdivision 3 (2562) 0.0205, UV sphere 24 x 12 0.0583 (max |H - 1| 0.062) — within
+    // 7 % of the unsmoothed 2-ring (0.0840, 0.0204, 0.0545); the previous ball-based
+    // balanced preset measured 0.392, 0.086, 0.279 (its ball spanned too much arc).
+    for (s, bound) in [
+        (icosphere(2, 1.0), 0.11),
+        (icosphere(3, 1.0), 0.03),
+        (uv_sphere(24, 12, 1.0), 0.08),
+    ] {
+        let e = error(&s, &Preset::Balanced.options());
+        assert!(
+            e <= bound,
+            "{} vertices: balanced {e} > {bound}",
+            s.mean.len()
+        );
+        let two_ring = error(&s, &Preset::Fast.options());
+        assert!(e <= 1.1 * two_ring, "balanced {e} vs 2-ring {two_ring}");
     }
 }
 

@@ -82,10 +82,10 @@ fn seam_split_sphere_equals_welded_twin_and_shows_no_seam() {
     let dir = temp_dir("seam");
     let split = write_fixture(&dir, "split.glb", &seam_split_sphere(true).glb());
     let welded = write_fixture(&dir, "welded.glb", &seam_split_sphere(false).glb());
-    // The 2-ring quadric (fast preset) is fixed here: presets are tuned for dense meshes and
-    // may change; this test is about seams, with a sanity check of the values.
-    let (js, bs, rs) = bake_glb(&split, &dir, "split_out", &["--preset", "fast"]);
-    let (jw, bw, _) = bake_glb(&welded, &dir, "welded_out", &["--preset", "fast"]);
+    // The default preset (2-ring quadric + smoothing): seams must vanish with what users get;
+    // this test is about seams, with a sanity check of the values.
+    let (js, bs, rs) = bake_glb(&split, &dir, "split_out", &[]);
+    let (jw, bw, _) = bake_glb(&welded, &dir, "welded_out", &[]);
     let hs = curvature_of(&js, &bs, 0, 0, "_CURVATURE");
     let hw = curvature_of(&jw, &bw, 0, 0, "_CURVATURE");
     let (ps, _) = uv_sphere(1.0, 12, 24, true);
