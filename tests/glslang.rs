@@ -3,30 +3,10 @@
 //! fragment shaders that call every function. glslangValidator missing is a failure, not a skip
 //! (install Debian's glslang-tools; scripts/setup.sh does).
 
-use curvbake::shading::effects::{AmbientAttenuation, DiffuseGain, Effects};
+use curvbake::shading::effects::Effects;
 use curvbake::shading::{snippet, Language};
 use std::path::{Path, PathBuf};
 use std::process::Command;
-
-fn subsets() -> [Effects; 4] {
-    let g = Some(DiffuseGain::DEFAULT);
-    let a = Some(AmbientAttenuation::DEFAULT);
-    [
-        Effects::default(),
-        Effects {
-            diffuse_gain: g,
-            ambient_attenuation: None,
-        },
-        Effects {
-            diffuse_gain: None,
-            ambient_attenuation: a,
-        },
-        Effects {
-            diffuse_gain: g,
-            ambient_attenuation: a,
-        },
-    ]
-}
 
 /// A `main` that calls every function the snippet for `e` holds, reading inputs the compiler
 /// cannot fold away and writing the result.
@@ -107,11 +87,11 @@ fn every_glsl_snippet_compiles_as_es300_and_330_core() {
         Path::new(env!("CARGO_MANIFEST_DIR")).join("shader_snippets/curvature_lighting.glsl"),
     )
     .unwrap();
-    let mut cases: Vec<(String, Effects)> = subsets()
+    let mut cases: Vec<(String, Effects)> = Effects::all_subsets()
         .iter()
         .map(|e| (snippet::emit(Language::Glsl, e), *e))
         .collect();
-    cases.push((shipped, subsets()[3]));
+    cases.push((shipped, Effects::all_subsets()[3]));
     let mut compiled = 0;
     for (i, (src, e)) in cases.iter().enumerate() {
         for (version, stage, preamble) in TARGETS {
@@ -129,12 +109,12 @@ fn every_glsl_snippet_compiles_as_es300_and_330_core() {
 #[test]
 fn the_harness_rejects_broken_glsl() {
     // Guards against a harness that passes everything: a type error must be reported.
-    let src = snippet::emit(Language::Glsl, &subsets()[3]);
+    let src = snippet::emit(Language::Glsl, &Effects::all_subsets()[3]);
     let broken = src.replace("return 1.0 + alpha", "return vec2(1.0) + alpha");
     assert_ne!(broken, src);
     let full = format!(
         "#version 300 es\nprecision highp float;\n{broken}\n{}",
-        main_for(&subsets()[3], "frag")
+        main_for(&Effects::all_subsets()[3], "frag")
     );
     let err = validate(&full, &scratch("broken.frag")).expect_err("glslang accepted a type error");
     assert!(err.contains("ERROR"), "{err}");
@@ -142,7 +122,7 @@ fn the_harness_rejects_broken_glsl() {
     // `precision highp float;`, as its header says.
     let no_precision = format!(
         "#version 300 es\n{src}\n{}",
-        main_for(&subsets()[3], "frag")
+        main_for(&Effects::all_subsets()[3], "frag")
     );
     assert!(validate(&no_precision, &scratch("noprecision.frag")).is_err());
 }

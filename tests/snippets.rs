@@ -17,26 +17,6 @@ fn both() -> Effects {
     Effects::from_list("diffuse-gain,ambient-attenuation").unwrap()
 }
 
-fn subsets() -> [Effects; 4] {
-    let g = Some(DiffuseGain::DEFAULT);
-    let a = Some(AmbientAttenuation::DEFAULT);
-    [
-        Effects::default(),
-        Effects {
-            diffuse_gain: g,
-            ambient_attenuation: None,
-        },
-        Effects {
-            diffuse_gain: None,
-            ambient_attenuation: a,
-        },
-        Effects {
-            diffuse_gain: g,
-            ambient_attenuation: a,
-        },
-    ]
-}
-
 fn program(lang: Language, src: &str) -> Program {
     match lang {
         Language::Wgsl => Program::from_wgsl(src),
@@ -128,7 +108,7 @@ fn shipped_snippets_equal_the_emitter_output_with_both_effects() {
 #[test]
 fn each_subset_holds_exactly_its_functions_and_fields() {
     for lang in LANGS {
-        for e in subsets() {
+        for e in Effects::all_subsets() {
             let src = snippet::emit(lang, &e);
             let p = program(lang, &src);
             let g = e.diffuse_gain.is_some();
@@ -391,7 +371,7 @@ fn shade_matches_the_model_for_every_subset() {
         (-0.5, 3.0, 1e-7, 2.0, 2.5),
     ];
     for lang in LANGS {
-        for subset in subsets() {
+        for subset in Effects::all_subsets() {
             let p = program(lang, &snippet::emit(lang, &subset));
             for &(alpha, mu, sigma, lambda, gamma) in &param_sets {
                 let e = Effects {
@@ -488,7 +468,7 @@ fn a_material_calling_for_a_subset_shades_as_that_subset_in_the_union_snippet() 
     // same bits as the snippet holding only the material's effects.
     for lang in LANGS {
         let full = program(lang, &shipped(lang));
-        for subset in &subsets()[1..3] {
+        for subset in &Effects::all_subsets()[1..3] {
             let own = program(lang, &snippet::emit(lang, subset));
             let own_params = params(&own, subset);
             let union_params = params(&full, &scene::params_for(subset, &both()));

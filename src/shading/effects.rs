@@ -153,6 +153,28 @@ impl Effects {
         Value::Object(m)
     }
 
+    /// Every subset of the effects with default parameters: none, diffuse gain only, ambient
+    /// attenuation only, both (in that order). For emitting or checking every snippet variant.
+    pub fn all_subsets() -> [Effects; 4] {
+        let g = Some(DiffuseGain::DEFAULT);
+        let a = Some(AmbientAttenuation::DEFAULT);
+        [
+            Effects::default(),
+            Effects {
+                diffuse_gain: g,
+                ambient_attenuation: None,
+            },
+            Effects {
+                diffuse_gain: None,
+                ambient_attenuation: a,
+            },
+            Effects {
+                diffuse_gain: g,
+                ambient_attenuation: a,
+            },
+        ]
+    }
+
     /// Union of two effect sets (which effects any of them calls for); `self` wins on parameters.
     pub fn union(&self, other: &Effects) -> Effects {
         Effects {

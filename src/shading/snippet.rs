@@ -333,32 +333,11 @@ fn shade(lang: Language, k: Chosen) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::shading::effects::{AmbientAttenuation, DiffuseGain};
-
-    fn subsets() -> Vec<Effects> {
-        let g = Some(DiffuseGain::DEFAULT);
-        let a = Some(AmbientAttenuation::DEFAULT);
-        vec![
-            Effects::default(),
-            Effects {
-                diffuse_gain: g,
-                ambient_attenuation: None,
-            },
-            Effects {
-                diffuse_gain: None,
-                ambient_attenuation: a,
-            },
-            Effects {
-                diffuse_gain: g,
-                ambient_attenuation: a,
-            },
-        ]
-    }
 
     #[test]
     fn only_chosen_functions_and_fields_appear() {
         for lang in [Language::Wgsl, Language::Glsl] {
-            for e in subsets() {
+            for e in Effects::all_subsets() {
                 let src = emit(lang, &e);
                 let g = e.diffuse_gain.is_some();
                 let a = e.ambient_attenuation.is_some();
@@ -391,7 +370,7 @@ mod tests {
 
     #[test]
     fn notes_go_into_the_header() {
-        let e = subsets()[3];
+        let e = Effects::all_subsets()[3];
         let src = emit_with_notes(Language::Glsl, &e, &["material 0 'snow': alpha 0.5".into()]);
         let head: Vec<&str> = src.lines().take_while(|l| l.starts_with("//")).collect();
         assert!(head.contains(&"// material 0 'snow': alpha 0.5"));
