@@ -104,14 +104,7 @@ pub fn estimate_all(
 ) -> Curvature {
     let n = topo.vertex_count();
     let mut mean = vec![0.0; n];
-    let mut quality = vec![
-        Quality {
-            points: 0,
-            condition: 0.0,
-            fallback: Fallback::None
-        };
-        n
-    ];
+    let mut quality = vec![Quality::UNSET; n];
     let mut k12 = if principal {
         vec![[0.0; 2]; n]
     } else {

@@ -112,6 +112,15 @@ pub struct Quality {
     pub fallback: Fallback,
 }
 
+impl Quality {
+    /// The record of a vertex not yet estimated: no points, no fit, no fallback.
+    pub const UNSET: Quality = Quality {
+        points: 0,
+        condition: 0.0,
+        fallback: Fallback::None,
+    };
+}
+
 /// The result of [`estimate`]: per-vertex values, all finite.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Curvature {

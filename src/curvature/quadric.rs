@@ -641,14 +641,7 @@ pub fn estimate_all(
 ) -> super::Curvature {
     let n = topo.vertex_count();
     let mut mean = vec![0.0; n];
-    let mut quality = vec![
-        Quality {
-            points: 0,
-            condition: 0.0,
-            fallback: Fallback::None
-        };
-        n
-    ];
+    let mut quality = vec![Quality::UNSET; n];
     let mut prin: Vec<Principal> = if principal {
         vec![([0.0; 2], [0.0; 3], [0.0; 3]); n]
     } else {
