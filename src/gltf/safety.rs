@@ -56,7 +56,7 @@ pub fn refuse_compression(json: &Value) -> Result<()> {
     if let Some(name) = found {
         bail!(
             "uses {name}: compressed geometry is not supported; decompress first \
-             (e.g. `gltf-transform copy IN OUT` or an exporter setting) and bake the result"
+             (re-export without mesh compression) and bake the result"
         );
     }
     Ok(())
