@@ -123,6 +123,15 @@ fn top_up(
     }
 }
 
+/// Resets `out` and `scratch` to hold just `center`: the start of every neighbourhood.
+fn start_at(center: usize, scratch: &mut Scratch, out: &mut Vec<u32>) {
+    out.clear();
+    scratch.clear();
+    out.push(center as u32);
+    scratch.reserve(1, &[]);
+    scratch.insert(center as u32);
+}
+
 /// The vertices within `k` edge hops of `center` (centre first, then ring by ring, each ring
 /// in neighbour-list order), topped up with further rings to at least `min_points` points if
 /// the component allows.
@@ -138,11 +147,7 @@ pub fn k_ring(
     scratch: &mut Scratch,
     out: &mut Vec<u32>,
 ) {
-    out.clear();
-    scratch.clear();
-    out.push(center as u32);
-    scratch.reserve(1, &[]);
-    scratch.insert(center as u32);
+    start_at(center, scratch, out);
     let mut ring_start = 0;
     for _ in 0..k.max(1) {
         if out.len() >= MAX_POINTS {
@@ -173,11 +178,7 @@ pub fn metric_ball(
     scratch: &mut Scratch,
     out: &mut Vec<u32>,
 ) {
-    out.clear();
-    scratch.clear();
-    out.push(center as u32);
-    scratch.reserve(1, &[]);
-    scratch.insert(center as u32);
+    start_at(center, scratch, out);
     let c = positions[center];
     let r2 = radius * radius;
     let mut i = 0;
