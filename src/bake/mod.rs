@@ -60,7 +60,7 @@ impl Default for BakeOptions {
     fn default() -> Self {
         BakeOptions {
             curvature: curvature::Preset::default().options(),
-            preset_name: "balanced".into(),
+            preset_name: curvature::Preset::default().name().into(),
             attribute: "_CURVATURE".into(),
             pack: Pack::Custom,
             morph_targets: false,

@@ -1,6 +1,6 @@
 //! The benchmark's meshes: the core's analytic surfaces at a requested vertex count.
 
-use crate::mesh::shapes::{self, AnalyticSurface};
+use crate::mesh::shapes::{self, AnalyticSurface, Sampling};
 use crate::mesh::TriMesh;
 use crate::Result;
 
@@ -17,10 +17,35 @@ pub enum Surface {
     Cylinder,
     /// z = (x^2 - y^2)/2 over [-1, 1]^2 (H changes sign; boundary not scored).
     Saddle,
+    /// Irregular: uniform random points on the unit sphere, hull-triangulated.
+    SphereRandom,
+    /// Irregular, graded: random points with density 10:1 (pole to pole), unit sphere.
+    SphereGraded,
+    /// Irregular, graded, stretched: the graded points mapped onto the ellipsoid (1, 0.7, 0.4).
+    EllipsoidRandom,
+    /// Anisotropic: torus R = 1, r = 0.4 on a 32:1 grid (1024 x 32 at 32k vertices):
+    /// triangles 9:1 on the outer equator, 13:1 on top, 21:1 on the inner equator.
+    TorusAniso,
+    /// Far from the origin in f32: the geodesic sphere moved 1e4 away, positions rounded to f32.
+    SphereFar,
 }
 
 impl Surface {
-    pub const ALL: [Surface; 5] = [
+    pub const ALL: [Surface; 10] = [
+        Surface::Sphere,
+        Surface::Ellipsoid,
+        Surface::Torus,
+        Surface::Cylinder,
+        Surface::Saddle,
+        Surface::SphereRandom,
+        Surface::SphereGraded,
+        Surface::EllipsoidRandom,
+        Surface::TorusAniso,
+        Surface::SphereFar,
+    ];
+
+    /// The five regular analytic surfaces of the original sweep.
+    pub const CLASSIC: [Surface; 5] = [
         Surface::Sphere,
         Surface::Ellipsoid,
         Surface::Torus,
@@ -35,6 +60,11 @@ impl Surface {
             Surface::Torus => "torus",
             Surface::Cylinder => "cylinder",
             Surface::Saddle => "saddle",
+            Surface::SphereRandom => "sphere-random",
+            Surface::SphereGraded => "sphere-graded",
+            Surface::EllipsoidRandom => "ellipsoid-random",
+            Surface::TorusAniso => "torus-aniso",
+            Surface::SphereFar => "sphere-far-f32",
         }
     }
 
@@ -44,7 +74,8 @@ impl Surface {
         match Surface::ALL.into_iter().find(|s| s.name() == t) {
             Some(s) => Ok(s),
             None => crate::bail!(
-                "unknown surface {text:?}: expected sphere, ellipsoid, torus, cylinder or saddle"
+                "unknown surface {text:?}: expected one of {}",
+                Surface::ALL.map(Surface::name).join(", ")
             ),
         }
     }
@@ -61,6 +92,12 @@ pub struct Case {
     /// Mean edge length of the clean mesh (the unit of `noise`).
     pub mean_edge: f64,
 }
+
+/// Seed of the random point sets (fixed: a case is the same mesh in every run).
+const SEED: u64 = 2024;
+
+/// Distance of the far-offset sphere's centre from the origin.
+pub const FAR_OFFSET: f64 = 1e4;
 
 /// Cylinder height over radius: long enough that most vertices are far from the open ends.
 const CYLINDER_HEIGHT: f64 = 4.0;
@@ -107,6 +144,20 @@ pub fn build(surface: Surface, target: usize) -> Result<Case> {
         Surface::Saddle => {
             let n = (t.sqrt().round() as u32).saturating_sub(1).max(2);
             shapes::saddle(1.0, n)
+        }
+        Surface::SphereRandom => shapes::random_sphere(target, 1.0, Sampling::Uniform, SEED)?,
+        Surface::SphereGraded => shapes::random_sphere(target, 1.0, Sampling::Graded, SEED)?,
+        Surface::EllipsoidRandom => {
+            shapes::random_ellipsoid(target, [1.0, 0.7, 0.4], Sampling::Graded, SEED)?
+        }
+        Surface::TorusAniso => {
+            let nv = (t / 32.0).sqrt().round().max(3.0) as u32;
+            shapes::torus(1.0, 0.4, 32 * nv, nv)
+        }
+        Surface::SphereFar => {
+            let f = ((t - 2.0) / 10.0).sqrt().round().max(1.0) as u32;
+            let d = FAR_OFFSET / 3f64.sqrt();
+            shapes::offset_to_f32(&shapes::geodesic_sphere(f, 1.0), [d, d, d])
         }
     };
     let mesh = analytic.mesh.clone();
@@ -168,6 +219,10 @@ mod tests {
             Surface::Torus,
             Surface::Cylinder,
             Surface::Saddle,
+            Surface::SphereRandom,
+            Surface::EllipsoidRandom,
+            Surface::TorusAniso,
+            Surface::SphereFar,
         ] {
             for target in [2_000usize, 10_000, 100_000] {
                 let n = build(s, target).unwrap().mesh.vertex_count() as f64;

@@ -35,7 +35,7 @@ pub const SMOOTHING_STEP: f64 = 0.5;
 ///
 /// Every setting writes raw values (`Normalize::None`) so errors compare with the analytic H.
 pub fn settings(scope: Scope) -> Vec<Setting> {
-    let mut out: Vec<Setting> = [Preset::Fast, Preset::Balanced, Preset::Accurate]
+    let mut out: Vec<Setting> = Preset::ALL
         .into_iter()
         .map(|p| {
             let name = p.name();
@@ -82,9 +82,49 @@ pub fn settings(scope: Scope) -> Vec<Setting> {
                 }
                 out.push(setting(smoothed(base, 5, true)));
             }
+            out.extend(oracle_extension().into_iter().map(setting));
         }
     }
     out
+}
+
+/// The part of the grid added for the auto preset's oracle: quartic jets on rings and balls,
+/// and 5-40 smoothing steps on larger rings and balls (degree 2, and degree 4 on a ball), so
+/// the best setting of the grid is a fair reference on noisy, irregular and anisotropic
+/// meshes.
+fn oracle_extension() -> Vec<Options> {
+    let mut out = Vec::new();
+    let hoods4 = [
+        Neighborhood::Rings(2),
+        Neighborhood::Rings(3),
+        Neighborhood::RadiusEdges(2.5),
+        Neighborhood::RadiusEdges(3.5),
+        Neighborhood::RadiusEdges(5.0),
+    ];
+    out.extend(hoods4.iter().map(|&h| quadric(4, h, false)));
+    let bases = [
+        quadric(2, Neighborhood::Rings(3), false),
+        quadric(2, Neighborhood::Rings(4), false),
+        quadric(2, Neighborhood::RadiusEdges(3.5), false),
+        quadric(2, Neighborhood::RadiusEdges(5.0), false),
+        quadric(4, Neighborhood::RadiusEdges(3.5), false),
+    ];
+    for b in bases {
+        for n in [5, 10, 20, 40] {
+            out.push(smoothed(b, n, false));
+        }
+    }
+    out.push(smoothed(
+        quadric(2, Neighborhood::Rings(2), false),
+        40,
+        false,
+    ));
+    out
+}
+
+/// True for the settings the oracle column may pick: every setting but the presets.
+pub fn in_oracle(s: &Setting) -> bool {
+    s.tag.is_none()
 }
 
 /// A plain height-function fit through the vertex (no constant term, no refit, smoothing,
@@ -202,15 +242,19 @@ mod tests {
     #[test]
     fn full_grid_covers_every_axis() {
         let s = settings(Scope::Full);
-        // 3 presets + 2-ring + cotan + (2 degrees x 7 neighbourhoods x 2 weightings - 1) + 10 smoothed.
-        assert_eq!(s.len(), 3 + 2 + 27 + 10);
+        // 4 presets + 2-ring + cotan + (2 degrees x 7 neighbourhoods x 2 weightings - 1) + 10
+        // smoothed + the oracle extension (5 quartics, 5 bases x 4 smoothing, 2-ring x 40).
+        assert_eq!(s.len(), 4 + 2 + 27 + 10 + 26);
         let has = |id: &str| s.iter().any(|s| s.id == id);
+        assert!(
+            has("quadric-d4-edges5") && has("quadric-d2-rings4-smooth40") && has("preset-auto")
+        );
         assert!(has("quadric-d2-rings2") && has("quadric-d3-rings4-gauss"));
         assert!(
             has("quadric-d2-edges2.5") && has("cotan-smooth20") && has("quadric-d2-rings2-robust5")
         );
         let large = settings(Scope::Large);
-        assert_eq!(large.len(), 7);
+        assert_eq!(large.len(), 8);
         assert!(large
             .iter()
             .all(|l| s.iter().any(|f| f.id == l.id && f.options == l.options)));

@@ -27,8 +27,9 @@ pub struct BakeArgs {
     /// Output .glb or .gltf (format by extension; .gltf writes <stem>.bin beside it).
     #[arg(short, long)]
     pub output: PathBuf,
-    /// Starting option set: fast, balanced (default) or accurate; flags below override it.
-    #[arg(long, default_value = "balanced")]
+    /// Starting option set: auto (default: measures the mesh), fast, balanced or accurate;
+    /// flags below override it (with auto: the aspect they name, auto chooses the rest).
+    #[arg(long, default_value = "auto")]
     pub preset: String,
     /// Estimator: quadric (height-function fit) or cotan (cotangent Laplacian).
     #[arg(long)]
@@ -108,7 +109,7 @@ pub fn parse_normalize(s: &str) -> Result<Normalize> {
 pub fn options_from_args(a: &BakeArgs) -> Result<BakeOptions> {
     let preset = Preset::parse(&a.preset).ok_or_else(|| {
         crate::Error::new(format!(
-            "--preset must be fast, balanced or accurate, got '{}'",
+            "--preset must be auto, fast, balanced or accurate, got '{}'",
             a.preset
         ))
     })?;
@@ -120,23 +121,36 @@ pub fn options_from_args(a: &BakeArgs) -> Result<BakeOptions> {
             _ => bail!("--method must be quadric or cotan, got '{m}'"),
         };
     }
-    if let Some(k) = a.rings {
-        o.neighborhood = Neighborhood::Rings(k);
-    }
-    if let Some(r) = a.radius {
-        o.neighborhood = Neighborhood::Radius(r);
-    }
-    if let Some(x) = a.radius_edges {
-        o.neighborhood = Neighborhood::RadiusEdges(x);
-    }
+    let hood = match (a.rings, a.radius, a.radius_edges) {
+        (Some(k), _, _) => Some(Neighborhood::Rings(k)),
+        (_, Some(r), _) => Some(Neighborhood::Radius(r)),
+        (_, _, Some(x)) => Some(Neighborhood::RadiusEdges(x)),
+        _ => None,
+    };
     if let Some(d) = a.degree {
         if !(2..=4).contains(&d) {
             bail!("--degree must be 2 (quadric), 3 (cubic jet) or 4 (quartic jet), got {d}");
         }
-        o.degree = d;
     }
-    if let Some(n) = a.smooth {
-        o.smoothing.iterations = n;
+    // With auto, a flag fixes its aspect and auto chooses the rest; otherwise it replaces
+    // the preset's value.
+    match o.auto.as_mut() {
+        Some(auto) => {
+            auto.neighborhood = hood.or(auto.neighborhood);
+            auto.degree = a.degree.or(auto.degree);
+            auto.smoothing = a.smooth.or(auto.smoothing);
+        }
+        None => {
+            o.neighborhood = hood.unwrap_or(o.neighborhood);
+            o.degree = a.degree.unwrap_or(o.degree);
+            o.smoothing.iterations = a.smooth.unwrap_or(o.smoothing.iterations);
+        }
+    }
+    // Auto's overridden aspects are also the options' own fields, so the record shows them.
+    if let Some(auto) = o.auto {
+        o.neighborhood = auto.neighborhood.unwrap_or(o.neighborhood);
+        o.degree = auto.degree.unwrap_or(o.degree);
+        o.smoothing.iterations = auto.smoothing.unwrap_or(o.smoothing.iterations);
     }
     if let Some(n) = &a.normalize {
         o.normalize = parse_normalize(n)?;

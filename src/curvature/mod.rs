@@ -8,6 +8,7 @@ use crate::mesh::topology::Topology;
 use crate::mesh::TriMesh;
 use crate::{bail, Result};
 
+pub mod auto;
 pub mod cotan;
 pub mod quadric;
 pub mod smooth;
@@ -76,13 +77,19 @@ pub struct Options {
     /// Fit a constant term too, so the fitted surface approximates rather than interpolates
     /// the vertex itself; reduces the effect of noise on the vertex's own position.
     pub offset: bool,
+    /// `Some`: the auto estimator ([`auto`]) chooses neighbourhood, degree and smoothing per
+    /// mesh (the fields `neighborhood`, `degree` and `smoothing` above are then ignored);
+    /// the overrides fix single aspects. Applies to the quadric method only.
+    pub auto: Option<auto::AutoOverrides>,
 }
 
-/// Remembered combinations of options: fast, balanced (default), accurate.
+/// Remembered combinations of options: auto (default), fast, balanced, accurate.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Preset {
-    Fast,
+    /// Measures the mesh and chooses (see [`auto`]).
     #[default]
+    Auto,
+    Fast,
     Balanced,
     Accurate,
 }
@@ -143,9 +150,18 @@ impl Preset {
         Options::from_preset(self)
     }
 
-    /// Parses `fast`, `balanced` or `accurate` (case-insensitive).
+    /// Every preset, default first.
+    pub const ALL: [Preset; 4] = [
+        Preset::Auto,
+        Preset::Fast,
+        Preset::Balanced,
+        Preset::Accurate,
+    ];
+
+    /// Parses `auto`, `fast`, `balanced` or `accurate` (case-insensitive).
     pub fn parse(name: &str) -> Option<Preset> {
         match name.to_ascii_lowercase().as_str() {
+            "auto" => Some(Preset::Auto),
             "fast" => Some(Preset::Fast),
             "balanced" => Some(Preset::Balanced),
             "accurate" => Some(Preset::Accurate),
@@ -156,6 +172,7 @@ impl Preset {
     /// The lower-case name accepted by [`Preset::parse`].
     pub fn name(self) -> &'static str {
         match self {
+            Preset::Auto => "auto",
             Preset::Fast => "fast",
             Preset::Balanced => "balanced",
             Preset::Accurate => "accurate",
@@ -212,8 +229,13 @@ impl Options {
             normalize: Normalize::None,
             principal: false,
             offset: false,
+            auto: None,
         };
         match preset {
+            Preset::Auto => Options {
+                auto: Some(auto::AutoOverrides::default()),
+                ..base
+            },
             Preset::Fast => base,
             Preset::Balanced => Options {
                 smoothing: Smoothing {
@@ -282,9 +304,9 @@ impl Options {
 }
 
 impl Default for Options {
-    /// The balanced preset.
+    /// The auto preset.
     fn default() -> Self {
-        Options::from_preset(Preset::Balanced)
+        Options::from_preset(Preset::Auto)
     }
 }
 
@@ -303,10 +325,19 @@ impl From<Preset> for Options {
 /// [`Fallback::Isolated`]). Deterministic and bit-identical for any rayon thread count.
 /// Cost: O(V m p^2) for the quadric (m points, p unknowns), O(T) for cotan; parallel.
 pub fn estimate(mesh: &TriMesh, opts: &Options) -> Result<Curvature> {
+    Ok(estimate_reported(mesh, opts)?.0)
+}
+
+/// [`estimate`], also returning what the auto preset measured and chose (`None` unless
+/// `opts.auto` applies: the quadric method with `auto` set).
+pub fn estimate_reported(
+    mesh: &TriMesh,
+    opts: &Options,
+) -> Result<(Curvature, Option<auto::AutoChoice>)> {
     opts.validate()?;
     let topo = Topology::build(mesh)?;
     // Normals computed per vertex inside the estimators: one pass less, 24 B/vertex less.
-    estimate_with(mesh, &topo, &[], opts)
+    estimate_with_reported(mesh, &topo, &[], opts)
 }
 
 /// [`estimate`] with topology and normals supplied by the caller (e.g. to reuse them across
@@ -319,6 +350,16 @@ pub fn estimate_with(
     normals: &[[f64; 3]],
     opts: &Options,
 ) -> Result<Curvature> {
+    Ok(estimate_with_reported(mesh, topo, normals, opts)?.0)
+}
+
+/// [`estimate_with`], also returning the auto preset's choice (see [`estimate_reported`]).
+pub fn estimate_with_reported(
+    mesh: &TriMesh,
+    topo: &Topology,
+    normals: &[[f64; 3]],
+    opts: &Options,
+) -> Result<(Curvature, Option<auto::AutoChoice>)> {
     opts.validate()?;
     if topo.vertex_count() != mesh.positions.len()
         || !(normals.is_empty() || normals.len() == mesh.positions.len())
@@ -331,12 +372,20 @@ pub fn estimate_with(
         _ => 0.0,
     };
     let params = opts.fit_params(mel);
-    let mut c = match opts.method {
-        Method::Quadric => quadric::estimate_all(pos, topo, normals, &params, opts.principal),
-        Method::Cotan => cotan::estimate_all(pos, topo, normals, &params, opts.principal),
+    let mut choice = None;
+    let mut c = match (opts.method, &opts.auto) {
+        (Method::Quadric, Some(a)) => {
+            let (c, ch) = auto::estimate_auto(pos, topo, normals, opts, a);
+            choice = Some(ch);
+            c
+        }
+        (Method::Quadric, None) => {
+            quadric::estimate_all(pos, topo, normals, &params, opts.principal)
+        }
+        (Method::Cotan, _) => cotan::estimate_all(pos, topo, normals, &params, opts.principal),
     };
     let s = opts.smoothing;
-    if s.iterations > 0 {
+    if s.iterations > 0 && choice.is_none() {
         let areas = smooth::vertex_areas(pos, topo);
         c.mean = smooth::laplacian_smooth(&c.mean, topo, &areas, s.iterations, s.step, s.robust);
     }
@@ -372,7 +421,7 @@ pub fn estimate_with(
             *k = 0.0;
         }
     }
-    Ok(c)
+    Ok((c, choice))
 }
 
 #[cfg(test)]
@@ -484,10 +533,11 @@ mod tests {
 
     #[test]
     fn presets_round_trip_by_name() {
-        for p in [Preset::Fast, Preset::Balanced, Preset::Accurate] {
+        for p in Preset::ALL {
             assert_eq!(Preset::parse(p.name()), Some(p));
             assert_eq!(Options::from(p), p.options());
         }
-        assert_eq!(Options::default(), Preset::Balanced.options());
+        assert_eq!(Options::default(), Preset::Auto.options());
+        assert_eq!(Preset::default(), Preset::Auto);
     }
 }

@@ -39,6 +39,81 @@ fn median(x: &mut [f64]) -> f64 {
 /// median are ignored by the robust smoother — the usual 3-sigma rule.
 const ROBUST_SIGMAS: f64 = 3.0;
 
+/// The plain smoothing step of [`laplacian_smooth`] with its weights gathered once: each
+/// vertex's neighbour areas in CSR order and their sum, so repeated steps (the auto preset's
+/// scale sweep) read them sequentially and allocate nothing. Results are bit-identical to
+/// [`laplacian_smooth`]'s plain variant (same operations in the same order).
+#[derive(Debug, Clone)]
+pub struct Smoother {
+    /// Neighbour areas (clamped to `f64::MIN_POSITIVE`), parallel to `topo.neighbors`.
+    weights: Vec<f64>,
+    /// Per vertex: the sum of its neighbours' weights (0 for vertices without neighbours).
+    sums: Vec<f64>,
+}
+
+impl Smoother {
+    /// Gathers the weights from `areas` ([`vertex_areas`]). Cost O(E); 8 B per CSR entry.
+    pub fn new(topo: &Topology, areas: &[f64]) -> Smoother {
+        let weights: Vec<f64> = topo
+            .neighbors
+            .iter()
+            .map(|&w| areas[w as usize].max(f64::MIN_POSITIVE))
+            .collect();
+        let sums = (0..topo.vertex_count())
+            .map(|v| {
+                let (a, b) = (
+                    topo.neighbor_offsets[v] as usize,
+                    topo.neighbor_offsets[v + 1] as usize,
+                );
+                weights[a..b].iter().fold(0.0, |s, &x| s + x)
+            })
+            .collect();
+        Smoother { weights, sums }
+    }
+
+    /// One step `next_i = h_i + step * (mean_i - h_i)` of every vertex (fixed chunks,
+    /// parallel, thread-count independent). Requires slices of the vertex count.
+    pub fn step(&self, topo: &Topology, cur: &[f64], next: &mut [f64], step: f64) {
+        next.par_chunks_mut(CHUNK).enumerate().for_each(|(c, ch)| {
+            for (k, o) in ch.iter_mut().enumerate() {
+                let v = c * CHUNK + k;
+                let (a, b) = (
+                    topo.neighbor_offsets[v] as usize,
+                    topo.neighbor_offsets[v + 1] as usize,
+                );
+                let h = cur[v];
+                if a == b {
+                    *o = h;
+                    continue;
+                }
+                let mut swh = 0.0;
+                for (&w, &x) in topo.neighbors[a..b].iter().zip(&self.weights[a..b]) {
+                    swh += x * cur[w as usize];
+                }
+                let sw = self.sums[v];
+                let target = if sw > 0.0 { swh / sw } else { h };
+                *o = h + step * (target - h);
+            }
+        });
+    }
+
+    /// `iterations` steps of `values` in place, double-buffered through `buf`.
+    pub fn run(
+        &self,
+        topo: &Topology,
+        values: &mut Vec<f64>,
+        buf: &mut Vec<f64>,
+        iterations: u32,
+        step: f64,
+    ) {
+        buf.resize(values.len(), 0.0);
+        for _ in 0..iterations {
+            self.step(topo, values, buf, step);
+            std::mem::swap(values, buf);
+        }
+    }
+}
+
 /// `iterations` Jacobi steps of `h_i += step * (target_i - h_i)`.
 ///
 /// Plain: `target_i` is the area-weighted mean of the one-ring neighbours' values (areas
@@ -62,6 +137,10 @@ pub fn laplacian_smooth(
         return cur;
     }
     let mut next = vec![0.0; cur.len()];
+    if !robust {
+        Smoother::new(topo, areas).run(topo, &mut cur, &mut next, iterations, step);
+        return cur;
+    }
     for _ in 0..iterations {
         next.par_chunks_mut(CHUNK).enumerate().for_each(|(c, ch)| {
             let mut buf: Vec<f64> = Vec::new();
@@ -74,28 +153,20 @@ pub fn laplacian_smooth(
                     continue;
                 }
                 let (mut sw, mut swh) = (0.0, 0.0);
-                if robust {
-                    buf.clear();
-                    buf.push(h);
-                    buf.extend(nb.iter().map(|&w| cur[w as usize]));
-                    let med = median(&mut buf);
-                    buf.iter_mut().for_each(|x| *x = (*x - med).abs());
-                    let cut = ROBUST_SIGMAS * 1.4826 * median(&mut buf);
-                    for (w, x) in std::iter::once(v as u32)
-                        .chain(nb.iter().copied())
-                        .map(|w| (w, cur[w as usize]))
-                    {
-                        if (x - med).abs() <= cut {
-                            let a = areas[w as usize].max(f64::MIN_POSITIVE);
-                            sw += a;
-                            swh += a * x;
-                        }
-                    }
-                } else {
-                    for &w in nb {
+                buf.clear();
+                buf.push(h);
+                buf.extend(nb.iter().map(|&w| cur[w as usize]));
+                let med = median(&mut buf);
+                buf.iter_mut().for_each(|x| *x = (*x - med).abs());
+                let cut = ROBUST_SIGMAS * 1.4826 * median(&mut buf);
+                for (w, x) in std::iter::once(v as u32)
+                    .chain(nb.iter().copied())
+                    .map(|w| (w, cur[w as usize]))
+                {
+                    if (x - med).abs() <= cut {
                         let a = areas[w as usize].max(f64::MIN_POSITIVE);
                         sw += a;
-                        swh += a * cur[w as usize];
+                        swh += a * x;
                     }
                 }
                 let target = if sw > 0.0 { swh / sw } else { h };
@@ -171,6 +242,10 @@ mod tests {
         }
         let p = laplacian_smooth(&vals, &topo, &areas, 1, 1.0, false);
         assert!(p[spike] == 2.0 && p[topo.neighbors(spike)[0] as usize] > 2.0);
+        // The gathered-weights smoother is the plain path, so it matches it bit for bit.
+        let (mut a, mut buf) = (vals.clone(), Vec::new());
+        Smoother::new(&topo, &areas).run(&topo, &mut a, &mut buf, 3, 0.5);
+        assert_eq!(a, laplacian_smooth(&vals, &topo, &areas, 3, 0.5, false));
     }
 
     #[test]

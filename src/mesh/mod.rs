@@ -5,6 +5,7 @@
 pub mod neighborhood;
 pub mod normals;
 pub mod shapes;
+pub mod sphere_hull;
 pub mod topology;
 pub mod weld;
 

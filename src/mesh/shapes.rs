@@ -239,9 +239,72 @@ fn implicit_curvature(g: [f64; 3], hess: [[f64; 3]; 3]) -> ([f64; 3], f64) {
 /// Icosphere scaled by the semi-axes `[a, b, c]`, with the exact ellipsoid normals and H.
 pub fn ellipsoid(subdivisions: u32, axes: [f64; 3]) -> AnalyticSurface {
     let mut m = unit_icosphere(subdivisions);
-    let [a, b, c] = axes;
+    let (normals, mean) = ellipsoid_truth(&mut m.positions, axes);
+    closed(m, normals, mean)
+}
+
+/// Density grading of [`random_sphere`] / [`random_ellipsoid`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Sampling {
+    /// Uniform on the unit sphere (a Poisson process: irregular, with obtuse triangles).
+    Uniform,
+    /// Point density falling log-linearly from 10 at `z = +1` to 1 at `z = -1` of the unit
+    /// sphere (10:1 in density, ~3.2:1 in edge length).
+    Graded,
+}
+
+/// `n` seeded random points on the unit sphere with the given density (rejection sampling
+/// of uniform directions; deterministic for a seed).
+fn random_unit_points(n: usize, sampling: Sampling, seed: u64) -> Vec<[f64; 3]> {
+    let mut rng = Rng::new(seed);
+    let mut out = Vec::with_capacity(n);
+    while out.len() < n {
+        let z = 2.0 * rng.uniform() - 1.0;
+        let phi = 2.0 * PI * rng.uniform();
+        let accept = match sampling {
+            Sampling::Uniform => true,
+            Sampling::Graded => rng.uniform() < 10f64.powf(0.5 * (z - 1.0)),
+        };
+        if accept {
+            let s = (1.0 - z * z).max(0.0).sqrt();
+            out.push([s * phi.cos(), s * phi.sin(), z]);
+        }
+    }
+    out
+}
+
+/// `n` seeded random points on the sphere of `radius`, triangulated as their convex hull
+/// ([`super::sphere_hull`]): an irregular triangulation (valences 3-10, obtuse triangles)
+/// of an exactly known surface. Normals p / r, H = 1 / r.
+pub fn random_sphere(
+    n: usize,
+    radius: f64,
+    sampling: Sampling,
+    seed: u64,
+) -> crate::Result<AnalyticSurface> {
+    random_ellipsoid(n, [radius; 3], sampling, seed)
+}
+
+/// [`random_sphere`] of unit radius mapped by the semi-axes `[a, b, c]`: an affine map keeps
+/// the convex hull a hull, so the triangulation is valid; it is no longer Delaunay on the
+/// ellipsoid (triangles stretched up to a / c). Exact ellipsoid normals and H.
+pub fn random_ellipsoid(
+    n: usize,
+    axes: [f64; 3],
+    sampling: Sampling,
+    seed: u64,
+) -> crate::Result<AnalyticSurface> {
+    let unit = random_unit_points(n, sampling, seed);
+    let tris = super::sphere_hull::sphere_hull(&unit)?;
+    let mut m = TriMesh::new(unit, tris);
+    let (normals, mean) = ellipsoid_truth(&mut m.positions, axes);
+    Ok(closed(m, normals, mean))
+}
+
+/// Scales unit-sphere points by `axes` in place; returns the ellipsoid's normals and H there.
+fn ellipsoid_truth(points: &mut [[f64; 3]], [a, b, c]: [f64; 3]) -> (Vec<[f64; 3]>, Vec<f64>) {
     let (mut normals, mut mean) = (Vec::new(), Vec::new());
-    for p in m.positions.iter_mut() {
+    for p in points.iter_mut() {
         *p = [p[0] * a, p[1] * b, p[2] * c];
         // F = x^2/a^2 + y^2/b^2 + z^2/c^2 - 1
         let g = [
@@ -258,7 +321,17 @@ pub fn ellipsoid(subdivisions: u32, axes: [f64; 3]) -> AnalyticSurface {
         normals.push(n);
         mean.push(h);
     }
-    closed(m, normals, mean)
+    (normals, mean)
+}
+
+/// `s` moved by `offset` and its positions rounded to f32, as a file far from the origin
+/// stores them (spacing 2^-10 at 1e4). Ground truth is the exact surface's.
+pub fn offset_to_f32(s: &AnalyticSurface, offset: [f64; 3]) -> AnalyticSurface {
+    let mut out = s.clone();
+    for p in out.mesh.positions.iter_mut() {
+        *p = [0, 1, 2].map(|k| (p[k] + offset[k]) as f32 as f64);
+    }
+    out
 }
 
 /// Regular grid of `nu x nv` quads over a parametric surface, periodic in u and/or v,

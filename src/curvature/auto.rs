@@ -1,0 +1,562 @@
+//! `--preset auto`: measure the mesh, then choose the neighbourhood, fit degree and smoothing.
+//!
+//! 1. **Local sampling.** Per vertex: the mean, longest and shortest incident edge. A mesh
+//!    whose median longest/shortest ratio exceeds [`ANISOTROPIC`] is anisotropic.
+//! 2. **Noise.** On a fixed, evenly strided subsample of vertices, a quartic height function
+//!    with a constant term is fitted (Householder QR) in a metric ball of 2.5 mean edges;
+//!    `sqrt(RSS / (m - 15))` over the local mean edge is that vertex's noise, and the mesh's
+//!    noise `nu` the median (robust to creases and boundaries). A quartic leaves only
+//!    6th-order terms of a smooth surface in the residual, so clean meshes read ~1e-5 and
+//!    normal noise of sigma mean edges reads ~sigma (measured: 0.049 for 0.05, 0.19 for 0.2).
+//!    The same samples give the H noise a quartic fit would have (`sigma |w|`, w the fit's
+//!    linear weights of H, the centre's noise included) over the median |H|: `rho4`.
+//! 3. **Degree.** `rho4 <= RHO4_CLEAN`: a degree-4 jet and no smoothing (on clean meshes it
+//!    has the least bias and smoothing only adds bias). Otherwise degree 2 (a quartic
+//!    amplifies noise: f32 positions 1e4 from the origin read `nu` = 0.004 but give a quartic
+//!    22 % error at 10k vertices), except on anisotropic meshes ([`ANISOTROPIC_MAX_STEPS`]).
+//! 4. **Neighbourhood.** Isotropic meshes: k-rings (topological, so unbiased under normal
+//!    noise; metric balls measured 5-10x the 2-ring's error on a noisy sphere after
+//!    smoothing). Anisotropic meshes: balls in the tangent plane sized from the local mean and
+//!    longest edge, so a fit spans several rows across long edges (a k-ring spans 13x more
+//!    along the short edges: 198 % error on the 13:1 torus). Size: 2 rings (2.5 mean edges)
+//!    on clean meshes; on noisy ones `3 (nu / 0.05)^(1/5)` clamped to 2..4, since a fit's H
+//!    noise falls as radius^-3 while its bias grows as radius^2 (minimum-MSE radius
+//!    ~ nu^(1/5)).
+//! 5. **Smoothing** (noisy meshes): the scale minimising the discrepancy between consecutive
+//!    doublings of Laplacian smoothing ([`select_smoothing`]).
+//!
+//! Explicit options override single aspects (see [`AutoOverrides`]); auto still measures and
+//! chooses the rest. Deterministic for any thread count (fixed chunks, order-independent
+//! medians); every value finite.
+
+// `!(x > 0.0)` is deliberate throughout: it is also true for NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+use super::quadric::{
+    curvature_at, fit_vertex, min_points, FitParams, FitScratch, VertexCurvature,
+};
+use super::smooth::{vertex_areas, Smoother};
+use super::{Curvature, Fallback, Neighborhood, Options, Quality};
+use crate::mesh::neighborhood::{metric_ball, Scratch};
+use crate::mesh::normals::vertex_normal;
+use crate::mesh::topology::Topology;
+use crate::mesh::{cross, dot, norm, normalized, scale, sub, CHUNK};
+use nalgebra::{DMatrix, DVector};
+use rayon::prelude::*;
+
+/// Ball radius in mean incident edges (clean meshes, and the noise measurement)...
+pub const BALL_MEAN_EDGES: f64 = 2.5;
+/// ...and at least this many longest incident edges on anisotropic meshes (a quartic needs
+/// five rows of points across long edges).
+pub const BALL_LONGEST_EDGES: f64 = 2.0;
+/// Median longest/shortest incident edge above which a mesh counts as anisotropic (measured
+/// medians: regular grids and geodesic spheres 1.2-1.7, random hull triangulations ~3-4, the
+/// 13:1 torus 13).
+pub const ANISOTROPIC: f64 = 6.0;
+/// Most smoothing steps on anisotropic meshes: the one-ring step diffuses as far across a
+/// long edge as along a short one, so it blurs across the long edges 10x faster, and the
+/// discrepancy of [`select_smoothing`] does not see that bias (measured on the noisy 13:1
+/// torus, degree 4: 8 steps 10 % / 16 %, the discrepancy's choice of 128 steps 36 % / 33 %
+/// at noise 0.05 / 0.2). On these meshes the quartic's dense rows along the short edges keep
+/// its noise low, so it is used under noise too (degree 2 with 8 steps: 15 % / 37 %).
+pub const ANISOTROPIC_MAX_STEPS: u32 = 8;
+/// A mesh counts as clean when a quartic fit's predicted H noise is at most this fraction of
+/// the median |H|.
+pub const RHO4_CLEAN: f64 = 0.002;
+/// Smoothing scales (cumulative Laplacian steps of step 0.5) [`select_smoothing`] compares.
+pub const SCALES: [u32; 9] = [0, 2, 4, 8, 16, 32, 64, 128, 256];
+/// Step of the smoothing scales.
+pub const STEP: f64 = 0.5;
+/// Subsample size of the noise measurement: `min(V, SAMPLES_BASE + V / SAMPLES_PER, SAMPLES_MAX)`.
+const SAMPLES_BASE: usize = 256;
+const SAMPLES_PER: usize = 128;
+const SAMPLES_MAX: usize = 4096;
+
+/// Aspects of auto's choice the caller fixed explicitly (`None`: auto chooses).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct AutoOverrides {
+    pub neighborhood: Option<Neighborhood>,
+    pub degree: Option<u8>,
+    /// Fixed smoothing iterations (step 0.5) instead of the chosen scale.
+    pub smoothing: Option<u32>,
+}
+
+/// What auto measured and chose for one mesh (recorded in `extras.curvbake.auto`).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct AutoChoice {
+    /// Measured normal noise, median over the samples, in local mean edge lengths.
+    pub noise: f64,
+    /// 90th percentile of the per-sample noise (a hint of regionally noisier parts).
+    pub noise_p90: f64,
+    /// Vertices the noise was measured at.
+    pub noise_samples: usize,
+    /// Predicted relative H noise of a quartic fit (median H noise over median |H|).
+    pub quartic_noise: f64,
+    /// Mesh classified as clean (`quartic_noise <= RHO4_CLEAN`).
+    pub clean: bool,
+    /// Median longest / shortest incident edge.
+    pub anisotropy: f64,
+    pub degree: u8,
+    /// The neighbourhood used: `Rings(k)`, or `RadiusEdges(x)` for tangent-plane balls of x
+    /// local mean edges (at least [`BALL_LONGEST_EDGES`] longest edges), or the override.
+    pub neighborhood: Option<Neighborhood>,
+    /// Laplacian smoothing steps (step 0.5) applied.
+    pub smoothing: u32,
+    /// The caller's overrides that replaced auto's choice.
+    pub overridden: Vec<&'static str>,
+}
+
+/// Mean, longest and shortest incident edge per vertex (0 for isolated vertices).
+/// Cost O(E), parallel.
+pub fn local_edges(positions: &[[f64; 3]], topo: &Topology) -> Vec<[f64; 3]> {
+    let mut out = vec![[0.0; 3]; topo.vertex_count()];
+    out.par_chunks_mut(CHUNK).enumerate().for_each(|(c, ch)| {
+        for (k, o) in ch.iter_mut().enumerate() {
+            let v = c * CHUNK + k;
+            let (mut sum, mut max, mut min) = (0.0f64, 0.0f64, f64::INFINITY);
+            let nb = topo.neighbors(v);
+            for &w in nb {
+                let l = norm(sub(positions[w as usize], positions[v]));
+                sum += l;
+                max = max.max(l);
+                min = min.min(l);
+            }
+            if !nb.is_empty() {
+                *o = [sum / nb.len() as f64, max, min];
+            }
+        }
+    });
+    out
+}
+
+/// One sample of the noise measurement.
+#[derive(Debug, Clone, Copy)]
+struct NoiseSample {
+    /// Residual standard deviation over the local mean edge.
+    nu: f64,
+    /// Standard deviation of a degree-4 fit's H under the measured noise (1/mesh units).
+    sd4: f64,
+    /// |H| of the quartic fit (1/mesh units): the signal the noise is compared with.
+    h: f64,
+}
+
+/// Standard deviation of the H of a height fit with design `a` (scaled coordinates, columns
+/// u, v, u^2, uv, v^2, ...; centre excluded) per unit noise in scaled heights: `H' = w . z'`
+/// with `w = Q R^-T g`, and the centre's own noise enters every row (hence `sum w`).
+fn h_noise_factor(a: DMatrix<f64>) -> Option<f64> {
+    let m = a.nrows();
+    let p = a.ncols();
+    let (_, q, r, _) = qr_residual(a, &DVector::zeros(m))?;
+    let mut g = DVector::zeros(p);
+    g[2] = 1.0;
+    g[4] = 1.0;
+    let y = r.transpose().solve_lower_triangular(&g)?;
+    let w = q * y;
+    let sum_w: f64 = w.iter().sum();
+    Some((w.norm_squared() + sum_w * sum_w).sqrt())
+}
+
+/// Local frame (t1, t2) around unit n (the quadric fit's convention is irrelevant here).
+fn tangents(n: [f64; 3]) -> ([f64; 3], [f64; 3]) {
+    let axis = if n[0].abs() < 0.6 {
+        [1.0, 0.0, 0.0]
+    } else {
+        [0.0, 1.0, 0.0]
+    };
+    let t1 = normalized(sub(axis, scale(n, dot(axis, n)))).unwrap_or([0.0, 0.0, 1.0]);
+    (t1, cross(n, t1))
+}
+
+/// Least-squares residual norm of `a x = b` and the thin QR's Q, by Householder QR
+/// (nalgebra); None when rank-deficient.
+/// Returns (residual norm, Q, R, solution).
+#[allow(clippy::type_complexity)]
+fn qr_residual(
+    a: DMatrix<f64>,
+    b: &DVector<f64>,
+) -> Option<(f64, DMatrix<f64>, DMatrix<f64>, DVector<f64>)> {
+    let (m, p) = a.shape();
+    if m <= p {
+        return None;
+    }
+    let qr = a.qr();
+    let r = qr.r();
+    let d: Vec<f64> = (0..p).map(|i| r[(i, i)].abs()).collect();
+    let (lo, hi) = d
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(l, h), &x| (l.min(x), h.max(x)));
+    if !(lo > 1e-8 * hi) {
+        return None;
+    }
+    let mut qtb = b.clone();
+    qr.q_tr_mul(&mut qtb);
+    let rss: f64 = qtb.rows(p, m - p).iter().map(|x| x * x).sum();
+    let x = r.solve_upper_triangular(&qtb.rows(0, p).into_owned())?;
+    Some((rss.sqrt(), qr.q(), r, x))
+}
+
+/// Noise and H-noise factor at vertex `v` from its ball; None where undefined.
+fn noise_at(
+    positions: &[[f64; 3]],
+    topo: &Topology,
+    v: usize,
+    edges: [f64; 3],
+    hood: &mut Scratch,
+    points: &mut Vec<u32>,
+) -> Option<NoiseSample> {
+    if topo.flags[v] != 0 || !(edges[0] > 0.0) {
+        return None;
+    }
+    let n = normalized(vertex_normal(positions, topo, v))?;
+    let radius = BALL_MEAN_EDGES * edges[0];
+    metric_ball(topo, positions, v, radius, 24, hood, points);
+    let (t1, t2) = tangents(n);
+    let o = positions[v];
+    let m = points.len();
+    let inv = 1.0 / radius;
+    let mut a4 = DMatrix::<f64>::zeros(m, 15);
+    let mut z = DVector::<f64>::zeros(m);
+    // Designs of the H estimators (no constant, centre excluded: they interpolate v).
+    let mut d4 = DMatrix::<f64>::zeros(m - 1, 14);
+    for (i, &p) in points.iter().enumerate() {
+        let q = sub(positions[p as usize], o);
+        let (u, w, h) = (dot(q, t1) * inv, dot(q, t2) * inv, dot(q, n) * inv);
+        let row = [
+            1.0,
+            u,
+            w,
+            u * u,
+            u * w,
+            w * w,
+            u * u * u,
+            u * u * w,
+            u * w * w,
+            w * w * w,
+            u * u * u * u,
+            u * u * u * w,
+            u * u * w * w,
+            u * w * w * w,
+            w * w * w * w,
+        ];
+        for (j, &x) in row.iter().enumerate() {
+            a4[(i, j)] = x;
+        }
+        z[i] = h;
+        if i > 0 {
+            for j in 0..14 {
+                d4[(i - 1, j)] = row[j + 1];
+            }
+        }
+    }
+    let (res, _, _, x) = qr_residual(a4, &z)?;
+    let sigma = res / ((m - 15) as f64).sqrt() * radius;
+    // Scaled units: z' = z / R, H' = a' + c', H = H' / R; noise sigma' = sigma / R.
+    let h = ((x[3] + x[5]) * inv).abs();
+    let sd4 = h_noise_factor(d4).map_or(f64::INFINITY, |f| f * inv * inv * sigma);
+    let nu = sigma / edges[0];
+    (nu.is_finite() && h.is_finite()).then_some(NoiseSample { nu, sd4, h })
+}
+
+/// The value at quantile `q` of `x` (sorted copy; nearest rank). 0 when empty.
+fn quantile(x: &[f64], q: f64) -> f64 {
+    if x.is_empty() {
+        return 0.0;
+    }
+    let mut s = x.to_vec();
+    s.sort_by(f64::total_cmp);
+    s[((q * (s.len() - 1) as f64).round() as usize).min(s.len() - 1)]
+}
+
+/// What the subsample measured (medians over the samples).
+#[derive(Debug, Clone, Copy, Default)]
+struct Measured {
+    nu: f64,
+    nu_p90: f64,
+    /// Median degree-4 H noise over median |H|: the relative noise a quartic fit would show.
+    rho4: f64,
+    samples: usize,
+}
+
+/// Measures noise and H-noise factors on the subsample (module comment, step 2).
+fn measure_noise(positions: &[[f64; 3]], topo: &Topology, edges: &[[f64; 3]]) -> Measured {
+    let n = topo.vertex_count();
+    let count = n.min(SAMPLES_BASE + n / SAMPLES_PER).min(SAMPLES_MAX);
+    if count == 0 {
+        return Measured::default();
+    }
+    let stride = n as f64 / count as f64;
+    let picks: Vec<usize> = (0..count).map(|i| (i as f64 * stride) as usize).collect();
+    let samples: Vec<Option<NoiseSample>> = picks
+        .par_chunks(64)
+        .flat_map_iter(|ch| {
+            let (mut hood, mut pts) = (Scratch::new(), Vec::new());
+            ch.iter()
+                .map(|&v| noise_at(positions, topo, v, edges[v], &mut hood, &mut pts))
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    let ok: Vec<NoiseSample> = samples.into_iter().flatten().collect();
+    let col = |f: fn(&NoiseSample) -> f64| ok.iter().map(f).collect::<Vec<f64>>();
+    let (nus, sd4, hs) = (col(|s| s.nu), col(|s| s.sd4), col(|s| s.h));
+    let h = quantile(&hs, 0.5);
+    let rho4 = quantile(&sd4, 0.5) / h;
+    Measured {
+        nu: quantile(&nus, 0.5),
+        nu_p90: quantile(&nus, 0.9),
+        rho4: if rho4.is_finite() { rho4 } else { 0.0 },
+        samples: ok.len(),
+    }
+}
+
+/// The fit at `v` on the points within tangent-plane distance `radius` of it (centre first),
+/// topped up with the nearest others to the fit's minimum. Tangent-plane distance, not 3-D
+/// distance: under noise along the normal a 3-D ball keeps rim points displaced towards the
+/// centre more often than those displaced away, which biases H (measured: 0.5 % on a noisy
+/// sphere after smoothing, against 0.18 % for the topological 2-ring); the tangent distance
+/// barely depends on the normal displacement.
+#[allow(clippy::too_many_arguments)]
+fn tangent_ball_fit(
+    positions: &[[f64; 3]],
+    topo: &Topology,
+    normals: &[[f64; 3]],
+    v: usize,
+    radius: f64,
+    params: &FitParams,
+    s: &mut FitScratch,
+    kept: &mut Vec<(f64, u32)>,
+) -> VertexCurvature {
+    if topo.is_isolated(v) {
+        return VertexCurvature::zero(1, Fallback::Isolated);
+    }
+    let normal = match normals.get(v) {
+        Some(&n) => n,
+        None => vertex_normal(positions, topo, v),
+    };
+    let min = min_points(params);
+    metric_ball(
+        topo,
+        positions,
+        v,
+        GATHER * radius,
+        min,
+        &mut s.hood,
+        &mut s.points,
+    );
+    if let Some(n) = normalized(normal) {
+        let o = positions[v];
+        kept.clear();
+        kept.extend(s.points[1..].iter().map(|&p| {
+            let q = sub(positions[p as usize], o);
+            let h = dot(q, n);
+            (dot(q, q) - h * h, p)
+        }));
+        let r2 = radius * radius;
+        let inside = kept.iter().filter(|k| k.0 <= r2).count();
+        if inside + 1 < min {
+            kept.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            kept.truncate(min - 1);
+        } else {
+            kept.retain(|k| k.0 <= r2);
+        }
+        s.points.truncate(1);
+        s.points.extend(kept.iter().map(|k| k.1));
+    }
+    let points = std::mem::take(&mut s.points);
+    let r = fit_vertex(positions, &points, normal, params, s);
+    s.points = points;
+    r
+}
+
+/// The 3-D gather radius over the tangent-plane radius of [`tangent_ball_fit`]: points within
+/// tangent distance R of a vertex are within 3-D distance `R sqrt(1 + (R k / 2)^2)` (k the
+/// normal curvature), so 1.5 R covers every ball with R k < 2.2.
+const GATHER: f64 = 1.5;
+
+/// Per-vertex fits with per-vertex ball radii (or the caller's fixed neighbourhood).
+fn fit_all(
+    positions: &[[f64; 3]],
+    topo: &Topology,
+    normals: &[[f64; 3]],
+    base: FitParams,
+    radii: Option<&[f64]>,
+    principal: bool,
+) -> Curvature {
+    let n = topo.vertex_count();
+    let mut mean = vec![0.0; n];
+    let mut quality = vec![Quality::UNSET; n];
+    let mut prin = vec![([0.0f64; 2], [0.0f64; 3], [0.0f64; 3]); if principal { n } else { 0 }];
+    let pchunk = if principal { CHUNK } else { 1 };
+    let mut pchunks: Vec<&mut [([f64; 2], [f64; 3], [f64; 3])]> = prin.chunks_mut(pchunk).collect();
+    pchunks.resize_with(n.div_ceil(CHUNK), Default::default);
+    mean.par_chunks_mut(CHUNK)
+        .zip(quality.par_chunks_mut(CHUNK))
+        .zip(pchunks.into_par_iter())
+        .enumerate()
+        .for_each(|(c, ((ms, qs), ps))| {
+            let (mut s, mut kept) = (FitScratch::new(), Vec::new());
+            for k in 0..ms.len() {
+                let v = c * CHUNK + k;
+                let r = match radii {
+                    Some(r) => tangent_ball_fit(
+                        positions, topo, normals, v, r[v], &base, &mut s, &mut kept,
+                    ),
+                    None => curvature_at(positions, topo, normals, v, &base, &mut s),
+                };
+                ms[k] = r.mean;
+                qs[k] = r.quality;
+                if !ps.is_empty() {
+                    ps[k] = ([r.k1, r.k2], r.dir1, r.dir2);
+                }
+            }
+        });
+    let pick = |f: fn(&([f64; 2], [f64; 3], [f64; 3])) -> f64| prin.iter().map(f).collect();
+    let (k1, k2) = if principal {
+        (pick(|p| p.0[0]), pick(|p| p.0[1]))
+    } else {
+        (Vec::new(), Vec::new())
+    };
+    Curvature {
+        mean,
+        k1,
+        k2,
+        dir1: prin.iter().map(|p| p.1).collect(),
+        dir2: prin.iter().map(|p| p.2).collect(),
+        quality,
+        normalization_factor: 1.0,
+    }
+}
+
+/// Chooses the smoothing scale of the whole mesh by the stability of the smoothed field
+/// across scale doublings: `D(k) = rms(h_k - h_2k)`. Noise makes `D` fall with k (the noise
+/// left at scale k is what the next doubling removes), smoothing bias makes it grow (it
+/// roughly doubles with k), and `D(k)^2 ~ noise(k)^2 + bias(k)^2` tracks the error of `h_k`,
+/// so the scale minimising `D` balances them (the principle of Lepski's method, 1991,
+/// applied to the global discrepancy). Scales beyond `max_steps` are not considered. Returns
+/// the field and the chosen steps.
+fn select_smoothing(h: &[f64], topo: &Topology, op: &Smoother, max_steps: u32) -> (Vec<f64>, u32) {
+    let rms = |a: &[f64], b: &[f64]| {
+        (a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>() / a.len().max(1) as f64)
+            .sqrt()
+    };
+    let mut buf = Vec::new();
+    let mut prev = h.to_vec();
+    let mut best: Option<(f64, u32, Vec<f64>)> = None;
+    for w in SCALES.windows(2).filter(|w| w[1] <= max_steps) {
+        let mut next = prev.clone();
+        op.run(topo, &mut next, &mut buf, w[1] - w[0], STEP);
+        let d = rms(&prev, &next);
+        // h_k, not h_2k: where bias dominates, the smaller scale is the better one.
+        if best.as_ref().is_none_or(|b| d < b.0) {
+            best = Some((d, w[0], std::mem::take(&mut prev)));
+        }
+        prev = next;
+    }
+    match best {
+        Some((_, k, f)) => (f, k),
+        None => (prev, 0),
+    }
+}
+
+/// `3 (nu / 0.05)^(1/5)` clamped to 2..4: the noisy-mesh neighbourhood size in rings or
+/// mean edges (module comment, step 4). Measured at 10k vertices, 2-ring -> 3-ring -> 4-ring
+/// with smoothing: noise 0.05 ellipsoid 4.0 / 3.5 / 3.0 %, torus 2.9 / 3.4 / 3.8 %; noise
+/// 0.2 ellipsoid 13.1 / 9.4 / 7.7 %, torus 7.5 / 6.8 / 6.1 %.
+pub fn noisy_size(nu: f64) -> f64 {
+    let x = 3.0 * (nu / 0.05).powf(0.2);
+    if x.is_finite() {
+        x.clamp(2.0, 4.0)
+    } else {
+        2.0
+    }
+}
+
+/// The auto estimate (module comment) of `opts` with `auto` overrides. Requires valid
+/// options; returns finite values and what was chosen. Cost: the noise subsample (quartic
+/// fits at ~1/128 of the vertices), one fit per vertex, and on noisy meshes up to 256
+/// smoothing steps.
+pub fn estimate_auto(
+    positions: &[[f64; 3]],
+    topo: &Topology,
+    normals: &[[f64; 3]],
+    opts: &Options,
+    auto: &AutoOverrides,
+) -> (Curvature, AutoChoice) {
+    let edges = local_edges(positions, topo);
+    let ms = measure_noise(positions, topo, &edges);
+    let clean = ms.rho4 <= RHO4_CLEAN;
+    let ratios: Vec<f64> = edges
+        .iter()
+        .filter(|e| e[2] > 0.0)
+        .map(|e| e[1] / e[2])
+        .collect();
+    let anisotropy = quantile(&ratios, 0.5);
+    let aniso = anisotropy > ANISOTROPIC;
+    let mut choice = AutoChoice {
+        noise: ms.nu,
+        noise_p90: ms.nu_p90,
+        noise_samples: ms.samples,
+        quartic_noise: ms.rho4,
+        clean,
+        anisotropy,
+        degree: auto.degree.unwrap_or(if clean || aniso { 4 } else { 2 }),
+        ..AutoChoice::default()
+    };
+    let mel = topo.mean_edge_length(positions);
+    let size = if clean { 2.0 } else { noisy_size(ms.nu) };
+    let hood = match auto.neighborhood {
+        Some(nb) => {
+            choice.overridden.push("neighborhood");
+            nb
+        }
+        None if aniso => Neighborhood::RadiusEdges(size.max(BALL_MEAN_EDGES)),
+        None => Neighborhood::Rings(size.round() as u32),
+    };
+    choice.neighborhood = Some(hood);
+    let base = Options {
+        degree: choice.degree,
+        neighborhood: hood,
+        ..*opts
+    }
+    .fit_params(mel);
+    // Auto's own balls are per vertex, in the tangent plane (an override keeps its meaning).
+    let radii: Option<Vec<f64>> = match (auto.neighborhood, hood) {
+        (None, Neighborhood::RadiusEdges(x)) => Some(
+            edges
+                .iter()
+                .map(|e| (x * e[0]).max(BALL_LONGEST_EDGES * e[1]))
+                .collect(),
+        ),
+        _ => None,
+    };
+    if auto.degree.is_some() {
+        choice.overridden.push("degree");
+    }
+    let mut c = fit_all(
+        positions,
+        topo,
+        normals,
+        base,
+        radii.as_deref(),
+        opts.principal,
+    );
+    let op = Smoother::new(topo, &vertex_areas(positions, topo));
+    match auto.smoothing {
+        Some(k) => {
+            choice.overridden.push("smoothing");
+            op.run(topo, &mut c.mean, &mut Vec::new(), k, STEP);
+            choice.smoothing = k;
+        }
+        None if !clean => {
+            let max = if aniso {
+                ANISOTROPIC_MAX_STEPS
+            } else {
+                u32::MAX
+            };
+            let (h, k) = select_smoothing(&c.mean, topo, &op, max);
+            c.mean = h;
+            choice.smoothing = k;
+        }
+        None => {}
+    }
+    (c, choice)
+}
