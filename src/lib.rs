@@ -1,9 +1,21 @@
 //! curvbake: bake robust per-vertex mean curvature into glTF assets, and shade with it.
 //!
 //! The crate reads as a pipeline (see ARCHITECTURE.md):
-//! `gltf`/`obj` (load) -> [`mesh`] (weld, topology) -> [`curvature`] (estimate, smooth,
-//! normalise) -> [`bake`] (write attributes); [`shading`] (model, snippets, evaluator) beside it;
-//! the CLI ([`cli`]) thin on top.
+//! [`load`] (glTF/GLB via [`gltf`], OBJ via [`obj`]) -> [`mesh`] (weld, topology) ->
+//! [`curvature`] (estimate, smooth, normalise) -> [`bake`] (write attributes) -> [`gltf::write`];
+//! [`shading`] (model, snippets) beside it; [`inspect`] summarises a document. The `curvbake`
+//! binary (its `cli` and `bench` modules) is thin on top; the reference shader evaluator is
+//! the separate `shader-eval` crate (tests only).
+//!
+//! A library user's bake, end to end:
+//!
+//! ```no_run
+//! # fn main() -> curvbake::Result<()> {
+//! let mut doc = curvbake::load::load_input("in.glb".as_ref(), false)?;
+//! let report = curvbake::bake::bake(&mut doc, &Default::default(), &mut |_, _| {})?;
+//! curvbake::gltf::write::write(&doc, "out.glb".as_ref(), &Default::default())?;
+//! # let _ = report; Ok(()) }
+//! ```
 //!
 //! Sign convention, used everywhere: mean curvature `H = (k1 + k2) / 2` is positive where the
 //! surface is convex with respect to its outward normal (a sphere of radius r with outward
@@ -11,11 +23,11 @@
 //! `C = -H * scale` (see [`shading`]).
 
 pub mod bake;
-pub mod bench;
-pub mod cli;
 pub mod curvature;
 pub mod error;
 pub mod gltf;
+pub mod inspect;
+pub mod load;
 pub mod mesh;
 pub mod obj;
 pub mod shading;

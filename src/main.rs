@@ -1,7 +1,12 @@
 //! The `curvbake` command: argument parsing plus one library call per subcommand.
 
+mod bench;
+mod cli;
+
 use clap::{Parser, Subcommand};
-use curvbake::cli;
+// The binary's modules (`cli`, `bench`) name library items as `crate::...`: these imports make
+// those paths resolve here, so the modules read the same as library code.
+use curvbake::{bail, bake, curvature, gltf, inspect, load, mesh, shading, Context, Error, Result};
 
 #[derive(Parser)]
 #[command(

@@ -422,3 +422,32 @@ fn inspect_prints_tables_with_curvature_ranges_read_from_the_data() {
         "{t}"
     );
 }
+
+#[test]
+fn a_materials_that_is_not_an_array_is_one_clear_error_for_bake_and_shader_scene() {
+    // glTF requires `materials` to be an array. The bake used to read any other value as "no
+    // materials" (and baked every primitive) while `shader --scene` refused it; both refuse it
+    // now, naming the file, and the bake writes nothing.
+    let dir = temp_dir("cli-materials-object");
+    let mut b = seam_split_sphere(true);
+    b.json["materials"] = json!({"snow": {"name": "snow"}});
+    let input = dir.join("m.glb");
+    std::fs::write(&input, b.glb()).unwrap();
+    let out = dir.join("o.glb");
+    let i = input.to_str().unwrap();
+    for args in [
+        vec!["bake", i, "-o", out.to_str().unwrap()],
+        vec!["shader", "--lang", "glsl", "--scene", i],
+    ] {
+        let o = curvbake(&args, &[]);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {e}");
+        assert!(o.stdout.is_empty(), "{args:?}");
+        assert_eq!(e.lines().count(), 1, "{e}");
+        assert!(
+            e.contains("m.glb") && e.contains("'materials' must be an array"),
+            "{args:?}: {e}"
+        );
+    }
+    assert!(!out.exists());
+}

@@ -1,9 +1,9 @@
-//! The reference shader evaluator (`curvbake::shading::eval`): every supported construct and
+//! The reference shader evaluator (the `shader-eval` crate): every supported construct and
 //! built-in, in WGSL and GLSL, against Rust f32 arithmetic where the semantics agree and against
 //! hand-derived GPU values where they do not; the two languages bit-identical; unsupported
 //! constructs, bad arguments and runaway programs reported as errors.
 
-use curvbake::shading::eval::{Language, Program, Value, CALL_DEPTH_CAP, LOOP_ITERATION_CAP};
+use shader_eval::{Language, Program, Value, CALL_DEPTH_CAP, LOOP_ITERATION_CAP};
 
 fn f(x: f32) -> Value {
     Value::F32(x)
@@ -37,7 +37,7 @@ fn assert_f32s(got: &Value, want: &[f32], what: &str) {
     }
 }
 
-fn err_of(r: curvbake::Result<Value>) -> String {
+fn err_of(r: shader_eval::Result<Value>) -> String {
     match r {
         Ok(v) => panic!("expected an error, got {v:?}"),
         Err(e) => e.to_string(),

@@ -4,29 +4,22 @@
 
 mod common;
 
-use clap::Parser;
 use common::*;
-use curvbake::cli::bake::BakeArgs;
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 
-#[derive(Parser)]
-struct Wrap {
-    #[command(flatten)]
-    a: BakeArgs,
-}
-
-/// Bakes `input` to `output` through the same code path as the CLI (minus process exit).
+/// Bakes `input` to `output` with the curvbake binary; a failure is its one-line error message.
 fn bake(input: &Path, output: &Path, extra: &[&str]) -> curvbake::Result<()> {
-    let mut argv = vec![
-        "bake".to_string(),
-        input.display().to_string(),
-        "-o".into(),
-        output.display().to_string(),
-        "-q".into(),
-    ];
-    argv.extend(extra.iter().map(|s| s.to_string()));
-    curvbake::cli::bake::run(Wrap::parse_from(argv).a)
+    let (i, o) = (input.display().to_string(), output.display().to_string());
+    let mut argv = vec!["bake", i.as_str(), "-o", o.as_str(), "-q"];
+    argv.extend(extra);
+    let out = curvbake(&argv, &[]);
+    if out.status.success() {
+        return Ok(());
+    }
+    let e = stderr(&out);
+    let msg = e.trim_end().strip_prefix("curvbake: error: ").unwrap_or(&e);
+    Err(curvbake::Error::new(msg))
 }
 
 /// Bakes and returns (output JSON, output buffer 0 bytes, report).

@@ -2,8 +2,8 @@
 //! evaluator (their actual source, in f32 with GPU semantics) and compared with the f64 model.
 
 use curvbake::shading::effects::{AmbientAttenuation, DiffuseGain, Effects};
-use curvbake::shading::eval::{Program, Value};
 use curvbake::shading::{model, scene, snippet, Language};
+use shader_eval::{Program, Value};
 use std::path::Path;
 
 const LANGS: [Language; 2] = [Language::Wgsl, Language::Glsl];

@@ -1,25 +1,23 @@
 //! Morph targets: the curvature of each fully applied target minus the base, on the base's
 //! welded topology and in the base's units, so engines that blend morphs blend curvature.
 
-use super::{check_finite, BakeOptions, GroupGeometry, Prim};
+use super::group::{check_finite, GroupCtx, GroupGeometry};
 use crate::curvature::{self, Curvature, Normalize};
 use crate::gltf::{accessor, Document};
+use crate::mesh::weld::Welded;
 use crate::mesh::TriMesh;
 use crate::{bail, Context, Result};
 
 /// Per target: the curvature delta per group vertex (None when the target cannot be baked).
-#[allow(clippy::too_many_arguments)]
 pub(super) fn morph_deltas(
     doc: &Document,
-    opts: &BakeOptions,
-    selected: &[Prim],
-    members: &[usize],
+    ctx: &GroupCtx,
     gg: &GroupGeometry,
-    welded: &crate::mesh::weld::Welded,
+    welded: &Welded,
     base: &Curvature,
-    g: usize,
     notes: &mut Vec<String>,
 ) -> Result<Vec<Option<Vec<f64>>>> {
+    let (opts, selected, members, g) = (ctx.opts, ctx.selected, ctx.members, ctx.index);
     let counts: Vec<usize> = members.iter().map(|&i| selected[i].targets.len()).collect();
     let nt = counts[0];
     if nt == 0 {

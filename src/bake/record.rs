@@ -1,23 +1,257 @@
-//! The record a bake leaves in `primitive.extras.curvbake` (method, options, normalisation,
-//! packing, accessors) and the re-bake bookkeeping built on it: which slots are curvbake's to
-//! overwrite, and which stale entries to remove.
+//! The bake record: what a bake leaves in `primitive.extras.curvbake`, as one typed schema
+//! ([`BakeRecord`]) that the bake writes, the re-bake reads back, and `inspect` shows; plus
+//! the re-bake bookkeeping built on it (which slots are curvbake's to overwrite, which stale
+//! entries to remove). README "Output format" shows an example.
+//!
+//! Schema (keys in this order; optional ones only where they apply; every number finite):
+//!
+//! | key | type | meaning |
+//! | --- | --- | --- |
+//! | `generator` | string | `curvbake <version>` |
+//! | `quantity` | string | `mean_curvature` |
+//! | `sign` | string | the sign convention in words |
+//! | `attribute` | string | the attribute written: `_CURVATURE`, `TEXCOORD_n` or `COLOR_0` |
+//! | `pack` | string | `custom`, `texcoord:N` or `color:r\|g\|b\|a` |
+//! | `accessor` | integer | the accessor `attribute` pointed at when written |
+//! | `range` | `{min, max}` | range of the baked values H (before any colour encoding) |
+//! | `encoding` | `{channel, decode, scale, offset}` | colour packing: `H = stored * scale + offset` |
+//! | `replaced` | `{COLOR_0: integer or null}` | colour packing: the user's COLOR_0 accessor before curvbake (null: curvbake created COLOR_0) |
+//! | `normalization` | `{mode, factor, units}` | `none`/`bbox`/`length=L`; raw 1/mesh-unit values were multiplied by `factor` |
+//! | `method` | string | `quadric` or `cotan` |
+//! | `preset` | string | the preset the options started from |
+//! | `options` | object | every estimator option ([`RecordedOptions`]) and the weld tolerance |
+//! | `welded_vertices` | integer | vertices of the welded group the estimate ran on |
+//! | `principal` | `{attribute, accessor, components}` | with `--principal`: the VEC2 (k1, k2) attribute |
+//! | `morph_targets` | `[{target, accessor}]` | with `--morph-targets`: per target, the delta attribute's accessor |
 
-use super::{BakeOptions, Stats};
-use crate::curvature::{Method, Neighborhood, Normalize, Options};
+use crate::curvature::{Neighborhood, Normalize, Options};
 use crate::gltf::pack::{Encoding, Pack};
-use crate::gltf::{array, Document};
+use crate::gltf::Document;
 use crate::{bail, Result};
+use serde::{Deserialize, Serialize};
 use serde_json::{json, Map, Value};
 
 /// The key under a primitive's `extras` where the bake records what it did.
 pub const RECORD_KEY: &str = "curvbake";
 
+/// The `extras.curvbake` record of one baked primitive (schema in the module docs).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BakeRecord {
+    pub generator: String,
+    pub quantity: String,
+    pub sign: String,
+    pub attribute: String,
+    pub pack: String,
+    pub accessor: usize,
+    pub range: Range,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub encoding: Option<ColorEncoding>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub replaced: Option<Replaced>,
+    pub normalization: Normalization,
+    pub method: String,
+    pub preset: String,
+    pub options: RecordedOptions,
+    pub welded_vertices: usize,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub principal: Option<PrincipalRecord>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub morph_targets: Option<Vec<MorphRecord>>,
+}
+
+/// Range of the baked values.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Range {
+    pub min: f64,
+    pub max: f64,
+}
+
+/// Colour packing: how to decode the stored channel.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ColorEncoding {
+    /// `r`, `g`, `b` or `a`.
+    pub channel: String,
+    pub decode: String,
+    pub scale: f64,
+    pub offset: f64,
+}
+
+/// Colour packing: the COLOR_0 curvbake replaced (restored when a re-bake packs elsewhere).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Replaced {
+    /// The user's COLOR_0 accessor, or `None` when curvbake created COLOR_0.
+    #[serde(rename = "COLOR_0")]
+    pub color_0: Option<usize>,
+}
+
+/// How the values were scaled.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Normalization {
+    /// [`Normalize`]'s spelling: `none`, `bbox` or `length=L`.
+    pub mode: String,
+    /// What raw 1/mesh-unit values were multiplied by.
+    pub factor: f64,
+    pub units: String,
+}
+
+/// The estimator options as recorded (`extras.curvbake.options`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RecordedOptions {
+    pub method: RecordedMethod,
+    pub degree: u8,
+    pub neighborhood: RecordedNeighborhood,
+    pub gaussian_weights: bool,
+    pub refit: bool,
+    pub smoothing: RecordedSmoothing,
+    pub clamp_percentile: Option<f64>,
+    pub offset: bool,
+    pub weld_tolerance: f64,
+}
+
+/// `quadric` or `cotan`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RecordedMethod {
+    Quadric,
+    Cotan,
+}
+
+/// `{"rings": k}`, `{"radius": r}` or `{"radius_edges": x}`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RecordedNeighborhood {
+    Rings(u32),
+    Radius(f64),
+    RadiusEdges(f64),
+}
+
+/// Field smoothing as recorded.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RecordedSmoothing {
+    pub iterations: u32,
+    pub step: f64,
+    pub robust: bool,
+}
+
+/// The principal-curvature attribute (`--principal`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PrincipalRecord {
+    pub attribute: String,
+    pub accessor: usize,
+    /// `["k1", "k2"]`.
+    pub components: Vec<String>,
+}
+
+/// One morph target's curvature delta.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct MorphRecord {
+    pub target: usize,
+    pub accessor: usize,
+}
+
+impl RecordedOptions {
+    /// The record of `o` (and the weld tolerance, which is a bake option).
+    pub fn new(o: &Options, weld_tolerance: f64) -> RecordedOptions {
+        RecordedOptions {
+            method: match o.method {
+                crate::curvature::Method::Quadric => RecordedMethod::Quadric,
+                crate::curvature::Method::Cotan => RecordedMethod::Cotan,
+            },
+            degree: o.degree,
+            neighborhood: match o.neighborhood {
+                Neighborhood::Rings(k) => RecordedNeighborhood::Rings(k),
+                Neighborhood::Radius(r) => RecordedNeighborhood::Radius(r),
+                Neighborhood::RadiusEdges(x) => RecordedNeighborhood::RadiusEdges(x),
+            },
+            gaussian_weights: o.gaussian_weights,
+            refit: o.refit,
+            smoothing: RecordedSmoothing {
+                iterations: o.smoothing.iterations,
+                step: o.smoothing.step,
+                robust: o.smoothing.robust,
+            },
+            clamp_percentile: o.clamp_percentile,
+            offset: o.offset,
+            weld_tolerance,
+        }
+    }
+}
+
+/// The estimator options as recorded in `extras.curvbake.options`, as JSON.
+pub fn options_json(o: &Options, weld_tolerance: f64) -> Value {
+    serde_json::to_value(RecordedOptions::new(o, weld_tolerance)).expect("finite options")
+}
+
+/// What a primitive's `extras.curvbake` holds.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RecordState {
+    /// No record.
+    Absent,
+    /// A record that does not follow the schema (why); treated as absent.
+    Invalid(String),
+    Present(Box<BakeRecord>),
+}
+
+impl BakeRecord {
+    /// The sign convention, as recorded.
+    pub const SIGN: &'static str =
+        "H = (k1 + k2) / 2, positive where convex w.r.t. the outward normal";
+
+    /// Reads the record of primitive JSON `pj`.
+    pub fn read(pj: &Value) -> RecordState {
+        match pj.get("extras").and_then(|e| e.get(RECORD_KEY)) {
+            None => RecordState::Absent,
+            Some(v) => match BakeRecord::deserialize(v) {
+                Ok(r) => RecordState::Present(Box::new(r)),
+                Err(e) => RecordState::Invalid(e.to_string()),
+            },
+        }
+    }
+
+    /// The record of `pj` when present and valid.
+    pub fn read_valid(pj: &Value) -> Option<BakeRecord> {
+        match BakeRecord::read(pj) {
+            RecordState::Present(r) => Some(*r),
+            _ => None,
+        }
+    }
+
+    /// The record as JSON (keys in schema order).
+    pub fn to_json(&self) -> Value {
+        serde_json::to_value(self).expect("a record holds only finite numbers")
+    }
+
+    /// Every accessor this record names (main, principal, morph deltas).
+    pub fn accessors(&self) -> Vec<usize> {
+        let mut out = vec![self.accessor];
+        out.extend(self.principal.as_ref().map(|p| p.accessor));
+        out.extend(self.morph_targets.iter().flatten().map(|m| m.accessor));
+        out
+    }
+
+    /// `(morph target or None, attribute name, accessor)` of every attribute entry the
+    /// record says curvbake wrote.
+    fn entries(&self) -> Vec<(Option<usize>, String, usize)> {
+        let mut out = vec![(None, self.attribute.clone(), self.accessor)];
+        if let Some(p) = &self.principal {
+            out.push((None, p.attribute.clone(), p.accessor));
+        }
+        for m in self.morph_targets.iter().flatten() {
+            out.push((Some(m.target), self.attribute.clone(), m.accessor));
+        }
+        out
+    }
+}
+
 /// What one primitive's record says (see [`build_record`]).
 pub(super) struct RecordInputs<'a> {
-    pub opts: &'a BakeOptions,
+    pub pack: Pack,
+    pub options: &'a Options,
+    pub preset: &'a str,
+    pub weld_tolerance: f64,
     pub semantic: &'a str,
     pub accessor: usize,
-    pub stats: Stats,
+    pub range: Range,
     /// Colour packing only.
     pub encoding: Option<Encoding>,
     /// Colour packing only: the user's COLOR_0 accessor before curvbake (None: created).
@@ -31,76 +265,62 @@ pub(super) struct RecordInputs<'a> {
     pub has_morphs: bool,
 }
 
-/// The `extras.curvbake` record (schema in README "Output format"); accessor indices of the
-/// principal and morph attributes are read from the primitive `pj` as written.
-pub(super) fn build_record(r: &RecordInputs, pj: &Value) -> Value {
-    let o = r.opts;
-    let mut rec = Map::new();
-    rec.insert(
-        "generator".into(),
-        json!(concat!("curvbake ", env!("CARGO_PKG_VERSION"))),
-    );
-    rec.insert("quantity".into(), json!("mean_curvature"));
-    rec.insert(
-        "sign".into(),
-        json!("H = (k1 + k2) / 2, positive where convex w.r.t. the outward normal"),
-    );
-    rec.insert("attribute".into(), json!(r.semantic));
-    rec.insert("pack".into(), json!(o.pack.to_string()));
-    rec.insert("accessor".into(), json!(r.accessor));
-    rec.insert(
-        "range".into(),
-        json!({"min": r.stats.min, "max": r.stats.max}),
-    );
-    if let Some(e) = r.encoding {
-        rec.insert("encoding".into(), encoding_json(e, o.pack));
-        rec.insert("replaced".into(), json!({ "COLOR_0": r.color_original }));
+/// The record of one primitive; accessor indices of the principal and morph attributes are
+/// read from the primitive `pj` as written.
+pub(super) fn build_record(r: &RecordInputs, pj: &Value) -> BakeRecord {
+    let index = |v: &Value| v.as_u64().expect("curvbake wrote this index") as usize;
+    let n = r.options.normalize;
+    BakeRecord {
+        generator: concat!("curvbake ", env!("CARGO_PKG_VERSION")).into(),
+        quantity: "mean_curvature".into(),
+        sign: BakeRecord::SIGN.into(),
+        attribute: r.semantic.into(),
+        pack: r.pack.to_string(),
+        accessor: r.accessor,
+        range: r.range,
+        encoding: r.encoding.map(|e| ColorEncoding {
+            channel: r.pack.to_string().trim_start_matches("color:").into(),
+            decode: "H = stored * scale + offset".into(),
+            scale: e.scale,
+            offset: e.offset,
+        }),
+        replaced: r.encoding.map(|_| Replaced {
+            color_0: r.color_original,
+        }),
+        normalization: Normalization {
+            mode: n.to_string(),
+            factor: r.factor,
+            units: if matches!(n, Normalize::None) {
+                "1/mesh units"
+            } else {
+                "scale-free (1/mesh units times factor)"
+            }
+            .into(),
+        },
+        method: r.options.method.to_string(),
+        preset: r.preset.into(),
+        options: RecordedOptions::new(r.options, r.weld_tolerance),
+        welded_vertices: r.welded_vertices,
+        principal: r.principal.map(|name| PrincipalRecord {
+            attribute: name.into(),
+            accessor: index(&pj["attributes"][name]),
+            components: vec!["k1".into(), "k2".into()],
+        }),
+        morph_targets: r.has_morphs.then(|| {
+            r.morph_targets
+                .iter()
+                .map(|&t| MorphRecord {
+                    target: t,
+                    accessor: index(&pj["targets"][t][r.semantic]),
+                })
+                .collect()
+        }),
     }
-    rec.insert(
-        "normalization".into(),
-        normalization_json(o.curvature.normalize, r.factor),
-    );
-    rec.insert("method".into(), json!(method_name(o.curvature.method)));
-    rec.insert("preset".into(), json!(o.preset_name));
-    rec.insert(
-        "options".into(),
-        options_json(&o.curvature, o.weld_tolerance),
-    );
-    rec.insert("welded_vertices".into(), json!(r.welded_vertices));
-    if let Some(name) = r.principal {
-        rec.insert(
-            "principal".into(),
-            json!({"attribute": name, "accessor": pj["attributes"][name].clone(), "components": ["k1", "k2"]}),
-        );
-    }
-    if r.has_morphs {
-        let list: Vec<Value> = r
-            .morph_targets
-            .iter()
-            .map(|&t| json!({"target": t, "accessor": pj["targets"][t][r.semantic].clone()}))
-            .collect();
-        rec.insert("morph_targets".into(), Value::Array(list));
-    }
-    Value::Object(rec)
 }
 
 /// Accessors a previous curvbake bake recorded for this primitive.
 pub(super) fn recorded_accessors(pj: &Value) -> Vec<usize> {
-    let Some(rec) = pj.get("extras").and_then(|e| e.get(RECORD_KEY)) else {
-        return Vec::new();
-    };
-    let mut out: Vec<usize> = Vec::new();
-    let mut push = |v: Option<&Value>| {
-        if let Some(a) = v.and_then(Value::as_u64) {
-            out.push(a as usize);
-        }
-    };
-    push(rec.get("accessor"));
-    push(rec.get("principal").and_then(|p| p.get("accessor")));
-    for m in array(rec, "morph_targets") {
-        push(m.get("accessor"));
-    }
-    out
+    BakeRecord::read_valid(pj).map_or_else(Vec::new, |r| r.accessors())
 }
 
 /// The accessor slot to overwrite for `semantic`: only one curvbake itself wrote (recorded in
@@ -149,36 +369,12 @@ pub(super) fn remove_stale(
     doc: &mut Document,
     mesh: usize,
     prim: usize,
-    old: &Value,
+    old: &BakeRecord,
     now: &[(Option<usize>, String)],
 ) -> Result<()> {
-    let mut stale: Vec<(Option<usize>, String, u64)> = Vec::new();
-    let name = old.get("attribute").and_then(Value::as_str).unwrap_or("");
-    if let Some(a) = old.get("accessor").and_then(Value::as_u64) {
-        stale.push((None, name.to_string(), a));
-    }
-    if let Some(pr) = old.get("principal") {
-        if let (Some(n), Some(a)) = (
-            pr.get("attribute").and_then(Value::as_str),
-            pr.get("accessor").and_then(Value::as_u64),
-        ) {
-            stale.push((None, n.to_string(), a));
-        }
-    }
-    for m in array(old, "morph_targets") {
-        if let (Some(t), Some(a)) = (
-            m.get("target").and_then(Value::as_u64),
-            m.get("accessor").and_then(Value::as_u64),
-        ) {
-            stale.push((Some(t as usize), name.to_string(), a));
-        }
-    }
-    let restore = old
-        .get("replaced")
-        .and_then(|r| r.get("COLOR_0"))
-        .and_then(Value::as_u64);
+    let restore = old.replaced.and_then(|r| r.color_0);
     let pj = &mut doc.json["meshes"][mesh]["primitives"][prim];
-    for (target, n, a) in stale {
+    for (target, n, a) in old.entries() {
         if n.is_empty() || now.iter().any(|(t, m)| *t == target && *m == n) {
             continue;
         }
@@ -189,7 +385,7 @@ pub(super) fn remove_stale(
         let Some(obj) = obj.and_then(Value::as_object_mut) else {
             continue;
         };
-        if obj.get(&n).and_then(Value::as_u64) != Some(a) {
+        if obj.get(&n).and_then(Value::as_u64) != Some(a as u64) {
             continue;
         }
         match (target, n.as_str(), restore) {
@@ -207,7 +403,12 @@ pub(super) fn remove_stale(
 /// Puts the record in the primitive's extras (created if absent). glTF allows `extras` of any
 /// JSON type; when the primitive's is not an object it is left as it is and `false` returned
 /// (the caller notes that the bake is unrecorded there).
-pub(super) fn set_record(doc: &mut Document, mesh: usize, prim: usize, rec: Value) -> Result<bool> {
+pub(super) fn set_record(
+    doc: &mut Document,
+    mesh: usize,
+    prim: usize,
+    rec: &BakeRecord,
+) -> Result<bool> {
     let pj = doc.json["meshes"][mesh]["primitives"][prim]
         .as_object_mut()
         .ok_or_else(|| {
@@ -218,49 +419,9 @@ pub(super) fn set_record(doc: &mut Document, mesh: usize, prim: usize, rec: Valu
         .or_insert_with(|| Value::Object(Map::new()));
     match extras.as_object_mut() {
         Some(e) => {
-            e.insert(RECORD_KEY.into(), rec);
+            e.insert(RECORD_KEY.into(), rec.to_json());
             Ok(true)
         }
         None => Ok(false),
     }
-}
-
-fn method_name(m: Method) -> &'static str {
-    match m {
-        Method::Quadric => "quadric",
-        Method::Cotan => "cotan",
-    }
-}
-
-fn encoding_json(e: Encoding, pack: Pack) -> Value {
-    json!({"channel": pack.to_string().trim_start_matches("color:"), "decode": "H = stored * scale + offset", "scale": e.scale, "offset": e.offset})
-}
-
-fn normalization_json(n: Normalize, factor: f64) -> Value {
-    let mode = match n {
-        Normalize::None => json!("none"),
-        Normalize::BBox => json!("bbox"),
-        Normalize::Length(l) => json!(format!("length={l}")),
-    };
-    json!({"mode": mode, "factor": factor, "units": if matches!(n, Normalize::None) { "1/mesh units" } else { "scale-free (1/mesh units times factor)" }})
-}
-
-/// The estimator options as recorded in `extras.curvbake.options`.
-pub fn options_json(o: &Options, weld_tolerance: f64) -> Value {
-    let nb = match o.neighborhood {
-        Neighborhood::Rings(k) => json!({"rings": k}),
-        Neighborhood::Radius(r) => json!({"radius": r}),
-        Neighborhood::RadiusEdges(x) => json!({"radius_edges": x}),
-    };
-    json!({
-        "method": method_name(o.method),
-        "degree": o.degree,
-        "neighborhood": nb,
-        "gaussian_weights": o.gaussian_weights,
-        "refit": o.refit,
-        "smoothing": {"iterations": o.smoothing.iterations, "step": o.smoothing.step, "robust": o.smoothing.robust},
-        "clamp_percentile": o.clamp_percentile,
-        "offset": o.offset,
-        "weld_tolerance": weld_tolerance,
-    })
 }

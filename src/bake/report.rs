@@ -2,7 +2,7 @@
 //! [`Report::to_json`] is the `--report` file.
 
 use crate::curvature::{Fallback, Quality};
-use crate::gltf::scene;
+use crate::gltf::nodes;
 use serde_json::{json, Map, Value};
 
 /// Summary statistics of baked values.
@@ -76,7 +76,7 @@ pub struct PrimitiveReport {
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Report {
     pub primitives: Vec<PrimitiveReport>,
-    pub non_uniform_instances: Vec<scene::NonUniformInstance>,
+    pub non_uniform_instances: Vec<nodes::NonUniformInstance>,
     /// True when some material called for effects, so only those primitives were baked.
     pub effects_filter: bool,
     pub notes: Vec<String>,

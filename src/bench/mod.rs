@@ -19,7 +19,7 @@ pub mod report;
 pub mod settings;
 pub mod timing;
 
-use crate::curvature::{estimate, Fallback, Method, Options};
+use crate::curvature::{estimate, Fallback, Options};
 use crate::Result;
 use cases::{Case, Surface};
 use serde::Serialize;
@@ -336,12 +336,9 @@ fn measure(
         vertices: n,
         evaluated: case.evaluated(),
         setting: setting.id.clone(),
-        method: match o.method {
-            Method::Quadric => "quadric".into(),
-            Method::Cotan => "cotan".into(),
-        },
+        method: o.method.to_string(),
         degree: o.degree,
-        neighborhood: settings::neighborhood_id(o.neighborhood),
+        neighborhood: o.neighborhood.to_string(),
         gaussian: o.gaussian_weights,
         refit: o.refit,
         smoothing: o.smoothing.iterations,

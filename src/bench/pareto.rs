@@ -42,14 +42,14 @@ pub fn pareto_front(points: &[(f64, f64)]) -> Vec<bool> {
     front
 }
 
-/// True when `a` dominates `b`: no worse in both coordinates and better in one.
-pub fn dominates(a: (f64, f64), b: (f64, f64)) -> bool {
-    a.0 <= b.0 && a.1 <= b.1 && (a.0 < b.0 || a.1 < b.1)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// True when `a` dominates `b`: no worse in both coordinates and better in one.
+    fn dominates(a: (f64, f64), b: (f64, f64)) -> bool {
+        a.0 <= b.0 && a.1 <= b.1 && (a.0 < b.0 || a.1 < b.1)
+    }
 
     /// Brute-force definition the sweep must agree with.
     fn brute(points: &[(f64, f64)]) -> Vec<bool> {

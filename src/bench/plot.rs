@@ -126,6 +126,17 @@ pub fn render_svg(plot: &Plot) -> String {
     let xa = LogAxis::covering(all().map(|p| p.x), LEFT, WIDTH - RIGHT);
     let ya = LogAxis::covering(all().map(|p| p.y), HEIGHT - BOTTOM, TOP);
     let mut s = String::new();
+    svg_header(&mut s, plot);
+    svg_axes(&mut s, plot, &xa, &ya);
+    svg_series(&mut s, plot, &xa, &ya);
+    svg_legend(&mut s, plot);
+    let _ = writeln!(s, "</g>\n</svg>");
+    s
+}
+
+/// The `<svg>` element, the point count comment, the background and the title.
+fn svg_header(s: &mut String, plot: &Plot) {
+    let all = || plot.series.iter().flat_map(|s| s.points.iter());
     let _ = writeln!(
         s,
         r#"<svg xmlns="http://www.w3.org/2000/svg" width="{WIDTH}" height="{HEIGHT}" viewBox="0 0 {WIDTH} {HEIGHT}" font-family="sans-serif" font-size="12">"#
@@ -146,7 +157,10 @@ pub fn render_svg(plot: &Plot) -> String {
         (LEFT + WIDTH - RIGHT) / 2.0,
         xml_escape(&plot.title)
     );
+}
 
+/// Grid, ticks, tick labels, the frame and the axis labels.
+fn svg_axes(s: &mut String, plot: &Plot, xa: &LogAxis, ya: &LogAxis) {
     // Grid, ticks and tick labels.
     let (x0, x1, y0, y1) = (LEFT, WIDTH - RIGHT, HEIGHT - BOTTOM, TOP);
     let _ = writeln!(s, r##"<g class="grid" stroke="#e3e3e3">"##);
@@ -229,8 +243,10 @@ pub fn render_svg(plot: &Plot) -> String {
         (y0 + y1) / 2.0,
         xml_escape(&plot.y_label)
     );
+}
 
-    // Series: front line under the points, then points, then tags.
+/// One group per series: front line under the points, then points, then tags.
+fn svg_series(s: &mut String, plot: &Plot, xa: &LogAxis, ya: &LogAxis) {
     for (k, series) in plot.series.iter().enumerate() {
         let colour = PALETTE[k % PALETTE.len()];
         let _ = writeln!(
@@ -280,8 +296,11 @@ pub fn render_svg(plot: &Plot) -> String {
         }
         let _ = writeln!(s, "</g>");
     }
+}
 
-    // Legend.
+/// The legend: one entry per series, then the front / dominated markers (its `<g>` is closed
+/// by the caller with the `<svg>`).
+fn svg_legend(s: &mut String, plot: &Plot) {
     let lx = WIDTH - RIGHT + 16.0;
     let mut ly = TOP + 10.0;
     let _ = writeln!(s, r#"<g class="legend">"#);
@@ -314,8 +333,6 @@ pub fn render_svg(plot: &Plot) -> String {
         lx + 32.0,
         ly + 4.0
     );
-    let _ = writeln!(s, "</g>\n</svg>");
-    s
 }
 
 #[cfg(test)]

@@ -7,8 +7,6 @@ use crate::curvature::{Method, Neighborhood, Normalize, Options, Preset, Smoothi
 pub struct Setting {
     /// Stable identifier used in CSV/JSON and in exported file names (`[a-z0-9-]`).
     pub id: String,
-    /// Short text for plot labels (presets only), e.g. `balanced`.
-    pub tag: Option<String>,
     pub options: Options,
 }
 
@@ -41,7 +39,6 @@ pub fn settings(scope: Scope) -> Vec<Setting> {
             let name = p.name();
             Setting {
                 id: format!("preset-{name}"),
-                tag: Some(name.to_string()),
                 options: raw(Options::from_preset(p)),
             }
         })
@@ -130,7 +127,6 @@ fn raw(o: Options) -> Options {
 fn setting(options: Options) -> Setting {
     Setting {
         id: options_id(&options),
-        tag: None,
         options,
     }
 }
@@ -138,8 +134,8 @@ fn setting(options: Options) -> Setting {
 /// A stable identifier describing `o`, e.g. `quadric-d2-rings2-gauss-smooth5`.
 pub fn options_id(o: &Options) -> String {
     let mut id = match o.method {
-        Method::Cotan => "cotan".to_string(),
-        Method::Quadric => format!("quadric-d{}-{}", o.degree, neighborhood_id(o.neighborhood)),
+        Method::Cotan => o.method.to_string(),
+        Method::Quadric => format!("{}-d{}-{}", o.method, o.degree, o.neighborhood),
     };
     if o.method == Method::Quadric && o.gaussian_weights {
         id.push_str("-gauss");
@@ -162,15 +158,6 @@ pub fn options_id(o: &Options) -> String {
         id.push_str(&format!("-clamp{}", format_number(p)));
     }
     id
-}
-
-/// `rings2`, `radius0.1` (mesh units) or `edges2.5` (multiples of the mean edge length).
-pub fn neighborhood_id(n: Neighborhood) -> String {
-    match n {
-        Neighborhood::Rings(k) => format!("rings{k}"),
-        Neighborhood::Radius(r) => format!("radius{}", format_number(r)),
-        Neighborhood::RadiusEdges(r) => format!("edges{}", format_number(r)),
-    }
 }
 
 /// Shortest decimal text of `x` without a trailing `.0`.

@@ -4,13 +4,12 @@
 use crate::bake::{self, BakeOptions, Report};
 use crate::curvature::{Method, Neighborhood, Normalize, Preset};
 use crate::gltf::pack::Pack;
-use crate::gltf::read::{self, ReadOptions};
 use crate::gltf::write::{self, WriteOptions};
 use crate::gltf::{materials, Document};
 use crate::shading::effects::Effects;
 use crate::{bail, Context, Result};
 use std::io::{IsTerminal, Write};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
@@ -92,18 +91,6 @@ pub struct BakeArgs {
     pub verbose: u8,
 }
 
-/// Parses `none`, `bbox` or `length=L`.
-pub fn parse_normalize(s: &str) -> Result<Normalize> {
-    match s {
-        "none" => Ok(Normalize::None),
-        "bbox" => Ok(Normalize::BBox),
-        _ => match s.strip_prefix("length=").map(str::parse::<f64>) {
-            Some(Ok(l)) if l.is_finite() && l > 0.0 => Ok(Normalize::Length(l)),
-            _ => bail!("--normalize must be none, bbox or length=L with L > 0, got '{s}'"),
-        },
-    }
-}
-
 /// The bake options the flags stand for (preset first, then each given flag).
 pub fn options_from_args(a: &BakeArgs) -> Result<BakeOptions> {
     let preset = Preset::parse(&a.preset).ok_or_else(|| {
@@ -114,11 +101,7 @@ pub fn options_from_args(a: &BakeArgs) -> Result<BakeOptions> {
     })?;
     let mut o = preset.options();
     if let Some(m) = &a.method {
-        o.method = match m.as_str() {
-            "quadric" => Method::Quadric,
-            "cotan" => Method::Cotan,
-            _ => bail!("--method must be quadric or cotan, got '{m}'"),
-        };
+        o.method = m.parse::<Method>()?;
     }
     if let Some(k) = a.rings {
         o.neighborhood = Neighborhood::Rings(k);
@@ -139,7 +122,7 @@ pub fn options_from_args(a: &BakeArgs) -> Result<BakeOptions> {
         o.smoothing.iterations = n;
     }
     if let Some(n) = &a.normalize {
-        o.normalize = parse_normalize(n)?;
+        o.normalize = n.parse::<Normalize>()?;
     }
     o.principal = a.principal;
     o.validate()?;
@@ -154,24 +137,6 @@ pub fn options_from_args(a: &BakeArgs) -> Result<BakeOptions> {
         morph_targets: a.morph_targets,
         weld_tolerance: a.weld_tolerance,
     })
-}
-
-/// Loads .gltf/.glb/.obj by extension (.obj) or content (glTF/GLB).
-pub fn load_input(path: &Path, allow_external_uris: bool) -> Result<Document> {
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase);
-    match ext.as_deref() {
-        Some("obj") => crate::obj::load_obj(path),
-        Some("gltf") | Some("glb") => read::load(
-            path,
-            ReadOptions {
-                allow_external_uris,
-            },
-        ),
-        _ => bail!("{}: input must be .gltf, .glb or .obj", path.display()),
-    }
 }
 
 /// Writes `extras.curvature_lighting` into the selected materials (from --effects/--profile).
@@ -271,7 +236,7 @@ pub fn run(a: BakeArgs) -> Result<()> {
     let start = Instant::now();
     let opts = options_from_args(&a)?;
     write::Format::from_path(&a.output)?;
-    let mut doc = load_input(&a.input, a.allow_external_uris)?;
+    let mut doc = crate::load::load_input(&a.input, a.allow_external_uris)?;
     let input_file = a.input.display().to_string();
     let changed = apply_effect_flags(&mut doc, &a).with_context(|| input_file.clone())?;
     let mut progress = Progress::new(a.quiet);

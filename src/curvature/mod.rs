@@ -9,6 +9,7 @@ use crate::mesh::TriMesh;
 use crate::{bail, Result};
 
 pub mod cotan;
+mod names;
 pub mod quadric;
 pub mod smooth;
 
@@ -58,7 +59,8 @@ pub enum Normalize {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Options {
     pub method: Method,
-    /// Polynomial degree of the quadric fit: 2 (quadric) or 3 (cubic jet).
+    /// Polynomial degree of the quadric fit: 2 (quadric), 3 (cubic jet) or 4 (quartic jet,
+    /// the `accurate` preset).
     pub degree: u8,
     pub neighborhood: Neighborhood,
     /// Gaussian distance weights in the fit.
@@ -164,38 +166,18 @@ impl Preset {
 }
 
 impl Options {
-    /// The documented option set of each preset, chosen from the accuracy sweep behind
-    /// tests/accuracy.rs (relative error clean / noise 0.05 / noise 0.2 mean edge lengths,
-    /// on the icosphere-5 sphere, the ellipsoid (1, 0.7, 0.4), the torus (1, 0.4) 256 x 128):
+    /// The documented option set of each preset:
     ///
-    /// - `Fast`: degree-2 quadric on the 2-ring, unweighted. The seed's method and libigl's:
-    ///   sphere 0.00126, ellipsoid 0.00263, torus 0.00206 clean; noise 0.05 gives 71-148 %
-    ///   (a 2-ring is too small to average noise out). Fastest fit.
+    /// - `Fast`: degree-2 quadric on the 2-ring, unweighted (the seed paper's fit, and
+    ///   libigl's); the fastest fit, but a 2-ring is too small to average noise out.
     /// - `Balanced` (default): the `Fast` fit followed by 15 plain area-weighted Laplacian
-    ///   smoothing steps (step 0.5). Clean 0.00126 / 0.0168 / 0.0045 (cylinder 0.0064, saddle
-    ///   0.041); noise 0.05: 0.030 / 0.041 / 0.063 (cylinder 0.058, torus p95 0.13); noise
-    ///   0.2: 0.12 / 0.18 / 0.25 (cylinder 0.23). Coarse meshes keep the 2-ring's accuracy:
-    ///   642-vertex icosphere 0.084, 2562-vertex 0.021, 24 x 12 UV sphere 0.058. Cost 1.25x
-    ///   `Fast` (761 vs 610 ns/vertex, one thread, 100k-vertex sphere).
-    ///   Chosen over the previous balanced preset (degree 2 plus a constant term on a metric
-    ///   ball of 4 mean edge lengths, Gaussian weights, 8 robust smoothing steps: clean 0.0052
-    ///   / 0.030 / 0.013, cylinder 0.021, saddle 0.049; noise 0.05: 0.038 / 0.041 / 0.049;
-    ///   noise 0.2: 0.14 / 0.11 / 0.17; coarse 0.39 / 0.086 / 0.28; 3337 ns/vertex), which it
-    ///   matches or beats on every clean and coarse surface and at noise 0.05 within the 10 %
-    ///   target, at 4.4x less time; the old preset stays better at noise 0.2 on the ellipsoid,
-    ///   torus and cylinder (library callers can still build it from [`Options`] fields).
-    ///   Measured and left out: 20 steps (saddle clean 0.051, worse than before), 8-10 steps
-    ///   (torus 0.11-0.14 at noise 0.05), robust smoothing (1.5-2x the error of plain at equal
-    ///   steps under noise, 1.9x the cost), Gaussian weights (within 2 % of unweighted, 17 %
-    ///   slower), the constant term (worse clean, coarse and at noise 0.2).
-    /// - `Accurate`: degree-4 jet on the 3-ring, Gaussian weights. Clean 0.000008 / 0.000076 /
-    ///   0.000035 (the quartic terms remove the bias a quadric has on a sphere); sensitive to
-    ///   noise (100-220 % at 0.05), so for clean (CAD, procedural, subdivided) meshes.
+    ///   smoothing steps (step 0.5), for scanned, noisy or coarse meshes; about 1.25x `Fast`.
+    /// - `Accurate`: degree-4 jet on the 3-ring, Gaussian weights, for clean (CAD, procedural,
+    ///   subdivided) meshes; it amplifies noise.
     ///
-    /// Measured and left out: degree 3 is no better than degree 2 on these symmetric
-    /// neighbourhoods; `refit` changes none of the figures above in the 4th digit (the
-    /// shape operator already accounts for the linear terms) at twice the cost.
-    /// All presets: quadric method, no clamping, `Normalize::None`, no principal output.
+    /// All presets: quadric method, no clamping, `Normalize::None`, no principal output. The
+    /// measurements behind the choice (and the candidates left out) are in `bench/README.md`,
+    /// "Why these presets".
     pub fn from_preset(preset: Preset) -> Options {
         let base = Options {
             method: Method::Quadric,

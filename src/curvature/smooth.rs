@@ -44,7 +44,7 @@ const ROBUST_SIGMAS: f64 = 3.0;
 /// Plain: `target_i` is the area-weighted mean of the one-ring neighbours' values (areas
 /// from [`vertex_areas`], so dense regions do not dominate). Robust: `target_i` is the
 /// area-weighted mean over the vertex and its neighbours after dropping values more than
-/// [`ROBUST_SIGMAS`] robust deviations from their median, so isolated spikes are pulled in
+/// `ROBUST_SIGMAS` robust deviations from their median, so isolated spikes are pulled in
 /// and do not bleed into their neighbours. Vertices without neighbours keep their value.
 ///
 /// Requires `values.len() == areas.len() == topo.vertex_count()`, `step` in (0, 1].

@@ -4,9 +4,9 @@
 //!
 //! Invariant: every byte range is checked against its bufferView and buffer before any read,
 //! and no allocation is made whose size is not backed by data already in memory (accessors
-//! without a bufferView are capped by [`safety::MAX_UNBACKED_ELEMENTS`]).
+//! without a bufferView are capped by `safety::MAX_UNBACKED_ELEMENTS`).
 
-use super::read::{usize_field, usize_field_or};
+use super::fields::{usize_field, usize_field_or};
 use super::{safety, Document};
 use crate::{bail, Context, Result};
 use serde_json::Value;

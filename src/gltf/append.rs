@@ -2,12 +2,48 @@
 //! a bufferView with target ARRAY_BUFFER, an accessor with exact min/max, and the buffer's
 //! `byteLength` updated. Existing bytes are never moved or changed.
 
-use super::read::usize_field;
+use super::fields::usize_field;
 use super::Document;
 use crate::{bail, Result};
 use serde_json::{json, Map, Value};
 
+/// bufferView targets.
 pub const ARRAY_BUFFER: u64 = 34962;
+pub const ELEMENT_ARRAY_BUFFER: u64 = 34963;
+
+/// Appends `data` to `bin` at the next 4-byte boundary (zero padding); returns its offset.
+/// Every accessor curvbake writes starts 4-byte aligned, as glTF requires for floats.
+pub fn append_aligned(bin: &mut Vec<u8>, data: &[u8]) -> usize {
+    bin.resize((bin.len() + 3) & !3, 0);
+    let offset = bin.len();
+    bin.extend_from_slice(data);
+    offset
+}
+
+/// The bufferView object over `len` bytes of buffer 0 at `offset`, with `target`.
+pub fn view_json(offset: usize, len: usize, target: u64) -> Value {
+    json!({"buffer": 0, "byteOffset": offset, "byteLength": len, "target": target})
+}
+
+/// Little-endian bytes of `values`.
+pub fn f32_bytes(values: &[f32]) -> Vec<u8> {
+    values.iter().flat_map(|v| v.to_le_bytes()).collect()
+}
+
+/// Per-component min and max of element-major `values` (`components` per element), as the
+/// f64 of the stored f32 (exact). Infinite when `values` is empty. O(values).
+pub fn min_max(values: &[f32], components: usize) -> (Vec<f64>, Vec<f64>) {
+    let mut min = vec![f32::INFINITY; components];
+    let mut max = vec![f32::NEG_INFINITY; components];
+    for e in values.chunks_exact(components) {
+        for c in 0..components {
+            min[c] = min[c].min(e[c]);
+            max[c] = max[c].max(e[c]);
+        }
+    }
+    let wide = |v: Vec<f32>| v.into_iter().map(f64::from).collect();
+    (wide(min), wide(max))
+}
 
 /// Makes sure buffer 0 exists (an empty one without `uri` if the asset had no buffers).
 pub fn ensure_buffer0(doc: &mut Document) -> Result<()> {
@@ -125,54 +161,32 @@ pub fn push_f32(
             buf.len()
         );
     }
-    buf.resize((buf.len() + 3) & !3, 0);
-    let offset = buf.len();
-    buf.reserve(values.len() * 4);
-    for v in values {
-        buf.extend_from_slice(&v.to_le_bytes());
-    }
+    let offset = append_aligned(buf, &f32_bytes(values));
     let new_len = buf.len();
     doc.json["buffers"][0]["byteLength"] = json!(new_len);
 
-    let mut view = Map::new();
-    view.insert("buffer".into(), json!(0));
-    view.insert("byteOffset".into(), json!(offset));
-    view.insert("byteLength".into(), json!(values.len() * 4));
-    view.insert("target".into(), json!(ARRAY_BUFFER));
+    let view = view_json(offset, values.len() * 4, ARRAY_BUFFER);
     let views = array_mut(doc, "bufferViews")?;
     let bv = match reuse_view {
         Some(bv) => {
-            views[bv] = Value::Object(view);
+            views[bv] = view;
             bv
         }
         None => {
-            views.push(Value::Object(view));
+            views.push(view);
             views.len() - 1
         }
     };
 
-    let mut min = vec![f32::INFINITY; components];
-    let mut max = vec![f32::NEG_INFINITY; components];
-    for e in values.chunks_exact(components) {
-        for c in 0..components {
-            min[c] = min[c].min(e[c]);
-            max[c] = max[c].max(e[c]);
-        }
-    }
+    let (min, max) = min_max(values, components);
     let mut acc = Map::new();
     acc.insert("bufferView".into(), json!(bv));
     acc.insert("componentType".into(), json!(super::accessor::FLOAT));
     acc.insert("count".into(), json!(count));
     acc.insert("type".into(), json!(kind));
     if count > 0 {
-        acc.insert(
-            "max".into(),
-            json!(max.iter().map(|&x| x as f64).collect::<Vec<_>>()),
-        );
-        acc.insert(
-            "min".into(),
-            json!(min.iter().map(|&x| x as f64).collect::<Vec<_>>()),
-        );
+        acc.insert("max".into(), json!(max));
+        acc.insert("min".into(), json!(min));
     }
     let accessors = array_mut(doc, "accessors")?;
     Ok(match replace {

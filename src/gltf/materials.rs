@@ -1,6 +1,6 @@
-//! Writing effects into materials' `extras.curvature_lighting` (other extras keys kept), and
-//! reading which primitives' materials call for effects. The effect model itself lives in
-//! [`crate::shading::effects`].
+//! Writing effects into materials' `extras.curvature_lighting` (other extras keys kept). The
+//! effect model lives in [`crate::shading::effects`]; reading which effects each material
+//! calls for is [`crate::shading::scene::material_effects`].
 
 use crate::shading::effects::{Effects, EXTRAS_KEY};
 use crate::{bail, Context, Result};
@@ -94,13 +94,4 @@ pub fn apply_profile(
     changed.sort_unstable();
     changed.dedup();
     Ok(changed)
-}
-
-/// Effects of every material, in index order (materials without the key call for none).
-pub fn material_effects(json: &Value) -> Result<Vec<Effects>> {
-    super::array(json, "materials")
-        .iter()
-        .enumerate()
-        .map(|(i, m)| Effects::from_material(m).with_context(|| format!("material {i}")))
-        .collect()
 }

@@ -15,26 +15,29 @@
 //! (which builds the JSON itself and puts all its data in one buffer without a `uri`, exactly
 //! like a GLB's BIN chunk; its `byteLength` must equal `buffers[0].len()`, as the readers
 //! guarantee by truncating to `byteLength`). The bake edits `json` and appends to `buffers[0]`; the writer
-//! ([`write`]) serialises it as .gltf + .bin or .glb. Nothing here knows about curvature.
+//! ([`mod@write`]) serialises it as .gltf + .bin or .glb. Nothing here knows about curvature.
 //!
-//! Module map: [`safety`] (URI policy, refused extensions, size limits), [`datauri`] (base64
-//! data URIs), [`glb`] (the binary container), [`read`] (file -> Document), [`accessor`]
-//! (bounds-checked accessor decoding, sparse, normalized, quantized), [`geometry`] (primitive
-//! modes -> triangle lists), [`scene`] (node transforms, non-uniform scale), [`append`]
+//! Module map: `safety` (URI policy, refused extensions, size limits), [`datauri`] (base64
+//! data URIs), `glb` (the binary container), [`read`] (file -> Document), [`accessor`]
+//! (bounds-checked accessor decoding, sparse, normalized, quantized), `geometry` (primitive
+//! modes -> triangle lists), [`nodes`] (node transforms, non-uniform scale), `append`
 //! (new accessors/bufferViews into buffer 0), [`pack`] (attribute packing modes),
-//! [`materials`] (effects written into material extras), [`write`] (serialise, atomic write).
+//! [`materials`] (effects written into material extras), [`mod@write`] (serialise, atomic write).
 
 pub mod accessor;
-pub mod append;
+pub(crate) mod append;
 pub mod datauri;
-pub mod geometry;
-pub mod glb;
+pub mod fields;
+pub(crate) mod geometry;
+pub(crate) mod glb;
 pub mod materials;
+pub mod nodes;
 pub mod pack;
 pub mod read;
-pub mod safety;
-pub mod scene;
+pub(crate) mod safety;
 pub mod write;
+
+pub use fields::array;
 
 use crate::Result;
 use serde_json::Value;
@@ -74,14 +77,6 @@ impl Document {
     pub fn array(&self, key: &str) -> &[Value] {
         array(&self.json, key)
     }
-}
-
-/// `v[key]` as an array slice, or empty when absent or not an array.
-pub fn array<'a>(v: &'a Value, key: &str) -> &'a [Value] {
-    v.get(key)
-        .and_then(Value::as_array)
-        .map(Vec::as_slice)
-        .unwrap_or(&[])
 }
 
 /// Reads only the JSON of a .gltf or .glb file (no buffers loaded, no URIs touched).

@@ -1,6 +1,7 @@
 //! .gltf / .glb file -> [`Document`]: JSON parsed with key order kept, every buffer loaded
-//! after its URI passed [`safety`] and its length was checked against `byteLength`.
+//! after its URI passed `safety` and its length was checked against `byteLength`.
 
+use super::fields::usize_field;
 use super::{datauri, glb, safety, Document, SourceKind};
 use crate::{bail, Context, Result};
 use serde_json::Value;
@@ -81,29 +82,6 @@ fn split(bytes: &[u8]) -> Result<(Value, Option<&[u8]>, SourceKind)> {
         bail!("glTF JSON is not an object");
     }
     Ok((json, bin, kind))
-}
-
-/// Usize from a JSON integer field, with a clear error when missing or not a non-negative int.
-pub fn usize_field(v: &Value, key: &str) -> Result<usize> {
-    match v.get(key) {
-        Some(x) => x
-            .as_u64()
-            .filter(|&n| n <= usize::MAX as u64)
-            .map(|n| n as usize)
-            .ok_or_else(|| {
-                crate::Error::new(format!("'{key}' must be a non-negative integer, got {x}"))
-            }),
-        None => bail!("'{key}' is missing"),
-    }
-}
-
-/// Like [`usize_field`] but `default` when absent.
-pub fn usize_field_or(v: &Value, key: &str, default: usize) -> Result<usize> {
-    if v.get(key).is_none() {
-        Ok(default)
-    } else {
-        usize_field(v, key)
-    }
 }
 
 fn load_buffer(

@@ -6,7 +6,7 @@
 //! - .gltf output: buffer 0 is written to `<output stem>.bin` beside the output and its `uri`
 //!   set to that name; a data-URI buffer 0 is thereby moved into the .bin.
 //! - .glb output also moves every other data-URI buffer into the BIN chunk (bufferViews
-//!   re-pointed, see [`merge_data_uri_buffers`]): a GLB should not carry data URIs.
+//!   re-pointed, see `merge_data_uri_buffers`): a GLB should not carry data URIs.
 //! - Every other buffer, and every image, keeps its `uri` unchanged (in .gltf output data
 //!   URIs stay data URIs). Relative files they name are copied beside the output when it goes
 //!   to another folder.
@@ -43,7 +43,7 @@ impl Format {
     }
 }
 
-/// Options for [`write`].
+/// Options for [`write()`].
 #[derive(Debug, Clone, Default)]
 pub struct WriteOptions {
     /// Allow writing over any path in `protected`.
@@ -135,15 +135,15 @@ fn merge_data_uri_buffers(doc: &Document, json: &mut Value, mut bin: Vec<u8>) ->
     }
     if let Some(views) = json.get_mut("bufferViews").and_then(Value::as_array_mut) {
         for (i, v) in views.iter_mut().enumerate() {
-            let b =
-                super::read::usize_field(v, "buffer").with_context(|| format!("bufferView {i}"))?;
+            let b = super::fields::usize_field(v, "buffer")
+                .with_context(|| format!("bufferView {i}"))?;
             if b >= n {
                 bail!("bufferView {i} refers to missing buffer {b}");
             }
             match new_index[b] {
                 Some(nb) => v["buffer"] = json!(nb),
                 None => {
-                    let off = super::read::usize_field_or(v, "byteOffset", 0)?;
+                    let off = super::fields::usize_field_or(v, "byteOffset", 0)?;
                     v["buffer"] = json!(0);
                     v["byteOffset"] = json!(off + base[b]);
                 }
@@ -236,15 +236,14 @@ fn write_inner(doc: &Document, path: &Path, opts: &WriteOptions) -> Result<Vec<S
     Ok(notes)
 }
 
+/// A file to write beside the output: (path, bytes).
+type FileCopy = (PathBuf, Vec<u8>);
+
 /// Relative files (other than buffer 0, which is re-homed) that must exist beside the output:
 /// copied when the output folder is not the input's folder. Identical existing files are left.
 /// Also returns notes for relative URIs outside the input folder (read only with
 /// --allow-external-uris): they are not copied and may not resolve from the output folder.
-fn copies(
-    doc: &Document,
-    json: &Value,
-    out_dir: &Path,
-) -> Result<(Vec<(PathBuf, Vec<u8>)>, Vec<String>)> {
+fn copies(doc: &Document, json: &Value, out_dir: &Path) -> Result<(Vec<FileCopy>, Vec<String>)> {
     let same = match (doc.base_dir().canonicalize(), out_dir.canonicalize()) {
         (Ok(a), Ok(b)) => a == b,
         _ => false,

@@ -485,9 +485,9 @@ mod tests {
         for s in [cylinder(1.0, 2.0, 16, 8), saddle(1.0, 8)] {
             let t = Topology::build(&s.mesh).unwrap();
             let n = vertex_normals(&s.mesh.positions, &t);
-            for v in 0..n.len() {
+            for (v, nv) in n.iter().enumerate() {
                 assert_eq!(t.is_boundary(v), !s.interior[v]);
-                assert!(dot(n[v], s.normals[v]) > 0.9);
+                assert!(dot(*nv, s.normals[v]) > 0.9);
             }
         }
     }

@@ -22,6 +22,8 @@
 
 pub mod polygon;
 
+use crate::gltf::accessor::{FLOAT, UNSIGNED_INT, UNSIGNED_SHORT};
+use crate::gltf::append::{self, ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER};
 use crate::gltf::{Document, SourceKind};
 use crate::{bail, Context, Error, Result};
 use polygon::{triangulate_polygon, PolygonOutcome};
@@ -30,9 +32,6 @@ use std::collections::HashMap;
 use std::io::{BufRead, Read};
 use std::path::{Component, Path};
 
-/// glTF bufferView targets.
-const ARRAY_BUFFER: u32 = 34962;
-const ELEMENT_ARRAY_BUFFER: u32 = 34963;
 /// How many individual polygon notes the stats (and the asset extras) keep.
 const MAX_NOTES: usize = 16;
 
@@ -582,43 +581,29 @@ impl Builder {
         i
     }
 
-    /// Appends a 4-byte aligned bufferView holding `data`; returns its index.
-    fn push_view(&mut self, data: &[u8], target: u32) -> usize {
-        while self.bin.len() % 4 != 0 {
-            self.bin.push(0);
-        }
-        let offset = self.bin.len();
-        self.bin.extend_from_slice(data);
-        self.buffer_views.push(json!({
-            "buffer": 0, "byteOffset": offset, "byteLength": data.len(), "target": target
-        }));
+    /// Appends a 4-byte aligned bufferView holding `data` (as [`append`] lays it out); returns
+    /// its index.
+    fn push_view(&mut self, data: &[u8], target: u64) -> usize {
+        let offset = append::append_aligned(&mut self.bin, data);
+        self.buffer_views
+            .push(append::view_json(offset, data.len(), target));
         self.buffer_views.len() - 1
     }
 
     /// Appends a float accessor over `values` (VEC2/VEC3); POSITION gets min/max.
     fn push_float_accessor<const N: usize>(&mut self, values: &[[f32; N]], min_max: bool) -> usize {
-        let bytes: Vec<u8> = values
-            .iter()
-            .flat_map(|v| v.iter().flat_map(|x| x.to_le_bytes()))
-            .collect();
-        let view = self.push_view(&bytes, ARRAY_BUFFER);
+        let flat = values.as_flattened();
+        let view = self.push_view(&append::f32_bytes(flat), ARRAY_BUFFER);
         let mut acc = json!({
             "bufferView": view,
-            "componentType": 5126,
+            "componentType": FLOAT,
             "count": values.len(),
             "type": if N == 2 { "VEC2" } else { "VEC3" }
         });
         if min_max {
-            let mut lo = [f32::INFINITY; N];
-            let mut hi = [f32::NEG_INFINITY; N];
-            for v in values {
-                for k in 0..N {
-                    lo[k] = lo[k].min(v[k]);
-                    hi[k] = hi[k].max(v[k]);
-                }
-            }
-            acc["min"] = json!(lo.map(f64::from).to_vec());
-            acc["max"] = json!(hi.map(f64::from).to_vec());
+            let (lo, hi) = append::min_max(flat, N);
+            acc["min"] = json!(lo);
+            acc["max"] = json!(hi);
         }
         self.accessors.push(acc);
         self.accessors.len() - 1
@@ -643,9 +628,12 @@ impl Builder {
         // u16 indices when they fit, as exporters do; u32 otherwise.
         let flat = prim.triangles.iter().flatten();
         let (bytes, component): (Vec<u8>, u32) = if prim.positions.len() <= u16::MAX as usize {
-            (flat.flat_map(|&i| (i as u16).to_le_bytes()).collect(), 5123)
+            (
+                flat.flat_map(|&i| (i as u16).to_le_bytes()).collect(),
+                UNSIGNED_SHORT,
+            )
         } else {
-            (flat.flat_map(|&i| i.to_le_bytes()).collect(), 5125)
+            (flat.flat_map(|&i| i.to_le_bytes()).collect(), UNSIGNED_INT)
         };
         let view = self.push_view(&bytes, ELEMENT_ARRAY_BUFFER);
         self.accessors.push(json!({
@@ -665,9 +653,7 @@ impl Builder {
 
     /// The complete glTF JSON (buffer 0 without a `uri`, like a GLB's BIN chunk).
     fn finish(&mut self, stats: &ObjStats) -> Value {
-        while self.bin.len() % 4 != 0 {
-            self.bin.push(0);
-        }
+        append::append_aligned(&mut self.bin, &[]);
         let node_indices: Vec<usize> = (0..self.nodes.len()).collect();
         json!({
             "asset": {

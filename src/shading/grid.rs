@@ -1,4 +1,4 @@
-//! Batch evaluation of the f64 [`model`](super::model) at given inputs, as JSON: the reference
+//! Batch evaluation of the f64 [`model`] at given inputs, as JSON: the reference
 //! values external checks of a snippet port (e.g. the GPU tests in tests/python) compare with,
 //! so that no second copy of the model exists. `curvbake shader --eval-grid FILE.json`.
 //!

@@ -1,4 +1,5 @@
-//! The curvature lighting model, its WGSL/GLSL snippets and the naga-IR reference evaluator.
+//! The curvature lighting model and its WGSL/GLSL snippets. The reference evaluator that runs
+//! the snippets' source in tests is the separate `shader-eval` crate (crates/shader-eval).
 //!
 //! - [`effects`]: which effects a material calls for (glTF `extras.curvature_lighting`), with
 //!   their parameters; parsing, validation and union over a scene.
@@ -10,10 +11,10 @@
 //! - [`scene`]: the effects a glTF scene's materials call for (`curvbake shader --scene`).
 //! - [`grid`]: batch evaluation of the model from JSON (`curvbake shader --eval-grid`).
 //!
-//! Nothing here reads meshes or estimates curvature; only `effects` knows the glTF JSON shape.
+//! Nothing here reads meshes or estimates curvature; only `effects` and `scene` know the glTF
+//! JSON shape.
 
 pub mod effects;
-pub mod eval;
 pub mod grid;
 pub mod model;
 pub mod scene;

@@ -30,8 +30,11 @@ pub struct MaterialEffects {
     pub effects: Effects,
 }
 
-/// Effects of every material in `json["materials"]`, in order. Errors name the material index
-/// and name and the bad field. Cost: O(number of materials).
+/// Effects of every material in `json["materials"]`, in order (materials without the key call
+/// for none); the one reader of material effects, for the bake's selection and `shader
+/// --scene`. A `materials` that is not an array is an error (glTF requires an array; reading
+/// it as "no materials" would bake or shade against what the asset asks). Errors name the
+/// material index and name and the bad field. Cost: O(number of materials).
 pub fn material_effects(json: &Value) -> Result<Vec<MaterialEffects>> {
     let materials = match json.get("materials") {
         None => return Ok(Vec::new()),

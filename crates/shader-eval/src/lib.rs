@@ -1,4 +1,4 @@
-//! Reference shader evaluator: runs the shipped WGSL/GLSL snippet functions on the CPU, in f32,
+//! shader-eval: a reference shader evaluator. Runs WGSL/GLSL functions on the CPU, in f32,
 //! by interpreting naga's IR, so tests prove the snippets' actual source (not a copy) is safe.
 //!
 //! # API
@@ -73,15 +73,32 @@
 //! evaluator sees their results.
 
 mod check;
+mod error;
 mod exec;
 mod math;
 mod value;
 
-/// The snippet language, one type for the whole `shading` module.
-pub use super::Language;
+pub use error::{Error, Result};
 pub use value::Value;
 
-use crate::{bail, Error, Result};
+/// Source language of a [`Program`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Language {
+    Wgsl,
+    Glsl,
+}
+
+impl Language {
+    /// "WGSL" or "GLSL" (for messages).
+    pub fn name(self) -> &'static str {
+        match self {
+            Language::Wgsl => "WGSL",
+            Language::Glsl => "GLSL",
+        }
+    }
+}
+
+use error::bail;
 use naga::{Handle, Module, ShaderStage, TypeInner};
 use std::collections::HashMap;
 

@@ -4,7 +4,7 @@
 //! that scales its mesh non-uniformly sees different curvature than was baked; the bake
 //! report lists such instances.
 
-use super::read::usize_field;
+use super::fields::usize_field;
 use super::Document;
 use crate::{bail, Result};
 use serde_json::Value;

@@ -1,0 +1,193 @@
+//! Which primitives are baked together, and their decoded geometry: a group is every selected
+//! primitive of one mesh plus every primitive sharing one of their POSITION accessors
+//! (union-find), so a POSITION accessor is baked once and seams between primitives weld.
+
+use super::{BakeOptions, PrimitiveReport};
+use crate::gltf::{accessor, geometry, Document};
+use crate::{bail, Context, Result};
+use std::collections::HashMap;
+
+/// One primitive selected for baking.
+#[derive(Debug, Clone)]
+pub(super) struct Prim {
+    pub mesh: usize,
+    pub prim: usize,
+    pub mode: u64,
+    pub position: usize,
+    pub indices: Option<usize>,
+    pub targets: Vec<Option<usize>>,
+}
+
+/// What a group's bake reads: the options, the selection, which of it is this group.
+pub(super) struct GroupCtx<'a> {
+    pub opts: &'a BakeOptions,
+    pub selected: &'a [Prim],
+    /// Indices into `selected`, in selection order.
+    pub members: &'a [usize],
+    /// The group's number (reports, notes).
+    pub index: usize,
+}
+
+impl GroupCtx<'_> {
+    /// The attribute the pack mode writes (`_CURVATURE`, `TEXCOORD_n`, `COLOR_0`).
+    pub fn semantic(&self) -> String {
+        self.opts.pack.semantic(&self.opts.attribute)
+    }
+
+    /// `<attribute>_PRINCIPAL`.
+    pub fn principal_name(&self) -> String {
+        format!("{}_PRINCIPAL", self.opts.attribute)
+    }
+}
+
+/// What the bake accumulates over its groups.
+pub(super) struct BakeState {
+    /// Per selected primitive, its report once its group is baked.
+    pub reports: Vec<Option<PrimitiveReport>>,
+    pub notes: Vec<String>,
+    /// Decoded-byte allowance left for the rest of the bake (see [`super::bake`]).
+    pub budget: usize,
+}
+
+/// Positions of every distinct POSITION accessor of a group, concatenated, with offsets.
+pub(super) struct GroupGeometry {
+    /// Distinct POSITION accessors in order of first use.
+    pub accessors: Vec<usize>,
+    /// Start of each accessor's vertices in `positions`.
+    pub offsets: Vec<usize>,
+    pub positions: Vec<[f64; 3]>,
+    pub triangles: Vec<[u32; 3]>,
+}
+
+impl GroupGeometry {
+    /// (slot, first vertex, end vertex) of POSITION accessor `position` in the group arrays.
+    pub fn span(&self, position: usize) -> (usize, usize, usize) {
+        let slot = self
+            .accessors
+            .iter()
+            .position(|&a| a == position)
+            .expect("every member's POSITION accessor is in its group");
+        let end = self
+            .offsets
+            .get(slot + 1)
+            .copied()
+            .unwrap_or(self.positions.len());
+        (slot, self.offsets[slot], end)
+    }
+}
+
+/// Groups `selected` (same mesh or same POSITION accessor). Each group lists member indices in
+/// selection order; groups are ordered by their first member. O(n) with two maps.
+pub(super) fn groups(selected: &[Prim]) -> Vec<Vec<usize>> {
+    let n = selected.len();
+    let mut parent: Vec<usize> = (0..n).collect();
+    fn find(p: &mut [usize], mut i: usize) -> usize {
+        while p[i] != i {
+            p[i] = p[p[i]];
+            i = p[i];
+        }
+        i
+    }
+    // Union each primitive with the first one of its mesh and the first one using its POSITION
+    // accessor: roots stay the lowest index (deterministic order).
+    let mut first_of_mesh: HashMap<usize, usize> = HashMap::new();
+    let mut first_of_position: HashMap<usize, usize> = HashMap::new();
+    for (i, p) in selected.iter().enumerate() {
+        let m = *first_of_mesh.entry(p.mesh).or_insert(i);
+        let q = *first_of_position.entry(p.position).or_insert(i);
+        for j in [m, q] {
+            let (a, b) = (find(&mut parent, i), find(&mut parent, j));
+            parent[a.max(b)] = a.min(b);
+        }
+    }
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    let mut group_of = vec![usize::MAX; n];
+    for i in 0..n {
+        let r = find(&mut parent, i);
+        if group_of[r] == usize::MAX {
+            group_of[r] = groups.len();
+            groups.push(Vec::new());
+        }
+        groups[group_of[r]].push(i);
+    }
+    groups
+}
+
+/// Decodes a group's positions and triangles; `budget` is the decoded-byte allowance left for
+/// the whole bake (see [`super::bake`]), reduced by what this group uses.
+pub(super) fn group_geometry(
+    doc: &Document,
+    selected: &[Prim],
+    members: &[usize],
+    budget: &mut usize,
+) -> Result<GroupGeometry> {
+    let mut gg = GroupGeometry {
+        accessors: Vec::new(),
+        offsets: Vec::new(),
+        positions: Vec::new(),
+        triangles: Vec::new(),
+    };
+    let buffer_bytes: usize = doc.buffers.iter().map(Vec::len).sum();
+    let total_budget = *budget;
+    for &i in members {
+        let p = &selected[i];
+        let ctx = || format!("primitive {}", p.prim);
+        // Decode first (each accessor alone is bounded by its own bytes and gets the precise
+        // error), then check the group's total against the budget before keeping it.
+        let known = gg.accessors.iter().position(|&a| a == p.position);
+        let pos = match known {
+            Some(_) => None,
+            None => Some(accessor::decode_vec3(doc, p.position, "POSITION").with_context(ctx)?),
+        };
+        let count = accessor::layout(doc, p.position).with_context(ctx)?.count;
+        let indices = match p.indices {
+            Some(ix) => Some(accessor::decode_indices(doc, ix).with_context(ctx)?),
+            None => None,
+        };
+        let icount = indices.as_ref().map_or(count, Vec::len);
+        let new_vertices = pos.as_ref().map_or(0, Vec::len);
+        let decoded =
+            (gg.positions.len() + new_vertices) * 24 + (gg.triangles.len() * 3 + icount) * 4;
+        if decoded > *budget {
+            bail!(
+                "primitive {}: decoding it would exceed the {total_budget}-byte budget for an asset with {buffer_bytes} bytes of buffers \
+                 (accessors alias the same data implausibly often); refusing",
+                p.prim
+            );
+        }
+        if gg.positions.len() + new_vertices > u32::MAX as usize {
+            bail!("primitive {}: more than 2^32 vertices in one mesh", p.prim);
+        }
+        let slot = match (known, pos) {
+            (Some(s), _) => s,
+            (None, Some(pos)) => {
+                gg.accessors.push(p.position);
+                gg.offsets.push(gg.positions.len());
+                gg.positions.extend(pos);
+                gg.accessors.len() - 1
+            }
+            (None, None) => unreachable!("decoded above"),
+        };
+        let tris = geometry::triangles(p.mode, indices.as_deref(), count).with_context(|| {
+            format!(
+                "primitive {}: accessor {}",
+                p.prim,
+                p.indices.map_or("(none)".into(), |i| i.to_string())
+            )
+        })?;
+        let off = gg.offsets[slot] as u32;
+        gg.triangles
+            .extend(tris.into_iter().map(|t| t.map(|v| v + off)));
+    }
+    *budget -= (gg.positions.len() * 24 + gg.triangles.len() * 12).min(*budget);
+    Ok(gg)
+}
+
+/// Refuses a non-finite estimate (the estimators guarantee finite output; this is the last
+/// line before bytes are written).
+pub(super) fn check_finite(v: &[f64], what: &str) -> Result<()> {
+    if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+        bail!("internal: estimator returned a non-finite {what} at welded vertex {i}");
+    }
+    Ok(())
+}

@@ -1,0 +1,332 @@
+//! Writing a group's estimates into the document: one accessor per distinct POSITION accessor
+//! (and per COLOR_0 source for colour packing), so primitives sharing data share the result;
+//! COLOR_0 history (the user's colour before curvbake, restored later); the principal and
+//! morph-delta attributes; stale entries of an earlier bake removed; then the record and the
+//! per-primitive report.
+
+use super::group::{BakeState, GroupCtx, GroupGeometry};
+use super::record::{self, BakeRecord, Range, RecordInputs};
+use super::report::{fallback_counts, PrimitiveReport, Stats, Timings};
+use crate::curvature::Quality;
+use crate::gltf::fields::opt_index;
+use crate::gltf::pack::{self, Encoding, Pack};
+use crate::gltf::{accessor, append, Document};
+use crate::mesh::weld::Welded;
+use crate::{bail, Context, Result};
+use serde_json::{json, Value};
+use std::time::Instant;
+
+/// A group's estimates, scattered to every split vertex of the group (`GroupGeometry` order).
+pub(super) struct Scattered {
+    pub mean: Vec<f64>,
+    /// (k1, k2) when `--principal` and the estimator returned them.
+    pub principal: Option<(Vec<f64>, Vec<f64>)>,
+    /// Per morph target: the curvature delta, or None when that target cannot be baked.
+    pub morphs: Vec<Option<Vec<f64>>>,
+    pub factor: f64,
+}
+
+/// What the estimate left behind that the report needs.
+pub(super) struct Estimated<'a> {
+    pub gg: &'a GroupGeometry,
+    pub welded: &'a Welded,
+    pub quality: &'a [Quality],
+    pub values: Scattered,
+}
+
+/// One member's main attribute as written.
+struct Written {
+    member: usize,
+    accessor: usize,
+    values: Vec<f64>,
+    /// Colour packing: the user's COLOR_0 before any curvbake bake.
+    color_original: Option<usize>,
+}
+
+/// Accessors written so far in this group, keyed so shared sources share one accessor.
+#[derive(Default)]
+struct Dedupe {
+    /// (POSITION accessor, COLOR_0 source) -> accessor.
+    main: Vec<((usize, Option<usize>), usize)>,
+    /// POSITION accessor -> principal accessor.
+    principal: Vec<(usize, usize)>,
+    /// (POSITION accessor, target) -> delta accessor.
+    morph: Vec<((usize, usize), usize)>,
+}
+
+fn find<K: PartialEq + Copy>(list: &[(K, usize)], key: K) -> Option<usize> {
+    list.iter().find(|(k, _)| *k == key).map(|&(_, a)| a)
+}
+
+/// Writes the group's attributes, records and reports (`state.reports[i]` for member `i`).
+/// `t` holds the earlier stages' timings; `clock` started when writing did.
+pub(super) fn write_group(
+    doc: &mut Document,
+    ctx: &GroupCtx,
+    est: &Estimated,
+    mut t: Timings,
+    clock: Instant,
+    state: &mut BakeState,
+) -> Result<()> {
+    let opts = ctx.opts;
+    let max_abs = est.values.mean.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let enc = match opts.pack {
+        Pack::Color(_) => Some(pack::color_encoding(max_abs)),
+        _ => None,
+    };
+    let mut dedupe = Dedupe::default();
+    let mut written = Vec::with_capacity(ctx.members.len());
+    for &i in ctx.members {
+        written.push(write_member(doc, ctx, est, enc, i, &mut dedupe)?);
+    }
+    for w in &written {
+        write_record(doc, ctx, est, enc, w, t, state)?;
+    }
+    t.write = clock.elapsed().as_secs_f64();
+    for &i in ctx.members {
+        if let Some(r) = state.reports[i].as_mut() {
+            r.timings.write = t.write;
+        }
+    }
+    Ok(())
+}
+
+/// Writes member `i`'s attributes (main, principal, morph deltas), reusing the group's
+/// accessors for shared sources, and removes what an earlier bake wrote and this one does not.
+fn write_member(
+    doc: &mut Document,
+    ctx: &GroupCtx,
+    est: &Estimated,
+    enc: Option<Encoding>,
+    i: usize,
+    dedupe: &mut Dedupe,
+) -> Result<Written> {
+    let opts = ctx.opts;
+    let p = &ctx.selected[i];
+    let (_, lo, hi) = est.gg.span(p.position);
+    let values = &est.values.mean[lo..hi];
+    let semantic = ctx.semantic();
+    let principal_name = ctx.principal_name();
+    let pj = super::prim_json(doc, p.mesh, p.prim).clone();
+    let c = || format!("primitive {}", p.prim);
+    let previous = record::previous_accessor(&pj, &semantic);
+    let color_src = match opts.pack {
+        Pack::Color(_) => opt_index(&pj["attributes"], "COLOR_0").with_context(c)?,
+        _ => None,
+    };
+    record::check_slot_free(&pj, &semantic, previous, opts.pack).with_context(c)?;
+    let old_rec = BakeRecord::read_valid(&pj);
+    // The user's own COLOR_0 before any curvbake colour bake (restored if a later bake packs
+    // elsewhere): carried over from the previous record when COLOR_0 is ours.
+    let color_original = match (opts.pack, previous) {
+        (Pack::Color(_), Some(_)) => old_rec
+            .as_ref()
+            .and_then(|r| r.replaced)
+            .and_then(|r| r.color_0),
+        (Pack::Color(_), None) => color_src,
+        _ => None,
+    };
+    let key = (p.position, color_src);
+    let acc = match find(&dedupe.main, key) {
+        Some(a) => a,
+        None => {
+            let (data, comps) = main_values(doc, opts.pack, values, color_src, enc, p.prim)?;
+            let kind = ["", "SCALAR", "VEC2", "VEC3", "VEC4"][comps];
+            let a = append::push_f32(doc, &data, comps, kind, previous).with_context(c)?;
+            dedupe.main.push((key, a));
+            a
+        }
+    };
+    set_attribute(doc, p.mesh, p.prim, None, &semantic, acc)?;
+    if let Some((k1, k2)) = &est.values.principal {
+        let pa = match find(&dedupe.principal, p.position) {
+            Some(a) => a,
+            None => {
+                let data: Vec<f32> = (lo..hi)
+                    .flat_map(|v| [k1[v] as f32, k2[v] as f32])
+                    .collect();
+                let prev = record::previous_accessor(&pj, &principal_name);
+                let a = append::push_f32(doc, &data, 2, "VEC2", prev).with_context(c)?;
+                dedupe.principal.push((p.position, a));
+                a
+            }
+        };
+        set_attribute(doc, p.mesh, p.prim, None, &principal_name, pa)?;
+    }
+    for (ti, delta) in est.values.morphs.iter().enumerate() {
+        let Some(delta) = delta else { continue };
+        let key = (p.position, ti);
+        let ma = match find(&dedupe.morph, key) {
+            Some(a) => a,
+            None => {
+                let (data, comps) = pack::plain_values(opts.pack, &delta[lo..hi]);
+                let prev = pj
+                    .get("targets")
+                    .and_then(|t| t.get(ti))
+                    .and_then(|t| t.get(&semantic))
+                    .and_then(Value::as_u64)
+                    .map(|a| a as usize)
+                    .filter(|&a| record::recorded_accessors(&pj).contains(&a));
+                let kind = ["", "SCALAR", "VEC2"][comps];
+                let a = append::push_f32(doc, &data, comps, kind, prev).with_context(c)?;
+                dedupe.morph.push((key, a));
+                a
+            }
+        };
+        set_attribute(doc, p.mesh, p.prim, Some(ti), &semantic, ma)?;
+    }
+    if let Some(old) = &old_rec {
+        let mut now: Vec<(Option<usize>, String)> = vec![(None, semantic.clone())];
+        if est.values.principal.is_some() {
+            now.push((None, principal_name));
+        }
+        now.extend(
+            baked_targets(&est.values.morphs)
+                .into_iter()
+                .map(|t| (Some(t), semantic.clone())),
+        );
+        record::remove_stale(doc, p.mesh, p.prim, old, &now)?;
+    }
+    Ok(Written {
+        member: i,
+        accessor: acc,
+        values: values.to_vec(),
+        color_original,
+    })
+}
+
+/// The main attribute's data and component count: plain (custom, texcoord) or COLOR_0 with
+/// one channel replaced (re-baking our own COLOR_0 keeps its other channels: they are copies).
+fn main_values(
+    doc: &Document,
+    pack: Pack,
+    values: &[f64],
+    color_src: Option<usize>,
+    enc: Option<Encoding>,
+    prim: usize,
+) -> Result<(Vec<f32>, usize)> {
+    let Pack::Color(ch) = pack else {
+        return Ok(pack::plain_values(pack, values));
+    };
+    let base = match color_src {
+        Some(c) => {
+            let d = accessor::decode(doc, c).with_context(|| format!("primitive {prim}"))?;
+            if !(d.layout.kind == "VEC3" || d.layout.kind == "VEC4")
+                || d.layout.count != values.len()
+            {
+                bail!(
+                    "primitive {prim}: COLOR_0 accessor {c} is not VEC3/VEC4 with {} elements",
+                    values.len()
+                );
+            }
+            Some(d)
+        }
+        None => None,
+    };
+    Ok(pack::color_values(
+        values,
+        base.as_ref()
+            .map(|d| (d.values.as_slice(), d.layout.components)),
+        ch,
+        enc.expect("colour encoding"),
+    ))
+}
+
+/// Targets that received a delta.
+fn baked_targets(morphs: &[Option<Vec<f64>>]) -> Vec<usize> {
+    morphs
+        .iter()
+        .enumerate()
+        .filter(|(_, d)| d.is_some())
+        .map(|(t, _)| t)
+        .collect()
+}
+
+/// Writes member `w`'s record and fills its report.
+fn write_record(
+    doc: &mut Document,
+    ctx: &GroupCtx,
+    est: &Estimated,
+    enc: Option<Encoding>,
+    w: &Written,
+    t: Timings,
+    state: &mut BakeState,
+) -> Result<()> {
+    let opts = ctx.opts;
+    let p = &ctx.selected[w.member];
+    let st = Stats::of(&w.values);
+    let semantic = ctx.semantic();
+    let principal_name = ctx.principal_name();
+    let targets = baked_targets(&est.values.morphs);
+    let rec = record::build_record(
+        &RecordInputs {
+            pack: opts.pack,
+            options: &opts.curvature,
+            preset: &opts.preset_name,
+            weld_tolerance: opts.weld_tolerance,
+            semantic: &semantic,
+            accessor: w.accessor,
+            range: Range {
+                min: st.min,
+                max: st.max,
+            },
+            encoding: enc,
+            color_original: w.color_original,
+            factor: est.values.factor,
+            welded_vertices: est.welded.mesh.positions.len(),
+            principal: est
+                .values
+                .principal
+                .as_ref()
+                .map(|_| principal_name.as_str()),
+            morph_targets: &targets,
+            has_morphs: !est.values.morphs.is_empty(),
+        },
+        super::prim_json(doc, p.mesh, p.prim),
+    );
+    if !record::set_record(doc, p.mesh, p.prim, &rec)? {
+        state.notes.push(format!(
+            "mesh {} primitive {}: its extras is not a JSON object, so the bake record was not written there (a re-bake will add new accessors)",
+            p.mesh, p.prim
+        ));
+    }
+    let (_, lo, hi) = est.gg.span(p.position);
+    state.reports[w.member] = Some(PrimitiveReport {
+        mesh: p.mesh,
+        primitive: p.prim,
+        mesh_name: doc.json["meshes"][p.mesh]
+            .get("name")
+            .and_then(Value::as_str)
+            .map(str::to_string),
+        skipped: None,
+        group: Some(ctx.index),
+        vertices: hi - lo,
+        welded_vertices: est.welded.mesh.positions.len(),
+        fallbacks: fallback_counts(est.quality, &est.welded.remap[lo..hi]),
+        stats: st,
+        timings: t,
+        accessor: Some(w.accessor),
+    });
+    Ok(())
+}
+
+/// Points `attributes[semantic]` (or `targets[target][semantic]`) of a primitive at `acc`.
+fn set_attribute(
+    doc: &mut Document,
+    mesh: usize,
+    prim: usize,
+    target: Option<usize>,
+    semantic: &str,
+    acc: usize,
+) -> Result<()> {
+    let pj = &mut doc.json["meshes"][mesh]["primitives"][prim];
+    let obj = match target {
+        None => pj.get_mut("attributes"),
+        Some(t) => pj.get_mut("targets").and_then(|ts| ts.get_mut(t)),
+    };
+    let Some(obj) = obj.and_then(Value::as_object_mut) else {
+        bail!("mesh {mesh} primitive {prim}: attributes/targets is not an object");
+    };
+    obj.insert(semantic.to_string(), json!(acc));
+    Ok(())
+}

@@ -1,0 +1,28 @@
+//! Load: any supported input file (.gltf, .glb, .obj) -> an in-memory [`Document`], the first
+//! stage of the pipeline. glTF/GLB go through [`crate::gltf::read`], OBJ through [`crate::obj`].
+
+use crate::gltf::read::{self, ReadOptions};
+use crate::gltf::Document;
+use crate::{bail, Result};
+use std::path::Path;
+
+/// Loads .gltf/.glb/.obj by extension (.obj) or content (glTF/GLB).
+///
+/// `allow_external_uris` lets glTF buffers and images outside the input's folder be read
+/// (network URIs never are). Errors name the file.
+pub fn load_input(path: &Path, allow_external_uris: bool) -> Result<Document> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    match ext.as_deref() {
+        Some("obj") => crate::obj::load_obj(path),
+        Some("gltf") | Some("glb") => read::load(
+            path,
+            ReadOptions {
+                allow_external_uris,
+            },
+        ),
+        _ => bail!("{}: input must be .gltf, .glb or .obj", path.display()),
+    }
+}
