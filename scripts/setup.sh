@@ -13,6 +13,15 @@ log() { printf '\n== setup: %s\n' "$*" >&2; }
 log "Rust crates"
 cargo fetch --locked
 
+log "Rust gate tools (rustfmt, clippy)"
+for c in rustfmt clippy; do
+  sub=${c/rustfmt/fmt}
+  if ! cargo "$sub" --version >/dev/null 2>&1; then
+    command -v rustup >/dev/null || { echo "setup: cargo $sub missing and no rustup to add it" >&2; exit 1; }
+    rustup component add "$c"
+  fi
+done
+
 [[ "${1:-}" == "--rust-only" ]] && exit 0
 
 APT_PACKAGES=(glslang-tools mesa-vulkan-drivers libvulkan1 libegl1 libgl1-mesa-dri libgles2 libusb-1.0-0 libgomp1)

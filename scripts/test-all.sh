@@ -9,8 +9,18 @@ export CURVBAKE_REQUIRE_ALL=1   # tests fail (not skip) when a tool or package i
 
 scripts/setup.sh
 
+# Gates first: they take seconds to a minute and fail fast, before the long test runs.
+echo "== gate: cargo fmt --check" >&2
+cargo fmt --all --check
+echo "== gate: function length (src/, at most 150 lines)" >&2
+python3 scripts/check-fn-length.py --max 150 src
+echo "== gate: cargo clippy -D warnings" >&2
+cargo clippy --locked --workspace --all-targets -- -D warnings
+echo "== gate: cargo doc -D warnings" >&2
+RUSTDOCFLAGS=-Dwarnings cargo doc --locked --workspace --no-deps
+
 echo "== cargo test" >&2
-cargo test --locked --release --lib --bins --tests
+cargo test --locked --release --workspace --lib --bins --tests
 
 echo "== release binary for the external-tool tests" >&2
 cargo build --locked --release --bin curvbake
