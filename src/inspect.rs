@@ -2,7 +2,7 @@
 //! value range of every attribute read from the data itself (not from the accessor's min/max),
 //! and the bake record of curvature attributes.
 
-use crate::bake::record::{BakeRecord, RecordState};
+use crate::bake::record::{AutoRecord, BakeRecord, RecordState, RecordedNeighborhood};
 use crate::gltf::{accessor, array, geometry, Document};
 use crate::{Context, Result};
 use serde_json::Value;
@@ -98,6 +98,7 @@ pub fn render(doc: &Document) -> Result<String> {
         "max",
     ])];
     let mut records = Vec::new();
+    let mut autos = Vec::new();
     for (m, mesh) in array(j, "meshes").iter().enumerate() {
         let name = mesh.get("name").and_then(Value::as_str).unwrap_or("");
         for (p, pj) in array(mesh, "primitives").iter().enumerate() {
@@ -107,7 +108,12 @@ pub fn render(doc: &Document) -> Result<String> {
             }
             match BakeRecord::read(pj) {
                 RecordState::Absent => {}
-                RecordState::Present(r) => records.push(record_row(m, p, &r)),
+                RecordState::Present(r) => {
+                    records.push(record_row(m, p, &r));
+                    if let Some(a) = &r.auto {
+                        autos.push(auto_row(m, p, a));
+                    }
+                }
                 RecordState::Invalid(why) => records.push(invalid_record_row(m, p, &why)),
             }
         }
@@ -132,7 +138,51 @@ pub fn render(doc: &Document) -> Result<String> {
         rows.extend(records);
         table(&mut out, &rows);
     }
+    if !autos.is_empty() {
+        out.push_str("\nauto preset: measured and chosen (extras.curvbake.auto)\n");
+        let mut rows = vec![header(&[
+            "mesh",
+            "prim",
+            "noise (edges)",
+            "quartic noise",
+            "clean",
+            "anisotropy",
+            "degree",
+            "neighbourhood",
+            "smoothing",
+            "overridden",
+        ])];
+        rows.extend(autos);
+        table(&mut out, &rows);
+    }
     Ok(out)
+}
+
+/// One row of the auto table: what `--preset auto` measured and chose.
+fn auto_row(m: usize, p: usize, a: &AutoRecord) -> Vec<String> {
+    let hood = match a.neighborhood {
+        Some(RecordedNeighborhood::Rings(k)) => format!("{k} rings"),
+        Some(RecordedNeighborhood::Radius(r)) => format!("ball {}", fmt_num(r)),
+        Some(RecordedNeighborhood::RadiusEdges(x)) => format!("ball {} edges", fmt_num(x)),
+        None => "-".into(),
+    };
+    let list = if a.overridden.is_empty() {
+        "-".to_string()
+    } else {
+        a.overridden.join(",")
+    };
+    vec![
+        m.to_string(),
+        p.to_string(),
+        fmt_num(a.noise),
+        fmt_num(a.quartic_noise),
+        a.clean.to_string(),
+        fmt_num(a.anisotropy),
+        a.degree.to_string(),
+        hood,
+        format!("{} steps", a.smoothing),
+        list,
+    ]
 }
 
 fn header(cells: &[&str]) -> Vec<String> {

@@ -7,11 +7,12 @@
 //! changes only summation order: same tolerance.
 
 use curvbake::curvature::{estimate, Curvature, Method, Options, Preset};
-use curvbake::mesh::shapes::{ellipsoid, saddle, torus, Rng};
+use curvbake::mesh::shapes::{add_normal_noise, ellipsoid, saddle, torus, Rng};
 use curvbake::mesh::TriMesh;
 
 fn all_options() -> Vec<Options> {
     vec![
+        Preset::Auto.options(),
         Preset::Fast.options(),
         Preset::Balanced.options(),
         Preset::Accurate.options(),
@@ -202,6 +203,17 @@ fn results_are_bit_identical_for_one_and_two_threads() {
         normalize: curvbake::curvature::Normalize::BBox,
         ..Preset::Balanced.options()
     });
+    // Auto on the paths it can take: noisy (degree 2 + chosen smoothing) and anisotropic
+    // (tangent-plane balls, degree 4).
+    let mut noisy = torus(1.0, 0.4, 160, 80);
+    add_normal_noise(&mut noisy, 0.1, 3);
+    let aniso = torus(1.0, 0.4, 1024, 32).mesh;
+    for m in [&noisy.mesh, &aniso] {
+        let o = Preset::Auto.options();
+        let a = one.install(|| estimate(m, &o).unwrap());
+        let b = two.install(|| estimate(m, &o).unwrap());
+        assert_eq!(bits(&a), bits(&b), "auto");
+    }
     for o in opts {
         let a = one.install(|| estimate(&m, &o).unwrap());
         let b = two.install(|| estimate(&m, &o).unwrap());

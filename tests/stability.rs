@@ -9,6 +9,7 @@ use curvbake::mesh::TriMesh;
 
 fn all_options() -> Vec<Options> {
     vec![
+        Preset::Auto.options(),
         Preset::Fast.options(),
         Preset::Balanced.options(),
         Preset::Accurate.options(),

@@ -183,6 +183,7 @@ fn select(
                     stats: Stats::default(),
                     timings: Timings::default(),
                     accessor: None,
+                    auto: None,
                 }))
             };
             let ctx = || format!("mesh {m} primitive {p}");
@@ -244,6 +245,26 @@ fn select(
     Ok((entries, selected))
 }
 
+/// With `--method cotan`: a warning when the triangulation is too irregular for the cotangent
+/// formula ([`curvature::cotan::tangential_ratio`] above its measured threshold), else none.
+fn cotan_warning(mesh: &crate::mesh::TriMesh, opts: &BakeOptions, group: usize) -> Vec<String> {
+    use crate::curvature::cotan::{tangential_ratio, TANGENTIAL_WARN};
+    if opts.curvature.method != curvature::Method::Cotan {
+        return Vec::new();
+    }
+    let Ok(topo) = crate::mesh::topology::Topology::build(mesh) else {
+        return Vec::new();
+    };
+    let r = tangential_ratio(&mesh.positions, &topo);
+    if r <= TANGENTIAL_WARN {
+        return Vec::new();
+    }
+    vec![format!(
+        "group {group}: the triangulation is too irregular for cotan (tangential ratio {r:.4} > {TANGENTIAL_WARN}; \
+         measured cotan errors 30-45 % on such meshes): use --preset auto or --method quadric"
+    )]
+}
+
 /// Bakes one group: decode -> weld -> estimate -> scatter to split vertices -> morph deltas
 /// -> write ([`write::write_group`]). Returns the normalisation factor used.
 fn bake_group(doc: &mut Document, ctx: &GroupCtx, state: &mut BakeState) -> Result<f64> {
@@ -259,10 +280,12 @@ fn bake_group(doc: &mut Document, ctx: &GroupCtx, state: &mut BakeState) -> Resu
     t.weld = clock.elapsed().as_secs_f64();
 
     let clock = Instant::now();
-    let curv =
-        curvature::estimate(&welded.mesh, &opts.curvature).context("estimating curvature")?;
+    let (curv, auto) = curvature::estimate_reported(&welded.mesh, &opts.curvature)
+        .context("estimating curvature")?;
     t.estimate = clock.elapsed().as_secs_f64();
     check_finite(&curv.mean, "mean curvature")?;
+    let warnings = cotan_warning(&welded.mesh, opts, ctx.index);
+    state.notes.extend(warnings.iter().cloned());
     let factor = curv.normalization_factor;
     let scatter = |v: &[f64]| -> Vec<f64> { welded.remap.iter().map(|&w| v[w as usize]).collect() };
     let mean = scatter(&curv.mean);
@@ -286,7 +309,15 @@ fn bake_group(doc: &mut Document, ctx: &GroupCtx, state: &mut BakeState) -> Resu
     // Morph targets: curvature of the fully applied target minus the base, in the base's units.
     let clock = Instant::now();
     let morphs = if opts.morph_targets {
-        morph::morph_deltas(doc, ctx, &gg, &welded, &curv, &mut state.notes)?
+        morph::morph_deltas(
+            doc,
+            ctx,
+            &gg,
+            &welded,
+            &curv,
+            auto.as_ref(),
+            &mut state.notes,
+        )?
     } else {
         Vec::new()
     };
@@ -296,6 +327,8 @@ fn bake_group(doc: &mut Document, ctx: &GroupCtx, state: &mut BakeState) -> Resu
         gg: &gg,
         welded: &welded,
         quality: &curv.quality,
+        auto: auto.as_ref(),
+        warnings: &warnings,
         values: Scattered {
             mean,
             principal,

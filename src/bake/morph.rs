@@ -2,6 +2,7 @@
 //! welded topology and in the base's units, so engines that blend morphs blend curvature.
 
 use super::group::{check_finite, GroupCtx, GroupGeometry};
+use crate::curvature::auto::AutoChoice;
 use crate::curvature::{self, Curvature, Normalize};
 use crate::gltf::{accessor, Document};
 use crate::mesh::weld::Welded;
@@ -15,6 +16,7 @@ pub(super) fn morph_deltas(
     gg: &GroupGeometry,
     welded: &Welded,
     base: &Curvature,
+    auto: Option<&AutoChoice>,
     notes: &mut Vec<String>,
 ) -> Result<Vec<Option<Vec<f64>>>> {
     let (opts, selected, members, g) = (ctx.opts, ctx.selected, ctx.members, ctx.index);
@@ -31,6 +33,9 @@ pub(super) fn morph_deltas(
     }
     // Same factor as the base so deltas are in the base's units.
     let mut topts = opts.curvature;
+    if let (Some(a), Some(choice)) = (topts.auto.as_mut(), auto) {
+        *a = choice.frozen();
+    }
     if !matches!(topts.normalize, Normalize::None) {
         topts.normalize = Normalize::Length(base.normalization_factor);
     }

@@ -23,7 +23,10 @@
 //! | `welded_vertices` | integer | vertices of the welded group the estimate ran on |
 //! | `principal` | `{attribute, accessor, components}` | with `--principal`: the VEC2 (k1, k2) attribute |
 //! | `morph_targets` | `[{target, accessor}]` | with `--morph-targets`: per target, the delta attribute's accessor |
+//! | `auto` | object ([`AutoRecord`]) | with `--preset auto`: the noise it measured and what it chose |
+//! | `warnings` | `[string]` | where the estimate is known to be unreliable (cotan on an irregular triangulation) |
 
+use crate::curvature::auto::AutoChoice;
 use crate::curvature::{Neighborhood, Normalize, Options};
 use crate::gltf::pack::{Encoding, Pack};
 use crate::gltf::Document;
@@ -57,6 +60,60 @@ pub struct BakeRecord {
     pub principal: Option<PrincipalRecord>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub morph_targets: Option<Vec<MorphRecord>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub auto: Option<AutoRecord>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
+}
+
+/// What `--preset auto` measured and chose for the welded group (`extras.curvbake.auto`,
+/// and each primitive's `auto` in `--report`). See `curvature::auto`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AutoRecord {
+    /// Measured normal noise in local mean edge lengths (median over `noise_samples`).
+    pub noise: f64,
+    pub noise_p90: f64,
+    pub noise_samples: usize,
+    /// Predicted relative H noise of a quartic fit; `clean` when at most 0.002 or when
+    /// `noise` is at most 0.001.
+    pub quartic_noise: f64,
+    pub clean: bool,
+    /// Median longest / shortest incident edge (anisotropic above 6).
+    pub anisotropy: f64,
+    /// Chosen fit degree, neighbourhood (`rings` or tangent-plane `radius_edges` in local
+    /// mean edges) and smoothing steps (step 0.5).
+    pub degree: u8,
+    pub neighborhood: Option<RecordedNeighborhood>,
+    pub smoothing: u32,
+    /// Aspects fixed by flags (`neighborhood`, `degree`, `smoothing`) instead of chosen.
+    pub overridden: Vec<String>,
+}
+
+impl AutoRecord {
+    pub fn new(c: &AutoChoice) -> AutoRecord {
+        AutoRecord {
+            noise: c.noise,
+            noise_p90: c.noise_p90,
+            noise_samples: c.noise_samples,
+            quartic_noise: c.quartic_noise,
+            clean: c.clean,
+            anisotropy: c.anisotropy,
+            degree: c.degree,
+            neighborhood: c.neighborhood.map(RecordedNeighborhood::new),
+            smoothing: c.smoothing,
+            overridden: c.overridden.iter().map(|s| s.to_string()).collect(),
+        }
+    }
+}
+
+impl RecordedNeighborhood {
+    pub fn new(n: Neighborhood) -> RecordedNeighborhood {
+        match n {
+            Neighborhood::Rings(k) => RecordedNeighborhood::Rings(k),
+            Neighborhood::Radius(r) => RecordedNeighborhood::Radius(r),
+            Neighborhood::RadiusEdges(x) => RecordedNeighborhood::RadiusEdges(x),
+        }
+    }
 }
 
 /// Range of the baked values.
@@ -158,11 +215,7 @@ impl RecordedOptions {
                 crate::curvature::Method::Cotan => RecordedMethod::Cotan,
             },
             degree: o.degree,
-            neighborhood: match o.neighborhood {
-                Neighborhood::Rings(k) => RecordedNeighborhood::Rings(k),
-                Neighborhood::Radius(r) => RecordedNeighborhood::Radius(r),
-                Neighborhood::RadiusEdges(x) => RecordedNeighborhood::RadiusEdges(x),
-            },
+            neighborhood: RecordedNeighborhood::new(o.neighborhood),
             gaussian_weights: o.gaussian_weights,
             refit: o.refit,
             smoothing: RecordedSmoothing {
@@ -263,6 +316,8 @@ pub(super) struct RecordInputs<'a> {
     /// Targets that received a delta, and whether morph deltas were asked for at all.
     pub morph_targets: &'a [usize],
     pub has_morphs: bool,
+    pub auto: Option<&'a AutoChoice>,
+    pub warnings: &'a [String],
 }
 
 /// The record of one primitive; accessor indices of the principal and morph attributes are
@@ -315,6 +370,8 @@ pub(super) fn build_record(r: &RecordInputs, pj: &Value) -> BakeRecord {
                 })
                 .collect()
         }),
+        auto: r.auto.map(AutoRecord::new),
+        warnings: r.warnings.to_vec(),
     }
 }
 

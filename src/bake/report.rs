@@ -70,6 +70,8 @@ pub struct PrimitiveReport {
     pub stats: Stats,
     pub timings: Timings,
     pub accessor: Option<usize>,
+    /// `--preset auto`: what it measured and chose (the record's `auto`).
+    pub auto: Option<super::record::AutoRecord>,
 }
 
 /// The bake report (`--report FILE.json` writes [`Report::to_json`]).
@@ -115,6 +117,9 @@ impl Report {
                         let fb: Map<String, Value> = p.fallbacks.iter().map(|(k, n)| (k.clone(), json!(n))).collect();
                         m.insert("fallbacks".into(), Value::Object(fb));
                         m.insert("values".into(), p.stats.to_json());
+                        if let Some(a) = &p.auto {
+                            m.insert("auto".into(), serde_json::to_value(a).expect("finite"));
+                        }
                         let t = p.timings;
                         m.insert(
                             "seconds".into(),

@@ -5,8 +5,9 @@
 //! per-primitive report.
 
 use super::group::{BakeState, GroupCtx, GroupGeometry};
-use super::record::{self, BakeRecord, Range, RecordInputs};
+use super::record::{self, AutoRecord, BakeRecord, Range, RecordInputs};
 use super::report::{fallback_counts, PrimitiveReport, Stats, Timings};
+use crate::curvature::auto::AutoChoice;
 use crate::curvature::Quality;
 use crate::gltf::fields::opt_index;
 use crate::gltf::pack::{self, Encoding, Pack};
@@ -31,6 +32,10 @@ pub(super) struct Estimated<'a> {
     pub gg: &'a GroupGeometry,
     pub welded: &'a Welded,
     pub quality: &'a [Quality],
+    /// What the auto preset measured and chose (None for the other presets).
+    pub auto: Option<&'a AutoChoice>,
+    /// Warnings about the estimate (recorded and printed).
+    pub warnings: &'a [String],
     pub values: Scattered,
 }
 
@@ -281,6 +286,8 @@ fn write_record(
                 .map(|_| principal_name.as_str()),
             morph_targets: &targets,
             has_morphs: !est.values.morphs.is_empty(),
+            auto: est.auto,
+            warnings: est.warnings,
         },
         super::prim_json(doc, p.mesh, p.prim),
     );
@@ -306,6 +313,7 @@ fn write_record(
         stats: st,
         timings: t,
         accessor: Some(w.accessor),
+        auto: est.auto.map(AutoRecord::new),
     });
     Ok(())
 }

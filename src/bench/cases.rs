@@ -44,15 +44,6 @@ impl Surface {
         Surface::SphereFar,
     ];
 
-    /// The five regular analytic surfaces of the original sweep.
-    pub const CLASSIC: [Surface; 5] = [
-        Surface::Sphere,
-        Surface::Ellipsoid,
-        Surface::Torus,
-        Surface::Cylinder,
-        Surface::Saddle,
-    ];
-
     pub fn name(self) -> &'static str {
         match self {
             Surface::Sphere => "sphere",

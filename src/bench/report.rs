@@ -239,8 +239,96 @@ pub fn markdown(report: &Report) -> String {
             let _ = writeln!(s);
         }
         let _ = writeln!(s, "![error against time, {size}](bench-{size}.svg)\n");
+        oracle_table(&mut s, report, &size);
     }
     s
+}
+
+/// Target of the auto preset against the oracle: at most this ratio...
+pub const ORACLE_RATIO: f64 = 1.5;
+/// ...or at most this absolute error.
+pub const ORACLE_ABSOLUTE: f64 = 0.002;
+
+/// Per (surface, noise): the oracle (the best non-preset setting of the grid that ran) against
+/// the default `auto`.
+pub fn oracle_rows(report: &Report, size: &str) -> Vec<OracleRow> {
+    let mut out: Vec<OracleRow> = Vec::new();
+    for r in report.records.iter().filter(|r| r.size == size) {
+        if out
+            .iter()
+            .any(|o| o.surface == r.surface && o.noise == r.noise)
+        {
+            continue;
+        }
+        let group: Vec<&Record> = report
+            .records
+            .iter()
+            .filter(|q| q.size == size && q.surface == r.surface && q.noise == r.noise)
+            .collect();
+        let auto = group.iter().find(|q| q.setting == "preset-auto");
+        let best = group
+            .iter()
+            .filter(|q| !q.setting.starts_with("preset-"))
+            .min_by(|a, b| a.error.total_cmp(&b.error));
+        if let (Some(a), Some(b)) = (auto, best) {
+            out.push(OracleRow {
+                surface: r.surface.clone(),
+                noise: r.noise,
+                auto: a.error,
+                auto_ns: a.ns_per_vertex,
+                oracle: b.error,
+                oracle_setting: b.setting.clone(),
+                met: a.error <= ORACLE_RATIO * b.error || a.error <= ORACLE_ABSOLUTE,
+            });
+        }
+    }
+    out
+}
+
+/// One row of [`oracle_rows`].
+#[derive(Debug, Clone)]
+pub struct OracleRow {
+    pub surface: String,
+    pub noise: f64,
+    pub auto: f64,
+    pub auto_ns: f64,
+    pub oracle: f64,
+    pub oracle_setting: String,
+    /// auto <= 1.5 x oracle, or <= 0.2 % absolute.
+    pub met: bool,
+}
+
+fn oracle_table(s: &mut String, report: &Report, size: &str) {
+    let rows = oracle_rows(report, size);
+    if rows.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        s,
+        "Default (`auto`) against the oracle (the best setting of the grid above for that mesh); \
+         target: auto <= {ORACLE_RATIO} x oracle or <= {ORACLE_ABSOLUTE} absolute.\n"
+    );
+    let _ = writeln!(
+        s,
+        "| surface | noise | auto | oracle | oracle setting | auto / oracle | auto ns/vertex | target |"
+    );
+    let _ = writeln!(s, "|---|---:|---:|---:|---|---:|---:|---|");
+    for r in &rows {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | `{}` | {:.2} | {:.0} | {} |",
+            r.surface,
+            r.noise,
+            sig(r.auto),
+            sig(r.oracle),
+            r.oracle_setting,
+            r.auto / r.oracle.max(f64::MIN_POSITIVE),
+            r.auto_ns,
+            if r.met { "met" } else { "**missed**" }
+        );
+    }
+    let met = rows.iter().filter(|r| r.met).count();
+    let _ = writeln!(s, "\n{met} of {} cases meet the target.\n", rows.len());
 }
 
 /// Three significant digits, e.g. `0.00126`, `0.314`, `12.3`.

@@ -119,11 +119,6 @@ fn oracle_extension() -> Vec<Options> {
     out
 }
 
-/// True for the settings the oracle column may pick: every setting but the presets.
-pub fn in_oracle(s: &Setting) -> bool {
-    s.tag.is_none()
-}
-
 /// A plain height-function fit through the vertex (no constant term, no refit, smoothing,
 /// clamping or normalisation): with degree 2 on the 2-ring, the seed's, libigl's and MeshLab's
 /// estimator.

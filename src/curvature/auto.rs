@@ -10,7 +10,7 @@
 //!    normal noise of sigma mean edges reads ~sigma (measured: 0.049 for 0.05, 0.19 for 0.2).
 //!    The same samples give the H noise a quartic fit would have (`sigma |w|`, w the fit's
 //!    linear weights of H, the centre's noise included) over the median |H|: `rho4`.
-//! 3. **Degree.** `rho4 <= RHO4_CLEAN`: a degree-4 jet and no smoothing (on clean meshes it
+//! 3. **Degree.** `rho4 <= RHO4_CLEAN` or `nu <= NU_CLEAN`: a degree-4 jet and no smoothing (on clean meshes it
 //!    has the least bias and smoothing only adds bias). Otherwise degree 2 (a quartic
 //!    amplifies noise: f32 positions 1e4 from the origin read `nu` = 0.004 but give a quartic
 //!    22 % error at 10k vertices), except on anisotropic meshes ([`ANISOTROPIC_MAX_STEPS`]).
@@ -23,7 +23,8 @@
 //!    noise falls as radius^-3 while its bias grows as radius^2 (minimum-MSE radius
 //!    ~ nu^(1/5)).
 //! 5. **Smoothing** (noisy meshes): the scale minimising the discrepancy between consecutive
-//!    doublings of Laplacian smoothing ([`select_smoothing`]).
+//!    doublings of Laplacian smoothing (`select_smoothing`), at most 16 steps where the
+//!    residuals are mostly surface detail ([`DETAIL_RATIO`]).
 //!
 //! Explicit options override single aspects (see [`AutoOverrides`]); auto still measures and
 //! chooses the rest. Deterministic for any thread count (fixed chunks, order-independent
@@ -55,15 +56,26 @@ pub const BALL_LONGEST_EDGES: f64 = 2.0;
 pub const ANISOTROPIC: f64 = 6.0;
 /// Most smoothing steps on anisotropic meshes: the one-ring step diffuses as far across a
 /// long edge as along a short one, so it blurs across the long edges 10x faster, and the
-/// discrepancy of [`select_smoothing`] does not see that bias (measured on the noisy 13:1
+/// discrepancy of `select_smoothing` does not see that bias (measured on the noisy 13:1
 /// torus, degree 4: 8 steps 10 % / 16 %, the discrepancy's choice of 128 steps 36 % / 33 %
 /// at noise 0.05 / 0.2). On these meshes the quartic's dense rows along the short edges keep
 /// its noise low, so it is used under noise too (degree 2 with 8 steps: 15 % / 37 %).
 pub const ANISOTROPIC_MAX_STEPS: u32 = 8;
+/// Residuals whose 90th percentile exceeds this many medians are mostly unresolved surface
+/// detail, not noise (noise is homogeneous: measured p90 / median 1.2-1.7 on every noisy
+/// analytic case; the real fixtures 1.9-46); smoothing is then capped at [`DETAIL_MAX_STEPS`],
+/// so features survive (uncapped, the discrepancy rule smoothed spot's concave parts away).
+pub const DETAIL_RATIO: f64 = 3.0;
+/// See [`DETAIL_RATIO`]: the balanced preset's amount.
+pub const DETAIL_MAX_STEPS: u32 = 16;
 /// A mesh counts as clean when a quartic fit's predicted H noise is at most this fraction of
-/// the median |H|.
+/// the median |H|...
 pub const RHO4_CLEAN: f64 = 0.002;
-/// Smoothing scales (cumulative Laplacian steps of step 0.5) [`select_smoothing`] compares.
+/// ...or its measured noise is at most this (mean edges): such residuals are the surface's
+/// own 6th-order terms, not noise, and the quartic does not amplify them (a clean 64 x 16
+/// cone reads 1e-4 with `rho4` 0.0022; f32 rounding 1e4 from the origin reads 0.004).
+pub const NU_CLEAN: f64 = 0.001;
+/// Smoothing scales (cumulative Laplacian steps of step 0.5) `select_smoothing` compares.
 pub const SCALES: [u32; 9] = [0, 2, 4, 8, 16, 32, 64, 128, 256];
 /// Step of the smoothing scales.
 pub const STEP: f64 = 0.5;
@@ -81,6 +93,21 @@ pub struct AutoOverrides {
     pub smoothing: Option<u32>,
 }
 
+impl AutoChoice {
+    /// Overrides that make auto repeat this choice (degree, smoothing, and the neighbourhood
+    /// when it was a k-ring; auto's per-vertex balls are re-derived from the mesh): morph
+    /// targets are estimated this way, so a delta is the shape's change, not a changed choice.
+    pub fn frozen(&self) -> AutoOverrides {
+        AutoOverrides {
+            neighborhood: self
+                .neighborhood
+                .filter(|n| matches!(n, Neighborhood::Rings(_))),
+            degree: Some(self.degree),
+            smoothing: Some(self.smoothing),
+        }
+    }
+}
+
 /// What auto measured and chose for one mesh (recorded in `extras.curvbake.auto`).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct AutoChoice {
@@ -92,7 +119,7 @@ pub struct AutoChoice {
     pub noise_samples: usize,
     /// Predicted relative H noise of a quartic fit (median H noise over median |H|).
     pub quartic_noise: f64,
-    /// Mesh classified as clean (`quartic_noise <= RHO4_CLEAN`).
+    /// Mesh classified as clean (`quartic_noise <= RHO4_CLEAN` or `noise <= NU_CLEAN`).
     pub clean: bool,
     /// Median longest / shortest incident edge.
     pub anisotropy: f64,
@@ -372,6 +399,9 @@ fn tangent_ball_fit(
 /// normal curvature), so 1.5 R covers every ball with R k < 2.2.
 const GATHER: f64 = 1.5;
 
+/// (k1, k2), dir1, dir2 of one vertex.
+type Principal = ([f64; 2], [f64; 3], [f64; 3]);
+
 /// Per-vertex fits with per-vertex ball radii (or the caller's fixed neighbourhood).
 fn fit_all(
     positions: &[[f64; 3]],
@@ -386,7 +416,7 @@ fn fit_all(
     let mut quality = vec![Quality::UNSET; n];
     let mut prin = vec![([0.0f64; 2], [0.0f64; 3], [0.0f64; 3]); if principal { n } else { 0 }];
     let pchunk = if principal { CHUNK } else { 1 };
-    let mut pchunks: Vec<&mut [([f64; 2], [f64; 3], [f64; 3])]> = prin.chunks_mut(pchunk).collect();
+    let mut pchunks: Vec<&mut [Principal]> = prin.chunks_mut(pchunk).collect();
     pchunks.resize_with(n.div_ceil(CHUNK), Default::default);
     mean.par_chunks_mut(CHUNK)
         .zip(quality.par_chunks_mut(CHUNK))
@@ -409,7 +439,7 @@ fn fit_all(
                 }
             }
         });
-    let pick = |f: fn(&([f64; 2], [f64; 3], [f64; 3])) -> f64| prin.iter().map(f).collect();
+    let pick = |f: fn(&Principal) -> f64| prin.iter().map(f).collect();
     let (k1, k2) = if principal {
         (pick(|p| p.0[0]), pick(|p| p.0[1]))
     } else {
@@ -483,7 +513,7 @@ pub fn estimate_auto(
 ) -> (Curvature, AutoChoice) {
     let edges = local_edges(positions, topo);
     let ms = measure_noise(positions, topo, &edges);
-    let clean = ms.rho4 <= RHO4_CLEAN;
+    let clean = ms.nu <= NU_CLEAN || ms.rho4 <= RHO4_CLEAN;
     let ratios: Vec<f64> = edges
         .iter()
         .filter(|e| e[2] > 0.0)
@@ -547,10 +577,11 @@ pub fn estimate_auto(
             choice.smoothing = k;
         }
         None if !clean => {
-            let max = if aniso {
-                ANISOTROPIC_MAX_STEPS
-            } else {
-                u32::MAX
+            let detail = ms.nu_p90 > DETAIL_RATIO * ms.nu;
+            let max = match (aniso, detail) {
+                (true, _) => ANISOTROPIC_MAX_STEPS,
+                (false, true) => DETAIL_MAX_STEPS,
+                _ => u32::MAX,
             };
             let (h, k) = select_smoothing(&c.mean, topo, &op, max);
             c.mean = h;

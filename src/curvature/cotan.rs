@@ -23,21 +23,19 @@ use crate::mesh::{cross, dot, norm, normalized, sub, CHUNK};
 use rayon::prelude::*;
 use std::f64::consts::PI;
 
-/// Cotangent mean curvature H and (when `gaussian`; else 0) the angle-deficit Gaussian
-/// curvature K at interior vertex `v`, or `None` when the rule above sends the vertex to the
-/// fallback.
-/// Cost: O(valence); no allocation.
-pub fn cotan_at(
+/// The cotangent Laplacian of the positions at interior vertex `v`, summed over its fan:
+/// (`sum (cot a + cot b) (x_v - x_j)` halved, i.e. `2 A_mixed K(v)` with `K = 2 H n` on a
+/// consistent mesh), the mixed Voronoi area and (when `gaussian`, else 0) the angle sum; `None` for vertices the rule
+/// above sends to the fallback (flags set, a zero-area triangle). Cost O(valence).
+fn laplacian_at(
     positions: &[[f64; 3]],
     topo: &Topology,
-    normal: [f64; 3],
     v: usize,
     gaussian: bool,
-) -> Option<(f64, f64)> {
+) -> Option<([f64; 3], f64, f64)> {
     if topo.flags[v] != 0 {
         return None; // boundary, non-manifold or isolated
     }
-    let n = normalized(normal)?;
     let pv = positions[v];
     let mut lap = [0.0f64; 3];
     let mut area = 0.0f64;
@@ -75,9 +73,22 @@ pub fn cotan_at(
             angle += a2.atan2(dot(ea, eb));
         }
     }
-    if !(area > 0.0) {
-        return None;
-    }
+    (area > 0.0).then_some((lap, area, angle))
+}
+
+/// Cotangent mean curvature H and (when `gaussian`; else 0) the angle-deficit Gaussian
+/// curvature K at interior vertex `v`, or `None` when the rule above sends the vertex to the
+/// fallback.
+/// Cost: O(valence); no allocation.
+pub fn cotan_at(
+    positions: &[[f64; 3]],
+    topo: &Topology,
+    normal: [f64; 3],
+    v: usize,
+    gaussian: bool,
+) -> Option<(f64, f64)> {
+    let n = normalized(normal)?;
+    let (lap, area, angle) = laplacian_at(positions, topo, v, gaussian)?;
     let h = dot(lap, n) / (4.0 * area);
     let k = if gaussian {
         (2.0 * PI - angle) / area
@@ -86,6 +97,55 @@ pub fn cotan_at(
     };
     (h.is_finite() && k.is_finite()).then_some((h, k))
 }
+
+/// How far the cotangent formula is from consistent on this triangulation: the RMS of the
+/// mean-curvature normal's tangential part over the RMS of its normal part, over interior
+/// vertices. On a smooth surface `K = 2 H n` exactly; the cotangent Laplacian converges to it
+/// pointwise only on regular (e.g. valence-6, symmetric) triangulations, and its tangential
+/// part measures the error it has elsewhere (Xu 2004, Hildebrandt, Polthier & Wardetzky 2006:
+/// no pointwise convergence on irregular meshes, Delaunay or not: the random hull
+/// triangulations below are Delaunay on the sphere, so an intrinsic Delaunay Laplacian would
+/// not change them). Measured ratio -> cotan error at 10k vertices: geodesic sphere, icosphere
+/// ellipsoid, torus, cylinder and saddle grids 0.0000-0.0007 -> < 0.3 %; 13:1 torus grid
+/// 0.0043 -> 0.8 %; random hull spheres (uniform, graded) 0.0072-0.0073 -> 30-34 %; graded
+/// random ellipsoid 0.013 -> 45 %. Noise is not measured here (cotan amplifies it: f32
+/// rounding 1e4 from the origin gives 22 % at ratio 0.0004; see the auto preset's noise
+/// measure). 0 when no vertex qualifies. Cost O(T), parallel.
+pub fn tangential_ratio(positions: &[[f64; 3]], topo: &Topology) -> f64 {
+    let n = topo.vertex_count();
+    let sums: Vec<[f64; 2]> = (0..n.div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|c| {
+            let mut acc = [0.0f64; 2];
+            for v in c * CHUNK..((c + 1) * CHUNK).min(n) {
+                let Some(normal) = normalized(vertex_normal(positions, topo, v)) else {
+                    continue;
+                };
+                if let Some((lap, area, _)) = laplacian_at(positions, topo, v, false) {
+                    let k = lap.map(|x| x / area);
+                    let kn = dot(k, normal);
+                    let t = sub(k, normal.map(|x| x * kn));
+                    acc[0] += dot(t, t);
+                    acc[1] += kn * kn;
+                }
+            }
+            acc
+        })
+        .collect();
+    let (t, nn) = sums
+        .iter()
+        .fold((0.0, 0.0), |(a, b), s| (a + s[0], b + s[1]));
+    let r = (t / nn).sqrt();
+    if r.is_finite() {
+        r
+    } else {
+        0.0
+    }
+}
+
+/// Above this [`tangential_ratio`] the bake warns that cotan is unreliable on the mesh
+/// (measured: errors below 1 % up to 0.0043, 30-45 % from 0.0072).
+pub const TANGENTIAL_WARN: f64 = 0.005;
 
 /// Cotangent curvature for every vertex, with the boundary rule of this module; `fallback`
 /// configures the quadric fit used there. k1, k2 (from H and the angle-deficit K,
