@@ -1,8 +1,9 @@
 //! What `curvbake inspect FILE` prints: meshes, primitives and attributes as tables, with the
 //! value range of every attribute read from the data itself (not from the accessor's min/max),
-//! and the bake record of curvature attributes.
+//! and the bake record of curvature attributes (verified against the data; stale ones listed
+//! apart).
 
-use crate::bake::record::{BakeRecord, RecordState};
+use crate::bake::record::{BakeRecord, RecordStatus};
 use crate::gltf::{accessor, array, geometry, Document};
 use crate::{Context, Result};
 use serde_json::Value;
@@ -98,6 +99,7 @@ pub fn render(doc: &Document) -> Result<String> {
         "max",
     ])];
     let mut records = Vec::new();
+    let mut stale = Vec::new();
     for (m, mesh) in array(j, "meshes").iter().enumerate() {
         let name = mesh.get("name").and_then(Value::as_str).unwrap_or("");
         for (p, pj) in array(mesh, "primitives").iter().enumerate() {
@@ -105,10 +107,10 @@ pub fn render(doc: &Document) -> Result<String> {
             for (sem, acc) in attributes(pj) {
                 attr_rows.push(attribute_row(doc, m, p, sem, acc)?);
             }
-            match BakeRecord::read(pj) {
-                RecordState::Absent => {}
-                RecordState::Present(r) => records.push(record_row(m, p, &r)),
-                RecordState::Invalid(why) => records.push(invalid_record_row(m, p, &why)),
+            match BakeRecord::check(doc, pj) {
+                RecordStatus::Absent => {}
+                RecordStatus::Verified(r, _) => records.push(record_row(m, p, &r)),
+                RecordStatus::Stale(why) => stale.push(format!("mesh {m} prim {p}: {why}")),
             }
         }
     }
@@ -131,6 +133,13 @@ pub fn render(doc: &Document) -> Result<String> {
         ])];
         rows.extend(records);
         table(&mut out, &rows);
+    }
+    if !stale.is_empty() {
+        out.push_str("\nstale curvature records (extras.curvbake does not match the data; ignored, a re-bake replaces them)\n");
+        for line in stale {
+            out.push_str(&line);
+            out.push('\n');
+        }
     }
     Ok(out)
 }
@@ -232,15 +241,4 @@ fn record_row(m: usize, p: usize, r: &BakeRecord) -> Vec<String> {
         Value::from(r.normalization.factor).to_string(),
         format!("[{}, {}]", fmt_num(r.range.min), fmt_num(r.range.max)),
     ]
-}
-
-/// A record that does not follow the schema: said so, in the attribute column.
-fn invalid_record_row(m: usize, p: usize, why: &str) -> Vec<String> {
-    let mut row = vec![
-        m.to_string(),
-        p.to_string(),
-        format!("invalid record ({why})"),
-    ];
-    row.extend(std::iter::repeat_n("-".to_string(), 6));
-    row
 }

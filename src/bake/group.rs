@@ -3,6 +3,7 @@
 //! (union-find), so a POSITION accessor is baked once and seams between primitives weld.
 
 use super::{BakeOptions, PrimitiveReport};
+use crate::gltf::refs::AccessorRef;
 use crate::gltf::{accessor, geometry, Document};
 use crate::{bail, Context, Result};
 use std::collections::HashMap;
@@ -26,6 +27,9 @@ pub(super) struct GroupCtx<'a> {
     pub members: &'a [usize],
     /// The group's number (reports, notes).
     pub index: usize,
+    /// Who references each accessor of the input ([`crate::gltf::refs::accessor_refs`]):
+    /// an accessor is overwritten in place only when nothing but its own entries uses it.
+    pub refs: &'a [Vec<AccessorRef>],
 }
 
 impl GroupCtx<'_> {
@@ -47,6 +51,8 @@ pub(super) struct BakeState {
     pub notes: Vec<String>,
     /// Decoded-byte allowance left for the rest of the bake (see [`super::bake`]).
     pub budget: usize,
+    /// Accessors an earlier bake wrote that this one may drop once nothing uses them.
+    pub replaced: Vec<usize>,
 }
 
 /// Positions of every distinct POSITION accessor of a group, concatenated, with offsets.

@@ -121,7 +121,9 @@ pub fn bake(
         budget: buffer_bytes
             .saturating_mul(16)
             .saturating_add(MIN_DECODE_BUDGET),
+        replaced: Vec::new(),
     };
+    let refs = crate::gltf::refs::accessor_refs(&doc.json);
     let total = groups.len();
     for (g, members) in groups.iter().enumerate() {
         progress(g, total);
@@ -130,12 +132,14 @@ pub fn bake(
             selected: &selected,
             members,
             index: g,
+            refs: &refs,
         };
         let f = bake_group(doc, &ctx, &mut state)
             .map_err(|e| e.context(format!("mesh {}", selected[members[0]].mesh)))?;
         report.normalization_factor.push(f);
     }
     progress(total, total);
+    drop_replaced(doc, &mut state)?;
 
     // Reports in selection order: skipped ones as selected, baked ones from their group.
     report.notes = state.notes;
@@ -149,6 +153,47 @@ pub fn bake(
         })
         .collect();
     Ok(report)
+}
+
+/// Removes the accessors (and their bufferViews) an earlier bake wrote that this one no
+/// longer uses, e.g. `_CURVATURE_PRINCIPAL` after a re-bake without --principal, so a re-bake
+/// leaves nothing unreferenced; then renumbers what the records and reports say. An asset with
+/// an extension that might reference accessors keeps them (noted).
+fn drop_replaced(doc: &mut Document, state: &mut BakeState) -> Result<()> {
+    let refs = crate::gltf::refs::accessor_refs(&doc.json);
+    let unused = state
+        .replaced
+        .iter()
+        .filter(|&&a| refs.get(a).is_some_and(Vec::is_empty))
+        .count();
+    if unused == 0 {
+        return Ok(());
+    }
+    if let Some(ext) = crate::gltf::prune::renumber_blocker(&doc.json) {
+        state.notes.push(format!(
+            "{unused} accessor(s) an earlier bake wrote are no longer used; left in place because the asset uses {ext}, which may reference accessors"
+        ));
+        return Ok(());
+    }
+    let Some(new) = crate::gltf::prune::remove_unreferenced_accessors(doc, &state.replaced) else {
+        return Ok(());
+    };
+    let at = |a: usize| new[a].expect("a used accessor is kept");
+    for r in state.reports.iter_mut().flatten() {
+        r.accessor = r.accessor.map(at);
+        let pj = prim_json(doc, r.mesh, r.primitive);
+        if let Some(mut rec) = BakeRecord::read_valid(pj) {
+            rec.accessor = at(rec.accessor);
+            if let Some(p) = rec.principal.as_mut() {
+                p.accessor = at(p.accessor);
+            }
+            for m in rec.morph_targets.iter_mut().flatten() {
+                m.accessor = at(m.accessor);
+            }
+            record::set_record(doc, r.mesh, r.primitive, &rec)?;
+        }
+    }
+    Ok(())
 }
 
 /// A primitive in file order: skipped (with its report) or selected (index into the

@@ -3,6 +3,24 @@
 //! the re-bake bookkeeping built on it (which slots are curvbake's to overwrite, which stale
 //! entries to remove). README "Output format" shows an example.
 //!
+//! **Reading a record.** Tools that rewrite a glTF (glTF-Transform, gltfpack, exporters)
+//! renumber, reorder, deduplicate and prune accessors but keep extras, so a recorded accessor
+//! index proves nothing. [`BakeRecord::check`] finds the bake by its attribute *name*
+//! (`attributes[attribute]`, `attributes[principal.attribute]`, `targets[t][attribute]`) and
+//! verifies it against the data: a float, non-normalized, non-sparse accessor of the pack's
+//! type with POSITION's count whose decoded values span exactly the recorded `range` (in the
+//! packed channel, through `encoding` for colour). A record that fails is *stale*: `inspect`
+//! lists it apart, the bake notes it, ignores it and writes a fresh record.
+//!
+//! **Overwriting.** A re-bake overwrites an accessor in place only when the record verifies
+//! and `reusable` proves the slot is curvbake's alone: a tight float block in buffer 0, and
+//! no reference anywhere (other attributes, indices, morph targets, skins, animation
+//! samplers, extensions such as `EXT_mesh_gpu_instancing`) except this same entry of the
+//! primitives baked with it. Otherwise it appends a fresh accessor. Accessors of an earlier
+//! bake that nothing uses afterwards are removed (`gltf::prune`), so re-bakes leave nothing
+//! unreferenced; a COLOR_0 curvbake replaced is restored only if the recorded original is
+//! still an unreferenced colour accessor of the right count.
+//!
 //! Schema (keys in this order; optional ones only where they apply; every number finite):
 //!
 //! | key | type | meaning |
@@ -12,7 +30,7 @@
 //! | `sign` | string | the sign convention in words |
 //! | `attribute` | string | the attribute written: `_CURVATURE`, `TEXCOORD_n` or `COLOR_0` |
 //! | `pack` | string | `custom`, `texcoord:N` or `color:r\|g\|b\|a` |
-//! | `accessor` | integer | the accessor `attribute` pointed at when written |
+//! | `accessor` | integer | the accessor `attribute` pointed at when written (informational: readers find the data by `attribute`) |
 //! | `range` | `{min, max}` | range of the baked values H (before any colour encoding) |
 //! | `encoding` | `{channel, decode, scale, offset}` | colour packing: `H = stored * scale + offset` |
 //! | `replaced` | `{COLOR_0: integer or null}` | colour packing: the user's COLOR_0 accessor before curvbake (null: curvbake created COLOR_0) |
@@ -25,7 +43,9 @@
 //! | `morph_targets` | `[{target, accessor}]` | with `--morph-targets`: per target, the delta attribute's accessor |
 
 use crate::curvature::{Neighborhood, Normalize, Options};
+use crate::gltf::accessor::{self, FLOAT};
 use crate::gltf::pack::{Encoding, Pack};
+use crate::gltf::refs::AccessorRef;
 use crate::gltf::Document;
 use crate::{bail, Result};
 use serde::{Deserialize, Serialize};
@@ -220,27 +240,214 @@ impl BakeRecord {
     pub fn to_json(&self) -> Value {
         serde_json::to_value(self).expect("a record holds only finite numbers")
     }
+}
 
-    /// Every accessor this record names (main, principal, morph deltas).
-    pub fn accessors(&self) -> Vec<usize> {
-        let mut out = vec![self.accessor];
-        out.extend(self.principal.as_ref().map(|p| p.accessor));
-        out.extend(self.morph_targets.iter().flatten().map(|m| m.accessor));
-        out
+/// One attribute entry a record names, found through its name (never through the recorded
+/// index alone) and verified against the data.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RecordEntry {
+    /// `None`: `attributes`; `Some(t)`: `targets[t]`.
+    pub target: Option<usize>,
+    pub name: String,
+    pub accessor: usize,
+    /// Float components per element (1 SCALAR, 2 VEC2, 3/4 colour).
+    pub components: usize,
+}
+
+/// A primitive's record checked against its data.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RecordStatus {
+    /// No record.
+    Absent,
+    /// A record that no longer describes the data (why): ignored, and reported.
+    Stale(String),
+    /// The record and the entries of it that the data confirms (the main attribute first).
+    Verified(Box<BakeRecord>, Vec<RecordEntry>),
+}
+
+impl BakeRecord {
+    /// Checks primitive `pj`'s record against the document's data. The bake is identified by
+    /// its attribute name: `attributes[record.attribute]` must be a float accessor of the pack
+    /// mode's type with POSITION's count, whose values (decoded, in the packed channel) span
+    /// exactly the recorded range; the principal and morph-delta entries are found by name too
+    /// and kept when their type and count match. The recorded accessor indices are never used:
+    /// tools that rewrite a glTF renumber accessors. Cost: one decode per entry.
+    pub fn check(doc: &Document, pj: &Value) -> RecordStatus {
+        let rec = match BakeRecord::read(pj) {
+            RecordState::Absent => return RecordStatus::Absent,
+            RecordState::Invalid(why) => {
+                return RecordStatus::Stale(format!("not a curvbake record ({why})"))
+            }
+            RecordState::Present(r) => *r,
+        };
+        match rec.verify(doc, pj) {
+            Ok(entries) => RecordStatus::Verified(Box::new(rec), entries),
+            Err(why) => RecordStatus::Stale(why),
+        }
     }
 
-    /// `(morph target or None, attribute name, accessor)` of every attribute entry the
-    /// record says curvbake wrote.
-    fn entries(&self) -> Vec<(Option<usize>, String, usize)> {
-        let mut out = vec![(None, self.attribute.clone(), self.accessor)];
-        if let Some(p) = &self.principal {
-            out.push((None, p.attribute.clone(), p.accessor));
+    fn verify(&self, doc: &Document, pj: &Value) -> Result<Vec<RecordEntry>, String> {
+        let pack: Pack = self
+            .pack
+            .parse()
+            .map_err(|_| format!("unknown pack '{}'", self.pack))?;
+        if pack.semantic(&self.attribute) != self.attribute
+            || (pack == Pack::Custom
+                && crate::gltf::pack::check_custom_name(&self.attribute).is_err())
+        {
+            return Err(format!(
+                "pack {} cannot write {}",
+                self.pack, self.attribute
+            ));
+        }
+        let n = attribute_index(pj, None, "POSITION")
+            .and_then(|a| accessor::layout(doc, a).ok())
+            .map(|l| l.count)
+            .ok_or("POSITION is missing or unreadable")?;
+        let main = attribute_index(pj, None, &self.attribute)
+            .ok_or_else(|| format!("{} is missing", self.attribute))?;
+        let (comps, channel, expect) = match pack {
+            Pack::Custom => (&[1][..], 0, (self.range.min, self.range.max)),
+            Pack::TexCoord(_) => (&[2][..], 0, (self.range.min, self.range.max)),
+            Pack::Color(c) => {
+                let e = self
+                    .encoding
+                    .as_ref()
+                    .ok_or("a colour record without its encoding")?;
+                let enc = |h: f64| ((h - e.offset) / e.scale).clamp(0.0, 1.0);
+                (&[3, 4][..], c, (enc(self.range.min), enc(self.range.max)))
+            }
+        };
+        let (components, lo, hi) = float_data(doc, main, n, comps, channel)
+            .map_err(|why| format!("{} (accessor {main}) {why}", self.attribute))?;
+        // Stored as f32: compare with the recorded f64 range rounded the same way.
+        let f = |x: f64| f64::from(x as f32);
+        if (lo, hi) != (f(expect.0), f(expect.1)) {
+            return Err(format!(
+                "{} (accessor {main}) holds [{lo}, {hi}] where the record says [{}, {}]",
+                self.attribute,
+                f(expect.0),
+                f(expect.1)
+            ));
+        }
+        let mut out = vec![RecordEntry {
+            target: None,
+            name: self.attribute.clone(),
+            accessor: main,
+            components,
+        }];
+        let mut extra = |target: Option<usize>, name: &str, comps: &[usize]| {
+            if let Some(a) = attribute_index(pj, target, name) {
+                if let Ok((components, _, _)) = float_data(doc, a, n, comps, 0) {
+                    out.push(RecordEntry {
+                        target,
+                        name: name.to_string(),
+                        accessor: a,
+                        components,
+                    });
+                }
+            }
+        };
+        // The principal attribute is always `<custom name>_PRINCIPAL`: never a standard one.
+        if let Some(p) = self.principal.as_ref().filter(|p| {
+            p.attribute.ends_with("_PRINCIPAL")
+                && crate::gltf::pack::check_custom_name(&p.attribute).is_ok()
+        }) {
+            extra(None, &p.attribute, &[2]);
         }
         for m in self.morph_targets.iter().flatten() {
-            out.push((Some(m.target), self.attribute.clone(), m.accessor));
+            extra(Some(m.target), &self.attribute, &comps[..1]);
         }
-        out
+        Ok(out)
     }
+}
+
+/// `attributes[name]` (or `targets[t][name]`) of primitive `pj` as an index.
+fn attribute_index(pj: &Value, target: Option<usize>, name: &str) -> Option<usize> {
+    let obj = match target {
+        None => pj.get("attributes"),
+        Some(t) => pj.get("targets").and_then(|ts| ts.get(t)),
+    };
+    obj?.get(name)?.as_u64().map(|a| a as usize)
+}
+
+/// Checks accessor `a` is what curvbake writes (float, not normalized, not sparse, `n`
+/// elements of one of `comps` components) and returns (components, min, max of `channel`).
+fn float_data(
+    doc: &Document,
+    a: usize,
+    n: usize,
+    comps: &[usize],
+    channel: usize,
+) -> Result<(usize, f64, f64), String> {
+    let j = &doc.array("accessors").get(a).ok_or("does not exist")?;
+    if j.get("sparse").is_some() {
+        return Err("is sparse".into());
+    }
+    let d = accessor::decode(doc, a).map_err(|e| format!("cannot be decoded: {e}"))?;
+    let l = &d.layout;
+    if l.component_type != FLOAT || l.normalized {
+        return Err(format!(
+            "is {}{}, not float",
+            accessor::component_name(l.component_type),
+            if l.normalized { " normalized" } else { "" }
+        ));
+    }
+    if !comps.contains(&l.components) || l.count != n {
+        return Err(format!(
+            "is {} x {}, POSITION has {n} vertices",
+            l.kind, l.count
+        ));
+    }
+    let c = l.components;
+    let (lo, hi) = d
+        .values
+        .iter()
+        .skip(channel)
+        .step_by(c)
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+            (lo.min(v), hi.max(v))
+        });
+    Ok((c, lo, hi))
+}
+
+/// True when curvbake may overwrite `entry`'s accessor in place: its bufferView is the tight,
+/// unstrided float block in buffer 0 that curvbake writes, and every reference to it in the
+/// document (`refs`, from [`crate::gltf::refs::accessor_refs`] before the bake) is this same
+/// entry in one of `owners` (the primitives baked together with this one, sharing its
+/// POSITION). Anything else (another attribute, indices, a morph target, a skin, an
+/// animation, an extension) means the accessor is not curvbake's alone: a fresh one is written.
+pub(super) fn reusable(
+    doc: &Document,
+    refs: &[Vec<AccessorRef>],
+    entry: &RecordEntry,
+    owners: &[(usize, usize)],
+) -> bool {
+    let Some(acc) = doc.array("accessors").get(entry.accessor) else {
+        return false;
+    };
+    let count = acc.get("count").and_then(Value::as_u64).unwrap_or(0);
+    let view = acc
+        .get("bufferView")
+        .and_then(Value::as_u64)
+        .and_then(|v| doc.array("bufferViews").get(v as usize));
+    let tight = view.is_some_and(|v| {
+        let elem = entry.components as u64 * 4;
+        v.get("buffer").and_then(Value::as_u64) == Some(0)
+            && v.get("byteStride").is_none_or(|s| s.as_u64() == Some(elem))
+            && v.get("byteLength").and_then(Value::as_u64) == Some(count * elem)
+            && acc.get("byteOffset").is_none_or(|o| o.as_u64() == Some(0))
+    });
+    let mine = |r: &AccessorRef| match r {
+        AccessorRef::Attribute {
+            mesh,
+            prim,
+            target,
+            name,
+        } => *target == entry.target && *name == entry.name && owners.contains(&(*mesh, *prim)),
+        AccessorRef::Other(_) => false,
+    };
+    tight && refs.get(entry.accessor).is_some_and(|r| r.iter().all(mine))
 }
 
 /// What one primitive's record says (see [`build_record`]).
@@ -318,18 +525,6 @@ pub(super) fn build_record(r: &RecordInputs, pj: &Value) -> BakeRecord {
     }
 }
 
-/// Accessors a previous curvbake bake recorded for this primitive.
-pub(super) fn recorded_accessors(pj: &Value) -> Vec<usize> {
-    BakeRecord::read_valid(pj).map_or_else(Vec::new, |r| r.accessors())
-}
-
-/// The accessor slot to overwrite for `semantic`: only one curvbake itself wrote (recorded in
-/// the primitive's extras), so a user's own data is never overwritten.
-pub(super) fn previous_accessor(pj: &Value, semantic: &str) -> Option<usize> {
-    let cur = pj.get("attributes")?.get(semantic)?.as_u64()? as usize;
-    recorded_accessors(pj).contains(&cur).then_some(cur)
-}
-
 /// Refuses to replace an attribute that holds the user's data (TEXCOORD_N, or a custom name
 /// that was not written by curvbake). COLOR_0 is different: its other channels are kept.
 pub(super) fn check_slot_free(
@@ -359,41 +554,52 @@ pub(super) fn check_slot_free(
     Ok(())
 }
 
-/// After a re-bake, removes attribute entries the previous bake (`old` record) wrote and this
-/// one did not rewrite (`now`: (target, name) pairs), so no stale curvature is left behind:
-/// e.g. `_CURVATURE_PRINCIPAL` after a re-bake without --principal, or `_CURVATURE` after a
-/// switch to texcoord packing. A COLOR_0 that curvbake replaced gets the user's original back
-/// (or is removed when curvbake created it). Entries that no longer point at the recorded
-/// accessor were changed by someone else and are left alone.
+/// After a re-bake, removes attribute entries the previous bake wrote (`old`: its verified
+/// entries) and this one did not rewrite (`now`: (target, name) pairs), so no stale curvature
+/// is left behind: e.g. `_CURVATURE_PRINCIPAL` after a re-bake without --principal, or
+/// `_CURVATURE` after a switch to texcoord packing. A COLOR_0 that curvbake replaced gets the
+/// user's original back when that is still a colour accessor of the primitive's vertex count
+/// that nothing references (else it is removed, as when curvbake created it). Entries that no longer point at the
+/// verified accessor were changed by someone else and are left alone.
 pub(super) fn remove_stale(
     doc: &mut Document,
-    mesh: usize,
-    prim: usize,
-    old: &BakeRecord,
+    refs: &[Vec<AccessorRef>],
+    (mesh, prim): (usize, usize),
+    old: (&BakeRecord, &[RecordEntry]),
     now: &[(Option<usize>, String)],
 ) -> Result<()> {
-    let restore = old.replaced.and_then(|r| r.color_0);
+    let (rec, entries) = old;
+    let pj = &doc.json["meshes"][mesh]["primitives"][prim];
+    let vertices = attribute_index(pj, None, "POSITION")
+        .and_then(|a| accessor::layout(doc, a).ok())
+        .map(|l| l.count);
+    let restore = rec.replaced.and_then(|r| r.color_0).filter(|&c| {
+        let colour = accessor::layout(doc, c)
+            .is_ok_and(|l| (l.kind == "VEC3" || l.kind == "VEC4") && Some(l.count) == vertices);
+        // the user's colour is referenced by nothing since curvbake replaced it
+        colour && refs.get(c).is_some_and(Vec::is_empty)
+    });
     let pj = &mut doc.json["meshes"][mesh]["primitives"][prim];
-    for (target, n, a) in old.entries() {
-        if n.is_empty() || now.iter().any(|(t, m)| *t == target && *m == n) {
+    for e in entries {
+        if now.iter().any(|(t, m)| *t == e.target && *m == e.name) {
             continue;
         }
-        let obj = match target {
+        let obj = match e.target {
             None => pj.get_mut("attributes"),
             Some(t) => pj.get_mut("targets").and_then(|ts| ts.get_mut(t)),
         };
         let Some(obj) = obj.and_then(Value::as_object_mut) else {
             continue;
         };
-        if obj.get(&n).and_then(Value::as_u64) != Some(a as u64) {
+        if obj.get(&e.name).and_then(Value::as_u64) != Some(e.accessor as u64) {
             continue;
         }
-        match (target, n.as_str(), restore) {
+        match (e.target, e.name.as_str(), restore) {
             (None, "COLOR_0", Some(orig)) => {
-                obj.insert(n, json!(orig));
+                obj.insert(e.name.clone(), json!(orig));
             }
             _ => {
-                obj.shift_remove(&n);
+                obj.shift_remove(&e.name);
             }
         }
     }

@@ -5,7 +5,7 @@
 //! per-primitive report.
 
 use super::group::{BakeState, GroupCtx, GroupGeometry};
-use super::record::{self, BakeRecord, Range, RecordInputs};
+use super::record::{self, BakeRecord, Range, RecordEntry, RecordInputs, RecordStatus};
 use super::report::{fallback_counts, PrimitiveReport, Stats, Timings};
 use crate::curvature::Quality;
 use crate::gltf::fields::opt_index;
@@ -54,6 +54,94 @@ struct Dedupe {
     morph: Vec<((usize, usize), usize)>,
 }
 
+/// What an earlier bake left on one member: its verified record and the accessors of it that
+/// curvbake may overwrite in place ([`record::reusable`]).
+struct Previous {
+    record: Option<(BakeRecord, Vec<RecordEntry>)>,
+    owned: Vec<RecordEntry>,
+    used: Vec<usize>,
+}
+
+impl Previous {
+    /// The accessor this member's verified record has under (target, name), if any.
+    fn ours(&self, target: Option<usize>, name: &str) -> Option<usize> {
+        let (_, entries) = self.record.as_ref()?;
+        entries
+            .iter()
+            .find(|e| e.target == target && e.name == name)
+            .map(|e| e.accessor)
+    }
+
+    /// The slot to overwrite for (target, name): curvbake's own accessor for that entry, else
+    /// one of its accessors this bake no longer writes (`now`), so a re-bake that changes the
+    /// pack mode or drops --principal leaves no accessor unreferenced. None: append.
+    fn slot(
+        &mut self,
+        target: Option<usize>,
+        name: &str,
+        now: &[(Option<usize>, String)],
+    ) -> Option<usize> {
+        let exact = self
+            .owned
+            .iter()
+            .find(|e| e.target == target && e.name == name && !self.used.contains(&e.accessor));
+        let spare = || {
+            self.owned.iter().find(|e| {
+                !now.iter().any(|(t, n)| *t == e.target && *n == e.name)
+                    && !self.used.contains(&e.accessor)
+            })
+        };
+        let a = exact.or_else(spare)?.accessor;
+        self.used.push(a);
+        Some(a)
+    }
+}
+
+/// Checks every member's record against the data before anything is written (members can
+/// share accessors), notes stale ones, and finds the accessors curvbake may overwrite.
+fn previous_bakes(doc: &Document, ctx: &GroupCtx, state: &mut BakeState) -> Vec<Previous> {
+    ctx.members
+        .iter()
+        .map(|&i| {
+            let p = &ctx.selected[i];
+            let pj = super::prim_json(doc, p.mesh, p.prim);
+            let record = match BakeRecord::check(doc, pj) {
+                RecordStatus::Absent => None,
+                RecordStatus::Stale(why) => {
+                    state.notes.push(format!(
+                        "mesh {} primitive {}: its extras.curvbake record does not match the data ({why}); ignored and replaced",
+                        p.mesh, p.prim
+                    ));
+                    None
+                }
+                RecordStatus::Verified(r, entries) => Some((*r, entries)),
+            };
+            // Primitives baked together with this one that share its POSITION share its
+            // accessors; nobody else may reference an accessor curvbake overwrites.
+            let owners: Vec<(usize, usize)> = ctx
+                .members
+                .iter()
+                .map(|&j| &ctx.selected[j])
+                .filter(|q| q.position == p.position)
+                .map(|q| (q.mesh, q.prim))
+                .collect();
+            let owned = record.as_ref().map_or_else(Vec::new, |(_, entries)| {
+                entries
+                    .iter()
+                    .filter(|e| record::reusable(doc, ctx.refs, e, &owners))
+                    .cloned()
+                    .collect()
+            });
+            state.replaced.extend(owned.iter().map(|e| e.accessor));
+            Previous {
+                record,
+                owned,
+                used: Vec::new(),
+            }
+        })
+        .collect()
+}
+
 fn find<K: PartialEq + Copy>(list: &[(K, usize)], key: K) -> Option<usize> {
     list.iter().find(|(k, _)| *k == key).map(|&(_, a)| a)
 }
@@ -76,8 +164,9 @@ pub(super) fn write_group(
     };
     let mut dedupe = Dedupe::default();
     let mut written = Vec::with_capacity(ctx.members.len());
-    for &i in ctx.members {
-        written.push(write_member(doc, ctx, est, enc, i, &mut dedupe)?);
+    let previous = previous_bakes(doc, ctx, state);
+    for (&i, prev) in ctx.members.iter().zip(previous) {
+        written.push(write_member(doc, ctx, est, enc, (i, prev), &mut dedupe)?);
     }
     for w in &written {
         write_record(doc, ctx, est, enc, w, t, state)?;
@@ -98,7 +187,7 @@ fn write_member(
     ctx: &GroupCtx,
     est: &Estimated,
     enc: Option<Encoding>,
-    i: usize,
+    (i, mut prev): (usize, Previous),
     dedupe: &mut Dedupe,
 ) -> Result<Written> {
     let opts = ctx.opts;
@@ -109,19 +198,29 @@ fn write_member(
     let principal_name = ctx.principal_name();
     let pj = super::prim_json(doc, p.mesh, p.prim).clone();
     let c = || format!("primitive {}", p.prim);
-    let previous = record::previous_accessor(&pj, &semantic);
+    // (target, name) of every entry this bake writes.
+    let mut now: Vec<(Option<usize>, String)> = vec![(None, semantic.clone())];
+    if est.values.principal.is_some() {
+        now.push((None, principal_name.clone()));
+    }
+    now.extend(
+        baked_targets(&est.values.morphs)
+            .into_iter()
+            .map(|t| (Some(t), semantic.clone())),
+    );
+    let ours = prev.ours(None, &semantic);
     let color_src = match opts.pack {
         Pack::Color(_) => opt_index(&pj["attributes"], "COLOR_0").with_context(c)?,
         _ => None,
     };
-    record::check_slot_free(&pj, &semantic, previous, opts.pack).with_context(c)?;
-    let old_rec = BakeRecord::read_valid(&pj);
+    record::check_slot_free(&pj, &semantic, ours, opts.pack).with_context(c)?;
     // The user's own COLOR_0 before any curvbake colour bake (restored if a later bake packs
     // elsewhere): carried over from the previous record when COLOR_0 is ours.
-    let color_original = match (opts.pack, previous) {
-        (Pack::Color(_), Some(_)) => old_rec
+    let color_original = match (opts.pack, ours) {
+        (Pack::Color(_), Some(_)) => prev
+            .record
             .as_ref()
-            .and_then(|r| r.replaced)
+            .and_then(|(r, _)| r.replaced)
             .and_then(|r| r.color_0),
         (Pack::Color(_), None) => color_src,
         _ => None,
@@ -132,7 +231,8 @@ fn write_member(
         None => {
             let (data, comps) = main_values(doc, opts.pack, values, color_src, enc, p.prim)?;
             let kind = ["", "SCALAR", "VEC2", "VEC3", "VEC4"][comps];
-            let a = append::push_f32(doc, &data, comps, kind, previous).with_context(c)?;
+            let slot = prev.slot(None, &semantic, &now);
+            let a = append::push_f32(doc, &data, comps, kind, slot).with_context(c)?;
             dedupe.main.push((key, a));
             a
         }
@@ -145,8 +245,8 @@ fn write_member(
                 let data: Vec<f32> = (lo..hi)
                     .flat_map(|v| [k1[v] as f32, k2[v] as f32])
                     .collect();
-                let prev = record::previous_accessor(&pj, &principal_name);
-                let a = append::push_f32(doc, &data, 2, "VEC2", prev).with_context(c)?;
+                let slot = prev.slot(None, &principal_name, &now);
+                let a = append::push_f32(doc, &data, 2, "VEC2", slot).with_context(c)?;
                 dedupe.principal.push((p.position, a));
                 a
             }
@@ -160,32 +260,17 @@ fn write_member(
             Some(a) => a,
             None => {
                 let (data, comps) = pack::plain_values(opts.pack, &delta[lo..hi]);
-                let prev = pj
-                    .get("targets")
-                    .and_then(|t| t.get(ti))
-                    .and_then(|t| t.get(&semantic))
-                    .and_then(Value::as_u64)
-                    .map(|a| a as usize)
-                    .filter(|&a| record::recorded_accessors(&pj).contains(&a));
+                let slot = prev.slot(Some(ti), &semantic, &now);
                 let kind = ["", "SCALAR", "VEC2"][comps];
-                let a = append::push_f32(doc, &data, comps, kind, prev).with_context(c)?;
+                let a = append::push_f32(doc, &data, comps, kind, slot).with_context(c)?;
                 dedupe.morph.push((key, a));
                 a
             }
         };
         set_attribute(doc, p.mesh, p.prim, Some(ti), &semantic, ma)?;
     }
-    if let Some(old) = &old_rec {
-        let mut now: Vec<(Option<usize>, String)> = vec![(None, semantic.clone())];
-        if est.values.principal.is_some() {
-            now.push((None, principal_name));
-        }
-        now.extend(
-            baked_targets(&est.values.morphs)
-                .into_iter()
-                .map(|t| (Some(t), semantic.clone())),
-        );
-        record::remove_stale(doc, p.mesh, p.prim, old, &now)?;
+    if let Some((old, entries)) = &prev.record {
+        record::remove_stale(doc, ctx.refs, (p.mesh, p.prim), (old, entries), &now)?;
     }
     Ok(Written {
         member: i,

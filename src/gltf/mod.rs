@@ -33,7 +33,9 @@ pub(crate) mod glb;
 pub mod materials;
 pub mod nodes;
 pub mod pack;
+pub(crate) mod prune;
 pub mod read;
+pub mod refs;
 pub(crate) mod safety;
 pub mod write;
 
