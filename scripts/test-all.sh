@@ -12,8 +12,8 @@ scripts/setup.sh
 # Gates first: they take seconds to a minute and fail fast, before the long test runs.
 echo "== gate: cargo fmt --check" >&2
 cargo fmt --all --check
-echo "== gate: function length (src/, at most 150 lines)" >&2
-python3 scripts/check-fn-length.py --max 150 src
+echo "== gate: function length (src/ and crates/*/src/, at most 150 lines)" >&2
+python3 scripts/check-fn-length.py --max 150 src crates/*/src
 echo "== gate: cargo clippy -D warnings" >&2
 cargo clippy --locked --workspace --all-targets -- -D warnings
 echo "== gate: cargo doc -D warnings" >&2

@@ -581,45 +581,7 @@ fn pure(
             for &c in components {
                 parts.push(operand(c)?);
             }
-            match &module.types[*ty].inner {
-                TypeInner::Vector { size, .. } => {
-                    let mut flat = Vec::with_capacity(*size as usize);
-                    for p in parts {
-                        match p {
-                            Value::Vector(cs) => flat.extend(cs),
-                            Value::Struct(_) => bail!("vector composed from a struct"),
-                            s => flat.push(s),
-                        }
-                    }
-                    if flat.len() != *size as usize {
-                        bail!("vec{} composed from {} components", *size as u8, flat.len());
-                    }
-                    Value::Vector(flat)
-                }
-                // Matrices are composed from their column vectors.
-                TypeInner::Matrix { columns, rows, .. } => {
-                    let ok = parts.len() == *columns as usize
-                        && parts
-                            .iter()
-                            .all(|p| matches!(p, Value::Vector(cs) if cs.len() == *rows as usize));
-                    if !ok {
-                        bail!(
-                            "mat{}x{} composed from {} parts that are not all vec{} columns",
-                            *columns as u8,
-                            *rows as u8,
-                            parts.len(),
-                            *rows as u8
-                        );
-                    }
-                    Value::Matrix(parts)
-                }
-                TypeInner::Array { .. } => Value::Array(parts),
-                TypeInner::Struct { .. } => Value::Struct(parts),
-                other => bail!(
-                    "compose of unsupported type {}",
-                    super::value::inner_name(module, other)
-                ),
-            }
+            compose(module, *ty, parts)?
         }
         Expression::Access { base, index } => {
             let i = match operand(*index)? {
@@ -694,5 +656,49 @@ fn pure(
             math::bitcast(&operand(*expr)?, kind).map_err(msg)?
         }
         other => bail!("unsupported {}", super::check::expression_name(other)),
+    })
+}
+
+/// A vector (flattened from scalars and vectors), matrix (from columns), array or struct of
+/// type `ty` from its evaluated parts.
+fn compose(module: &Module, ty: Handle<naga::Type>, parts: Vec<Value>) -> Result<Value> {
+    Ok(match &module.types[ty].inner {
+        TypeInner::Vector { size, .. } => {
+            let mut flat = Vec::with_capacity(*size as usize);
+            for p in parts {
+                match p {
+                    Value::Vector(cs) => flat.extend(cs),
+                    Value::Struct(_) => bail!("vector composed from a struct"),
+                    s => flat.push(s),
+                }
+            }
+            if flat.len() != *size as usize {
+                bail!("vec{} composed from {} components", *size as u8, flat.len());
+            }
+            Value::Vector(flat)
+        }
+        // Matrices are composed from their column vectors.
+        TypeInner::Matrix { columns, rows, .. } => {
+            let ok = parts.len() == *columns as usize
+                && parts
+                    .iter()
+                    .all(|p| matches!(p, Value::Vector(cs) if cs.len() == *rows as usize));
+            if !ok {
+                bail!(
+                    "mat{}x{} composed from {} parts that are not all vec{} columns",
+                    *columns as u8,
+                    *rows as u8,
+                    parts.len(),
+                    *rows as u8
+                );
+            }
+            Value::Matrix(parts)
+        }
+        TypeInner::Array { .. } => Value::Array(parts),
+        TypeInner::Struct { .. } => Value::Struct(parts),
+        other => bail!(
+            "compose of unsupported type {}",
+            super::value::inner_name(module, other)
+        ),
     })
 }

@@ -616,6 +616,14 @@ pub(super) fn math(fun: MathFunction, args: &[&Value]) -> R<Value> {
         // WGSL: step(edge, x) = 1 if edge <= x else 0 (naga: arg = edge, arg1 = x).
         M::Step => f2(|edge, x| if edge <= x { 1.0 } else { 0.0 }),
         M::SmoothStep => f3(gpu_smoothstep),
+        other => geometric(other, args),
+    }
+}
+
+/// The vector and matrix built-ins of [`math`] (dot .. determinant), on checked arguments.
+fn geometric(fun: MathFunction, args: &[&Value]) -> R<Value> {
+    use MathFunction as M;
+    match fun {
         M::Dot => match (args[0], args[1]) {
             (Value::Vector(a), Value::Vector(b)) if a.len() == b.len() => {
                 match (a.first(), b.first()) {
