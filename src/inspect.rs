@@ -100,6 +100,7 @@ pub fn render(doc: &Document) -> Result<String> {
     ])];
     let mut records = Vec::new();
     let mut stale = Vec::new();
+    let mut decoded = crate::bake::record::DecodeCache::new();
     for (m, mesh) in array(j, "meshes").iter().enumerate() {
         let name = mesh.get("name").and_then(Value::as_str).unwrap_or("");
         for (p, pj) in array(mesh, "primitives").iter().enumerate() {
@@ -107,7 +108,7 @@ pub fn render(doc: &Document) -> Result<String> {
             for (sem, acc) in attributes(pj) {
                 attr_rows.push(attribute_row(doc, m, p, sem, acc)?);
             }
-            match BakeRecord::check(doc, pj) {
+            match BakeRecord::check_cached(doc, pj, &mut decoded) {
                 RecordStatus::Absent => {}
                 RecordStatus::Verified(r, _) => records.push(record_row(m, p, &r)),
                 RecordStatus::Stale(why) => stale.push(format!("mesh {m} prim {p}: {why}")),

@@ -273,6 +273,11 @@ impl BakeRecord {
     /// and kept when their type and count match. The recorded accessor indices are never used:
     /// tools that rewrite a glTF renumber accessors. Cost: one decode per entry.
     pub fn check(doc: &Document, pj: &Value) -> RecordStatus {
+        BakeRecord::check_cached(doc, pj, &mut DecodeCache::new())
+    }
+
+    /// [`BakeRecord::check`] reusing the decodes of earlier checks (`cache`).
+    pub fn check_cached(doc: &Document, pj: &Value, cache: &mut DecodeCache) -> RecordStatus {
         let rec = match BakeRecord::read(pj) {
             RecordState::Absent => return RecordStatus::Absent,
             RecordState::Invalid(why) => {
@@ -280,13 +285,18 @@ impl BakeRecord {
             }
             RecordState::Present(r) => *r,
         };
-        match rec.verify(doc, pj) {
+        match rec.verify(doc, pj, cache) {
             Ok(entries) => RecordStatus::Verified(Box::new(rec), entries),
             Err(why) => RecordStatus::Stale(why),
         }
     }
 
-    fn verify(&self, doc: &Document, pj: &Value) -> Result<Vec<RecordEntry>, String> {
+    fn verify(
+        &self,
+        doc: &Document,
+        pj: &Value,
+        cache: &mut DecodeCache,
+    ) -> Result<Vec<RecordEntry>, String> {
         let pack: Pack = self
             .pack
             .parse()
@@ -318,7 +328,7 @@ impl BakeRecord {
                 (&[3, 4][..], c, (enc(self.range.min), enc(self.range.max)))
             }
         };
-        let (components, lo, hi) = float_data(doc, main, n, comps, channel)
+        let (components, lo, hi) = float_data(doc, cache, (main, n), comps, channel)
             .map_err(|why| format!("{} (accessor {main}) {why}", self.attribute))?;
         // Stored as f32: compare with the recorded f64 range rounded the same way.
         let f = |x: f64| f64::from(x as f32);
@@ -338,7 +348,7 @@ impl BakeRecord {
         }];
         let mut extra = |target: Option<usize>, name: &str, comps: &[usize]| {
             if let Some(a) = attribute_index(pj, target, name) {
-                if let Ok((components, _, _)) = float_data(doc, a, n, comps, 0) {
+                if let Ok((components, _, _)) = float_data(doc, cache, (a, n), comps, 0) {
                     out.push(RecordEntry {
                         target,
                         name: name.to_string(),
@@ -371,21 +381,25 @@ fn attribute_index(pj: &Value, target: Option<usize>, name: &str) -> Option<usiz
     obj?.get(name)?.as_u64().map(|a| a as usize)
 }
 
+/// Per accessor: (components, (min, max) of each component) once decoded, or why it is not
+/// a float accessor curvbake could have written. Primitives sharing an accessor decode it once.
+pub type DecodeCache = std::collections::HashMap<usize, Result<(usize, Vec<(f64, f64)>), String>>;
+
 /// Checks accessor `a` is what curvbake writes (float, not normalized, not sparse, `n`
 /// elements of one of `comps` components) and returns (components, min, max of `channel`).
+/// The layout is checked before anything is decoded, so the decode is bounded by `n`.
 fn float_data(
     doc: &Document,
-    a: usize,
-    n: usize,
+    cache: &mut DecodeCache,
+    (a, n): (usize, usize),
     comps: &[usize],
     channel: usize,
 ) -> Result<(usize, f64, f64), String> {
-    let j = &doc.array("accessors").get(a).ok_or("does not exist")?;
+    let j = doc.array("accessors").get(a).ok_or("does not exist")?;
     if j.get("sparse").is_some() {
         return Err("is sparse".into());
     }
-    let d = accessor::decode(doc, a).map_err(|e| format!("cannot be decoded: {e}"))?;
-    let l = &d.layout;
+    let l = accessor::layout(doc, a).map_err(|e| format!("cannot be read: {e}"))?;
     if l.component_type != FLOAT || l.normalized {
         return Err(format!(
             "is {}{}, not float",
@@ -399,16 +413,26 @@ fn float_data(
             l.kind, l.count
         ));
     }
-    let c = l.components;
-    let (lo, hi) = d
-        .values
-        .iter()
-        .skip(channel)
-        .step_by(c)
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
-            (lo.min(v), hi.max(v))
-        });
-    Ok((c, lo, hi))
+    let ranges = cache
+        .entry(a)
+        .or_insert_with(|| {
+            let d = accessor::decode(doc, a).map_err(|e| format!("cannot be decoded: {e}"))?;
+            let c = d.layout.components;
+            let mut r = vec![(f64::INFINITY, f64::NEG_INFINITY); c];
+            for e in d.values.chunks_exact(c) {
+                for (k, &v) in e.iter().enumerate() {
+                    r[k] = (r[k].0.min(v), r[k].1.max(v));
+                }
+            }
+            Ok((c, r))
+        })
+        .clone()?;
+    let (lo, hi) = ranges
+        .1
+        .get(channel)
+        .copied()
+        .ok_or("has no such channel")?;
+    Ok((ranges.0, lo, hi))
 }
 
 /// True when curvbake may overwrite `entry`'s accessor in place: its bufferView is the tight,

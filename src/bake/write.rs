@@ -100,12 +100,13 @@ impl Previous {
 /// Checks every member's record against the data before anything is written (members can
 /// share accessors), notes stale ones, and finds the accessors curvbake may overwrite.
 fn previous_bakes(doc: &Document, ctx: &GroupCtx, state: &mut BakeState) -> Vec<Previous> {
+    let mut cache = record::DecodeCache::new();
     ctx.members
         .iter()
         .map(|&i| {
             let p = &ctx.selected[i];
             let pj = super::prim_json(doc, p.mesh, p.prim);
-            let record = match BakeRecord::check(doc, pj) {
+            let record = match BakeRecord::check_cached(doc, pj, &mut cache) {
                 RecordStatus::Absent => None,
                 RecordStatus::Stale(why) => {
                     state.notes.push(format!(
