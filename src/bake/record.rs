@@ -408,9 +408,15 @@ fn float_data(
         ));
     }
     if !comps.contains(&l.components) || l.count != n {
+        let kinds: Vec<&str> = comps
+            .iter()
+            .map(|&c| ["", "SCALAR", "VEC2", "VEC3", "VEC4"][c.min(4)])
+            .collect();
         return Err(format!(
-            "is {} x {}, POSITION has {n} vertices",
-            l.kind, l.count
+            "is {} x {}, not {} x {n} (POSITION's count)",
+            l.kind,
+            l.count,
+            kinds.join(" or ")
         ));
     }
     let ranges = cache
