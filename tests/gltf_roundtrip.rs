@@ -536,7 +536,8 @@ fn decoders_agree_with_plain_float_twins() {
     let prim = twin.tri_primitive(&qp, &qt);
     twin.mesh("twin", vec![prim]);
     let tw = write_fixture(&dir, "qtwin.glb", &twin.glb());
-    let (qj, qb, qr) = bake_glb(&q, &dir, "q", &[]);
+    // (--space mesh: the integers as they are; world units are tests/space.rs's subject.)
+    let (qj, qb, qr) = bake_glb(&q, &dir, "q", &["--space", "mesh"]);
     let (tj, tb, _) = bake_glb(&tw, &dir, "qt", &[]);
     let hq = curvature_of(&qj, &qb, 0, 0, "_CURVATURE");
     assert_eq!(hq, curvature_of(&tj, &tb, 0, 0, "_CURVATURE"));
@@ -550,7 +551,7 @@ fn decoders_agree_with_plain_float_twins() {
     assert_eq!(qr["non_uniform_scale"], json!([]));
     // Normalized SHORT: value / 32767, radius 0.9 -> H ~ 1/0.9.
     let qn = write_fixture(&dir, "qn.glb", &quantized_sphere(true).glb());
-    let (nj, nb, _) = bake_glb(&qn, &dir, "qn", &[]);
+    let (nj, nb, _) = bake_glb(&qn, &dir, "qn", &["--space", "mesh"]);
     let hn = curvature_of(&nj, &nb, 0, 0, "_CURVATURE");
     for (a, b) in hn.iter().zip(&hw) {
         assert!((a * 0.9 - b).abs() < 0.01 * b, "{a} vs {b}");

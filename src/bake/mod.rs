@@ -21,12 +21,14 @@
 mod morph;
 mod record;
 mod report;
+pub mod space;
 
 use morph::morph_deltas;
 use record::*;
 pub use record::{options_json, RECORD_KEY};
 use report::fallback_counts;
 pub use report::{PrimitiveReport, Report, Stats, Timings};
+pub use space::{Space, SpaceMode};
 
 use crate::curvature::{self, Options};
 use crate::gltf::pack::{self, Pack};
@@ -54,6 +56,8 @@ pub struct BakeOptions {
     pub morph_targets: bool,
     /// Weld tolerance in mesh units (0 = positions must be bitwise equal).
     pub weld_tolerance: f64,
+    /// Units to bake in (see [`space`]).
+    pub space: SpaceMode,
 }
 
 impl Default for BakeOptions {
@@ -65,6 +69,7 @@ impl Default for BakeOptions {
             pack: Pack::Custom,
             morph_targets: false,
             weld_tolerance: 0.0,
+            space: SpaceMode::World,
         }
     }
 }
@@ -238,14 +243,24 @@ pub fn bake(
     let mut budget = buffer_bytes
         .saturating_mul(16)
         .saturating_add(MIN_DECODE_BUDGET);
+    let instances = scene::mesh_instances(doc)?;
     let total = groups.len();
     let mut prim_reports: Vec<Option<PrimitiveReport>> = vec![None; n];
     for (g, members) in groups.iter().enumerate() {
         progress(g, total);
         let first = &selected[members[0]];
+        let space = group_space(opts.space, &selected, members, &instances);
+        if space.disagrees() {
+            report.warnings.push(format!(
+                "mesh {}: baked in mesh units: {}",
+                first.mesh,
+                space.reason.as_deref().unwrap_or("")
+            ));
+        }
         let res = bake_group(
             doc,
             opts,
+            &space,
             &selected,
             members,
             g,
@@ -271,6 +286,23 @@ pub fn bake(
     Ok(report)
 }
 
+/// The space of a group: every instance of every mesh it holds (see [`space::choose`]).
+fn group_space(
+    mode: SpaceMode,
+    selected: &[Prim],
+    members: &[usize],
+    instances: &[Vec<scene::Instance>],
+) -> Space {
+    let mut meshes: Vec<usize> = members.iter().map(|&i| selected[i].mesh).collect();
+    meshes.sort_unstable();
+    meshes.dedup();
+    let all: Vec<&scene::Instance> = meshes
+        .iter()
+        .flat_map(|&m| instances.get(m).into_iter().flatten())
+        .collect();
+    space::choose(mode, &all)
+}
+
 /// Positions of every distinct POSITION accessor of a group, concatenated, with offsets.
 struct GroupGeometry {
     /// Distinct POSITION accessors in order of first use.
@@ -279,6 +311,9 @@ struct GroupGeometry {
     offsets: Vec<usize>,
     positions: Vec<[f64; 3]>,
     triangles: Vec<[u32; 3]>,
+    /// Mesh units -> bake units ([`Space::scale`]); applied to welded positions before any
+    /// estimate (base and morph targets).
+    scale: f64,
 }
 
 impl GroupGeometry {
@@ -311,6 +346,7 @@ fn group_geometry(
         offsets: Vec::new(),
         positions: Vec::new(),
         triangles: Vec::new(),
+        scale: 1.0,
     };
     let buffer_bytes: usize = doc.buffers.iter().map(Vec::len).sum();
     let total_budget = *budget;
@@ -373,6 +409,7 @@ fn group_geometry(
 fn bake_group(
     doc: &mut Document,
     opts: &BakeOptions,
+    space: &Space,
     selected: &[Prim],
     members: &[usize],
     g: usize,
@@ -382,12 +419,14 @@ fn bake_group(
 ) -> Result<f64> {
     let mut t = Timings::default();
     let clock = Instant::now();
-    let gg = group_geometry(doc, selected, members, budget)?;
+    let mut gg = group_geometry(doc, selected, members, budget)?;
+    gg.scale = space.scale;
     t.decode = clock.elapsed().as_secs_f64();
 
     let clock = Instant::now();
-    let welded =
+    let mut welded =
         weld_by_position(&gg.positions, &gg.triangles, opts.weld_tolerance).context("welding")?;
+    space::apply(&mut welded.mesh.positions, gg.scale);
     t.weld = clock.elapsed().as_secs_f64();
 
     let clock = Instant::now();
@@ -573,6 +612,7 @@ fn bake_group(
                 encoding: enc,
                 color_original,
                 factor,
+                space,
                 welded_vertices: welded.mesh.positions.len(),
                 principal: principal.as_ref().map(|_| principal_name.as_str()),
                 morph_targets: &targets,

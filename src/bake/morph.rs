@@ -88,7 +88,7 @@ pub(super) fn morph_deltas(
         for (v, &w) in welded.remap.iter().enumerate() {
             if !seen[w as usize] {
                 seen[w as usize] = true;
-                wpos[w as usize] = moved[v];
+                wpos[w as usize] = moved[v].map(|x| x * gg.scale);
             }
         }
         let tm = TriMesh::new(wpos, welded.mesh.triangles.clone());

@@ -23,6 +23,8 @@ pub(super) struct RecordInputs<'a> {
     /// Colour packing only: the user's COLOR_0 accessor before curvbake (None: created).
     pub color_original: Option<usize>,
     pub factor: f64,
+    /// The units the group was baked in.
+    pub space: &'a super::Space,
     pub welded_vertices: usize,
     /// The principal attribute's name when written.
     pub principal: Option<&'a str>,
@@ -58,8 +60,9 @@ pub(super) fn build_record(r: &RecordInputs, pj: &Value) -> Value {
     }
     rec.insert(
         "normalization".into(),
-        normalization_json(o.curvature.normalize, r.factor),
+        normalization_json(o.curvature.normalize, r.factor, r.space.units()),
     );
+    rec.insert("space".into(), r.space.to_json());
     rec.insert("method".into(), json!(method_name(o.curvature.method)));
     rec.insert("preset".into(), json!(o.preset_name));
     rec.insert(
@@ -236,13 +239,18 @@ fn encoding_json(e: Encoding, pack: Pack) -> Value {
     json!({"channel": pack.to_string().trim_start_matches("color:"), "decode": "H = stored * scale + offset", "scale": e.scale, "offset": e.offset})
 }
 
-fn normalization_json(n: Normalize, factor: f64) -> Value {
+fn normalization_json(n: Normalize, factor: f64, units: &str) -> Value {
     let mode = match n {
         Normalize::None => json!("none"),
         Normalize::BBox => json!("bbox"),
         Normalize::Length(l) => json!(format!("length={l}")),
     };
-    json!({"mode": mode, "factor": factor, "units": if matches!(n, Normalize::None) { "1/mesh units" } else { "scale-free (1/mesh units times factor)" }})
+    let units = if matches!(n, Normalize::None) {
+        units.to_string()
+    } else {
+        format!("scale-free ({units} times factor)")
+    };
+    json!({"mode": mode, "factor": factor, "units": units})
 }
 
 /// The estimator options as recorded in `extras.curvbake.options`.

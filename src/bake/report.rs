@@ -80,6 +80,9 @@ pub struct Report {
     /// True when some material called for effects, so only those primitives were baked.
     pub effects_filter: bool,
     pub notes: Vec<String>,
+    /// Things the user must know (e.g. a mesh baked in mesh units because its instances
+    /// disagree on its scale); printed as warnings even without -v.
+    pub warnings: Vec<String>,
     pub normalization_factor: Vec<f64>,
 }
 
@@ -132,6 +135,7 @@ impl Report {
             "primitives": prims,
             "non_uniform_scale": self.non_uniform_instances.iter().map(|n| json!({"node": n.node, "mesh": n.mesh, "scale": n.scale})).collect::<Vec<_>>(),
             "notes": self.notes,
+            "warnings": self.warnings,
         })
     }
 }

@@ -66,6 +66,10 @@ pub struct BakeArgs {
     /// Weld split vertices whose positions are within this distance (mesh units; 0 = exact).
     #[arg(long, default_value_t = 0.0)]
     pub weld_tolerance: f64,
+    /// Units to bake in: world (default: the world scale of the nodes that draw the mesh when
+    /// they agree on one uniform scale, else mesh units with a warning) or mesh.
+    #[arg(long, default_value = "world", value_name = "world|mesh")]
+    pub space: String,
     /// Write a JSON report (per primitive: counts, fallbacks, value percentiles, timings).
     #[arg(long, value_name = "FILE.json")]
     pub report: Option<PathBuf>,
@@ -153,6 +157,7 @@ pub fn options_from_args(a: &BakeArgs) -> Result<BakeOptions> {
         pack: a.pack.parse::<Pack>()?,
         morph_targets: a.morph_targets,
         weld_tolerance: a.weld_tolerance,
+        space: a.space.parse()?,
     })
 }
 
@@ -314,12 +319,15 @@ fn print_summary(r: &Report, a: &BakeArgs, secs: f64) {
     );
     for n in &r.non_uniform_instances {
         eprintln!(
-            "curvbake: note: node {} scales mesh {} non-uniformly ({:.4}, {:.4}, {:.4}); curvature is baked in mesh space",
+            "curvbake: note: node {} scales mesh {} non-uniformly ({:.4}, {:.4}, {:.4}); its curvature is baked in mesh units",
             n.node, n.mesh, n.scale[0], n.scale[1], n.scale[2]
         );
     }
     for n in &r.notes {
         eprintln!("curvbake: note: {n}");
+    }
+    for w in &r.warnings {
+        eprintln!("curvbake: warning: {w}");
     }
     if a.verbose > 0 {
         for p in &r.primitives {

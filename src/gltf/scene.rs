@@ -1,8 +1,9 @@
 //! Node hierarchy: which nodes instance which mesh, and with what world scale.
 //!
-//! Curvature is baked in mesh space (one value per vertex, whatever the instance), so a node
-//! that scales its mesh non-uniformly sees different curvature than was baked; the bake
-//! report lists such instances.
+//! Curvature is one value per vertex, whatever the instance: the bake uses the world scale
+//! of the mesh's instances when they agree on one uniform scale ([`mesh_instances`]), mesh
+//! units otherwise; the bake report lists non-uniformly scaled instances
+//! ([`non_uniform_instances`]).
 
 use super::read::usize_field;
 use super::Document;
@@ -101,42 +102,21 @@ fn non_uniform(s: [f64; 3]) -> bool {
 /// per-instance SCALE accessor times the node's own world matrix), if any. Instance rotations
 /// are ignored: a rotated non-uniform scale is still non-uniform, which is all we report.
 fn instancing_scale(doc: &Document, node: &Value, world: &Mat4) -> Result<Option<[f64; 3]>> {
-    let Some(acc) = node
-        .get("extensions")
-        .and_then(|e| e.get("EXT_mesh_gpu_instancing"))
-        .and_then(|e| e.get("attributes"))
-        .and_then(|a| a.get("SCALE"))
-    else {
+    let Some(scales) = instancing_scales(doc, node)? else {
         return Ok(None);
     };
-    let acc =
-        acc.as_u64()
-            .ok_or_else(|| crate::Error::new("SCALE must be an accessor index"))? as usize;
-    let d = super::accessor::decode(doc, acc)?;
-    if d.layout.kind != "VEC3" {
-        bail!("accessor {acc} (SCALE) must be VEC3");
-    }
-    let base =
-        [0, 1, 2].map(|c| (world[c][0].powi(2) + world[c][1].powi(2) + world[c][2].powi(2)).sqrt());
-    for e in d.values.chunks_exact(3) {
-        let s = [
-            base[0] * e[0].abs(),
-            base[1] * e[1].abs(),
-            base[2] * e[2].abs(),
-        ];
-        if non_uniform(s) {
-            return Ok(Some(s));
-        }
-    }
-    Ok(None)
+    let base = column_norms(world);
+    Ok(scales
+        .iter()
+        .map(|e| [0, 1, 2].map(|c| base[c] * e[c].abs()))
+        .find(|&s| non_uniform(s)))
 }
 
-/// Every node that draws a mesh with a world scale whose axes differ by more than 1e-4
-/// relative (its own transform chain, or any of its EXT_mesh_gpu_instancing instances).
+/// World matrix of every node (index = node), from the hierarchy's roots down.
 ///
 /// Node cycles or a node with two parents are errors (the glTF hierarchy must be a forest).
 /// Cost: O(nodes).
-pub fn non_uniform_instances(doc: &Document) -> Result<Vec<NonUniformInstance>> {
+fn world_matrices(doc: &Document) -> Result<Vec<Mat4>> {
     let nodes = doc.array("nodes");
     let mut parent = vec![usize::MAX; nodes.len()];
     for (i, n) in nodes.iter().enumerate() {
@@ -151,17 +131,10 @@ pub fn non_uniform_instances(doc: &Document) -> Result<Vec<NonUniformInstance>> 
             parent[c] = i;
         }
     }
-    let mut out = Vec::new();
     let mut world: Vec<Option<Mat4>> = vec![None; nodes.len()];
-    let identity = [
-        [1.0, 0.0, 0.0, 0.0],
-        [0.0, 1.0, 0.0, 0.0],
-        [0.0, 0.0, 1.0, 0.0],
-        [0.0, 0.0, 0.0, 1.0],
-    ];
     let mut stack: Vec<(usize, Mat4)> = (0..nodes.len())
         .filter(|&i| parent[i] == usize::MAX)
-        .map(|i| (i, identity))
+        .map(|i| (i, IDENTITY))
         .collect();
     while let Some((i, p)) = stack.pop() {
         if world[i].is_some() {
@@ -172,17 +145,49 @@ pub fn non_uniform_instances(doc: &Document) -> Result<Vec<NonUniformInstance>> 
             &local_matrix(&nodes[i]).map_err(|e| e.context(format!("node {i}")))?,
         );
         world[i] = Some(m);
+        for c in super::array(&nodes[i], "children") {
+            stack.push((c.as_u64().unwrap_or(0) as usize, m));
+        }
+    }
+    if let Some(i) = world.iter().position(Option::is_none) {
+        bail!("node {i} is part of a cycle in the node hierarchy");
+    }
+    Ok(world.into_iter().map(|m| m.unwrap_or(IDENTITY)).collect())
+}
+
+const IDENTITY: Mat4 = [
+    [1.0, 0.0, 0.0, 0.0],
+    [0.0, 1.0, 0.0, 0.0],
+    [0.0, 0.0, 1.0, 0.0],
+    [0.0, 0.0, 0.0, 1.0],
+];
+
+/// Column norms of the upper 3x3 of `m` (the scale along the mesh's x, y, z axes).
+fn column_norms(m: &Mat4) -> [f64; 3] {
+    [0, 1, 2].map(|c| (m[c][0].powi(2) + m[c][1].powi(2) + m[c][2].powi(2)).sqrt())
+}
+
+/// Every node that draws a mesh with a world scale whose axes differ by more than 1e-4
+/// relative (its own transform chain, or any of its EXT_mesh_gpu_instancing instances).
+///
+/// Node cycles or a node with two parents are errors (the glTF hierarchy must be a forest).
+/// Cost: O(nodes).
+pub fn non_uniform_instances(doc: &Document) -> Result<Vec<NonUniformInstance>> {
+    let nodes = doc.array("nodes");
+    let world = world_matrices(doc)?;
+    let mut out = Vec::new();
+    for (i, m) in world.iter().enumerate() {
         if nodes[i].get("mesh").is_some() {
             let mesh =
                 usize_field(&nodes[i], "mesh").map_err(|e| e.context(format!("node {i}")))?;
-            let s = [0, 1, 2].map(|c| (m[c][0].powi(2) + m[c][1].powi(2) + m[c][2].powi(2)).sqrt());
+            let s = column_norms(m);
             if non_uniform(s) {
                 out.push(NonUniformInstance {
                     node: i,
                     mesh,
                     scale: s,
                 });
-            } else if let Some(s) = instancing_scale(doc, &nodes[i], &m)
+            } else if let Some(s) = instancing_scale(doc, &nodes[i], m)
                 .map_err(|e| e.context(format!("node {i} EXT_mesh_gpu_instancing")))?
             {
                 out.push(NonUniformInstance {
@@ -192,13 +197,160 @@ pub fn non_uniform_instances(doc: &Document) -> Result<Vec<NonUniformInstance>> 
                 });
             }
         }
-        for c in super::array(&nodes[i], "children") {
-            stack.push((c.as_u64().unwrap_or(0) as usize, m));
+    }
+    Ok(out)
+}
+
+/// How one drawing of a mesh maps mesh units to world units.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Instance {
+    /// The node that draws the mesh.
+    pub node: usize,
+    /// What supplies the transform: `"node"`, `"instance K"` (EXT_mesh_gpu_instancing) or
+    /// `"joint J"` (a skin joint's world matrix times its inverse bind matrix).
+    pub via: String,
+    /// World scale along the mesh's x, y, z axes (column norms of the linear part).
+    pub axes: [f64; 3],
+    /// `Some(s)` when the linear part is a similarity (rotation/reflection times `s`, axes
+    /// equal and orthogonal within 1e-4 relative), else `None` (non-uniform or sheared).
+    pub uniform: Option<f64>,
+}
+
+/// The uniform scale of the linear part of `m` if it is a similarity within 1e-4 relative.
+fn similarity_scale(m: &Mat4) -> Option<f64> {
+    let s = column_norms(m);
+    if non_uniform(s) || s.iter().any(|&x| !(x > 0.0 && x.is_finite())) {
+        return None;
+    }
+    for (a, b) in [(0, 1), (0, 2), (1, 2)] {
+        let dot: f64 = (0..3).map(|r| m[a][r] * m[b][r]).sum();
+        if dot.abs() > 1e-4 * s[a] * s[b] {
+            return None;
         }
     }
-    if let Some(i) = world.iter().position(Option::is_none) {
-        bail!("node {i} is part of a cycle in the node hierarchy");
+    Some((s[0] + s[1] + s[2]) / 3.0)
+}
+
+fn instance(node: usize, via: String, m: &Mat4) -> Instance {
+    Instance {
+        node,
+        via,
+        axes: column_norms(m),
+        uniform: similarity_scale(m),
     }
-    out.sort_by_key(|n| n.node);
+}
+
+/// Every drawing of every mesh (index = mesh), with its world scale.
+///
+/// A plain node contributes its world matrix. A node with EXT_mesh_gpu_instancing contributes
+/// one entry per instance: its world matrix times the instance's SCALE (instance rotation and
+/// translation do not change a uniform scale). A skinned node's own transform is ignored, as
+/// the glTF spec requires; it contributes one entry per joint: the joint's world matrix times
+/// its inverse bind matrix (the bind pose, which maps mesh units to world units). A mesh no
+/// node draws has no entry. Cost: O(nodes + instances + joints).
+pub fn mesh_instances(doc: &Document) -> Result<Vec<Vec<Instance>>> {
+    let nodes = doc.array("nodes");
+    let world = world_matrices(doc)?;
+    let mut out: Vec<Vec<Instance>> = vec![Vec::new(); doc.array("meshes").len()];
+    for (i, node) in nodes.iter().enumerate() {
+        if node.get("mesh").is_none() {
+            continue;
+        }
+        let ctx = |e: crate::Error| e.context(format!("node {i}"));
+        let mesh = usize_field(node, "mesh").map_err(ctx)?;
+        let Some(list) = out.get_mut(mesh) else {
+            bail!("node {i}: mesh {mesh} does not exist");
+        };
+        if node.get("skin").is_some() {
+            let skin = usize_field(node, "skin").map_err(ctx)?;
+            list.extend(skin_instances(doc, &world, i, skin).map_err(ctx)?);
+            continue;
+        }
+        match instancing_scales(doc, node).map_err(ctx)? {
+            Some(scales) => {
+                for (k, s) in scales.iter().enumerate() {
+                    let mut m = world[i];
+                    for (c, sc) in s.iter().enumerate() {
+                        for r in 0..3 {
+                            m[c][r] *= sc;
+                        }
+                    }
+                    list.push(instance(i, format!("instance {k}"), &m));
+                }
+            }
+            None => list.push(instance(i, "node".into(), &world[i])),
+        }
+    }
+    Ok(out)
+}
+
+/// The per-instance SCALE of a node's EXT_mesh_gpu_instancing (None without one; [1,1,1]
+/// per instance when the extension has no SCALE but a TRANSLATION/ROTATION).
+fn instancing_scales(doc: &Document, node: &Value) -> Result<Option<Vec<[f64; 3]>>> {
+    let Some(attrs) = node
+        .get("extensions")
+        .and_then(|e| e.get("EXT_mesh_gpu_instancing"))
+        .and_then(|e| e.get("attributes"))
+    else {
+        return Ok(None);
+    };
+    let Some(acc) = attrs.get("SCALE") else {
+        return Ok(None);
+    };
+    let acc = acc.as_u64().ok_or_else(|| {
+        crate::Error::new("EXT_mesh_gpu_instancing SCALE must be an accessor index")
+    })? as usize;
+    let d = super::accessor::decode(doc, acc)?;
+    if d.layout.kind != "VEC3" {
+        bail!("accessor {acc} (EXT_mesh_gpu_instancing SCALE) must be VEC3");
+    }
+    Ok(Some(
+        d.values
+            .chunks_exact(3)
+            .map(|e| [e[0], e[1], e[2]])
+            .collect(),
+    ))
+}
+
+/// One [`Instance`] per joint of `skin`: world(joint) x inverseBindMatrix(joint).
+fn skin_instances(
+    doc: &Document,
+    world: &[Mat4],
+    node: usize,
+    skin: usize,
+) -> Result<Vec<Instance>> {
+    let Some(s) = doc.array("skins").get(skin) else {
+        bail!("skin {skin} does not exist");
+    };
+    let joints: Vec<usize> = super::array(s, "joints")
+        .iter()
+        .map(|j| j.as_u64().map(|j| j as usize).filter(|&j| j < world.len()))
+        .collect::<Option<_>>()
+        .ok_or_else(|| crate::Error::new(format!("skin {skin}: a joint is not a node index")))?;
+    let ibm = match s.get("inverseBindMatrices") {
+        None => None,
+        Some(_) => {
+            let a = usize_field(s, "inverseBindMatrices")?;
+            let d = super::accessor::decode(doc, a)
+                .map_err(|e| e.context(format!("skin {skin} inverseBindMatrices")))?;
+            if d.layout.kind != "MAT4" || d.layout.count < joints.len() {
+                bail!("skin {skin}: accessor {a} (inverseBindMatrices) must be MAT4 with one matrix per joint");
+            }
+            Some(d)
+        }
+    };
+    let mut out = Vec::with_capacity(joints.len());
+    for (k, &j) in joints.iter().enumerate() {
+        let mut b = IDENTITY;
+        if let Some(d) = &ibm {
+            let e = d.element(k);
+            for c in 0..4 {
+                for r in 0..4 {
+                    b[c][r] = e[c * 4 + r];
+                }
+            }
+        }
+        out.push(instance(node, format!("joint {j}"), &mul(&world[j], &b)));
+    }
     Ok(out)
 }
