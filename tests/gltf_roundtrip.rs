@@ -415,7 +415,12 @@ fn rebaking_with_other_options_leaves_no_stale_curvature() {
     let f = dir.join("f.glb");
     let g = dir.join("g.glb");
     let h = dir.join("h.glb");
-    bake(&boxin, &f, &["--pack", "color:r"]).unwrap();
+    bake(
+        &boxin,
+        &f,
+        &["--pack", "color:r", "--replace-vertex-colors"],
+    )
+    .unwrap();
     assert_ne!(
         read_json_any(&f)["meshes"][0]["primitives"][0]["attributes"]["COLOR_0"],
         orig
@@ -498,7 +503,21 @@ fn packing_modes_write_where_asked_and_record_the_range() {
         .as_u64()
         .unwrap() as usize;
     let orig = curvbake::gltf::accessor::decode(&doc, col_acc).unwrap();
-    let (bj, bbin, _) = bake_glb(&box_in, &dir, "boxcolor", &["--pack", "color:g"]);
+    // Without the explicit flag the asset's own vertex colours are never overwritten.
+    let refused = bake(&box_in, &dir.join("refused.glb"), &["--pack", "color:g"])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        refused.contains("COLOR_0") && refused.contains("--replace-vertex-colors"),
+        "{refused}"
+    );
+    assert!(!dir.join("refused.glb").exists());
+    let (bj, bbin, _) = bake_glb(
+        &box_in,
+        &dir,
+        "boxcolor",
+        &["--pack", "color:g", "--replace-vertex-colors"],
+    );
     let new = curvature_of(&bj, &bbin, 0, 0, "COLOR_0");
     let k = orig.layout.components;
     assert_eq!(new.len(), orig.values.len());

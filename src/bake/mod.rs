@@ -58,6 +58,8 @@ pub struct BakeOptions {
     pub weld_tolerance: f64,
     /// Units to bake in (see [`space`]).
     pub space: SpaceMode,
+    /// Allow `--pack color:*` to overwrite a channel of the asset's own COLOR_0.
+    pub replace_colors: bool,
 }
 
 impl Default for BakeOptions {
@@ -70,6 +72,7 @@ impl Default for BakeOptions {
             morph_targets: false,
             weld_tolerance: 0.0,
             space: SpaceMode::World,
+            replace_colors: false,
         }
     }
 }
@@ -112,8 +115,11 @@ pub fn bake(
     if opts.pack == Pack::Custom {
         pack::check_custom_name(&opts.attribute)?;
     }
-    if opts.morph_targets && matches!(opts.pack, Pack::Color(_)) {
-        bail!("--morph-targets cannot be combined with --pack color:* (colour deltas would not blend to the right value); use custom or texcoord:N");
+    if opts.morph_targets && matches!(opts.pack, Pack::Color(_) | Pack::Color1 | Pack::Portable) {
+        bail!("--morph-targets cannot be combined with --pack {} (encoded colour deltas would not blend to the right value); use custom or texcoord:N", opts.pack);
+    }
+    if opts.pack.scale_free() && matches!(opts.curvature.normalize, curvature::Normalize::None) {
+        bail!("--pack {} stores scale-free values: use --normalize bbox (its default) or length=L, not none", opts.pack);
     }
     let mut report = Report {
         non_uniform_instances: scene::non_uniform_instances(doc)?,
@@ -474,6 +480,7 @@ fn bake_group(
     let principal_name = format!("{}_PRINCIPAL", opts.attribute);
     let mut written: Vec<((usize, Option<usize>), usize)> = Vec::new(); // (pos acc, color src) -> acc
     let mut written_principal: Vec<(usize, usize)> = Vec::new();
+    let mut written_companion: Vec<(usize, usize)> = Vec::new();
     let mut written_morph: Vec<((usize, usize), usize)> = Vec::new();
     // (member index, accessor, values, COLOR_0 before curvbake)
     let mut per_prim: Vec<(usize, usize, Vec<f64>, Option<usize>)> = Vec::new();
@@ -488,7 +495,10 @@ fn bake_group(
             Pack::Color(_) => opt_index(&pj["attributes"], "COLOR_0").with_context(ctx)?,
             _ => None,
         };
-        check_slot_free(&pj, &semantic, previous, opts.pack).with_context(ctx)?;
+        check_slot_free(&pj, &semantic, previous, opts).with_context(ctx)?;
+        if let Some(c) = opts.pack.companion() {
+            check_slot_free(&pj, c, previous_accessor(&pj, c), opts).with_context(ctx)?;
+        }
         let old_rec = pj.get("extras").and_then(|e| e.get(RECORD_KEY)).cloned();
         // The user's own COLOR_0 before any curvbake colour bake (restored if a later bake
         // packs elsewhere): carried over from the previous record when COLOR_0 is ours.
@@ -529,6 +539,7 @@ fn bake_group(
                             enc.expect("colour encoding"),
                         )
                     }
+                    Pack::Color1 => (pack::color1_values(values), 3),
                     other => pack::plain_values(other, values),
                 };
                 let kind = ["", "SCALAR", "VEC2", "VEC3", "VEC4"][comps];
@@ -538,6 +549,19 @@ fn bake_group(
             }
         };
         set_attribute(doc, p.mesh, p.prim, None, &semantic, acc)?;
+        if let Some(c) = opts.pack.companion() {
+            let ca = match written_companion.iter().find(|(k, _)| *k == p.position) {
+                Some(&(_, a)) => a,
+                None => {
+                    let prev = previous_accessor(&pj, c);
+                    let data = pack::color1_values(values);
+                    let a = append::push_f32(doc, &data, 3, "VEC3", prev).with_context(ctx)?;
+                    written_companion.push((p.position, a));
+                    a
+                }
+            };
+            set_attribute(doc, p.mesh, p.prim, None, c, ca)?;
+        }
         if let Some((k1, k2)) = &principal {
             let pa = match written_principal.iter().find(|(k, _)| *k == p.position) {
                 Some(&(_, a)) => a,
@@ -577,6 +601,7 @@ fn bake_group(
             set_attribute(doc, p.mesh, p.prim, Some(ti), &semantic, ma)?;
         }
         let mut now: Vec<(Option<usize>, String)> = vec![(None, semantic.clone())];
+        now.extend(opts.pack.companion().map(|c| (None, c.to_string())));
         if principal.is_some() {
             now.push((None, principal_name.clone()));
         }

@@ -58,6 +58,15 @@ pub(super) fn build_record(r: &RecordInputs, pj: &Value) -> Value {
         rec.insert("encoding".into(), encoding_json(e, o.pack));
         rec.insert("replaced".into(), json!({ "COLOR_0": r.color_original }));
     }
+    if o.pack == Pack::Color1 {
+        rec.insert("encoding".into(), color1_encoding_json());
+    }
+    if let Some(c) = o.pack.companion() {
+        rec.insert(
+            "companion".into(),
+            json!({"attribute": c, "accessor": pj["attributes"][c].clone(), "encoding": color1_encoding_json()}),
+        );
+    }
     rec.insert(
         "normalization".into(),
         normalization_json(o.curvature.normalize, r.factor, r.space.units()),
@@ -100,6 +109,7 @@ pub(super) fn recorded_accessors(pj: &Value) -> Vec<usize> {
     };
     push(rec.get("accessor"));
     push(rec.get("principal").and_then(|p| p.get("accessor")));
+    push(rec.get("companion").and_then(|p| p.get("accessor")));
     for m in array(rec, "morph_targets") {
         push(m.get("accessor"));
     }
@@ -113,14 +123,16 @@ pub(super) fn previous_accessor(pj: &Value, semantic: &str) -> Option<usize> {
     recorded_accessors(pj).contains(&cur).then_some(cur)
 }
 
-/// Refuses to replace an attribute that holds the user's data (TEXCOORD_N, or a custom name
-/// that was not written by curvbake). COLOR_0 is different: its other channels are kept.
+/// Refuses to replace an attribute that holds the user's data (TEXCOORD_N, COLOR_1, or a
+/// COLOR_0 channel without `--replace-vertex-colors`); a custom name from another tool is
+/// replaced (it is what was asked for).
 pub(super) fn check_slot_free(
     pj: &Value,
     semantic: &str,
     previous: Option<usize>,
-    pack: Pack,
+    opts: &BakeOptions,
 ) -> Result<()> {
+    let pack = opts.pack;
     if let Pack::TexCoord(n) = pack {
         // glTF requires TEXCOORD_0..TEXCOORD_N-1 to exist before TEXCOORD_N.
         if let Some(k) = (0..n).find(|k| {
@@ -132,8 +144,18 @@ pub(super) fn check_slot_free(
         }
     }
     let exists = pj.get("attributes").and_then(|a| a.get(semantic)).is_some();
-    if !exists || previous.is_some() || matches!(pack, Pack::Color(_)) {
+    if !exists || previous.is_some() {
         return Ok(());
+    }
+    if let Pack::Color(_) = pack {
+        if opts.replace_colors {
+            return Ok(());
+        }
+        bail!("has its own vertex colours (COLOR_0); --pack {pack} would overwrite a channel of them and tint the asset: \
+               use --pack color1 (COLOR_1, which viewers do not multiply into the base colour) or pass --replace-vertex-colors");
+    }
+    if semantic == "COLOR_1" {
+        bail!("COLOR_1 already holds data that curvbake did not write; --pack {pack} needs COLOR_1 (use custom or texcoord:N)");
     }
     if let Pack::TexCoord(_) = pack {
         bail!("{semantic} already holds data that curvbake did not write; choose another --pack texcoord:N");
@@ -160,7 +182,8 @@ pub(super) fn remove_stale(
     if let Some(a) = old.get("accessor").and_then(Value::as_u64) {
         stale.push((None, name.to_string(), a));
     }
-    if let Some(pr) = old.get("principal") {
+    for key in ["principal", "companion"] {
+        let Some(pr) = old.get(key) else { continue };
         if let (Some(n), Some(a)) = (
             pr.get("attribute").and_then(Value::as_str),
             pr.get("accessor").and_then(Value::as_u64),
@@ -233,6 +256,14 @@ fn method_name(m: Method) -> &'static str {
         Method::Quadric => "quadric",
         Method::Cotan => "cotan",
     }
+}
+
+/// The fixed COLOR_1 code (README "Output format"), recorded for readers' convenience only:
+/// decoding never needs it.
+fn color1_encoding_json() -> Value {
+    json!({"code": "q = round(65535 * (0.5 + 0.5 * asinh(k) / asinh(1e4))), r = (q >> 8) / 255, g = (q & 255) / 255, b = 0",
+           "decode": "k = sinh((2 * (round(255 r) * 256 + round(255 g)) / 65535 - 1) * asinh(1e4))",
+           "value": "k = H * normalization.factor (scale-free)"})
 }
 
 fn encoding_json(e: Encoding, pack: Pack) -> Value {

@@ -54,9 +54,13 @@ pub struct BakeArgs {
     /// Custom attribute name (must start with '_').
     #[arg(long, default_value = "_CURVATURE")]
     pub attribute: String,
-    /// Where the values go: custom, texcoord:N or color:r|g|b|a.
+    /// Where the values go: custom, texcoord:N, color:r|g|b|a, color1 (COLOR_1, fixed
+    /// scale-free 16-bit code) or portable (color1 + float _CURVATURE_SF).
     #[arg(long, default_value = "custom")]
     pub pack: String,
+    /// Let --pack color:C overwrite that channel of the asset's own COLOR_0.
+    #[arg(long)]
+    pub replace_vertex_colors: bool,
     /// Also write principal curvatures k1, k2 as <attribute>_PRINCIPAL (float VEC2).
     #[arg(long)]
     pub principal: bool,
@@ -146,6 +150,10 @@ pub fn options_from_args(a: &BakeArgs) -> Result<BakeOptions> {
         o.normalize = parse_normalize(n)?;
     }
     o.principal = a.principal;
+    let pack = a.pack.parse::<Pack>()?;
+    if pack.scale_free() && a.normalize.is_none() {
+        o.normalize = Normalize::BBox; // the scale-free modes' default
+    }
     o.validate()?;
     if !(a.weld_tolerance.is_finite() && a.weld_tolerance >= 0.0) {
         bail!("--weld-tolerance must be finite and >= 0");
@@ -154,10 +162,11 @@ pub fn options_from_args(a: &BakeArgs) -> Result<BakeOptions> {
         curvature: o,
         preset_name: preset.name().to_string(),
         attribute: a.attribute.clone(),
-        pack: a.pack.parse::<Pack>()?,
+        pack,
         morph_targets: a.morph_targets,
         weld_tolerance: a.weld_tolerance,
         space: a.space.parse()?,
+        replace_colors: a.replace_vertex_colors,
     })
 }
 
