@@ -5,7 +5,7 @@
 //! the produced glTF is decoded here from its JSON and buffer bytes (not through curvbake).
 
 use curvbake::gltf::Document;
-use curvbake::obj::{load_obj, load_obj_with_stats};
+use curvbake::obj::{load_obj, load_obj_with, load_obj_with_stats, ObjNormals};
 use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 
@@ -515,7 +515,8 @@ fn suzanne_quads_are_split_along_a_diagonal_with_exact_counts() {
 fn spot_uv_seams_split_vertices_with_identical_positions() {
     let path = fixture("spot.obj");
     let obj = read_obj_text(&path);
-    let doc = load_obj(&path).unwrap();
+    // (--obj-normals none: the vertices exactly as the OBJ's triplets make them.)
+    let doc = load_obj_with(&path, ObjNormals::None).unwrap().0;
     assert_well_formed(&doc);
     let prim = primitive(&doc, 0, 0);
     let uvs = prim.uvs.as_ref().expect("spot has texcoords");
@@ -584,7 +585,8 @@ fn every_real_mesh_converts_with_exact_counts() {
     ] {
         let path = fixture(name);
         let obj = read_obj_text(&path);
-        let (doc, stats) = load_obj_with_stats(&path).unwrap();
+        // Exact counts of the import itself (generated normals would split at creases).
+        let (doc, stats) = load_obj_with(&path, ObjNormals::None).unwrap();
         assert_well_formed(&doc);
         let triplets: HashSet<_> = obj.faces.iter().flatten().collect();
         let triangles: usize = obj.faces.iter().map(|f| f.len() - 2).sum();
@@ -614,7 +616,7 @@ fn objects_groups_and_materials_become_meshes_nodes_and_primitives() {
         o Box\nusemtl red\nf 1//1 2//1 3//1\nusemtl glass\nf 1//1 3//1 4//1\n\
         g Lid\nf 5//2 6//2 3//2 4//2\nl 1 2\nl 1 2 3 4 5\nf 1 2 1\n";
     let path = write(&dir, "scene.obj", text);
-    let (doc, stats) = load_obj_with_stats(&path).unwrap();
+    let (doc, stats) = load_obj_with(&path, ObjNormals::None).unwrap();
     assert_well_formed(&doc);
     assert!(stats.warnings.is_empty(), "{:?}", stats.warnings);
     let meshes = doc.json["meshes"].as_array().unwrap();
@@ -676,7 +678,7 @@ fn faces_without_texcoords_or_normals_get_none_instead_of_borrowed_ones() {
         "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvt 0.25 0.75\nvn 0 0 1\n\
          f 1/1/1 2/1/1 3/1/1\nf 2 4 3\nf 2//1 4//1 3//1\n",
     );
-    let doc = load_obj(&path).unwrap();
+    let doc = load_obj_with(&path, ObjNormals::None).unwrap().0;
     assert_well_formed(&doc);
     let prims = doc.json["meshes"][0]["primitives"].as_array().unwrap();
     assert_eq!(prims.len(), 3);
@@ -898,4 +900,189 @@ fn garbage_never_panics() {
     }
     // Both outcomes must be exercised for the test to mean anything.
     assert!(ok > 30 && ok < 270, "{ok} of 300 random files loaded");
+}
+
+// ---------------------------------------------------------------- tests: generated normals
+
+/// A UV sphere (radius 2, `nlat` x `nlon`) as OBJ text without `vn`: quads and polar
+/// triangles, with a `vt` seam (the first column's texcoords duplicated at u = 1).
+fn sphere_obj(nlat: usize, nlon: usize) -> String {
+    let mut t = String::new();
+    t.push_str("v 0 0 2\n");
+    for i in 1..nlat {
+        let th = std::f64::consts::PI * i as f64 / nlat as f64;
+        for j in 0..nlon {
+            let ph = std::f64::consts::TAU * j as f64 / nlon as f64;
+            t.push_str(&format!(
+                "v {} {} {}\n",
+                2.0 * th.sin() * ph.cos(),
+                2.0 * th.sin() * ph.sin(),
+                2.0 * th.cos()
+            ));
+        }
+    }
+    t.push_str("v 0 0 -2\n");
+    for i in 0..=nlat {
+        for j in 0..=nlon {
+            t.push_str(&format!(
+                "vt {} {}\n",
+                j as f64 / nlon as f64,
+                1.0 - i as f64 / nlat as f64
+            ));
+        }
+    }
+    let v = |i: usize, j: usize| -> usize {
+        match i {
+            0 => 1,
+            i if i == nlat => 2 + (nlat - 1) * nlon,
+            _ => 2 + (i - 1) * nlon + j % nlon,
+        }
+    };
+    let vt = |i: usize, j: usize| 1 + i * (nlon + 1) + j;
+    for i in 0..nlat {
+        for j in 0..nlon {
+            let c = [(i, j), (i + 1, j), (i + 1, j + 1), (i, j + 1)];
+            let mut f: Vec<String> = c
+                .iter()
+                .map(|&(a, b)| format!("{}/{}", v(a, b), vt(a, b)))
+                .collect();
+            if i == 0 {
+                f.remove(3);
+            } else if i == nlat - 1 {
+                f.remove(2);
+            }
+            t.push_str(&format!("f {}\n", f.join(" ")));
+        }
+    }
+    t
+}
+
+#[test]
+fn obj_without_normals_gets_smooth_normals_of_the_analytic_sphere() {
+    let dir = temp_dir("gen_normals");
+    let mut errors = Vec::new();
+    for (nlat, nlon) in [(24, 48), (48, 96)] {
+        let path = write(&dir, &format!("sphere{nlat}.obj"), &sphere_obj(nlat, nlon));
+        let (doc, stats) = load_obj_with_stats(&path).unwrap();
+        assert_well_formed(&doc);
+        let prim = primitive(&doc, 0, 0);
+        let n = prim.normals.as_ref().expect("NORMAL generated");
+        let mut angles: Vec<f64> = prim
+            .positions
+            .iter()
+            .zip(n)
+            .map(|(p, n)| {
+                let l = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+                let dot = (0..3).map(|k| p[k] / l * n[k]).sum::<f64>();
+                dot.clamp(-1.0, 1.0).acos().to_degrees()
+            })
+            .collect();
+        angles.sort_by(f64::total_cmp);
+        errors.push((angles[angles.len() / 2], angles[angles.len() - 1]));
+        // Smooth across the UV seam: no vertex added beyond the v/vt split.
+        let raw = primitive(&load_obj_with(&path, ObjNormals::None).unwrap().0, 0, 0);
+        assert!(raw.normals.is_none());
+        assert_eq!(prim.positions.len(), raw.positions.len());
+        assert_eq!(stats.normals_generated, prim.positions.len());
+        let rec = &doc.json["asset"]["extras"]["curvbake_obj_import"];
+        assert_eq!(rec["normals_smoothing"], "crease 60°");
+        // Seam twins (same position, different texcoord) have the same normal.
+        for a in 0..prim.positions.len() {
+            for b in a + 1..prim.positions.len() {
+                if prim.positions[a] == prim.positions[b] {
+                    assert_eq!(n[a], n[b]);
+                }
+            }
+        }
+    }
+    // Area-weighted normals lean towards the larger (equator-side) faces by O(edge length):
+    // 0.79° median / 1.87° worst at 24 x 48, and half that at twice the resolution.
+    let ((m1, w1), (m2, w2)) = (errors[0], errors[1]);
+    assert!(m1 < 1.0 && w1 < 2.0, "{errors:?}");
+    assert!(
+        m2 < 0.6 * m1 && w2 < 0.6 * w1,
+        "converges to the analytic normal: {errors:?}"
+    );
+}
+
+const CUBE: &str = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nv 0 0 1\nv 1 0 1\nv 0 1 1\nv 1 1 1\n\
+    f 1 3 4 2\nf 5 6 8 7\nf 1 2 6 5\nf 3 7 8 4\nf 1 5 7 3\nf 2 4 8 6\n";
+
+#[test]
+fn cube_keeps_hard_edges_and_smoothing_groups_decide_when_present() {
+    let dir = temp_dir("gen_normals_cube");
+    let path = write(&dir, "cube.obj", CUBE);
+    let doc = load_obj(&path).unwrap();
+    assert_well_formed(&doc);
+    let prim = primitive(&doc, 0, 0);
+    let n = prim.normals.as_ref().unwrap();
+    assert_eq!(prim.positions.len(), 24, "every corner split: 6 faces x 4");
+    for t in &prim.triangles {
+        let [a, b, c] = t.map(|i| prim.positions[i]);
+        let e1 = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+        let e2 = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
+        let f = [
+            e1[1] * e2[2] - e1[2] * e2[1],
+            e1[2] * e2[0] - e1[0] * e2[2],
+            e1[0] * e2[1] - e1[1] * e2[0],
+        ];
+        let l = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
+        for &v in t {
+            for k in 0..3 {
+                assert_eq!(n[v][k], f[k] / l, "flat face normal");
+            }
+        }
+    }
+    // `s 1`: one smoothing group -> 8 smooth vertices pointing out of the corners.
+    let path = write(&dir, "cube_s1.obj", &format!("s 1\n{CUBE}"));
+    let prim = primitive(&load_obj(&path).unwrap(), 0, 0);
+    assert_eq!(prim.positions.len(), 8);
+    for (p, n) in prim.positions.iter().zip(prim.normals.as_ref().unwrap()) {
+        for k in 0..3 {
+            assert_eq!(n[k] > 0.0, p[k] > 0.5);
+        }
+    }
+    // `s off` -> flat, whatever the angle (a 179° crease angle would smooth the cube).
+    let path = write(&dir, "cube_soff.obj", &format!("s off\n{CUBE}"));
+    let (doc, stats) = load_obj_with(
+        &path,
+        ObjNormals::Auto {
+            crease_degrees: 179.0,
+        },
+    )
+    .unwrap();
+    assert_eq!(primitive(&doc, 0, 0).positions.len(), 24);
+    assert_eq!(stats.normals_smoothing, "smoothing groups");
+    let prim = primitive(
+        &load_obj_with(
+            &write(&dir, "c.obj", CUBE),
+            ObjNormals::Auto {
+                crease_degrees: 179.0,
+            },
+        )
+        .unwrap()
+        .0,
+        0,
+        0,
+    );
+    assert_eq!(prim.positions.len(), 8, "crease 179°: smooth");
+}
+
+#[test]
+fn spot_gets_normals_without_inflating_its_vertices() {
+    let path = fixture("spot.obj");
+    let raw = primitive(&load_obj_with(&path, ObjNormals::None).unwrap().0, 0, 0);
+    let (doc, stats) = load_obj_with_stats(&path).unwrap();
+    assert_well_formed(&doc);
+    let prim = primitive(&doc, 0, 0);
+    assert!(prim.normals.is_some());
+    assert_eq!(stats.normals_generated, prim.positions.len());
+    // Spot is smooth: 3225 -> 3301 vertices (the 60° crease splits at ears and horns), not
+    // the 17 564 of a re-export with every face sharp; at most 3 % more.
+    assert!(
+        prim.positions.len() * 100 <= raw.positions.len() * 103,
+        "{} -> {}",
+        raw.positions.len(),
+        prim.positions.len()
+    );
 }

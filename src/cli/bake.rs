@@ -7,6 +7,7 @@ use crate::gltf::pack::Pack;
 use crate::gltf::read::{self, ReadOptions};
 use crate::gltf::write::{self, WriteOptions};
 use crate::gltf::{materials, Document};
+use crate::obj::ObjNormals;
 use crate::shading::effects::Effects;
 use crate::{bail, Context, Result};
 use std::io::{IsTerminal, Write};
@@ -74,6 +75,13 @@ pub struct BakeArgs {
     /// they agree on one uniform scale, else mesh units with a warning) or mesh.
     #[arg(long, default_value = "world", value_name = "world|mesh")]
     pub space: String,
+    /// OBJ input: NORMAL for faces without `vn`: auto (area-weighted, split at `s` smoothing
+    /// groups or at --obj-crease-angle) or none.
+    #[arg(long, default_value = "auto", value_name = "auto|none")]
+    pub obj_normals: String,
+    /// OBJ input: faces meeting at more than this angle (degrees) keep a hard edge.
+    #[arg(long, default_value_t = crate::obj::DEFAULT_CREASE_DEGREES, value_name = "DEG")]
+    pub obj_crease_angle: f64,
     /// Write a JSON report (per primitive: counts, fallbacks, value percentiles, timings).
     #[arg(long, value_name = "FILE.json")]
     pub report: Option<PathBuf>,
@@ -170,14 +178,40 @@ pub fn options_from_args(a: &BakeArgs) -> Result<BakeOptions> {
     })
 }
 
-/// Loads .gltf/.glb/.obj by extension (.obj) or content (glTF/GLB).
+/// The OBJ normal generation the flags stand for.
+pub fn obj_normals_from_args(a: &BakeArgs) -> Result<ObjNormals> {
+    if !(a.obj_crease_angle.is_finite() && (0.0..=180.0).contains(&a.obj_crease_angle)) {
+        bail!(
+            "--obj-crease-angle must be in [0, 180] degrees, got {}",
+            a.obj_crease_angle
+        );
+    }
+    match a.obj_normals.as_str() {
+        "none" => Ok(ObjNormals::None),
+        "auto" => Ok(ObjNormals::Auto {
+            crease_degrees: a.obj_crease_angle,
+        }),
+        o => bail!("--obj-normals must be auto or none, got '{o}'"),
+    }
+}
+
+/// Loads .gltf/.glb/.obj by extension (.obj) or content (glTF/GLB), OBJ with default normals.
 pub fn load_input(path: &Path, allow_external_uris: bool) -> Result<Document> {
+    load_input_with(path, allow_external_uris, ObjNormals::default())
+}
+
+/// [`load_input`] with the OBJ normal generation chosen (`--obj-normals`).
+pub fn load_input_with(
+    path: &Path,
+    allow_external_uris: bool,
+    obj_normals: ObjNormals,
+) -> Result<Document> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase);
     match ext.as_deref() {
-        Some("obj") => crate::obj::load_obj(path),
+        Some("obj") => crate::obj::load_obj_with(path, obj_normals).map(|(d, _)| d),
         Some("gltf") | Some("glb") => read::load(
             path,
             ReadOptions {
@@ -285,7 +319,7 @@ pub fn run(a: BakeArgs) -> Result<()> {
     let start = Instant::now();
     let opts = options_from_args(&a)?;
     write::Format::from_path(&a.output)?;
-    let mut doc = load_input(&a.input, a.allow_external_uris)?;
+    let mut doc = load_input_with(&a.input, a.allow_external_uris, obj_normals_from_args(&a)?)?;
     let input_file = a.input.display().to_string();
     let changed = apply_effect_flags(&mut doc, &a).with_context(|| input_file.clone())?;
     let mut progress = Progress::new(a.quiet);

@@ -270,9 +270,9 @@ pub fn mesh_instances(doc: &Document) -> Result<Vec<Vec<Instance>>> {
             Some(scales) => {
                 for (k, s) in scales.iter().enumerate() {
                     let mut m = world[i];
-                    for (c, sc) in s.iter().enumerate() {
-                        for r in 0..3 {
-                            m[c][r] *= sc;
+                    for (col, sc) in m.iter_mut().zip(s) {
+                        for x in &mut col[..3] {
+                            *x *= sc;
                         }
                     }
                     list.push(instance(i, format!("instance {k}"), &m));

@@ -200,8 +200,13 @@ def test_obj_objects_are_separate_meshes_and_seams_agree(baked):
     # The L's caps are concave hexagons of area 3: their triangles must cover exactly that.
     caps = ell.area_faces[np.abs(ell.face_normals[:, 2]) > 0.99]
     assert caps.sum() == pytest.approx(6.0, abs=1e-6)
-    assert ell.is_watertight and cube.is_watertight
-    assert len(cube.vertices) == 8 and len(ell.vertices) == 12, "no attributes: no splits"
+    # No `vn`: curvbake generates normals; every edge of these prisms is 90 degrees, over the
+    # 60-degree crease angle, so each face keeps its own (hard-edged) corners.
+    assert len(cube.vertices) == 24 and len(ell.vertices) == 6 * 4 + 2 * 6, "hard edges split"
+    for g in (cube, ell):
+        welded = g.copy()
+        welded.merge_vertices(merge_tex=True, merge_norm=True)
+        assert welded.is_watertight and len(welded.vertices) == {24: 8, 36: 12}[len(g.vertices)]
 
     spot = next(o for s, v, o in baked if s.name == "spot.obj" and v == "plain")
     mesh = next(iter(trimesh.load(str(spot), process=False, force="scene").geometry.values()))

@@ -1,0 +1,187 @@
+//! Vertex normals for OBJ faces that name none (`f a b c`, `f a/t b/t c/t`): area-weighted,
+//! smooth across UV seams, split at smoothing-group boundaries or at a crease angle, like the
+//! "auto smooth" of DCC tools. Without them engines shade the asset faceted (three.js) or mark
+//! every face sharp (Blender, whose re-export then splits every corner).
+//!
+//! Works on plain slices: per-vertex positions and *position ids* (the OBJ `v` index, shared
+//! by vertices split at a UV seam, so the seam does not become a crease), triangles, and
+//! optionally a smoothing group per triangle. Knows nothing of glTF.
+
+/// How a corner's normal is smoothed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Smoothing {
+    /// OBJ `s` groups: faces of one non-zero group share normals; group 0 (`s off`) is flat.
+    Groups,
+    /// Faces whose normals differ by at most this angle (cosine given) share normals.
+    Crease { cos_angle: f64 },
+}
+
+/// Area-weighted (unnormalised) normal of a triangle: half the cross product, times 2.
+fn face_normal(p: &[[f64; 3]], t: [u32; 3]) -> [f64; 3] {
+    let [a, b, c] = t.map(|i| p[i as usize]);
+    let e1 = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+    let e2 = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
+    [
+        e1[1] * e2[2] - e1[2] * e2[1],
+        e1[2] * e2[0] - e1[0] * e2[2],
+        e1[0] * e2[1] - e1[1] * e2[0],
+    ]
+}
+
+fn unit(v: [f64; 3]) -> Option<[f64; 3]> {
+    let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    (l.is_finite() && l > 1e-300).then(|| v.map(|x| x / l))
+}
+
+/// One unit normal per triangle corner (`3 * triangles.len()`, corner k of triangle t at
+/// `3 t + k`).
+///
+/// A corner of triangle t at position id P gets the sum of the area-weighted normals of the
+/// triangles around P that are smooth with t ([`Smoothing`]; t itself always), normalised.
+/// Zero-area triangles add nothing; a corner whose sum is zero takes +Z. `groups` (one per
+/// triangle) is read only for [`Smoothing::Groups`]. Ids must be < `id_count`.
+///
+/// Cost: O(sum over positions of valence^2) time, O(triangles) memory.
+pub fn corner_normals(
+    positions: &[[f64; 3]],
+    position_id: &[u32],
+    id_count: usize,
+    triangles: &[[u32; 3]],
+    groups: &[u32],
+    smoothing: Smoothing,
+) -> Vec<[f32; 3]> {
+    let normals: Vec<[f64; 3]> = triangles
+        .iter()
+        .map(|&t| face_normal(positions, t))
+        .collect();
+    let units: Vec<Option<[f64; 3]>> = normals.iter().map(|&n| unit(n)).collect();
+    // CSR: triangles around each position id.
+    let mut start = vec![0usize; id_count + 1];
+    for t in triangles {
+        for &v in t {
+            start[position_id[v as usize] as usize + 1] += 1;
+        }
+    }
+    for i in 0..id_count {
+        start[i + 1] += start[i];
+    }
+    let mut fill = start.clone();
+    let mut around = vec![0u32; start[id_count]];
+    for (ti, t) in triangles.iter().enumerate() {
+        for &v in t {
+            let id = position_id[v as usize] as usize;
+            around[fill[id]] = ti as u32;
+            fill[id] += 1;
+        }
+    }
+    let smooth = |a: usize, b: usize| -> bool {
+        if a == b {
+            return true;
+        }
+        match smoothing {
+            Smoothing::Groups => groups[a] != 0 && groups[a] == groups[b],
+            Smoothing::Crease { cos_angle } => match (units[a], units[b]) {
+                (Some(x), Some(y)) => x[0] * y[0] + x[1] * y[1] + x[2] * y[2] >= cos_angle,
+                _ => false,
+            },
+        }
+    };
+    let mut out = Vec::with_capacity(triangles.len() * 3);
+    for (ti, t) in triangles.iter().enumerate() {
+        for &v in t {
+            let id = position_id[v as usize] as usize;
+            let mut sum = [0.0; 3];
+            let mut seen: Vec<u32> = Vec::new();
+            for &o in &around[start[id]..start[id + 1]] {
+                // A triangle touching P twice (degenerate) is counted once.
+                if seen.contains(&o) || !smooth(ti, o as usize) {
+                    continue;
+                }
+                seen.push(o);
+                for k in 0..3 {
+                    sum[k] += normals[o as usize][k];
+                }
+            }
+            let n = unit(sum).or(units[ti]).unwrap_or([0.0, 0.0, 1.0]);
+            out.push(n.map(|x| x as f32));
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A unit cube, 8 shared positions, 12 triangles wound outward.
+    fn cube() -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
+        let p: Vec<[f64; 3]> = (0..8)
+            .map(|i| [(i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64])
+            .collect();
+        let quads = [
+            [0, 2, 3, 1],
+            [4, 5, 7, 6],
+            [0, 1, 5, 4],
+            [2, 6, 7, 3],
+            [0, 4, 6, 2],
+            [1, 3, 7, 5],
+        ];
+        let t = quads
+            .iter()
+            .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
+            .collect();
+        (p, t)
+    }
+
+    #[test]
+    fn cube_keeps_hard_edges_at_60_degrees_and_smooths_at_100() {
+        let (p, t) = cube();
+        let ids: Vec<u32> = (0..8).collect();
+        let g = vec![0; t.len()];
+        let hard = corner_normals(&p, &ids, 8, &t, &g, Smoothing::Crease { cos_angle: 0.5 });
+        for (c, n) in hard.iter().enumerate() {
+            let f = unit(face_normal(&p, t[c / 3])).unwrap();
+            for k in 0..3 {
+                assert!((n[k] as f64 - f[k]).abs() < 1e-6, "corner {c}: face normal");
+            }
+        }
+        let soft = corner_normals(
+            &p,
+            &ids,
+            8,
+            &t,
+            &g,
+            Smoothing::Crease {
+                cos_angle: (100f64).to_radians().cos(),
+            },
+        );
+        // Vertex 7 = (1,1,1): area-weighted over 3 faces (two triangles each on two of them,
+        // one on the third) -> points outward, all components positive.
+        for (c, n) in soft.iter().enumerate() {
+            if t[c / 3][c % 3] == 7 {
+                assert!(n.iter().all(|&x| x > 0.3), "{n:?}");
+            }
+        }
+        // Smoothing groups: all faces in group 1 -> smooth; group 0 -> flat.
+        let g1 = vec![1; t.len()];
+        assert_eq!(
+            corner_normals(&p, &ids, 8, &t, &g1, Smoothing::Groups),
+            corner_normals(&p, &ids, 8, &t, &g1, Smoothing::Crease { cos_angle: -1.0 })
+        );
+        assert_eq!(corner_normals(&p, &ids, 8, &t, &g, Smoothing::Groups), hard);
+    }
+
+    #[test]
+    fn degenerate_triangles_and_isolated_corners_stay_finite() {
+        let p = [[0.0; 3], [0.0; 3], [1.0, 0.0, 0.0]];
+        let n = corner_normals(
+            &p,
+            &[0, 1, 2],
+            3,
+            &[[0, 1, 2]],
+            &[0],
+            Smoothing::Crease { cos_angle: 0.5 },
+        );
+        assert_eq!(n, vec![[0.0, 0.0, 1.0]; 3]);
+    }
+}
