@@ -318,18 +318,20 @@ fn non_finite_positions_and_bad_indices_name_mesh_primitive_and_accessor() {
 #[test]
 fn compressed_geometry_is_refused_with_a_hint() {
     let b = sphere();
-    for ext in [
-        "KHR_draco_mesh_compression",
-        "EXT_meshopt_compression",
-        "KHR_meshopt_compression",
-    ] {
-        let d = with_json(&b, |j| {
-            j["extensionsUsed"] = json!([ext]);
-            j["extensionsRequired"] = json!([ext]);
-        });
-        let e = refused(ext, &[("m.glb", d.glb())], &[], &[ext, "decompress first"]);
-        assert!(!e.contains("panicked"));
-    }
+    // Draco: refused, naming the exact command that decompresses (meshopt is decoded:
+    // tests/compressed.rs).
+    let ext = "KHR_draco_mesh_compression";
+    let d = with_json(&b, |j| {
+        j["extensionsUsed"] = json!([ext]);
+        j["extensionsRequired"] = json!([ext]);
+    });
+    let e = refused(
+        ext,
+        &[("m.glb", d.glb())],
+        &[],
+        &[ext, "decompress first", "npx @gltf-transform/cli copy"],
+    );
+    assert!(!e.contains("panicked"));
     // Declared nowhere, used on a primitive: still refused.
     let hidden = with_json(
         &b,

@@ -17,7 +17,8 @@
 //! guarantee by truncating to `byteLength`). The bake edits `json` and appends to `buffers[0]`; the writer
 //! ([`write`]) serialises it as .gltf + .bin or .glb. Nothing here knows about curvature.
 //!
-//! Module map: [`safety`] (URI policy, refused extensions, size limits), [`datauri`] (base64
+//! Module map: [`safety`] (URI policy, refused extensions, size limits), [`meshopt`]
+//! (EXT/KHR_meshopt_compression decoded into plain bufferViews), [`datauri`] (base64
 //! data URIs), [`glb`] (the binary container), [`read`] (file -> Document), [`accessor`]
 //! (bounds-checked accessor decoding, sparse, normalized, quantized), [`geometry`] (primitive
 //! modes -> triangle lists), [`scene`] (node transforms, non-uniform scale), [`append`]
@@ -30,6 +31,7 @@ pub mod datauri;
 pub mod geometry;
 pub mod glb;
 pub mod materials;
+pub mod meshopt;
 pub mod pack;
 pub mod read;
 pub mod safety;

@@ -15,7 +15,8 @@ pub struct ReadOptions {
 
 /// Loads a .gltf or .glb (detected by content, not extension) with all its buffers.
 ///
-/// Image URIs are checked by the same policy but not read. Compressed geometry is refused.
+/// Image URIs are checked by the same policy but not read. Meshopt-compressed views are
+/// decoded ([`super::meshopt`]); Draco is refused.
 /// Errors are prefixed with the file path. Cost: reads the file and every buffer once.
 pub fn load(path: &Path, opts: ReadOptions) -> Result<Document> {
     load_inner(path, opts).with_context(|| path.display())
@@ -42,6 +43,11 @@ fn load_inner(path: &Path, opts: ReadOptions) -> Result<Document> {
     let base = doc.base_dir().to_path_buf();
     let mut buffers = Vec::new();
     for (i, b) in doc.array("buffers").iter().enumerate() {
+        // A meshopt fallback buffer has no bytes of its own: its views are decoded below.
+        if super::meshopt::is_fallback(b) {
+            buffers.push(Vec::new());
+            continue;
+        }
         let data = load_buffer(&base, i, b, bin, opts).with_context(|| format!("buffer {i}"))?;
         buffers.push(data);
     }
@@ -52,6 +58,7 @@ fn load_inner(path: &Path, opts: ReadOptions) -> Result<Document> {
         }
     }
     doc.buffers = buffers;
+    super::meshopt::decompress(&mut doc)?;
     Ok(doc)
 }
 

@@ -5,12 +5,13 @@ use crate::{bail, Result};
 use serde_json::Value;
 use std::path::{Component, Path, PathBuf};
 
-/// Extensions whose geometry curvbake cannot decode; inputs using them are refused.
-pub const COMPRESSION_EXTENSIONS: [&str; 3] = [
-    "KHR_draco_mesh_compression",
-    "EXT_meshopt_compression",
-    "KHR_meshopt_compression",
-];
+/// Extensions whose geometry curvbake cannot decode; inputs using them are refused (meshopt
+/// is decoded by [`super::meshopt`]; no well-kept Rust Draco decoder exists).
+pub const COMPRESSION_EXTENSIONS: [&str; 1] = ["KHR_draco_mesh_compression"];
+
+/// The command the refusal names: glTF-Transform decodes Draco and writes plain accessors
+/// (checked with @gltf-transform/cli 4.5.1).
+pub const DECOMPRESS_COMMAND: &str = "npx @gltf-transform/cli copy INPUT.glb PLAIN.glb";
 
 /// Most elements an accessor without a bufferView (all zeros, maybe sparse) may claim. Such an
 /// accessor has no data to check its count against, so the count is capped instead.
@@ -25,7 +26,7 @@ pub enum UriKind {
     File(PathBuf),
 }
 
-/// Refuses documents that use geometry compression (Draco, meshopt) anywhere.
+/// Refuses documents that use Draco geometry compression anywhere.
 ///
 /// Checks `extensionsUsed`, `extensionsRequired` and the `extensions` of every primitive and
 /// bufferView, so a file that forgets to declare the extension is refused too.
@@ -55,8 +56,8 @@ pub fn refuse_compression(json: &Value) -> Result<()> {
     }
     if let Some(name) = found {
         bail!(
-            "uses {name}: compressed geometry is not supported; decompress first \
-             (re-export without mesh compression) and bake the result"
+            "uses {name}: Draco geometry is not decoded by curvbake; decompress first with \
+             `{DECOMPRESS_COMMAND}` (or re-export without mesh compression) and bake PLAIN.glb"
         );
     }
     Ok(())
@@ -194,11 +195,16 @@ mod tests {
             .unwrap_err()
             .to_string()
             .contains("KHR_draco_mesh_compression"));
-        let hidden = json!({"bufferViews": [{"extensions": {"EXT_meshopt_compression": {}}}]});
+        let hidden = json!({"meshes": [{"primitives": [{"extensions": {"KHR_draco_mesh_compression": {}}}]}]});
         assert!(refuse_compression(&hidden)
             .unwrap_err()
             .to_string()
-            .contains("decompress first"));
+            .contains(DECOMPRESS_COMMAND));
+        let meshopt = json!({"extensionsUsed": ["EXT_meshopt_compression"]});
+        assert!(
+            refuse_compression(&meshopt).is_ok(),
+            "meshopt is decoded, not refused"
+        );
         assert!(refuse_compression(&json!({"extensionsUsed": ["KHR_mesh_quantization"]})).is_ok());
     }
 }

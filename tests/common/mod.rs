@@ -384,7 +384,43 @@ pub fn generated_fixtures() -> Vec<(&'static str, Vec<u8>)> {
         ("morph_sphere.gltf", morph_sphere().gltf_embedded()),
         ("lines_and_points.glb", lines_and_points().glb()),
         ("extras_and_extensions.glb", extras_and_extensions().glb()),
+        ("ellipsoid.glb", ellipsoid().glb()),
     ]
+}
+
+/// Ellipsoid with semi-axes (2, 1, 0.5), 16 x 32 UV grid with the seam split, float POSITION,
+/// NORMAL (analytic) and TEXCOORD_0: the source of the gltfpack-made fixtures
+/// (`ellipsoid.meshopt*.glb`, `ellipsoid.gltfpack.glb`; fixtures/generated/README.md).
+pub fn ellipsoid() -> Builder {
+    let (p, t) = uv_sphere(1.0, 16, 32, true);
+    let axes = [2.0, 1.0, 0.5];
+    let pos: Vec<[f64; 3]> = p
+        .iter()
+        .map(|v| [0, 1, 2].map(|c| v[c] * axes[c]))
+        .collect();
+    let nrm: Vec<[f64; 3]> = p
+        .iter()
+        .map(|v| {
+            let n = [0, 1, 2].map(|c| v[c] / axes[c]);
+            let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+            n.map(|x| x / l)
+        })
+        .collect();
+    let mut b = Builder::new();
+    let mut prim = b.tri_primitive(&pos, &t);
+    prim["attributes"]["NORMAL"] = json!(b.vec3(&nrm));
+    let uv: Vec<[f64; 2]> = p
+        .iter()
+        .map(|v| {
+            [
+                v[1].atan2(v[0]) / std::f64::consts::TAU + 0.5,
+                0.5 - v[2] * 0.5,
+            ]
+        })
+        .collect();
+    prim["attributes"]["TEXCOORD_0"] = json!(b.vec2(&uv));
+    b.mesh("ellipsoid", vec![prim]);
+    b
 }
 
 /// UV sphere (radius 1, 12 x 24), seam-split or welded, one TRIANGLES primitive with
