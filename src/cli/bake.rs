@@ -23,11 +23,26 @@ use std::time::Instant;
   curvbake bake hero.gltf -o out/hero.gltf --pack texcoord:1 --principal\n  \
   curvbake bake scene.glb -o lit.glb --effects diffuse-gain --material Skin --material 3")]
 pub struct BakeArgs {
-    /// Input .gltf, .glb or .obj.
-    pub input: PathBuf,
+    /// Input .gltf, .glb or .obj; with --out-dir any number of files, folders (their
+    /// .gltf/.glb/.obj files) or globs (`*`, `?` in the file name).
+    #[arg(required = true, value_name = "INPUT")]
+    pub inputs: Vec<PathBuf>,
     /// Output .glb or .gltf (format by extension; .gltf writes <stem>.bin beside it).
-    #[arg(short, long)]
-    pub output: PathBuf,
+    #[arg(
+        short,
+        long,
+        required_unless_present = "out_dir",
+        conflicts_with = "out_dir"
+    )]
+    pub output: Option<PathBuf>,
+    /// Batch: bake every input into DIR (<stem>.glb; .gltf inputs give <stem>.gltf), in
+    /// parallel; a failed file is reported and the others go on; exit 1 if any failed.
+    #[arg(long, value_name = "DIR")]
+    pub out_dir: Option<PathBuf>,
+    /// Batch: write the JSON summary (per file: status, output, error, counts) here instead of
+    /// printing it on stdout.
+    #[arg(long, value_name = "FILE.json", requires = "out_dir")]
+    pub summary: Option<PathBuf>,
     /// Starting option set: fast, balanced (default) or accurate; flags below override it.
     #[arg(long, default_value = "balanced")]
     pub preset: String,
@@ -256,7 +271,7 @@ pub fn apply_effect_flags(doc: &mut Document, a: &BakeArgs) -> Result<Vec<usize>
 /// A background thread redraws it every 100 ms after the first half second (small bakes
 /// never show it), so a single long mesh still shows elapsed time; the bake itself only
 /// stores counters. Cleared when the bake ends.
-struct Progress {
+pub(super) struct Progress {
     done: Arc<AtomicUsize>,
     total: Arc<AtomicUsize>,
     stop: Arc<AtomicBool>,
@@ -264,7 +279,7 @@ struct Progress {
 }
 
 impl Progress {
-    fn new(quiet: bool) -> Progress {
+    pub(super) fn new(quiet: bool, unit: &'static str) -> Progress {
         let mut p = Progress {
             done: Arc::new(AtomicUsize::new(0)),
             total: Arc::new(AtomicUsize::new(0)),
@@ -289,10 +304,7 @@ impl Progress {
                 let width = 30;
                 let filled = d * width / n;
                 let bar = "#".repeat(filled) + &"-".repeat(width - filled);
-                let _ = write!(
-                    std::io::stderr(),
-                    "\rbaking [{bar}] {d}/{n} mesh groups {t:.1}s"
-                );
+                let _ = write!(std::io::stderr(), "\rbaking [{bar}] {d}/{n} {unit} {t:.1}s");
                 let _ = std::io::stderr().flush();
                 drawn = true;
             }
@@ -303,11 +315,11 @@ impl Progress {
         }));
         p
     }
-    fn update(&self, done: usize, total: usize) {
+    pub(super) fn update(&self, done: usize, total: usize) {
         self.total.store(total, Ordering::Relaxed);
         self.done.store(done, Ordering::Relaxed);
     }
-    fn finish(&mut self) {
+    pub(super) fn finish(&mut self) {
         self.stop.store(true, Ordering::Relaxed);
         if let Some(t) = self.thread.take() {
             let _ = t.join();
@@ -315,50 +327,80 @@ impl Progress {
     }
 }
 
+/// `curvbake bake`: one input to `-o`, or (`--out-dir`) a batch ([`super::batch`]).
 pub fn run(a: BakeArgs) -> Result<()> {
+    if a.out_dir.is_some() {
+        return super::batch::run(&a);
+    }
     let start = Instant::now();
-    let opts = options_from_args(&a)?;
-    write::Format::from_path(&a.output)?;
-    let mut doc = load_input_with(&a.input, a.allow_external_uris, obj_normals_from_args(&a)?)?;
-    let input_file = a.input.display().to_string();
-    let changed = apply_effect_flags(&mut doc, &a).with_context(|| input_file.clone())?;
-    let mut progress = Progress::new(a.quiet);
-    let report = bake::bake(&mut doc, &opts, &mut |d, t| progress.update(d, t));
+    let (input, output) = match (a.inputs.as_slice(), &a.output) {
+        ([input], Some(output)) => (input.clone(), output.clone()),
+        (_, Some(_)) => bail!(
+            "{} inputs given: several inputs need --out-dir DIR instead of -o",
+            a.inputs.len()
+        ),
+        (_, None) => bail!("give -o OUTPUT or --out-dir DIR"),
+    };
+    let mut progress = Progress::new(a.quiet, "mesh groups");
+    let res = bake_file(&a, &input, &output, a.report.as_deref(), &mut |d, t| {
+        progress.update(d, t)
+    });
     progress.finish();
+    let report = res?;
+    if !a.quiet {
+        print_summary(&report, &a, &output, start.elapsed().as_secs_f64());
+    }
+    Ok(())
+}
+
+/// Bakes `input` into `output` (atomic write) with the flags of `a`, writing `report_path`
+/// when given. `progress(done, total)` is called per mesh group. Nothing is written on error.
+pub fn bake_file(
+    a: &BakeArgs,
+    input: &Path,
+    output: &Path,
+    report_path: Option<&Path>,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<Report> {
+    let start = Instant::now();
+    let opts = options_from_args(a)?;
+    write::Format::from_path(output)?;
+    let mut doc = load_input_with(input, a.allow_external_uris, obj_normals_from_args(a)?)?;
+    let input_file = input.display().to_string();
+    let changed = apply_effect_flags(&mut doc, a).with_context(|| input_file.clone())?;
+    let report = bake::bake(&mut doc, &opts, progress);
     let mut report = report.with_context(|| input_file.clone())?;
-    let mut protected = vec![a.input.clone()];
+    let mut protected = vec![input.to_path_buf()];
     protected.extend(write::referenced_files(&doc));
     let notes = write::write(
         &doc,
-        &a.output,
+        output,
         &WriteOptions {
             overwrite_input: a.overwrite_input,
             protected,
         },
     )?;
     report.notes.extend(notes);
-    if let Some(rp) = &a.report {
+    if let Some(rp) = report_path {
         let mut j = report.to_json();
         j["input"] = serde_json::json!(input_file);
-        j["output"] = serde_json::json!(a.output.display().to_string());
+        j["output"] = serde_json::json!(output.display().to_string());
         j["materials_set"] = serde_json::json!(changed);
         j["seconds_total"] = serde_json::json!(start.elapsed().as_secs_f64());
         let mut text = serde_json::to_vec_pretty(&j)?;
         text.push(b'\n');
         write::atomic_write(rp, text).with_context(|| format!("--report {}", rp.display()))?;
     }
-    if !a.quiet {
-        print_summary(&report, &a, start.elapsed().as_secs_f64());
-    }
-    Ok(())
+    Ok(report)
 }
 
-fn print_summary(r: &Report, a: &BakeArgs, secs: f64) {
+/// Prints what a bake did (stderr): counts, notes, warnings, and with -v every primitive.
+pub(super) fn print_summary(r: &Report, a: &BakeArgs, output: &Path, secs: f64) {
     let skipped = r.primitives.len() - r.baked();
     eprintln!(
         "curvbake: baked {} primitive(s), skipped {skipped}, wrote {} in {secs:.2}s",
         r.baked(),
-        a.output.display()
+        output.display()
     );
     for n in &r.non_uniform_instances {
         eprintln!(

@@ -23,7 +23,7 @@ export const VARIANTS = [
   { name: 'glb', ext: '.glb', args: [] },
   { name: 'gltf', ext: '.gltf', args: [] },
   { name: 'texcoord1', ext: '.glb', args: ['--pack', 'texcoord:1'] },
-  { name: 'color_r', ext: '.gltf', args: ['--pack', 'color:r'] },
+  { name: 'color_r', ext: '.gltf', args: ['--pack', 'color:r', '--replace-vertex-colors'] },
   { name: 'principal', ext: '.glb', args: ['--principal'] },
   { name: 'morph', ext: '.glb', args: ['--morph-targets'], onlyIf: hasMorphTargets },
 ];

@@ -1,0 +1,157 @@
+//! Batch bakes: `curvbake bake IN... --out-dir DIR` with files, folders and globs; failures are
+//! per file, the others are written (byte-identical to a single bake), exit 1, JSON summary.
+
+mod common;
+
+use common::*;
+use serde_json::Value;
+
+#[test]
+fn batch_bakes_files_folders_and_globs_and_reports_each_failure() {
+    let dir = temp_dir("batch");
+    let src = dir.join("src");
+    std::fs::create_dir_all(src.join("sub")).unwrap();
+    std::fs::write(src.join("a.glb"), seam_split_sphere(true).glb()).unwrap();
+    std::fs::write(src.join("b.glb"), multi_primitive().glb()).unwrap();
+    std::fs::write(src.join("notes.txt"), "not an asset").unwrap();
+    std::fs::copy(
+        root("fixtures/real-meshes/spot.obj"),
+        src.join("sub/spot.obj"),
+    )
+    .unwrap();
+    std::fs::write(src.join("sub/broken.glb"), b"glTF\x02\0\0\0garbage").unwrap();
+    std::fs::write(
+        src.join("sub/quant.gltf"),
+        quantized_sphere(false).gltf_embedded(),
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let summary = dir.join("summary.json");
+    let o = curvbake(
+        &[
+            "bake",
+            src.to_str().unwrap(),                      // folder: a.glb, b.glb
+            src.join("sub/*.gl?").to_str().unwrap(),    // glob: broken.glb (quant.gltf: no)
+            src.join("sub/spot.obj").to_str().unwrap(), // file
+            src.join("sub/quant.gltf").to_str().unwrap(), // file
+            src.join("a.glb").to_str().unwrap(),        // duplicate: baked once
+            "--out-dir",
+            out.to_str().unwrap(),
+            "--summary",
+            summary.to_str().unwrap(),
+            "-q",
+        ],
+        &[],
+    );
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "one input failed: {err}");
+    assert!(err.contains("broken.glb"), "{err}");
+    assert!(err.contains("1 of 5 inputs failed"), "{err}");
+    let s: Value = serde_json::from_slice(&std::fs::read(&summary).unwrap()).unwrap();
+    assert_eq!(
+        (s["inputs"].as_u64(), s["ok"].as_u64(), s["failed"].as_u64()),
+        (Some(5), Some(4), Some(1))
+    );
+    let files = s["files"].as_array().unwrap();
+    let names: Vec<&str> = files.iter().map(|f| f["input"].as_str().unwrap()).collect();
+    assert!(
+        names[0].ends_with("a.glb")
+            && names[1].ends_with("b.glb")
+            && names[2].ends_with("broken.glb")
+    );
+    assert!(names[3].ends_with("spot.obj") && names[4].ends_with("quant.gltf"));
+    assert_eq!(files[2]["status"], "failed");
+    assert!(files[2]["error"].as_str().unwrap().contains("broken.glb"));
+    assert!(!out.join("broken.glb").exists(), "no partial output");
+    for (k, name) in [
+        (0, "a.glb"),
+        (1, "b.glb"),
+        (3, "spot.glb"),
+        (4, "quant.gltf"),
+    ] {
+        assert_eq!(files[k]["status"], "ok", "{name}");
+        assert!(files[k]["baked"].as_u64().unwrap() > 0);
+        assert!(out.join(name).exists(), "{name}");
+    }
+    assert!(
+        out.join("quant.bin").exists(),
+        ".gltf output writes its .bin"
+    );
+    // Each output is what a single bake writes, byte for byte.
+    let single = dir.join("single_b.glb");
+    let o1 = curvbake(
+        &[
+            "bake",
+            src.join("b.glb").to_str().unwrap(),
+            "-o",
+            single.to_str().unwrap(),
+            "-q",
+        ],
+        &[],
+    );
+    assert!(o1.status.success());
+    assert_eq!(
+        std::fs::read(&single).unwrap(),
+        std::fs::read(out.join("b.glb")).unwrap()
+    );
+    // The instance warning of one file shows up in its summary entry.
+    assert_eq!(files[0]["warnings"], serde_json::json!([]));
+}
+
+#[test]
+fn batch_summary_goes_to_stdout_and_clashes_and_misuse_are_errors() {
+    let dir = temp_dir("batch2");
+    std::fs::write(dir.join("x.glb"), seam_split_sphere(false).glb()).unwrap();
+    std::fs::copy(root("fixtures/real-meshes/cow.obj"), dir.join("x.obj")).unwrap();
+    let out = dir.join("out");
+    // x.glb and x.obj both map to out/x.glb: both fail, nothing written.
+    let o = curvbake(
+        &[
+            "bake",
+            dir.join("x.*").to_str().unwrap(),
+            "--out-dir",
+            out.to_str().unwrap(),
+            "-q",
+        ],
+        &[],
+    );
+    assert_eq!(o.status.code(), Some(1));
+    let s: Value = serde_json::from_slice(&o.stdout).expect("summary JSON on stdout");
+    assert_eq!(s["failed"], 2);
+    assert!(s["files"][0]["error"]
+        .as_str()
+        .unwrap()
+        .contains("also the output of"));
+    assert!(!out.join("x.glb").exists());
+    // Success: exit 0, summary on stdout.
+    let o = curvbake(
+        &[
+            "bake",
+            dir.join("x.glb").to_str().unwrap(),
+            "--out-dir",
+            out.to_str().unwrap(),
+            "-q",
+        ],
+        &[],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!((s["ok"].as_u64(), s["failed"].as_u64()), (Some(1), Some(0)));
+    // Several inputs with -o, a glob matching nothing, --report in a batch: clear errors.
+    let x = dir.join("x.glb");
+    let x = x.to_str().unwrap();
+    let none = dir.join("*.fbx");
+    let none = none.to_str().unwrap();
+    for (args, msg) in [
+        (vec!["bake", x, x, "-o", "y.glb"], "need --out-dir"),
+        (vec!["bake", none, "--out-dir", "o"], "matches no"),
+        (
+            vec!["bake", x, "--out-dir", "o", "--report", "r.json"],
+            "--summary",
+        ),
+    ] {
+        let o = curvbake(&args, &[]);
+        assert_eq!(o.status.code(), Some(1), "{args:?}");
+        assert!(stderr(&o).contains(msg), "{args:?}: {}", stderr(&o));
+    }
+}
