@@ -5,24 +5,24 @@
 
 mod common;
 
-use clap::Parser;
 use common::*;
-use curvbake::cli::bake::BakeArgs;
 use curvbake::gltf::pack::{color1_decode, sf_decode, sf_encode};
 use serde_json::{json, Value};
 use std::path::Path;
 
-#[derive(Parser)]
-struct Wrap {
-    #[command(flatten)]
-    a: BakeArgs,
-}
-
+/// Bakes with the curvbake binary; a failure is its one-line error message.
 fn bake(input: &Path, out: &Path, extra: &[&str]) -> curvbake::Result<()> {
-    let mut argv: Vec<String> = vec!["bake".into(), input.display().to_string(), "-o".into()];
-    argv.extend([out.display().to_string(), "-q".into()]);
-    argv.extend(extra.iter().map(|s| s.to_string()));
-    curvbake::cli::bake::run(Wrap::parse_from(argv).a)
+    let (i, o) = (input.display().to_string(), out.display().to_string());
+    let mut argv = vec!["bake", i.as_str(), "-o", o.as_str(), "-q"];
+    argv.extend(extra);
+    let res = curvbake(&argv, &[]);
+    if res.status.success() {
+        return Ok(());
+    }
+    let e = stderr(&res);
+    Err(curvbake::Error::new(
+        e.trim_end().strip_prefix("curvbake: error: ").unwrap_or(&e),
+    ))
 }
 
 fn attr(j: &Value, bin: &[u8], sem: &str) -> Option<Vec<f32>> {

@@ -5,32 +5,38 @@
 
 mod common;
 
-use clap::Parser;
 use common::*;
-use curvbake::cli::bake::BakeArgs;
 use serde_json::{json, Value};
+use std::f64::consts::FRAC_1_SQRT_2;
 use std::path::Path;
 
-#[derive(Parser)]
-struct Wrap {
-    #[command(flatten)]
-    a: BakeArgs,
-}
-
-/// Bakes `input` (through the CLI code path) and returns (JSON, buffer 0, report).
+/// Bakes `input` with the curvbake binary and returns (JSON, buffer 0, report).
 fn bake(input: &Path, name: &str, extra: &[&str]) -> (Value, Vec<u8>, Value) {
     let dir = input.parent().unwrap();
     let out = dir.join(format!("{name}.out.glb"));
     let rep = dir.join(format!("{name}.report.json"));
-    let mut argv: Vec<String> = ["bake", &input.display().to_string(), "-o"]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-    argv.extend([out.display().to_string(), "-q".into(), "--report".into()]);
-    argv.push(rep.display().to_string());
-    argv.extend(extra.iter().map(|s| s.to_string()));
-    curvbake::cli::bake::run(Wrap::parse_from(argv).a)
-        .unwrap_or_else(|e| panic!("bake {}: {e}", input.display()));
+    let (i, o, r) = (
+        input.display().to_string(),
+        out.display().to_string(),
+        rep.display().to_string(),
+    );
+    let mut argv = vec![
+        "bake",
+        i.as_str(),
+        "-o",
+        o.as_str(),
+        "-q",
+        "--report",
+        r.as_str(),
+    ];
+    argv.extend(extra);
+    let res = curvbake(&argv, &[]);
+    assert!(
+        res.status.success(),
+        "bake {}: {}",
+        input.display(),
+        stderr(&res)
+    );
     let report: Value = serde_json::from_slice(&std::fs::read(&rep).unwrap()).unwrap();
     (read_json_any(&out), glb_bin(&out).unwrap(), report)
 }
@@ -184,7 +190,7 @@ fn instances_that_disagree_bake_in_mesh_units_with_a_warning() {
             "same",
             sphere_drawn_by(vec![
                 json!({"scale": [2.0, 2.0, 2.0]}),
-                json!({"scale": [2.0, 2.0, 2.0], "rotation": [0.0, 0.7071068, 0.0, 0.7071068]}),
+                json!({"scale": [2.0, 2.0, 2.0], "rotation": [0.0, FRAC_1_SQRT_2, 0.0, FRAC_1_SQRT_2]}),
             ]),
             Some(2.0),
             "",

@@ -8,9 +8,8 @@
 //! gives values off by `1/s` (10^4 for a 14-bit gltfpack mesh). The bake therefore multiplies
 //! the welded positions by `s` before estimating (translation does not change curvature).
 
-use crate::gltf::scene::Instance;
+use crate::gltf::nodes::Instance;
 use crate::{bail, Result};
-use serde_json::{json, Value};
 use std::fmt;
 use std::str::FromStr;
 
@@ -85,16 +84,13 @@ impl Space {
     }
 
     /// The `extras.curvbake.space` record.
-    pub fn to_json(&self) -> Value {
-        let mut v = json!({
-            "mode": if self.world { "world" } else { "mesh" },
-            "scale": self.scale,
-            "instances": self.instances,
-        });
-        if let Some(r) = &self.reason {
-            v["reason"] = json!(r);
+    pub fn to_record(&self) -> super::record::SpaceRecord {
+        super::record::SpaceRecord {
+            mode: if self.world { "world" } else { "mesh" }.into(),
+            scale: self.scale,
+            instances: self.instances,
+            reason: self.reason.clone(),
         }
-        v
     }
 }
 
@@ -189,7 +185,7 @@ mod tests {
         assert!(!s.world && !s.disagrees() && s.units() == "1/mesh units");
         let s = choose(SpaceMode::Mesh, &[&a]);
         assert!(!s.world && s.reason.is_none() && s.instances == 1);
-        assert_eq!(s.to_json()["mode"], "mesh");
+        assert_eq!(s.to_record().mode, "mesh");
         assert!("other".parse::<SpaceMode>().is_err());
         assert_eq!("mesh".parse::<SpaceMode>().unwrap(), SpaceMode::Mesh);
     }

@@ -4,7 +4,6 @@
 use crate::bake::{self, BakeOptions, Report};
 use crate::curvature::{Method, Neighborhood, Normalize, Preset};
 use crate::gltf::pack::Pack;
-use crate::gltf::read::{self, ReadOptions};
 use crate::gltf::write::{self, WriteOptions};
 use crate::gltf::{materials, Document};
 use crate::obj::ObjNormals;
@@ -123,18 +122,6 @@ pub struct BakeArgs {
     pub verbose: u8,
 }
 
-/// Parses `none`, `bbox` or `length=L`.
-pub fn parse_normalize(s: &str) -> Result<Normalize> {
-    match s {
-        "none" => Ok(Normalize::None),
-        "bbox" => Ok(Normalize::BBox),
-        _ => match s.strip_prefix("length=").map(str::parse::<f64>) {
-            Some(Ok(l)) if l.is_finite() && l > 0.0 => Ok(Normalize::Length(l)),
-            _ => bail!("--normalize must be none, bbox or length=L with L > 0, got '{s}'"),
-        },
-    }
-}
-
 /// The bake options the flags stand for (preset first, then each given flag).
 pub fn options_from_args(a: &BakeArgs) -> Result<BakeOptions> {
     let preset = Preset::parse(&a.preset).ok_or_else(|| {
@@ -145,11 +132,7 @@ pub fn options_from_args(a: &BakeArgs) -> Result<BakeOptions> {
     })?;
     let mut o = preset.options();
     if let Some(m) = &a.method {
-        o.method = match m.as_str() {
-            "quadric" => Method::Quadric,
-            "cotan" => Method::Cotan,
-            _ => bail!("--method must be quadric or cotan, got '{m}'"),
-        };
+        o.method = m.parse::<Method>()?;
     }
     if let Some(k) = a.rings {
         o.neighborhood = Neighborhood::Rings(k);
@@ -170,7 +153,7 @@ pub fn options_from_args(a: &BakeArgs) -> Result<BakeOptions> {
         o.smoothing.iterations = n;
     }
     if let Some(n) = &a.normalize {
-        o.normalize = parse_normalize(n)?;
+        o.normalize = n.parse::<Normalize>()?;
     }
     o.principal = a.principal;
     let pack = a.pack.parse::<Pack>()?;
@@ -207,33 +190,6 @@ pub fn obj_normals_from_args(a: &BakeArgs) -> Result<ObjNormals> {
             crease_degrees: a.obj_crease_angle,
         }),
         o => bail!("--obj-normals must be auto or none, got '{o}'"),
-    }
-}
-
-/// Loads .gltf/.glb/.obj by extension (.obj) or content (glTF/GLB), OBJ with default normals.
-pub fn load_input(path: &Path, allow_external_uris: bool) -> Result<Document> {
-    load_input_with(path, allow_external_uris, ObjNormals::default())
-}
-
-/// [`load_input`] with the OBJ normal generation chosen (`--obj-normals`).
-pub fn load_input_with(
-    path: &Path,
-    allow_external_uris: bool,
-    obj_normals: ObjNormals,
-) -> Result<Document> {
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase);
-    match ext.as_deref() {
-        Some("obj") => crate::obj::load_obj_with(path, obj_normals).map(|(d, _)| d),
-        Some("gltf") | Some("glb") => read::load(
-            path,
-            ReadOptions {
-                allow_external_uris,
-            },
-        ),
-        _ => bail!("{}: input must be .gltf, .glb or .obj", path.display()),
     }
 }
 
@@ -365,7 +321,8 @@ pub fn bake_file(
     let start = Instant::now();
     let opts = options_from_args(a)?;
     write::Format::from_path(output)?;
-    let mut doc = load_input_with(input, a.allow_external_uris, obj_normals_from_args(a)?)?;
+    let mut doc =
+        crate::load::load_input_with(input, a.allow_external_uris, obj_normals_from_args(a)?)?;
     let input_file = input.display().to_string();
     let changed = apply_effect_flags(&mut doc, a).with_context(|| input_file.clone())?;
     let report = bake::bake(&mut doc, &opts, progress);

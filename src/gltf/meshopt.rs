@@ -9,7 +9,7 @@
 //! asserts): mode, count, byteStride, filter and the source range, and the decoded total is
 //! capped (see [`MAX_RATIO`]). Errors name the bufferView.
 
-use super::read::{usize_field, usize_field_or};
+use super::fields::{usize_field, usize_field_or};
 use super::Document;
 use crate::{bail, Context, Result};
 use serde_json::{json, Value};

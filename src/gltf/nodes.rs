@@ -5,7 +5,7 @@
 //! units otherwise; the bake report lists non-uniformly scaled instances
 //! ([`non_uniform_instances`]).
 
-use super::read::usize_field;
+use super::fields::usize_field;
 use super::Document;
 use crate::{bail, Result};
 use serde_json::Value;
