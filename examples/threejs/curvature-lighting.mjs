@@ -11,6 +11,12 @@
 // `snippet` is the text of curvature_lighting.glsl (shipped in shader_snippets/, or printed by
 // `curvbake shader --lang glsl [--effects ...|--scene model.glb]`). Only the effects the snippet
 // holds are applied, so a snippet generated for a scene that calls for one effect works too.
+//
+// Every `--pack` mode works: `useBakedCurvature(geometry, THREE.BufferAttribute)` reads the bake's record (GLTFLoader
+// puts the primitive's extras.curvbake into geometry.userData), decodes H from wherever the pack
+// put it (custom attribute, TEXCOORD_N's x, a COLOR_0 channel through the recorded scale and
+// offset) into the float attribute `_curvature` the shader reads, and `curvatureScale` takes the
+// scale from the record's normalisation.
 
 /**
  * Patches `material` (a MeshPhongMaterial or MeshLambertMaterial) to use curvature lighting.
@@ -90,4 +96,68 @@ export function patchShaders(vertexShader, fragmentShader, snippet) {
       'fragment'),
     '#include <lights_fragment_end>', `#include <lights_fragment_end>\n${apply}`, 'fragment');
   return { vertexShader: vs, fragmentShader: fs };
+}
+
+/** three's geometry attribute name for a glTF attribute (GLTFLoader's table; others lowercased). */
+export function threeAttributeName(semantic) {
+  const m = /^TEXCOORD_(\d+)$/.exec(semantic);
+  if (m) return m[1] === '0' ? 'uv' : `uv${m[1]}`;
+  return { POSITION: 'position', NORMAL: 'normal', COLOR_0: 'color' }[semantic] ?? semantic.toLowerCase();
+}
+
+/**
+ * How each `--pack` mode stores H, keyed by the mode's name before any ':'. Each entry turns the
+ * record into { semantic, component, decode(stored) -> H }. A new pack mode is one entry.
+ */
+export const PACK_DECODERS = {
+  custom: (r) => ({ semantic: r.attribute, component: 0, decode: (s) => s }),
+  texcoord: (r) => ({ semantic: r.attribute, component: 0, decode: (s) => s }),
+  color: (r) => {
+    const e = r.encoding;
+    if (!e || !Number.isFinite(e.scale) || !Number.isFinite(e.offset)) {
+      throw new Error(`curvature lighting: pack '${r.pack}' needs extras.curvbake.encoding {scale, offset}`);
+    }
+    return { semantic: r.attribute, component: 'rgba'.indexOf(e.channel ?? r.pack.slice(6)), decode: (s) => s * e.scale + e.offset };
+  },
+};
+
+/**
+ * Gives `geometry` the float attribute `_curvature` (H per vertex) that the patched shaders read,
+ * decoded from the bake's pack as its record says. Pass `THREE.BufferAttribute` (this module
+ * imports nothing, so it works with whichever copy of three the page uses). `record` defaults to
+ * geometry.userData.curvbake. Returns the record. Throws (naming the problem) when there is no
+ * record or the data is missing.
+ */
+export function useBakedCurvature(geometry, BufferAttribute, record = geometry.userData.curvbake) {
+  if (!record) throw new Error('curvature lighting: the primitive has no extras.curvbake record (not baked, or a tool dropped its extras)');
+  const pack = record.pack ?? 'custom';
+  const make = PACK_DECODERS[pack.split(':')[0]];
+  if (!make) throw new Error(`curvature lighting: unknown pack '${pack}'`);
+  const { semantic, component, decode } = make(record);
+  const name = threeAttributeName(semantic);
+  const attr = geometry.getAttribute(name);
+  if (!attr || component < 0 || component >= attr.itemSize) {
+    throw new Error(`curvature lighting: pack '${pack}' but the geometry has no '${name}' (component ${component})`);
+  }
+  if (name === '_curvature' && attr.itemSize === 1) return record;
+  const h = new Float32Array(attr.count);
+  for (let i = 0; i < attr.count; i++) h[i] = decode(attr.getComponent(i, component));
+  geometry.setAttribute('_curvature', new BufferAttribute(h, 1));
+  return record;
+}
+
+/**
+ * The `scale` for parameters tuned on scale-free values (curvbake's defaults are, see README
+ * *Shading*), from the record's normalisation: values baked with `--normalize bbox` or
+ * `length=L` are scale-free already (1); a raw bake (`none`, 1/mesh units) is multiplied by the
+ * mesh's bounding-box diagonal `diagonal` (in the units of the bake), as `--normalize bbox` would.
+ */
+export function curvatureScale(record, diagonal) {
+  const mode = String(record?.normalization?.mode ?? '');
+  if (mode === 'bbox' || mode.startsWith('length=')) return 1.0;
+  if (mode === 'none') {
+    if (!(diagonal > 0) || !Number.isFinite(diagonal)) throw new Error(`curvature lighting: raw bake needs the mesh's bounding-box diagonal, got ${diagonal}`);
+    return diagonal;
+  }
+  throw new Error(`curvature lighting: unknown normalization mode '${mode}' in extras.curvbake`);
 }

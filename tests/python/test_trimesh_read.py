@@ -210,3 +210,51 @@ def test_obj_objects_are_separate_meshes_and_seams_agree(baked):
     assert len(first) < len(mesh.vertices) - 100
     values = mesh.vertex_attributes["_CURVATURE"][:, 0]
     assert np.array_equal(values, values[first][inverse.reshape(-1)])
+
+
+# Every pack mode through trimesh (spot: TEXCOORD_0 and a material, so trimesh makes
+# TextureVisuals): custom underscore attributes -> vertex_attributes; COLOR_0 ->
+# visual.vertex_attributes["color"] as stored (float, decodable only with the record, which
+# trimesh does not expose: primitive extras are invisible); TEXCOORD_1 is not loaded.
+TRIMESH_PACKS = {
+    "custom": ("vertex_attributes", "_CURVATURE", 0),
+    "texcoord:1": None,
+    "color:r": ("visual", "color", 0),
+    "color:g": ("visual", "color", 1),
+    "color:b": ("visual", "color", 2),
+    "color:a": ("visual", "color", 3),
+}
+
+
+@pytest.mark.parametrize("pack", list(TRIMESH_PACKS))
+def test_trimesh_pack_modes(tmp_path, curvbake_exe, pack):
+    trimesh = require("trimesh")
+    from scipy.spatial import cKDTree
+
+    spot = REPO / "fixtures" / "real-meshes" / "spot.obj"
+    ref, out = tmp_path / "ref.glb", tmp_path / "packed.glb"
+    bake(curvbake_exe, spot, ref)
+    bake(curvbake_exe, spot, out, "--pack", pack)
+    rdoc, rbin = read_glb(ref)
+    rprim = rdoc["meshes"][0]["primitives"][0]
+    ref_pos = decode_accessor(rdoc, rbin, rprim["attributes"]["POSITION"])
+    ref_val = decode_accessor(rdoc, rbin, rprim["attributes"]["_CURVATURE"])[:, 0].astype(np.float64)
+    doc, _ = read_glb(out)
+    record = doc["meshes"][0]["primitives"][0]["extras"]["curvbake"]
+
+    mesh = next(iter(trimesh.load(str(out), process=False, force="scene").geometry.values()))
+    assert "curvbake" not in json.dumps(mesh.metadata, default=str), "trimesh exposes no primitive extras"
+    where = TRIMESH_PACKS[pack]
+    held = {**mesh.vertex_attributes, **{f"visual.{k}": v for k, v in getattr(mesh.visual, "vertex_attributes", {}).items()}}
+    if where is None:
+        assert "_CURVATURE" not in held and not any(k.endswith("uv1") or "TEXCOORD_1" in k for k in held), f"trimesh drops TEXCOORD_1: {list(held)}"
+        return
+    src, name, comp = where
+    stored = (mesh.vertex_attributes if src == "vertex_attributes" else mesh.visual.vertex_attributes)[name]
+    stored = np.asarray(stored, dtype=np.float64)[:, comp]
+    enc = record.get("encoding", {"scale": 1.0, "offset": 0.0})
+    got = stored * enc["scale"] + enc["offset"]
+    dist, idx = cKDTree(ref_pos).query(mesh.vertices)
+    assert dist.max() == 0, "every vertex at a reference position"
+    slack = 2.0**-23 * (abs(enc["scale"]) + abs(enc["offset"]) + np.abs(ref_val).max())
+    assert np.abs(got - ref_val[idx]).max() <= slack, f"{pack}: max error {np.abs(got - ref_val[idx]).max()}"

@@ -1,0 +1,129 @@
+// Engines reading curvbake's output, for every pack mode (packs.mjs): three.js GLTFLoader and
+// Babylon.js (NullEngine, @babylonjs/loaders). Each consumer's values are decoded the way an
+// application would (three: geometry attribute + the record GLTFLoader puts in
+// geometry.userData; Babylon: vertex data kind) and compared per vertex, matched by position,
+// with the reference custom bake. The asserted facts are the README's engine table.
+
+import { test, after } from 'node:test';
+import assert from 'node:assert/strict';
+import fs from 'node:fs';
+import { THREE_NAMES } from './corpus.mjs';
+import { readAsset } from './gltf-read.mjs';
+import { PACKS, bakePacks, compareByPosition, decodeSlack } from './packs.mjs';
+import { loadWithThree } from './three-node.mjs';
+
+const baked = bakePacks();
+after(() => fs.rmSync(baked.dir, { recursive: true, force: true }));
+
+const threeName = (semantic) => THREE_NAMES[semantic] ?? semantic.toLowerCase();
+
+function decodedValues(attrValues, itemSize, row, record) {
+  const n = attrValues.length / itemSize;
+  const out = new Float64Array(n);
+  for (let i = 0; i < n; i++) out[i] = row.decode(attrValues[i * itemSize + row.component], record);
+  return out;
+}
+
+for (const row of PACKS) {
+  test(`three.js GLTFLoader keeps --pack ${row.pack} exactly (matched by position, decoded from geometry.userData.curvbake)`, async () => {
+    const gltf = await loadWithThree(baked.outputs.get(row.pack));
+    const meshes = [];
+    gltf.scene.traverse((o) => o.isMesh && meshes.push(o));
+    assert.equal(meshes.length, 1);
+    const g = meshes[0].geometry;
+    const record = g.userData.curvbake;
+    assert.equal(record?.pack, row.pack, 'GLTFLoader puts the primitive record in geometry.userData');
+    const attr = g.getAttribute(threeName(row.semantic));
+    assert.ok(attr, `three exposes ${threeName(row.semantic)} (has ${Object.keys(g.attributes)})`);
+    const values = decodedValues(attr.array, attr.itemSize, row, record);
+    const c = compareByPosition(baked.reference, g.getAttribute('position').array, values);
+    assert.equal(c.unmatched, 0, 'every vertex at a reference position');
+    assert.equal(c.count, 3225);
+    assert.ok(c.maxAbs <= decodeSlack(record, baked.reference), `max error ${c.maxAbs} (${JSON.stringify(c.worst)})`);
+    if (row.semantic === 'COLOR_0') assert.equal(meshes[0].material.vertexColors, true, 'COLOR_0 turns on vertexColors: the pack tints the material');
+  });
+}
+
+// Babylon.js 9 in Node: the whole core is imported once (about 5 s).
+let babylon = null;
+async function babylonLoad(file) {
+  if (!babylon) {
+    const BABYLON = await import('@babylonjs/core');
+    await import('@babylonjs/loaders/glTF/index.js');
+    BABYLON.Logger.LogLevels = BABYLON.Logger.ErrorLogLevel;
+    babylon = { BABYLON, engine: new BABYLON.NullEngine() };
+  }
+  const { BABYLON, engine } = babylon;
+  const scene = new BABYLON.Scene(engine);
+  const res = await BABYLON.ImportMeshAsync(new Uint8Array(fs.readFileSync(file)), scene, { pluginExtension: '.glb' });
+  const meshes = res.meshes.filter((m) => m.getTotalVertices() > 0);
+  return { scene, meshes };
+}
+after(() => babylon?.engine.dispose());
+
+// Babylon's vertex-data kind for a glTF semantic (its glTF loader's table); custom
+// underscore attributes have none: the loader does not load them.
+const BABYLON_KIND = { TEXCOORD_0: 'uv', TEXCOORD_1: 'uv2', TEXCOORD_2: 'uv3', COLOR_0: 'color' };
+const BABYLON_ITEM = { uv: 2, uv2: 2, uv3: 2, color: 4 };
+
+for (const row of PACKS) {
+  const kind = BABYLON_KIND[row.semantic];
+  test(`Babylon.js NullEngine: --pack ${row.pack} ${kind ? `survives as '${kind}', exactly` : 'is dropped'}`, async () => {
+    const { scene, meshes } = await babylonLoad(baked.outputs.get(row.pack));
+    try {
+      assert.equal(meshes.length, 1);
+      const m = meshes[0];
+      const kinds = m.getVerticesDataKinds();
+      // Primitive extras are invisible in Babylon: the record (and colour decode constants)
+      // must come from elsewhere; here from the file itself.
+      assert.equal(JSON.stringify(m.metadata ?? {}).includes('curvbake'), false, 'Babylon exposes no primitive extras');
+      if (!kind) {
+        assert.deepEqual(kinds.filter((k) => !['position', 'normal', 'uv'].includes(k)), [], `Babylon drops ${row.semantic}: kinds ${kinds}`);
+        return;
+      }
+      assert.ok(kinds.includes(kind), `kinds ${kinds}`);
+      const record = readAsset(baked.outputs.get(row.pack)).json.meshes[0].primitives[0].extras.curvbake;
+      const data = m.getVerticesData(kind);
+      assert.equal(data.length, BABYLON_ITEM[kind] * m.getTotalVertices());
+      const values = decodedValues(data, BABYLON_ITEM[kind], row, record);
+      const c = compareByPosition(baked.reference, m.getVerticesData('position'), values);
+      assert.equal(c.unmatched, 0, 'every vertex at a reference position');
+      assert.ok(c.maxAbs <= decodeSlack(record, baked.reference), `max error ${c.maxAbs} (${JSON.stringify(c.worst)})`);
+      // COLOR_0 is VEC4, so Babylon turns on vertex alpha (blending) for every colour pack.
+      if (kind === 'color') assert.equal(m.hasVertexAlpha, true, 'Babylon flags the mesh as having vertex alpha');
+    } finally {
+      scene.dispose();
+    }
+  });
+}
+
+// The three.js example's decoding (examples/threejs/curvature-lighting.mjs), in Node: every pack
+// gives the same `_curvature` as the custom bake (matched by position), and the scale follows
+// the record's normalisation.
+import { BufferAttribute } from 'three';
+import { useBakedCurvature, curvatureScale } from '../../examples/threejs/curvature-lighting.mjs';
+
+for (const row of PACKS) {
+  test(`three.js example: useBakedCurvature decodes --pack ${row.pack} to the baked H`, async () => {
+    const gltf = await loadWithThree(baked.outputs.get(row.pack));
+    let g;
+    gltf.scene.traverse((o) => o.isMesh && (g = o.geometry));
+    const record = useBakedCurvature(g, BufferAttribute);
+    assert.equal(record.pack, row.pack);
+    const h = g.getAttribute('_curvature');
+    assert.equal(h.itemSize, 1);
+    const c = compareByPosition(baked.reference, g.getAttribute('position').array, h.array);
+    assert.equal(c.unmatched, 0);
+    assert.ok(c.maxAbs <= decodeSlack(record, baked.reference) + 2 ** -23 * baked.reference.range, `max error ${c.maxAbs}`);
+  });
+}
+
+test('three.js example: curvatureScale from the record; a missing record or unknown mode is a clear error', () => {
+  assert.equal(curvatureScale({ normalization: { mode: 'none', factor: 1 } }, 2.5), 2.5);
+  assert.equal(curvatureScale({ normalization: { mode: 'bbox', factor: 3.1 } }, 2.5), 1);
+  assert.equal(curvatureScale({ normalization: { mode: 'length=2', factor: 2 } }, 2.5), 1);
+  assert.throws(() => curvatureScale({ normalization: { mode: 'none' } }, NaN), /diagonal/);
+  assert.throws(() => curvatureScale({ normalization: { mode: 'weird' } }, 1), /unknown normalization mode 'weird'/);
+  const g = { userData: {} };
+  assert.throws(() => useBakedCurvature(g, BufferAttribute), /no extras.curvbake record/);
+});
