@@ -175,16 +175,22 @@ test(`the example page serves three ${THREE_VERSION} locally, takes its scale fr
   // (Default parameters on a raw bake scaled to the bbox: the gain shows in the concave creases.)
   assert.ok(changed > 0.01 * cow, `curvature lighting changes ${changed} of ${cow} model pixels`);
 
-  for (const row of PACKS.filter((r) => r.pack !== 'custom')) {
-    const ex = await openExample(row.pack);
-    assert.equal(ex.info[0].pack, row.pack);
-    assert.equal(ex.info[0].scale, info[0].scale, `${row.pack}: same scale`);
+  const packs = [...new Set(PACKS.map((r) => r.pack))].filter((p) => p !== 'custom');
+  for (const pack of packs) {
+    const rows = PACKS.filter((r) => r.pack === pack);
+    const ex = await openExample(pack);
+    assert.equal(ex.info[0].pack, pack);
+    // Scale-free bakes are scaled by 1, raw ones by the diagonal: the shader's C is the same.
+    const cOf = (i) => i.scale / i.normalization.factor;
+    assert.ok(Math.abs(cOf(ex.info[0]) - cOf(info[0])) <= 1e-6 * cOf(info[0]), `${pack}: scale ${ex.info[0].scale} for factor ${ex.info[0].normalization.factor}`);
     const img = decodePixels(await ex.page.evaluate(() => window.curvbakeExample.pixels()));
     await ex.page.close();
     let worst = 0;
     for (let p = 0; p < img.rgba.length; p++) worst = Math.max(worst, Math.abs(img.rgba[p] - reference.rgba[p]));
-    // Colour packs decode c * scale + offset in f32: a last-bit difference may flip a byte.
-    assert.ok(worst <= (row.needsRecord ? 1 : 0), `--pack ${row.pack}: worst pixel ${worst}/255 from the custom pack's image`);
+    // Float packs give the custom image exactly; colour packs decode c * scale + offset in f32
+    // and codes are quantised: a last-bit difference may flip a byte.
+    const lossy = rows.some((r) => r.needsRecord || r.bound(1) > 0);
+    assert.ok(worst <= (lossy ? 1 : 0), `--pack ${pack}: worst pixel ${worst}/255 from the custom pack's image`);
   }
   assert.deepEqual(browser.blocked, [], 'no request left 127.0.0.1');
   assert.deepEqual(browser.errors, []);

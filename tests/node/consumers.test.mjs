@@ -8,8 +8,7 @@ import { test, after } from 'node:test';
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import { THREE_NAMES } from './corpus.mjs';
-import { readAsset } from './gltf-read.mjs';
-import { PACKS, bakePacks, compareByPosition, decodeSlack } from './packs.mjs';
+import { PACKS, bakePacks, boundOf, compareByPosition, decodeSlack, decodedValues, labelOf } from './packs.mjs';
 import { loadWithThree } from './three-node.mjs';
 
 const baked = bakePacks();
@@ -17,15 +16,17 @@ after(() => fs.rmSync(baked.dir, { recursive: true, force: true }));
 
 const threeName = (semantic) => THREE_NAMES[semantic] ?? semantic.toLowerCase();
 
-function decodedValues(attrValues, itemSize, row, record) {
-  const n = attrValues.length / itemSize;
-  const out = new Float64Array(n);
-  for (let i = 0; i < n; i++) out[i] = row.decode(attrValues[i * itemSize + row.component], record);
-  return out;
+/** Compares decoded baked values with the reference: within the pack's design bound plus f32 rounding. */
+function check(values, positions, row, record) {
+  const c = compareByPosition(baked.reference, positions, values, 0, record.normalization.factor, boundOf(row, record));
+  assert.equal(c.unmatched, 0, 'every vertex at a reference position');
+  assert.equal(c.count, 3225);
+  assert.ok(c.excess <= decodeSlack(record, baked.reference), `max error ${c.maxAbs} beyond the pack's bound (${JSON.stringify(c.worst)})`);
+  return c;
 }
 
 for (const row of PACKS) {
-  test(`three.js GLTFLoader keeps --pack ${row.pack} exactly (matched by position, decoded from geometry.userData.curvbake)`, async () => {
+  test(`three.js GLTFLoader keeps --pack ${labelOf(row)} (matched by position, decoded with geometry.userData.curvbake)`, async () => {
     const gltf = await loadWithThree(baked.outputs.get(row.pack));
     const meshes = [];
     gltf.scene.traverse((o) => o.isMesh && meshes.push(o));
@@ -35,11 +36,7 @@ for (const row of PACKS) {
     assert.equal(record?.pack, row.pack, 'GLTFLoader puts the primitive record in geometry.userData');
     const attr = g.getAttribute(threeName(row.semantic));
     assert.ok(attr, `three exposes ${threeName(row.semantic)} (has ${Object.keys(g.attributes)})`);
-    const values = decodedValues(attr.array, attr.itemSize, row, record);
-    const c = compareByPosition(baked.reference, g.getAttribute('position').array, values);
-    assert.equal(c.unmatched, 0, 'every vertex at a reference position');
-    assert.equal(c.count, 3225);
-    assert.ok(c.maxAbs <= decodeSlack(record, baked.reference), `max error ${c.maxAbs} (${JSON.stringify(c.worst)})`);
+    check(decodedValues(attr.array, attr.itemSize, row, record), g.getAttribute('position').array, row, record);
     if (row.semantic === 'COLOR_0') assert.equal(meshes[0].material.vertexColors, true, 'COLOR_0 turns on vertexColors: the pack tints the material');
   });
 }
@@ -63,12 +60,12 @@ after(() => babylon?.engine.dispose());
 
 // Babylon's vertex-data kind for a glTF semantic (its glTF loader's table); custom
 // underscore attributes have none: the loader does not load them.
-const BABYLON_KIND = { TEXCOORD_0: 'uv', TEXCOORD_1: 'uv2', TEXCOORD_2: 'uv3', COLOR_0: 'color' };
+const BABYLON_KIND = { TEXCOORD_0: 'uv', TEXCOORD_1: 'uv2', TEXCOORD_2: 'uv3', COLOR_0: 'color' }; // measured: COLOR_1 has none
 const BABYLON_ITEM = { uv: 2, uv2: 2, uv3: 2, color: 4 };
 
 for (const row of PACKS) {
   const kind = BABYLON_KIND[row.semantic];
-  test(`Babylon.js NullEngine: --pack ${row.pack} ${kind ? `survives as '${kind}', exactly` : 'is dropped'}`, async () => {
+  test(`Babylon.js NullEngine: --pack ${labelOf(row)} ${kind ? `survives as '${kind}', exactly` : 'is dropped'}`, async () => {
     const { scene, meshes } = await babylonLoad(baked.outputs.get(row.pack));
     try {
       assert.equal(meshes.length, 1);
@@ -78,17 +75,14 @@ for (const row of PACKS) {
       // must come from elsewhere; here from the file itself.
       assert.equal(JSON.stringify(m.metadata ?? {}).includes('curvbake'), false, 'Babylon exposes no primitive extras');
       if (!kind) {
-        assert.deepEqual(kinds.filter((k) => !['position', 'normal', 'uv'].includes(k)), [], `Babylon drops ${row.semantic}: kinds ${kinds}`);
+        assert.deepEqual(kinds.filter((k) => !['position', 'normal', 'uv', 'color'].includes(k)), [], `Babylon drops ${row.semantic}: kinds ${kinds}`);
         return;
       }
       assert.ok(kinds.includes(kind), `kinds ${kinds}`);
-      const record = readAsset(baked.outputs.get(row.pack)).json.meshes[0].primitives[0].extras.curvbake;
+      const record = baked.records.get(row.pack);
       const data = m.getVerticesData(kind);
       assert.equal(data.length, BABYLON_ITEM[kind] * m.getTotalVertices());
-      const values = decodedValues(data, BABYLON_ITEM[kind], row, record);
-      const c = compareByPosition(baked.reference, m.getVerticesData('position'), values);
-      assert.equal(c.unmatched, 0, 'every vertex at a reference position');
-      assert.ok(c.maxAbs <= decodeSlack(record, baked.reference), `max error ${c.maxAbs} (${JSON.stringify(c.worst)})`);
+      check(decodedValues(data, BABYLON_ITEM[kind], row, record), m.getVerticesData('position'), row, record);
       // COLOR_0 is VEC4, so Babylon turns on vertex alpha (blending) for every colour pack.
       if (kind === 'color') assert.equal(m.hasVertexAlpha, true, 'Babylon flags the mesh as having vertex alpha');
     } finally {
@@ -104,7 +98,7 @@ import { BufferAttribute } from 'three';
 import { useBakedCurvature, curvatureScale } from '../../examples/threejs/curvature-lighting.mjs';
 
 for (const row of PACKS) {
-  test(`three.js example: useBakedCurvature decodes --pack ${row.pack} to the baked H`, async () => {
+  test(`three.js example: useBakedCurvature decodes --pack ${labelOf(row)} to the baked value`, async () => {
     const gltf = await loadWithThree(baked.outputs.get(row.pack));
     let g;
     gltf.scene.traverse((o) => o.isMesh && (g = o.geometry));
@@ -112,9 +106,7 @@ for (const row of PACKS) {
     assert.equal(record.pack, row.pack);
     const h = g.getAttribute('_curvature');
     assert.equal(h.itemSize, 1);
-    const c = compareByPosition(baked.reference, g.getAttribute('position').array, h.array);
-    assert.equal(c.unmatched, 0);
-    assert.ok(c.maxAbs <= decodeSlack(record, baked.reference) + 2 ** -23 * baked.reference.range, `max error ${c.maxAbs}`);
+    check(h.array, g.getAttribute('position').array, row, record);
   });
 }
 

@@ -26,7 +26,7 @@ import { pack as gltfpack } from 'gltfpack';
 import { MeshoptDecoder } from 'meshoptimizer';
 import { root } from './corpus.mjs';
 import { parseGlb } from './gltf-read.mjs';
-import { PACKS, bakePacks, compareByPosition, decodeSlack, slug } from './packs.mjs';
+import { PACKS, bakePacks, compareByPosition, decodeSlack, labelOf, slug } from './packs.mjs';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
 const GLTF_TRANSFORM = path.join(here, 'node_modules/@gltf-transform/cli/bin/cli.js');
@@ -84,7 +84,7 @@ function recordState(file, row) {
 }
 
 /** Reads a tool's output: world positions, decoded values, record state, for one pack. */
-export async function measure(file, row, reference) {
+export async function measure(file, row, reference, bakeRecord) {
   const doc = await (await reader()).read(file);
   const positions = [];
   const values = [];
@@ -110,20 +110,20 @@ export async function measure(file, row, reference) {
         positions.push(m[0] * p[0] + m[4] * p[1] + m[8] * p[2] + m[12], m[1] * p[0] + m[5] * p[1] + m[9] * p[2] + m[13], m[2] * p[0] + m[6] * p[1] + m[10] * p[2] + m[14]);
         // Decoded with the output's own record when it has one, else with the bake's (which
         // an application would no longer have: `decodable` says so).
-        values.push(row.decode(a[row.component], record ?? reference.records.get(row.pack)));
+        values.push(row.decode(a, record ?? bakeRecord));
       }
     }
   }
   const state = recordState(file, row);
   if (!present) return { present: false, record: state };
-  const c = compareByPosition(reference, Float64Array.from(positions), Float64Array.from(values), POSITION_TOLERANCE);
+  const c = compareByPosition(reference, Float64Array.from(positions), Float64Array.from(values), POSITION_TOLERANCE, bakeRecord.normalization.factor);
   // Colour packs need the record's decode constants; a stale accessor index does not lose them.
   const decodable = !row.needsRecord || (state !== 'lost' && Number.isFinite(record?.encoding?.scale));
   return {
     present: true,
     vertices: c.count,
     unmatched: c.unmatched,
-    maxRel: c.maxAbs <= decodeSlack(reference.records.get(row.pack), reference) ? 0 : c.maxRel,
+    maxRel: c.maxAbs <= decodeSlack(bakeRecord, reference) ? 0 : c.maxRel,
     record: state,
     decodable,
     survives: c.unmatched === 0 && c.maxRel <= SURVIVES_WITHIN && decodable,
@@ -149,32 +149,28 @@ async function pool(items, workers, job) {
  */
 export async function runMatrix({ packs = PACKS, tools = TOOLS, workers = 2 } = {}) {
   const baked = bakePacks(packs);
-  baked.reference.records = new Map();
-  for (const row of packs) {
-    const json = parseGlb(new Uint8Array(fs.readFileSync(baked.outputs.get(row.pack)))).json;
-    baked.reference.records.set(row.pack, json.meshes[0].primitives[0].extras.curvbake);
-  }
   const jobs = [];
   for (const t of tools) for (const row of packs) jobs.push({ t, row });
   const cells = new Map();
   try {
     const results = await pool(jobs, workers, async ({ t, row }) => {
-      const out = path.join(baked.dir, `${slug(t.tool)}.${slug(t.flags)}.${slug(row.pack)}.glb`);
+      const out = path.join(baked.dir, `${slug(t.tool)}.${slug(t.flags)}.${slug(labelOf(row))}.glb`);
       try {
         await t.run(baked.outputs.get(row.pack), out);
       } catch (e) {
         return { error: String(e.stderr || e.message).trim().split('\n').pop() };
       }
-      return measure(out, row, baked.reference);
+      return measure(out, row, baked.reference, baked.records.get(row.pack));
     });
-    jobs.forEach(({ t, row }, i) => cells.set(key(t, row.pack), results[i]));
+    jobs.forEach(({ t, row }, i) => cells.set(key(t, labelOf(row)), results[i]));
   } finally {
     fs.rmSync(baked.dir, { recursive: true, force: true });
   }
   return { packs, tools, cells, versions: versions() };
 }
 
-export const key = (t, pack) => `${t.tool}|${t.flags}|${pack}`;
+/** The cell key of a tool run and a PACKS row label. */
+export const key = (t, label) => `${t.tool}|${t.flags}|${label}`;
 
 function versions() {
   const v = (p) => JSON.parse(fs.readFileSync(path.join(here, 'node_modules', p, 'package.json'), 'utf8')).version;
@@ -201,10 +197,10 @@ function cellText(c) {
 function recordSummary(cells, t, packs) {
   const by = new Map();
   for (const row of packs) {
-    const c = cells.get(key(t, row.pack));
+    const c = cells.get(key(t, labelOf(row)));
     const s = c.error ? 'tool error' : c.record;
     if (!by.has(s)) by.set(s, []);
-    by.get(s).push(row.pack);
+    if (!by.get(s).includes(row.pack)) by.get(s).push(row.pack);
   }
   if (by.size === 1) return [...by.keys()][0];
   return [...by].map(([s, p]) => `${s}: ${p.join(', ')}`).join('; ');
@@ -213,18 +209,18 @@ function recordSummary(cells, t, packs) {
 /** The README table: one row per tool run, one column per pack, plus the record column. */
 export function markdown({ packs, tools, cells, versions: v }) {
   const lines = [];
-  lines.push(`| tool (${Object.entries(v).map(([k, x]) => `${k} ${x}`).join(', ')}) | ${packs.map((p) => `\`${p.pack}\``).join(' | ')} | record (\`extras.curvbake\`) |`);
+  lines.push(`| tool (${Object.entries(v).map(([k, x]) => `${k} ${x}`).join(', ')}) | ${packs.map((p) => `\`${labelOf(p)}\``).join(' | ')} | record (\`extras.curvbake\`) |`);
   lines.push(`| --- | ${packs.map(() => '---').join(' | ')} | --- |`);
   for (const t of tools) {
-    lines.push(`| ${t.tool} \`${t.flags}\` | ${packs.map((row) => cellText(cells.get(key(t, row.pack)))).join(' | ')} | ${recordSummary(cells, t, packs)} |`);
+    lines.push(`| ${t.tool} \`${t.flags}\` | ${packs.map((row) => cellText(cells.get(key(t, labelOf(row))))).join(' | ')} | ${recordSummary(cells, t, packs)} |`);
   }
   lines.push('');
   lines.push('Survives (within 1 % of the value range, every vertex, decodable from the file alone):');
   lines.push('');
   for (const tool of [...new Set(tools.map((t) => t.tool))]) {
     const keep = packs.map((row) => {
-      const ok = tools.filter((t) => t.tool === tool && cells.get(key(t, row.pack)).survives).map((t) => `\`${t.flags}\``);
-      return `\`${row.pack}\`: ${ok.length ? ok.join(', ') : 'none'}`;
+      const ok = tools.filter((t) => t.tool === tool && cells.get(key(t, labelOf(row))).survives).map((t) => `\`${t.flags}\``);
+      return `\`${labelOf(row)}\`: ${ok.length ? ok.join(', ') : 'none'}`;
     });
     lines.push(`- ${tool}: ${keep.join('; ')}`);
   }

@@ -5,7 +5,7 @@
 
 import { test, before } from 'node:test';
 import assert from 'node:assert/strict';
-import { PACKS } from './packs.mjs';
+import { PACKS, labelOf } from './packs.mjs';
 import { TOOLS, key, markdown, readmeSection, runMatrix } from './pipeline-tools.mjs';
 
 let m;
@@ -16,11 +16,11 @@ before(async () => {
 const cell = (tool, flags, pack) => {
   const t = TOOLS.find((x) => x.tool === tool && x.flags === flags);
   assert.ok(t, `no TOOLS row ${tool} ${flags}`);
-  const c = m.cells.get(key(t, pack));
+  const c = m.cells.get(key(t, pack));  // pack = a PACKS label
   assert.ok(!c.error, `${tool} ${flags} on --pack ${pack} failed: ${c.error}`);
   return c;
 };
-const colours = PACKS.filter((p) => p.semantic === 'COLOR_0').map((p) => p.pack);
+const colours = PACKS.filter((p) => p.semantic === 'COLOR_0').map(labelOf);
 const GP = TOOLS.filter((t) => t.tool === 'gltfpack').map((t) => t.flags);
 const GT = TOOLS.filter((t) => t.tool === 'glTF-Transform').map((t) => t.flags);
 
