@@ -105,59 +105,83 @@ export function threeAttributeName(semantic) {
   return { POSITION: 'position', NORMAL: 'normal', COLOR_0: 'color' }[semantic] ?? semantic.toLowerCase();
 }
 
+/** The fixed scale-free COLOR_1 code of `--pack color1` / `portable` (README *Output format*):
+ *  q = 256 round(255 r) + round(255 g), k = sinh((2 q / 65535 - 1) asinh(1e4)). Exact after any
+ *  8-bit (or finer) quantisation of the colour; needs no record. */
+export function decodeColor1(r, g) {
+  const byte = (c) => Math.round(Math.min(Math.max(c, 0), 1) * 255);
+  return Math.sinh(((2 * (byte(r) * 256 + byte(g))) / 65535 - 1) * Math.asinh(1e4));
+}
+
+const color1 = { semantic: 'COLOR_1', decode: (e) => decodeColor1(e[0], e[1]) };
+
 /**
- * How each `--pack` mode stores H, keyed by the mode's name before any ':'. Each entry turns the
- * record into { semantic, component, decode(stored) -> H }. A new pack mode is one entry.
+ * Where each `--pack` mode stores the baked value, keyed by the mode's name before any ':'. Each
+ * entry turns the record into the attributes to try, in order: { semantic, decode(element) },
+ * `element` being one vertex's components as three holds them. A new pack mode is one entry.
  */
 export const PACK_DECODERS = {
-  custom: (r) => ({ semantic: r.attribute, component: 0, decode: (s) => s }),
-  texcoord: (r) => ({ semantic: r.attribute, component: 0, decode: (s) => s }),
+  custom: (r) => [{ semantic: r.attribute, decode: (e) => e[0] }],
+  texcoord: (r) => [{ semantic: r.attribute, decode: (e) => e[0] }],
   color: (r) => {
-    const e = r.encoding;
-    if (!e || !Number.isFinite(e.scale) || !Number.isFinite(e.offset)) {
+    const c = r.encoding;
+    if (!c || !Number.isFinite(c.scale) || !Number.isFinite(c.offset)) {
       throw new Error(`curvature lighting: pack '${r.pack}' needs extras.curvbake.encoding {scale, offset}`);
     }
-    return { semantic: r.attribute, component: 'rgba'.indexOf(e.channel ?? r.pack.slice(6)), decode: (s) => s * e.scale + e.offset };
+    const k = 'rgba'.indexOf(c.channel ?? r.pack.slice(6));
+    return [{ semantic: r.attribute, decode: (e) => e[k] * c.scale + c.offset }];
   },
+  color1: () => [color1],
+  // The float copy when it survived (exact), else the COLOR_1 code (gltfpack drops `_` attributes).
+  portable: (r) => [{ semantic: r.attribute ?? '_CURVATURE_SF', decode: (e) => e[0] }, color1],
 };
 
 /**
- * Gives `geometry` the float attribute `_curvature` (H per vertex) that the patched shaders read,
- * decoded from the bake's pack as its record says. Pass `THREE.BufferAttribute` (this module
- * imports nothing, so it works with whichever copy of three the page uses). `record` defaults to
- * geometry.userData.curvbake. Returns the record. Throws (naming the problem) when there is no
- * record or the data is missing.
+ * Gives `geometry` the float attribute `_curvature` (the baked value per vertex) that the patched
+ * shaders read, decoded from the bake's pack as its record says. Pass `THREE.BufferAttribute`
+ * (this module imports nothing, so it works with whichever copy of three the page uses).
+ * `record` defaults to geometry.userData.curvbake. Returns the record. Throws (naming the
+ * problem) when there is no record or the data is missing.
  */
 export function useBakedCurvature(geometry, BufferAttribute, record = geometry.userData.curvbake) {
   if (!record) throw new Error('curvature lighting: the primitive has no extras.curvbake record (not baked, or a tool dropped its extras)');
   const pack = record.pack ?? 'custom';
   const make = PACK_DECODERS[pack.split(':')[0]];
   if (!make) throw new Error(`curvature lighting: unknown pack '${pack}'`);
-  const { semantic, component, decode } = make(record);
-  const name = threeAttributeName(semantic);
-  const attr = geometry.getAttribute(name);
-  if (!attr || component < 0 || component >= attr.itemSize) {
-    throw new Error(`curvature lighting: pack '${pack}' but the geometry has no '${name}' (component ${component})`);
+  const tried = [];
+  for (const { semantic, decode } of make(record)) {
+    const name = threeAttributeName(semantic);
+    const attr = geometry.getAttribute(name);
+    tried.push(name);
+    if (!attr) continue;
+    if (name === '_curvature' && attr.itemSize === 1) return record;
+    const h = new Float32Array(attr.count);
+    const e = new Array(attr.itemSize);
+    for (let i = 0; i < attr.count; i++) {
+      for (let k = 0; k < attr.itemSize; k++) e[k] = attr.getComponent(i, k);
+      h[i] = decode(e);
+    }
+    geometry.setAttribute('_curvature', new BufferAttribute(h, 1));
+    return record;
   }
-  if (name === '_curvature' && attr.itemSize === 1) return record;
-  const h = new Float32Array(attr.count);
-  for (let i = 0; i < attr.count; i++) h[i] = decode(attr.getComponent(i, component));
-  geometry.setAttribute('_curvature', new BufferAttribute(h, 1));
-  return record;
+  throw new Error(`curvature lighting: pack '${pack}' but the geometry has none of ${tried.map((t) => `'${t}'`).join(', ')}`);
 }
 
 /**
  * The `scale` for parameters tuned on scale-free values (curvbake's defaults are, see README
  * *Shading*), from the record's normalisation: values baked with `--normalize bbox` or
  * `length=L` are scale-free already (1); a raw bake (`none`, 1/mesh units) is multiplied by the
- * mesh's bounding-box diagonal `diagonal` (in the units of the bake), as `--normalize bbox` would.
+ * mesh's bounding-box diagonal `diagonal` (mesh units), as `--normalize bbox` would, times the
+ * recorded world scale when the bake was in world units (`space.mode` 'world', 1/world units).
  */
 export function curvatureScale(record, diagonal) {
   const mode = String(record?.normalization?.mode ?? '');
   if (mode === 'bbox' || mode.startsWith('length=')) return 1.0;
   if (mode === 'none') {
     if (!(diagonal > 0) || !Number.isFinite(diagonal)) throw new Error(`curvature lighting: raw bake needs the mesh's bounding-box diagonal, got ${diagonal}`);
-    return diagonal;
+    const space = record.space;
+    const world = space?.mode === 'world' && Number.isFinite(space.scale) && space.scale > 0 ? space.scale : 1;
+    return diagonal * world;
   }
   throw new Error(`curvature lighting: unknown normalization mode '${mode}' in extras.curvbake`);
 }

@@ -181,7 +181,7 @@ test(`the example page serves three ${THREE_VERSION} locally, takes its scale fr
     const ex = await openExample(pack);
     assert.equal(ex.info[0].pack, pack);
     // Scale-free bakes are scaled by 1, raw ones by the diagonal: the shader's C is the same.
-    const cOf = (i) => i.scale / i.normalization.factor;
+    const cOf = (i) => i.scale * i.normalization.factor;
     assert.ok(Math.abs(cOf(ex.info[0]) - cOf(info[0])) <= 1e-6 * cOf(info[0]), `${pack}: scale ${ex.info[0].scale} for factor ${ex.info[0].normalization.factor}`);
     const img = decodePixels(await ex.page.evaluate(() => window.curvbakeExample.pixels()));
     await ex.page.close();

@@ -20,7 +20,7 @@ const threeName = (semantic) => THREE_NAMES[semantic] ?? semantic.toLowerCase();
 function check(values, positions, row, record) {
   const c = compareByPosition(baked.reference, positions, values, 0, record.normalization.factor, boundOf(row, record));
   assert.equal(c.unmatched, 0, 'every vertex at a reference position');
-  assert.equal(c.count, 3225);
+  assert.equal(c.count, baked.reference.values.length, 'as many vertices as the bake');
   assert.ok(c.excess <= decodeSlack(record, baked.reference), `max error ${c.maxAbs} beyond the pack's bound (${JSON.stringify(c.worst)})`);
   return c;
 }
@@ -118,4 +118,10 @@ test('three.js example: curvatureScale from the record; a missing record or unkn
   assert.throws(() => curvatureScale({ normalization: { mode: 'weird' } }, 1), /unknown normalization mode 'weird'/);
   const g = { userData: {} };
   assert.throws(() => useBakedCurvature(g, BufferAttribute), /no extras.curvbake record/);
+});
+
+test('three.js example: a raw bake in world units is scaled by the world-space diagonal', () => {
+  const rec = { normalization: { mode: 'none', factor: 1 }, space: { mode: 'world', scale: 0.01, instances: 1 } };
+  assert.equal(curvatureScale(rec, 200), 2);
+  assert.equal(curvatureScale({ ...rec, space: { mode: 'mesh' } }, 200), 200);
 });

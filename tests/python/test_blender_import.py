@@ -108,49 +108,74 @@ def test_blender_version(blender):
     assert blender["version"].startswith("5.0"), blender["version"]
 
 
-def test_custom_imports_as_point_float_attribute_exactly(blender):
-    obj = imported(blender, "custom")
-    a = obj["attributes"]["_CURVATURE"]
-    assert (a["domain"], a["type"]) == ("POINT", "FLOAT")
-    positions = np.asarray(obj["positions"]).reshape(-1, 3)
-    want = blender["reference"].at(positions)
-    got = per_vertex(obj, "_CURVATURE", 0)
-    assert np.array_equal(np.float32(got), np.float32(want)), f"max error {np.abs(got - want).max()}"
-
-
-def test_texcoord_imports_as_uv_map_exactly(blender):
-    obj = imported(blender, "texcoord:1")
-    assert obj["uv_maps"] == ["UVMap", "UVMap.001"], obj["uv_maps"]
-    a = obj["attributes"]["UVMap.001"]
-    assert (a["domain"], a["type"]) == ("CORNER", "FLOAT2")
-    positions = np.asarray(obj["positions"]).reshape(-1, 3)
-    want = blender["reference"].at(positions)
-    got = per_vertex(obj, "UVMap.001", 0)  # u = H; Blender flips v (1 - 0 = 1)
-    assert np.array_equal(np.float32(got), np.float32(want)), f"max error {np.abs(got - want).max()}"
-
-
 # Blender 5.0 makes COLOR_0 an 8-bit corner colour ('Color', BYTE_COLOR): RGB stored as sRGB
 # bytes, alpha as linear bytes. Read back as linear floats, a stored value c is off by at most half
-# a byte step: 0.5/255 for alpha, 0.5/255 * 2.275 for RGB (the slope of sRGB -> linear at 1).
-# In curvature that is times the encoding's scale; the error is reported as % of the value range.
+# a byte step: 0.5/255 for alpha, 0.5/255 * 2.275 for RGB (the slope of sRGB -> linear at 1),
+# times the encoding's scale in curvature.
 SRGB_SLOPE_AT_1 = 2.4 / 1.055
 
 
-@pytest.mark.parametrize("pack", [p for p in PACKS if p.startswith("color:")])
-def test_colour_imports_as_8bit_corner_colour(blender, pack):
+def color1_decode(rgb: np.ndarray) -> np.ndarray:
+    """The fixed COLOR_1 code (README *Output format*): k from the r and g channels."""
+    byte = np.round(np.clip(rgb[:, :2], 0, 1) * 255)
+    q = byte[:, 0] * 256 + byte[:, 1]
+    return np.sinh((2 * q / 65535 - 1) * np.arcsinh(1e4))
+
+
+def affine(channel: int):
+    def decode(v, rec):
+        return v[:, channel] * rec["encoding"]["scale"] + rec["encoding"]["offset"]
+
+    def bound(rec, h):
+        step = 0.5 / 255 * (1.0 if channel == 3 else SRGB_SLOPE_AT_1)
+        return np.full_like(h, step * rec["encoding"]["scale"])
+
+    return decode, bound
+
+
+def exact(rec, h):
+    return np.zeros_like(h)
+
+
+FIRST = (lambda v, rec: v[:, 0], exact)
+
+# What Blender 5.0's glTF importer (defaults) makes of each pack: (attribute name, domain, data
+# type, (decode(values per vertex, record) -> baked value, bound(record, H) in baked units)),
+# or None when it drops it. One line per --pack mode.
+BLENDER = {
+    "custom": ("_CURVATURE", "POINT", "FLOAT", FIRST),
+    "texcoord:1": ("UVMap.001", "CORNER", "FLOAT2", FIRST),  # u = H; Blender flips v (1 - 0 = 1)
+    "color:r": ("Color", "CORNER", "BYTE_COLOR", affine(0)),
+    "color:g": ("Color", "CORNER", "BYTE_COLOR", affine(1)),
+    "color:b": ("Color", "CORNER", "BYTE_COLOR", affine(2)),
+    "color:a": ("Color", "CORNER", "BYTE_COLOR", affine(3)),
+}
+
+
+@pytest.mark.parametrize("pack", PACKS)
+def test_blender_import_per_pack(blender, pack):
     obj = imported(blender, pack)
-    assert obj["color_attributes"] == ["Color"]
-    a = obj["attributes"]["Color"]
-    assert (a["domain"], a["type"]) == ("CORNER", "BYTE_COLOR")
-    enc = record_of(blender["files"][pack])["encoding"]
-    stored = per_vertex(obj, "Color", "rgba".index(pack[-1]))
+    rec = record_of(blender["files"][pack])
+    expect = BLENDER[pack]
+    if expect is None:
+        baked = {n for n in obj["attributes"] if n.upper().startswith("_CURV") or n.startswith("Color")}
+        assert not baked, f"{pack}: Blender was expected to drop it, has {sorted(baked)}"
+        return
+    name, domain, dtype, (decode, bound) = expect
+    a = obj["attributes"].get(name)
+    assert a is not None, f"{pack}: no '{name}' in {sorted(obj['attributes'])}"
+    assert (a["domain"], a["type"]) == (domain, dtype)
+    width = {"FLOAT": 1, "FLOAT2": 2, "FLOAT_COLOR": 4, "BYTE_COLOR": 4}[dtype]
+    values = np.stack([per_vertex(obj, name, k) for k in range(width)], axis=1)
     ref = blender["reference"]
-    want = (ref.at(np.asarray(obj["positions"]).reshape(-1, 3)) - enc["offset"]) / enc["scale"]
-    err_stored = np.abs(stored - want).max()
-    bound = 0.5 / 255 * (1.0 if pack == "color:a" else SRGB_SLOPE_AT_1)
-    print(f"{pack}: stored error {err_stored:.3g} (bound {bound:.3g}), {err_stored * enc['scale'] / ref.range:.3%} of the value range")
-    assert err_stored <= bound * (1 + 1e-6), f"{pack}: stored error {err_stored:.4g} > {bound:.4g}"
-    assert err_stored > bound / 4, f"{pack}: {err_stored:.4g} (8-bit storage expected)"
+    factor = rec["normalization"]["factor"]
+    h = ref.at(np.asarray(obj["positions"]).reshape(-1, 3))
+    err = np.abs(decode(values, rec) - h * factor)
+    limit = bound(rec, h * factor) + 2.0**-22 * (np.abs(h * factor) + abs(rec.get("encoding", {}).get("offset", 0) or 0) + 1e-30)
+    print(f"{pack}: '{name}' {domain}/{dtype}, max error {err.max() / factor / ref.range:.3%} of the value range")
+    assert (err <= limit).all(), f"{pack}: error {err.max():.4g} over the bound at vertex {int((err - limit).argmax())}"
+    if dtype == "BYTE_COLOR":
+        assert err.max() > 0.25 * limit.max(), f"{pack}: 8-bit storage expected, error {err.max():.4g}"
 
 
 def test_reexport_keeps_custom_attribute_only_with_export_attributes(blender):

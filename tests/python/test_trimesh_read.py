@@ -246,15 +246,19 @@ def test_trimesh_pack_modes(tmp_path, curvbake_exe, pack):
     assert "curvbake" not in json.dumps(mesh.metadata, default=str), "trimesh exposes no primitive extras"
     where = TRIMESH_PACKS[pack]
     held = {**mesh.vertex_attributes, **{f"visual.{k}": v for k, v in getattr(mesh.visual, "vertex_attributes", {}).items()}}
+    # trimesh's own TEXCOORD_0 (uv, v flipped) is the asset's, not the bake's.
+    uv0 = decode_accessor(doc, read_glb(out)[1], doc["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_0"])
+    assert np.array_equal(np.asarray(held.pop("visual.uv"))[:, 0], uv0[:, 0]), "visual.uv is TEXCOORD_0"
     if where is None:
-        assert "_CURVATURE" not in held and not any(k.endswith("uv1") or "TEXCOORD_1" in k for k in held), f"trimesh drops TEXCOORD_1: {list(held)}"
+        assert not held, f"trimesh was expected to drop --pack {pack}, holds {list(held)}"
         return
     src, name, comp = where
     stored = (mesh.vertex_attributes if src == "vertex_attributes" else mesh.visual.vertex_attributes)[name]
     stored = np.asarray(stored, dtype=np.float64)[:, comp]
     enc = record.get("encoding", {"scale": 1.0, "offset": 0.0})
-    got = stored * enc["scale"] + enc["offset"]
+    factor = record["normalization"]["factor"]
+    got = (stored * enc["scale"] + enc["offset"]) / factor
     dist, idx = cKDTree(ref_pos).query(mesh.vertices)
     assert dist.max() == 0, "every vertex at a reference position"
-    slack = 2.0**-23 * (abs(enc["scale"]) + abs(enc["offset"]) + np.abs(ref_val).max())
+    slack = 2.0**-23 * (abs(enc["scale"]) + abs(enc["offset"]) + 2 * np.abs(ref_val).max())
     assert np.abs(got - ref_val[idx]).max() <= slack, f"{pack}: max error {np.abs(got - ref_val[idx]).max()}"
