@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Runs every curvbake test on a fresh machine: installs what is needed (scripts/setup.sh),
-# then the Rust unit/integration tests, the Node tests (glTF-Validator, three.js) and the
-# Python tests (trimesh, pymeshlab, open3d, libigl, wgpu/lavapipe, moderngl/llvmpipe).
+# then the Rust unit/integration tests, the Node tests (glTF-Validator, three.js, Babylon.js,
+# glTF-Transform, gltfpack, the three.js example in Debian's chromium) and the Python tests
+# (trimesh, Blender's bpy in .venv-bpy, pymeshlab, open3d, libigl, wgpu/lavapipe, moderngl/llvmpipe).
 # Nothing is skipped: a missing tool is a failure.
 set -euo pipefail
 cd "$(dirname "$0")/.."
