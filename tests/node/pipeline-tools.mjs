@@ -130,17 +130,12 @@ export async function measure(file, row, reference, bakeRecord) {
   };
 }
 
-/** Runs a promise-returning job for every item, `workers` at a time, keeping order. */
+/** Runs a promise-returning job for every item, `workers` at a time. */
 async function pool(items, workers, job) {
-  const out = new Array(items.length);
   let next = 0;
   await Promise.all(Array.from({ length: workers }, async () => {
-    while (next < items.length) {
-      const i = next++;
-      out[i] = await job(items[i]);
-    }
+    while (next < items.length) await job(items[next++]);
   }));
-  return out;
 }
 
 /**
@@ -149,20 +144,24 @@ async function pool(items, workers, job) {
  */
 export async function runMatrix({ packs = PACKS, tools = TOOLS, workers = 2 } = {}) {
   const baked = bakePacks(packs);
+  // One tool run per (tool, pack); every row of that pack (a mode may write two attributes) is
+  // measured on the same output.
   const jobs = [];
-  for (const t of tools) for (const row of packs) jobs.push({ t, row });
+  for (const t of tools) for (const pack of new Set(packs.map((r) => r.pack))) jobs.push({ t, pack });
   const cells = new Map();
   try {
-    const results = await pool(jobs, workers, async ({ t, row }) => {
-      const out = path.join(baked.dir, `${slug(t.tool)}.${slug(t.flags)}.${slug(labelOf(row))}.glb`);
+    await pool(jobs, workers, async ({ t, pack }) => {
+      const out = path.join(baked.dir, `${slug(t.tool)}.${slug(t.flags)}.${slug(pack)}.glb`);
+      let error = null;
       try {
-        await t.run(baked.outputs.get(row.pack), out);
+        await t.run(baked.outputs.get(pack), out);
       } catch (e) {
-        return { error: String(e.stderr || e.message).trim().split('\n').pop() };
+        error = String(e.stderr || e.message).trim().split('\n').pop();
       }
-      return measure(out, row, baked.reference, baked.records.get(row.pack));
+      for (const row of packs.filter((r) => r.pack === pack)) {
+        cells.set(key(t, labelOf(row)), error ? { error } : await measure(out, row, baked.reference, baked.records.get(pack)));
+      }
     });
-    jobs.forEach(({ t, row }, i) => cells.set(key(t, labelOf(row)), results[i]));
   } finally {
     fs.rmSync(baked.dir, { recursive: true, force: true });
   }
