@@ -26,7 +26,7 @@ import { pack as gltfpack } from 'gltfpack';
 import { MeshoptDecoder } from 'meshoptimizer';
 import { root } from './corpus.mjs';
 import { parseGlb } from './gltf-read.mjs';
-import { PACKS, bakePacks, compareByPosition, decodeSlack, labelOf, slug } from './packs.mjs';
+import { PACKS, bakePacks, boundOf, compareByPosition, decodeSlack, labelOf, slug } from './packs.mjs';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
 const GLTF_TRANSFORM = path.join(here, 'node_modules/@gltf-transform/cli/bin/cli.js');
@@ -116,7 +116,7 @@ export async function measure(file, row, reference, bakeRecord) {
   }
   const state = recordState(file, row);
   if (!present) return { present: false, record: state };
-  const c = compareByPosition(reference, Float64Array.from(positions), Float64Array.from(values), POSITION_TOLERANCE, bakeRecord.normalization.factor);
+  const c = compareByPosition(reference, Float64Array.from(positions), Float64Array.from(values), POSITION_TOLERANCE, bakeRecord.normalization.factor, boundOf(row, bakeRecord));
   // Colour packs need the record's decode constants; a stale accessor index does not lose them.
   const decodable = !row.needsRecord || (state !== 'lost' && Number.isFinite(record?.encoding?.scale));
   return {
@@ -124,6 +124,8 @@ export async function measure(file, row, reference, bakeRecord) {
     vertices: c.count,
     unmatched: c.unmatched,
     maxRel: c.maxAbs <= decodeSlack(bakeRecord, reference) ? 0 : c.maxRel,
+    // No error beyond what the pack's own encoding allows: the tool kept the stored data.
+    withinBound: c.unmatched === 0 && c.excess <= decodeSlack(bakeRecord, reference),
     record: state,
     decodable,
     survives: c.unmatched === 0 && c.maxRel <= SURVIVES_WITHIN && decodable,
