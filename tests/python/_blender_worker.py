@@ -59,6 +59,7 @@ def describe(obj) -> dict:
         "color_attributes": [c.name for c in mesh.color_attributes],
         "faces": len(mesh.polygons),
         "sharp_faces": sum(1 for p in mesh.polygons if not p.use_smooth),
+        "custom_properties": sorted(set(obj.keys()) | set(mesh.keys())),
     }
 
 

@@ -156,6 +156,7 @@ BLENDER = {
 def test_blender_import_per_pack(blender, pack):
     obj = imported(blender, pack)
     rec = record_of(blender["files"][pack])
+    assert not any("curvbake" in k for k in obj["custom_properties"]), "Blender keeps no primitive extras"
     expect = BLENDER[pack]
     if expect is None:
         baked = {n for n in obj["attributes"] if n.upper().startswith("_CURV") or n.startswith("Color")}
