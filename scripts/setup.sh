@@ -15,6 +15,15 @@ log() { printf '\n== setup: %s\n' "$*" >&2; }
 log "Rust crates"
 cargo fetch --locked
 
+log "Rust gate tools (rustfmt, clippy)"
+for c in rustfmt clippy; do
+  sub=${c/rustfmt/fmt}
+  if ! cargo "$sub" --version >/dev/null 2>&1; then
+    command -v rustup >/dev/null || { echo "setup: cargo $sub missing and no rustup to add it" >&2; exit 1; }
+    rustup component add "$c"
+  fi
+done
+
 [[ "${1:-}" == "--rust-only" ]] && exit 0
 
 # chromium: Debian's build (bookworm-security), not version-pinned: Debian replaces superseded
