@@ -3,6 +3,7 @@
 
 use crate::gltf::read::{self, ReadOptions};
 use crate::gltf::Document;
+use crate::obj::ObjNormals;
 use crate::{bail, Result};
 use std::path::Path;
 
@@ -11,12 +12,21 @@ use std::path::Path;
 /// `allow_external_uris` lets glTF buffers and images outside the input's folder be read
 /// (network URIs never are). Errors name the file.
 pub fn load_input(path: &Path, allow_external_uris: bool) -> Result<Document> {
+    load_input_with(path, allow_external_uris, ObjNormals::default())
+}
+
+/// [`load_input`] with the OBJ normal generation chosen (`--obj-normals`).
+pub fn load_input_with(
+    path: &Path,
+    allow_external_uris: bool,
+    obj_normals: ObjNormals,
+) -> Result<Document> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase);
     match ext.as_deref() {
-        Some("obj") => crate::obj::load_obj(path),
+        Some("obj") => crate::obj::load_obj_with(path, obj_normals).map(|(d, _)| d),
         Some("gltf") | Some("glb") => read::load(
             path,
             ReadOptions {

@@ -6,7 +6,9 @@ mod cli;
 use clap::{Parser, Subcommand};
 // The binary's modules (`cli`, `bench`) name library items as `crate::...`: these imports make
 // those paths resolve here, so the modules read the same as library code.
-use curvbake::{bail, bake, curvature, gltf, inspect, load, mesh, shading, Context, Error, Result};
+use curvbake::{
+    bail, bake, curvature, gltf, inspect, load, mesh, obj, shading, Context, Error, Result,
+};
 
 #[derive(Parser)]
 #[command(

@@ -30,6 +30,8 @@ pub(super) struct GroupCtx<'a> {
     /// Who references each accessor of the input ([`crate::gltf::refs::accessor_refs`]):
     /// an accessor is overwritten in place only when nothing but its own entries uses it.
     pub refs: &'a [Vec<AccessorRef>],
+    /// The units the group is baked in.
+    pub space: &'a super::Space,
 }
 
 impl GroupCtx<'_> {
@@ -63,6 +65,9 @@ pub(super) struct GroupGeometry {
     pub offsets: Vec<usize>,
     pub positions: Vec<[f64; 3]>,
     pub triangles: Vec<[u32; 3]>,
+    /// Mesh units -> bake units ([`super::Space::scale`]); applied to welded positions
+    /// before any estimate (base and morph targets).
+    pub scale: f64,
 }
 
 impl GroupGeometry {
@@ -132,6 +137,7 @@ pub(super) fn group_geometry(
         offsets: Vec::new(),
         positions: Vec::new(),
         triangles: Vec::new(),
+        scale: 1.0,
     };
     let buffer_bytes: usize = doc.buffers.iter().map(Vec::len).sum();
     let total_budget = *budget;

@@ -28,13 +28,16 @@
 //! | `generator` | string | `curvbake <version>` |
 //! | `quantity` | string | `mean_curvature` |
 //! | `sign` | string | the sign convention in words |
-//! | `attribute` | string | the attribute written: `_CURVATURE`, `TEXCOORD_n` or `COLOR_0` |
-//! | `pack` | string | `custom`, `texcoord:N` or `color:r\|g\|b\|a` |
+//! | `attribute` | string | the attribute written: `_CURVATURE`, `TEXCOORD_n`, `COLOR_0`, `COLOR_1` or `_CURVATURE_SF` |
+//! | `pack` | string | `custom`, `texcoord:N`, `color:r\|g\|b\|a`, `color1` or `portable` |
 //! | `accessor` | integer | the accessor `attribute` pointed at when written (informational: readers find the data by `attribute`) |
 //! | `range` | `{min, max}` | range of the baked values H (before any colour encoding) |
 //! | `encoding` | `{channel, decode, scale, offset}` | colour packing: `H = stored * scale + offset` |
 //! | `replaced` | `{COLOR_0: integer or null}` | colour packing: the user's COLOR_0 accessor before curvbake (null: curvbake created COLOR_0) |
-//! | `normalization` | `{mode, factor, units}` | `none`/`bbox`/`length=L`; raw 1/mesh-unit values were multiplied by `factor` |
+//! | `code` | `{code, decode, value}` | `color1`: the fixed COLOR_1 code (decoding never needs it) |
+//! | `companion` | `{attribute, accessor, code}` | `portable`: the COLOR_1 written beside `_CURVATURE_SF` |
+//! | `normalization` | `{mode, factor, units}` | `none`/`bbox`/`length=L`; raw values (1/`space` units) were multiplied by `factor` |
+//! | `space` | `{mode, scale, instances, reason?}` | `world`: positions were multiplied by `scale` (the instances' uniform world scale) before estimating; `mesh`: not (why, when world was asked for) |
 //! | `method` | string | `quadric` or `cotan` |
 //! | `preset` | string | the preset the options started from |
 //! | `options` | object | every estimator option ([`RecordedOptions`]) and the weld tolerance |
@@ -68,7 +71,14 @@ pub struct BakeRecord {
     pub encoding: Option<ColorEncoding>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub replaced: Option<Replaced>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub code: Option<FixedCode>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub companion: Option<CompanionRecord>,
     pub normalization: Normalization,
+    /// Absent in records written before `--space` existed (then: mesh units).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub space: Option<SpaceRecord>,
     pub method: String,
     pub preset: String,
     pub options: RecordedOptions,
@@ -102,6 +112,47 @@ pub struct Replaced {
     /// The user's COLOR_0 accessor, or `None` when curvbake created COLOR_0.
     #[serde(rename = "COLOR_0")]
     pub color_0: Option<usize>,
+}
+
+/// The fixed, scale-free COLOR_1 code of `color1`/`portable` (see [`crate::gltf::pack`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FixedCode {
+    pub code: String,
+    pub decode: String,
+    pub value: String,
+}
+
+impl FixedCode {
+    /// The code as documented in README "Output format".
+    pub fn color1() -> FixedCode {
+        FixedCode {
+            code: "q = round(65535 * (0.5 + 0.5 * asinh(k) / asinh(1e4))), r = (q >> 8) / 255, g = (q & 255) / 255, b = 0".into(),
+            decode: "k = sinh((2 * (round(255 r) * 256 + round(255 g)) / 65535 - 1) * asinh(1e4))".into(),
+            value: "k = H * normalization.factor (scale-free)".into(),
+        }
+    }
+}
+
+/// `portable`: the second attribute it writes.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CompanionRecord {
+    pub attribute: String,
+    pub accessor: usize,
+    pub code: FixedCode,
+}
+
+/// The units the values were baked in (see [`super::space`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SpaceRecord {
+    /// `world` or `mesh`.
+    pub mode: String,
+    /// Mesh units -> bake units (1 in mesh space).
+    pub scale: f64,
+    /// Instances (nodes, GPU instances, skin joints) considered.
+    pub instances: usize,
+    /// Why mesh units were used when world was asked for.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
 }
 
 /// How the values were scaled.
@@ -316,28 +367,33 @@ impl BakeRecord {
             .ok_or("POSITION is missing or unreadable")?;
         let main = attribute_index(pj, None, &self.attribute)
             .ok_or_else(|| format!("{} is missing", self.attribute))?;
+        // What the packed channel must span, as stored (f32).
+        let f = |x: f64| f64::from(x as f32);
         let (comps, channel, expect) = match pack {
-            Pack::Custom => (&[1][..], 0, (self.range.min, self.range.max)),
-            Pack::TexCoord(_) => (&[2][..], 0, (self.range.min, self.range.max)),
+            Pack::Custom | Pack::Portable => (&[1][..], 0, (f(self.range.min), f(self.range.max))),
+            Pack::TexCoord(_) => (&[2][..], 0, (f(self.range.min), f(self.range.max))),
             Pack::Color(c) => {
                 let e = self
                     .encoding
                     .as_ref()
                     .ok_or("a colour record without its encoding")?;
-                let enc = |h: f64| ((h - e.offset) / e.scale).clamp(0.0, 1.0);
+                let enc = |h: f64| f(((h - e.offset) / e.scale).clamp(0.0, 1.0));
                 (&[3, 4][..], c, (enc(self.range.min), enc(self.range.max)))
+            }
+            // The code is monotonic in the value, so its high byte (red) spans the codes of
+            // the range's ends.
+            Pack::Color1 => {
+                let high =
+                    |k: f64| f64::from((crate::gltf::pack::sf_encode(k) >> 8) as f32 / 255.0);
+                (&[3][..], 0, (high(self.range.min), high(self.range.max)))
             }
         };
         let (components, lo, hi) = float_data(doc, cache, (main, n), comps, channel)
             .map_err(|why| format!("{} (accessor {main}) {why}", self.attribute))?;
-        // Stored as f32: compare with the recorded f64 range rounded the same way.
-        let f = |x: f64| f64::from(x as f32);
-        if (lo, hi) != (f(expect.0), f(expect.1)) {
+        if (lo, hi) != expect {
             return Err(format!(
                 "{} (accessor {main}) holds [{lo}, {hi}] where the record says [{}, {}]",
-                self.attribute,
-                f(expect.0),
-                f(expect.1)
+                self.attribute, expect.0, expect.1
             ));
         }
         let mut out = vec![RecordEntry {
@@ -364,6 +420,14 @@ impl BakeRecord {
                 && crate::gltf::pack::check_custom_name(&p.attribute).is_ok()
         }) {
             extra(None, &p.attribute, &[2]);
+        }
+        // `portable`'s COLOR_1 beside the float values.
+        if let Some(c) = self
+            .companion
+            .as_ref()
+            .filter(|c| Some(c.attribute.as_str()) == pack.companion())
+        {
+            extra(None, &c.attribute, &[3]);
         }
         for m in self.morph_targets.iter().flatten() {
             extra(Some(m.target), &self.attribute, &comps[..1]);
@@ -494,6 +558,8 @@ pub(super) struct RecordInputs<'a> {
     /// Colour packing only: the user's COLOR_0 accessor before curvbake (None: created).
     pub color_original: Option<usize>,
     pub factor: f64,
+    /// The units the group was baked in.
+    pub space: &'a super::Space,
     pub welded_vertices: usize,
     /// The principal attribute's name when written.
     pub principal: Option<&'a str>,
@@ -524,16 +590,22 @@ pub(super) fn build_record(r: &RecordInputs, pj: &Value) -> BakeRecord {
         replaced: r.encoding.map(|_| Replaced {
             color_0: r.color_original,
         }),
+        code: (r.pack == Pack::Color1).then(FixedCode::color1),
+        companion: r.pack.companion().map(|c| CompanionRecord {
+            attribute: c.into(),
+            accessor: index(&pj["attributes"][c]),
+            code: FixedCode::color1(),
+        }),
         normalization: Normalization {
             mode: n.to_string(),
             factor: r.factor,
             units: if matches!(n, Normalize::None) {
-                "1/mesh units"
+                r.space.units().to_string()
             } else {
-                "scale-free (1/mesh units times factor)"
-            }
-            .into(),
+                format!("scale-free ({} times factor)", r.space.units())
+            },
         },
+        space: Some(r.space.to_record()),
         method: r.options.method.to_string(),
         preset: r.preset.into(),
         options: RecordedOptions::new(r.options, r.weld_tolerance),
@@ -555,13 +627,15 @@ pub(super) fn build_record(r: &RecordInputs, pj: &Value) -> BakeRecord {
     }
 }
 
-/// Refuses to replace an attribute that holds the user's data (TEXCOORD_N, or a custom name
-/// that was not written by curvbake). COLOR_0 is different: its other channels are kept.
+/// Refuses to replace an attribute that holds the user's data (TEXCOORD_N, COLOR_1, or a
+/// COLOR_0 channel unless `replace_colors`: `--replace-vertex-colors`); a custom attribute of
+/// the same name from another tool is replaced (it is what was asked for).
 pub(super) fn check_slot_free(
     pj: &Value,
     semantic: &str,
     previous: Option<usize>,
     pack: Pack,
+    replace_colors: bool,
 ) -> Result<()> {
     if let Pack::TexCoord(n) = pack {
         // glTF requires TEXCOORD_0..TEXCOORD_N-1 to exist before TEXCOORD_N.
@@ -574,8 +648,18 @@ pub(super) fn check_slot_free(
         }
     }
     let exists = pj.get("attributes").and_then(|a| a.get(semantic)).is_some();
-    if !exists || previous.is_some() || matches!(pack, Pack::Color(_)) {
+    if !exists || previous.is_some() {
         return Ok(());
+    }
+    if let Pack::Color(_) = pack {
+        if replace_colors {
+            return Ok(());
+        }
+        bail!("has its own vertex colours (COLOR_0); --pack {pack} would overwrite a channel of them and tint the asset: \
+               use --pack color1 (COLOR_1, which viewers do not multiply into the base colour) or pass --replace-vertex-colors");
+    }
+    if semantic == "COLOR_1" {
+        bail!("COLOR_1 already holds data that curvbake did not write; --pack {pack} needs COLOR_1 (use custom or texcoord:N)");
     }
     if let Pack::TexCoord(_) = pack {
         bail!("{semantic} already holds data that curvbake did not write; choose another --pack texcoord:N");

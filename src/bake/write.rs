@@ -50,6 +50,8 @@ struct Dedupe {
     main: Vec<((usize, Option<usize>), usize)>,
     /// POSITION accessor -> principal accessor.
     principal: Vec<(usize, usize)>,
+    /// POSITION accessor -> `portable`'s COLOR_1 accessor.
+    companion: Vec<(usize, usize)>,
     /// (POSITION accessor, target) -> delta accessor.
     morph: Vec<((usize, usize), usize)>,
 }
@@ -199,8 +201,10 @@ fn write_member(
     let principal_name = ctx.principal_name();
     let pj = super::prim_json(doc, p.mesh, p.prim).clone();
     let c = || format!("primitive {}", p.prim);
+    let companion = opts.pack.companion();
     // (target, name) of every entry this bake writes.
     let mut now: Vec<(Option<usize>, String)> = vec![(None, semantic.clone())];
+    now.extend(companion.map(|cn| (None, cn.to_string())));
     if est.values.principal.is_some() {
         now.push((None, principal_name.clone()));
     }
@@ -214,7 +218,12 @@ fn write_member(
         Pack::Color(_) => opt_index(&pj["attributes"], "COLOR_0").with_context(c)?,
         _ => None,
     };
-    record::check_slot_free(&pj, &semantic, ours, opts.pack).with_context(c)?;
+    record::check_slot_free(&pj, &semantic, ours, opts.pack, opts.replace_colors)
+        .with_context(c)?;
+    if let Some(cn) = companion {
+        let ours = prev.ours(None, cn);
+        record::check_slot_free(&pj, cn, ours, opts.pack, false).with_context(c)?;
+    }
     // The user's own COLOR_0 before any curvbake colour bake (restored if a later bake packs
     // elsewhere): carried over from the previous record when COLOR_0 is ours.
     let color_original = match (opts.pack, ours) {
@@ -239,6 +248,20 @@ fn write_member(
         }
     };
     set_attribute(doc, p.mesh, p.prim, None, &semantic, acc)?;
+    if let Some(cn) = companion {
+        // `portable`: COLOR_1 beside the float values, one per POSITION accessor.
+        let ca = match find(&dedupe.companion, p.position) {
+            Some(a) => a,
+            None => {
+                let slot = prev.slot(None, cn, &now);
+                let data = pack::color1_values(values);
+                let a = append::push_f32(doc, &data, 3, "VEC3", slot).with_context(c)?;
+                dedupe.companion.push((p.position, a));
+                a
+            }
+        };
+        set_attribute(doc, p.mesh, p.prim, None, cn, ca)?;
+    }
     if let Some((k1, k2)) = &est.values.principal {
         let pa = match find(&dedupe.principal, p.position) {
             Some(a) => a,
@@ -291,8 +314,10 @@ fn main_values(
     enc: Option<Encoding>,
     prim: usize,
 ) -> Result<(Vec<f32>, usize)> {
-    let Pack::Color(ch) = pack else {
-        return Ok(pack::plain_values(pack, values));
+    let ch = match pack {
+        Pack::Color(ch) => ch,
+        Pack::Color1 => return Ok((pack::color1_values(values), 3)),
+        _ => return Ok(pack::plain_values(pack, values)),
     };
     let base = match color_src {
         Some(c) => {
@@ -359,6 +384,7 @@ fn write_record(
             encoding: enc,
             color_original: w.color_original,
             factor: est.values.factor,
+            space: ctx.space,
             welded_vertices: est.welded.mesh.positions.len(),
             principal: est
                 .values

@@ -17,10 +17,11 @@
 //! guarantee by truncating to `byteLength`). The bake edits `json` and appends to `buffers[0]`; the writer
 //! ([`mod@write`]) serialises it as .gltf + .bin or .glb. Nothing here knows about curvature.
 //!
-//! Module map: `safety` (URI policy, refused extensions, size limits), [`datauri`] (base64
+//! Module map: `safety` (URI policy, refused extensions, size limits), [`meshopt`]
+//! (EXT/KHR_meshopt_compression decoded into plain bufferViews), [`datauri`] (base64
 //! data URIs), `glb` (the binary container), [`read`] (file -> Document), [`accessor`]
 //! (bounds-checked accessor decoding, sparse, normalized, quantized), `geometry` (primitive
-//! modes -> triangle lists), [`nodes`] (node transforms, non-uniform scale), `append`
+//! modes -> triangle lists), [`nodes`] (node transforms, instance scales), `append`
 //! (new accessors/bufferViews into buffer 0), [`pack`] (attribute packing modes),
 //! [`materials`] (effects written into material extras), [`mod@write`] (serialise, atomic write).
 
@@ -31,6 +32,7 @@ pub mod fields;
 pub(crate) mod geometry;
 pub(crate) mod glb;
 pub mod materials;
+pub mod meshopt;
 pub mod nodes;
 pub mod pack;
 pub(crate) mod prune;
