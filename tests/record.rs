@@ -399,6 +399,15 @@ fn re_bakes_leave_no_unreferenced_accessor_or_buffer_view() {
             vec![vec!["--pack", "color:r"], vec!["--pack", "color:g"], vec![]],
         ),
         (
+            &sphere,
+            vec![
+                vec!["--pack", "portable", "--normalize", "bbox"],
+                vec!["--pack", "color1", "--normalize", "bbox"],
+                vec!["--pack", "portable", "--normalize", "bbox"],
+                vec![],
+            ],
+        ),
+        (
             &morph,
             vec![
                 vec!["--morph-targets", "--principal"],
@@ -459,4 +468,36 @@ fn an_unknown_extension_keeps_unused_accessors_in_place_with_a_note() {
     assert!(prim(&oj)["attributes"]
         .get("_CURVATURE_PRINCIPAL")
         .is_none());
+}
+
+#[test]
+fn portable_and_color1_records_verify_after_renumbering() {
+    let dir = temp_dir("record-portable");
+    for pack in ["portable", "color1"] {
+        let baked = dir.join(format!("{pack}.glb"));
+        bake(
+            &sphere(&dir),
+            &baked,
+            &["--pack", pack, "--normalize", "bbox"],
+        );
+        let (mut j, bin) = load(&baked);
+        let n = j["accessors"].as_array().unwrap().len();
+        renumber_accessors(&mut j, &(0..n).rev().collect::<Vec<_>>());
+        let file = save(&dir, &format!("{pack}.rev.glb"), &j, &bin);
+        let text = inspect(&file);
+        assert!(
+            text.contains("curvature bakes") && !text.contains("stale"),
+            "{pack}: {text}"
+        );
+        let out = dir.join(format!("{pack}.out.glb"));
+        let err = bake(&file, &out, &["--pack", pack, "--normalize", "bbox"]);
+        assert!(!err.contains("does not match"), "{pack}: {err}");
+        let (oj, _) = load(&out);
+        assert_eq!(
+            oj["accessors"].as_array().unwrap().len(),
+            n,
+            "{pack}: slots reused"
+        );
+        assert_eq!(unreferenced(&oj), (vec![], vec![]), "{pack}");
+    }
 }
