@@ -58,6 +58,9 @@ export const PACKS = [
   affine('g'),
   affine('b'),
   affine('a'),
+  { pack: 'color1', semantic: 'COLOR_1', needsRecord: false, decode: color1Decode, bound: color1Bound },
+  { ...float('portable', '_CURVATURE_SF'), label: 'portable (_CURVATURE_SF)' },
+  { pack: 'portable', label: 'portable (COLOR_1)', semantic: 'COLOR_1', needsRecord: false, decode: color1Decode, bound: color1Bound },
 ];
 
 /** A row's table label. */

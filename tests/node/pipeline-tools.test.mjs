@@ -23,6 +23,7 @@ const cell = (tool, flags, pack) => {
 const colours = PACKS.filter((p) => p.semantic === 'COLOR_0').map(labelOf);
 const GP = TOOLS.filter((t) => t.tool === 'gltfpack').map((t) => t.flags);
 const GT = TOOLS.filter((t) => t.tool === 'glTF-Transform').map((t) => t.flags);
+const packRowOf = (label) => PACKS.find((r) => labelOf(r) === label);
 
 test('every tool ran on every pack, and every surviving attribute matched every vertex by position', () => {
   assert.equal(m.cells.size, TOOLS.length * PACKS.length);
@@ -83,6 +84,33 @@ test('gltfpack drops primitive extras (the colour decode constants) unless -ke',
       assert.equal(c.decodable, flags.includes('-ke'), `${flags} ${pack}`);
     }
   }
+});
+
+// The scale-free modes (--pack color1 / portable): made to survive the tools' default runs.
+const FLOAT_SF = 'portable (_CURVATURE_SF)';
+const CODE_SF = 'portable (COLOR_1)';
+
+test('--pack portable survives every glTF-Transform command and every gltfpack flag set within 1 %, through one of its attributes, decodable without the record', () => {
+  for (const t of TOOLS) {
+    const f = cell(t.tool, t.flags, FLOAT_SF);
+    const c = cell(t.tool, t.flags, CODE_SF);
+    assert.ok(f.survives || c.survives, `${t.tool} ${t.flags}: _CURVATURE_SF ${JSON.stringify(f)}, COLOR_1 ${JSON.stringify(c)}`);
+    assert.equal(packRowOf(FLOAT_SF).needsRecord || packRowOf(CODE_SF).needsRecord, false);
+  }
+  // Which one: glTF-Transform keeps the float exactly; gltfpack keeps the COLOR_1 code exactly.
+  for (const op of GT) assert.equal(cell('glTF-Transform', op, FLOAT_SF).maxRel, 0, op);
+  for (const flags of GP) assert.ok(cell('gltfpack', flags, CODE_SF).withinBound, flags);
+});
+
+test('--pack color1: gltfpack keeps the COLOR_1 code exactly with every flag set (8-bit exact); glTF-Transform prune and optimize delete COLOR_1', () => {
+  for (const flags of GP) assert.ok(cell('gltfpack', flags, 'color1').withinBound, flags);
+  for (const op of GT) {
+    const c = cell('glTF-Transform', op, 'color1');
+    if (op === 'prune' || op === 'optimize') assert.equal(c.present, false, op);
+    else assert.ok(c.withinBound, op);
+  }
+  // The code's own error on spot (|k| <= 74): about 1e-4 of the value range.
+  assert.ok(cell('glTF-Transform', 'copy', 'color1').maxRel < 2e-4);
 });
 
 test('the README table is what this run measured', () => {

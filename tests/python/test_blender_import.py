@@ -26,7 +26,7 @@ from test_trimesh_read import bake, decode_accessor, read_glb
 
 BPY_PYTHON = REPO / ".venv-bpy" / "bin" / "python"
 SPOT = REPO / "fixtures" / "real-meshes" / "spot.obj"
-PACKS = ["custom", "texcoord:1", "color:r", "color:g", "color:b", "color:a"]
+PACKS = ["custom", "texcoord:1", "color:r", "color:g", "color:b", "color:a", "color1", "portable"]
 
 
 def slug(pack: str) -> str:
@@ -149,6 +149,8 @@ BLENDER = {
     "color:g": ("Color", "CORNER", "BYTE_COLOR", affine(1)),
     "color:b": ("Color", "CORNER", "BYTE_COLOR", affine(2)),
     "color:a": ("Color", "CORNER", "BYTE_COLOR", affine(3)),
+    "color1": None,  # the importer reads COLOR_0 only
+    "portable": ("_CURVATURE_SF", "POINT", "FLOAT", FIRST),  # its COLOR_1 is dropped as above
 }
 
 
@@ -201,3 +203,20 @@ def test_reexport_keeps_texcoord_exactly(blender):
         pos = decode_accessor(doc, binary, p["attributes"]["POSITION"]).astype(np.float64)
         got = decode_accessor(doc, binary, p["attributes"]["TEXCOORD_1"])[:, 0]
         assert np.array_equal(np.float32(got), np.float32(blender["reference"].at(pos)))
+
+
+def test_obj_bake_imports_smooth_and_reexports_without_inflating(blender):
+    """The bake of an OBJ without `vn` carries NORMAL (--obj-normals auto), so Blender imports it
+    smooth-shaded and its re-export keeps about the vertex count (without NORMAL: every face
+    sharp, 3,225 vertices re-exported as 17,564)."""
+    src = blender["files"]["custom"]
+    doc, _ = read_glb(src)
+    prim = doc["meshes"][0]["primitives"][0]
+    assert "NORMAL" in prim["attributes"], "the OBJ bake writes NORMAL"
+    n_in = doc["accessors"][prim["attributes"]["POSITION"]]["count"]
+    obj = imported(blender, "custom")
+    assert obj["sharp_faces"] == 0, f"{obj['sharp_faces']} of {obj['faces']} faces imported sharp"
+    exported, _ = read_glb(Path(blender["result"]["files"][str(src)]["exports"]["default"]))
+    n_out = sum(exported["accessors"][p["attributes"]["POSITION"]]["count"] for m in exported["meshes"] for p in m["primitives"])
+    print(f"Blender re-export: {n_in} -> {n_out} vertices")
+    assert n_out <= 1.05 * n_in, f"re-export inflates {n_in} -> {n_out} vertices"

@@ -228,6 +228,8 @@ TRIMESH_PACKS = {
     "color:g": ("visual", "color", 1),
     "color:b": ("visual", "color", 2),
     "color:a": ("visual", "color", 3),
+    "color1": None,  # COLOR_1 is not loaded
+    "portable": ("vertex_attributes", "_CURVATURE_SF", 0),
 }
 
 
