@@ -58,6 +58,10 @@ export const PACKS = [
   affine('g'),
   affine('b'),
   affine('a'),
+  // The scale-free modes: no record needed; values are k = H * factor (bbox diagonal).
+  { pack: 'color1', semantic: 'COLOR_1', needsRecord: false, decode: (e) => color1Decode(e), bound: (k) => color1Bound(k) },
+  { pack: 'portable', semantic: '_CURVATURE_SF', label: 'portable (_CURVATURE_SF)', needsRecord: false, decode: (e) => e[0], bound: exact },
+  { pack: 'portable', semantic: 'COLOR_1', label: 'portable (COLOR_1)', needsRecord: false, decode: (e) => color1Decode(e), bound: (k) => color1Bound(k) },
 ];
 
 /** A row's table label. */

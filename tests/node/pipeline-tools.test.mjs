@@ -90,3 +90,24 @@ test('the README table is what this run measured', () => {
   assert.ok(section !== null, 'README.md has the pipeline-tools section markers');
   assert.equal(section, markdown(m), 'README table is stale: run `node tests/node/pipeline-tools.mjs --write-readme`');
 });
+
+test('--pack portable survives every tool run within 1 % of the value range and decodes without the record', () => {
+  for (const t of TOOLS) {
+    const sf = m.cells.get(key(t, 'portable (_CURVATURE_SF)'));
+    const c1 = m.cells.get(key(t, 'portable (COLOR_1)'));
+    assert.ok(!sf.error && !c1.error, `${t.tool} ${t.flags}`);
+    const kept = [sf, c1].filter((c) => c.present && c.decodable !== false);
+    assert.ok(kept.length > 0, `${t.tool} ${t.flags}: neither attribute of --pack portable survived`);
+    for (const c of kept) assert.ok(c.maxRel < 0.01, `${t.tool} ${t.flags}: ${c.maxRel}`);
+  }
+});
+
+test('--pack color1 (COLOR_1) survives every gltfpack run and every glTF-Transform command but prune/optimize, within the code bound', () => {
+  for (const t of TOOLS) {
+    const c = m.cells.get(key(t, 'color1'));
+    assert.ok(!c.error, `${t.tool} ${t.flags}: ${c.error}`);
+    const pruned = t.tool === 'glTF-Transform' && (t.flags === 'prune' || t.flags === 'optimize');
+    assert.equal(c.present, !pruned, `${t.tool} ${t.flags}`);
+    if (c.present) assert.ok(c.maxRel < 1e-3, `${t.tool} ${t.flags}: ${c.maxRel}`);
+  }
+});
