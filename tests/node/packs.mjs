@@ -58,6 +58,10 @@ export const PACKS = [
   affine('g'),
   affine('b'),
   affine('a'),
+  // The scale-free modes: no record needed; values are k = H * factor (bbox diagonal).
+  { pack: 'color1', semantic: 'COLOR_1', needsRecord: false, decode: color1Decode, bound: color1Bound },
+  { ...float('portable', '_CURVATURE_SF'), label: 'portable (_CURVATURE_SF)' },
+  { pack: 'portable', label: 'portable (COLOR_1)', semantic: 'COLOR_1', needsRecord: false, decode: color1Decode, bound: color1Bound },
 ];
 
 /** A row's table label. */
