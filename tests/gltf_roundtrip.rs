@@ -408,7 +408,12 @@ fn rebaking_with_other_options_leaves_no_stale_curvature() {
     let f = dir.join("f.glb");
     let g = dir.join("g.glb");
     let h = dir.join("h.glb");
-    bake(&boxin, &f, &["--pack", "color:r"]).unwrap();
+    bake(
+        &boxin,
+        &f,
+        &["--pack", "color:r", "--replace-vertex-colors"],
+    )
+    .unwrap();
     assert_ne!(
         read_json_any(&f)["meshes"][0]["primitives"][0]["attributes"]["COLOR_0"],
         orig
@@ -491,7 +496,21 @@ fn packing_modes_write_where_asked_and_record_the_range() {
         .as_u64()
         .unwrap() as usize;
     let orig = curvbake::gltf::accessor::decode(&doc, col_acc).unwrap();
-    let (bj, bbin, _) = bake_glb(&box_in, &dir, "boxcolor", &["--pack", "color:g"]);
+    // Without the explicit flag the asset's own vertex colours are never overwritten.
+    let refused = bake(&box_in, &dir.join("refused.glb"), &["--pack", "color:g"])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        refused.contains("COLOR_0") && refused.contains("--replace-vertex-colors"),
+        "{refused}"
+    );
+    assert!(!dir.join("refused.glb").exists());
+    let (bj, bbin, _) = bake_glb(
+        &box_in,
+        &dir,
+        "boxcolor",
+        &["--pack", "color:g", "--replace-vertex-colors"],
+    );
     let new = curvature_of(&bj, &bbin, 0, 0, "COLOR_0");
     let k = orig.layout.components;
     assert_eq!(new.len(), orig.values.len());
@@ -529,7 +548,8 @@ fn decoders_agree_with_plain_float_twins() {
     let prim = twin.tri_primitive(&qp, &qt);
     twin.mesh("twin", vec![prim]);
     let tw = write_fixture(&dir, "qtwin.glb", &twin.glb());
-    let (qj, qb, qr) = bake_glb(&q, &dir, "q", &[]);
+    // (--space mesh: the integers as they are; world units are tests/space.rs's subject.)
+    let (qj, qb, qr) = bake_glb(&q, &dir, "q", &["--space", "mesh"]);
     let (tj, tb, _) = bake_glb(&tw, &dir, "qt", &[]);
     let hq = curvature_of(&qj, &qb, 0, 0, "_CURVATURE");
     assert_eq!(hq, curvature_of(&tj, &tb, 0, 0, "_CURVATURE"));
@@ -543,7 +563,7 @@ fn decoders_agree_with_plain_float_twins() {
     assert_eq!(qr["non_uniform_scale"], json!([]));
     // Normalized SHORT: value / 32767, radius 0.9 -> H ~ 1/0.9.
     let qn = write_fixture(&dir, "qn.glb", &quantized_sphere(true).glb());
-    let (nj, nb, _) = bake_glb(&qn, &dir, "qn", &[]);
+    let (nj, nb, _) = bake_glb(&qn, &dir, "qn", &["--space", "mesh"]);
     let hn = curvature_of(&nj, &nb, 0, 0, "_CURVATURE");
     for (a, b) in hn.iter().zip(&hw) {
         assert!((a * 0.9 - b).abs() < 0.01 * b, "{a} vs {b}");

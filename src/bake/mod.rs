@@ -24,11 +24,13 @@ mod group;
 mod morph;
 pub mod record;
 mod report;
+pub mod space;
 mod write;
 
 use group::{check_finite, BakeState, GroupCtx, Prim};
 pub use record::{options_json, BakeRecord, RECORD_KEY};
 pub use report::{PrimitiveReport, Report, Stats, Timings};
+pub use space::{Space, SpaceMode};
 use write::{Estimated, Scattered};
 
 use crate::curvature::{self, Options};
@@ -59,6 +61,10 @@ pub struct BakeOptions {
     pub morph_targets: bool,
     /// Weld tolerance in mesh units (0 = positions must be bitwise equal).
     pub weld_tolerance: f64,
+    /// Units to bake in (see [`space`]).
+    pub space: SpaceMode,
+    /// Allow `--pack color:*` to overwrite a channel of the asset's own COLOR_0.
+    pub replace_colors: bool,
 }
 
 impl Default for BakeOptions {
@@ -70,6 +76,8 @@ impl Default for BakeOptions {
             pack: Pack::Custom,
             morph_targets: false,
             weld_tolerance: 0.0,
+            space: SpaceMode::World,
+            replace_colors: false,
         }
     }
 }
@@ -92,8 +100,11 @@ pub fn bake(
     if opts.pack == Pack::Custom {
         pack::check_custom_name(&opts.attribute)?;
     }
-    if opts.morph_targets && matches!(opts.pack, Pack::Color(_)) {
-        bail!("--morph-targets cannot be combined with --pack color:* (colour deltas would not blend to the right value); use custom or texcoord:N");
+    if opts.morph_targets && matches!(opts.pack, Pack::Color(_) | Pack::Color1 | Pack::Portable) {
+        bail!("--morph-targets cannot be combined with --pack {} (encoded colour deltas would not blend to the right value); use custom or texcoord:N", opts.pack);
+    }
+    if opts.pack.scale_free() && matches!(opts.curvature.normalize, curvature::Normalize::None) {
+        bail!("--pack {} stores scale-free values: use --normalize bbox (its default) or length=L, not none", opts.pack);
     }
     let mut report = Report {
         non_uniform_instances: nodes::non_uniform_instances(doc)?,
@@ -121,21 +132,35 @@ pub fn bake(
         budget: buffer_bytes
             .saturating_mul(16)
             .saturating_add(MIN_DECODE_BUDGET),
+        replaced: Vec::new(),
     };
+    let refs = crate::gltf::refs::accessor_refs(&doc.json);
+    let instances = nodes::mesh_instances(doc)?;
     let total = groups.len();
     for (g, members) in groups.iter().enumerate() {
         progress(g, total);
+        let space = group_space(opts.space, &selected, members, &instances);
+        if space.disagrees() {
+            report.warnings.push(format!(
+                "mesh {}: baked in mesh units: {}",
+                selected[members[0]].mesh,
+                space.reason.as_deref().unwrap_or("")
+            ));
+        }
         let ctx = GroupCtx {
             opts,
             selected: &selected,
             members,
             index: g,
+            refs: &refs,
+            space: &space,
         };
         let f = bake_group(doc, &ctx, &mut state)
             .map_err(|e| e.context(format!("mesh {}", selected[members[0]].mesh)))?;
         report.normalization_factor.push(f);
     }
     progress(total, total);
+    drop_replaced(doc, &mut state)?;
 
     // Reports in selection order: skipped ones as selected, baked ones from their group.
     report.notes = state.notes;
@@ -149,6 +174,67 @@ pub fn bake(
         })
         .collect();
     Ok(report)
+}
+
+/// The space of a group: every instance of every mesh it holds (see [`space::choose`]).
+fn group_space(
+    mode: SpaceMode,
+    selected: &[Prim],
+    members: &[usize],
+    instances: &[Vec<nodes::Instance>],
+) -> Space {
+    let mut meshes: Vec<usize> = members.iter().map(|&i| selected[i].mesh).collect();
+    meshes.sort_unstable();
+    meshes.dedup();
+    let all: Vec<&nodes::Instance> = meshes
+        .iter()
+        .flat_map(|&m| instances.get(m).into_iter().flatten())
+        .collect();
+    space::choose(mode, &all)
+}
+
+/// Removes the accessors (and their bufferViews) an earlier bake wrote that this one no
+/// longer uses, e.g. `_CURVATURE_PRINCIPAL` after a re-bake without --principal, so a re-bake
+/// leaves nothing unreferenced; then renumbers what the records and reports say. An asset with
+/// an extension that might reference accessors keeps them (noted).
+fn drop_replaced(doc: &mut Document, state: &mut BakeState) -> Result<()> {
+    let refs = crate::gltf::refs::accessor_refs(&doc.json);
+    let unused = state
+        .replaced
+        .iter()
+        .filter(|&&a| refs.get(a).is_some_and(Vec::is_empty))
+        .count();
+    if unused == 0 {
+        return Ok(());
+    }
+    if let Some(ext) = crate::gltf::prune::renumber_blocker(&doc.json) {
+        state.notes.push(format!(
+            "{unused} accessor(s) an earlier bake wrote are no longer used; left in place because the asset uses {ext}, which may reference accessors"
+        ));
+        return Ok(());
+    }
+    let Some(new) = crate::gltf::prune::remove_unreferenced_accessors(doc, &state.replaced) else {
+        return Ok(());
+    };
+    let at = |a: usize| new[a].expect("a used accessor is kept");
+    for r in state.reports.iter_mut().flatten() {
+        r.accessor = r.accessor.map(at);
+        let pj = prim_json(doc, r.mesh, r.primitive);
+        if let Some(mut rec) = BakeRecord::read_valid(pj) {
+            rec.accessor = at(rec.accessor);
+            if let Some(p) = rec.principal.as_mut() {
+                p.accessor = at(p.accessor);
+            }
+            if let Some(c) = rec.companion.as_mut() {
+                c.accessor = at(c.accessor);
+            }
+            for m in rec.morph_targets.iter_mut().flatten() {
+                m.accessor = at(m.accessor);
+            }
+            record::set_record(doc, r.mesh, r.primitive, &rec)?;
+        }
+    }
+    Ok(())
 }
 
 /// A primitive in file order: skipped (with its report) or selected (index into the
@@ -271,12 +357,14 @@ fn bake_group(doc: &mut Document, ctx: &GroupCtx, state: &mut BakeState) -> Resu
     let opts = ctx.opts;
     let mut t = Timings::default();
     let clock = Instant::now();
-    let gg = group::group_geometry(doc, ctx.selected, ctx.members, &mut state.budget)?;
+    let mut gg = group::group_geometry(doc, ctx.selected, ctx.members, &mut state.budget)?;
+    gg.scale = ctx.space.scale;
     t.decode = clock.elapsed().as_secs_f64();
 
     let clock = Instant::now();
-    let welded =
+    let mut welded =
         weld_by_position(&gg.positions, &gg.triangles, opts.weld_tolerance).context("welding")?;
+    space::apply(&mut welded.mesh.positions, gg.scale);
     t.weld = clock.elapsed().as_secs_f64();
 
     let clock = Instant::now();

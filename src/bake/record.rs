@@ -3,6 +3,24 @@
 //! the re-bake bookkeeping built on it (which slots are curvbake's to overwrite, which stale
 //! entries to remove). README "Output format" shows an example.
 //!
+//! **Reading a record.** Tools that rewrite a glTF (glTF-Transform, gltfpack, exporters)
+//! renumber, reorder, deduplicate and prune accessors but keep extras, so a recorded accessor
+//! index proves nothing. [`BakeRecord::check`] finds the bake by its attribute *name*
+//! (`attributes[attribute]`, `attributes[principal.attribute]`, `targets[t][attribute]`) and
+//! verifies it against the data: a float, non-normalized, non-sparse accessor of the pack's
+//! type with POSITION's count whose decoded values span exactly the recorded `range` (in the
+//! packed channel, through `encoding` for colour). A record that fails is *stale*: `inspect`
+//! lists it apart, the bake notes it, ignores it and writes a fresh record.
+//!
+//! **Overwriting.** A re-bake overwrites an accessor in place only when the record verifies
+//! and `reusable` proves the slot is curvbake's alone: a tight float block in buffer 0, and
+//! no reference anywhere (other attributes, indices, morph targets, skins, animation
+//! samplers, extensions such as `EXT_mesh_gpu_instancing`) except this same entry of the
+//! primitives baked with it. Otherwise it appends a fresh accessor. Accessors of an earlier
+//! bake that nothing uses afterwards are removed (`gltf::prune`), so re-bakes leave nothing
+//! unreferenced; a COLOR_0 curvbake replaced is restored only if the recorded original is
+//! still an unreferenced colour accessor of the right count.
+//!
 //! Schema (keys in this order; optional ones only where they apply; every number finite):
 //!
 //! | key | type | meaning |
@@ -10,13 +28,16 @@
 //! | `generator` | string | `curvbake <version>` |
 //! | `quantity` | string | `mean_curvature` |
 //! | `sign` | string | the sign convention in words |
-//! | `attribute` | string | the attribute written: `_CURVATURE`, `TEXCOORD_n` or `COLOR_0` |
-//! | `pack` | string | `custom`, `texcoord:N` or `color:r\|g\|b\|a` |
-//! | `accessor` | integer | the accessor `attribute` pointed at when written |
+//! | `attribute` | string | the attribute written: `_CURVATURE`, `TEXCOORD_n`, `COLOR_0`, `COLOR_1` or `_CURVATURE_SF` |
+//! | `pack` | string | `custom`, `texcoord:N`, `color:r\|g\|b\|a`, `color1` or `portable` |
+//! | `accessor` | integer | the accessor `attribute` pointed at when written (informational: readers find the data by `attribute`) |
 //! | `range` | `{min, max}` | range of the baked values H (before any colour encoding) |
 //! | `encoding` | `{channel, decode, scale, offset}` | colour packing: `H = stored * scale + offset` |
 //! | `replaced` | `{COLOR_0: integer or null}` | colour packing: the user's COLOR_0 accessor before curvbake (null: curvbake created COLOR_0) |
-//! | `normalization` | `{mode, factor, units}` | `none`/`bbox`/`length=L`; raw 1/mesh-unit values were multiplied by `factor` |
+//! | `code` | `{code, decode, value}` | `color1`: the fixed COLOR_1 code (decoding never needs it) |
+//! | `companion` | `{attribute, accessor, code}` | `portable`: the COLOR_1 written beside `_CURVATURE_SF` |
+//! | `normalization` | `{mode, factor, units}` | `none`/`bbox`/`length=L`; raw values (1/`space` units) were multiplied by `factor` |
+//! | `space` | `{mode, scale, instances, reason?}` | `world`: positions were multiplied by `scale` (the instances' uniform world scale) before estimating; `mesh`: not (why, when world was asked for) |
 //! | `method` | string | `quadric` or `cotan` |
 //! | `preset` | string | the preset the options started from |
 //! | `options` | object | every estimator option ([`RecordedOptions`]) and the weld tolerance |
@@ -28,7 +49,9 @@
 
 use crate::curvature::auto::AutoChoice;
 use crate::curvature::{Neighborhood, Normalize, Options};
+use crate::gltf::accessor::{self, FLOAT};
 use crate::gltf::pack::{Encoding, Pack};
+use crate::gltf::refs::AccessorRef;
 use crate::gltf::Document;
 use crate::{bail, Result};
 use serde::{Deserialize, Serialize};
@@ -51,7 +74,14 @@ pub struct BakeRecord {
     pub encoding: Option<ColorEncoding>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub replaced: Option<Replaced>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub code: Option<FixedCode>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub companion: Option<CompanionRecord>,
     pub normalization: Normalization,
+    /// Absent in records written before `--space` existed (then: mesh units).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub space: Option<SpaceRecord>,
     pub method: String,
     pub preset: String,
     pub options: RecordedOptions,
@@ -139,6 +169,47 @@ pub struct Replaced {
     /// The user's COLOR_0 accessor, or `None` when curvbake created COLOR_0.
     #[serde(rename = "COLOR_0")]
     pub color_0: Option<usize>,
+}
+
+/// The fixed, scale-free COLOR_1 code of `color1`/`portable` (see [`crate::gltf::pack`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FixedCode {
+    pub code: String,
+    pub decode: String,
+    pub value: String,
+}
+
+impl FixedCode {
+    /// The code as documented in README "Output format".
+    pub fn color1() -> FixedCode {
+        FixedCode {
+            code: "q = round(65535 * (0.5 + 0.5 * asinh(k) / asinh(1e4))), r = (q >> 8) / 255, g = (q & 255) / 255, b = 0".into(),
+            decode: "k = sinh((2 * (round(255 r) * 256 + round(255 g)) / 65535 - 1) * asinh(1e4))".into(),
+            value: "k = H * normalization.factor (scale-free)".into(),
+        }
+    }
+}
+
+/// `portable`: the second attribute it writes.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CompanionRecord {
+    pub attribute: String,
+    pub accessor: usize,
+    pub code: FixedCode,
+}
+
+/// The units the values were baked in (see [`super::space`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SpaceRecord {
+    /// `world` or `mesh`.
+    pub mode: String,
+    /// Mesh units -> bake units (1 in mesh space).
+    pub scale: f64,
+    /// Instances (nodes, GPU instances, skin joints) considered.
+    pub instances: usize,
+    /// Why mesh units were used when world was asked for.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
 }
 
 /// How the values were scaled.
@@ -273,27 +344,257 @@ impl BakeRecord {
     pub fn to_json(&self) -> Value {
         serde_json::to_value(self).expect("a record holds only finite numbers")
     }
+}
 
-    /// Every accessor this record names (main, principal, morph deltas).
-    pub fn accessors(&self) -> Vec<usize> {
-        let mut out = vec![self.accessor];
-        out.extend(self.principal.as_ref().map(|p| p.accessor));
-        out.extend(self.morph_targets.iter().flatten().map(|m| m.accessor));
-        out
+/// One attribute entry a record names, found through its name (never through the recorded
+/// index alone) and verified against the data.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RecordEntry {
+    /// `None`: `attributes`; `Some(t)`: `targets[t]`.
+    pub target: Option<usize>,
+    pub name: String,
+    pub accessor: usize,
+    /// Float components per element (1 SCALAR, 2 VEC2, 3/4 colour).
+    pub components: usize,
+}
+
+/// A primitive's record checked against its data.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RecordStatus {
+    /// No record.
+    Absent,
+    /// A record that no longer describes the data (why): ignored, and reported.
+    Stale(String),
+    /// The record and the entries of it that the data confirms (the main attribute first).
+    Verified(Box<BakeRecord>, Vec<RecordEntry>),
+}
+
+impl BakeRecord {
+    /// Checks primitive `pj`'s record against the document's data. The bake is identified by
+    /// its attribute name: `attributes[record.attribute]` must be a float accessor of the pack
+    /// mode's type with POSITION's count, whose values (decoded, in the packed channel) span
+    /// exactly the recorded range; the principal and morph-delta entries are found by name too
+    /// and kept when their type and count match. The recorded accessor indices are never used:
+    /// tools that rewrite a glTF renumber accessors. Cost: one decode per entry.
+    pub fn check(doc: &Document, pj: &Value) -> RecordStatus {
+        BakeRecord::check_cached(doc, pj, &mut DecodeCache::new())
     }
 
-    /// `(morph target or None, attribute name, accessor)` of every attribute entry the
-    /// record says curvbake wrote.
-    fn entries(&self) -> Vec<(Option<usize>, String, usize)> {
-        let mut out = vec![(None, self.attribute.clone(), self.accessor)];
-        if let Some(p) = &self.principal {
-            out.push((None, p.attribute.clone(), p.accessor));
+    /// [`BakeRecord::check`] reusing the decodes of earlier checks (`cache`).
+    pub fn check_cached(doc: &Document, pj: &Value, cache: &mut DecodeCache) -> RecordStatus {
+        let rec = match BakeRecord::read(pj) {
+            RecordState::Absent => return RecordStatus::Absent,
+            RecordState::Invalid(why) => {
+                return RecordStatus::Stale(format!("not a curvbake record ({why})"))
+            }
+            RecordState::Present(r) => *r,
+        };
+        match rec.verify(doc, pj, cache) {
+            Ok(entries) => RecordStatus::Verified(Box::new(rec), entries),
+            Err(why) => RecordStatus::Stale(why),
+        }
+    }
+
+    fn verify(
+        &self,
+        doc: &Document,
+        pj: &Value,
+        cache: &mut DecodeCache,
+    ) -> Result<Vec<RecordEntry>, String> {
+        let pack: Pack = self
+            .pack
+            .parse()
+            .map_err(|_| format!("unknown pack '{}'", self.pack))?;
+        if pack.semantic(&self.attribute) != self.attribute
+            || (pack == Pack::Custom
+                && crate::gltf::pack::check_custom_name(&self.attribute).is_err())
+        {
+            return Err(format!(
+                "pack {} cannot write {}",
+                self.pack, self.attribute
+            ));
+        }
+        let n = attribute_index(pj, None, "POSITION")
+            .and_then(|a| accessor::layout(doc, a).ok())
+            .map(|l| l.count)
+            .ok_or("POSITION is missing or unreadable")?;
+        let main = attribute_index(pj, None, &self.attribute)
+            .ok_or_else(|| format!("{} is missing", self.attribute))?;
+        // What the packed channel must span, as stored (f32).
+        let f = |x: f64| f64::from(x as f32);
+        let (comps, channel, expect) = match pack {
+            Pack::Custom | Pack::Portable => (&[1][..], 0, (f(self.range.min), f(self.range.max))),
+            Pack::TexCoord(_) => (&[2][..], 0, (f(self.range.min), f(self.range.max))),
+            Pack::Color(c) => {
+                let e = self
+                    .encoding
+                    .as_ref()
+                    .ok_or("a colour record without its encoding")?;
+                let enc = |h: f64| f(((h - e.offset) / e.scale).clamp(0.0, 1.0));
+                (&[3, 4][..], c, (enc(self.range.min), enc(self.range.max)))
+            }
+            // The code is monotonic in the value, so its high byte (red) spans the codes of
+            // the range's ends.
+            Pack::Color1 => {
+                let high =
+                    |k: f64| f64::from((crate::gltf::pack::sf_encode(k) >> 8) as f32 / 255.0);
+                (&[3][..], 0, (high(self.range.min), high(self.range.max)))
+            }
+        };
+        let (components, lo, hi) = float_data(doc, cache, (main, n), comps, channel)
+            .map_err(|why| format!("{} (accessor {main}) {why}", self.attribute))?;
+        if (lo, hi) != expect {
+            return Err(format!(
+                "{} (accessor {main}) holds [{lo}, {hi}] where the record says [{}, {}]",
+                self.attribute, expect.0, expect.1
+            ));
+        }
+        let mut out = vec![RecordEntry {
+            target: None,
+            name: self.attribute.clone(),
+            accessor: main,
+            components,
+        }];
+        let mut extra = |target: Option<usize>, name: &str, comps: &[usize]| {
+            if let Some(a) = attribute_index(pj, target, name) {
+                if let Ok((components, _, _)) = float_data(doc, cache, (a, n), comps, 0) {
+                    out.push(RecordEntry {
+                        target,
+                        name: name.to_string(),
+                        accessor: a,
+                        components,
+                    });
+                }
+            }
+        };
+        // The principal attribute is always `<custom name>_PRINCIPAL`: never a standard one.
+        if let Some(p) = self.principal.as_ref().filter(|p| {
+            p.attribute.ends_with("_PRINCIPAL")
+                && crate::gltf::pack::check_custom_name(&p.attribute).is_ok()
+        }) {
+            extra(None, &p.attribute, &[2]);
+        }
+        // `portable`'s COLOR_1 beside the float values.
+        if let Some(c) = self
+            .companion
+            .as_ref()
+            .filter(|c| Some(c.attribute.as_str()) == pack.companion())
+        {
+            extra(None, &c.attribute, &[3]);
         }
         for m in self.morph_targets.iter().flatten() {
-            out.push((Some(m.target), self.attribute.clone(), m.accessor));
+            extra(Some(m.target), &self.attribute, &comps[..1]);
         }
-        out
+        Ok(out)
     }
+}
+
+/// `attributes[name]` (or `targets[t][name]`) of primitive `pj` as an index.
+fn attribute_index(pj: &Value, target: Option<usize>, name: &str) -> Option<usize> {
+    let obj = match target {
+        None => pj.get("attributes"),
+        Some(t) => pj.get("targets").and_then(|ts| ts.get(t)),
+    };
+    obj?.get(name)?.as_u64().map(|a| a as usize)
+}
+
+/// Per accessor: (components, (min, max) of each component) once decoded, or why it is not
+/// a float accessor curvbake could have written. Primitives sharing an accessor decode it once.
+pub type DecodeCache = std::collections::HashMap<usize, Result<(usize, Vec<(f64, f64)>), String>>;
+
+/// Checks accessor `a` is what curvbake writes (float, not normalized, not sparse, `n`
+/// elements of one of `comps` components) and returns (components, min, max of `channel`).
+/// The layout is checked before anything is decoded, so the decode is bounded by `n`.
+fn float_data(
+    doc: &Document,
+    cache: &mut DecodeCache,
+    (a, n): (usize, usize),
+    comps: &[usize],
+    channel: usize,
+) -> Result<(usize, f64, f64), String> {
+    let j = doc.array("accessors").get(a).ok_or("does not exist")?;
+    if j.get("sparse").is_some() {
+        return Err("is sparse".into());
+    }
+    let l = accessor::layout(doc, a).map_err(|e| format!("cannot be read: {e}"))?;
+    if l.component_type != FLOAT || l.normalized {
+        return Err(format!(
+            "is {}{}, not float",
+            accessor::component_name(l.component_type),
+            if l.normalized { " normalized" } else { "" }
+        ));
+    }
+    if !comps.contains(&l.components) || l.count != n {
+        let kinds: Vec<&str> = comps
+            .iter()
+            .map(|&c| ["", "SCALAR", "VEC2", "VEC3", "VEC4"][c.min(4)])
+            .collect();
+        return Err(format!(
+            "is {} x {}, not {} x {n} (POSITION's count)",
+            l.kind,
+            l.count,
+            kinds.join(" or ")
+        ));
+    }
+    let ranges = cache
+        .entry(a)
+        .or_insert_with(|| {
+            let d = accessor::decode(doc, a).map_err(|e| format!("cannot be decoded: {e}"))?;
+            let c = d.layout.components;
+            let mut r = vec![(f64::INFINITY, f64::NEG_INFINITY); c];
+            for e in d.values.chunks_exact(c) {
+                for (k, &v) in e.iter().enumerate() {
+                    r[k] = (r[k].0.min(v), r[k].1.max(v));
+                }
+            }
+            Ok((c, r))
+        })
+        .clone()?;
+    let (lo, hi) = ranges
+        .1
+        .get(channel)
+        .copied()
+        .ok_or("has no such channel")?;
+    Ok((ranges.0, lo, hi))
+}
+
+/// True when curvbake may overwrite `entry`'s accessor in place: its bufferView is the tight,
+/// unstrided float block in buffer 0 that curvbake writes, and every reference to it in the
+/// document (`refs`, from [`crate::gltf::refs::accessor_refs`] before the bake) is this same
+/// entry in one of `owners` (the primitives baked together with this one, sharing its
+/// POSITION). Anything else (another attribute, indices, a morph target, a skin, an
+/// animation, an extension) means the accessor is not curvbake's alone: a fresh one is written.
+pub(super) fn reusable(
+    doc: &Document,
+    refs: &[Vec<AccessorRef>],
+    entry: &RecordEntry,
+    owners: &[(usize, usize)],
+) -> bool {
+    let Some(acc) = doc.array("accessors").get(entry.accessor) else {
+        return false;
+    };
+    let count = acc.get("count").and_then(Value::as_u64).unwrap_or(0);
+    let view = acc
+        .get("bufferView")
+        .and_then(Value::as_u64)
+        .and_then(|v| doc.array("bufferViews").get(v as usize));
+    let tight = view.is_some_and(|v| {
+        let elem = entry.components as u64 * 4;
+        v.get("buffer").and_then(Value::as_u64) == Some(0)
+            && v.get("byteStride").is_none_or(|s| s.as_u64() == Some(elem))
+            && v.get("byteLength").and_then(Value::as_u64) == Some(count * elem)
+            && acc.get("byteOffset").is_none_or(|o| o.as_u64() == Some(0))
+    });
+    let mine = |r: &AccessorRef| match r {
+        AccessorRef::Attribute {
+            mesh,
+            prim,
+            target,
+            name,
+        } => *target == entry.target && *name == entry.name && owners.contains(&(*mesh, *prim)),
+        AccessorRef::Other(_) => false,
+    };
+    tight && refs.get(entry.accessor).is_some_and(|r| r.iter().all(mine))
 }
 
 /// What one primitive's record says (see [`build_record`]).
@@ -310,6 +611,8 @@ pub(super) struct RecordInputs<'a> {
     /// Colour packing only: the user's COLOR_0 accessor before curvbake (None: created).
     pub color_original: Option<usize>,
     pub factor: f64,
+    /// The units the group was baked in.
+    pub space: &'a super::Space,
     pub welded_vertices: usize,
     /// The principal attribute's name when written.
     pub principal: Option<&'a str>,
@@ -342,16 +645,22 @@ pub(super) fn build_record(r: &RecordInputs, pj: &Value) -> BakeRecord {
         replaced: r.encoding.map(|_| Replaced {
             color_0: r.color_original,
         }),
+        code: (r.pack == Pack::Color1).then(FixedCode::color1),
+        companion: r.pack.companion().map(|c| CompanionRecord {
+            attribute: c.into(),
+            accessor: index(&pj["attributes"][c]),
+            code: FixedCode::color1(),
+        }),
         normalization: Normalization {
             mode: n.to_string(),
             factor: r.factor,
             units: if matches!(n, Normalize::None) {
-                "1/mesh units"
+                r.space.units().to_string()
             } else {
-                "scale-free (1/mesh units times factor)"
-            }
-            .into(),
+                format!("scale-free ({} times factor)", r.space.units())
+            },
         },
+        space: Some(r.space.to_record()),
         method: r.options.method.to_string(),
         preset: r.preset.into(),
         options: RecordedOptions::new(r.options, r.weld_tolerance),
@@ -375,25 +684,15 @@ pub(super) fn build_record(r: &RecordInputs, pj: &Value) -> BakeRecord {
     }
 }
 
-/// Accessors a previous curvbake bake recorded for this primitive.
-pub(super) fn recorded_accessors(pj: &Value) -> Vec<usize> {
-    BakeRecord::read_valid(pj).map_or_else(Vec::new, |r| r.accessors())
-}
-
-/// The accessor slot to overwrite for `semantic`: only one curvbake itself wrote (recorded in
-/// the primitive's extras), so a user's own data is never overwritten.
-pub(super) fn previous_accessor(pj: &Value, semantic: &str) -> Option<usize> {
-    let cur = pj.get("attributes")?.get(semantic)?.as_u64()? as usize;
-    recorded_accessors(pj).contains(&cur).then_some(cur)
-}
-
-/// Refuses to replace an attribute that holds the user's data (TEXCOORD_N, or a custom name
-/// that was not written by curvbake). COLOR_0 is different: its other channels are kept.
+/// Refuses to replace an attribute that holds the user's data (TEXCOORD_N, COLOR_1, or a
+/// COLOR_0 channel unless `replace_colors`: `--replace-vertex-colors`); a custom attribute of
+/// the same name from another tool is replaced (it is what was asked for).
 pub(super) fn check_slot_free(
     pj: &Value,
     semantic: &str,
     previous: Option<usize>,
     pack: Pack,
+    replace_colors: bool,
 ) -> Result<()> {
     if let Pack::TexCoord(n) = pack {
         // glTF requires TEXCOORD_0..TEXCOORD_N-1 to exist before TEXCOORD_N.
@@ -406,8 +705,18 @@ pub(super) fn check_slot_free(
         }
     }
     let exists = pj.get("attributes").and_then(|a| a.get(semantic)).is_some();
-    if !exists || previous.is_some() || matches!(pack, Pack::Color(_)) {
+    if !exists || previous.is_some() {
         return Ok(());
+    }
+    if let Pack::Color(_) = pack {
+        if replace_colors {
+            return Ok(());
+        }
+        bail!("has its own vertex colours (COLOR_0); --pack {pack} would overwrite a channel of them and tint the asset: \
+               use --pack color1 (COLOR_1, which viewers do not multiply into the base colour) or pass --replace-vertex-colors");
+    }
+    if semantic == "COLOR_1" {
+        bail!("COLOR_1 already holds data that curvbake did not write; --pack {pack} needs COLOR_1 (use custom or texcoord:N)");
     }
     if let Pack::TexCoord(_) = pack {
         bail!("{semantic} already holds data that curvbake did not write; choose another --pack texcoord:N");
@@ -416,41 +725,52 @@ pub(super) fn check_slot_free(
     Ok(())
 }
 
-/// After a re-bake, removes attribute entries the previous bake (`old` record) wrote and this
-/// one did not rewrite (`now`: (target, name) pairs), so no stale curvature is left behind:
-/// e.g. `_CURVATURE_PRINCIPAL` after a re-bake without --principal, or `_CURVATURE` after a
-/// switch to texcoord packing. A COLOR_0 that curvbake replaced gets the user's original back
-/// (or is removed when curvbake created it). Entries that no longer point at the recorded
-/// accessor were changed by someone else and are left alone.
+/// After a re-bake, removes attribute entries the previous bake wrote (`old`: its verified
+/// entries) and this one did not rewrite (`now`: (target, name) pairs), so no stale curvature
+/// is left behind: e.g. `_CURVATURE_PRINCIPAL` after a re-bake without --principal, or
+/// `_CURVATURE` after a switch to texcoord packing. A COLOR_0 that curvbake replaced gets the
+/// user's original back when that is still a colour accessor of the primitive's vertex count
+/// that nothing references (else it is removed, as when curvbake created it). Entries that no longer point at the
+/// verified accessor were changed by someone else and are left alone.
 pub(super) fn remove_stale(
     doc: &mut Document,
-    mesh: usize,
-    prim: usize,
-    old: &BakeRecord,
+    refs: &[Vec<AccessorRef>],
+    (mesh, prim): (usize, usize),
+    old: (&BakeRecord, &[RecordEntry]),
     now: &[(Option<usize>, String)],
 ) -> Result<()> {
-    let restore = old.replaced.and_then(|r| r.color_0);
+    let (rec, entries) = old;
+    let pj = &doc.json["meshes"][mesh]["primitives"][prim];
+    let vertices = attribute_index(pj, None, "POSITION")
+        .and_then(|a| accessor::layout(doc, a).ok())
+        .map(|l| l.count);
+    let restore = rec.replaced.and_then(|r| r.color_0).filter(|&c| {
+        let colour = accessor::layout(doc, c)
+            .is_ok_and(|l| (l.kind == "VEC3" || l.kind == "VEC4") && Some(l.count) == vertices);
+        // the user's colour is referenced by nothing since curvbake replaced it
+        colour && refs.get(c).is_some_and(Vec::is_empty)
+    });
     let pj = &mut doc.json["meshes"][mesh]["primitives"][prim];
-    for (target, n, a) in old.entries() {
-        if n.is_empty() || now.iter().any(|(t, m)| *t == target && *m == n) {
+    for e in entries {
+        if now.iter().any(|(t, m)| *t == e.target && *m == e.name) {
             continue;
         }
-        let obj = match target {
+        let obj = match e.target {
             None => pj.get_mut("attributes"),
             Some(t) => pj.get_mut("targets").and_then(|ts| ts.get_mut(t)),
         };
         let Some(obj) = obj.and_then(Value::as_object_mut) else {
             continue;
         };
-        if obj.get(&n).and_then(Value::as_u64) != Some(a as u64) {
+        if obj.get(&e.name).and_then(Value::as_u64) != Some(e.accessor as u64) {
             continue;
         }
-        match (target, n.as_str(), restore) {
+        match (e.target, e.name.as_str(), restore) {
             (None, "COLOR_0", Some(orig)) => {
-                obj.insert(n, json!(orig));
+                obj.insert(e.name.clone(), json!(orig));
             }
             _ => {
-                obj.shift_remove(&n);
+                obj.shift_remove(&e.name);
             }
         }
     }
