@@ -549,13 +549,15 @@ fn decoders_agree_with_plain_float_twins() {
     twin.mesh("twin", vec![prim]);
     let tw = write_fixture(&dir, "qtwin.glb", &twin.glb());
     // (--space mesh: the integers as they are; world units are tests/space.rs's subject.)
-    let (qj, qb, qr) = bake_glb(&q, &dir, "q", &["--space", "mesh"]);
-    let (tj, tb, _) = bake_glb(&tw, &dir, "qt", &[]);
+    // (--preset balanced: this compares a quantized sphere with a clean one at 1 %; auto
+    // rightly measures the quantization as noise and chooses differently for the two.)
+    let (qj, qb, qr) = bake_glb(&q, &dir, "q", &["--space", "mesh", "--preset", "balanced"]);
+    let (tj, tb, _) = bake_glb(&tw, &dir, "qt", &["--preset", "balanced"]);
     let hq = curvature_of(&qj, &qb, 0, 0, "_CURVATURE");
     assert_eq!(hq, curvature_of(&tj, &tb, 0, 0, "_CURVATURE"));
     // Radius 1000 in mesh space: H ~ 1/1000 of the unit sphere's (baked in mesh space).
     let w = write_fixture(&dir, "w1.glb", &seam_split_sphere(false).glb());
-    let (wj1, wb1, _) = bake_glb(&w, &dir, "w1", &[]);
+    let (wj1, wb1, _) = bake_glb(&w, &dir, "w1", &["--preset", "balanced"]);
     let hw = curvature_of(&wj1, &wb1, 0, 0, "_CURVATURE");
     for (a, b) in hq.iter().zip(&hw) {
         assert!((a * 1000.0 - b).abs() < 0.01 * b, "{a} vs {b}");
@@ -563,7 +565,12 @@ fn decoders_agree_with_plain_float_twins() {
     assert_eq!(qr["non_uniform_scale"], json!([]));
     // Normalized SHORT: value / 32767, radius 0.9 -> H ~ 1/0.9.
     let qn = write_fixture(&dir, "qn.glb", &quantized_sphere(true).glb());
-    let (nj, nb, _) = bake_glb(&qn, &dir, "qn", &["--space", "mesh"]);
+    let (nj, nb, _) = bake_glb(
+        &qn,
+        &dir,
+        "qn",
+        &["--space", "mesh", "--preset", "balanced"],
+    );
     let hn = curvature_of(&nj, &nb, 0, 0, "_CURVATURE");
     for (a, b) in hn.iter().zip(&hw) {
         assert!((a * 0.9 - b).abs() < 0.01 * b, "{a} vs {b}");
