@@ -36,9 +36,36 @@ impl Error {
 }
 
 impl fmt::Display for Error {
+    /// The message on one line: control characters (from URIs, names, paths) are escaped,
+    /// see [`escape_controls`].
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.message)
+        f.write_str(&escape_controls(&self.message))
     }
+}
+
+/// `s` with every control character written as an escape (`\n`, `\r`, `\t`, otherwise
+/// `\u{..}`), and so are the Unicode bidirectional overrides that could reorder a terminal
+/// line. Every user-facing message goes through this, so a file name or URI can neither break
+/// a message into several lines nor disguise it. Borrowed when nothing needs escaping.
+pub fn escape_controls(s: &str) -> std::borrow::Cow<'_, str> {
+    let bad = |c: char| {
+        c.is_control()
+            || matches!(c, '\u{200E}' | '\u{200F}' | '\u{202A}'..='\u{202E}' | '\u{2066}'..='\u{2069}')
+    };
+    if !s.chars().any(bad) {
+        return std::borrow::Cow::Borrowed(s);
+    }
+    let mut out = String::with_capacity(s.len() + 8);
+    for c in s.chars() {
+        match c {
+            '\n' => out.push_str("\\n"),
+            '\r' => out.push_str("\\r"),
+            '\t' => out.push_str("\\t"),
+            c if bad(c) => out.push_str(&format!("\\u{{{:x}}}", c as u32)),
+            c => out.push(c),
+        }
+    }
+    std::borrow::Cow::Owned(out)
 }
 
 impl std::error::Error for Error {}
@@ -79,6 +106,19 @@ macro_rules! bail {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn control_characters_are_escaped_on_display() {
+        let e = Error::new("URI 'a\nb\r\tc\u{1b}[31m\u{202e}x' not found");
+        assert_eq!(
+            e.to_string(),
+            "URI 'a\\nb\\r\\tc\\u{1b}[31m\\u{202e}x' not found"
+        );
+        assert!(matches!(
+            escape_controls("plain é"),
+            std::borrow::Cow::Borrowed(_)
+        ));
+    }
 
     #[test]
     fn context_is_prepended_outermost_first() {

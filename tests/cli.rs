@@ -310,7 +310,16 @@ fn output_is_byte_identical_across_runs_and_thread_counts() {
             );
             assert!(o.status.success(), "{}", stderr(&o));
             let bin = if ext == "gltf" {
-                std::fs::read(sub.join("o.bin")).ok()
+                // The .bin is named by its content: `o.<hash8>.bin`, the name the .gltf gives.
+                let uri = read_json_any(&out)["buffers"][0]["uri"]
+                    .as_str()
+                    .unwrap()
+                    .to_string();
+                assert!(
+                    uri.starts_with("o.") && uri.ends_with(".bin") && uri.len() == 14,
+                    "{uri}"
+                );
+                std::fs::read(sub.join(uri)).ok()
             } else {
                 None
             };

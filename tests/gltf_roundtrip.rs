@@ -285,8 +285,17 @@ fn gltf_output_writes_a_new_bin_beside_it_and_resolves() {
     let out = sub.join("baked model.gltf");
     bake(&input, &out, &[]).unwrap();
     let oj = read_json_any(&out);
-    assert_eq!(oj["buffers"][0]["uri"], json!("baked%20model.bin"));
-    let bin = std::fs::read(sub.join("baked model.bin")).unwrap();
+    // `<stem>.<8 hex digits of a hash of its content>.bin`, percent-encoded in the URI.
+    let uri = oj["buffers"][0]["uri"].as_str().unwrap().to_string();
+    let hash = uri
+        .strip_prefix("baked%20model.")
+        .and_then(|r| r.strip_suffix(".bin"))
+        .unwrap_or_else(|| panic!("{uri}"));
+    assert!(
+        hash.len() == 8 && hash.chars().all(|c| c.is_ascii_hexdigit()),
+        "{uri}"
+    );
+    let bin = std::fs::read(sub.join(format!("baked model.{hash}.bin"))).unwrap();
     assert_eq!(
         oj["buffers"][0]["byteLength"].as_u64().unwrap() as usize,
         bin.len()

@@ -399,7 +399,8 @@ fn the_input_is_never_overwritten_without_the_flag() {
     assert!(!o.status.success());
     assert!(stderr(&o).contains("--overwrite-input"), "{}", stderr(&o));
     assert_eq!(std::fs::read(&input).unwrap(), b.glb());
-    // A .gltf output whose .bin would replace a file the input uses is refused too.
+    // A .gltf output's .bin is named by its content (`b.<hash>.bin`), so it never replaces
+    // the input's own `b.bin`.
     std::fs::write(dir.join("a.gltf"), b.gltf_external("b.bin")).unwrap();
     std::fs::write(dir.join("b.bin"), &b.bin).unwrap();
     let o = curvbake(
@@ -411,14 +412,13 @@ fn the_input_is_never_overwritten_without_the_flag() {
         ],
         &[],
     );
-    assert!(!o.status.success());
-    assert!(
-        stderr(&o).contains("b.bin") && stderr(&o).contains("--overwrite-input"),
-        "{}",
-        stderr(&o)
-    );
+    assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(std::fs::read(dir.join("b.bin")).unwrap(), b.bin);
-    assert!(!dir.join("b.gltf").exists());
+    let uri = read_json_any(&dir.join("b.gltf"))["buffers"][0]["uri"].clone();
+    assert!(
+        uri.as_str().unwrap().starts_with("b.") && uri != "b.bin",
+        "{uri}"
+    );
     // With the flag, the input is replaced by its bake.
     let o = curvbake(&["bake", s, "-o", s, "--overwrite-input"], &[]);
     assert!(o.status.success(), "{}", stderr(&o));

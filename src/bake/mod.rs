@@ -38,7 +38,7 @@ use std::collections::HashMap;
 use std::time::Instant;
 
 /// Decoded bytes every mesh may use regardless of the asset's size (see [`group_geometry`]).
-pub const MIN_DECODE_BUDGET: usize = 16 << 20;
+pub const MIN_DECODE_BUDGET: usize = crate::gltf::safety::MIN_DECODE_BUDGET;
 
 /// Everything the bake needs besides the document.
 #[derive(Debug, Clone)]
@@ -235,9 +235,7 @@ pub fn bake(
     // relative to the asset's real bytes (a valid asset decodes each accessor once, at most
     // ~12x its stored size: u8 strip indices -> [u32; 3]).
     let buffer_bytes: usize = doc.buffers.iter().map(Vec::len).sum();
-    let mut budget = buffer_bytes
-        .saturating_mul(16)
-        .saturating_add(MIN_DECODE_BUDGET);
+    let mut budget = crate::gltf::safety::decode_budget(buffer_bytes);
     let total = groups.len();
     let mut prim_reports: Vec<Option<PrimitiveReport>> = vec![None; n];
     for (g, members) in groups.iter().enumerate() {
@@ -314,8 +312,14 @@ fn group_geometry(
     };
     let buffer_bytes: usize = doc.buffers.iter().map(Vec::len).sum();
     let total_budget = *budget;
+    // Members drawing exactly the same triangles (same POSITION, indices and mode) add
+    // nothing: decoded once, so N such primitives cost what one costs.
+    let mut seen: std::collections::HashSet<(usize, Option<usize>, u64)> = Default::default();
     for &i in members {
         let p = &selected[i];
+        if !seen.insert((p.position, p.indices, p.mode)) {
+            continue;
+        }
         let ctx = || format!("primitive {}", p.prim);
         // Decode first (each accessor alone is bounded by its own bytes and gets the precise
         // error), then check the group's total against the budget before keeping it.
@@ -382,12 +386,15 @@ fn bake_group(
 ) -> Result<f64> {
     let mut t = Timings::default();
     let clock = Instant::now();
-    let gg = group_geometry(doc, selected, members, budget)?;
+    let mut gg = group_geometry(doc, selected, members, budget)?;
     t.decode = clock.elapsed().as_secs_f64();
 
     let clock = Instant::now();
+    // The split triangles are only the weld's input: freed right after (peak memory).
+    let triangles = std::mem::take(&mut gg.triangles);
     let welded =
-        weld_by_position(&gg.positions, &gg.triangles, opts.weld_tolerance).context("welding")?;
+        weld_by_position(&gg.positions, &triangles, opts.weld_tolerance).context("welding")?;
+    drop(triangles);
     t.weld = clock.elapsed().as_secs_f64();
 
     let clock = Instant::now();
@@ -395,6 +402,7 @@ fn bake_group(
         curvature::estimate(&welded.mesh, &opts.curvature).context("estimating curvature")?;
     t.estimate = clock.elapsed().as_secs_f64();
     check_finite(&curv.mean, "mean curvature")?;
+    fits_f32(&curv.mean, "mean curvature", &welded.mesh.positions, opts)?;
     let factor = curv.normalization_factor;
     let scatter = |v: &[f64]| -> Vec<f64> { welded.remap.iter().map(|&w| v[w as usize]).collect() };
     let mean = scatter(&curv.mean);
@@ -404,6 +412,8 @@ fn bake_group(
     {
         check_finite(&curv.k1, "k1")?;
         check_finite(&curv.k2, "k2")?;
+        fits_f32(&curv.k1, "k1", &welded.mesh.positions, opts)?;
+        fits_f32(&curv.k2, "k2", &welded.mesh.positions, opts)?;
         Some((scatter(&curv.k1), scatter(&curv.k2)))
     } else {
         if opts.curvature.principal {
@@ -418,7 +428,18 @@ fn bake_group(
     // Morph targets: curvature of the fully applied target minus the base, in the base's units.
     let clock = Instant::now();
     let morphs = if opts.morph_targets {
-        morph_deltas(doc, opts, selected, members, &gg, &welded, &curv, g, notes)?
+        let m = morph_deltas(
+            doc, opts, selected, members, &gg, &welded, &curv, g, notes, budget,
+        )?;
+        for d in m.iter().flatten() {
+            fits_f32(
+                d,
+                "morph target curvature delta",
+                &welded.mesh.positions,
+                opts,
+            )?;
+        }
+        m
     } else {
         Vec::new()
     };
@@ -436,8 +457,8 @@ fn bake_group(
     let mut written: Vec<((usize, Option<usize>), usize)> = Vec::new(); // (pos acc, color src) -> acc
     let mut written_principal: Vec<(usize, usize)> = Vec::new();
     let mut written_morph: Vec<((usize, usize), usize)> = Vec::new();
-    // (member index, accessor, values, COLOR_0 before curvbake)
-    let mut per_prim: Vec<(usize, usize, Vec<f64>, Option<usize>)> = Vec::new();
+    // (member index, accessor, COLOR_0 before curvbake)
+    let mut per_prim: Vec<(usize, usize, Option<usize>)> = Vec::new();
     for &i in members {
         let p = &selected[i];
         let (_, lo, hi) = gg.span(p.position);
@@ -516,7 +537,8 @@ fn bake_group(
         }
         for (ti, delta) in morphs.iter().enumerate() {
             let Some(delta) = delta else { continue };
-            let key = (p.position, ti);
+            // Targets with the same delta (same accessors) share one accessor.
+            let key = (p.position, std::sync::Arc::as_ptr(delta) as usize);
             let ma = match written_morph.iter().find(|(k, _)| *k == key) {
                 Some(&(_, a)) => a,
                 None => {
@@ -551,13 +573,24 @@ fn bake_group(
         if let Some(old) = &old_rec {
             remove_stale(doc, p.mesh, p.prim, old, &now)?;
         }
-        per_prim.push((i, acc, values.to_vec(), color_original));
+        per_prim.push((i, acc, color_original));
     }
 
-    // Records and reports.
-    for (i, acc, values, color_original) in per_prim {
+    // Records and reports. Statistics and fallback counts depend only on the POSITION
+    // accessor: computed once per accessor, not once per primitive sharing it.
+    let mut per_position: HashMap<usize, (Stats, Vec<(String, usize)>)> = HashMap::new();
+    for (i, acc, color_original) in per_prim {
         let p = &selected[i];
-        let st = Stats::of(&values);
+        let (_, lo, hi) = gg.span(p.position);
+        let (st, fb) = per_position
+            .entry(p.position)
+            .or_insert_with(|| {
+                (
+                    Stats::of(&mean[lo..hi]),
+                    fallback_counts(&curv.quality, &welded.remap[lo..hi]),
+                )
+            })
+            .clone();
         let targets: Vec<usize> = morphs
             .iter()
             .enumerate()
@@ -587,8 +620,6 @@ fn bake_group(
             ));
         }
 
-        let (_, lo, hi) = gg.span(p.position);
-        let fb = fallback_counts(&curv.quality, &welded.remap[lo..hi]);
         out[i] = Some(PrimitiveReport {
             mesh: p.mesh,
             primitive: p.prim,
@@ -620,6 +651,38 @@ fn check_finite(v: &[f64], what: &str) -> Result<()> {
         bail!("internal: estimator returned a non-finite {what} at welded vertex {i}");
     }
     Ok(())
+}
+
+/// Values are written as 32-bit floats: curvature of a valid but extremely small mesh (H ~
+/// 1/size) can exceed f32's range. That is the input's scale, not a bug, so the error says
+/// what to do instead of writing infinities.
+fn fits_f32(v: &[f64], what: &str, positions: &[[f64; 3]], opts: &BakeOptions) -> Result<()> {
+    let max = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    if max <= f32::MAX as f64 {
+        return Ok(());
+    }
+    let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+    for p in positions {
+        for c in 0..3 {
+            lo[c] = lo[c].min(p[c]);
+            hi[c] = hi[c].max(p[c]);
+        }
+    }
+    let diag = (0..3).map(|c| (hi[c] - lo[c]).powi(2)).sum::<f64>().sqrt();
+    let hint = match opts.curvature.normalize {
+        curvature::Normalize::BBox => "scale the mesh up before baking".to_string(),
+        curvature::Normalize::Length(l) => {
+            format!("use a smaller --normalize length= than {l}, or --normalize bbox")
+        }
+        curvature::Normalize::None => {
+            "pass --normalize bbox to store scale-free values (or scale the mesh up)".to_string()
+        }
+    };
+    bail!(
+        "{what} reaches {max:.3e}, beyond the range of the 32-bit floats glTF stores \
+         ({:.3e}): the mesh is {diag:.3e} units across; {hint}",
+        f32::MAX
+    );
 }
 
 fn set_attribute(

@@ -6,6 +6,8 @@ use crate::curvature::{self, Curvature, Normalize};
 use crate::gltf::{accessor, Document};
 use crate::mesh::TriMesh;
 use crate::{bail, Context, Result};
+use std::collections::HashMap;
+use std::sync::Arc;
 
 /// Per target: the curvature delta per group vertex (None when the target cannot be baked).
 #[allow(clippy::too_many_arguments)]
@@ -19,7 +21,8 @@ pub(super) fn morph_deltas(
     base: &Curvature,
     g: usize,
     notes: &mut Vec<String>,
-) -> Result<Vec<Option<Vec<f64>>>> {
+    budget: &mut usize,
+) -> Result<Vec<Option<Arc<Vec<f64>>>>> {
     let counts: Vec<usize> = members.iter().map(|&i| selected[i].targets.len()).collect();
     let nt = counts[0];
     if nt == 0 {
@@ -36,7 +39,15 @@ pub(super) fn morph_deltas(
     if !matches!(topts.normalize, Normalize::None) {
         topts.normalize = Normalize::Length(base.normalization_factor);
     }
-    let mut out = Vec::with_capacity(nt);
+    let mut out: Vec<Option<Arc<Vec<f64>>>> = Vec::with_capacity(nt);
+    // Targets naming the same accessors have the same delta: estimated once and shared (the
+    // bake then writes one accessor for them). Each distinct target costs an estimate on the
+    // whole group, counted against the decode budget (see `bake`), so aliased targets cannot
+    // amplify the work past the bytes present.
+    let mut known: HashMap<Vec<Option<usize>>, Arc<Vec<f64>>> = HashMap::new();
+    let zero = Arc::new(vec![0.0; gg.positions.len()]);
+    let cost = gg.positions.len() * 24 + welded.mesh.triangles.len() * 12;
+    let total_budget = *budget;
     for t in 0..nt {
         // One target accessor per distinct base accessor; primitives sharing a base must agree.
         let mut tacc: Vec<Option<usize>> = vec![None; gg.accessors.len()];
@@ -58,9 +69,20 @@ pub(super) fn morph_deltas(
             continue;
         }
         if tacc.iter().all(Option::is_none) {
-            out.push(Some(vec![0.0; gg.positions.len()])); // geometry unchanged -> delta 0
+            out.push(Some(zero.clone())); // geometry unchanged -> delta 0
             continue;
         }
+        if let Some(d) = known.get(&tacc) {
+            out.push(Some(d.clone()));
+            continue;
+        }
+        if cost > *budget {
+            bail!(
+                "target {t}: estimating it would exceed the {total_budget}-byte budget for this asset \
+                 (its morph targets alias the same data implausibly often); refusing"
+            );
+        }
+        *budget -= cost;
         let mut moved = gg.positions.clone();
         for (slot, a) in tacc.iter().enumerate() {
             let Some(a) = *a else { continue };
@@ -94,13 +116,15 @@ pub(super) fn morph_deltas(
         let tm = TriMesh::new(wpos, welded.mesh.triangles.clone());
         let c = curvature::estimate(&tm, &topts).with_context(|| format!("target {t}"))?;
         check_finite(&c.mean, "target mean curvature")?;
-        out.push(Some(
+        let delta: Arc<Vec<f64>> = Arc::new(
             welded
                 .remap
                 .iter()
                 .map(|&w| c.mean[w as usize] - base.mean[w as usize])
                 .collect(),
-        ));
+        );
+        known.insert(tacc, delta.clone());
+        out.push(Some(delta));
     }
     Ok(out)
 }

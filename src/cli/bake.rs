@@ -84,6 +84,10 @@ pub struct BakeArgs {
     /// JSON profile of effects: a curvature_lighting object, or {"materials": {NAME: {...}}}.
     #[arg(long, value_name = "FILE.json")]
     pub profile: Option<PathBuf>,
+    /// Memory the bake may use, e.g. 8G (default: the machine's available memory; also
+    /// CURVBAKE_MAX_MEMORY). A bake estimated to need more is refused before it allocates.
+    #[arg(long, value_name = "SIZE")]
+    pub max_memory: Option<String>,
     /// Print nothing but errors.
     #[arg(short, long, conflicts_with = "verbose")]
     pub quiet: bool,
@@ -178,7 +182,8 @@ pub fn load_input(path: &Path, allow_external_uris: bool) -> Result<Document> {
 pub fn apply_effect_flags(doc: &mut Document, a: &BakeArgs) -> Result<Vec<usize>> {
     let mut changed = Vec::new();
     if let Some(p) = &a.profile {
-        let text = std::fs::read(p).with_context(|| format!("--profile {}", p.display()))?;
+        let text = crate::files::read_regular(p, 64 << 20)
+            .with_context(|| format!("--profile {}", p.display()))?;
         let v: serde_json::Value =
             serde_json::from_slice(&text).with_context(|| format!("--profile {}", p.display()))?;
         changed.extend(
@@ -271,8 +276,22 @@ pub fn run(a: BakeArgs) -> Result<()> {
     let start = Instant::now();
     let opts = options_from_args(&a)?;
     write::Format::from_path(&a.output)?;
-    let mut doc = load_input(&a.input, a.allow_external_uris)?;
     let input_file = a.input.display().to_string();
+    // Memory: the load, then the bake, each checked before it allocates.
+    let limit = crate::memory::limit(a.max_memory.as_deref())?;
+    if let Ok(m) = std::fs::metadata(&a.input) {
+        let obj = a
+            .input
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("obj"));
+        crate::memory::check(crate::memory::load_need(m.len(), obj), &limit, "loading it")
+            .with_context(|| input_file.clone())?;
+    }
+    let mut doc = load_input(&a.input, a.allow_external_uris)?;
+    let held: usize = doc.buffers.iter().map(Vec::len).sum();
+    let need = crate::memory::bake_need(&doc, opts.curvature.principal, opts.morph_targets)
+        .saturating_add(held as u64);
+    crate::memory::check(need, &limit, "the bake").with_context(|| input_file.clone())?;
     let changed = apply_effect_flags(&mut doc, &a).with_context(|| input_file.clone())?;
     let mut progress = Progress::new(a.quiet);
     let report = bake::bake(&mut doc, &opts, &mut |d, t| progress.update(d, t));
@@ -280,7 +299,7 @@ pub fn run(a: BakeArgs) -> Result<()> {
     let mut report = report.with_context(|| input_file.clone())?;
     let mut protected = vec![a.input.clone()];
     protected.extend(write::referenced_files(&doc));
-    let notes = write::write(
+    let mut plan = write::prepare(
         &doc,
         &a.output,
         &WriteOptions {
@@ -288,7 +307,7 @@ pub fn run(a: BakeArgs) -> Result<()> {
             protected,
         },
     )?;
-    report.notes.extend(notes);
+    report.notes.extend(plan.notes.clone());
     if let Some(rp) = &a.report {
         let mut j = report.to_json();
         j["input"] = serde_json::json!(input_file);
@@ -297,8 +316,12 @@ pub fn run(a: BakeArgs) -> Result<()> {
         j["seconds_total"] = serde_json::json!(start.elapsed().as_secs_f64());
         let mut text = serde_json::to_vec_pretty(&j)?;
         text.push(b'\n');
-        write::atomic_write(rp, text).with_context(|| format!("--report {}", rp.display()))?;
+        // Written with the output, all-or-nothing; never onto the input, a file it uses or
+        // the output.
+        plan.add_file(rp, "--report", text)
+            .with_context(|| format!("--report {}", rp.display()))?;
     }
+    plan.commit()?;
     if !a.quiet {
         print_summary(&report, &a, start.elapsed().as_secs_f64());
     }
@@ -310,7 +333,7 @@ fn print_summary(r: &Report, a: &BakeArgs, secs: f64) {
     eprintln!(
         "curvbake: baked {} primitive(s), skipped {skipped}, wrote {} in {secs:.2}s",
         r.baked(),
-        a.output.display()
+        crate::error::escape_controls(&a.output.display().to_string())
     );
     for n in &r.non_uniform_instances {
         eprintln!(
@@ -319,7 +342,7 @@ fn print_summary(r: &Report, a: &BakeArgs, secs: f64) {
         );
     }
     for n in &r.notes {
-        eprintln!("curvbake: note: {n}");
+        eprintln!("curvbake: note: {}", crate::error::escape_controls(n));
     }
     if a.verbose > 0 {
         for p in &r.primitives {

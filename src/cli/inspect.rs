@@ -3,9 +3,10 @@
 //! bake record of curvature attributes.
 
 use crate::bake::RECORD_KEY;
-use crate::gltf::{accessor, array, geometry, Document};
+use crate::gltf::{accessor, array, geometry, safety, Document};
 use crate::{Context, Result};
 use serde_json::Value;
+use std::collections::HashMap;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
@@ -45,8 +46,26 @@ fn fmt_vec(v: &[f64]) -> String {
     }
 }
 
-/// Lays out rows as left-aligned columns separated by two spaces.
+/// Longest cell shown; longer ones (names can be any length) are cut and end in an ellipsis.
+const MAX_CELL_CHARS: usize = 120;
+
+/// A cell as shown: control characters escaped, cut to [`MAX_CELL_CHARS`] with a trailing `…`.
+fn cell_text(cell: &str) -> String {
+    let s = crate::error::escape_controls(cell);
+    if s.chars().count() <= MAX_CELL_CHARS {
+        return s.into_owned();
+    }
+    let mut t: String = s.chars().take(MAX_CELL_CHARS - 1).collect();
+    t.push('…');
+    t
+}
+
+/// Lays out rows as left-aligned columns separated by two spaces (cells via [`cell_text`]).
 fn table(out: &mut String, rows: &[Vec<String>]) {
+    let rows: Vec<Vec<String>> = rows
+        .iter()
+        .map(|r| r.iter().map(|c| cell_text(c)).collect())
+        .collect();
     let cols = rows.iter().map(Vec::len).max().unwrap_or(0);
     let widths: Vec<usize> = (0..cols)
         .map(|c| {
@@ -57,13 +76,14 @@ fn table(out: &mut String, rows: &[Vec<String>]) {
                 .unwrap_or(0)
         })
         .collect();
-    for r in rows {
+    for r in &rows {
         let mut line = String::new();
         for (c, cell) in r.iter().enumerate() {
-            if c + 1 == r.len() {
-                line.push_str(cell);
-            } else {
-                let _ = write!(line, "{cell:<w$}  ", w = widths[c]);
+            line.push_str(cell);
+            if c + 1 < r.len() {
+                // Padded by hand: format!'s width is limited to u16.
+                let pad = widths[c] - cell.chars().count() + 2;
+                line.extend(std::iter::repeat_n(' ', pad));
             }
         }
         out.push_str(line.trim_end());
@@ -82,9 +102,10 @@ pub fn render(doc: &Document) -> Result<String> {
         .unwrap_or("-");
     let _ = writeln!(
         out,
-        "{} ({:?}, generator: {gen})",
-        doc.path.display(),
-        doc.kind
+        "{} ({:?}, generator: {})",
+        cell_text(&doc.path.display().to_string()),
+        doc.kind,
+        cell_text(gen)
     );
     let count = |k: &str| array(j, k).len();
     let bytes: usize = doc.buffers.iter().map(Vec::len).sum();
@@ -96,7 +117,7 @@ pub fn render(doc: &Document) -> Result<String> {
     for key in ["extensionsUsed", "extensionsRequired"] {
         let e: Vec<&str> = array(j, key).iter().filter_map(Value::as_str).collect();
         if !e.is_empty() {
-            let _ = writeln!(out, "{key}: {}", e.join(", "));
+            let _ = writeln!(out, "{key}: {}", cell_text(&e.join(", ")));
         }
     }
 
@@ -119,6 +140,11 @@ pub fn render(doc: &Document) -> Result<String> {
     .map(String::from)
     .to_vec()];
     let mut records = Vec::new();
+    // Each accessor is read once however many attributes name it, and all reads together
+    // are capped like the bake's decoding (aliased accessors cannot amplify the work).
+    let mut ranges: HashMap<u64, accessor::ValueRange> = HashMap::new();
+    let budget = safety::decode_budget(bytes);
+    let mut spent = 0usize;
     for (m, mesh) in array(j, "meshes").iter().enumerate() {
         let name = mesh
             .get("name")
@@ -169,21 +195,24 @@ pub fn render(doc: &Document) -> Result<String> {
                 }
             }
             for (sem, acc) in list {
-                let d = accessor::decode(doc, acc as usize)
-                    .with_context(|| format!("mesh {m} primitive {p} {sem}"))?;
-                let c = d.layout.components;
-                let mut lo = vec![f64::INFINITY; c];
-                let mut hi = vec![f64::NEG_INFINITY; c];
-                for e in d.values.chunks_exact(c) {
-                    for k in 0..c {
-                        lo[k] = lo[k].min(e[k]);
-                        hi[k] = hi[k].max(e[k]);
+                let ctx = || format!("mesh {m} primitive {p} {sem}");
+                if let std::collections::hash_map::Entry::Vacant(slot) = ranges.entry(acc) {
+                    let r = accessor::value_range(doc, acc as usize).with_context(ctx)?;
+                    spent = spent.saturating_add(r.bytes_read);
+                    if spent > budget {
+                        return Err(crate::Error::new(format!(
+                            "reading accessor {acc} would exceed the {budget}-byte budget for an asset with {bytes} bytes of buffers \
+                             (accessors alias the same data implausibly often); refusing"
+                        )))
+                        .with_context(ctx);
                     }
+                    slot.insert(r);
                 }
+                let d = &ranges[&acc];
                 let (lo, hi) = if d.layout.count == 0 {
                     ("-".into(), "-".into())
                 } else {
-                    (fmt_vec(&lo), fmt_vec(&hi))
+                    (fmt_vec(&d.min), fmt_vec(&d.max))
                 };
                 let norm = if d.layout.normalized { " norm" } else { "" };
                 attr_rows.push(vec![
@@ -210,6 +239,17 @@ pub fn render(doc: &Document) -> Result<String> {
     table(&mut out, &prim_rows);
     out.push_str("\nattributes (ranges read from the data)\n");
     table(&mut out, &attr_rows);
+    let long = |rows: &[Vec<String>]| {
+        rows.iter()
+            .flatten()
+            .any(|c| c.chars().count() > MAX_CELL_CHARS)
+    };
+    if long(&prim_rows) || long(&attr_rows) {
+        let _ = writeln!(
+            out,
+            "(cells longer than {MAX_CELL_CHARS} characters are shortened, ending in …)"
+        );
+    }
     if !records.is_empty() {
         out.push_str("\ncurvature bakes (extras.curvbake)\n");
         let mut rows = vec![[

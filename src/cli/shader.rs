@@ -37,8 +37,8 @@ pub struct ShaderArgs {
 
 pub fn run(args: ShaderArgs) -> Result<()> {
     let text = if let Some(path) = &args.eval_grid {
-        let bytes =
-            std::fs::read(path).with_context(|| format!("{}: cannot read", path.display()))?;
+        let bytes = crate::files::read_regular(path, 1 << 30)
+            .with_context(|| format!("{}: cannot read", path.display()))?;
         let input: serde_json::Value =
             serde_json::from_slice(&bytes).with_context(|| path.display())?;
         let out = grid::evaluate(&input).with_context(|| path.display())?;

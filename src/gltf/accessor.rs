@@ -295,6 +295,21 @@ fn apply_sparse(
     csize: usize,
     values: &mut [f64],
 ) -> Result<()> {
+    let c = layout.components;
+    for_each_sparse(doc, sparse, layout, csize, |target, j, v| {
+        values[target * c + j] = v
+    })
+}
+
+/// Calls `f(element, component, value)` for every sparse substitution, in file order, after
+/// checking every index and byte range. Cost: O(sparse count * components).
+fn for_each_sparse(
+    doc: &Document,
+    sparse: &Value,
+    layout: &Layout,
+    csize: usize,
+    mut f: impl FnMut(usize, usize, f64),
+) -> Result<()> {
     let s = usize_field(sparse, "count")?;
     if s > layout.count {
         bail!("count {s} exceeds the accessor's count {}", layout.count);
@@ -346,14 +361,85 @@ fn apply_sparse(
         for j in 0..c {
             let (col, row) = (j / layout.rows, j % layout.rows);
             let at = voff + k * elem + col * col_stride + row * csize;
-            values[target * c + j] = component(
-                &vbytes[at..at + csize],
-                layout.component_type,
-                layout.normalized,
+            f(
+                target,
+                j,
+                component(
+                    &vbytes[at..at + csize],
+                    layout.component_type,
+                    layout.normalized,
+                ),
             );
         }
     }
     Ok(())
+}
+
+/// Per-component value range of an accessor, as `inspect` shows it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ValueRange {
+    pub layout: Layout,
+    /// Per-component minimum and maximum; empty when the accessor has no elements.
+    pub min: Vec<f64>,
+    pub max: Vec<f64>,
+    /// Bytes of the file this read (for callers that budget repeated reads of aliased data).
+    pub bytes_read: usize,
+}
+
+/// The value range of accessor `index` (sparse substitution applied), read from the data.
+///
+/// Cost is bounded by the bytes actually present: a bufferView-backed accessor is decoded
+/// (O(count), which its bytes bound); one without a bufferView (all zeros plus sparse values)
+/// costs O(sparse count) and allocates nothing dense, whatever its `count`.
+pub fn value_range(doc: &Document, index: usize) -> Result<ValueRange> {
+    value_range_inner(doc, index).with_context(|| format!("accessor {index}"))
+}
+
+fn value_range_inner(doc: &Document, index: usize) -> Result<ValueRange> {
+    let acc = accessor_json(doc, index)?;
+    let layout = layout_inner(doc, index)?;
+    let c = layout.components;
+    let csize = component_size(layout.component_type)?;
+    let (mut lo, mut hi) = (vec![f64::INFINITY; c], vec![f64::NEG_INFINITY; c]);
+    let mut add = |j: usize, v: f64| {
+        lo[j] = lo[j].min(v);
+        hi[j] = hi[j].max(v);
+    };
+    let bytes_read = if acc.get("bufferView").is_some() {
+        let d = decode_inner(doc, index)?;
+        for e in d.values.chunks_exact(c) {
+            for (j, &v) in e.iter().enumerate() {
+                add(j, v);
+            }
+        }
+        layout.count * element_size(&layout, csize).1
+    } else {
+        let mut targets = Vec::new();
+        if let Some(sparse) = acc.get("sparse") {
+            for_each_sparse(doc, sparse, &layout, csize, |t, j, v| {
+                add(j, v);
+                if j == 0 {
+                    targets.push(t);
+                }
+            })
+            .context("sparse")?;
+        }
+        targets.sort_unstable();
+        targets.dedup();
+        if targets.len() < layout.count {
+            for j in 0..c {
+                add(j, 0.0);
+            }
+        }
+        targets.len() * c * csize
+    };
+    let empty = layout.count == 0;
+    Ok(ValueRange {
+        min: if empty { Vec::new() } else { lo },
+        max: if empty { Vec::new() } else { hi },
+        layout,
+        bytes_read,
+    })
 }
 
 /// One little-endian component as f64; normalized integers per glTF 2.0 section 3.11.

@@ -102,6 +102,13 @@ pub fn parse(bytes: &[u8]) -> Result<Glb<'_>> {
 /// The BIN chunk's length is `bin.len()` rounded up to 4; the caller's buffer 0 `byteLength`
 /// must be `bin.len()` (the spec allows up to 3 bytes of padding after it).
 pub fn write(json: &[u8], bin: Option<&[u8]>) -> Result<Vec<u8>> {
+    let mut out = Vec::new();
+    write_to(&mut out, json, bin)?;
+    Ok(out)
+}
+
+/// [`write`] streamed into `w` (no copy of the BIN data is made).
+pub fn write_to(w: &mut dyn std::io::Write, json: &[u8], bin: Option<&[u8]>) -> Result<()> {
     let pad = |n: usize| (4 - n % 4) % 4;
     let json_len = json.len() + pad(json.len());
     let bin_len = bin.map(|b| b.len() + pad(b.len()));
@@ -109,22 +116,26 @@ pub fn write(json: &[u8], bin: Option<&[u8]>) -> Result<Vec<u8>> {
     if total > u32::MAX as usize {
         bail!("GLB would be {total} bytes, more than the format's 4 GiB limit");
     }
-    let mut out = Vec::with_capacity(total);
-    out.extend_from_slice(&MAGIC.to_le_bytes());
-    out.extend_from_slice(&2u32.to_le_bytes());
-    out.extend_from_slice(&(total as u32).to_le_bytes());
-    out.extend_from_slice(&(json_len as u32).to_le_bytes());
-    out.extend_from_slice(&CHUNK_JSON.to_le_bytes());
-    out.extend_from_slice(json);
-    out.resize(out.len() + pad(json.len()), b' ');
+    let mut head = Vec::with_capacity(20);
+    head.extend_from_slice(&MAGIC.to_le_bytes());
+    head.extend_from_slice(&2u32.to_le_bytes());
+    head.extend_from_slice(&(total as u32).to_le_bytes());
+    head.extend_from_slice(&(json_len as u32).to_le_bytes());
+    head.extend_from_slice(&CHUNK_JSON.to_le_bytes());
+    let io =
+        |r: std::io::Result<()>| r.map_err(|e| crate::Error::new(format!("cannot write: {e}")));
+    io(w.write_all(&head))?;
+    io(w.write_all(json))?;
+    io(w.write_all(&b"   "[..pad(json.len())]))?;
     if let (Some(b), Some(l)) = (bin, bin_len) {
-        out.extend_from_slice(&(l as u32).to_le_bytes());
-        out.extend_from_slice(&CHUNK_BIN.to_le_bytes());
-        out.extend_from_slice(b);
-        out.resize(out.len() + pad(b.len()), 0);
+        let mut h = Vec::with_capacity(8);
+        h.extend_from_slice(&(l as u32).to_le_bytes());
+        h.extend_from_slice(&CHUNK_BIN.to_le_bytes());
+        io(w.write_all(&h))?;
+        io(w.write_all(b))?;
+        io(w.write_all(&[0u8; 3][..pad(b.len())]))?;
     }
-    debug_assert_eq!(out.len(), total);
-    Ok(out)
+    Ok(())
 }
 
 #[cfg(test)]

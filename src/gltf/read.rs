@@ -2,6 +2,7 @@
 //! after its URI passed [`safety`] and its length was checked against `byteLength`.
 
 use super::{datauri, glb, safety, Document, SourceKind};
+use crate::files;
 use crate::{bail, Context, Result};
 use serde_json::Value;
 use std::path::Path;
@@ -22,8 +23,15 @@ pub fn load(path: &Path, opts: ReadOptions) -> Result<Document> {
 }
 
 fn load_inner(path: &Path, opts: ReadOptions) -> Result<Document> {
-    let bytes = std::fs::read(path).context("cannot read file")?;
+    let bytes = files::read_regular(path, safety::MAX_INPUT_BYTES).context("cannot read file")?;
     let (json, bin, kind) = split(&bytes)?;
+    // The BIN chunk's place in the file: buffer 0 then takes over the file's allocation
+    // instead of copying it (a GLB's memory is its size once, not twice).
+    let bin_range = bin.map(|b| {
+        let start = b.as_ptr() as usize - bytes.as_ptr() as usize;
+        start..start + b.len()
+    });
+    let mut file_bytes = Some(bytes);
     safety::refuse_compression(&json)?;
     if json
         .get("asset")
@@ -42,13 +50,39 @@ fn load_inner(path: &Path, opts: ReadOptions) -> Result<Document> {
     let base = doc.base_dir().to_path_buf();
     let mut buffers = Vec::new();
     for (i, b) in doc.array("buffers").iter().enumerate() {
-        let data = load_buffer(&base, i, b, bin, opts).with_context(|| format!("buffer {i}"))?;
+        let data = match (i, b.get("uri"), &bin_range) {
+            (0, None, Some(r)) => {
+                let len = usize_field(b, "byteLength").context("buffer 0")?;
+                if r.len() < len {
+                    bail!(
+                        "buffer 0: byteLength {len} exceeds the GLB BIN chunk's {} bytes",
+                        r.len()
+                    );
+                }
+                let mut v = file_bytes.take().expect("buffer 0 is loaded once");
+                v.truncate(r.start + len);
+                v.drain(..r.start);
+                v
+            }
+            _ => load_buffer(&base, b, opts).with_context(|| format!("buffer {i}"))?,
+        };
         buffers.push(data);
     }
     for (i, img) in doc.array("images").iter().enumerate() {
         if let Some(uri) = img.get("uri").and_then(Value::as_str) {
-            safety::classify_uri(uri, opts.allow_external_uris)
-                .with_context(|| format!("image {i}"))?;
+            let ctx = || format!("image {i}");
+            if let safety::UriKind::File(rel) =
+                safety::classify_uri(uri, opts.allow_external_uris).with_context(ctx)?
+            {
+                // Not read, but copied beside a .gltf output: it must be a contained,
+                // regular file when it exists.
+                let file = files::contained(&base, &rel, opts.allow_external_uris)
+                    .with_context(|| format!("image {i} (URI '{uri}')"))?;
+                if file.exists() {
+                    files::open_regular(&file)
+                        .with_context(|| format!("image {i} (URI '{uri}')"))?;
+                }
+            }
         }
     }
     doc.buffers = buffers;
@@ -58,7 +92,8 @@ fn load_inner(path: &Path, opts: ReadOptions) -> Result<Document> {
 /// JSON only, for callers that need no buffers. Errors are prefixed with the file path.
 pub fn read_json(path: &Path) -> Result<Value> {
     (|| -> Result<Value> {
-        let bytes = std::fs::read(path).context("cannot read file")?;
+        let bytes =
+            files::read_regular(path, safety::MAX_INPUT_BYTES).context("cannot read file")?;
         Ok(split(&bytes)?.0)
     })()
     .with_context(|| path.display())
@@ -106,27 +141,11 @@ pub fn usize_field_or(v: &Value, key: &str, default: usize) -> Result<usize> {
     }
 }
 
-fn load_buffer(
-    base: &Path,
-    index: usize,
-    b: &Value,
-    bin: Option<&[u8]>,
-    opts: ReadOptions,
-) -> Result<Vec<u8>> {
+/// A buffer with a `uri` (buffer 0 of a GLB without one is the BIN chunk, taken by the caller).
+fn load_buffer(base: &Path, b: &Value, opts: ReadOptions) -> Result<Vec<u8>> {
     let len = usize_field(b, "byteLength")?;
     let data: Vec<u8> = match b.get("uri") {
-        None => match (index, bin) {
-            (0, Some(bin)) => {
-                if bin.len() < len {
-                    bail!(
-                        "byteLength {len} exceeds the GLB BIN chunk's {} bytes",
-                        bin.len()
-                    );
-                }
-                bin[..len].to_vec()
-            }
-            _ => bail!("has no uri and is not the GLB BIN chunk"),
-        },
+        None => bail!("has no uri and is not the GLB BIN chunk"),
         Some(Value::String(uri)) => match safety::classify_uri(uri, opts.allow_external_uris)? {
             safety::UriKind::Data => {
                 let mut d = datauri::decode(uri)?;
@@ -140,26 +159,15 @@ fn load_buffer(
                 d
             }
             safety::UriKind::File(rel) => {
-                let file = safety::resolve(base, &rel);
-                let meta = std::fs::metadata(&file)
-                    .with_context(|| format!("cannot read '{}'", file.display()))?;
-                if meta.len() < len as u64 {
-                    bail!(
-                        "byteLength {len} exceeds the {} bytes of '{uri}'",
-                        meta.len()
-                    );
+                let ctx = || format!("URI '{uri}'");
+                let file =
+                    files::contained(base, &rel, opts.allow_external_uris).with_context(ctx)?;
+                let (f, size) = files::open_regular(&file).with_context(ctx)?;
+                if size < len as u64 {
+                    bail!("byteLength {len} exceeds the {size} bytes of '{uri}'");
                 }
                 // Read exactly byteLength bytes: the file size already bounds the allocation.
-                let mut d = Vec::with_capacity(len);
-                std::fs::File::open(&file)
-                    .and_then(|f| {
-                        std::io::Read::read_to_end(&mut std::io::Read::take(f, len as u64), &mut d)
-                    })
-                    .with_context(|| format!("cannot read '{}'", file.display()))?;
-                if d.len() < len {
-                    bail!("'{uri}' ended after {} of {len} bytes", d.len());
-                }
-                d
+                files::read_exact_len(f, len as u64, &file).with_context(ctx)?
             }
         },
         Some(other) => bail!("uri must be a string, got {other}"),

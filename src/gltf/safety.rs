@@ -16,6 +16,24 @@ pub const COMPRESSION_EXTENSIONS: [&str; 3] = [
 /// accessor has no data to check its count against, so the count is capped instead.
 pub const MAX_UNBACKED_ELEMENTS: usize = 1 << 24;
 
+/// Largest input file read (the GLB format's own 4 GiB limit; a .gltf's JSON or an OBJ above
+/// it is refused before anything is allocated).
+pub const MAX_INPUT_BYTES: u64 = 1 << 32;
+
+/// Decoded bytes any asset may use however small it is (the floor of [`decode_budget`]).
+pub const MIN_DECODE_BUDGET: usize = 16 << 20;
+
+/// How many decoded bytes reading an asset with `buffer_bytes` bytes of buffers may cost in
+/// total: 16x its bytes (a valid asset decodes each accessor once, at most ~12x its stored
+/// size: u8 strip indices -> [u32; 3]) plus [`MIN_DECODE_BUDGET`]. Accessors may alias the
+/// same bytes, so "every count is backed by data" alone bounds neither memory nor time; this
+/// cap does, for the bake and for `inspect`.
+pub fn decode_budget(buffer_bytes: usize) -> usize {
+    buffer_bytes
+        .saturating_mul(16)
+        .saturating_add(MIN_DECODE_BUDGET)
+}
+
 /// How a `uri` is to be resolved.
 #[derive(Debug, Clone, PartialEq)]
 pub enum UriKind {

@@ -16,8 +16,10 @@
 //! it references) are never written unless `overwrite_input` is set.
 
 use super::{glb, safety, Document};
+use crate::files::{self, FileId, Mode, Transaction};
 use crate::{bail, Context, Result};
 use serde_json::{json, Value};
+use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 
 /// Output container, chosen by the output path's extension.
@@ -73,6 +75,16 @@ pub fn referenced_files(doc: &Document) -> Vec<PathBuf> {
 /// Exposed so tests can compare without touching disk. `bin_name` is the .bin file name used
 /// for .gltf output.
 pub fn finish(doc: &Document, format: Format, bin_name: &str) -> Result<(Value, Option<Vec<u8>>)> {
+    let (json, bytes) = finish_parts(doc, format, bin_name)?;
+    Ok((json, bytes.map(Cow::into_owned)))
+}
+
+/// [`finish`] without copying buffer 0 (borrowed unless data-URI buffers are merged into it).
+fn finish_parts<'a>(
+    doc: &'a Document,
+    format: Format,
+    bin_name: &str,
+) -> Result<(Value, Option<Cow<'a, [u8]>>)> {
     let mut json = doc.json.clone();
     let has_buffer0 = json
         .get("buffers")
@@ -81,11 +93,10 @@ pub fn finish(doc: &Document, format: Format, bin_name: &str) -> Result<(Value, 
     if !has_buffer0 {
         return Ok((json, None));
     }
-    let bytes = doc
+    let bytes: &[u8] = doc
         .buffers
         .first()
-        .ok_or_else(|| crate::Error::new("internal: buffer 0 has no bytes"))?
-        .clone();
+        .ok_or_else(|| crate::Error::new("internal: buffer 0 has no bytes"))?;
     let b0 = json["buffers"][0]
         .as_object_mut()
         .ok_or_else(|| crate::Error::new("buffer 0 is not an object"))?;
@@ -93,13 +104,13 @@ pub fn finish(doc: &Document, format: Format, bin_name: &str) -> Result<(Value, 
     match format {
         Format::Glb => {
             b0.shift_remove("uri");
-            let bytes = merge_data_uri_buffers(doc, &mut json, bytes)?;
+            let bytes = merge_data_uri_buffers(doc, &mut json, Cow::Borrowed(bytes))?;
             json["buffers"][0]["byteLength"] = json!(bytes.len());
             Ok((json, Some(bytes)))
         }
         Format::Gltf => {
             b0.insert("uri".into(), json!(uri_escape(bin_name)));
-            Ok((json, Some(bytes)))
+            Ok((json, Some(Cow::Borrowed(bytes))))
         }
     }
 }
@@ -110,7 +121,11 @@ pub fn finish(doc: &Document, format: Format, bin_name: &str) -> Result<(Value, 
 /// with their byteOffset shifted, the buffer entry is removed and later buffer indices are
 /// renumbered. Buffers are referenced only by bufferViews (compression extensions, which
 /// reference them too, are refused on input).
-fn merge_data_uri_buffers(doc: &Document, json: &mut Value, mut bin: Vec<u8>) -> Result<Vec<u8>> {
+fn merge_data_uri_buffers<'a>(
+    doc: &Document,
+    json: &mut Value,
+    mut bin: Cow<'a, [u8]>,
+) -> Result<Cow<'a, [u8]>> {
     let n = super::array(json, "buffers").len();
     let mut new_index: Vec<Option<usize>> = vec![None; n];
     let mut base: Vec<usize> = vec![0; n];
@@ -122,6 +137,7 @@ fn merge_data_uri_buffers(doc: &Document, json: &mut Value, mut bin: Vec<u8>) ->
                 .and_then(Value::as_str)
                 .is_some_and(|u| u.starts_with("data:"));
         if is_data {
+            let bin = bin.to_mut();
             bin.resize((bin.len() + 15) & !15, 0);
             base[k] = bin.len();
             bin.extend_from_slice(&doc.buffers[k]);
@@ -176,19 +192,50 @@ fn uri_escape(name: &str) -> String {
 
 /// Writes `doc` to `path` as .glb or .gltf (by extension). See the module docs for the policy.
 ///
-/// Cost: serialises the JSON once, writes buffer 0 once, copies referenced relative files when
-/// the output folder differs from the input's. Returns notes for the user (URIs that could not
-/// be made to resolve from the output folder).
+/// Cost: serialises the JSON once, streams buffer 0 once (no copy of it in memory), copies
+/// referenced relative files when the output folder differs from the input's. Returns notes
+/// for the user (URIs that could not be made to resolve from the output folder).
 pub fn write(doc: &Document, path: &Path, opts: &WriteOptions) -> Result<Vec<String>> {
-    write_inner(doc, path, opts).with_context(|| format!("writing {}", path.display()))
+    let plan = prepare(doc, path, opts)?;
+    let notes = plan.notes.clone();
+    plan.commit()?;
+    Ok(notes)
 }
 
-fn write_inner(doc: &Document, path: &Path, opts: &WriteOptions) -> Result<Vec<String>> {
+/// Everything one bake writes, checked but not yet on disk: the output, its `.bin`, copies of
+/// referenced files and an optional extra file (the report). [`Plan::commit`] writes them
+/// all-or-nothing (see [`files::Transaction`]).
+pub struct Plan<'a> {
+    format: Format,
+    path: PathBuf,
+    json: Value,
+    /// (.bin path, bytes) for .gltf output.
+    bin: Option<(PathBuf, Cow<'a, [u8]>)>,
+    /// GLB output: the BIN chunk.
+    glb_bin: Option<Cow<'a, [u8]>>,
+    /// (source, destination) of referenced files copied beside the output.
+    copies: Vec<(PathBuf, PathBuf)>,
+    extra: Option<(PathBuf, Vec<u8>)>,
+    /// Identity of every destination so far, with what it is (for "same file" errors).
+    outputs: Vec<(FileId, String)>,
+    protected: Vec<FileId>,
+    dir: PathBuf,
+    /// Notes for the user (see [`write`]).
+    pub notes: Vec<String>,
+}
+
+/// Checks and lays out what writing `doc` to `path` means (no file is written).
+///
+/// Errors when the output folder is missing, a destination is a file the input uses (unless
+/// `overwrite_input`, for the output itself), two destinations are the same file, or a copied
+/// file exists with other content.
+pub fn prepare<'a>(doc: &'a Document, path: &Path, opts: &WriteOptions) -> Result<Plan<'a>> {
+    prepare_inner(doc, path, opts).with_context(|| format!("writing {}", path.display()))
+}
+
+fn prepare_inner<'a>(doc: &'a Document, path: &Path, opts: &WriteOptions) -> Result<Plan<'a>> {
     let format = Format::from_path(path)?;
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
+    let dir = files::parent_dir(path).to_path_buf();
     if !dir.is_dir() {
         bail!("output folder '{}' does not exist", dir.display());
     }
@@ -196,55 +243,154 @@ fn write_inner(doc: &Document, path: &Path, opts: &WriteOptions) -> Result<Vec<S
         .file_stem()
         .and_then(|s| s.to_str())
         .ok_or_else(|| crate::Error::new("output file name is not UTF-8"))?;
-    let bin_name = format!("{stem}.bin");
-    let (json, bin) = finish(doc, format, &bin_name)?;
-
-    let mut files: Vec<(PathBuf, Vec<u8>)> = Vec::new();
-    match format {
-        Format::Glb => {
-            let text = serde_json::to_vec(&json)?;
-            files.push((path.to_path_buf(), glb::write(&text, bin.as_deref())?));
-        }
-        Format::Gltf => {
-            if let Some(bin) = bin {
-                files.push((dir.join(&bin_name), bin));
-            }
-            let mut text = serde_json::to_vec_pretty(&json)?;
-            text.push(b'\n');
-            files.push((path.to_path_buf(), text));
-        }
-    }
-    let (copied, notes) = copies(doc, &json, &dir)?;
-    files.splice(0..0, copied);
-
-    let protected: Vec<PathBuf> = opts
+    // .gltf: the .bin is named by its content, so a .gltf always names the .bin written with
+    // it, even when several bakes write the same output at once.
+    let bin_name = match (format, doc.buffers.first()) {
+        (Format::Gltf, Some(b)) => format!("{stem}.{:08x}.bin", content_hash(b) as u32),
+        _ => String::new(),
+    };
+    let (json, bin_bytes) = finish_parts(doc, format, &bin_name)?;
+    let protected = opts
         .protected
         .iter()
-        .filter_map(|p| p.canonicalize().ok())
+        .filter_map(|p| FileId::of(p).ok())
         .collect();
-    for (p, _) in &files {
-        if let Ok(c) = p.canonicalize() {
-            if protected.contains(&c) && !opts.overwrite_input {
-                bail!(
-                    "would overwrite the input file '{}'; pass --overwrite-input to allow it",
-                    p.display()
-                );
+    let mut plan = Plan {
+        format,
+        path: path.to_path_buf(),
+        json,
+        bin: None,
+        glb_bin: None,
+        copies: Vec::new(),
+        extra: None,
+        outputs: Vec::new(),
+        protected,
+        dir: dir.clone(),
+        notes: Vec::new(),
+    };
+    plan.claim(path, "the output", opts.overwrite_input)?;
+    match format {
+        Format::Glb => plan.glb_bin = bin_bytes,
+        Format::Gltf => {
+            if let Some(b) = bin_bytes {
+                let bp = dir.join(&bin_name);
+                plan.claim(&bp, "the output's .bin", false)?;
+                plan.bin = Some((bp, b));
             }
         }
     }
-    atomic_write_all(&files)?;
-    Ok(notes)
+    let (copied, notes) = copies(doc, &plan.json, &dir)?;
+    for (src, dst, what) in copied {
+        plan.claim(&dst, &what, false)?;
+        plan.copies.push((src, dst));
+    }
+    plan.notes = notes;
+    Ok(plan)
+}
+
+impl Plan<'_> {
+    /// Records `dst` as a destination: it must not be a file already written by this plan,
+    /// nor (unless `may_replace_input`) a file the input uses.
+    fn claim(&mut self, dst: &Path, what: &str, may_replace_input: bool) -> Result<()> {
+        let id = FileId::of(dst)?;
+        if let Some((_, other)) = self.outputs.iter().find(|(o, _)| *o == id) {
+            bail!(
+                "{what} '{}' is the same file as {other}; refusing",
+                dst.display()
+            );
+        }
+        if self.protected.contains(&id) && !may_replace_input {
+            if what == "the output" {
+                bail!(
+                    "would overwrite the input file '{}'; pass --overwrite-input to allow it",
+                    dst.display()
+                );
+            }
+            bail!(
+                "{what} '{}' is the input or a file it references; refusing to overwrite it",
+                dst.display()
+            );
+        }
+        self.outputs
+            .push((id, format!("{what} '{}'", dst.display())));
+        Ok(())
+    }
+
+    /// Adds one more file (e.g. the report) to be written with the output, all-or-nothing.
+    /// It may not be the input, a file the input references, or any file this plan writes.
+    pub fn add_file(&mut self, path: &Path, what: &str, data: Vec<u8>) -> Result<()> {
+        let dir = files::parent_dir(path);
+        if !dir.is_dir() {
+            bail!("folder '{}' does not exist", dir.display());
+        }
+        if path.is_dir() {
+            bail!("'{}' is a directory", path.display());
+        }
+        self.claim(path, what, false)?;
+        self.extra = Some((path.to_path_buf(), data));
+        Ok(())
+    }
+
+    /// Writes everything: copies, the .bin, the extra file, the output last. On failure
+    /// nothing new is left (see [`files::Transaction::commit`]).
+    pub fn commit(self) -> Result<()> {
+        let ctx = format!("writing {}", self.path.display());
+        self.commit_inner().context(ctx)
+    }
+
+    fn commit_inner(self) -> Result<()> {
+        let mut tx = Transaction::new();
+        for (src, dst) in &self.copies {
+            tx.create_dir_in(&self.dir, files::parent_dir(dst))?;
+            tx.stage_copy(dst, Mode::NewOrIdentical, src)?;
+        }
+        if let Some((bp, bytes)) = &self.bin {
+            tx.stage_bytes(bp, Mode::NewOrIdentical, bytes)?;
+        }
+        if let Some((p, data)) = &self.extra {
+            tx.stage_bytes(p, Mode::Replace, data)?;
+        }
+        match self.format {
+            Format::Glb => {
+                let text = serde_json::to_vec(&self.json)?;
+                let bin = self.glb_bin.as_deref();
+                tx.stage(&self.path, Mode::Replace, |w| glb::write_to(w, &text, bin))?;
+            }
+            Format::Gltf => {
+                let mut text = serde_json::to_vec_pretty(&self.json)?;
+                text.push(b'\n');
+                tx.stage_bytes(&self.path, Mode::Replace, &text)?;
+            }
+        }
+        tx.commit()
+    }
+}
+
+/// A 64-bit FNV-1a hash over 8-byte words (not cryptographic): names a .bin by its content.
+/// Fixed here, so the name is the same across runs, machines and compiler versions.
+pub fn content_hash(data: &[u8]) -> u64 {
+    const PRIME: u64 = 0x0000_0100_0000_01b3;
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325 ^ data.len() as u64;
+    let mut words = data.chunks_exact(8);
+    for w in &mut words {
+        let x = u64::from_le_bytes([w[0], w[1], w[2], w[3], w[4], w[5], w[6], w[7]]);
+        h = (h ^ x).wrapping_mul(PRIME);
+        h ^= h >> 29;
+    }
+    for &b in words.remainder() {
+        h = (h ^ b as u64).wrapping_mul(PRIME);
+    }
+    h ^ (h >> 32)
 }
 
 /// Relative files (other than buffer 0, which is re-homed) that must exist beside the output:
-/// copied when the output folder is not the input's folder. Identical existing files are left.
-/// Also returns notes for relative URIs outside the input folder (read only with
-/// --allow-external-uris): they are not copied and may not resolve from the output folder.
-fn copies(
-    doc: &Document,
-    json: &Value,
-    out_dir: &Path,
-) -> Result<(Vec<(PathBuf, Vec<u8>)>, Vec<String>)> {
+/// (source, destination, what) to copy when the output folder is not the input's folder.
+/// Identical existing files are left. Also returns notes for relative URIs outside the input
+/// folder (read only with --allow-external-uris): they are not copied and may not resolve
+/// from the output folder. A source that is not a regular file, or that resolves outside the
+/// input's folder, is an error naming the input, the object and the URI.
+type Copies = (Vec<(PathBuf, PathBuf, String)>, Vec<String>);
+fn copies(doc: &Document, json: &Value, out_dir: &Path) -> Result<Copies> {
     let same = match (doc.base_dir().canonicalize(), out_dir.canonicalize()) {
         (Ok(a), Ok(b)) => a == b,
         _ => false,
@@ -273,67 +419,25 @@ fn copies(
                 }
                 continue;
             };
-            let src = doc.base_dir().join(&rel);
+            let ctx = || format!("{}: {what} {i} (URI '{uri}')", doc.path.display());
+            let src = files::contained(doc.base_dir(), &rel, false).with_context(ctx)?;
+            files::open_regular(&src).with_context(ctx)?;
             let dst = out_dir.join(&rel);
-            let data = std::fs::read(&src)
-                .with_context(|| format!("{what} {i}: cannot read '{}'", src.display()))?;
-            if let Ok(existing) = std::fs::read(&dst) {
-                if existing == data {
-                    continue;
-                }
+            if dst.exists() && !files::same_content(&src, &dst).with_context(ctx)? {
                 bail!(
                     "{what} {i}: '{}' exists with different content; not overwriting",
                     dst.display()
                 );
             }
-            out.push((dst, data));
+            out.push((src, dst, format!("{what} {i} (URI '{uri}')")));
         }
     }
     Ok((out, notes))
 }
 
-/// Writes one file atomically (temporary sibling, then rename), e.g. a report.
+/// Writes one file atomically and exclusively (temporary sibling, then rename), e.g. a report.
 pub fn atomic_write(path: &Path, data: Vec<u8>) -> Result<()> {
-    atomic_write_all(&[(path.to_path_buf(), data)])
-}
-
-/// Writes every file to a temporary sibling, then renames them into place (last file last).
-/// On any failure all temporaries are removed and no destination has been touched (renames are
-/// the final step and happen in order).
-fn atomic_write_all(files: &[(PathBuf, Vec<u8>)]) -> Result<()> {
-    let mut temps: Vec<PathBuf> = Vec::new();
-    let result = (|| -> Result<()> {
-        for (dst, data) in files {
-            let dir = dst
-                .parent()
-                .filter(|p| !p.as_os_str().is_empty())
-                .unwrap_or(Path::new("."));
-            std::fs::create_dir_all(dir)
-                .with_context(|| format!("cannot create '{}'", dir.display()))?;
-            let name = dst.file_name().and_then(|n| n.to_str()).unwrap_or("out");
-            let tmp = dir.join(format!(".{name}.curvbake-{}.tmp", std::process::id()));
-            temps.push(tmp.clone());
-            std::fs::write(&tmp, data)
-                .with_context(|| format!("cannot write '{}'", tmp.display()))?;
-        }
-        Ok(())
-    })();
-    if let Err(e) = result {
-        for t in &temps {
-            let _ = std::fs::remove_file(t);
-        }
-        return Err(e);
-    }
-    for (i, ((dst, _), tmp)) in files.iter().zip(&temps).enumerate() {
-        if let Err(e) = std::fs::rename(tmp, dst) {
-            for t in &temps[i..] {
-                let _ = std::fs::remove_file(t);
-            }
-            return Err(crate::Error::new(format!(
-                "cannot rename into '{}': {e}",
-                dst.display()
-            )));
-        }
-    }
-    Ok(())
+    let mut tx = Transaction::new();
+    tx.stage_bytes(path, Mode::Replace, &data)?;
+    tx.commit()
 }

@@ -73,7 +73,8 @@ pub fn load_obj(path: &Path) -> Result<Document> {
 
 /// [`load_obj`], also returning what the import triangulated, repaired or dropped.
 pub fn load_obj_with_stats(path: &Path) -> Result<(Document, ObjStats)> {
-    let bytes = std::fs::read(path).with_context(|| format!("{}: cannot read", path.display()))?;
+    let bytes = crate::files::read_regular(path, crate::gltf::safety::MAX_INPUT_BYTES)
+        .with_context(|| format!("{}: cannot read", path.display()))?;
     obj_bytes_to_document(&bytes, path).with_context(|| path.display().to_string())
 }
 
@@ -185,6 +186,9 @@ impl LineCountingReader<'_> {
     }
 }
 
+/// Largest material library read (MTL files are small text; a bigger one is not read).
+const MAX_MTL_BYTES: u64 = 64 << 20;
+
 /// Runs tobj without triangulation (faces keep their arities) and with a material loader that
 /// stays inside the OBJ's folder.
 fn parse_with_tobj(
@@ -211,13 +215,20 @@ fn parse_with_tobj(
             ));
             return Err(tobj::LoadError::OpenFileFailed);
         }
-        let result = tobj::load_mtl(base.join(mtl));
-        if let Err(e) = &result {
+        // A regular file whose real path is inside the folder (no FIFO, no symlink out).
+        let result = crate::files::contained(&base, mtl, false)
+            .and_then(|p| crate::files::read_regular(&p, MAX_MTL_BYTES))
+            .map_err(|e| e.to_string())
+            .and_then(|b| {
+                tobj::load_mtl_buf(&mut std::io::BufReader::new(&b[..])).map_err(|e| e.to_string())
+            });
+        let result = result.map_err(|e| {
             mtl_warnings.borrow_mut().push(format!(
                 "material library '{}' not read ({e}): default material used",
                 mtl.display()
             ));
-        }
+            tobj::LoadError::OpenFileFailed
+        });
         result
     };
     let mut reader = LineCountingReader {

@@ -1,0 +1,227 @@
+//! How much memory a bake will need, and how much it may use: checked before the big
+//! allocations, so a file too large for the machine is refused with a clear message instead of
+//! the process being killed by the kernel or aborting on a failed allocation.
+//!
+//! The limit is `--max-memory SIZE` if given, else the `CURVBAKE_MAX_MEMORY` environment
+//! variable, else what the machine reports free: `MemAvailable` from `/proc/meminfo`, lowered
+//! to the cgroup limit (`/sys/fs/cgroup/memory.max` minus `memory.current`) when a container
+//! sets one. Where none of these is known (not Linux), nothing is checked.
+
+use crate::gltf::{accessor, array, Document};
+use crate::{bail, Result};
+use serde_json::Value;
+
+/// Bytes per welded-mesh vertex a bake allocates at its peak (f64 positions of the group and
+/// of the welded mesh, the weld's hash grid and remap, topology CSR arrays, neighbourhood
+/// scratch, per-vertex quality records, curvature and smoothing buffers, the written f32
+/// accessor). Measured with `/usr/bin/time -v` on a 2M-vertex, 4M-triangle sphere (default
+/// preset): 410 MB above the input's own bytes; 128 B/vertex + 48 B/triangle gives 448 MB.
+pub const BYTES_PER_VERTEX: u64 = 128;
+/// Bytes per triangle at the peak (split and welded triangle lists, topology incidence).
+pub const BYTES_PER_TRIANGLE: u64 = 48;
+/// Extra bytes per vertex kept for each morph target delta, and for principal curvatures.
+pub const BYTES_PER_VERTEX_PER_TARGET: u64 = 16;
+
+/// A memory limit and where it came from (for the error message).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Limit {
+    pub bytes: u64,
+    pub source: String,
+}
+
+/// Parses a size: an integer or decimal number with an optional `K`, `M`, `G` or `T` suffix
+/// (powers of 1024; a trailing `B` or `iB` is accepted), e.g. `512M`, `1.5G`, `2000000`.
+pub fn parse_size(s: &str) -> Result<u64> {
+    let upper = s.trim().to_ascii_uppercase();
+    let t = upper
+        .strip_suffix("IB")
+        .or_else(|| upper.strip_suffix('B'))
+        .unwrap_or(&upper);
+    let (num, mul) = match t.chars().last().map(|c| c.to_ascii_uppercase()) {
+        Some('K') => (&t[..t.len() - 1], 1u64 << 10),
+        Some('M') => (&t[..t.len() - 1], 1 << 20),
+        Some('G') => (&t[..t.len() - 1], 1 << 30),
+        Some('T') => (&t[..t.len() - 1], 1 << 40),
+        _ => (t, 1),
+    };
+    if num.is_empty() || !num.trim().chars().all(|c| c.is_ascii_digit() || c == '.') {
+        bail!("'{s}' is not a memory size (e.g. 512M, 8G)");
+    }
+    match num.trim().parse::<f64>() {
+        Ok(x) if x.is_finite() && x >= 0.0 && x * (mul as f64) < 1.8e19 => {
+            Ok((x * mul as f64) as u64)
+        }
+        _ => bail!("'{s}' is not a memory size (e.g. 512M, 8G)"),
+    }
+}
+
+/// The limit in force: `flag` (`--max-memory`), else `CURVBAKE_MAX_MEMORY`, else the
+/// machine's available memory; `None` when none is known.
+pub fn limit(flag: Option<&str>) -> Result<Option<Limit>> {
+    if let Some(f) = flag {
+        let bytes = parse_size(f).map_err(|e| e.context("--max-memory"))?;
+        return Ok(Some(Limit {
+            bytes,
+            source: "--max-memory".into(),
+        }));
+    }
+    if let Ok(v) = std::env::var("CURVBAKE_MAX_MEMORY") {
+        let bytes = parse_size(&v).map_err(|e| e.context("CURVBAKE_MAX_MEMORY"))?;
+        return Ok(Some(Limit {
+            bytes,
+            source: "CURVBAKE_MAX_MEMORY".into(),
+        }));
+    }
+    Ok(available().map(|bytes| Limit {
+        bytes,
+        source:
+            "available memory; raise or lower the limit with --max-memory or CURVBAKE_MAX_MEMORY"
+                .into(),
+    }))
+}
+
+/// Free memory as the kernel sees it (MemAvailable), capped by a cgroup v2 limit if any.
+pub fn available() -> Option<u64> {
+    let meminfo = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let kb: u64 = meminfo
+        .lines()
+        .find_map(|l| l.strip_prefix("MemAvailable:"))?
+        .trim()
+        .trim_end_matches("kB")
+        .trim()
+        .parse()
+        .ok()?;
+    let mut avail = kb * 1024;
+    let read = |p: &str| {
+        std::fs::read_to_string(p)
+            .ok()
+            .and_then(|s| s.trim().parse::<u64>().ok())
+    };
+    if let (Some(max), Some(cur)) = (
+        read("/sys/fs/cgroup/memory.max"),
+        read("/sys/fs/cgroup/memory.current"),
+    ) {
+        avail = avail.min(max.saturating_sub(cur));
+    }
+    Some(avail)
+}
+
+/// Bytes loading a file of `file_bytes` needs: a glTF/GLB is held once (buffer 0 reuses the
+/// file's allocation); an OBJ's text, tobj's arrays and the converted buffer together about
+/// four times the text.
+pub fn load_need(file_bytes: u64, obj: bool) -> u64 {
+    if obj {
+        file_bytes.saturating_mul(4)
+    } else {
+        file_bytes.saturating_add(file_bytes / 8)
+    }
+}
+
+/// Bytes the bake of `doc` will allocate beyond the document itself, from the accessor
+/// counts (nothing is decoded): the largest mesh's peak (meshes are baked one at a time;
+/// see [`BYTES_PER_VERTEX`]) plus what every mesh adds to the output buffer.
+///
+/// An estimate, deliberately on the high side; cost O(primitives).
+pub fn bake_need(doc: &Document, principal: bool, morph_targets: bool) -> u64 {
+    let held: usize = doc.buffers.iter().map(Vec::len).sum();
+    let mut peak = 0u64;
+    let mut growth = 0u64;
+    for mesh in doc.array("meshes") {
+        let (mut v, mut t, mut targets) = (0u64, 0u64, 0u64);
+        let mut seen = Vec::new();
+        for p in array(mesh, "primitives") {
+            let count = |key: Option<&Value>| {
+                key.and_then(Value::as_u64)
+                    .map_or(0, |a| backed_count(doc, a as usize))
+            };
+            let pos = p.get("attributes").and_then(|a| a.get("POSITION"));
+            let n = count(pos);
+            let key = (pos.cloned(), p.get("indices").cloned());
+            if seen.contains(&key) {
+                continue; // the same triangles again: decoded once
+            }
+            seen.push(key);
+            v += n;
+            t += match p.get("indices") {
+                Some(i) => count(Some(i)) / 3,
+                None => n / 3,
+            };
+            if morph_targets {
+                targets = targets.max(array(p, "targets").len() as u64);
+            }
+        }
+        // The decode budget bounds what the bake will decode, whatever the counts claim.
+        let cap = crate::gltf::safety::decode_budget(held) as u64;
+        let (v, t) = (v.min(cap / 24), t.min(cap / 12));
+        let extra = targets + u64::from(principal);
+        let mesh_peak =
+            v * (BYTES_PER_VERTEX + extra * BYTES_PER_VERTEX_PER_TARGET) + t * BYTES_PER_TRIANGLE;
+        peak = peak.max(mesh_peak);
+        growth += v * 4 * (1 + 2 * u64::from(principal) + targets);
+    }
+    peak.saturating_add(growth)
+}
+
+/// An accessor's count as far as data backs it (a larger claim is an error at decode time,
+/// not a reason to refuse for memory): at most its bufferView's bytes over the element size,
+/// or the unbacked cap without a bufferView; 0 for an invalid accessor.
+fn backed_count(doc: &Document, index: usize) -> u64 {
+    let Ok(l) = accessor::layout(doc, index) else {
+        return 0;
+    };
+    let acc = &doc.array("accessors")[index];
+    let max = match acc.get("bufferView").and_then(Value::as_u64) {
+        None => crate::gltf::safety::MAX_UNBACKED_ELEMENTS,
+        Some(bv) => accessor::view_bytes(doc, bv as usize).map_or(0, |(b, _)| b.len()),
+    };
+    (l.count as u64).min(max as u64)
+}
+
+/// Refuses a bake needing `need` bytes beyond what `limit` allows; the message gives both
+/// numbers, the limit's source and what to do.
+pub fn check(need: u64, limit: &Option<Limit>, what: &str) -> Result<()> {
+    let Some(l) = limit else { return Ok(()) };
+    if need > l.bytes {
+        let mib = |b: u64| b as f64 / (1u64 << 20) as f64;
+        bail!(
+            "{what} needs about {:.0} MiB of memory, more than the {:.0} MiB allowed ({}); \
+             free memory, bake the meshes separately, or set --max-memory if the estimate is too cautious",
+            mib(need),
+            mib(l.bytes),
+            l.source
+        );
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sizes_parse_with_binary_suffixes() {
+        assert_eq!(parse_size("512").unwrap(), 512);
+        assert_eq!(parse_size("1K").unwrap(), 1024);
+        assert_eq!(parse_size("1.5G").unwrap(), 3 << 29);
+        assert_eq!(parse_size("8GiB").unwrap(), 8 << 30);
+        assert_eq!(parse_size("2mb").unwrap(), 2 << 20);
+        for bad in ["", "lots", "-1G", "1e30G", "NaN"] {
+            assert!(parse_size(bad).is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn the_check_names_both_sizes_and_the_source() {
+        let l = Some(Limit {
+            bytes: 1 << 20,
+            source: "--max-memory".into(),
+        });
+        let e = check(3 << 20, &l, "the bake").unwrap_err().to_string();
+        assert!(
+            e.contains("3 MiB") && e.contains("1 MiB") && e.contains("--max-memory"),
+            "{e}"
+        );
+        assert!(check(1 << 20, &l, "the bake").is_ok());
+        assert!(check(u64::MAX, &None, "the bake").is_ok());
+    }
+}

@@ -1,0 +1,788 @@
+//! Issue 8: each numbered attack on the Safety promises, reproduced through the real binary.
+//! Every case here failed (or hung) on the code before the fix.
+//!
+//! `CURVBAKE_TEST_BIN=/path/to/other/curvbake` runs the cases against another build (e.g. the
+//! base of a change, to see them fail).
+
+mod common;
+
+use common::*;
+use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn bin() -> String {
+    std::env::var("CURVBAKE_TEST_BIN").unwrap_or_else(|_| env!("CARGO_BIN_EXE_curvbake").into())
+}
+
+/// Runs the binary with a deadline (its output drained meanwhile); `None` when it had to be
+/// killed.
+fn run_limited(args: &[&str], limit: Duration) -> (Option<Output>, Duration) {
+    use std::io::Read;
+    let start = Instant::now();
+    let mut child = Command::new(bin())
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("run curvbake");
+    let drain = |mut r: Box<dyn Read + Send>| {
+        std::thread::spawn(move || {
+            let mut v = Vec::new();
+            let _ = r.read_to_end(&mut v);
+            v
+        })
+    };
+    let out = drain(Box::new(child.stdout.take().unwrap()));
+    let err = drain(Box::new(child.stderr.take().unwrap()));
+    let status = loop {
+        if let Some(st) = child.try_wait().unwrap() {
+            break Some(st);
+        }
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            break None;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    };
+    let t = start.elapsed();
+    let (stdout, stderr) = (out.join().unwrap(), err.join().unwrap());
+    (
+        status.map(|status| Output {
+            status,
+            stdout,
+            stderr,
+        }),
+        t,
+    )
+}
+
+fn run(args: &[&str]) -> Output {
+    let (o, t) = run_limited(args, Duration::from_secs(60));
+    o.unwrap_or_else(|| panic!("curvbake {args:?} did not finish in {t:?}"))
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// Asserts a one-line exit-1 error containing every needle; returns it.
+fn fails(o: &Output, needles: &[&str]) -> String {
+    let e = stderr(o);
+    assert_eq!(o.status.code(), Some(1), "expected exit 1, stderr: {e}");
+    assert_eq!(e.lines().count(), 1, "one-line error expected:\n{e}");
+    assert!(e.starts_with("curvbake: error: "), "{e}");
+    for n in needles {
+        assert!(e.contains(n), "error must contain '{n}': {e}");
+    }
+    e
+}
+
+/// File names in `dir` (sorted).
+fn names(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+fn sphere() -> Builder {
+    seam_split_sphere(false)
+}
+
+// ---- 1. --report -------------------------------------------------------------------------
+
+#[test]
+fn report_never_replaces_the_input_a_file_it_uses_or_the_output() {
+    let dir = temp_dir("h8-report");
+    let b = sphere();
+    let input = dir.join("in.glb");
+    std::fs::write(&input, b.glb()).unwrap();
+    let out = dir.join("out.glb");
+    std::fs::write(dir.join("in.gltf"), b.gltf_external("in.bin")).unwrap();
+    std::fs::write(dir.join("in.bin"), &b.bin).unwrap();
+    std::os::unix::fs::symlink(&input, dir.join("link.json")).unwrap();
+    std::fs::hard_link(&input, dir.join("hard.json")).unwrap();
+    let spelled = format!("{}/./in.glb", s(&dir));
+    for (inp, report, what) in [
+        (&input, s(&input), "the input"),
+        (&input, spelled.as_str(), "the input spelled differently"),
+        (&input, s(&dir.join("link.json")), "a symlink to the input"),
+        (
+            &input,
+            s(&dir.join("hard.json")),
+            "a hard link to the input",
+        ),
+        (
+            &dir.join("in.gltf"),
+            s(&dir.join("in.bin")),
+            "a file the input uses",
+        ),
+        (&input, s(&out), "the output"),
+    ] {
+        let o = run(&["bake", s(inp), "-o", s(&out), "--report", report]);
+        fails(&o, &["--report"]);
+        assert!(!out.exists(), "{what}: no output after a refused report");
+        assert_eq!(
+            std::fs::read(&input).unwrap(),
+            b.glb(),
+            "{what}: input intact"
+        );
+        assert_eq!(std::fs::read(dir.join("in.bin")).unwrap(), b.bin, "{what}");
+    }
+    // An existing output is not replaced by the report either.
+    std::fs::write(&out, b"previous").unwrap();
+    let o = run(&["bake", s(&input), "-o", s(&out), "--report", s(&out)]);
+    fails(&o, &["--report", "same file"]);
+    assert_eq!(std::fs::read(&out).unwrap(), b"previous");
+}
+
+// ---- 2. .gltf + .bin under concurrency ---------------------------------------------------------
+
+/// Checks that `gltf` names a .bin that exists, has the declared length and holds the data
+/// the JSON describes (the curvature accessor's values match its recorded range).
+fn check_pair(gltf: &Path) -> Result<String, String> {
+    let text = std::fs::read(gltf).map_err(|e| e.to_string())?;
+    let j: Value = serde_json::from_slice(&text).map_err(|e| format!("json: {e}"))?;
+    let uri = j["buffers"][0]["uri"].as_str().ok_or("no uri")?.to_string();
+    let bin = std::fs::read(gltf.with_file_name(&uri)).map_err(|e| format!("{uri}: {e}"))?;
+    if bin.len() as u64 != j["buffers"][0]["byteLength"].as_u64().unwrap() {
+        return Err(format!("{uri}: {} bytes, byteLength differs", bin.len()));
+    }
+    let prim = &j["meshes"][0]["primitives"][0];
+    let acc = prim["attributes"]["_CURVATURE"].as_u64().unwrap() as usize;
+    let v = read_f32_accessor(&j, &bin, acc);
+    let (lo, hi) = v
+        .iter()
+        .fold((f32::MAX, f32::MIN), |(a, b), &x| (a.min(x), b.max(x)));
+    let range = &prim["extras"]["curvbake"]["range"];
+    let (rlo, rhi) = (
+        range["min"].as_f64().unwrap(),
+        range["max"].as_f64().unwrap(),
+    );
+    if (lo as f64 - rlo).abs() > 1e-5 * rlo.abs().max(1.0)
+        || (hi as f64 - rhi).abs() > 1e-5 * rhi.abs().max(1.0)
+    {
+        return Err(format!(
+            "{uri} holds [{lo}, {hi}], the .gltf records [{rlo}, {rhi}]: mismatched pair"
+        ));
+    }
+    Ok(uri)
+}
+
+#[test]
+fn concurrent_gltf_bakes_into_one_path_leave_a_consistent_pair() {
+    let dir = temp_dir("h8-concurrent");
+    let input = dir.join("in.glb");
+    std::fs::write(&input, seam_split_sphere(true).glb()).unwrap();
+    let out_dir = dir.join("out");
+    std::fs::create_dir(&out_dir).unwrap();
+    let out = out_dir.join("o.gltf");
+    let rounds = 12;
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    // A reader checks every .gltf it can see while the bakes run.
+    let reader = {
+        let (out, stop) = (out.clone(), stop.clone());
+        std::thread::spawn(move || {
+            let mut seen = 0;
+            while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+                if out.exists() {
+                    check_pair(&out).unwrap();
+                    seen += 1;
+                }
+                std::thread::sleep(Duration::from_millis(2));
+            }
+            seen
+        })
+    };
+    let start = Instant::now();
+    for round in 0..rounds {
+        let procs: Vec<_> = (0..8)
+            .map(|k| {
+                let smooth = ((k + round) % 8).to_string();
+                Command::new(bin())
+                    .args(["bake", s(&input), "-o", s(&out), "-q", "--smooth", &smooth])
+                    .stderr(Stdio::piped())
+                    .spawn()
+                    .unwrap()
+            })
+            .collect();
+        for p in procs {
+            let o = p.wait_with_output().unwrap();
+            assert!(o.status.success(), "{}", stderr(&o));
+        }
+        let uri = check_pair(&out).unwrap_or_else(|e| panic!("round {round}: {e}"));
+        assert!(
+            uri.starts_with("o.") && uri.len() == "o.01234567.bin".len() && uri.ends_with(".bin"),
+            "{uri}"
+        );
+        assert!(start.elapsed() < Duration::from_secs(120), "too slow");
+    }
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    let seen = reader.join().expect("reader found no mismatched pair");
+    assert!(seen > 0);
+    // No temporary file is left, and the same bake gives the same .bin name (deterministic).
+    assert!(
+        names(&out_dir).iter().all(|n| !n.ends_with(".tmp")),
+        "{:?}",
+        names(&out_dir)
+    );
+    let a = run(&["bake", s(&input), "-o", s(&out), "-q", "--smooth", "3"]);
+    assert!(a.status.success());
+    let first = check_pair(&out).unwrap();
+    let again = run(&["bake", s(&input), "-o", s(&out), "-q", "--smooth", "3"]);
+    assert!(again.status.success());
+    assert_eq!(check_pair(&out).unwrap(), first);
+}
+
+// ---- 3. temporary files ----------------------------------------------------------------------
+
+#[test]
+fn planted_symlinks_are_never_written_through() {
+    let dir = temp_dir("h8-symlink");
+    let b = sphere();
+    let input = dir.join("in.glb");
+    std::fs::write(&input, b.glb()).unwrap();
+    let victim = dir.join("victim.txt");
+    std::fs::write(&victim, b"precious").unwrap();
+    // The old temporary name was `.out.glb.curvbake-<pid>.tmp`: plant it for the pids the
+    // next children will likely get.
+    let me = std::process::id();
+    for pid in me..me + 3000 {
+        let _ =
+            std::os::unix::fs::symlink(&victim, dir.join(format!(".out.glb.curvbake-{pid}.tmp")));
+        let _ = std::os::unix::fs::symlink(&input, dir.join(format!(".r.json.curvbake-{pid}.tmp")));
+    }
+    for _ in 0..3 {
+        let o = run(&[
+            "bake",
+            s(&input),
+            "-o",
+            s(&dir.join("out.glb")),
+            "-q",
+            "--report",
+            s(&dir.join("r.json")),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    assert_eq!(std::fs::read(&victim).unwrap(), b"precious");
+    assert_eq!(std::fs::read(&input).unwrap(), b.glb());
+    // The output gets the permissions of any file the user creates (umask applied), not the
+    // private mode of a temporary file.
+    use std::os::unix::fs::PermissionsExt;
+    let mode = |p: &Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o777;
+    std::fs::write(dir.join("plain"), b"x").unwrap();
+    assert_eq!(mode(&dir.join("out.glb")), mode(&dir.join("plain")));
+    assert_eq!(mode(&dir.join("r.json")), mode(&dir.join("plain")));
+    // An output path that is a symlink (not to the input) is replaced, never written through.
+    let link = dir.join("link.glb");
+    std::os::unix::fs::symlink(&victim, &link).unwrap();
+    let o = run(&["bake", s(&input), "-o", s(&link), "-q"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(std::fs::read(&victim).unwrap(), b"precious");
+    assert!(std::fs::symlink_metadata(&link).unwrap().is_file());
+    // A symlink to the input as the output is refused.
+    let to_input = dir.join("to_input.glb");
+    std::os::unix::fs::symlink(&input, &to_input).unwrap();
+    fails(
+        &run(&["bake", s(&input), "-o", s(&to_input)]),
+        &["--overwrite-input"],
+    );
+    assert_eq!(std::fs::read(&input).unwrap(), b.glb());
+}
+
+// ---- 5. all or nothing -----------------------------------------------------------------------
+
+/// An input folder with m.gltf, m.bin and an image, and an empty output folder.
+fn gltf_with_image(name: &str, image_uri: &str) -> (PathBuf, PathBuf, PathBuf) {
+    let dir = temp_dir(name);
+    let (src, dst) = (dir.join("src"), dir.join("dst"));
+    std::fs::create_dir_all(src.join("tex")).unwrap();
+    std::fs::create_dir_all(&dst).unwrap();
+    let mut b = sphere();
+    b.json["images"] = json!([{"uri": image_uri}]);
+    std::fs::write(src.join("m.gltf"), b.gltf_external("m.bin")).unwrap();
+    std::fs::write(src.join("m.bin"), &b.bin).unwrap();
+    std::fs::write(src.join(image_uri), b"not really a png").unwrap();
+    (src.join("m.gltf"), src, dst)
+}
+
+#[test]
+fn a_failed_write_leaves_nothing_new_in_the_output_folder() {
+    // (a) The report cannot be written (its path is a directory): no output either.
+    let (input, _, dst) = gltf_with_image("h8-aon-a", "tex/a.png");
+    std::fs::create_dir(dst.join("r.json")).unwrap();
+    let o = run(&[
+        "bake",
+        s(&input),
+        "-o",
+        s(&dst.join("o.glb")),
+        "--report",
+        s(&dst.join("r.json")),
+    ]);
+    fails(&o, &["r.json"]);
+    assert_eq!(names(&dst), vec!["r.json"]);
+    // (b) .gltf output whose final step fails (its path is a directory): the .bin and the
+    // copied image (and its folder) are removed again.
+    let (input, _, dst) = gltf_with_image("h8-aon-b", "tex/a.png");
+    std::fs::create_dir(dst.join("o.gltf")).unwrap();
+    let o = run(&["bake", s(&input), "-o", s(&dst.join("o.gltf"))]);
+    fails(&o, &["o.gltf"]);
+    assert_eq!(names(&dst), vec!["o.gltf"]);
+    assert!(names(&dst.join("o.gltf")).is_empty());
+    // (c) An image URI named like the output would be copied onto it: refused up front.
+    let (input, src, dst) = gltf_with_image("h8-aon-c", "out.glb");
+    let o = run(&["bake", s(&input), "-o", s(&dst.join("out.glb"))]);
+    fails(&o, &["image 0", "same file as the output"]);
+    assert!(names(&dst).is_empty(), "{:?}", names(&dst));
+    assert_eq!(
+        std::fs::read(src.join("out.glb")).unwrap(),
+        b"not really a png"
+    );
+    // (d) The same bake succeeds into a clean folder and copies the image.
+    let (input, _, dst) = gltf_with_image("h8-aon-d", "tex/a.png");
+    let o = run(&[
+        "bake",
+        s(&input),
+        "-o",
+        s(&dst.join("o.gltf")),
+        "--report",
+        s(&dst.join("r.json")),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let n = names(&dst);
+    assert_eq!(n.len(), 4, "{n:?}"); // o.gltf, o.<hash>.bin, r.json, tex/
+    assert_eq!(
+        std::fs::read(dst.join("tex/a.png")).unwrap(),
+        b"not really a png"
+    );
+}
+
+// ---- 6. symlinks out of the folder -----------------------------------------------------------------
+
+#[test]
+fn a_relative_uri_that_is_a_symlink_out_of_the_folder_is_refused() {
+    let dir = temp_dir("h8-contain");
+    let (a, secret) = (dir.join("a"), dir.join("secret"));
+    std::fs::create_dir_all(&a).unwrap();
+    std::fs::create_dir_all(&secret).unwrap();
+    let b = sphere();
+    std::fs::write(secret.join("m.bin"), &b.bin).unwrap();
+    std::os::unix::fs::symlink(secret.join("m.bin"), a.join("m.bin")).unwrap();
+    std::os::unix::fs::symlink(&secret, a.join("sub")).unwrap();
+    std::fs::write(a.join("m.gltf"), b.gltf_external("m.bin")).unwrap();
+    std::fs::write(a.join("n.gltf"), b.gltf_external("sub/m.bin")).unwrap();
+    let out = dir.join("o.glb");
+    for (input, uri) in [("m.gltf", "m.bin"), ("n.gltf", "sub/m.bin")] {
+        for cmd in ["bake", "inspect"] {
+            let inp = a.join(input);
+            let o = if cmd == "bake" {
+                run(&["bake", s(&inp), "-o", s(&out)])
+            } else {
+                run(&["inspect", s(&inp)])
+            };
+            fails(
+                &o,
+                &[s(&inp), "buffer 0", uri, "outside", "--allow-external-uris"],
+            );
+            assert!(!out.exists());
+        }
+        let o = run(&[
+            "bake",
+            s(&a.join(input)),
+            "-o",
+            s(&out),
+            "--allow-external-uris",
+            "-q",
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        std::fs::remove_file(&out).unwrap();
+    }
+    // An image symlinked out of the folder is refused too (it would be copied beside a
+    // .gltf output, leaking the file).
+    let mut with_img = b.clone();
+    with_img.json["images"] = json!([{"uri": "t.png"}]);
+    std::fs::write(secret.join("t.png"), b"secret").unwrap();
+    std::os::unix::fs::symlink(secret.join("t.png"), a.join("t.png")).unwrap();
+    std::fs::write(a.join("i.glb"), with_img.glb()).unwrap();
+    let o = run(&["bake", s(&a.join("i.glb")), "-o", s(&dir.join("o.gltf"))]);
+    fails(&o, &["i.glb", "image 0", "t.png", "outside"]);
+    assert_eq!(names(&dir), vec!["a", "secret"]);
+}
+
+// ---- 7. special files ------------------------------------------------------------------------
+
+fn mkfifo(p: &Path) {
+    let st = Command::new("mkfifo").arg(p).status().unwrap();
+    assert!(st.success());
+}
+
+#[test]
+fn fifos_devices_and_directories_are_refused_without_hanging() {
+    let dir = temp_dir("h8-special");
+    let b = sphere();
+    let limit = Duration::from_secs(10);
+    let out = dir.join("o.glb");
+    // The input itself is a FIFO (bake and inspect).
+    mkfifo(&dir.join("fifo.glb"));
+    for args in [
+        vec!["bake", s(&dir.join("fifo.glb")), "-o", s(&out)],
+        vec!["inspect", s(&dir.join("fifo.glb"))],
+    ] {
+        let (o, t) = run_limited(&args, limit);
+        let o = o.unwrap_or_else(|| panic!("{args:?} hung ({t:?})"));
+        fails(&o, &["fifo.glb", "FIFO"]);
+    }
+    // A buffer that is a FIFO or a directory.
+    mkfifo(&dir.join("m.bin"));
+    std::fs::create_dir(dir.join("d.bin")).unwrap();
+    std::fs::write(dir.join("m.gltf"), b.gltf_external("m.bin")).unwrap();
+    std::fs::write(dir.join("d.gltf"), b.gltf_external("d.bin")).unwrap();
+    for (input, what) in [("m.gltf", "FIFO"), ("d.gltf", "directory")] {
+        let inp = dir.join(input);
+        for args in [
+            vec!["bake", s(&inp), "-o", s(&out)],
+            vec!["inspect", s(&inp)],
+        ] {
+            let (o, t) = run_limited(&args, limit);
+            let o = o.unwrap_or_else(|| panic!("{args:?} hung ({t:?})"));
+            fails(&o, &[input, "buffer 0", what]);
+        }
+    }
+    // An image that is /dev/zero (allowed out of the folder) copied beside a .gltf output:
+    // refused before anything is read, naming the input and the URI.
+    let mut with_img = b.clone();
+    with_img.json["images"] = json!([{"uri": "z.png"}]);
+    std::os::unix::fs::symlink("/dev/zero", dir.join("z.png")).unwrap();
+    std::fs::write(dir.join("z.glb"), with_img.glb()).unwrap();
+    let sub = dir.join("sub");
+    std::fs::create_dir(&sub).unwrap();
+    let (zin, zout) = (dir.join("z.glb"), sub.join("o.gltf"));
+    let args = ["bake", s(&zin), "-o", s(&zout), "--allow-external-uris"];
+    let (o, t) = run_limited(&args, limit);
+    let o = o.unwrap_or_else(|| panic!("/dev/zero image hung ({t:?})"));
+    fails(&o, &["z.glb", "image 0", "z.png", "character device"]);
+    assert!(names(&sub).is_empty(), "{:?}", names(&sub));
+    // A directory as the input.
+    std::fs::create_dir(dir.join("d.glb")).unwrap();
+    fails(
+        &run(&["inspect", s(&dir.join("d.glb"))]),
+        &["d.glb", "directory"],
+    );
+}
+
+// ---- 9. cost bounded by the bytes present -----------------------------------------------------
+
+/// The time limit for the amplification cases: generous for a loaded 2-core machine, far
+/// below the 24-25 s the quadratic paths took.
+const AMPLIFICATION_LIMIT: Duration = Duration::from_secs(5);
+
+fn timed_ok_or_clear(args: &[&str], case: &str) -> (Output, Duration) {
+    let (o, t) = run_limited(args, Duration::from_secs(30));
+    let o = o.unwrap_or_else(|| panic!("{case}: did not finish in 30 s"));
+    assert!(
+        t < AMPLIFICATION_LIMIT,
+        "{case}: took {t:?} (limit {AMPLIFICATION_LIMIT:?})"
+    );
+    let code = o.status.code();
+    assert!(
+        code == Some(0) || code == Some(1),
+        "{case}: {code:?}: {}",
+        stderr(&o)
+    );
+    if code == Some(1) {
+        assert_eq!(stderr(&o).lines().count(), 1, "{case}: {}", stderr(&o));
+    }
+    (o, t)
+}
+
+#[test]
+fn primitives_sharing_one_accessor_cost_what_one_costs() {
+    let dir = temp_dir("h8-shared");
+    let (p, t) = uv_sphere(1.0, 24, 48, false);
+    let mut b = Builder::new();
+    let prim = b.tri_primitive(&p, &t);
+    b.mesh("shared", vec![prim.clone(); 3000]);
+    let glb = b.glb();
+    assert!(glb.len() > 100_000 && glb.len() < 160_000, "{}", glb.len());
+    let input = dir.join("in.glb");
+    std::fs::write(&input, &glb).unwrap();
+    let out = dir.join("o.glb");
+    let (o, t) = timed_ok_or_clear(
+        &["bake", s(&input), "-o", s(&out), "-q"],
+        "3000 shared primitives",
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    eprintln!(
+        "3000 primitives sharing one accessor ({} bytes): {t:?}",
+        glb.len()
+    );
+    // Every primitive points at the one curvature accessor.
+    let j = read_json_any(&out);
+    let prims = j["meshes"][0]["primitives"].as_array().unwrap();
+    let first = &prims[0]["attributes"]["_CURVATURE"];
+    assert!(prims
+        .iter()
+        .all(|q| &q["attributes"]["_CURVATURE"] == first));
+    let (_, t) = timed_ok_or_clear(&["inspect", s(&out)], "inspect 3000 primitives");
+    eprintln!("inspect of it: {t:?}");
+    // A small mesh (its repeats fit the decode budget, so the old code baked 3000 stacked
+    // copies), in one mesh and in 3000 meshes sharing the accessors.
+    let (p, t) = uv_sphere(1.0, 6, 12, false);
+    for per_mesh in [false, true] {
+        let mut b = Builder::new();
+        let prim = b.tri_primitive(&p, &t);
+        if per_mesh {
+            for _ in 0..3000 {
+                b.mesh("m", vec![prim.clone()]);
+            }
+        } else {
+            b.mesh("shared", vec![prim.clone(); 3000]);
+        }
+        std::fs::write(&input, b.glb()).unwrap();
+        let case = format!("3000 repeats of a small primitive (per mesh: {per_mesh})");
+        let (o, t) = timed_ok_or_clear(&["bake", s(&input), "-o", s(&out), "-q"], &case);
+        assert!(o.status.success(), "{}", stderr(&o));
+        eprintln!("{case}, {} bytes: {t:?}", b.glb().len());
+        // The values are those of the single primitive.
+        let j = read_json_any(&out);
+        let v = read_f32_accessor(&j, &glb_bin(&out).unwrap(), 2);
+        assert!(v.iter().all(|x| (0.8..1.6).contains(x)), "{v:?}");
+    }
+}
+
+#[test]
+fn inspect_is_bounded_by_the_bytes_present() {
+    // 1.5 kB: 50 attributes naming an unbacked MAT4 accessor of 2^24 elements.
+    let dir = temp_dir("h8-inspect");
+    let mut b = sphere();
+    let big = b.accessor(json!({"componentType": FLOAT, "count": 1 << 24, "type": "MAT4"}));
+    for k in 0..50 {
+        b.json["meshes"][0]["primitives"][0]["attributes"][format!("_M{k}")] = json!(big);
+    }
+    let input = dir.join("in.gltf");
+    std::fs::write(&input, b.gltf_embedded()).unwrap();
+    let (o, t) = timed_ok_or_clear(&["inspect", s(&input)], "inspect unbacked MAT4 x50");
+    assert!(o.status.success(), "{}", stderr(&o));
+    eprintln!("inspect, 50 attributes on an unbacked MAT4 of 2^24: {t:?}");
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(text.matches("MAT4").count(), 50, "{text}");
+    // Many accessors aliasing one view are capped like the bake's decoding.
+    let mut b = Builder::new();
+    let (p, t) = uv_sphere(1.0, 200, 400, false);
+    let prim = b.tri_primitive(&p, &t);
+    let pos = b.json["accessors"][0].clone();
+    let mut attrs = prim["attributes"].clone();
+    for k in 0..1500 {
+        attrs[format!("_A{k}")] = json!(b.accessor(pos.clone()));
+    }
+    b.mesh(
+        "alias",
+        vec![json!({"attributes": attrs, "indices": prim["indices"]})],
+    );
+    std::fs::write(&input, b.glb()).unwrap();
+    let (o, t) = timed_ok_or_clear(&["inspect", s(&input)], "inspect 1500 aliased accessors");
+    fails(&o, &["in.gltf", "budget", "alias"]);
+    eprintln!("inspect, 1500 accessors aliasing one 1 MB view: {t:?}");
+}
+
+#[test]
+fn morph_targets_sharing_one_accessor_are_counted() {
+    let dir = temp_dir("h8-morph");
+    let (p, t) = uv_sphere(1.0, 12, 24, false);
+    let mut b = Builder::new();
+    let mut prim = b.tri_primitive(&p, &t);
+    let d = b.vec3(&p);
+    prim["targets"] = Value::Array(vec![json!({"POSITION": d}); 3000]);
+    b.mesh("morph", vec![prim]);
+    let glb = b.glb();
+    let input = dir.join("in.glb");
+    std::fs::write(&input, &glb).unwrap();
+    let out = dir.join("o.glb");
+    let (o, t) = timed_ok_or_clear(
+        &["bake", s(&input), "-o", s(&out), "-q", "--morph-targets"],
+        "3000 morph targets",
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    eprintln!(
+        "3000 targets sharing one accessor ({} bytes): {t:?}",
+        glb.len()
+    );
+    // Identical targets share one delta accessor: the output stays small.
+    let out_len = std::fs::metadata(&out).unwrap().len() as usize;
+    assert!(
+        out_len < 2 * glb.len() + 100_000,
+        "{out_len} vs {}",
+        glb.len()
+    );
+    let j = read_json_any(&out);
+    let targets = j["meshes"][0]["primitives"][0]["targets"]
+        .as_array()
+        .unwrap();
+    assert!(targets
+        .iter()
+        .all(|x| x["_CURVATURE"] == targets[0]["_CURVATURE"]));
+    // 3000 distinct target accessors aliasing one view: each must be estimated, so they are
+    // counted against the budget and refused clearly.
+    let mut b = Builder::new();
+    let (p, t) = uv_sphere(1.0, 40, 80, false);
+    let mut prim = b.tri_primitive(&p, &t);
+    let d = b.vec3(&p);
+    let dj = b.json["accessors"][d].clone();
+    let targets: Vec<Value> = (0..3000)
+        .map(|_| json!({"POSITION": b.accessor(dj.clone())}))
+        .collect();
+    prim["targets"] = Value::Array(targets);
+    b.mesh("morph", vec![prim]);
+    std::fs::write(&input, b.glb()).unwrap();
+    let (o, t) = timed_ok_or_clear(
+        &["bake", s(&input), "-o", s(&out), "--morph-targets"],
+        "3000 distinct aliased targets",
+    );
+    fails(&o, &["in.glb", "target", "budget"]);
+    eprintln!("3000 distinct targets aliasing one view: {t:?}");
+}
+
+// ---- 10, 11. messages ----------------------------------------------------------------------------
+
+#[test]
+fn inspect_shortens_huge_names_instead_of_panicking() {
+    let dir = temp_dir("h8-names");
+    let mut b = sphere();
+    let long = "n".repeat(70_000);
+    b.json["meshes"][0]["name"] = json!(long);
+    b.json["meshes"][0]["primitives"][0]["attributes"][format!("_{long}")] = json!(0);
+    let input = dir.join("in.glb");
+    std::fs::write(&input, b.glb()).unwrap();
+    let o = run(&["inspect", s(&input)]);
+    assert!(o.status.success(), "{:?} {}", o.status, stderr(&o));
+    let text = String::from_utf8(o.stdout).unwrap();
+    assert!(text.contains("…"), "{text}");
+    assert!(text.contains("shortened"));
+    assert!(text.lines().all(|l| l.chars().count() < 2000));
+    // An OBJ object name of 70 000 characters too.
+    let obj = format!("o {long}\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+    std::fs::write(dir.join("long.obj"), obj).unwrap();
+    let o = run(&["inspect", s(&dir.join("long.obj"))]);
+    assert!(o.status.success(), "{:?} {}", o.status, stderr(&o));
+}
+
+#[test]
+fn control_characters_never_break_the_one_line_error() {
+    let dir = temp_dir("h8-newline");
+    let b = sphere();
+    std::fs::write(
+        dir.join("m.gltf"),
+        b.gltf_external("evil\nname\r\u{1b}[2J.bin"),
+    )
+    .unwrap();
+    for o in [
+        run(&["bake", s(&dir.join("m.gltf")), "-o", s(&dir.join("o.glb"))]),
+        run(&["inspect", s(&dir.join("m.gltf"))]),
+    ] {
+        let e = fails(&o, &["m.gltf", "buffer 0", "evil\\nname\\r\\u{1b}[2J.bin"]);
+        assert!(!e.contains('\u{1b}'), "{e:?}");
+    }
+    // A file name with a newline.
+    let weird = dir.join("two\nlines.glb");
+    std::fs::write(&weird, b"not a glb").unwrap();
+    fails(
+        &run(&["bake", s(&weird), "-o", s(&dir.join("o.glb"))]),
+        &["two\\nlines.glb"],
+    );
+    // Names in inspect tables are escaped too.
+    let mut b = sphere();
+    b.json["meshes"][0]["name"] = json!("a\nb");
+    std::fs::write(dir.join("n.glb"), b.glb()).unwrap();
+    let o = run(&["inspect", s(&dir.join("n.glb"))]);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("a\\nb"));
+}
+
+// ---- 12. numerics at the ends of f32 ----------------------------------------------------------
+
+fn sphere_at(r: f64) -> Vec<u8> {
+    let (p, t) = uv_sphere(r, 12, 24, false);
+    let mut b = Builder::new();
+    let prim = b.tri_primitive(&p, &t);
+    b.mesh("tiny", vec![prim]);
+    b.glb()
+}
+
+#[test]
+fn valid_spheres_at_extreme_scales_never_get_an_internal_error() {
+    let dir = temp_dir("h8-scale");
+    let out = dir.join("o.glb");
+    for r in [1e-44, 1e-40, 1e-30, 1e30, 1e37] {
+        let input = dir.join(format!("s{r:e}.glb"));
+        std::fs::write(&input, sphere_at(r)).unwrap();
+        let o = run(&["bake", s(&input), "-o", s(&out), "-q"]);
+        let e = stderr(&o);
+        assert!(!e.contains("internal"), "r = {r:e}: {e}");
+        if o.status.success() {
+            let j = read_json_any(&out);
+            let v = read_f32_accessor(&j, &glb_bin(&out).unwrap(), 2);
+            assert!(v.iter().all(|x| x.is_finite()), "r = {r:e}");
+        } else {
+            fails(&o, &["mesh 0", "--normalize bbox"]);
+            assert!(!out.exists());
+        }
+        if r == 1e-40 {
+            assert!(!o.status.success(), "H ~ 1e40 cannot be stored in f32");
+        }
+        // Scale-free values always fit.
+        let o = run(&[
+            "bake",
+            s(&input),
+            "-o",
+            s(&out),
+            "-q",
+            "--normalize",
+            "bbox",
+        ]);
+        if r >= 1e-40 {
+            assert!(o.status.success(), "r = {r:e}: {}", stderr(&o));
+            let j = read_json_any(&out);
+            let v = read_f32_accessor(&j, &glb_bin(&out).unwrap(), 2);
+            assert!(
+                v.iter().all(|x| x.is_finite() && *x > 1.0 && *x < 10.0),
+                "r = {r:e}"
+            );
+        }
+        assert!(!stderr(&o).contains("internal"), "{}", stderr(&o));
+        let _ = std::fs::remove_file(&out);
+    }
+}
+
+// ---- 13. memory ---------------------------------------------------------------------------------
+
+#[test]
+fn a_bake_that_needs_more_memory_than_allowed_fails_early_and_clearly() {
+    let dir = temp_dir("h8-memory");
+    let input = dir.join("in.glb");
+    let (p, t) = uv_sphere(1.0, 100, 200, false);
+    let mut b = Builder::new();
+    let prim = b.tri_primitive(&p, &t);
+    b.mesh("m", vec![prim]);
+    std::fs::write(&input, b.glb()).unwrap();
+    let out = dir.join("o.glb");
+    let o = run(&["bake", s(&input), "-o", s(&out), "--max-memory", "1M"]);
+    fails(&o, &["in.glb", "memory", "--max-memory"]);
+    assert!(!out.exists());
+    let o = Command::new(bin())
+        .args(["bake", s(&input), "-o", s(&out)])
+        .env("CURVBAKE_MAX_MEMORY", "2M")
+        .output()
+        .unwrap();
+    fails(&o, &["in.glb", "memory", "CURVBAKE_MAX_MEMORY"]);
+    let o = run(&["bake", s(&input), "-o", s(&out), "-q", "--max-memory", "1G"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    fails(
+        &run(&["bake", s(&input), "-o", s(&out), "--max-memory", "lots"]),
+        &["--max-memory"],
+    );
+}
