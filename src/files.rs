@@ -118,6 +118,11 @@ pub fn read_exact_len(f: File, len: u64, path: &Path) -> Result<Vec<u8>> {
 /// A path that does not exist is returned unresolved (reading it then fails with a clear
 /// error). Returns the path to open: the real path when it was checked.
 pub fn contained(base: &Path, rel: &Path, allow_external: bool) -> Result<PathBuf> {
+    let base = if base.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        base
+    };
     let joined = if rel.is_absolute() {
         rel.to_path_buf()
     } else {

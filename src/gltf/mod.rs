@@ -67,7 +67,10 @@ pub struct Document {
 impl Document {
     /// The folder relative URIs resolve against.
     pub fn base_dir(&self) -> &Path {
-        self.path.parent().unwrap_or(Path::new("."))
+        match self.path.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p,
+            _ => Path::new("."),
+        }
     }
 
     /// `json[key]` as an array slice, or empty when absent.

@@ -249,7 +249,10 @@ fn prepare_inner<'a>(doc: &'a Document, path: &Path, opts: &WriteOptions) -> Res
         (Format::Gltf, Some(b)) => format!("{stem}.{:08x}.bin", content_hash(b) as u32),
         _ => String::new(),
     };
-    let (json, bin_bytes) = finish_parts(doc, format, &bin_name)?;
+    // Faults found here are the input's (e.g. a bufferView of a data-URI buffer the bake did
+    // not use): name it.
+    let (json, bin_bytes) =
+        finish_parts(doc, format, &bin_name).with_context(|| doc.path.display())?;
     let protected = opts
         .protected
         .iter()

@@ -1,0 +1,859 @@
+//! Structure-aware mutation test: the project's own fixtures (fixtures/**, plus an external
+//! `.bin` variant and curvbake's own baked outputs, so the re-bake path is hit too), mutated
+//! by a seeded mutator that knows their structure — glTF JSON fields (counts, offsets,
+//! strides, component types, indices, URIs, NaN/Inf, missing or mistyped fields, deep
+//! nesting), GLB chunk headers and bytes, OBJ lines — and run through the real binary
+//! (`bake` with varied options, and `inspect`). For every case:
+//! - the process exits 0 or 1 (never a panic's 101, never a signal) within the time limit;
+//! - exit 1 prints exactly one line on stderr, `curvbake: error: ...`, naming the input file,
+//!   and leaves the folder exactly as it was (no output, no temporary file);
+//! - exit 0 of a bake leaves an output that `curvbake inspect` reads back;
+//! - the input and every file beside it are unchanged.
+//!
+//! `CURVBAKE_MUTATION_CASES` (default 2000) and `CURVBAKE_MUTATION_SEED` (default 8) set the
+//! run; failing inputs are kept under `target/mutation-failures/` with the command to rerun.
+//! `CURVBAKE_TEST_BIN` runs another build of the binary.
+
+mod common;
+
+use serde_json::{json, Value};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+const CASE_LIMIT: Duration = Duration::from_secs(10);
+
+fn bin() -> String {
+    std::env::var("CURVBAKE_TEST_BIN").unwrap_or_else(|_| env!("CARGO_BIN_EXE_curvbake").into())
+}
+
+/// SplitMix64: small, seedable, the same on every platform.
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n.max(1) as u64) as usize
+    }
+    fn pick<'a, T>(&mut self, v: &'a [T]) -> &'a T {
+        &v[self.below(v.len())]
+    }
+    fn chance(&mut self, percent: u64) -> bool {
+        self.next() % 100 < percent
+    }
+}
+
+/// One seed input: its file name and the files of its folder (the input first).
+#[derive(Clone)]
+struct Seed {
+    files: Vec<(String, Vec<u8>)>,
+}
+
+impl Seed {
+    fn name(&self) -> &str {
+        &self.files[0].0
+    }
+}
+
+fn glb_split(b: &[u8]) -> Option<(Value, Vec<u8>)> {
+    if b.len() < 20 || &b[0..4] != b"glTF" {
+        return None;
+    }
+    let jl = u32::from_le_bytes(b[12..16].try_into().ok()?) as usize;
+    let json = serde_json::from_slice(b.get(20..20 + jl)?).ok()?;
+    let rest = b.get(20 + jl..)?;
+    let bin = if rest.len() >= 8 {
+        rest[8..].to_vec()
+    } else {
+        Vec::new()
+    };
+    Some((json, bin))
+}
+
+fn glb_join(json: &[u8], bin: &[u8]) -> Vec<u8> {
+    let mut j = json.to_vec();
+    while j.len() % 4 != 0 {
+        j.push(b' ');
+    }
+    let mut b = bin.to_vec();
+    while b.len() % 4 != 0 {
+        b.push(0);
+    }
+    let total = 12 + 8 + j.len() + if b.is_empty() { 0 } else { 8 + b.len() };
+    let mut out = Vec::new();
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&(total as u32).to_le_bytes());
+    out.extend_from_slice(&(j.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&j);
+    if !b.is_empty() {
+        out.extend_from_slice(&(b.len() as u32).to_le_bytes());
+        out.extend_from_slice(b"BIN\0");
+        out.extend_from_slice(&b);
+    }
+    out
+}
+
+/// The fixtures, an external-.bin variant, and baked outputs (for the re-bake path).
+fn seeds(work: &Path) -> Vec<Seed> {
+    let mut out = Vec::new();
+    for sub in [
+        "fixtures/generated",
+        "fixtures/gltf-samples",
+        "fixtures/real-meshes",
+    ] {
+        let mut names: Vec<PathBuf> = std::fs::read_dir(common::root(sub))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| {
+                matches!(
+                    p.extension().and_then(|e| e.to_str()),
+                    Some("glb" | "gltf" | "obj")
+                )
+            })
+            .collect();
+        names.sort();
+        for p in names {
+            let name = p.file_name().unwrap().to_string_lossy().into_owned();
+            out.push(Seed {
+                files: vec![(name, std::fs::read(&p).unwrap())],
+            });
+        }
+    }
+    // welded_sphere as .gltf + external m.bin (file URIs get mutated too).
+    let (mut j, bin_bytes) =
+        glb_split(&std::fs::read(common::root("fixtures/generated/welded_sphere.glb")).unwrap())
+            .unwrap();
+    j["buffers"][0]["uri"] = json!("m.bin");
+    j["images"] = json!([{"uri": "tex.png"}]);
+    out.push(Seed {
+        files: vec![
+            (
+                "external.gltf".into(),
+                serde_json::to_vec_pretty(&j).unwrap(),
+            ),
+            ("m.bin".into(), bin_bytes),
+            ("tex.png".into(), b"\x89PNG not really".to_vec()),
+        ],
+    });
+    // Baked outputs: records, principal attributes, morph deltas, colour packing.
+    for (src, args) in [
+        (
+            "fixtures/generated/multi_primitive.glb",
+            vec!["--principal"],
+        ),
+        (
+            "fixtures/generated/morph_sphere.gltf",
+            vec!["--morph-targets"],
+        ),
+        (
+            "fixtures/generated/seam_split_sphere.glb",
+            vec!["--pack", "color:g"],
+        ),
+    ] {
+        let out_path = work.join("baked-seed.glb");
+        let o = Command::new(bin())
+            .args([
+                "bake",
+                common::root(src).to_str().unwrap(),
+                "-o",
+                out_path.to_str().unwrap(),
+                "-q",
+            ])
+            .args(&args)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let name = format!(
+            "baked_{}",
+            Path::new(src).file_stem().unwrap().to_string_lossy()
+        );
+        out.push(Seed {
+            files: vec![(format!("{name}.glb"), std::fs::read(&out_path).unwrap())],
+        });
+    }
+    out
+}
+
+const KEYS: &[&str] = &[
+    "count",
+    "byteOffset",
+    "byteStride",
+    "byteLength",
+    "componentType",
+    "type",
+    "bufferView",
+    "buffer",
+    "indices",
+    "POSITION",
+    "NORMAL",
+    "TEXCOORD_0",
+    "COLOR_0",
+    "_CURVATURE",
+    "mode",
+    "uri",
+    "sparse",
+    "targets",
+    "extras",
+    "attributes",
+    "normalized",
+    "material",
+    "mesh",
+    "nodes",
+    "scale",
+    "matrix",
+    "accessor",
+    "curvbake",
+    "values",
+    "min",
+    "max",
+    "weights",
+];
+
+fn interesting_number(r: &mut Rng, orig: Option<f64>) -> Value {
+    let o = orig.unwrap_or(1.0);
+    match r.below(22) {
+        0 => json!(0),
+        1 => json!(1),
+        2 => json!(-1),
+        3 => json!(2),
+        4 => json!(3),
+        5 => json!(255),
+        6 => json!(65535),
+        7 => json!(65536),
+        8 => json!(2147483647u64),
+        9 => json!(4294967295u64),
+        10 => json!(4294967296u64),
+        11 => json!(9007199254740993u64),
+        12 => json!(1e308),
+        13 => json!(-1e308),
+        14 => json!(0.5),
+        15 => json!(o + 1.0),
+        16 => json!(o - 1.0),
+        17 => json!(o * 2.0),
+        18 => json!((o / 2.0).floor()),
+        19 => json!(*r.pick(&[5120, 5121, 5122, 5123, 5125, 5126, 5130, 0])),
+        20 => json!(r.below(8)),
+        _ => json!(*r.pick(&[34962.0, 34963.0, 4.0, 252.0, 256.0, 1e-300, 3.4e38])),
+    }
+}
+
+fn interesting_string(r: &mut Rng) -> Value {
+    let long = "x".repeat(70_000);
+    json!(match r.below(16) {
+        0 => "../m.bin",
+        1 => "/etc/passwd",
+        2 => "data:application/octet-stream;base64,AAAA",
+        3 => "data:application/octet-stream;base64,!!!",
+        4 => "data:,",
+        5 => "m.bin",
+        6 => "tex.png",
+        7 => "a\nb\r\u{1b}[2J.bin",
+        8 => "%zz",
+        9 => "https://example.com/x.bin",
+        10 => "MAT4",
+        11 => "VEC3",
+        12 => "SCALAR",
+        13 => "VEC5",
+        14 => "out.glb",
+        _ => return json!(long),
+    })
+}
+
+/// Every path (object keys / array indices) in `v`, depth-first, up to a limit.
+fn paths(v: &Value, prefix: &mut Vec<Value>, out: &mut Vec<Vec<Value>>) {
+    if out.len() > 20_000 || prefix.len() > 12 {
+        return;
+    }
+    out.push(prefix.clone());
+    match v {
+        Value::Object(m) => {
+            for (k, x) in m {
+                prefix.push(json!(k));
+                paths(x, prefix, out);
+                prefix.pop();
+            }
+        }
+        Value::Array(a) => {
+            // Long arrays (matrices, min/max, many nodes) are sampled.
+            for (i, x) in a.iter().enumerate().take(64) {
+                prefix.push(json!(i));
+                paths(x, prefix, out);
+                prefix.pop();
+            }
+        }
+        _ => {}
+    }
+}
+
+fn at<'a>(v: &'a mut Value, path: &[Value]) -> &'a mut Value {
+    let mut cur = v;
+    for p in path {
+        cur = match p {
+            Value::String(k) => &mut cur[k.as_str()],
+            Value::Number(n) => &mut cur[n.as_u64().unwrap() as usize],
+            _ => unreachable!(),
+        };
+    }
+    cur
+}
+
+/// Tokens serde_json cannot hold, swapped in textually.
+const BAD_NUMBERS: &[&str] = &[
+    "NaN",
+    "Infinity",
+    "-Infinity",
+    "1e999",
+    "-1e999",
+    "1e-999",
+    "-0",
+    "01",
+];
+
+/// Mutates glTF JSON once or a few times; returns the text (which may no longer parse).
+fn mutate_json(r: &mut Rng, mut j: Value) -> Vec<u8> {
+    let mut textual: Option<&str> = None;
+    let mut deep: Option<String> = None;
+    for _ in 0..1 + r.below(3) {
+        let mut all = Vec::new();
+        paths(&j, &mut Vec::new(), &mut all);
+        // Prefer paths that end in a field the readers care about.
+        let wanted: Vec<&Vec<Value>> = all
+            .iter()
+            .filter(|p| {
+                p.last()
+                    .and_then(Value::as_str)
+                    .is_some_and(|k| KEYS.contains(&k))
+            })
+            .collect();
+        let path = if !wanted.is_empty() && r.chance(70) {
+            (*r.pick(&wanted)).clone()
+        } else {
+            r.pick(&all).clone()
+        };
+        let node = at(&mut j, &path);
+        match r.below(10) {
+            0..=2 => *node = interesting_number(r, node.as_f64()),
+            3 => *node = interesting_string(r),
+            4 => {
+                *node = match r.below(6) {
+                    0 => Value::Null,
+                    1 => json!(true),
+                    2 => json!([]),
+                    3 => json!({}),
+                    4 => json!("0"),
+                    _ => json!([0, 1, 2]),
+                }
+            }
+            5 => {
+                // Remove a field of the enclosing object (or this node's own field).
+                if let Some(m) = node.as_object_mut() {
+                    let keys: Vec<String> = m.keys().cloned().collect();
+                    if !keys.is_empty() {
+                        m.shift_remove(r.pick(&keys).as_str());
+                    }
+                } else if path.len() > 1 {
+                    let last = path.last().unwrap().clone();
+                    let parent = at(&mut j, &path[..path.len() - 1]);
+                    match (parent, last) {
+                        (Value::Object(m), Value::String(k)) => {
+                            m.shift_remove(k.as_str());
+                        }
+                        (Value::Array(a), Value::Number(n)) => {
+                            let i = n.as_u64().unwrap() as usize;
+                            if i < a.len() {
+                                a.remove(i);
+                            }
+                        }
+                        _ => {}
+                    }
+                }
+            }
+            6 => {
+                if let Some(m) = node.as_object_mut() {
+                    let k = *r.pick(KEYS);
+                    let v = if r.chance(70) {
+                        interesting_number(r, None)
+                    } else {
+                        interesting_string(r)
+                    };
+                    m.insert(k.into(), v);
+                } else if let Some(a) = node.as_array_mut() {
+                    if !a.is_empty() {
+                        let x = a[r.below(a.len())].clone();
+                        let many = if r.chance(10) { 3000 } else { 3 };
+                        for _ in 0..1 + r.below(many) {
+                            a.push(x.clone());
+                        }
+                    }
+                }
+            }
+            7 => {
+                // Deep nesting, spliced in as text (a deep Value would only test serde).
+                let depth = *r.pick(&[20, 127, 129, 100_000]);
+                let (open, close) = if r.chance(50) {
+                    ("[", "]")
+                } else {
+                    ("{\"a\":", "}")
+                };
+                deep = Some(format!("{}1{}", open.repeat(depth), close.repeat(depth)));
+                *node = json!("__DEEP__");
+            }
+            8 => {
+                *node = json!("__BAD_NUMBER__");
+                textual = Some(*r.pick(BAD_NUMBERS));
+            }
+            _ => {
+                if let Some(a) = node.as_array_mut() {
+                    match r.below(3) {
+                        0 => a.truncate(r.below(a.len() + 1)),
+                        1 => a.reverse(),
+                        _ => a.clear(),
+                    }
+                } else {
+                    *node = interesting_number(r, node.as_f64());
+                }
+            }
+        }
+    }
+    let mut text = serde_json::to_vec(&j).unwrap();
+    if let Some(tok) = textual {
+        let s = String::from_utf8(text)
+            .unwrap()
+            .replace("\"__BAD_NUMBER__\"", tok);
+        text = s.into_bytes();
+    }
+    if let Some(d) = deep {
+        let s = String::from_utf8(text).unwrap().replace("\"__DEEP__\"", &d);
+        text = s.into_bytes();
+    }
+    text
+}
+
+fn mutate_bytes(r: &mut Rng, b: &mut Vec<u8>) {
+    if b.is_empty() {
+        return;
+    }
+    match r.below(5) {
+        0 => b.truncate(r.below(b.len())),
+        1 => {
+            for _ in 0..1 + r.below(8) {
+                let i = r.below(b.len());
+                b[i] = r.next() as u8;
+            }
+        }
+        2 => {
+            // A float-sized word set to NaN / Inf / huge / subnormal.
+            let i = r.below(b.len() / 4) * 4;
+            let v: f32 = *r.pick(&[f32::NAN, f32::INFINITY, f32::MAX, 1e-44, -0.0, 3e38]);
+            if i + 4 <= b.len() {
+                b[i..i + 4].copy_from_slice(&v.to_le_bytes());
+            }
+        }
+        3 => b.extend((0..r.below(64)).map(|_| r.next() as u8)),
+        _ => {
+            let i = r.below(b.len() / 4) * 4;
+            let v: u32 = *r.pick(&[0, 1, 0xFFFF, 0xFFFF_FFFF, 0x8000_0000, 4096]);
+            if i + 4 <= b.len() {
+                b[i..i + 4].copy_from_slice(&v.to_le_bytes());
+            }
+        }
+    }
+}
+
+fn mutate_glb(r: &mut Rng, b: &[u8]) -> Vec<u8> {
+    let (j, mut bin) = glb_split(b).unwrap();
+    match r.below(10) {
+        0..=4 => glb_join(&mutate_json(r, j), &bin),
+        5 | 6 => {
+            mutate_bytes(r, &mut bin);
+            glb_join(&serde_json::to_vec(&j).unwrap(), &bin)
+        }
+        _ => {
+            // Container header fields: magic, version, total length, chunk lengths and types.
+            let mut out = b.to_vec();
+            let jl = u32::from_le_bytes(out[12..16].try_into().unwrap()) as usize;
+            let fields = [0usize, 4, 8, 12, 16, 20 + jl, 24 + jl];
+            let f = *r.pick(&fields);
+            if f + 4 <= out.len() {
+                let orig = u32::from_le_bytes(out[f..f + 4].try_into().unwrap());
+                let v = match r.below(6) {
+                    0 => 0,
+                    1 => u32::MAX,
+                    2 => orig.wrapping_add(1 + r.below(8) as u32),
+                    3 => orig.wrapping_sub(1 + r.below(8) as u32),
+                    4 => 0x004E_4942, // BIN
+                    _ => 0x4E4F_534A, // JSON
+                };
+                out[f..f + 4].copy_from_slice(&v.to_le_bytes());
+            }
+            out
+        }
+    }
+}
+
+fn mutate_obj(r: &mut Rng, b: &[u8]) -> Vec<u8> {
+    let text = String::from_utf8_lossy(b);
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let nv = lines.iter().filter(|l| l.starts_with("v ")).count().max(1);
+    for _ in 0..1 + r.below(4) {
+        if lines.is_empty() {
+            lines.push("v 0 0 0".into());
+        }
+        let i = r.below(lines.len());
+        match r.below(9) {
+            0 => {
+                lines.remove(i);
+            }
+            1 => {
+                let l = lines[i].clone();
+                lines.insert(r.below(lines.len() + 1), l);
+            }
+            2 => {
+                // A number replaced by a hostile one.
+                let bad = *r.pick(&[
+                    "nan",
+                    "inf",
+                    "-inf",
+                    "1e39",
+                    "-0",
+                    "1e-45",
+                    "99999999999",
+                    "0",
+                    "-99999",
+                    "1e308",
+                    "0x10",
+                    "",
+                ]);
+                let mut toks: Vec<String> =
+                    lines[i].split_whitespace().map(str::to_string).collect();
+                if toks.len() > 1 {
+                    let k = 1 + r.below(toks.len() - 1);
+                    let t = &mut toks[k];
+                    *t = if t.contains('/') && r.chance(50) {
+                        t.split('/').map(|_| bad).collect::<Vec<_>>().join("/")
+                    } else {
+                        bad.to_string()
+                    };
+                    lines[i] = toks.join(" ");
+                }
+            }
+            3 => {
+                // A face with many corners, possibly out of range or repeated.
+                let n = *r.pick(&[3, 4, 7, 100, 2000]);
+                let f: Vec<String> = (0..n)
+                    .map(|_| match r.below(10) {
+                        0 => "0".to_string(),
+                        1 => format!("-{}", 1 + r.below(nv + 2)),
+                        2 => (nv + 1 + r.below(5)).to_string(),
+                        _ => (1 + r.below(nv)).to_string(),
+                    })
+                    .collect();
+                lines.insert(i, format!("f {}", f.join(" ")));
+            }
+            4 => lines.insert(
+                i,
+                r.pick(&[
+                    "mtllib ../../etc/passwd",
+                    "mtllib missing.mtl",
+                    "mtllib /dev/zero",
+                    "usemtl nothing",
+                    "l 1 2 3",
+                    "p 1",
+                    "g",
+                    "s off",
+                    "vt nan nan",
+                    "vn 0 0 0",
+                ])
+                .to_string(),
+            ),
+            5 => lines.insert(i, format!("o {}", "n".repeat(*r.pick(&[1, 70_000])))),
+            6 => {
+                let cut = r.below(lines[i].len() + 1);
+                lines[i] = lines[i].chars().take(cut).collect();
+            }
+            7 => {
+                let tail = *r.pick(&["\0", "\r", "\u{1b}[2J", " \u{202e}", " 1 2 3 4"]);
+                lines[i].push_str(tail)
+            }
+            _ => lines.insert(
+                i,
+                format!(
+                    "v {} {} {}",
+                    r.next() as f32 as f64 * 1e-30,
+                    f32::MAX,
+                    1e-44
+                ),
+            ),
+        }
+    }
+    let mut out = lines.join("\n").into_bytes();
+    out.push(b'\n');
+    out
+}
+
+fn mutate(r: &mut Rng, seed: &Seed) -> Vec<(String, Vec<u8>)> {
+    let mut files = seed.files.clone();
+    let (name, bytes) = files[0].clone();
+    files[0].1 = if name.ends_with(".glb") {
+        mutate_glb(r, &bytes)
+    } else if name.ends_with(".gltf") {
+        if r.chance(85) {
+            mutate_json(r, serde_json::from_slice(&bytes).unwrap())
+        } else {
+            let mut b = bytes.clone();
+            mutate_bytes(r, &mut b);
+            b
+        }
+    } else {
+        mutate_obj(r, &bytes)
+    };
+    // Sometimes the side files (external .bin) are damaged instead/as well.
+    if files.len() > 1 && r.chance(25) {
+        mutate_bytes(r, &mut files[1].1);
+    }
+    files
+}
+
+fn listing(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    let mut m = BTreeMap::new();
+    for e in std::fs::read_dir(dir).unwrap() {
+        let e = e.unwrap();
+        let p = e.path();
+        let key = e.file_name().to_string_lossy().into_owned();
+        let v = if p.is_file() {
+            std::fs::read(&p).unwrap()
+        } else {
+            b"<dir>".to_vec()
+        };
+        m.insert(key, v);
+    }
+    m
+}
+
+/// Runs one command with the deadline; (exit code or None for a signal/timeout, stderr,
+/// elapsed, timed out).
+fn run_case(dir: &Path, args: &[String]) -> (Option<i32>, String, Duration, bool) {
+    let start = Instant::now();
+    let mut child = Command::new(bin())
+        .args(args)
+        .current_dir(dir)
+        .env("RAYON_NUM_THREADS", "1")
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut err_pipe = child.stderr.take().unwrap();
+    let reader = std::thread::spawn(move || {
+        let mut v = Vec::new();
+        let _ = std::io::Read::read_to_end(&mut err_pipe, &mut v);
+        v
+    });
+    let (status, timed_out) = loop {
+        if let Some(st) = child.try_wait().unwrap() {
+            break (st, false);
+        }
+        if start.elapsed() > CASE_LIMIT {
+            let _ = child.kill();
+            break (child.wait().unwrap(), true);
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    };
+    let err = String::from_utf8_lossy(&reader.join().unwrap()).into_owned();
+    (status.code(), err, start.elapsed(), timed_out)
+}
+
+/// Outcome counters: [bake ok, bake refused, inspect ok, inspect refused].
+static OUTCOMES: [AtomicUsize; 4] = [const { AtomicUsize::new(0) }; 4];
+
+/// Runs case `i`; returns a failure description, or None.
+fn one_case(i: usize, seed0: u64, seeds: &[Seed], work: &Path) -> Option<String> {
+    let mut r = Rng(seed0 ^ (i as u64).wrapping_mul(0xA24B_AED4_963E_E407));
+    let seed = &seeds[r.below(seeds.len())];
+    let files = mutate(&mut r, seed);
+    let dir = work.join(format!("case-{i}"));
+    std::fs::create_dir_all(&dir).unwrap();
+    for (n, b) in &files {
+        std::fs::write(dir.join(n), b).unwrap();
+    }
+    let input = seed.name().to_string();
+    let mut args: Vec<String> = Vec::new();
+    let bake = r.chance(70);
+    if bake {
+        let out = if r.chance(60) { "out.glb" } else { "out.gltf" };
+        args.extend([
+            "bake".into(),
+            input.clone(),
+            "-o".into(),
+            out.into(),
+            "-q".into(),
+        ]);
+        let opts: &[&[&str]] = &[
+            &[],
+            &["--preset", "fast"],
+            &["--principal"],
+            &["--morph-targets"],
+            &["--pack", "color:r"],
+            &["--pack", "texcoord:1"],
+            &["--normalize", "bbox"],
+            &["--method", "cotan"],
+            &["--report", "r.json"],
+            &["--weld-tolerance", "0.01"],
+            &["--effects", "diffuse-gain"],
+        ];
+        for _ in 0..r.below(3) {
+            let o = r.pick(opts);
+            // Each flag once; --morph-targets and colour packing is a usage error.
+            let clash = |a: &str| {
+                args.iter().any(|x| x == a)
+                    || (a == "--pack" && args.iter().any(|x| x == "--morph-targets"))
+                    || (a == "--morph-targets" && args.iter().any(|x| x == "color:r"))
+            };
+            if !o.is_empty() && !clash(o[0]) {
+                args.extend(o.iter().map(|s| s.to_string()));
+            }
+        }
+        if !args.iter().any(|a| a == "--preset") {
+            args.extend(["--preset".into(), "fast".into()]); // keep cases quick
+        }
+    } else {
+        args.extend(["inspect".into(), input.clone()]);
+    }
+    let before = listing(&dir);
+    let (code, err, took, timed_out) = run_case(&dir, &args);
+    let after = listing(&dir);
+    let mut problems = Vec::new();
+    if let Some(c @ (0 | 1)) = code {
+        OUTCOMES[2 * usize::from(!bake) + c as usize].fetch_add(1, Ordering::Relaxed);
+    }
+    if timed_out {
+        problems.push(format!("did not finish in {CASE_LIMIT:?}"));
+    }
+    match code {
+        Some(0) => {
+            if bake {
+                let out = args[3].clone();
+                if !dir.join(&out).exists() {
+                    problems.push("exit 0 but no output".into());
+                } else {
+                    // What the bake wrote must read back, unless the input carried the same
+                    // fault in a part the bake keeps unchanged (then the input fails too).
+                    let (c2, e2, _, _) = run_case(&dir, &["inspect".into(), out.clone()]);
+                    if c2 != Some(0) {
+                        let (c3, _, _, _) = run_case(&dir, &["inspect".into(), input.clone()]);
+                        if c3 == Some(0) {
+                            problems.push(format!("its own output does not inspect: {e2}"));
+                        }
+                    }
+                }
+            }
+            for (n, b) in &before {
+                if after.get(n) != Some(b) {
+                    problems.push(format!("{n} changed or removed"));
+                }
+            }
+        }
+        Some(1) => {
+            let lines = err.lines().count();
+            if lines != 1 || !err.starts_with("curvbake: error: ") {
+                problems.push(format!("stderr is not one error line ({lines} lines)"));
+            }
+            if !err.contains(&input) {
+                problems.push("the error does not name the input file".into());
+            }
+            if after != before {
+                let extra: Vec<&String> =
+                    after.keys().filter(|k| !before.contains_key(*k)).collect();
+                problems.push(format!("the folder changed on failure (new: {extra:?})"));
+            }
+        }
+        other => problems.push(format!("exit {other:?} (panic or signal)")),
+    }
+    if problems.is_empty() {
+        let _ = std::fs::remove_dir_all(&dir);
+        return None;
+    }
+    // Keep the case for reproduction.
+    let keep = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join("mutation-failures")
+        .join(format!("case-{i}"));
+    let _ = std::fs::remove_dir_all(&keep);
+    std::fs::create_dir_all(&keep).unwrap();
+    for (n, b) in &files {
+        std::fs::write(keep.join(n), b).unwrap();
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    let short: String = err.chars().take(300).collect();
+    Some(format!(
+        "case {i} (seed {}, {took:.1?}): {}\n    cd {} && curvbake {}\n    stderr: {short}",
+        seed.name(),
+        problems.join("; "),
+        keep.display(),
+        args.join(" ")
+    ))
+}
+
+#[test]
+fn mutated_fixtures_keep_every_safety_promise() {
+    let cases: usize = std::env::var("CURVBAKE_MUTATION_CASES")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(2000);
+    let seed0: u64 = std::env::var("CURVBAKE_MUTATION_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(8);
+    let work = common::temp_dir("mutation");
+    let seeds = Arc::new(seeds(&work));
+    let next = Arc::new(AtomicUsize::new(0));
+    let failures = Arc::new(Mutex::new(Vec::new()));
+    let threads = std::thread::available_parallelism().map_or(2, |n| n.get()) + 1;
+    let start = Instant::now();
+    let handles: Vec<_> = (0..threads)
+        .map(|_| {
+            let (seeds, next, failures, work) =
+                (seeds.clone(), next.clone(), failures.clone(), work.clone());
+            std::thread::spawn(move || loop {
+                let i = next.fetch_add(1, Ordering::Relaxed);
+                if i >= cases {
+                    break;
+                }
+                if let Some(f) = one_case(i, seed0, &seeds, &work) {
+                    failures.lock().unwrap().push(f);
+                }
+            })
+        })
+        .collect();
+    for h in handles {
+        h.join().unwrap();
+    }
+    let took = start.elapsed();
+    let n = |k: usize| OUTCOMES[k].load(Ordering::Relaxed);
+    eprintln!(
+        "mutation: {cases} cases from {} seeds in {took:.1?} on {threads} threads (seed {seed0}); \
+         bake: {} baked, {} refused; inspect: {} read, {} refused",
+        seeds.len(),
+        n(0),
+        n(1),
+        n(2),
+        n(3)
+    );
+    let _ = std::fs::remove_dir_all(&work);
+    let f = failures.lock().unwrap();
+    assert!(
+        f.is_empty(),
+        "{} of {cases} cases broke a promise:\n{}",
+        f.len(),
+        f.join("\n")
+    );
+}
