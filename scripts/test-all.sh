@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Runs every curvbake test on a fresh machine: installs what is needed (scripts/setup.sh),
-# then the Rust unit/integration tests, the Node tests (glTF-Validator, three.js) and the
-# Python tests (trimesh, pymeshlab, open3d, libigl, wgpu/lavapipe, moderngl/llvmpipe).
+# then the Rust unit/integration tests, the Node tests (glTF-Validator, three.js, Babylon.js,
+# glTF-Transform, gltfpack, the three.js example in Debian's chromium) and the Python tests
+# (trimesh, Blender's bpy in .venv-bpy, pymeshlab, open3d, libigl, wgpu/lavapipe, moderngl/llvmpipe).
 # Nothing is skipped: a missing tool is a failure.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -9,8 +10,18 @@ export CURVBAKE_REQUIRE_ALL=1   # tests fail (not skip) when a tool or package i
 
 scripts/setup.sh
 
+# Gates first: they take seconds to a minute and fail fast, before the long test runs.
+echo "== gate: cargo fmt --check" >&2
+cargo fmt --all --check
+echo "== gate: function length (src/, at most 150 lines)" >&2
+python3 scripts/check-fn-length.py --max 150 src
+echo "== gate: cargo clippy -D warnings" >&2
+cargo clippy --locked --workspace --all-targets -- -D warnings
+echo "== gate: cargo doc -D warnings" >&2
+RUSTDOCFLAGS=-Dwarnings cargo doc --locked --workspace --no-deps
+
 echo "== cargo test" >&2
-cargo test --locked --release --lib --bins --tests
+cargo test --locked --release --workspace --lib --bins --tests
 
 echo "== release binary for the external-tool tests" >&2
 cargo build --locked --release --bin curvbake

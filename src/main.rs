@@ -1,7 +1,15 @@
 //! The `curvbake` command: argument parsing plus one library call per subcommand.
 
+mod bench;
+mod cli;
+
 use clap::{Parser, Subcommand};
-use curvbake::cli;
+// The binary's modules (`cli`, `bench`) name library items as `crate::...`: these imports make
+// those paths resolve here, so the modules read the same as library code.
+use curvbake::{
+    bail, bake, curvature, error, files, gltf, inspect, load, memory, mesh, obj, shading, Context,
+    Error, Result,
+};
 
 #[derive(Parser)]
 #[command(
@@ -15,6 +23,8 @@ struct Cli {
 }
 
 #[derive(Subcommand)]
+// Parsed once per run: the size of the bake's many flags does not matter.
+#[allow(clippy::large_enum_variant)]
 enum Command {
     /// Compute curvature and write a glTF with it as a vertex attribute.
     Bake(cli::bake::BakeArgs),

@@ -1,28 +1,26 @@
 //! Morph targets: the curvature of each fully applied target minus the base, on the base's
 //! welded topology and in the base's units, so engines that blend morphs blend curvature.
 
-use super::{check_finite, BakeOptions, GroupGeometry, Prim};
+use super::group::{check_finite, GroupCtx, GroupGeometry};
 use crate::curvature::{self, Curvature, Normalize};
 use crate::gltf::{accessor, Document};
+use crate::mesh::weld::Welded;
 use crate::mesh::TriMesh;
 use crate::{bail, Context, Result};
 use std::collections::HashMap;
 use std::sync::Arc;
 
 /// Per target: the curvature delta per group vertex (None when the target cannot be baked).
-#[allow(clippy::too_many_arguments)]
 pub(super) fn morph_deltas(
     doc: &Document,
-    opts: &BakeOptions,
-    selected: &[Prim],
-    members: &[usize],
+    ctx: &GroupCtx,
     gg: &GroupGeometry,
-    welded: &crate::mesh::weld::Welded,
+    welded: &Welded,
     base: &Curvature,
-    g: usize,
     notes: &mut Vec<String>,
     budget: &mut usize,
 ) -> Result<Vec<Option<Arc<Vec<f64>>>>> {
+    let (opts, selected, members, g) = (ctx.opts, ctx.selected, ctx.members, ctx.index);
     let counts: Vec<usize> = members.iter().map(|&i| selected[i].targets.len()).collect();
     let nt = counts[0];
     if nt == 0 {
@@ -110,7 +108,7 @@ pub(super) fn morph_deltas(
         for (v, &w) in welded.remap.iter().enumerate() {
             if !seen[w as usize] {
                 seen[w as usize] = true;
-                wpos[w as usize] = moved[v];
+                wpos[w as usize] = moved[v].map(|x| x * gg.scale);
             }
         }
         let tm = TriMesh::new(wpos, welded.mesh.triangles.clone());

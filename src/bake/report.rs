@@ -2,7 +2,7 @@
 //! [`Report::to_json`] is the `--report` file.
 
 use crate::curvature::{Fallback, Quality};
-use crate::gltf::scene;
+use crate::gltf::nodes;
 use serde_json::{json, Map, Value};
 
 /// Summary statistics of baked values.
@@ -76,10 +76,13 @@ pub struct PrimitiveReport {
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Report {
     pub primitives: Vec<PrimitiveReport>,
-    pub non_uniform_instances: Vec<scene::NonUniformInstance>,
+    pub non_uniform_instances: Vec<nodes::NonUniformInstance>,
     /// True when some material called for effects, so only those primitives were baked.
     pub effects_filter: bool,
     pub notes: Vec<String>,
+    /// Things the user must know (e.g. a mesh baked in mesh units because its instances
+    /// disagree on its scale); printed as warnings even without -v.
+    pub warnings: Vec<String>,
     pub normalization_factor: Vec<f64>,
 }
 
@@ -132,6 +135,7 @@ impl Report {
             "primitives": prims,
             "non_uniform_scale": self.non_uniform_instances.iter().map(|n| json!({"node": n.node, "mesh": n.mesh, "scale": n.scale})).collect::<Vec<_>>(),
             "notes": self.notes,
+            "warnings": self.warnings,
         })
     }
 }

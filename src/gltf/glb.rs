@@ -101,6 +101,7 @@ pub fn parse(bytes: &[u8]) -> Result<Glb<'_>> {
 ///
 /// The BIN chunk's length is `bin.len()` rounded up to 4; the caller's buffer 0 `byteLength`
 /// must be `bin.len()` (the spec allows up to 3 bytes of padding after it).
+#[cfg(test)]
 pub fn write(json: &[u8], bin: Option<&[u8]>) -> Result<Vec<u8>> {
     let mut out = Vec::new();
     write_to(&mut out, json, bin)?;

@@ -1,6 +1,7 @@
 //! .gltf / .glb file -> [`Document`]: JSON parsed with key order kept, every buffer loaded
-//! after its URI passed [`safety`] and its length was checked against `byteLength`.
+//! after its URI passed `safety` and its length was checked against `byteLength`.
 
+use super::fields::usize_field;
 use super::{datauri, glb, safety, Document, SourceKind};
 use crate::files;
 use crate::{bail, Context, Result};
@@ -16,7 +17,8 @@ pub struct ReadOptions {
 
 /// Loads a .gltf or .glb (detected by content, not extension) with all its buffers.
 ///
-/// Image URIs are checked by the same policy but not read. Compressed geometry is refused.
+/// Image URIs are checked by the same policy but not read. Meshopt-compressed views are
+/// decoded ([`super::meshopt`]); Draco is refused.
 /// Errors are prefixed with the file path. Cost: reads the file and every buffer once.
 pub fn load(path: &Path, opts: ReadOptions) -> Result<Document> {
     load_inner(path, opts).with_context(|| path.display())
@@ -50,6 +52,11 @@ fn load_inner(path: &Path, opts: ReadOptions) -> Result<Document> {
     let base = doc.base_dir().to_path_buf();
     let mut buffers = Vec::new();
     for (i, b) in doc.array("buffers").iter().enumerate() {
+        // A meshopt fallback buffer has no bytes of its own: its views are decoded below.
+        if super::meshopt::is_fallback(b) {
+            buffers.push(Vec::new());
+            continue;
+        }
         let data = match (i, b.get("uri"), &bin_range) {
             (0, None, Some(r)) => {
                 let len = usize_field(b, "byteLength").context("buffer 0")?;
@@ -86,6 +93,7 @@ fn load_inner(path: &Path, opts: ReadOptions) -> Result<Document> {
         }
     }
     doc.buffers = buffers;
+    super::meshopt::decompress(&mut doc)?;
     Ok(doc)
 }
 
@@ -116,29 +124,6 @@ fn split(bytes: &[u8]) -> Result<(Value, Option<&[u8]>, SourceKind)> {
         bail!("glTF JSON is not an object");
     }
     Ok((json, bin, kind))
-}
-
-/// Usize from a JSON integer field, with a clear error when missing or not a non-negative int.
-pub fn usize_field(v: &Value, key: &str) -> Result<usize> {
-    match v.get(key) {
-        Some(x) => x
-            .as_u64()
-            .filter(|&n| n <= usize::MAX as u64)
-            .map(|n| n as usize)
-            .ok_or_else(|| {
-                crate::Error::new(format!("'{key}' must be a non-negative integer, got {x}"))
-            }),
-        None => bail!("'{key}' is missing"),
-    }
-}
-
-/// Like [`usize_field`] but `default` when absent.
-pub fn usize_field_or(v: &Value, key: &str, default: usize) -> Result<usize> {
-    if v.get(key).is_none() {
-        Ok(default)
-    } else {
-        usize_field(v, key)
-    }
 }
 
 /// A buffer with a `uri` (buffer 0 of a GLB without one is the BIN chunk, taken by the caller).

@@ -6,7 +6,7 @@
 //! - .gltf output: buffer 0 is written to `<output stem>.bin` beside the output and its `uri`
 //!   set to that name; a data-URI buffer 0 is thereby moved into the .bin.
 //! - .glb output also moves every other data-URI buffer into the BIN chunk (bufferViews
-//!   re-pointed, see [`merge_data_uri_buffers`]): a GLB should not carry data URIs.
+//!   re-pointed, see `merge_data_uri_buffers`): a GLB should not carry data URIs.
 //! - Every other buffer, and every image, keeps its `uri` unchanged (in .gltf output data
 //!   URIs stay data URIs). Relative files they name are copied beside the output when it goes
 //!   to another folder.
@@ -45,7 +45,7 @@ impl Format {
     }
 }
 
-/// Options for [`write`].
+/// Options for [`write()`].
 #[derive(Debug, Clone, Default)]
 pub struct WriteOptions {
     /// Allow writing over any path in `protected`.
@@ -151,15 +151,15 @@ fn merge_data_uri_buffers<'a>(
     }
     if let Some(views) = json.get_mut("bufferViews").and_then(Value::as_array_mut) {
         for (i, v) in views.iter_mut().enumerate() {
-            let b =
-                super::read::usize_field(v, "buffer").with_context(|| format!("bufferView {i}"))?;
+            let b = super::fields::usize_field(v, "buffer")
+                .with_context(|| format!("bufferView {i}"))?;
             if b >= n {
                 bail!("bufferView {i} refers to missing buffer {b}");
             }
             match new_index[b] {
                 Some(nb) => v["buffer"] = json!(nb),
                 None => {
-                    let off = super::read::usize_field_or(v, "byteOffset", 0)?;
+                    let off = super::fields::usize_field_or(v, "byteOffset", 0)?;
                     v["buffer"] = json!(0);
                     v["byteOffset"] = json!(off + base[b]);
                 }
