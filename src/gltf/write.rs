@@ -220,7 +220,7 @@ pub struct Plan<'a> {
     outputs: Vec<(FileId, String)>,
     protected: Vec<FileId>,
     dir: PathBuf,
-    /// Notes for the user (see [`write`]).
+    /// Notes for the user (see [`write()`]).
     pub notes: Vec<String>,
 }
 
