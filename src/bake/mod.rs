@@ -130,7 +130,9 @@ pub fn bake(
         reports: vec![None; selected.len()],
         notes: Vec::new(),
         budget: crate::gltf::safety::decode_budget(buffer_bytes),
+        replaced: Vec::new(),
     };
+    let refs = crate::gltf::refs::accessor_refs(&doc.json);
     let instances = nodes::mesh_instances(doc)?;
     let total = groups.len();
     for (g, members) in groups.iter().enumerate() {
@@ -148,6 +150,7 @@ pub fn bake(
             selected: &selected,
             members,
             index: g,
+            refs: &refs,
             space: &space,
         };
         let f = bake_group(doc, &ctx, &mut state)
@@ -155,6 +158,7 @@ pub fn bake(
         report.normalization_factor.push(f);
     }
     progress(total, total);
+    drop_replaced(doc, &mut state)?;
 
     // Reports in selection order: skipped ones as selected, baked ones from their group.
     report.notes = state.notes;
@@ -185,6 +189,50 @@ fn group_space(
         .flat_map(|&m| instances.get(m).into_iter().flatten())
         .collect();
     space::choose(mode, &all)
+}
+
+/// Removes the accessors (and their bufferViews) an earlier bake wrote that this one no
+/// longer uses, e.g. `_CURVATURE_PRINCIPAL` after a re-bake without --principal, so a re-bake
+/// leaves nothing unreferenced; then renumbers what the records and reports say. An asset with
+/// an extension that might reference accessors keeps them (noted).
+fn drop_replaced(doc: &mut Document, state: &mut BakeState) -> Result<()> {
+    let refs = crate::gltf::refs::accessor_refs(&doc.json);
+    let unused = state
+        .replaced
+        .iter()
+        .filter(|&&a| refs.get(a).is_some_and(Vec::is_empty))
+        .count();
+    if unused == 0 {
+        return Ok(());
+    }
+    if let Some(ext) = crate::gltf::prune::renumber_blocker(&doc.json) {
+        state.notes.push(format!(
+            "{unused} accessor(s) an earlier bake wrote are no longer used; left in place because the asset uses {ext}, which may reference accessors"
+        ));
+        return Ok(());
+    }
+    let Some(new) = crate::gltf::prune::remove_unreferenced_accessors(doc, &state.replaced) else {
+        return Ok(());
+    };
+    let at = |a: usize| new[a].expect("a used accessor is kept");
+    for r in state.reports.iter_mut().flatten() {
+        r.accessor = r.accessor.map(at);
+        let pj = prim_json(doc, r.mesh, r.primitive);
+        if let Some(mut rec) = BakeRecord::read_valid(pj) {
+            rec.accessor = at(rec.accessor);
+            if let Some(p) = rec.principal.as_mut() {
+                p.accessor = at(p.accessor);
+            }
+            if let Some(c) = rec.companion.as_mut() {
+                c.accessor = at(c.accessor);
+            }
+            for m in rec.morph_targets.iter_mut().flatten() {
+                m.accessor = at(m.accessor);
+            }
+            record::set_record(doc, r.mesh, r.primitive, &rec)?;
+        }
+    }
+    Ok(())
 }
 
 /// A primitive in file order: skipped (with its report) or selected (index into the

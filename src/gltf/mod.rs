@@ -35,7 +35,9 @@ pub mod materials;
 pub mod meshopt;
 pub mod nodes;
 pub mod pack;
+pub(crate) mod prune;
 pub mod read;
+pub mod refs;
 pub(crate) mod safety;
 pub mod write;
 
