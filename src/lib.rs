@@ -16,6 +16,7 @@ pub mod cli;
 pub mod curvature;
 pub mod error;
 pub mod gltf;
+pub mod lighting;
 pub mod mesh;
 pub mod obj;
 pub mod shading;

@@ -24,6 +24,8 @@ enum Command {
     Shader(cli::shader::ShaderArgs),
     /// Accuracy-vs-time sweep of the estimator settings over analytic surfaces.
     Bench(cli::bench::BenchArgs),
+    /// Fit the lighting parameters per material against ray-traced AO and inscattering.
+    Calibrate(cli::calibrate::CalibrateArgs),
 }
 
 fn main() {
@@ -33,6 +35,7 @@ fn main() {
         Command::Inspect(args) => cli::inspect::run(args),
         Command::Shader(args) => cli::shader::run(args),
         Command::Bench(args) => cli::bench::run(args),
+        Command::Calibrate(args) => cli::calibrate::run(args),
     };
     if let Err(e) = result {
         eprintln!("curvbake: error: {e}");

@@ -251,6 +251,7 @@ pub fn options_json(o: &Options, weld_tolerance: f64) -> Value {
         Neighborhood::Rings(k) => json!({"rings": k}),
         Neighborhood::Radius(r) => json!({"radius": r}),
         Neighborhood::RadiusEdges(x) => json!({"radius_edges": x}),
+        Neighborhood::RadiusDiagonal(x) => json!({"radius_diagonal": x}),
     };
     json!({
         "method": method_name(o.method),

@@ -170,6 +170,7 @@ pub fn neighborhood_id(n: Neighborhood) -> String {
         Neighborhood::Rings(k) => format!("rings{k}"),
         Neighborhood::Radius(r) => format!("radius{}", format_number(r)),
         Neighborhood::RadiusEdges(r) => format!("edges{}", format_number(r)),
+        Neighborhood::RadiusDiagonal(r) => format!("diag{}", format_number(r)),
     }
 }
 

@@ -2,5 +2,6 @@
 
 pub mod bake;
 pub mod bench;
+pub mod calibrate;
 pub mod inspect;
 pub mod shader;

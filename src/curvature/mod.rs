@@ -30,6 +30,9 @@ pub enum Neighborhood {
     Radius(f64),
     /// Metric ball with radius as a multiple of the mean edge length.
     RadiusEdges(f64),
+    /// Metric ball with radius as a fraction of the mesh's bounding-box diagonal (the
+    /// lighting calibration's curvature scale: the same relative size on any mesh).
+    RadiusDiagonal(f64),
 }
 
 /// Field smoothing applied after estimation.
@@ -239,7 +242,7 @@ impl Options {
         }
         match self.neighborhood {
             Neighborhood::Rings(0) => bail!("neighbourhood rings must be >= 1, got 0"),
-            Neighborhood::Radius(r) | Neighborhood::RadiusEdges(r)
+            Neighborhood::Radius(r) | Neighborhood::RadiusEdges(r) | Neighborhood::RadiusDiagonal(r)
                 if !(r.is_finite() && r > 0.0) =>
             {
                 bail!("neighbourhood radius must be finite and > 0, got {r}")
@@ -263,12 +266,14 @@ impl Options {
         Ok(())
     }
 
-    /// The per-vertex fit parameters, with ball radii resolved to mesh units.
-    pub fn fit_params(&self, mean_edge_length: f64) -> quadric::FitParams {
+    /// The per-vertex fit parameters, with ball radii resolved to mesh units (`RadiusEdges`
+    /// by the mean edge length, `RadiusDiagonal` by the bounding-box diagonal).
+    pub fn fit_params(&self, mean_edge_length: f64, diagonal: f64) -> quadric::FitParams {
         let hood = match self.neighborhood {
             Neighborhood::Rings(k) => quadric::Hood::Rings(k),
             Neighborhood::Radius(r) => quadric::Hood::Ball(r),
             Neighborhood::RadiusEdges(x) => quadric::Hood::Ball(x * mean_edge_length),
+            Neighborhood::RadiusDiagonal(x) => quadric::Hood::Ball(x * diagonal),
         };
         quadric::FitParams {
             degree: self.degree,
@@ -330,7 +335,11 @@ pub fn estimate_with(
         Neighborhood::RadiusEdges(_) => topo.mean_edge_length(pos),
         _ => 0.0,
     };
-    let params = opts.fit_params(mel);
+    let diag = match opts.neighborhood {
+        Neighborhood::RadiusDiagonal(_) => mesh.bbox_diagonal(),
+        _ => 0.0,
+    };
+    let params = opts.fit_params(mel, diag);
     let mut c = match opts.method {
         Method::Quadric => quadric::estimate_all(pos, topo, normals, &params, opts.principal),
         Method::Cotan => cotan::estimate_all(pos, topo, normals, &params, opts.principal),

@@ -45,6 +45,12 @@ pub fn select(json: &Value, selectors: &[String]) -> Result<Vec<usize>> {
 ///
 /// A material whose `extras` exists but is not an object cannot take the key: error.
 pub fn set_effects(json: &mut Value, index: usize, effects: &Effects) -> Result<()> {
+    set_lighting(json, index, effects.to_json())
+}
+
+/// Sets `extras.curvature_lighting` of material `index` to `value` (an object already
+/// validated by [`Effects::from_json`]), replacing that key only.
+pub fn set_lighting(json: &mut Value, index: usize, value: Value) -> Result<()> {
     let Some(mat) = json
         .get_mut("materials")
         .and_then(|m| m.get_mut(index))
@@ -58,7 +64,7 @@ pub fn set_effects(json: &mut Value, index: usize, effects: &Effects) -> Result<
     let Some(extras) = extras.as_object_mut() else {
         bail!("material {index}: 'extras' is not an object, cannot add '{EXTRAS_KEY}'")
     };
-    extras.insert(EXTRAS_KEY.into(), effects.to_json());
+    extras.insert(EXTRAS_KEY.into(), value);
     Ok(())
 }
 
@@ -77,7 +83,7 @@ pub fn apply_profile(
                 let e =
                     Effects::from_json(eff).with_context(|| format!("profile material '{sel}'"))?;
                 for i in select(json, std::slice::from_ref(sel))? {
-                    set_effects(json, i, &e)?;
+                    set_lighting(json, i, e.to_json_from(eff))?;
                     changed.push(i);
                 }
             }
@@ -86,7 +92,7 @@ pub fn apply_profile(
         None => {
             let e = Effects::from_json(profile).context("profile")?;
             for i in select(json, selectors)? {
-                set_effects(json, i, &e)?;
+                set_lighting(json, i, e.to_json_from(profile))?;
                 changed.push(i);
             }
         }

@@ -56,6 +56,18 @@ impl AmbientAttenuation {
     };
 }
 
+/// The `scale` of a `curvature_lighting` object (`C = -H * scale` for baked `H`): 1 when
+/// absent; must be finite and non-zero (negative for a mesh wound inside out).
+pub fn lighting_scale(v: &Value) -> Result<f64> {
+    match v.get("scale") {
+        None => Ok(1.0),
+        Some(x) => match x.as_f64() {
+            Some(s) if s.is_finite() && s != 0.0 => Ok(s),
+            _ => bail!("'{EXTRAS_KEY}.scale' must be a finite non-zero number, got {x}"),
+        },
+    }
+}
+
 impl Effects {
     /// True when no effect is called for (the material shades as the standard model).
     pub fn is_empty(&self) -> bool {
@@ -107,6 +119,18 @@ impl Effects {
         };
         let mut e = Effects::default();
         for (k, val) in obj {
+            // Beside the effects: the scale baked values need (`C = -H * scale`) and the
+            // calibration record (`curvbake calibrate`); validated, not part of `Effects`.
+            if k == "scale" {
+                lighting_scale(v)?;
+                continue;
+            }
+            if k == "calibration" {
+                if !val.is_object() {
+                    bail!("'{EXTRAS_KEY}.calibration' must be an object");
+                }
+                continue;
+            }
             let Some(o) = val.as_object() else {
                 bail!("'{EXTRAS_KEY}.{k}' must be an object")
             };
@@ -133,6 +157,19 @@ impl Effects {
             }
         }
         Ok(e)
+    }
+
+    /// The `curvature_lighting` JSON object for these effects, keeping the `scale` and
+    /// `calibration` keys of `source` (a `curvature_lighting` object these effects came
+    /// from), so a calibrated profile reaches the material whole.
+    pub fn to_json_from(&self, source: &Value) -> Value {
+        let mut v = self.to_json();
+        for key in ["scale", "calibration"] {
+            if let Some(x) = source.get(key) {
+                v[key] = x.clone();
+            }
+        }
+        v
     }
 
     /// The `curvature_lighting` JSON object for these effects.
