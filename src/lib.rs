@@ -19,6 +19,7 @@ pub mod gltf;
 pub mod lighting;
 pub mod mesh;
 pub mod obj;
+pub mod preview;
 pub mod shading;
 
 pub use error::{Context, Error, Result};

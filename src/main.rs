@@ -26,6 +26,8 @@ enum Command {
     Bench(cli::bench::BenchArgs),
     /// Fit the lighting parameters per material against ray-traced AO and inscattering.
     Calibrate(cli::calibrate::CalibrateArgs),
+    /// Render the paper's Figure 3 and a ray-traced reference to a PNG on the CPU.
+    Preview(cli::preview::PreviewArgs),
 }
 
 fn main() {
@@ -36,6 +38,7 @@ fn main() {
         Command::Shader(args) => cli::shader::run(args),
         Command::Bench(args) => cli::bench::run(args),
         Command::Calibrate(args) => cli::calibrate::run(args),
+        Command::Preview(args) => cli::preview::run(args),
     };
     if let Err(e) = result {
         eprintln!("curvbake: error: {e}");

@@ -7,7 +7,8 @@ use crate::gltf::pack::Pack;
 use crate::gltf::read::{self, ReadOptions};
 use crate::gltf::write::{self, WriteOptions};
 use crate::gltf::{materials, Document};
-use crate::shading::effects::Effects;
+use crate::lighting::{self, calibrate, calibrate::CalibrateOptions};
+use crate::shading::effects::{Effects, EXTRAS_KEY};
 use crate::{bail, Context, Result};
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
@@ -75,7 +76,8 @@ pub struct BakeArgs {
     /// Allow the output to replace the input file (or files it references).
     #[arg(long)]
     pub overwrite_input: bool,
-    /// Set effects (diffuse-gain,ambient-attenuation; default parameters) on --material(s).
+    /// Set effects on --material(s): diffuse-gain,ambient-attenuation (default parameters), or
+    /// `auto`: both, calibrated against ray-traced AO and inscattering (see `calibrate`).
     #[arg(long, value_name = "LIST")]
     pub effects: Option<String>,
     /// Material (index or exact name) that --effects/--profile apply to; repeatable. Default: all.
@@ -186,7 +188,19 @@ pub fn apply_effect_flags(doc: &mut Document, a: &BakeArgs) -> Result<Vec<usize>
                 .with_context(|| format!("--profile {}", p.display()))?,
         );
     }
-    if let Some(list) = &a.effects {
+    if a.effects.as_deref().map(str::trim) == Some("auto") {
+        // Fit both effects per selected material against ray-traced references.
+        let both = Effects::from_list("diffuse-gain,ambient-attenuation")?;
+        let req = calibrate::requests(&doc.json, &a.materials, both)?;
+        let o = CalibrateOptions {
+            weld_tolerance: a.weld_tolerance,
+            ..CalibrateOptions::default()
+        };
+        for m in calibrate::calibrate(doc, &req, &o)?.materials {
+            materials::set_lighting(&mut doc.json, m.material, m.to_json())?;
+            changed.push(m.material);
+        }
+    } else if let Some(list) = &a.effects {
         let e = Effects::from_list(list).context("--effects")?;
         if e.is_empty() {
             bail!("--effects '{list}' names no effect");
@@ -201,6 +215,58 @@ pub fn apply_effect_flags(doc: &mut Document, a: &BakeArgs) -> Result<Vec<usize>
     changed.sort_unstable();
     changed.dedup();
     Ok(changed)
+}
+
+/// When materials carry a calibration (`--effects auto`, or a `calibrate` profile), bake the
+/// curvature they were calibrated on: [`lighting::curvature_options`] at their radius, so the
+/// baked values and the parameters agree as written. Flags that would change it are refused,
+/// and so are materials calibrated at different radii or mixed with uncalibrated ones.
+pub fn apply_calibrated_curvature(
+    doc: &Document,
+    a: &BakeArgs,
+    opts: &mut BakeOptions,
+) -> Result<()> {
+    let mut radii = Vec::new();
+    let mut plain = Vec::new();
+    for (i, m) in doc.array("materials").iter().enumerate() {
+        let Some(l) = m.get("extras").and_then(|x| x.get(EXTRAS_KEY)) else {
+            continue;
+        };
+        if Effects::from_json(l).is_ok_and(|e| !e.is_empty()) {
+            match calibrate::calibrated_radius(l) {
+                Some(r) => radii.push((i, r)),
+                None => plain.push(i),
+            }
+        }
+    }
+    let Some(&(first, r)) = radii.first() else {
+        return Ok(());
+    };
+    if let Some(&(i, r2)) = radii.iter().find(|(_, x)| *x != r) {
+        bail!("materials {first} and {i} were calibrated at different curvature radii ({r} and {r2} x diagonal), but one curvature attribute is baked; calibrate them together");
+    }
+    if let Some(i) = plain.first() {
+        bail!("material {first} is calibrated (curvature radius {r} x diagonal) but material {i} calls for effects without a calibration; one curvature attribute serves both: calibrate all or none (--effects auto)");
+    }
+    let set = [
+        ("--method", a.method.is_some()),
+        ("--rings", a.rings.is_some()),
+        ("--radius", a.radius.is_some()),
+        ("--radius-edges", a.radius_edges.is_some()),
+        ("--degree", a.degree.is_some()),
+        ("--smooth", a.smooth.is_some()),
+        (
+            "--normalize",
+            a.normalize.as_deref().is_some_and(|n| n != "bbox"),
+        ),
+    ];
+    if let Some((flag, _)) = set.iter().find(|(_, on)| *on) {
+        bail!("{flag} conflicts with calibrated lighting: the calibration fixes the curvature (quadric, metric ball of {r} x diagonal, --normalize bbox)");
+    }
+    opts.curvature = lighting::curvature_options(r);
+    opts.curvature.principal = a.principal;
+    opts.preset_name = "calibrated".into();
+    Ok(())
 }
 
 /// A one-line progress bar on stderr, drawn only when stderr is a terminal (and not -q).
@@ -269,11 +335,12 @@ impl Progress {
 
 pub fn run(a: BakeArgs) -> Result<()> {
     let start = Instant::now();
-    let opts = options_from_args(&a)?;
+    let mut opts = options_from_args(&a)?;
     write::Format::from_path(&a.output)?;
     let mut doc = load_input(&a.input, a.allow_external_uris)?;
     let input_file = a.input.display().to_string();
     let changed = apply_effect_flags(&mut doc, &a).with_context(|| input_file.clone())?;
+    apply_calibrated_curvature(&doc, &a, &mut opts).with_context(|| input_file.clone())?;
     let mut progress = Progress::new(a.quiet);
     let report = bake::bake(&mut doc, &opts, &mut |d, t| progress.update(d, t));
     progress.finish();

@@ -52,7 +52,11 @@ pub struct CalibrateArgs {
     #[arg(short, long)]
     pub output: PathBuf,
     /// Effects to fit: diffuse-gain, ambient-attenuation (comma separated; default both).
-    #[arg(long, value_name = "LIST", default_value = "diffuse-gain,ambient-attenuation")]
+    #[arg(
+        long,
+        value_name = "LIST",
+        default_value = "diffuse-gain,ambient-attenuation"
+    )]
     pub effects: String,
     /// Material (index or exact name) to calibrate; repeatable. Default: all.
     #[arg(long = "material", value_name = "NAME_OR_INDEX")]
@@ -90,7 +94,8 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
     }
     let input = a.input.display().to_string();
     let doc = super::bake::load_input(&a.input, a.allow_external_uris)?;
-    let req = calibrate::requests(&doc.json, &a.materials, effects).with_context(|| input.clone())?;
+    let req =
+        calibrate::requests(&doc.json, &a.materials, effects).with_context(|| input.clone())?;
     let out = calibrate::calibrate(&doc, &req, &o).with_context(|| input.clone())?;
     let mut text = serde_json::to_vec_pretty(&calibrate::profile_json(&out, &doc.json))?;
     text.push(b'\n');
@@ -117,9 +122,12 @@ fn print_summary(out: &calibrate::Outcome, a: &CalibrateArgs, secs: f64) {
         out.shadow_rays
     );
     for m in &out.materials {
-        let label = m.name.as_deref().map_or(format!("material {}", m.material), |n| {
-            format!("material {} '{n}'", m.material)
-        });
+        let label = m
+            .name
+            .as_deref()
+            .map_or(format!("material {}", m.material), |n| {
+                format!("material {} '{n}'", m.material)
+            });
         if let (Some(f), Some(p)) = (m.ambient, m.effects.ambient_attenuation) {
             eprintln!(
                 "  {label}: ambient k = {:.4}, lambda = {:.5}, gamma = {:.4}; RMS vs AO {:.4} (best constant {:.4}, {:.2}x; default parameters {:.4})",

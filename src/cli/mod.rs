@@ -4,4 +4,5 @@ pub mod bake;
 pub mod bench;
 pub mod calibrate;
 pub mod inspect;
+pub mod preview;
 pub mod shader;

@@ -242,7 +242,9 @@ impl Options {
         }
         match self.neighborhood {
             Neighborhood::Rings(0) => bail!("neighbourhood rings must be >= 1, got 0"),
-            Neighborhood::Radius(r) | Neighborhood::RadiusEdges(r) | Neighborhood::RadiusDiagonal(r)
+            Neighborhood::Radius(r)
+            | Neighborhood::RadiusEdges(r)
+            | Neighborhood::RadiusDiagonal(r)
                 if !(r.is_finite() && r > 0.0) =>
             {
                 bail!("neighbourhood radius must be finite and > 0, got {r}")

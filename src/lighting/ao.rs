@@ -22,22 +22,26 @@ pub fn ambient_occlusion(s: &Surface, o: &RayOptions, mask: &[bool]) -> Vec<f64>
     let mut out = vec![1.0; s.positions.len()];
     let d = (o.ao_distance * s.diagonal) as f32;
     let eps = s.ray_offset();
-    out.par_chunks_mut(CHUNK).enumerate().for_each(|(c, chunk)| {
-        let mut dirs = vec![[0.0f32; 3]; o.rays];
-        for (k, ao) in chunk.iter_mut().enumerate() {
-            let v = c * CHUNK + k;
-            if !(mask.is_empty() || mask[v]) || s.normals[v] == [0.0; 3] {
-                continue;
+    out.par_chunks_mut(CHUNK)
+        .enumerate()
+        .for_each(|(c, chunk)| {
+            let mut dirs = vec![[0.0f32; 3]; o.rays];
+            for (k, ao) in chunk.iter_mut().enumerate() {
+                let v = c * CHUNK + k;
+                if !(mask.is_empty() || mask[v]) || s.normals[v] == [0.0; 3] {
+                    continue;
+                }
+                let n = s.normals[v];
+                cosine_hemisphere(n, vertex_seed(o.seed, v), &mut dirs);
+                let org = s
+                    .bvh
+                    .local(std::array::from_fn(|a| s.positions[v][a] + eps * n[a]));
+                let open = dirs
+                    .iter()
+                    .filter(|dir| !s.bvh.occluded(org, **dir, 0.0, d))
+                    .count();
+                *ao = open as f64 / o.rays as f64;
             }
-            let n = s.normals[v];
-            cosine_hemisphere(n, vertex_seed(o.seed, v), &mut dirs);
-            let org = s.bvh.local(std::array::from_fn(|a| s.positions[v][a] + eps * n[a]));
-            let open = dirs
-                .iter()
-                .filter(|dir| !s.bvh.occluded(org, **dir, 0.0, d))
-                .count();
-            *ao = open as f64 / o.rays as f64;
-        }
-    });
+        });
     out
 }

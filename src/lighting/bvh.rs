@@ -307,7 +307,13 @@ fn centre(positions: &[[f64; 3]]) -> [f64; 3] {
 
 /// Fills node `at` with items `lo..hi` (reordering them) and recurses: binned SAH over the
 /// centroid bounds' longest axis; a leaf when small or when no split beats the leaf cost.
-fn split(nodes: &mut Vec<Node>, at: usize, items: &mut [(u32, Bounds, [f32; 3])], lo: usize, hi: usize) {
+fn split(
+    nodes: &mut Vec<Node>,
+    at: usize,
+    items: &mut [(u32, Bounds, [f32; 3])],
+    lo: usize,
+    hi: usize,
+) {
     let mut bb = Bounds::EMPTY;
     let mut cb = Bounds::EMPTY;
     for it in &items[lo..hi] {
@@ -372,7 +378,8 @@ fn split(nodes: &mut Vec<Node>, at: usize, items: &mut [(u32, Bounds, [f32; 3])]
         return children(nodes, at, items, lo, lo + n / 2, hi);
     }
     // Stable partition keeps the order (and so the tree) a function of the input alone.
-    let (mut l, mut r): (Vec<_>, Vec<_>) = items[lo..hi].iter().partition(|it| bin_of(it.2) <= best);
+    let (mut l, mut r): (Vec<_>, Vec<_>) =
+        items[lo..hi].iter().partition(|it| bin_of(it.2) <= best);
     let mid = lo + l.len();
     l.append(&mut r);
     items[lo..hi].copy_from_slice(&l);

@@ -24,8 +24,8 @@ use crate::mesh::cross;
 use crate::shading::effects::{AmbientAttenuation, DiffuseGain, Effects};
 use crate::shading::model::{ambient_attenuation, diffuse_gain};
 use crate::{bail, Context, Result};
-use serde_json::{json, Value};
 use rayon::prelude::*;
+use serde_json::{json, Value};
 use std::time::Instant;
 
 /// A material to calibrate and the effects to fit for it (their parameters are ignored).
@@ -142,15 +142,27 @@ pub fn calibrate(doc: &Document, requests: &[Request], o: &CalibrateOptions) -> 
             .and_then(Value::as_str)
             .map(str::to_string);
     }
-    out.timings.decode = t.elapsed().as_secs_f64() - out.timings.trace - out.timings.curvature - out.timings.fit;
+    out.timings.decode =
+        t.elapsed().as_secs_f64() - out.timings.trace - out.timings.curvature - out.timings.fit;
     Ok(out)
 }
 
 /// [`calibrate`] over already decoded meshes.
-pub fn calibrate_sources(sources: &[MeshSource], requests: &[Request], o: &CalibrateOptions) -> Result<Outcome> {
+pub fn calibrate_sources(
+    sources: &[MeshSource],
+    requests: &[Request],
+    o: &CalibrateOptions,
+) -> Result<Outcome> {
     o.rays.validate()?;
-    if o.radii.is_empty() || o.radii.iter().any(|r| !(r.is_finite() && *r > 0.0 && *r <= 1.0)) {
-        bail!("curvature radii must be in (0, 1] (fractions of the bounding-box diagonal), got {:?}", o.radii);
+    if o.radii.is_empty()
+        || o.radii
+            .iter()
+            .any(|r| !(r.is_finite() && *r > 0.0 && *r <= 1.0))
+    {
+        bail!(
+            "curvature radii must be in (0, 1] (fractions of the bounding-box diagonal), got {:?}",
+            o.radii
+        );
     }
     let mut timings = Timings::default();
     let mut pools: Vec<Pool> = requests.iter().map(|_| Pool::default()).collect();
@@ -164,7 +176,10 @@ pub fn calibrate_sources(sources: &[MeshSource], requests: &[Request], o: &Calib
     let t = Instant::now();
     for (r, p) in requests.iter().zip(&pools) {
         if p.c_default.is_empty() {
-            bail!("material {}: no triangle of any mesh uses it, nothing to calibrate", r.material);
+            bail!(
+                "material {}: no triangle of any mesh uses it, nothing to calibrate",
+                r.material
+            );
         }
     }
     // Fits at every radius, then the asset's radius.
@@ -175,8 +190,14 @@ pub fn calibrate_sources(sources: &[MeshSource], requests: &[Request], o: &Calib
             (0..o.radii.len())
                 .into_par_iter()
                 .map(|i| {
-                    let a = r.effects.ambient_attenuation.map(|_| fit_ambient(&p.c[i], &p.ao, &p.w_ao));
-                    let g = r.effects.diffuse_gain.map(|_| fit_gain(&p.c[i], &p.g, &p.w_g));
+                    let a = r
+                        .effects
+                        .ambient_attenuation
+                        .map(|_| fit_ambient(&p.c[i], &p.ao, &p.w_ao));
+                    let g = r
+                        .effects
+                        .diffuse_gain
+                        .map(|_| fit_gain(&p.c[i], &p.g, &p.w_g));
                     (a, g)
                 })
                 .collect()
@@ -228,7 +249,10 @@ fn material_result(
         constant_rms: a.constant_rms,
         constant: a.constant,
         default_rms: weighted_rms(
-            &p.c_default.iter().map(|&c| ambient_attenuation(c, d_aa.lambda, d_aa.gamma)).collect::<Vec<_>>(),
+            &p.c_default
+                .iter()
+                .map(|&c| ambient_attenuation(c, d_aa.lambda, d_aa.gamma))
+                .collect::<Vec<_>>(),
             &p.ao,
             &p.w_ao,
         ),
@@ -238,7 +262,10 @@ fn material_result(
         constant_rms: g.constant_rms,
         constant: g.constant,
         default_rms: weighted_rms(
-            &p.c_default.iter().map(|&c| diffuse_gain(c, d_gd.alpha, d_gd.mu, d_gd.sigma)).collect::<Vec<_>>(),
+            &p.c_default
+                .iter()
+                .map(|&c| diffuse_gain(c, d_gd.alpha, d_gd.mu, d_gd.sigma))
+                .collect::<Vec<_>>(),
             &p.g,
             &p.w_g,
         ),
@@ -247,8 +274,15 @@ fn material_result(
         material: r.material,
         name: None,
         effects: Effects {
-            ambient_attenuation: a.map(|a| AmbientAttenuation { lambda: a.lambda, gamma: a.gamma }),
-            diffuse_gain: g.map(|g| DiffuseGain { alpha: g.alpha, mu: g.mu, sigma: g.sigma }),
+            ambient_attenuation: a.map(|a| AmbientAttenuation {
+                lambda: a.lambda,
+                gamma: a.gamma,
+            }),
+            diffuse_gain: g.map(|g| DiffuseGain {
+                alpha: g.alpha,
+                mu: g.mu,
+                sigma: g.sigma,
+            }),
         },
         curvature_radius: o.radii[best],
         ambient_scale: a.map(|a| a.k),
@@ -323,9 +357,16 @@ fn pool_mesh(
         let direct = direct_light(&surface, &lights);
         shadow = nv as u64 * LIGHT_COUNT as u64;
         let both: Vec<bool> = m_ao.iter().zip(&m_g).map(|(a, b)| *a || *b).collect();
-        let ins = inscattering(&surface, &o.rays, if any_ao { &both } else { &m_g }, &direct, any_ao);
+        let ins = inscattering(
+            &surface,
+            &o.rays,
+            if any_ao { &both } else { &m_g },
+            &direct,
+            any_ao,
+            true,
+        );
         hemi = rays * count(if any_ao { &both } else { &m_g });
-        (g, wg) = gain(&direct, &ins.indirect);
+        (g, wg) = gain(&direct.total(), &ins.indirect);
         ao = ins.ao;
     } else if any_ao {
         ao = ambient_occlusion(&surface, &o.rays, &m_ao);
@@ -372,7 +413,7 @@ fn pool_mesh(
             }
             if r.effects.diffuse_gain.is_some() {
                 pool.g.push(g[v]);
-                pool.w_g.push(w[v] * wg[v]);
+                pool.w_g.push(w[v] * wg[v] * wg[v]);
             }
         }
     }
@@ -467,7 +508,10 @@ pub fn profile_json(out: &Outcome, json: &Value) -> Value {
     let mut m = serde_json::Map::new();
     for c in &out.materials {
         let unique = |n: &str| {
-            mats.iter().filter(|x| x.get("name").and_then(Value::as_str) == Some(n)).count() == 1
+            mats.iter()
+                .filter(|x| x.get("name").and_then(Value::as_str) == Some(n))
+                .count()
+                == 1
                 && n.parse::<usize>().is_err()
         };
         let key = match &c.name {

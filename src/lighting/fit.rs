@@ -135,9 +135,17 @@ pub fn fit_ambient(c: &[f64], ao: &[f64], w: &[f64]) -> AmbientFit {
         project(d, 0.0, |c| ambient_attenuation(c, l, g)).0
     };
     let (sc, sr, sw) = full.strided(GRID_POINTS);
-    let sub = Data { c: &sc, r: &sr, w: &sw };
+    let sub = Data {
+        c: &sc,
+        r: &sr,
+        w: &sw,
+    };
     let (rc, rr, rw) = full.strided(REFINE_POINTS);
-    let refine = Data { c: &rc, r: &rr, w: &rw };
+    let refine = Data {
+        c: &rc,
+        r: &rr,
+        w: &rw,
+    };
     let mut best = ([0.0, 0.0], f64::INFINITY);
     for s in -9..=30 {
         for gi in -6..=6 {
@@ -151,7 +159,10 @@ pub fn fit_ambient(c: &[f64], ao: &[f64], w: &[f64]) -> AmbientFit {
     let x = nelder_mead(|x| ss(&refine, x), best.0, [0.25, 0.2], 150);
     let (lambda, gamma) = unpack(x);
     let (_, k) = project(&full, 0.0, |c| ambient_attenuation(c, lambda, gamma));
-    let pred: Vec<f64> = c.iter().map(|&c| k * ambient_attenuation(c, lambda, gamma)).collect();
+    let pred: Vec<f64> = c
+        .iter()
+        .map(|&c| k * ambient_attenuation(c, lambda, gamma))
+        .collect();
     let rms = weighted_rms(&pred, ao, w);
     if rms.is_finite() && rms < constant_rms {
         AmbientFit {
@@ -178,10 +189,14 @@ pub fn fit_gain(c: &[f64], g: &[f64], w: &[f64]) -> GainFit {
     // A bell so wide it is flat to 1e-12 over the data: the best constant, inside the family.
     let extent = quantile(&sorted, 1.0) - quantile(&sorted, 0.0);
     let flat_sigma = 1e12 * (extent * extent).max(1.0);
-    let eval = |d: &Data, mu: f64, sigma: f64| project(d, 1.0, |c| diffuse_gain(c, 1.0, mu, sigma) - 1.0);
+    let eval =
+        |d: &Data, mu: f64, sigma: f64| project(d, 1.0, |c| diffuse_gain(c, 1.0, mu, sigma) - 1.0);
     let make = |mu: f64, sigma: f64| {
         let (_, alpha) = eval(&full, mu, sigma);
-        let pred: Vec<f64> = c.iter().map(|&c| diffuse_gain(c, alpha, mu, sigma)).collect();
+        let pred: Vec<f64> = c
+            .iter()
+            .map(|&c| diffuse_gain(c, alpha, mu, sigma))
+            .collect();
         GainFit {
             alpha,
             mu,
@@ -196,11 +211,24 @@ pub fn fit_gain(c: &[f64], g: &[f64], w: &[f64]) -> GainFit {
         return flat;
     }
     // x = (mu / spread, ln(sigma / spread^2)).
-    let unpack = |x: [f64; 2]| (x[0] * spread, (x[1].clamp(-30.0, 30.0)).exp() * spread * spread);
+    let unpack = |x: [f64; 2]| {
+        (
+            x[0] * spread,
+            (x[1].clamp(-30.0, 30.0)).exp() * spread * spread,
+        )
+    };
     let (sc, sr, sw) = full.strided(GRID_POINTS);
-    let sub = Data { c: &sc, r: &sr, w: &sw };
+    let sub = Data {
+        c: &sc,
+        r: &sr,
+        w: &sw,
+    };
     let (rc, rr, rw) = full.strided(REFINE_POINTS);
-    let refine = Data { c: &rc, r: &rr, w: &rw };
+    let refine = Data {
+        c: &rc,
+        r: &rr,
+        w: &rw,
+    };
     let mut best = ([0.0, 0.0], f64::INFINITY);
     for q in 0..=32 {
         let mu = -quantile(&sorted, q as f64 / 32.0);
@@ -234,7 +262,12 @@ pub fn fit_gain(c: &[f64], g: &[f64], w: &[f64]) -> GainFit {
 /// Nelder-Mead minimisation in 2D from `x0` with initial steps `step`, at most `iters`
 /// iterations (standard coefficients 1, 2, 0.5, 0.5). Deterministic; non-finite values
 /// count as +inf.
-fn nelder_mead(f: impl Fn([f64; 2]) -> f64, x0: [f64; 2], step: [f64; 2], iters: usize) -> [f64; 2] {
+fn nelder_mead(
+    f: impl Fn([f64; 2]) -> f64,
+    x0: [f64; 2],
+    step: [f64; 2],
+    iters: usize,
+) -> [f64; 2] {
     let fv = |x: [f64; 2]| {
         let v = f(x);
         if v.is_finite() {
@@ -250,7 +283,8 @@ fn nelder_mead(f: impl Fn([f64; 2]) -> f64, x0: [f64; 2], step: [f64; 2], iters:
     ];
     s[1].1 = fv(s[1].0);
     s[2].1 = fv(s[2].0);
-    let lerp = |a: [f64; 2], b: [f64; 2], t: f64| [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
+    let lerp =
+        |a: [f64; 2], b: [f64; 2], t: f64| [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
     for _ in 0..iters {
         s.sort_by(|a, b| a.1.total_cmp(&b.1));
         if (s[2].1 - s[0].1).abs() <= 1e-14 * s[0].1.abs().max(1e-300) {
@@ -293,7 +327,10 @@ mod tests {
         let c: Vec<f64> = (0..5000).map(|_| rng.uniform() * 14.0 - 4.0).collect();
         let w: Vec<f64> = (0..5000).map(|_| 0.5 + rng.uniform()).collect();
         let (lambda, gamma, k) = (0.08, 1.7, 0.9);
-        let ao: Vec<f64> = c.iter().map(|&c| k * ambient_attenuation(c, lambda, gamma)).collect();
+        let ao: Vec<f64> = c
+            .iter()
+            .map(|&c| k * ambient_attenuation(c, lambda, gamma))
+            .collect();
         let f = fit_ambient(&c, &ao, &w);
         assert!((f.lambda - lambda).abs() < 1e-4 * lambda, "{f:?}");
         assert!((f.gamma - gamma).abs() < 1e-3 * gamma, "{f:?}");
@@ -301,7 +338,10 @@ mod tests {
         assert!(f.rms < 1e-5 && f.constant_rms > 0.05, "{f:?}");
 
         let (alpha, mu, sigma) = (0.35, -2.5, 3.0);
-        let g: Vec<f64> = c.iter().map(|&c| diffuse_gain(c, alpha, mu, sigma)).collect();
+        let g: Vec<f64> = c
+            .iter()
+            .map(|&c| diffuse_gain(c, alpha, mu, sigma))
+            .collect();
         let f = fit_gain(&c, &g, &w);
         assert!((f.alpha - alpha).abs() < 1e-4, "{f:?}");
         assert!((f.mu - mu).abs() < 1e-3, "{f:?}");
@@ -316,7 +356,10 @@ mod tests {
         let noise: Vec<f64> = (0..3000).map(|_| 0.7 + 0.2 * rng.uniform()).collect();
         let w = vec![1.0; 3000];
         let a = fit_ambient(&c, &noise, &w);
-        assert!(a.rms <= a.constant_rms && a.k.is_finite() && a.lambda >= 0.0, "{a:?}");
+        assert!(
+            a.rms <= a.constant_rms && a.k.is_finite() && a.lambda >= 0.0,
+            "{a:?}"
+        );
         let g = fit_gain(&c, &noise, &w);
         assert!(g.rms <= g.constant_rms * (1.0 + 1e-9), "{g:?}");
         // All-convex data (no C > 0): A_A is 1 everywhere, the fit is the constant.
@@ -327,6 +370,11 @@ mod tests {
         let e = fit_ambient(&[], &[], &[]);
         assert!(e.k.is_finite() && e.rms == 0.0);
         let z = fit_gain(&c, &noise, &vec![0.0; 3000]);
-        assert!([z.alpha, z.mu, z.sigma, z.rms].iter().all(|x| x.is_finite()), "{z:?}");
+        assert!(
+            [z.alpha, z.mu, z.sigma, z.rms]
+                .iter()
+                .all(|x| x.is_finite()),
+            "{z:?}"
+        );
     }
 }

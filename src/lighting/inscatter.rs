@@ -8,8 +8,9 @@
 //! rays as `rho / N * sum_k D_j(q_k)` (`q_k` the nearest hit; a back-facing hit or a ray
 //! that escapes adds 0). `D_j(q)` is interpolated barycentrically from the vertices.
 //!
-//! The gain over a light set is the ratio of sums `G(p) = sum_j (D_j + E_j) / sum_j D_j`,
-//! and since `E` is linear in `D` only `sum_j D_j` per vertex is needed. The same rays give
+//! The gain over a light set is the ratio of sums `G(p) = sum_j (D_j + E_j) / sum_j D_j`
+//! over the lights that reach `p` directly (`D_j(p) > 0`), the only ones for which the
+//! model's `G_D * max(n . L, 0)` is not zero. The same rays give
 //! ambient occlusion (open when the nearest hit is beyond the AO distance) when it is asked
 //! for too, with exactly the values [`super::ao::ambient_occlusion`] returns.
 
@@ -18,27 +19,52 @@ use super::{RayOptions, Surface};
 use crate::mesh::CHUNK;
 use rayon::prelude::*;
 
-/// Per-vertex direct irradiance summed over `lights` (unit vectors towards the lights):
-/// `sum_j max(n . L_j, 0) * V(p + eps n, L_j)`. Vertices without a normal get 0.
-/// Cost: one any-hit shadow ray per vertex and light facing it.
-pub fn direct_light(s: &Surface, lights: &[[f64; 3]]) -> Vec<f64> {
-    let mut out = vec![0.0; s.positions.len()];
+/// Direct irradiance per vertex and light: `D_j(p) = max(n . L_j, 0) * V(p + eps n, L_j)`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DirectLight {
+    pub lights: usize,
+    /// `per_light[v * lights + j]`; 0 for a vertex without a normal.
+    pub per_light: Vec<f32>,
+}
+
+impl DirectLight {
+    /// `sum_j D_j(v)`.
+    pub fn total(&self) -> Vec<f64> {
+        self.per_light
+            .chunks(self.lights.max(1))
+            .map(|c| c.iter().map(|&x| x as f64).sum())
+            .collect()
+    }
+}
+
+/// [`DirectLight`] of every vertex for `lights` (unit vectors towards the lights).
+/// Cost: one any-hit shadow ray per vertex and light facing it; `4 * lights` bytes per vertex.
+pub fn direct_light(s: &Surface, lights: &[[f64; 3]]) -> DirectLight {
+    let nl = lights.len();
+    let mut out = vec![0.0f32; s.positions.len() * nl];
     let eps = s.ray_offset();
     let l32: Vec<[f32; 3]> = lights.iter().map(|l| l.map(|x| x as f32)).collect();
-    out.par_chunks_mut(CHUNK).enumerate().for_each(|(c, chunk)| {
-        for (k, e) in chunk.iter_mut().enumerate() {
-            let v = c * CHUNK + k;
-            let n = s.normals[v];
-            let org = s.bvh.local(std::array::from_fn(|a| s.positions[v][a] + eps * n[a]));
-            for (l, l32) in lights.iter().zip(&l32) {
-                let ndl = n[0] * l[0] + n[1] * l[1] + n[2] * l[2];
-                if ndl > 0.0 && !s.bvh.occluded(org, *l32, 0.0, f32::INFINITY) {
-                    *e += ndl;
+    out.par_chunks_mut(CHUNK * nl.max(1))
+        .enumerate()
+        .for_each(|(c, chunk)| {
+            for (k, e) in chunk.chunks_mut(nl.max(1)).enumerate() {
+                let v = c * CHUNK + k;
+                let n = s.normals[v];
+                let org = s
+                    .bvh
+                    .local(std::array::from_fn(|a| s.positions[v][a] + eps * n[a]));
+                for ((l, l32), e) in lights.iter().zip(&l32).zip(e.iter_mut()) {
+                    let ndl = n[0] * l[0] + n[1] * l[1] + n[2] * l[2];
+                    if ndl > 0.0 && !s.bvh.occluded(org, *l32, 0.0, f32::INFINITY) {
+                        *e = ndl as f32;
+                    }
                 }
             }
-        }
-    });
-    out
+        });
+    DirectLight {
+        lights: nl,
+        per_light: out,
+    }
 }
 
 /// What [`inscattering`] returns, per vertex.
@@ -50,18 +76,24 @@ pub struct Inscattering {
     pub ao: Vec<f64>,
 }
 
-/// One-bounce irradiance of every vertex in `mask` (all when empty) from the per-vertex
-/// `direct` light ([`direct_light`]), with `o.rays` stratified cosine-weighted rays (the
-/// same directions as the AO of the same seed); optionally the AO from those rays.
+/// One-bounce irradiance of every vertex in `mask` (all when empty) from the `direct` light
+/// ([`direct_light`]), with `o.rays` stratified cosine-weighted rays (the same directions as
+/// the AO of the same seed); optionally the AO from those rays. With `lit_only`, only the
+/// lights that reach the vertex directly count (`D_j(p) > 0`): the gain `G_D` multiplies the
+/// Lambert term, so bounce light arriving while the point itself is unlit is no part of it.
 /// Vertices outside the mask or without a normal get 0 (and AO 1).
-/// Deterministic (per-vertex seeds, fixed chunks). Cost: `rays` closest-hit queries per vertex.
+/// Deterministic (per-vertex seeds, fixed chunks). Cost: `rays` closest-hit queries per
+/// vertex, plus `3 * lights` multiply-adds per hit.
 pub fn inscattering(
     s: &Surface,
     o: &RayOptions,
     mask: &[bool],
-    direct: &[f64],
+    direct: &DirectLight,
     with_ao: bool,
+    lit_only: bool,
 ) -> Inscattering {
+    let nl = direct.lights.max(1);
+    let dl = &direct.per_light;
     let nv = s.positions.len();
     let mut indirect = vec![0.0; nv];
     let mut ao = if with_ao { vec![1.0; nv] } else { Vec::new() };
@@ -85,7 +117,12 @@ pub fn inscattering(
                 }
                 let n = s.normals[v];
                 cosine_hemisphere(n, vertex_seed(o.seed, v), &mut dirs);
-                let org = s.bvh.local(std::array::from_fn(|a| s.positions[v][a] + eps * n[a]));
+                let org = s
+                    .bvh
+                    .local(std::array::from_fn(|a| s.positions[v][a] + eps * n[a]));
+                let on: Vec<usize> = (0..direct.lights)
+                    .filter(|&j| !lit_only || dl[v * nl + j] > 0.0)
+                    .collect();
                 let (mut sum, mut open) = (0.0, 0usize);
                 for dir in &dirs {
                     match s.bvh.closest(org, *dir, 0.0, f32::INFINITY) {
@@ -102,7 +139,10 @@ pub fn inscattering(
                             });
                             let facing = (0..3).map(|a| nq[a] * dir[a] as f64).sum::<f64>();
                             if facing < 0.0 {
-                                sum += (0..3).map(|i| bary[i] * direct[t[i] as usize]).sum::<f64>();
+                                for i in 0..3 {
+                                    let row = &dl[t[i] as usize * nl..t[i] as usize * nl + nl];
+                                    sum += bary[i] * on.iter().map(|&j| row[j] as f64).sum::<f64>();
+                                }
                             }
                         }
                     }

@@ -39,8 +39,12 @@ pub fn mesh_sources(doc: &Document, weld_tolerance: f64) -> Result<Vec<MeshSourc
         }
     }
     for s in &mut out {
-        let w = weld_by_position(&s.welded.mesh.positions, &s.welded.mesh.triangles, weld_tolerance)
-            .with_context(|| format!("mesh {}: welding", s.mesh))?;
+        let w = weld_by_position(
+            &s.welded.mesh.positions,
+            &s.welded.mesh.triangles,
+            weld_tolerance,
+        )
+        .with_context(|| format!("mesh {}: welding", s.mesh))?;
         s.welded = Welded {
             remap: w.remap,
             mesh: w.mesh,
@@ -60,7 +64,12 @@ fn index_of(v: &Value, key: &str) -> Result<Option<usize>> {
 }
 
 /// The mesh's triangle primitives concatenated (not yet welded); `None` without triangles.
-fn decode_mesh(doc: &Document, m: usize, mesh: &Value, budget: &mut usize) -> Result<Option<MeshSource>> {
+fn decode_mesh(
+    doc: &Document,
+    m: usize,
+    mesh: &Value,
+    budget: &mut usize,
+) -> Result<Option<MeshSource>> {
     let mut positions: Vec<[f64; 3]> = Vec::new();
     let mut triangles: Vec<[u32; 3]> = Vec::new();
     let mut materials = Vec::new();
@@ -100,7 +109,8 @@ fn decode_mesh(doc: &Document, m: usize, mesh: &Value, budget: &mut usize) -> Re
         };
         let indices = match index_of(pj, "indices").with_context(ctx)? {
             Some(ix) => Some(
-                accessor::decode_indices(doc, ix).with_context(|| format!("primitive {p}: accessor {ix}"))?,
+                accessor::decode_indices(doc, ix)
+                    .with_context(|| format!("primitive {p}: accessor {ix}"))?,
             ),
             None => None,
         };
@@ -137,10 +147,18 @@ fn take_budget(budget: &mut usize, bytes: usize) -> Result<()> {
 pub fn base_color(json: &Value, index: Option<usize>) -> [f64; 3] {
     let f = index
         .and_then(|i| json.get("materials")?.get(i))
-        .and_then(|m| m.get("pbrMetallicRoughness")?.get("baseColorFactor")?.as_array().cloned());
+        .and_then(|m| {
+            m.get("pbrMetallicRoughness")?
+                .get("baseColorFactor")?
+                .as_array()
+                .cloned()
+        });
     match f {
         Some(a) if a.len() >= 3 => std::array::from_fn(|k| {
-            a[k].as_f64().filter(|x| x.is_finite()).unwrap_or(1.0).clamp(0.0, 1.0)
+            a[k].as_f64()
+                .filter(|x| x.is_finite())
+                .unwrap_or(1.0)
+                .clamp(0.0, 1.0)
         }),
         _ => [1.0; 3],
     }

@@ -1,0 +1,248 @@
+//! `curvbake preview`: a CPU render of the paper's Figure 3 for one mesh, with the
+//! ray-traced reference beside it (see [`render`] for the layout).
+//!
+//! Pipeline: the mesh welded as the bake welds it ([`crate::lighting::source`]) -> effects per
+//! material (from the file, `--profile`, `--effects LIST` with default parameters, or
+//! `auto`: calibrated now) -> the curvature each material's parameters apply to (the
+//! calibrated radius, or the default bake normalised by the diagonal) -> references traced
+//! only for the effects called for (AO; direct + one bounce for the preview's light) ->
+//! [`render::render`]. Deterministic bytes for any thread count.
+
+pub mod camera;
+pub mod image;
+pub mod render;
+
+use crate::curvature::{self, Normalize, Options};
+use crate::gltf::{materials, Document};
+use crate::lighting::calibrate::{self, calibrated_radius, CalibrateOptions, Request};
+use crate::lighting::inscatter::{direct_light, inscattering};
+use crate::lighting::source::{base_color, mesh_sources};
+use crate::lighting::{ao::ambient_occlusion, curvature_options, RayOptions, Surface};
+use crate::shading::effects::{lighting_scale, Effects, EXTRAS_KEY};
+use crate::{bail, Context, Result};
+use camera::Camera;
+use render::{Figure, Inputs, MaterialShading};
+use serde_json::Value;
+use std::time::Instant;
+
+/// Where the preview's effects come from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum EffectsSource {
+    /// The materials' own `extras.curvature_lighting`; `auto` when none calls for any.
+    File,
+    /// Calibrate every material of the mesh now (both effects).
+    Auto,
+    /// These effects (default parameters) on every material.
+    List(Effects),
+    /// A profile (as `bake --profile`).
+    Profile(Value),
+}
+
+/// Preview settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PreviewOptions {
+    /// Index in `meshes`.
+    pub mesh: usize,
+    /// Pixels per panel side.
+    pub size: usize,
+    /// View direction (degrees): azimuth about +Y from +Z, elevation.
+    pub azimuth: f64,
+    pub elevation: f64,
+    /// Direction towards the light, world space; `None`: upper left of the view.
+    pub light: Option<[f64; 3]>,
+    pub effects: EffectsSource,
+    pub rays: RayOptions,
+    pub weld_tolerance: f64,
+}
+
+/// The default light in view space (right, up, towards the camera).
+pub const DEFAULT_LIGHT_VIEW: [f64; 3] = [-0.45, 0.6, 0.65];
+
+/// Stage times, seconds.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Timings {
+    pub calibrate: f64,
+    pub curvature: f64,
+    pub trace: f64,
+    pub render: f64,
+}
+
+/// Renders the figure for `o.mesh` of `doc` (whose materials are edited in place when effects
+/// come from `--effects`/`--profile`/`auto`). Errors name the mesh and material.
+pub fn preview(doc: &mut Document, o: &PreviewOptions) -> Result<(Figure, Timings)> {
+    if !(16..=8192).contains(&o.size) {
+        bail!(
+            "--size must be in 16..=8192 pixels per panel, got {}",
+            o.size
+        );
+    }
+    o.rays.validate()?;
+    let mut tm = Timings::default();
+    let sources = mesh_sources(doc, o.weld_tolerance)?;
+    let Some(src) = sources.into_iter().find(|s| s.mesh == o.mesh) else {
+        bail!(
+            "mesh {}: no such mesh with triangles ({} meshes)",
+            o.mesh,
+            doc.array("meshes").len()
+        );
+    };
+    let ctx = format!("mesh {}", o.mesh);
+    // Materials of this mesh, in order of first use.
+    let mut used: Vec<Option<usize>> = Vec::new();
+    for m in &src.triangle_material {
+        if !used.contains(m) {
+            used.push(*m);
+        }
+    }
+    let clock = Instant::now();
+    resolve_effects(doc, o, &src, &used).with_context(|| ctx.clone())?;
+    tm.calibrate = clock.elapsed().as_secs_f64();
+
+    let clock = Instant::now();
+    let surface = Surface::new(src.welded.mesh.clone()).with_context(|| ctx.clone())?;
+    let mut fields: Vec<Vec<f64>> = Vec::new();
+    let mut keys: Vec<Option<f64>> = Vec::new(); // calibrated radius, or None = default bake
+    let mut shading = Vec::new();
+    for m in &used {
+        let lj = m
+            .and_then(|i| doc.json.get("materials")?.get(i))
+            .and_then(|x| x.get("extras")?.get(EXTRAS_KEY))
+            .cloned();
+        let label = || {
+            m.map_or("the default material".to_string(), |i| {
+                format!("material {i}")
+            })
+        };
+        let effects = match &lj {
+            Some(v) => Effects::from_json(v).with_context(|| format!("{ctx}: {}", label()))?,
+            None => Effects::default(),
+        };
+        let radius = lj.as_ref().and_then(calibrated_radius);
+        let field = match keys.iter().position(|k| *k == radius) {
+            Some(f) => f,
+            None => {
+                let opts = match radius {
+                    Some(r) => curvature_options(r),
+                    None => Options {
+                        normalize: Normalize::BBox,
+                        ..Options::default()
+                    },
+                };
+                fields.push(
+                    curvature::estimate(&surface.mesh, &opts)
+                        .with_context(|| ctx.clone())?
+                        .mean,
+                );
+                keys.push(radius);
+                fields.len() - 1
+            }
+        };
+        let k = lj
+            .as_ref()
+            .and_then(|v| v.get("calibration")?.get("ambient_scale")?.as_f64())
+            .filter(|k| k.is_finite())
+            .unwrap_or(1.0);
+        shading.push(MaterialShading {
+            base: base_color(&doc.json, *m),
+            effects,
+            k,
+            field,
+            scale: lj.as_ref().map_or(Ok(1.0), lighting_scale)?,
+        });
+    }
+    tm.curvature = clock.elapsed().as_secs_f64();
+    let tri_mat: Vec<usize> = src
+        .triangle_material
+        .iter()
+        .map(|m| used.iter().position(|u| u == m).expect("collected above"))
+        .collect();
+
+    let cam = Camera::frame(&surface.positions, o.azimuth, o.elevation);
+    let light = match o.light {
+        Some(l) => crate::mesh::normalized(l)
+            .ok_or_else(|| crate::Error::new("--light must be a non-zero direction"))?,
+        None => cam.view_to_world(DEFAULT_LIGHT_VIEW),
+    };
+    let clock = Instant::now();
+    let any_ao = shading
+        .iter()
+        .any(|m| m.effects.ambient_attenuation.is_some());
+    let any_g = shading.iter().any(|m| m.effects.diffuse_gain.is_some());
+    let (ao, indirect) = if any_g {
+        let direct = direct_light(&surface, &[light]);
+        let ins = inscattering(&surface, &o.rays, &[], &direct, any_ao, false);
+        (ins.ao, ins.indirect)
+    } else if any_ao {
+        (ambient_occlusion(&surface, &o.rays, &[]), Vec::new())
+    } else {
+        (Vec::new(), Vec::new())
+    };
+    tm.trace = clock.elapsed().as_secs_f64();
+    let clock = Instant::now();
+    let fig = render::render(
+        &Inputs {
+            surface: &surface,
+            triangle_material: &tri_mat,
+            materials: &shading,
+            fields: &fields,
+            ao: &ao,
+            indirect: &indirect,
+            light,
+        },
+        &cam,
+        o.size,
+    );
+    tm.render = clock.elapsed().as_secs_f64();
+    Ok((fig, tm))
+}
+
+/// Writes the effects `o.effects` asks for into the materials of `used`.
+fn resolve_effects(
+    doc: &mut Document,
+    o: &PreviewOptions,
+    src: &crate::lighting::source::MeshSource,
+    used: &[Option<usize>],
+) -> Result<()> {
+    let mats: Vec<usize> = used.iter().flatten().copied().collect();
+    let calls = |doc: &Document| {
+        mats.iter().any(|&i| {
+            Effects::from_material(&doc.json["materials"][i]).is_ok_and(|e| !e.is_empty())
+        })
+    };
+    match &o.effects {
+        EffectsSource::File if calls(doc) => Ok(()),
+        EffectsSource::File | EffectsSource::Auto => {
+            if mats.is_empty() {
+                bail!("the mesh's primitives have no material to calibrate");
+            }
+            let both = Effects::from_list("diffuse-gain,ambient-attenuation")?;
+            let req: Vec<Request> = mats
+                .iter()
+                .map(|&material| Request {
+                    material,
+                    effects: both,
+                })
+                .collect();
+            let co = CalibrateOptions {
+                rays: o.rays,
+                weld_tolerance: o.weld_tolerance,
+                ..CalibrateOptions::default()
+            };
+            let out = calibrate::calibrate_sources(std::slice::from_ref(src), &req, &co)?;
+            for m in out.materials {
+                materials::set_lighting(&mut doc.json, m.material, m.to_json())?;
+            }
+            Ok(())
+        }
+        EffectsSource::List(e) => {
+            for &i in &mats {
+                materials::set_effects(&mut doc.json, i, e)?;
+            }
+            Ok(())
+        }
+        EffectsSource::Profile(p) => {
+            materials::apply_profile(&mut doc.json, p, &[]).context("--profile")?;
+            Ok(())
+        }
+    }
+}
