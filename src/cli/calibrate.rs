@@ -93,7 +93,7 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
         o.radii = a.radii.clone();
     }
     let input = a.input.display().to_string();
-    let doc = super::bake::load_input(&a.input, a.allow_external_uris)?;
+    let doc = crate::load::load_input(&a.input, a.allow_external_uris)?;
     let req =
         calibrate::requests(&doc.json, &a.materials, effects).with_context(|| input.clone())?;
     let out = calibrate::calibrate(&doc, &req, &o).with_context(|| input.clone())?;

@@ -99,7 +99,7 @@ pub fn run(a: PreviewArgs) -> Result<()> {
         weld_tolerance: a.weld_tolerance,
     };
     let input = a.input.display().to_string();
-    let mut doc = super::bake::load_input(&a.input, a.allow_external_uris)?;
+    let mut doc = crate::load::load_input(&a.input, a.allow_external_uris)?;
     let (fig, t) = preview::preview(&mut doc, &o).with_context(|| input.clone())?;
     write::atomic_write(&a.output, fig.image.png()?)
         .with_context(|| format!("-o {}", a.output.display()))?;
