@@ -92,7 +92,7 @@ pub struct Surface {
     pub normals: Vec<[f64; 3]>,
     pub bvh: bvh::Bvh,
     pub diagonal: f64,
-    /// +1, or -1 when the mesh is wound inside out ([`orientation`]); `normals` are then
+    /// +1, or -1 when a closed mesh is wound inside out ([`orientation`]); `normals` are then
     /// already flipped to point outwards, and the curvature the estimator returns (signed by
     /// the winding) must be multiplied by it too.
     pub orientation: f64,
@@ -104,7 +104,10 @@ impl Surface {
     /// hierarchy. Errors on an invalid mesh. Cost: O(T log T).
     pub fn new(mesh: TriMesh) -> Result<Surface> {
         let topo = Topology::build(&mesh)?;
-        let orientation = orientation(&mesh);
+        // Only a closed surface has an inside to be turned out: an open one (a bowl, a
+        // terrain patch) keeps the side its winding gives.
+        let closed = (0..mesh.positions.len()).all(|v| !topo.is_boundary(v));
+        let orientation = if closed { orientation(&mesh) } else { 1.0 };
         let mut normals = vertex_normals(&mesh.positions, &topo);
         if orientation < 0.0 {
             normals.iter_mut().for_each(|n| *n = n.map(|x| -x));

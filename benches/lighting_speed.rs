@@ -1,0 +1,132 @@
+//! Lighting speed: calibration (both effects, 128 rays per vertex, the default) of a
+//! ~100k-vertex bumpy sphere (and the 48k-vertex horse scan when /work/shared or
+//! fixtures hold it), and the preview at 1024 x 1024 pixels per panel on bundled meshes
+//! with effects from a profile (so the preview time excludes the calibration, reported on
+//! its own). Median of `--repeats` runs (default 3); the rayon thread count is printed.
+//! Run: `cargo bench --bench lighting_speed [-- --repeats N]`.
+
+use curvbake::lighting::calibrate::{self, CalibrateOptions};
+use curvbake::lighting::source::MeshSource;
+use curvbake::mesh::shapes::geodesic_sphere;
+use curvbake::mesh::weld::Welded;
+use curvbake::preview::{self, EffectsSource, PreviewOptions};
+use curvbake::shading::effects::Effects;
+use std::path::Path;
+use std::time::Instant;
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// A geodesic sphere with radial bumps `1 + 0.08 sin(8x) sin(8y) sin(8z)`: concave pits
+/// everywhere, so AO and bounce rays hit.
+fn bumpy(frequency: u32) -> MeshSource {
+    let mut s = geodesic_sphere(frequency, 1.0);
+    for p in &mut s.mesh.positions {
+        let f = 1.0 + 0.08 * (8.0 * p[0]).sin() * (8.0 * p[1]).sin() * (8.0 * p[2]).sin();
+        *p = p.map(|x| x * f);
+    }
+    let n = s.mesh.positions.len();
+    MeshSource {
+        mesh: 0,
+        name: None,
+        welded: Welded {
+            mesh: s.mesh.clone(),
+            remap: (0..n as u32).collect(),
+        },
+        triangle_material: vec![Some(0); s.mesh.triangles.len()],
+    }
+}
+
+fn main() {
+    let repeats = std::env::args()
+        .skip_while(|a| a != "--repeats")
+        .nth(1)
+        .and_then(|x| x.parse().ok())
+        .unwrap_or(3usize);
+    println!("threads {}", rayon::current_num_threads());
+    let both = Effects::from_list("diffuse-gain,ambient-attenuation").unwrap();
+    let req = [calibrate::Request {
+        material: 0,
+        effects: both,
+    }];
+    let o = CalibrateOptions::default();
+    let src = bumpy(100);
+    let nv = src.welded.mesh.positions.len();
+    let mut times = Vec::new();
+    let mut last = None;
+    for _ in 0..repeats {
+        let t = Instant::now();
+        last = Some(calibrate::calibrate_sources(std::slice::from_ref(&src), &req, &o).unwrap());
+        times.push(t.elapsed().as_secs_f64());
+    }
+    let out = last.unwrap();
+    println!(
+        "calibrate bumpy sphere {nv} vertices, 128 rays: median {:.2} s (trace {:.2}, curvature {:.2}, fit {:.2}; {} + {} rays)",
+        median(times),
+        out.timings.trace,
+        out.timings.curvature,
+        out.timings.fit,
+        out.hemisphere_rays,
+        out.shadow_rays
+    );
+    for horse in [
+        "/work/shared/real-meshes/horse.obj",
+        "fixtures/real-meshes/horse.obj",
+    ] {
+        if !Path::new(horse).exists() {
+            continue;
+        }
+        let doc = curvbake::load::load_input(Path::new(horse), false).unwrap();
+        let rq = calibrate::requests(&doc.json, &[], both).unwrap();
+        let t = Instant::now();
+        let out = calibrate::calibrate(&doc, &rq, &o).unwrap();
+        println!(
+            "calibrate horse {} vertices, 128 rays: {:.2} s (trace {:.2}, curvature {:.2}, fit {:.2})",
+            out.materials[0].vertices,
+            t.elapsed().as_secs_f64(),
+            out.timings.trace,
+            out.timings.curvature,
+            out.timings.fit
+        );
+        break;
+    }
+    for mesh in ["spot", "cow", "fandisk"] {
+        let path = format!("fixtures/real-meshes/{mesh}.obj");
+        let doc = curvbake::load::load_input(Path::new(&path), false).unwrap();
+        let rq = calibrate::requests(&doc.json, &[], both).unwrap();
+        let t = Instant::now();
+        let out = calibrate::calibrate(&doc, &rq, &o).unwrap();
+        let cal = t.elapsed().as_secs_f64();
+        let profile = calibrate::profile_json(&out, &doc.json);
+        let mut times = Vec::new();
+        let mut stages = None;
+        for _ in 0..repeats {
+            let mut d = doc.clone();
+            let po = PreviewOptions {
+                mesh: 0,
+                size: 1024,
+                azimuth: 30.0,
+                elevation: 20.0,
+                light: None,
+                effects: EffectsSource::Profile(profile.clone()),
+                rays: o.rays,
+                weld_tolerance: 0.0,
+            };
+            let t = Instant::now();
+            let (fig, tm) = preview::preview(&mut d, &po).unwrap();
+            let png = fig.image.png().unwrap();
+            times.push(t.elapsed().as_secs_f64());
+            stages = Some((tm, png.len()));
+        }
+        let (tm, bytes) = stages.unwrap();
+        println!(
+            "{mesh}: calibrate {cal:.2} s; preview 1024 px/panel (4096 x 2048 image) median {:.2} s (curvature {:.2}, trace {:.2}, render {:.2}, PNG {bytes} bytes)",
+            median(times),
+            tm.curvature,
+            tm.trace,
+            tm.render
+        );
+    }
+}

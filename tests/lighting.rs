@@ -1,0 +1,284 @@
+//! Ray-traced references, calibration and the preview (issue 10): AO against closed forms,
+//! calibration targets on bundled meshes, the baked values agreeing with the parameters,
+//! only the called-for effects computed, neutral parameters giving the standard image, and
+//! byte-identical outputs across runs and thread counts.
+
+mod common;
+
+use common::*;
+use curvbake::lighting::ao::ambient_occlusion;
+use curvbake::lighting::calibrate::{self, CalibrateOptions};
+use curvbake::lighting::inscatter::{direct_light, gain, inscattering};
+use curvbake::lighting::{curvature_options, model_curvature, RayOptions, Surface};
+use curvbake::mesh::shapes::{icosphere, uv_sphere};
+use curvbake::mesh::TriMesh;
+use curvbake::preview::{self, EffectsSource, PreviewOptions};
+use curvbake::shading::effects::Effects;
+use serde_json::{json, Value};
+
+fn rays(n: usize, ao_distance: f64) -> RayOptions {
+    RayOptions {
+        rays: n,
+        ao_distance,
+        ..RayOptions::default()
+    }
+}
+
+/// The lower half of a unit UV sphere, wound so that its normals point to the centre: a
+/// bowl seen from inside. Bounding box [-1, 1]^2 x [-1, 0], diagonal 3. Vertex 0 is the
+/// bottom (0, 0, -1) with normal +z.
+fn bowl(n: u32) -> TriMesh {
+    let s = uv_sphere(n, n, 1.0);
+    let p = &s.mesh.positions;
+    let bottom = p.iter().position(|q| q[2] <= -1.0 + 1e-12).unwrap();
+    let mut keep: Vec<usize> = vec![bottom];
+    keep.extend((0..p.len()).filter(|&i| i != bottom && p[i][2] <= 1e-9));
+    let mut map = vec![u32::MAX; p.len()];
+    for (k, &i) in keep.iter().enumerate() {
+        map[i] = k as u32;
+    }
+    let tris = s
+        .mesh
+        .triangles
+        .iter()
+        .filter(|t| t.iter().all(|&v| map[v as usize] != u32::MAX))
+        .map(|t| [map[t[0] as usize], map[t[2] as usize], map[t[1] as usize]])
+        .collect();
+    TriMesh::new(keep.iter().map(|&i| p[i]).collect(), tris)
+}
+
+#[test]
+fn ao_matches_closed_forms_sphere_bowl_and_distance() {
+    // Convex: no ray leaving the outside can come back. Exactly 1 everywhere.
+    let s = Surface::new(icosphere(3, 1.0).mesh).unwrap();
+    let ao = ambient_occlusion(&s, &rays(64, 0.05), &[]);
+    assert!(ao.iter().all(|&a| a == 1.0));
+
+    // Bowl bottom: the rim is seen 45 degrees off the normal; rays inside that cone escape,
+    // every other ray hits the bowl within a chord 2 cos(theta) <= sqrt 2. Cosine-weighted
+    // open fraction: sin^2(45) = 0.5 (AO distance 3, beyond every chord) and, with an AO
+    // distance of 1 (a third of the diagonal), hits beyond 1 also count as open:
+    // 2 cos(theta) > 1 for theta < 60 degrees, open = sin^2(60) = 0.75.
+    // Monte-Carlo tolerance: 1024 stratified rays, one standard deviation < 0.5 / 32 =
+    // 0.016 unstratified; bound 0.03 (the 96-gon rim adds < 0.002).
+    let b = Surface::new(bowl(96)).unwrap();
+    assert_eq!(b.orientation, 1.0, "an open bowl keeps its winding");
+    assert!((b.normals[0][2] - 1.0).abs() < 1e-9, "{:?}", b.normals[0]);
+    let mask: Vec<bool> = (0..b.vertex_count()).map(|v| v == 0).collect();
+    let far = ambient_occlusion(&b, &rays(1024, 1.0), &mask);
+    assert!((far[0] - 0.5).abs() < 0.03, "{}", far[0]);
+    let near = ambient_occlusion(&b, &rays(1024, 1.0 / 3.0), &mask);
+    assert!((near[0] - 0.75).abs() < 0.03, "{}", near[0]);
+    // Vertices outside the mask are left open.
+    assert_eq!(far[1], 1.0);
+
+    // The inscattering pass gives the same AO from the same rays, and a gain > 1 in the bowl
+    // (the bottom sees the lit walls) and exactly 1 on the convex sphere.
+    let lights = curvbake::lighting::sampling::light_directions();
+    let d = direct_light(&b, &lights);
+    let ins = inscattering(&b, &rays(1024, 1.0), &mask, &d, true, true);
+    assert_eq!(ins.ao[0], far[0]);
+    let (g, w) = gain(&d.total(), &ins.indirect);
+    assert!(g[0] > 1.05 && w[0] > 0.0, "{}", g[0]);
+    let ds = direct_light(&s, &lights);
+    let si = inscattering(&s, &rays(32, 0.05), &[], &ds, false, true);
+    assert!(si.indirect.iter().all(|&e| e == 0.0));
+}
+
+#[test]
+fn inside_out_meshes_are_traced_from_outside_and_get_scale_minus_one() {
+    let mut m = icosphere(2, 1.0).mesh;
+    m.triangles.iter_mut().for_each(|t| t.swap(1, 2));
+    let s = Surface::new(m).unwrap();
+    assert_eq!(s.orientation, -1.0);
+    let ao = ambient_occlusion(&s, &rays(32, 0.05), &[]);
+    assert!(ao.iter().all(|&a| a == 1.0), "rays must leave the outside");
+}
+
+fn calibrate_file(path: &str, effects: &str, o: &CalibrateOptions) -> calibrate::Outcome {
+    let doc = curvbake::load::load_input(&root(path), false).unwrap();
+    let req = calibrate::requests(&doc.json, &[], Effects::from_list(effects).unwrap()).unwrap();
+    calibrate::calibrate(&doc, &req, o).unwrap()
+}
+
+#[test]
+fn calibrated_ambient_beats_the_best_constant_on_bundled_meshes() {
+    // 128 rays per vertex, the default. Measured: spot 0.68x, fandisk 0.63x, cow 0.96x.
+    for (mesh, bound) in [("spot", 0.8), ("fandisk", 0.8), ("cow", 1.0)] {
+        let out = calibrate_file(
+            &format!("fixtures/real-meshes/{mesh}.obj"),
+            "ambient-attenuation",
+            &CalibrateOptions::default(),
+        );
+        let m = &out.materials[0];
+        let a = m.ambient.unwrap();
+        assert!(a.rms <= a.constant_rms, "{mesh}: {a:?}");
+        assert!(
+            a.rms <= bound * a.constant_rms,
+            "{mesh}: {:.3}x",
+            a.rms / a.constant_rms
+        );
+        // Only the effect called for: no inscattering, no shadow rays, no diffuse_gain key.
+        assert_eq!(out.shadow_rays, 0);
+        assert!(m.gain.is_none() && m.effects.diffuse_gain.is_none());
+        let j = m.to_json();
+        assert!(j.get("diffuse_gain").is_none() && j["calibration"].get("diffuse_gain").is_none());
+        assert_eq!(j["calibration"]["rays_per_vertex"], json!(128));
+        assert!(j["calibration"]["ambient_scale"].as_f64().unwrap() > 0.5);
+        assert_eq!(j["scale"], json!(1.0));
+        // The record is accepted as a material's effects (scale and calibration beside them).
+        assert_eq!(Effects::from_json(&j).unwrap(), m.effects);
+    }
+}
+
+#[test]
+fn bake_auto_writes_the_curvature_the_parameters_were_fitted_on() {
+    let dir = temp_dir("lighting-auto");
+    let out = dir.join("spot.glb");
+    let prof = dir.join("spot.json");
+    let spot = root("fixtures/real-meshes/spot.obj");
+    let run = |args: &[&str]| {
+        let o = curvbake(args, &[]);
+        assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+    };
+    run(&[
+        "bake",
+        spot.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--effects",
+        "auto",
+        "-q",
+    ]);
+    run(&[
+        "calibrate",
+        spot.to_str().unwrap(),
+        "-o",
+        prof.to_str().unwrap(),
+        "-q",
+    ]);
+    let profile: Value = serde_json::from_slice(&std::fs::read(&prof).unwrap()).unwrap();
+    let lighting = &profile["materials"]["default"];
+    let r = lighting["calibration"]["curvature_radius"]
+        .as_f64()
+        .unwrap();
+
+    let doc = curvbake::load::load_input(&out, false).unwrap();
+    assert_eq!(
+        doc.json["materials"][0]["extras"]["curvature_lighting"], *lighting,
+        "auto = calibrate"
+    );
+    let acc = doc.json["meshes"][0]["primitives"][0]["attributes"]["_CURVATURE"]
+        .as_u64()
+        .unwrap();
+    let baked = curvbake::gltf::accessor::decode(&doc, acc as usize)
+        .unwrap()
+        .values;
+    // The same welded surface and options: C = -H * scale (scale 1) to f32 rounding.
+    let src = curvbake::lighting::source::mesh_sources(
+        &curvbake::load::load_input(&spot, false).unwrap(),
+        0.0,
+    )
+    .unwrap();
+    let c = model_curvature(&src[0].welded.mesh, &curvature_options(r)).unwrap();
+    assert_eq!(lighting["scale"], json!(1.0));
+    for (i, &w) in src[0].welded.remap.iter().enumerate() {
+        let expect = c[w as usize];
+        assert!(
+            (-baked[i] - expect).abs() <= 1e-6 * expect.abs().max(1.0),
+            "vertex {i}"
+        );
+    }
+    // A flag that would change the curvature is refused with the reason.
+    let o = curvbake(
+        &[
+            "bake",
+            spot.to_str().unwrap(),
+            "-o",
+            dir.join("x.glb").to_str().unwrap(),
+            "--profile",
+            prof.to_str().unwrap(),
+            "--rings",
+            "3",
+        ],
+        &[],
+    );
+    assert!(
+        !o.status.success() && stderr(&o).contains("--rings conflicts with calibrated lighting")
+    );
+    assert!(!dir.join("x.glb").exists());
+}
+
+fn preview_options(effects: EffectsSource) -> PreviewOptions {
+    PreviewOptions {
+        mesh: 0,
+        size: 48,
+        azimuth: 30.0,
+        elevation: 20.0,
+        light: None,
+        effects,
+        rays: rays(16, 0.05),
+        weld_tolerance: 0.0,
+    }
+}
+
+#[test]
+fn neutral_parameters_give_the_standard_panel_pixel_for_pixel() {
+    let mut doc =
+        curvbake::load::load_input(&root("fixtures/real-meshes/spot.obj"), false).unwrap();
+    let neutral = json!({"diffuse_gain": {"alpha": 0.0, "mu": -2.0, "sigma": 4.0},
+                         "ambient_attenuation": {"lambda": 0.0, "gamma": 1.0}});
+    let (fig, _) =
+        preview::preview(&mut doc, &preview_options(EffectsSource::Profile(neutral))).unwrap();
+    let (w, n) = (fig.image.width, 48);
+    let panel = |p: usize| -> Vec<u8> {
+        (0..n)
+            .flat_map(|y| fig.image.rgb[(y * w + p * n) * 3..(y * w + p * n + n) * 3].to_vec())
+            .collect()
+    };
+    assert_eq!(panel(1), panel(2));
+    assert!(fig.lit_pixels > 200);
+    assert_eq!(fig.rms_standard, fig.rms_modulated);
+    // With the defaults the panels differ.
+    let mut doc =
+        curvbake::load::load_input(&root("fixtures/real-meshes/spot.obj"), false).unwrap();
+    let e = Effects::from_list("diffuse-gain,ambient-attenuation").unwrap();
+    let (fig2, _) = preview::preview(&mut doc, &preview_options(EffectsSource::List(e))).unwrap();
+    assert_ne!(fig2.image, fig.image);
+}
+
+#[test]
+fn outputs_are_byte_identical_across_runs_and_thread_counts() {
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let o = CalibrateOptions {
+                rays: rays(32, 0.05),
+                ..CalibrateOptions::default()
+            };
+            let doc = curvbake::load::load_input(&root("fixtures/real-meshes/suzanne.obj"), false)
+                .unwrap();
+            let req = calibrate::requests(
+                &doc.json,
+                &[],
+                Effects::from_list("diffuse-gain,ambient-attenuation").unwrap(),
+            )
+            .unwrap();
+            let out = calibrate::calibrate(&doc, &req, &o).unwrap();
+            let profile = serde_json::to_vec(&calibrate::profile_json(&out, &doc.json)).unwrap();
+            let mut doc =
+                curvbake::load::load_input(&root("fixtures/real-meshes/suzanne.obj"), false)
+                    .unwrap();
+            let (fig, _) =
+                preview::preview(&mut doc, &preview_options(EffectsSource::Auto)).unwrap();
+            (profile, fig.image.png().unwrap())
+        })
+    };
+    let a = run(1);
+    assert_eq!(a, run(2));
+    assert_eq!(a, run(2));
+    assert_eq!(&a.1[1..4], b"PNG");
+}
