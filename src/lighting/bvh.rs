@@ -79,10 +79,7 @@ impl Bounds {
         hi: [f32::NEG_INFINITY; 3],
     };
     fn grow(&mut self, p: [f32; 3]) {
-        for k in 0..3 {
-            self.lo[k] = self.lo[k].min(p[k]);
-            self.hi[k] = self.hi[k].max(p[k]);
-        }
+        self.join(&Bounds { lo: p, hi: p });
     }
     /// Union (joining an empty bounds changes nothing).
     fn join(&mut self, b: &Bounds) {
@@ -184,9 +181,7 @@ impl Bvh {
         let mut stack = [0u32; STACK];
         let mut sp = 0usize;
         let mut node = 0usize;
-        if slab(&self.nodes[0], o, inv, t_min, t_far).is_none() {
-            return None;
-        }
+        slab(&self.nodes[0], o, inv, t_min, t_far)?;
         loop {
             let n = &self.nodes[node];
             if n.count > 0 {

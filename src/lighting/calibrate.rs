@@ -11,7 +11,8 @@
 //!
 //! Weights: each welded vertex counts with a third of the area of its incident triangles of
 //! that material (so a vertex on a material seam counts for both, each with its own share);
-//! the gain's weight is also multiplied by the vertex's direct light.
+//! the gain's weight is also multiplied by the square of the vertex's direct light, so the error
+//! weighs as it shows in the diffuse term (`G_D * max(n . l, 0)`).
 
 use super::fit::{fit_ambient, fit_gain, weighted_rms};
 use super::inscatter::{direct_light, gain, inscattering};
@@ -432,7 +433,7 @@ impl MaterialCalibration {
         let mut cal = json!({
             "generator": concat!("curvbake ", env!("CARGO_PKG_VERSION")),
             "curvature": "C = -H * scale, H = the baked _CURVATURE: mean curvature times the mesh's bounding-box diagonal (normalization bbox) from a degree-2 quadric fit over a metric ball of curvature_radius (no smoothing)",
-            "units": "curvature_radius and ao_distance are fractions of the mesh's bounding-box diagonal; rms are weighted by vertex area (the gain's also by direct light)",
+            "units": "curvature_radius and ao_distance are fractions of the mesh's bounding-box diagonal; rms are weighted by vertex area (the gain's also by the square of the vertex's direct light)",
             "curvature_radius": self.curvature_radius,
         });
         if let Some(k) = self.ambient_scale {

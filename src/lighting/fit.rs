@@ -210,11 +210,18 @@ pub fn fit_gain(c: &[f64], g: &[f64], w: &[f64]) -> GainFit {
     if c.is_empty() {
         return flat;
     }
-    // x = (mu / spread, ln(sigma / spread^2)).
+    // x = (mu / spread, ln(sigma / spread^2)), kept inside the grid's range: the peak within
+    // the data's curvatures and the width between 1/64 and 64 spreads, so the fit cannot run off
+    // to a far-away bell whose tail (with a huge alpha) mimics an exponential.
+    let (mu_lo, mu_hi) = (
+        -quantile(&sorted, 1.0) / spread,
+        -quantile(&sorted, 0.0) / spread,
+    );
+    let ln2 = std::f64::consts::LN_2;
     let unpack = |x: [f64; 2]| {
         (
-            x[0] * spread,
-            (x[1].clamp(-30.0, 30.0)).exp() * spread * spread,
+            x[0].clamp(mu_lo, mu_hi) * spread,
+            x[1].clamp(-12.0 * ln2, 12.0 * ln2).exp() * spread * spread,
         )
     };
     let (sc, sr, sw) = full.strided(GRID_POINTS);
@@ -233,7 +240,7 @@ pub fn fit_gain(c: &[f64], g: &[f64], w: &[f64]) -> GainFit {
     for q in 0..=32 {
         let mu = -quantile(&sorted, q as f64 / 32.0);
         for s in -12..=12 {
-            let x = [mu / spread, s as f64 * std::f64::consts::LN_2];
+            let x = [mu / spread, s as f64 * ln2];
             let (m, sg) = unpack(x);
             let v = eval(&sub, m, sg).0;
             if v < best.1 {

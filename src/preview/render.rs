@@ -2,10 +2,11 @@
 //! f64 model ([`crate::shading::model`]), laid out as the paper's Figure 3 plus the
 //! ray-traced reference and a difference strip.
 //!
-//! Layout (panels of `size` x `size`): top row `G_D` in false colour | standard ambient +
-//! diffuse | curvature-modulated | ray-traced reference (ambient x AO + direct with shadows
-//! + one bounce); bottom strip: `G_D` colour scale | |standard - reference| x 4 |
-//! |modulated - reference| x 4 | modulated - standard x 4 (signed: green = 0).
+//! Layout (panels of `size` x `size`): top row `G_D` in false colour, standard ambient and
+//! diffuse, curvature-modulated, ray-traced reference (ambient x AO, direct with shadows and
+//! one bounce); bottom strip: the `G_D` colour scale, `|standard - reference| x 4`,
+//! `|modulated - reference| x 4`, `(modulated - standard) x 4` (signed: green = 0).
+//!
 //! Lighting: `ambient = AMBIENT * base`, `diffuse = DIFFUSE * base`, no specular; with the
 //! ambient scale `k` of a calibration folded into the ambient colour.
 
@@ -103,7 +104,7 @@ fn pixel(inp: &Inputs, cam: &Camera, x: usize, y: usize, size: usize) -> Px {
     let mut n: [f64; 3] =
         std::array::from_fn(|k| (0..3).map(|i| b[i] * s.normals[t[i] as usize][k]).sum());
     let len = crate::mesh::norm(n);
-    if !(len > 0.0) {
+    if len.is_nan() || len <= 0.0 {
         return miss;
     }
     n = n.map(|v| v / len);
