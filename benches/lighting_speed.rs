@@ -14,6 +14,21 @@ use curvbake::shading::effects::Effects;
 use std::path::Path;
 use std::time::Instant;
 
+/// Process CPU time (user + system, all threads), seconds, from /proc/self/stat (Linux,
+/// 100 ticks/s); 0 where unavailable.
+fn cpu_seconds() -> f64 {
+    let s = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    let rest = s.rsplit(')').next().unwrap_or("");
+    let f: Vec<f64> = rest
+        .split_whitespace()
+        .filter_map(|x| x.parse().ok())
+        .collect();
+    // After the command name: state is not numeric, so utime/stime are fields 11 and 12 here.
+    f.get(10)
+        .zip(f.get(11))
+        .map_or(0.0, |(u, s)| (u + s) / 100.0)
+}
+
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
@@ -45,7 +60,13 @@ fn main() {
         .nth(1)
         .and_then(|x| x.parse().ok())
         .unwrap_or(3usize);
-    println!("threads {}", rayon::current_num_threads());
+    println!(
+        "threads {}, load average {}",
+        rayon::current_num_threads(),
+        std::fs::read_to_string("/proc/loadavg")
+            .unwrap_or_default()
+            .trim()
+    );
     let both = Effects::from_list("diffuse-gain,ambient-attenuation").unwrap();
     let req = [calibrate::Request {
         material: 0,
@@ -56,14 +77,16 @@ fn main() {
     let nv = src.welded.mesh.positions.len();
     let mut times = Vec::new();
     let mut last = None;
+    let cpu0 = cpu_seconds();
     for _ in 0..repeats {
         let t = Instant::now();
         last = Some(calibrate::calibrate_sources(std::slice::from_ref(&src), &req, &o).unwrap());
         times.push(t.elapsed().as_secs_f64());
     }
+    let cpu = (cpu_seconds() - cpu0) / repeats as f64;
     let out = last.unwrap();
     println!(
-        "calibrate bumpy sphere {nv} vertices, 128 rays: median {:.2} s (trace {:.2}, curvature {:.2}, fit {:.2}; {} + {} rays)",
+        "calibrate bumpy sphere {nv} vertices, 128 rays: median {:.2} s wall, {cpu:.2} s CPU (trace {:.2}, curvature {:.2}, fit {:.2}; {} + {} rays)",
         median(times),
         out.timings.trace,
         out.timings.curvature,
@@ -81,11 +104,13 @@ fn main() {
         let doc = curvbake::load::load_input(Path::new(horse), false).unwrap();
         let rq = calibrate::requests(&doc.json, &[], both).unwrap();
         let t = Instant::now();
+        let cpu0 = cpu_seconds();
         let out = calibrate::calibrate(&doc, &rq, &o).unwrap();
         println!(
-            "calibrate horse {} vertices, 128 rays: {:.2} s (trace {:.2}, curvature {:.2}, fit {:.2})",
+            "calibrate horse {} vertices, 128 rays: {:.2} s wall, {:.2} s CPU (trace {:.2}, curvature {:.2}, fit {:.2})",
             out.materials[0].vertices,
             t.elapsed().as_secs_f64(),
+            cpu_seconds() - cpu0,
             out.timings.trace,
             out.timings.curvature,
             out.timings.fit
@@ -102,6 +127,7 @@ fn main() {
         let profile = calibrate::profile_json(&out, &doc.json);
         let mut times = Vec::new();
         let mut stages = None;
+        let cpu0 = cpu_seconds();
         for _ in 0..repeats {
             let mut d = doc.clone();
             let po = PreviewOptions {
@@ -121,8 +147,9 @@ fn main() {
             stages = Some((tm, png.len()));
         }
         let (tm, bytes) = stages.unwrap();
+        let cpu = (cpu_seconds() - cpu0) / repeats as f64;
         println!(
-            "{mesh}: calibrate {cal:.2} s; preview 1024 px/panel (4096 x 2048 image) median {:.2} s (curvature {:.2}, trace {:.2}, render {:.2}, PNG {bytes} bytes)",
+            "{mesh}: calibrate {cal:.2} s; preview 1024 px/panel (4096 x 2048 image) median {:.2} s wall, {cpu:.2} s CPU (curvature {:.2}, trace {:.2}, render {:.2}, PNG {bytes} bytes)",
             median(times),
             tm.curvature,
             tm.trace,
