@@ -7,8 +7,8 @@ use clap::{Parser, Subcommand};
 // The binary's modules (`cli`, `bench`) name library items as `crate::...`: these imports make
 // those paths resolve here, so the modules read the same as library code.
 use curvbake::{
-    bail, bake, curvature, gltf, inspect, lighting, load, mesh, preview, shading, Context, Error,
-    Result,
+    bail, bake, curvature, gltf, inspect, lighting, load, mesh, obj, preview, shading, Context,
+    Error, Result,
 };
 
 #[derive(Parser)]

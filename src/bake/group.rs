@@ -26,6 +26,8 @@ pub(super) struct GroupCtx<'a> {
     pub members: &'a [usize],
     /// The group's number (reports, notes).
     pub index: usize,
+    /// The units the group is baked in.
+    pub space: &'a super::Space,
 }
 
 impl GroupCtx<'_> {
@@ -57,6 +59,9 @@ pub(super) struct GroupGeometry {
     pub offsets: Vec<usize>,
     pub positions: Vec<[f64; 3]>,
     pub triangles: Vec<[u32; 3]>,
+    /// Mesh units -> bake units ([`super::Space::scale`]); applied to welded positions
+    /// before any estimate (base and morph targets).
+    pub scale: f64,
 }
 
 impl GroupGeometry {
@@ -126,6 +131,7 @@ pub(super) fn group_geometry(
         offsets: Vec::new(),
         positions: Vec::new(),
         triangles: Vec::new(),
+        scale: 1.0,
     };
     let buffer_bytes: usize = doc.buffers.iter().map(Vec::len).sum();
     let total_budget = *budget;

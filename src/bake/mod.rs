@@ -24,11 +24,13 @@ mod group;
 mod morph;
 pub mod record;
 mod report;
+pub mod space;
 mod write;
 
 use group::{check_finite, BakeState, GroupCtx, Prim};
 pub use record::{options_json, BakeRecord, RECORD_KEY};
 pub use report::{PrimitiveReport, Report, Stats, Timings};
+pub use space::{Space, SpaceMode};
 use write::{Estimated, Scattered};
 
 use crate::curvature::{self, Options};
@@ -59,6 +61,10 @@ pub struct BakeOptions {
     pub morph_targets: bool,
     /// Weld tolerance in mesh units (0 = positions must be bitwise equal).
     pub weld_tolerance: f64,
+    /// Units to bake in (see [`space`]).
+    pub space: SpaceMode,
+    /// Allow `--pack color:*` to overwrite a channel of the asset's own COLOR_0.
+    pub replace_colors: bool,
 }
 
 impl Default for BakeOptions {
@@ -70,6 +76,8 @@ impl Default for BakeOptions {
             pack: Pack::Custom,
             morph_targets: false,
             weld_tolerance: 0.0,
+            space: SpaceMode::World,
+            replace_colors: false,
         }
     }
 }
@@ -92,8 +100,11 @@ pub fn bake(
     if opts.pack == Pack::Custom {
         pack::check_custom_name(&opts.attribute)?;
     }
-    if opts.morph_targets && matches!(opts.pack, Pack::Color(_)) {
-        bail!("--morph-targets cannot be combined with --pack color:* (colour deltas would not blend to the right value); use custom or texcoord:N");
+    if opts.morph_targets && matches!(opts.pack, Pack::Color(_) | Pack::Color1 | Pack::Portable) {
+        bail!("--morph-targets cannot be combined with --pack {} (encoded colour deltas would not blend to the right value); use custom or texcoord:N", opts.pack);
+    }
+    if opts.pack.scale_free() && matches!(opts.curvature.normalize, curvature::Normalize::None) {
+        bail!("--pack {} stores scale-free values: use --normalize bbox (its default) or length=L, not none", opts.pack);
     }
     let mut report = Report {
         non_uniform_instances: nodes::non_uniform_instances(doc)?,
@@ -122,14 +133,24 @@ pub fn bake(
             .saturating_mul(16)
             .saturating_add(MIN_DECODE_BUDGET),
     };
+    let instances = nodes::mesh_instances(doc)?;
     let total = groups.len();
     for (g, members) in groups.iter().enumerate() {
         progress(g, total);
+        let space = group_space(opts.space, &selected, members, &instances);
+        if space.disagrees() {
+            report.warnings.push(format!(
+                "mesh {}: baked in mesh units: {}",
+                selected[members[0]].mesh,
+                space.reason.as_deref().unwrap_or("")
+            ));
+        }
         let ctx = GroupCtx {
             opts,
             selected: &selected,
             members,
             index: g,
+            space: &space,
         };
         let f = bake_group(doc, &ctx, &mut state)
             .map_err(|e| e.context(format!("mesh {}", selected[members[0]].mesh)))?;
@@ -149,6 +170,23 @@ pub fn bake(
         })
         .collect();
     Ok(report)
+}
+
+/// The space of a group: every instance of every mesh it holds (see [`space::choose`]).
+fn group_space(
+    mode: SpaceMode,
+    selected: &[Prim],
+    members: &[usize],
+    instances: &[Vec<nodes::Instance>],
+) -> Space {
+    let mut meshes: Vec<usize> = members.iter().map(|&i| selected[i].mesh).collect();
+    meshes.sort_unstable();
+    meshes.dedup();
+    let all: Vec<&nodes::Instance> = meshes
+        .iter()
+        .flat_map(|&m| instances.get(m).into_iter().flatten())
+        .collect();
+    space::choose(mode, &all)
 }
 
 /// A primitive in file order: skipped (with its report) or selected (index into the
@@ -250,12 +288,14 @@ fn bake_group(doc: &mut Document, ctx: &GroupCtx, state: &mut BakeState) -> Resu
     let opts = ctx.opts;
     let mut t = Timings::default();
     let clock = Instant::now();
-    let gg = group::group_geometry(doc, ctx.selected, ctx.members, &mut state.budget)?;
+    let mut gg = group::group_geometry(doc, ctx.selected, ctx.members, &mut state.budget)?;
+    gg.scale = ctx.space.scale;
     t.decode = clock.elapsed().as_secs_f64();
 
     let clock = Instant::now();
-    let welded =
+    let mut welded =
         weld_by_position(&gg.positions, &gg.triangles, opts.weld_tolerance).context("welding")?;
+    space::apply(&mut welded.mesh.positions, gg.scale);
     t.weld = clock.elapsed().as_secs_f64();
 
     let clock = Instant::now();

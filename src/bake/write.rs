@@ -50,6 +50,8 @@ struct Dedupe {
     main: Vec<((usize, Option<usize>), usize)>,
     /// POSITION accessor -> principal accessor.
     principal: Vec<(usize, usize)>,
+    /// POSITION accessor -> `portable`'s COLOR_1 accessor.
+    companion: Vec<(usize, usize)>,
     /// (POSITION accessor, target) -> delta accessor.
     morph: Vec<((usize, usize), usize)>,
 }
@@ -114,7 +116,13 @@ fn write_member(
         Pack::Color(_) => opt_index(&pj["attributes"], "COLOR_0").with_context(c)?,
         _ => None,
     };
-    record::check_slot_free(&pj, &semantic, previous, opts.pack).with_context(c)?;
+    record::check_slot_free(&pj, &semantic, previous, opts.pack, opts.replace_colors)
+        .with_context(c)?;
+    let companion = opts.pack.companion();
+    if let Some(cn) = companion {
+        let prev = record::previous_accessor(&pj, cn);
+        record::check_slot_free(&pj, cn, prev, opts.pack, false).with_context(c)?;
+    }
     let old_rec = BakeRecord::read_valid(&pj);
     // The user's own COLOR_0 before any curvbake colour bake (restored if a later bake packs
     // elsewhere): carried over from the previous record when COLOR_0 is ours.
@@ -138,6 +146,20 @@ fn write_member(
         }
     };
     set_attribute(doc, p.mesh, p.prim, None, &semantic, acc)?;
+    if let Some(cn) = companion {
+        // `portable`: COLOR_1 beside the float values, one per POSITION accessor.
+        let ca = match find(&dedupe.companion, p.position) {
+            Some(a) => a,
+            None => {
+                let prev = record::previous_accessor(&pj, cn);
+                let data = pack::color1_values(values);
+                let a = append::push_f32(doc, &data, 3, "VEC3", prev).with_context(c)?;
+                dedupe.companion.push((p.position, a));
+                a
+            }
+        };
+        set_attribute(doc, p.mesh, p.prim, None, cn, ca)?;
+    }
     if let Some((k1, k2)) = &est.values.principal {
         let pa = match find(&dedupe.principal, p.position) {
             Some(a) => a,
@@ -177,6 +199,7 @@ fn write_member(
     }
     if let Some(old) = &old_rec {
         let mut now: Vec<(Option<usize>, String)> = vec![(None, semantic.clone())];
+        now.extend(companion.map(|cn| (None, cn.to_string())));
         if est.values.principal.is_some() {
             now.push((None, principal_name));
         }
@@ -205,8 +228,10 @@ fn main_values(
     enc: Option<Encoding>,
     prim: usize,
 ) -> Result<(Vec<f32>, usize)> {
-    let Pack::Color(ch) = pack else {
-        return Ok(pack::plain_values(pack, values));
+    let ch = match pack {
+        Pack::Color(ch) => ch,
+        Pack::Color1 => return Ok((pack::color1_values(values), 3)),
+        _ => return Ok(pack::plain_values(pack, values)),
     };
     let base = match color_src {
         Some(c) => {
@@ -273,6 +298,7 @@ fn write_record(
             encoding: enc,
             color_original: w.color_original,
             factor: est.values.factor,
+            space: ctx.space,
             welded_vertices: est.welded.mesh.positions.len(),
             principal: est
                 .values
