@@ -7,8 +7,8 @@ use clap::{Parser, Subcommand};
 // The binary's modules (`cli`, `bench`) name library items as `crate::...`: these imports make
 // those paths resolve here, so the modules read the same as library code.
 use curvbake::{
-    bail, bake, curvature, error, files, gltf, inspect, load, memory, mesh, obj, shading, Context,
-    Error, Result,
+    bail, bake, curvature, error, files, gltf, inspect, lighting, load, memory, mesh, obj, preview,
+    shading, Context, Error, Result,
 };
 
 #[derive(Parser)]
@@ -34,6 +34,10 @@ enum Command {
     Shader(cli::shader::ShaderArgs),
     /// Accuracy-vs-time sweep of the estimator settings over analytic surfaces.
     Bench(cli::bench::BenchArgs),
+    /// Fit the lighting parameters per material against ray-traced AO and inscattering.
+    Calibrate(cli::calibrate::CalibrateArgs),
+    /// Render the paper's Figure 3 and a ray-traced reference to a PNG on the CPU.
+    Preview(cli::preview::PreviewArgs),
 }
 
 fn main() {
@@ -43,6 +47,8 @@ fn main() {
         Command::Inspect(args) => cli::inspect::run(args),
         Command::Shader(args) => cli::shader::run(args),
         Command::Bench(args) => cli::bench::run(args),
+        Command::Calibrate(args) => cli::calibrate::run(args),
+        Command::Preview(args) => cli::preview::run(args),
     };
     if let Err(e) = result {
         eprintln!("curvbake: error: {e}");

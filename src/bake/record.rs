@@ -187,13 +187,14 @@ pub enum RecordedMethod {
     Cotan,
 }
 
-/// `{"rings": k}`, `{"radius": r}` or `{"radius_edges": x}`.
+/// `{"rings": k}`, `{"radius": r}`, `{"radius_edges": x}` or `{"radius_diagonal": x}`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum RecordedNeighborhood {
     Rings(u32),
     Radius(f64),
     RadiusEdges(f64),
+    RadiusDiagonal(f64),
 }
 
 /// Field smoothing as recorded.
@@ -233,6 +234,7 @@ impl RecordedOptions {
                 Neighborhood::Rings(k) => RecordedNeighborhood::Rings(k),
                 Neighborhood::Radius(r) => RecordedNeighborhood::Radius(r),
                 Neighborhood::RadiusEdges(x) => RecordedNeighborhood::RadiusEdges(x),
+                Neighborhood::RadiusDiagonal(x) => RecordedNeighborhood::RadiusDiagonal(x),
             },
             gaussian_weights: o.gaussian_weights,
             refit: o.refit,

@@ -6,6 +6,8 @@
 pub mod bake;
 pub mod batch;
 pub mod bench;
+pub mod calibrate;
+pub mod preview;
 pub mod shader;
 
 /// `curvbake inspect FILE`: one call to [`crate::inspect::render`], printed.
