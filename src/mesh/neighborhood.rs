@@ -11,8 +11,49 @@ use super::{dot, sub};
 /// Largest neighbourhood gathered: growth stops once this many points are collected (the
 /// rest of the ring is dropped, in neighbour order). Bounds the cost of absurd radii or
 /// ring counts (a ball covering the whole mesh would make the estimate quadratic) while
-/// leaving real fits intact (a 3-ring at a valence-256 pole is ~800 points).
+/// leaving real fits intact (a 10-ring on a regular mesh is ~330 points).
 pub const MAX_POINTS: usize = 1024;
+
+/// Most neighbours of one vertex a neighbourhood expands through. A vertex of higher valence
+/// (the centre of a CAD fan, the pole of a UV sphere, a cone's apex, an OBJ n-gon triangulated
+/// as a fan) contributes an even, deterministic sample of this many of its (index-sorted)
+/// neighbours: those at positions `j * valence / MAX_EXPAND` for `j < MAX_EXPAND`. Without the cap every vertex next to such a
+/// hub would expand all of its neighbours, making the estimate quadratic in the valence (a
+/// 100k-triangle fan took 6.9 s, 1M triangles over 120 s); with it a neighbourhood costs
+/// O(points * MAX_EXPAND) whatever the valence. Vertices of valence <= 64 (every ordinary
+/// mesh: the Utah teapot's poles have valence 40; UV spheres and cylinder caps up to 64
+/// segments) are expanded completely, exactly as before the cap, so their results are
+/// unchanged to the bit; 64 evenly spread ring points keep a hub's fit well-posed and balanced
+/// (tests/valence.rs: a 512-valence UV-sphere pole within 1e-3 of 1/r).
+pub const MAX_EXPAND: usize = 64;
+
+/// Calls `f` on the neighbours of `u` that a neighbourhood expands through (all of them, or the
+/// [`MAX_EXPAND`] sample of a high-valence vertex, in neighbour order); stops when `f` returns
+/// false. Returns false if it was stopped.
+#[inline(always)]
+fn for_each_expanded(topo: &Topology, u: usize, mut f: impl FnMut(u32) -> bool) -> bool {
+    let nb = topo.neighbors(u);
+    if nb.len() <= MAX_EXPAND {
+        for &w in nb {
+            if !f(w) {
+                return false;
+            }
+        }
+    } else {
+        for j in 0..MAX_EXPAND {
+            if !f(nb[j * nb.len() / MAX_EXPAND]) {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+/// How many neighbours [`for_each_expanded`] visits for `u`.
+#[inline]
+fn expanded_len(topo: &Topology, u: usize) -> usize {
+    topo.neighbors(u).len().min(MAX_EXPAND)
+}
 
 /// Reusable visited-set for neighbourhood growth: an open-addressing hash set of vertex
 /// indices cleared in O(1) by bumping a generation stamp. Each slot is one u64
@@ -89,18 +130,22 @@ fn grow_ring(topo: &Topology, from: usize, out: &mut Vec<u32>, scratch: &mut Scr
     let before = out.len();
     let candidates: usize = out[from..before]
         .iter()
-        .map(|&u| topo.neighbors(u as usize).len())
+        .map(|&u| expanded_len(topo, u as usize))
         .sum();
     scratch.reserve(candidates, out);
-    'grow: for i in from..before {
+    for i in from..before {
         let u = out[i] as usize;
-        for &w in topo.neighbors(u) {
+        let go_on = for_each_expanded(topo, u, |w| {
             if scratch.insert(w) {
                 out.push(w);
                 if out.len() >= MAX_POINTS {
-                    break 'grow;
+                    return false;
                 }
             }
+            true
+        });
+        if !go_on {
+            break;
         }
     }
     out.len() - before
@@ -137,8 +182,8 @@ fn start_at(center: usize, scratch: &mut Scratch, out: &mut Vec<u32>) {
 /// the component allows.
 ///
 /// Requires `k >= 1` (0 is treated as 1) and `center < topo.vertex_count()`. Writes at most
-/// [`MAX_POINTS`] into `out` (cleared first). Cost: O(points * valence); no allocation once
-/// `out`/`scratch` are warm.
+/// [`MAX_POINTS`] into `out` (cleared first). Cost: O(points * min(valence, [`MAX_EXPAND`]));
+/// no allocation once `out`/`scratch` are warm.
 pub fn k_ring(
     topo: &Topology,
     center: usize,
@@ -168,7 +213,7 @@ pub fn k_ring(
 ///
 /// Requires `center < topo.vertex_count()`; a non-positive or NaN radius gives just the
 /// centre before the top-up. Writes at most [`MAX_POINTS`] into `out` (cleared first).
-/// Cost: O(points * valence).
+/// Cost: O(points * min(valence, [`MAX_EXPAND`])).
 pub fn metric_ball(
     topo: &Topology,
     positions: &[[f64; 3]],
@@ -189,8 +234,8 @@ pub fn metric_ball(
     let mut rejected_any = false;
     while i < out.len() && out.len() < MAX_POINTS {
         let u = out[i] as usize;
-        scratch.reserve(topo.neighbors(u).len(), out);
-        for &w in topo.neighbors(u) {
+        scratch.reserve(expanded_len(topo, u), out);
+        for_each_expanded(topo, u, |w| {
             if scratch.insert(w) {
                 let d = sub(positions[w as usize], c);
                 if dot(d, d) <= r2 && out.len() < MAX_POINTS {
@@ -199,7 +244,8 @@ pub fn metric_ball(
                     rejected_any = true;
                 }
             }
-        }
+            true
+        });
         i += 1;
     }
     if out.len() < min_points && rejected_any {

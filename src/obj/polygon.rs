@@ -162,45 +162,21 @@ fn signed_area2(points: &[[f64; 2]]) -> f64 {
 /// Constrained Delaunay triangulation of a 2D outline; returns the faces inside it as corner
 /// indices, wound like the outline. Err when the outline is not simple.
 fn cdt_inside_triangles(points: &[[f64; 2]]) -> Result<Vec<[u32; 3]>, FallbackReason> {
-    let mut cdt: ConstrainedDelaunayTriangulation<Point2<f64>> =
-        ConstrainedDelaunayTriangulation::new();
-    // Coincident corners merge into one CDT vertex; remember the first corner of each.
-    let mut handles = Vec::with_capacity(points.len());
-    let mut corner_of_vertex: Vec<u32> = Vec::with_capacity(points.len());
-    for (i, p) in points.iter().enumerate() {
-        let h = cdt
-            .insert(Point2::new(p[0], p[1]))
-            .map_err(|_| FallbackReason::Numeric)?;
-        if h.index() >= corner_of_vertex.len() {
-            corner_of_vertex.resize(h.index() + 1, u32::MAX);
-        }
-        if corner_of_vertex[h.index()] == u32::MAX {
-            corner_of_vertex[h.index()] = i as u32;
-        }
-        handles.push(h);
-    }
+    cdt_inside_triangles_with(points, points.len() > INCREMENTAL_MAX)
+}
+
+/// [`cdt_inside_triangles`] with the construction chosen by the caller (`bulk`).
+fn cdt_inside_triangles_with(
+    points: &[[f64; 2]],
+    bulk: bool,
+) -> Result<Vec<[u32; 3]>, FallbackReason> {
+    let (cdt, corner_of_vertex, walks) = if !bulk {
+        constrain_incrementally(points)?
+    } else {
+        bulk_load_constrained(points)?
+    };
     if cdt.num_inner_faces() == 0 {
         return Ok(Vec::new()); // all corners on a line after projection
-    }
-
-    // Each outline edge becomes a constraint (split where it passes through a corner). An edge
-    // flips inside/outside only if the outline walks it an odd number of times: a keyhole's
-    // bridge is walked twice and separates nothing.
-    let mut walks: HashMap<(usize, usize), u32> = HashMap::new();
-    for i in 0..handles.len() {
-        let (a, b) = (handles[i], handles[(i + 1) % handles.len()]);
-        if a == b {
-            continue; // repeated corner: zero-length edge
-        }
-        let edges = cdt.try_add_constraint(a, b);
-        if edges.is_empty() {
-            return Err(FallbackReason::SelfIntersecting);
-        }
-        for e in edges {
-            let [from, to] = cdt.directed_edge(e).vertices();
-            let key = ordered(from.fix().index(), to.fix().index());
-            *walks.entry(key).or_insert(0) += 1;
-        }
     }
     let flips = |from: usize, to: usize| walks.get(&ordered(from, to)).is_some_and(|c| c % 2 == 1);
 
@@ -254,6 +230,129 @@ fn cdt_inside_triangles(points: &[[f64; 2]]) -> Result<Vec<[u32; 3]>, FallbackRe
         return Err(FallbackReason::AreaMismatch);
     }
     Ok(tris)
+}
+
+/// Polygons with up to this many corners insert corners and then edges one by one in outline
+/// order (the triangulation every existing output was made with); larger ones bulk-load both.
+/// Incremental insertion locates each corner by walking from the previous one (O(sqrt(n)) per
+/// corner for scattered outlines, more for clusters of nearly coincident corners: a
+/// 300k-corner self-intersecting n-gon took 22-26 s), and each constraint costs the edges it
+/// crosses; spade's bulk CDT loader is O(n log n).
+const INCREMENTAL_MAX: usize = 256;
+
+type Cdt = ConstrainedDelaunayTriangulation<Point2<f64>>;
+/// How often the outline walks each CDT edge (vertex index pair, smaller first). An edge flips
+/// inside/outside only if the outline walks it an odd number of times: a keyhole's bridge is
+/// walked twice and separates nothing.
+type Walks = HashMap<(usize, usize), u32>;
+/// The constrained triangulation, the first corner of every CDT vertex (coincident corners
+/// share one vertex) and the walks of its edges.
+type Constrained = (Cdt, Vec<u32>, Walks);
+
+/// Inserts the corners one by one in outline order (coincident corners merge), then each
+/// outline edge as a constraint (split where it passes through a corner).
+fn constrain_incrementally(points: &[[f64; 2]]) -> Result<Constrained, FallbackReason> {
+    let mut cdt = Cdt::new();
+    let mut handles = Vec::with_capacity(points.len());
+    let mut corner_of_vertex: Vec<u32> = Vec::with_capacity(points.len());
+    for (i, p) in points.iter().enumerate() {
+        let h = cdt
+            .insert(Point2::new(p[0], p[1]))
+            .map_err(|_| FallbackReason::Numeric)?;
+        if h.index() >= corner_of_vertex.len() {
+            corner_of_vertex.resize(h.index() + 1, u32::MAX);
+        }
+        if corner_of_vertex[h.index()] == u32::MAX {
+            corner_of_vertex[h.index()] = i as u32;
+        }
+        handles.push(h);
+    }
+    let mut walks = Walks::new();
+    if cdt.num_inner_faces() == 0 {
+        return Ok((cdt, corner_of_vertex, walks));
+    }
+    for i in 0..handles.len() {
+        let (a, b) = (handles[i], handles[(i + 1) % handles.len()]);
+        if a == b {
+            continue; // repeated corner: zero-length edge
+        }
+        let edges = cdt.try_add_constraint(a, b);
+        if edges.is_empty() {
+            return Err(FallbackReason::SelfIntersecting);
+        }
+        for e in edges {
+            let [from, to] = cdt.directed_edge(e).vertices();
+            let key = ordered(from.fix().index(), to.fix().index());
+            *walks.entry(key).or_insert(0) += 1;
+        }
+    }
+    Ok((cdt, corner_of_vertex, walks))
+}
+
+/// The same triangulation problem in O(n log n): the distinct corner positions (equal
+/// coordinates, -0 = +0, share a vertex; spade keeps their order, so vertex k is the k-th
+/// distinct position) and the outline edges walked an odd number of times are bulk-loaded
+/// together. Any conflict between constraints (crossing or overlapping edges) means the
+/// outline is not simple.
+fn bulk_load_constrained(points: &[[f64; 2]]) -> Result<Constrained, FallbackReason> {
+    let key = |p: &[f64; 2]| [(p[0] + 0.0).to_bits(), (p[1] + 0.0).to_bits()];
+    let mut order: Vec<u32> = (0..points.len() as u32).collect();
+    order.sort_unstable_by_key(|&i| (key(&points[i as usize]), i));
+    // first[i]: the first corner at corner i's position.
+    let mut first = vec![u32::MAX; points.len()];
+    for run in order.chunk_by(|&a, &b| key(&points[a as usize]) == key(&points[b as usize])) {
+        for &i in run {
+            first[i as usize] = run[0];
+        }
+    }
+    let mut vertex_of = vec![u32::MAX; points.len()];
+    let mut corner_of_vertex: Vec<u32> = Vec::new();
+    let mut unique: Vec<Point2<f64>> = Vec::new();
+    for i in 0..points.len() {
+        let f = first[i] as usize;
+        if f == i {
+            vertex_of[i] = unique.len() as u32;
+            corner_of_vertex.push(i as u32);
+            unique.push(Point2::new(points[i][0], points[i][1]));
+        } else {
+            vertex_of[i] = vertex_of[f];
+        }
+    }
+    let mut outline = Walks::new();
+    for i in 0..points.len() {
+        let (a, b) = (vertex_of[i], vertex_of[(i + 1) % points.len()]);
+        if a != b {
+            *outline.entry(ordered(a as usize, b as usize)).or_insert(0) += 1;
+        }
+    }
+    let mut edges: Vec<[usize; 2]> = outline
+        .iter()
+        .filter(|(_, &c)| c % 2 == 1)
+        .map(|(&(a, b), _)| [a, b])
+        .collect();
+    edges.sort_unstable(); // HashMap order is not deterministic
+    let mut conflict = false;
+    let cdt = Cdt::try_bulk_load_cdt(unique.clone(), edges, |_| conflict = true)
+        .map_err(|_| FallbackReason::Numeric)?;
+    if conflict {
+        return Err(FallbackReason::SelfIntersecting);
+    }
+    // Vertex order is documented as preserved; check it rather than trust it.
+    if cdt.num_vertices() != unique.len()
+        || cdt.vertices().zip(&unique).any(|(v, p)| v.position() != *p)
+    {
+        return Err(FallbackReason::Numeric);
+    }
+    // Constraints split where they pass through a corner: every constraint piece flips.
+    let walks = cdt
+        .undirected_edges()
+        .filter(|e| cdt.is_constraint_edge(e.fix()))
+        .map(|e| {
+            let [a, b] = e.vertices();
+            (ordered(a.fix().index(), b.fix().index()), 1)
+        })
+        .collect();
+    Ok((cdt, corner_of_vertex, walks))
 }
 
 fn ordered(a: usize, b: usize) -> (usize, usize) {
@@ -440,6 +539,77 @@ mod tests {
                 assert!(out.is_empty());
             }
         }
+    }
+
+    /// Inside triangles as sorted corner triples, for comparing triangulations.
+    fn triangle_set(points: &[[f64; 2]], bulk: bool) -> Result<Vec<[u32; 3]>, FallbackReason> {
+        let mut out = cdt_inside_triangles_with(points, bulk)?;
+        for t in out.iter_mut() {
+            t.sort_unstable();
+        }
+        out.sort_unstable();
+        Ok(out)
+    }
+
+    #[test]
+    fn bulk_loading_gives_the_incremental_triangulation() {
+        // Star-shaped outlines with random radii (points in general position, so the
+        // constrained Delaunay triangulation is unique): both paths give the same triangles.
+        let mut s = 0x0bad_cafe_1234_5678u64;
+        for case in 0..20 {
+            let n = 300 + (rng(&mut s) * 700.0) as usize;
+            let pts: Vec<[f64; 2]> = (0..n)
+                .map(|i| {
+                    let a = i as f64 / n as f64 * std::f64::consts::TAU;
+                    let r = 0.3 + rng(&mut s);
+                    [r * a.cos(), r * a.sin()]
+                })
+                .collect();
+            let inc = triangle_set(&pts, false).unwrap();
+            assert_eq!(inc.len(), n - 2, "case {case}");
+            assert_eq!(inc, triangle_set(&pts, true).unwrap(), "case {case}");
+        }
+    }
+
+    #[test]
+    fn large_polygons_are_covered_exactly_or_fall_back() {
+        // A 20k-corner comb (concave, many collinear corners): CDT, exact area.
+        let teeth = 5000;
+        let mut pts = Vec::new();
+        for i in 0..teeth {
+            let x = i as f64;
+            pts.extend([[x, 0.0], [x, 10.0], [x + 0.5, 10.0], [x + 0.5, 1.0]]);
+        }
+        pts.pop();
+        pts.extend([[teeth as f64, 1.0], [teeth as f64, -1.0], [0.0, -1.0]]);
+        let c = lift(&pts);
+        let mut out = Vec::new();
+        assert_eq!(triangulate_polygon(&c, &mut out), PolygonOutcome::Cdt);
+        assert_eq!(out.len(), c.len() - 2);
+        let total: f64 = out.iter().map(|&t| area2(&c, t) / 2.0).sum();
+        let expect = signed_area2(&pts) / 2.0;
+        assert!(
+            (total - expect).abs() < 1e-9 * expect.abs(),
+            "{total} vs {expect}"
+        );
+        // Corners of a circle in scattered order: self-intersecting, a fan, every corner used.
+        let n = 20_000;
+        let mut order: Vec<usize> = (0..n).collect();
+        let mut st = 0x5eed_u64;
+        for i in (1..n).rev() {
+            order.swap(i, (rng(&mut st) * (i + 1) as f64) as usize % (i + 1));
+        }
+        let c: Vec<[f64; 3]> = order
+            .iter()
+            .map(|&k| {
+                let a = k as f64 / n as f64 * std::f64::consts::TAU;
+                [a.cos(), a.sin(), 0.0]
+            })
+            .collect();
+        out.clear();
+        let o = triangulate_polygon(&c, &mut out);
+        assert!(matches!(o, PolygonOutcome::Fan(_)), "{o:?}");
+        assert_eq!(out.len(), n - 2);
     }
 
     #[test]
