@@ -17,6 +17,7 @@ pub mod pareto;
 pub mod plot;
 pub mod report;
 pub mod settings;
+pub mod speed;
 pub mod timing;
 
 use crate::curvature::{estimate, Fallback, Method, Options};

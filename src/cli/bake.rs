@@ -295,6 +295,9 @@ pub fn run(a: BakeArgs) -> Result<()> {
         j["output"] = serde_json::json!(a.output.display().to_string());
         j["materials_set"] = serde_json::json!(changed);
         j["seconds_total"] = serde_json::json!(start.elapsed().as_secs_f64());
+        if let Some(peak) = peak_rss_bytes() {
+            j["peak_rss_bytes"] = serde_json::json!(peak);
+        }
         let mut text = serde_json::to_vec_pretty(&j)?;
         text.push(b'\n');
         write::atomic_write(rp, text).with_context(|| format!("--report {}", rp.display()))?;
@@ -303,6 +306,14 @@ pub fn run(a: BakeArgs) -> Result<()> {
         print_summary(&report, &a, start.elapsed().as_secs_f64());
     }
     Ok(())
+}
+
+/// The process's peak resident memory so far (VmHWM in /proc/self/status; Linux only).
+fn peak_rss_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
 }
 
 fn print_summary(r: &Report, a: &BakeArgs, secs: f64) {

@@ -55,9 +55,83 @@ pub struct BenchArgs {
     /// No progress lines on stderr.
     #[arg(short, long)]
     pub quiet: bool,
+    /// Speed instead of accuracy: per-stage times of whole `.glb` bakes against this machine's
+    /// limits, whole-process time and peak memory of the real binary, libigl r=2 in the same
+    /// run; writes speed.md and speed.json to --out. Default sizes 10k,100k,1M; surfaces
+    /// sphere,torus.
+    #[arg(long)]
+    pub speed: bool,
+    /// Python with libigl for --speed's peer (default: .venv/bin/python when it exists; `none`
+    /// skips the peer).
+    #[arg(long)]
+    pub python: Option<PathBuf>,
+    /// Work folder for --speed's generated GLBs (default: a folder in the system temp dir).
+    #[arg(long)]
+    pub work: Option<PathBuf>,
+}
+
+/// `curvbake bench --speed`.
+fn run_speed(args: &BenchArgs) -> Result<()> {
+    let sizes = args
+        .sizes
+        .clone()
+        .unwrap_or_else(|| vec!["10k".into(), "100k".into(), "1M".into()])
+        .iter()
+        .map(|s| bench::parse_size(s))
+        .collect::<Result<Vec<_>>>()?;
+    let surfaces = match &args.surfaces {
+        Some(list) => list
+            .iter()
+            .map(|s| Surface::parse(s))
+            .collect::<Result<Vec<_>>>()?,
+        None => vec![Surface::Sphere, Surface::Torus],
+    };
+    let script = PathBuf::from("tests/python/speed_peer.py");
+    let python = match &args.python {
+        Some(p) if p.as_os_str() == "none" => None,
+        Some(p) => Some(p.clone()),
+        None => Some(PathBuf::from(".venv/bin/python")).filter(|p| p.exists()),
+    };
+    let python = python.filter(|_| script.exists());
+    let work = args.work.clone().unwrap_or_else(|| {
+        std::env::temp_dir().join(format!("curvbake-speed-{}", std::process::id()))
+    });
+    let config = bench::speed::SpeedConfig {
+        sizes,
+        surfaces,
+        repeats: args.repeats.unwrap_or(5).max(1),
+        work: work.clone(),
+        python,
+        peer_script: script,
+    };
+    let quiet = args.quiet;
+    let mut progress = |line: &str| {
+        if !quiet {
+            eprintln!("{line}");
+        }
+    };
+    let report = match args.threads {
+        Some(0) => crate::bail!("--threads must be at least 1"),
+        Some(n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .map_err(|e| crate::Error::new(format!("cannot start {n} threads: {e}")))?
+            .install(|| bench::speed::run(&config, &mut progress)),
+        None => bench::speed::run(&config, &mut progress),
+    };
+    if args.work.is_none() {
+        let _ = std::fs::remove_dir_all(&work);
+    }
+    for path in bench::speed::write_all(&report?, &args.out)? {
+        println!("{}", path.display());
+    }
+    Ok(())
 }
 
 pub fn run(args: BenchArgs) -> Result<()> {
+    if args.speed {
+        return run_speed(&args);
+    }
     let sizes = match &args.sizes {
         Some(list) => list.clone(),
         None if args.quick => vec!["2k".into()],
