@@ -229,9 +229,12 @@ fn householder_solve<const W: usize>(
     // Squared norm of column k below the diagonal; the update loop of step k computes the
     // one for column k + 1 on the way, saving a pass over the rows.
     let mut norm2: f64 = rows.iter().map(|r| r[0] * r[0]).sum();
-    for k in 0..p {
-        for i in k..m {
-            h[i] = rows[i][k];
+    // Iterators over `k..m` (not indices): the same operations in the same order, without a
+    // bounds check per element.
+    let h = &mut h[..m];
+    for k in 0..p.min(W) {
+        for (hi, r) in h[k..].iter_mut().zip(&rows[k..]) {
+            *hi = r[k];
         }
         let norm = norm2.sqrt();
         if !(norm > 0.0) {
@@ -243,8 +246,7 @@ fn householder_solve<const W: usize>(
         h[k] -= alpha;
         let inv_vnorm2 = 1.0 / (2.0 * norm * (norm + x0.abs()));
         let mut acc = [0.0f64; W];
-        for i in k..m {
-            let (hi, r) = (h[i], &rows[i]);
+        for (&hi, r) in h[k..].iter().zip(&rows[k..]) {
             for j in 0..W {
                 acc[j] += hi * r[j];
             }
@@ -254,14 +256,18 @@ fn householder_solve<const W: usize>(
         }
         let next = (k + 1).min(W - 1);
         let mut next2 = 0.0;
-        for i in k..m {
-            let (hi, r) = (h[i], &mut rows[i]);
+        let (pivot, below) = rows[k..].split_at_mut(1);
+        {
+            let (hi, r) = (h[k], &mut pivot[0]);
             for j in 0..W {
                 r[j] -= hi * acc[j];
             }
-            if i > k {
-                next2 += r[next] * r[next];
+        }
+        for (&hi, r) in h[k + 1..].iter().zip(below.iter_mut()) {
+            for j in 0..W {
+                r[j] -= hi * acc[j];
             }
+            next2 += r[next] * r[next];
         }
         norm2 = next2;
         rows[k][k] = alpha;
