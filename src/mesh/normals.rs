@@ -78,13 +78,15 @@ const PAIRWISE_MAX: usize = 32;
 /// Cost: O(m^2) pairwise up to [`PAIRWISE_MAX`] triangles, else O(m log m) (allocates).
 fn consistently_wound(topo: &Topology, v: u32, tris: &[u32]) -> bool {
     if tris.len() <= PAIRWISE_MAX {
-        for (i, &ti) in tris.iter().enumerate() {
-            let (ni, pi) = fan_edges(topo.triangles[ti as usize], v);
-            for &tj in &tris[i + 1..] {
-                let (nj, pj) = fan_edges(topo.triangles[tj as usize], v);
-                if ni == nj || pi == pj {
-                    return false;
-                }
+        // Each triangle's (next, prev) once, on the stack.
+        let mut e = [(0u32, 0u32); PAIRWISE_MAX];
+        for (slot, &t) in e.iter_mut().zip(tris) {
+            *slot = fan_edges(topo.triangles[t as usize], v);
+        }
+        let e = &e[..tris.len()];
+        for (i, &(ni, pi)) in e.iter().enumerate() {
+            if e[i + 1..].iter().any(|&(nj, pj)| ni == nj || pi == pj) {
+                return false;
             }
         }
         return true;
