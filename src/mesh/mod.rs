@@ -9,6 +9,7 @@ pub mod topology;
 pub mod weld;
 
 use crate::{bail, Result};
+use rayon::prelude::*;
 
 /// A triangle mesh: f64 positions and u32 vertex-index triangles.
 ///
@@ -53,16 +54,17 @@ pub fn validate_parts(positions: &[[f64; 3]], triangles: &[[u32; 3]]) -> Result<
             u32::MAX
         );
     }
+    // Parallel scans; `position_first` still reports the first offender.
     if let Some(i) = positions
-        .iter()
-        .position(|p| !p.iter().all(|c| c.is_finite()))
+        .par_iter()
+        .position_first(|p| !p.iter().all(|c| c.is_finite()))
     {
         bail!("vertex {i} has a non-finite position {:?}", positions[i]);
     }
     let n = positions.len() as u64;
     if let Some(t) = triangles
-        .iter()
-        .position(|t| t.iter().any(|&i| u64::from(i) >= n))
+        .par_iter()
+        .position_first(|t| t.iter().any(|&i| u64::from(i) >= n))
     {
         bail!(
             "triangle {t} has vertex index out of range: {:?} with {} vertices",
