@@ -6,7 +6,8 @@
 //! 1. times each stage in-process with the same library calls the bake makes: `read` (file ->
 //!    Document: read + JSON parse), `decode` (accessors -> f64 positions, triangles), `weld`,
 //!    `topology`, `fit` (neighbourhoods + fit + smoothing: [`estimate_with`]) and `encode`
-//!    (append the accessor, serialise, write the file);
+//!    (the bake's own pack/append/record step, as its report times it, plus serialising and
+//!    writing the file);
 //! 2. spawns the real binary (`curvbake bake in.glb -o out.glb`, the preset's flags) for the
 //!    whole-process wall time (min / median / max) and its peak RSS (`peak_rss_bytes` from
 //!    `--report`: VmHWM), and `curvbake --version` for the bare process start;
@@ -23,10 +24,11 @@
 
 use super::cases::{self, Surface};
 use super::timing::median;
+use crate::bake::{self, BakeOptions};
 use crate::curvature::{estimate_with, quadric, Options, Preset};
+use crate::gltf::accessor;
 use crate::gltf::read::{self, ReadOptions};
 use crate::gltf::write::{self, WriteOptions};
-use crate::gltf::{accessor, append, geometry, glb};
 use crate::mesh::shapes::relative_error;
 use crate::mesh::topology::Topology;
 use crate::mesh::weld::weld_by_position;
@@ -229,7 +231,22 @@ pub fn mesh_glb(mesh: &TriMesh) -> Result<Vec<u8>> {
             {"bufferView": 1, "componentType": 5125, "count": mesh.triangles.len() * 3, "type": "SCALAR"}
         ]
     });
-    glb::write(&serde_json::to_vec(&json)?, Some(&bin))
+    let mut text = serde_json::to_vec(&json)?;
+    while text.len() % 4 != 0 {
+        text.push(b' ');
+    }
+    let total = 12 + 8 + text.len() + 8 + bin.len();
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&(total as u32).to_le_bytes());
+    out.extend_from_slice(&(text.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&text);
+    out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"BIN\0");
+    out.extend_from_slice(&bin);
+    Ok(out)
 }
 
 /// Runs `f` `repeats` times; (median, min) seconds and the last result.
@@ -378,7 +395,8 @@ fn measure_one(
     let (dec_s, dec_min, (positions, triangles)) = timed(reps, || {
         let p = accessor::decode_vec3(&doc, 0, "POSITION")?;
         let ix = accessor::decode_indices(&doc, 1)?;
-        let t = geometry::triangles(4, Some(&ix), p.len())?;
+        // Mode 4 (TRIANGLES), indices in range by construction.
+        let t: Vec<[u32; 3]> = ix.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
         Ok((p, t))
     })?;
     let (weld_s, weld_min, welded) = timed(reps, || weld_by_position(&positions, &triangles, 0.0))?;
@@ -386,14 +404,17 @@ fn measure_one(
     let (topo_s, topo_min, topo) = timed(reps, || Topology::build(mesh))?;
     let (fit_s, fit_min, curv) = timed(reps, || estimate_with(mesh, &topo, &[], opts))?;
     let output = input.with_extension("out.glb");
-    let (enc_s, enc_min, _) = timed(reps, || {
+    let bake_opts = BakeOptions {
+        curvature: *opts,
+        ..BakeOptions::default()
+    };
+    // The bake (which re-runs the estimate) is not timed here, only its encode steps.
+    let mut enc = Vec::new();
+    for _ in 0..reps.max(1) {
         let mut d = doc.clone();
-        let values: Vec<f32> = welded
-            .remap
-            .iter()
-            .map(|&w| curv.mean[w as usize] as f32)
-            .collect();
-        append::push_f32(&mut d, &values, 1, "SCALAR", None)?;
+        let report = bake::bake(&mut d, &bake_opts, &mut |_, _| {})?;
+        let pack = report.primitives.first().map_or(0.0, |p| p.timings.write);
+        let t = Instant::now();
         write::write(
             &d,
             &output,
@@ -401,8 +422,13 @@ fn measure_one(
                 overwrite_input: false,
                 protected: vec![input.to_path_buf()],
             },
-        )
-    })?;
+        )?;
+        enc.push(pack + t.elapsed().as_secs_f64());
+    }
+    let (enc_s, enc_min) = (
+        median(&enc),
+        enc.iter().copied().fold(f64::INFINITY, f64::min),
+    );
     let (v, t) = (mesh.positions.len() as f64, mesh.triangles.len() as f64);
     let bw = limits.copy_bytes_per_s;
     let points: f64 = curv
