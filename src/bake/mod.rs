@@ -250,12 +250,15 @@ fn bake_group(doc: &mut Document, ctx: &GroupCtx, state: &mut BakeState) -> Resu
     let opts = ctx.opts;
     let mut t = Timings::default();
     let clock = Instant::now();
-    let gg = group::group_geometry(doc, ctx.selected, ctx.members, &mut state.budget)?;
+    let mut gg = group::group_geometry(doc, ctx.selected, ctx.members, &mut state.budget)?;
     t.decode = clock.elapsed().as_secs_f64();
 
     let clock = Instant::now();
     let welded =
         weld_by_position(&gg.positions, &gg.triangles, opts.weld_tolerance).context("welding")?;
+    // The welded mesh carries the triangles from here on: free the decoded copy before the
+    // estimate, the bake's peak (12 B per triangle, ~24 B per vertex).
+    gg.triangles = Vec::new();
     t.weld = clock.elapsed().as_secs_f64();
 
     let clock = Instant::now();
