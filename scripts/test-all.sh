@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Runs every curvbake test on a fresh machine: installs what is needed (scripts/setup.sh),
-# then the Rust unit/integration tests, the Node tests (glTF-Validator, three.js) and the
-# Python tests (trimesh, pymeshlab, open3d, libigl, wgpu/lavapipe, moderngl/llvmpipe).
+# then the Rust unit/integration tests, the Node tests (glTF-Validator, three.js, Babylon.js,
+# glTF-Transform, gltfpack, the three.js example in Debian's chromium) and the Python tests
+# (trimesh, Blender's bpy in .venv-bpy, pymeshlab, open3d, libigl, wgpu/lavapipe, moderngl/llvmpipe).
 # Nothing is skipped: a missing tool is a failure.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -12,8 +13,8 @@ scripts/setup.sh
 # Gates first: they take seconds to a minute and fail fast, before the long test runs.
 echo "== gate: cargo fmt --check" >&2
 cargo fmt --all --check
-echo "== gate: function length (src/, at most 150 lines)" >&2
-python3 scripts/check-fn-length.py --max 150 src
+echo "== gate: function length (src/ and crates/*/src/, at most 150 lines)" >&2
+python3 scripts/check-fn-length.py --max 150 src crates/*/src
 echo "== gate: cargo clippy -D warnings" >&2
 cargo clippy --locked --workspace --all-targets -- -D warnings
 echo "== gate: cargo doc -D warnings" >&2

@@ -6,10 +6,11 @@ use crate::curvature::{Method, Neighborhood, Normalize, Preset};
 use crate::gltf::pack::Pack;
 use crate::gltf::write::{self, WriteOptions};
 use crate::gltf::{materials, Document};
+use crate::obj::ObjNormals;
 use crate::shading::effects::Effects;
 use crate::{bail, Context, Result};
 use std::io::{IsTerminal, Write};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
@@ -21,11 +22,26 @@ use std::time::Instant;
   curvbake bake hero.gltf -o out/hero.gltf --pack texcoord:1 --principal\n  \
   curvbake bake scene.glb -o lit.glb --effects diffuse-gain --material Skin --material 3")]
 pub struct BakeArgs {
-    /// Input .gltf, .glb or .obj.
-    pub input: PathBuf,
+    /// Input .gltf, .glb or .obj; with --out-dir any number of files, folders (their
+    /// .gltf/.glb/.obj files) or globs (`*`, `?` in the file name).
+    #[arg(required = true, value_name = "INPUT")]
+    pub inputs: Vec<PathBuf>,
     /// Output .glb or .gltf (format by extension; .gltf writes <stem>.bin beside it).
-    #[arg(short, long)]
-    pub output: PathBuf,
+    #[arg(
+        short,
+        long,
+        required_unless_present = "out_dir",
+        conflicts_with = "out_dir"
+    )]
+    pub output: Option<PathBuf>,
+    /// Batch: bake every input into DIR (<stem>.glb; .gltf inputs give <stem>.gltf), in
+    /// parallel; a failed file is reported and the others go on; exit 1 if any failed.
+    #[arg(long, value_name = "DIR")]
+    pub out_dir: Option<PathBuf>,
+    /// Batch: write the JSON summary (per file: status, output, error, counts) here instead of
+    /// printing it on stdout.
+    #[arg(long, value_name = "FILE.json", requires = "out_dir")]
+    pub summary: Option<PathBuf>,
     /// Starting option set: fast, balanced (default) or accurate; flags below override it.
     #[arg(long, default_value = "balanced")]
     pub preset: String,
@@ -53,9 +69,13 @@ pub struct BakeArgs {
     /// Custom attribute name (must start with '_').
     #[arg(long, default_value = "_CURVATURE")]
     pub attribute: String,
-    /// Where the values go: custom, texcoord:N or color:r|g|b|a.
+    /// Where the values go: custom, texcoord:N, color:r|g|b|a, color1 (COLOR_1, fixed
+    /// scale-free 16-bit code) or portable (color1 + float _CURVATURE_SF).
     #[arg(long, default_value = "custom")]
     pub pack: String,
+    /// Let --pack color:C overwrite that channel of the asset's own COLOR_0.
+    #[arg(long)]
+    pub replace_vertex_colors: bool,
     /// Also write principal curvatures k1, k2 as <attribute>_PRINCIPAL (float VEC2).
     #[arg(long)]
     pub principal: bool,
@@ -65,6 +85,17 @@ pub struct BakeArgs {
     /// Weld split vertices whose positions are within this distance (mesh units; 0 = exact).
     #[arg(long, default_value_t = 0.0)]
     pub weld_tolerance: f64,
+    /// Units to bake in: world (default: the world scale of the nodes that draw the mesh when
+    /// they agree on one uniform scale, else mesh units with a warning) or mesh.
+    #[arg(long, default_value = "world", value_name = "world|mesh")]
+    pub space: String,
+    /// OBJ input: NORMAL for faces without `vn`: auto (area-weighted, split at `s` smoothing
+    /// groups or at --obj-crease-angle) or none.
+    #[arg(long, default_value = "auto", value_name = "auto|none")]
+    pub obj_normals: String,
+    /// OBJ input: faces meeting at more than this angle (degrees) keep a hard edge.
+    #[arg(long, default_value_t = crate::obj::DEFAULT_CREASE_DEGREES, value_name = "DEG")]
+    pub obj_crease_angle: f64,
     /// Write a JSON report (per primitive: counts, fallbacks, value percentiles, timings).
     #[arg(long, value_name = "FILE.json")]
     pub report: Option<PathBuf>,
@@ -125,6 +156,10 @@ pub fn options_from_args(a: &BakeArgs) -> Result<BakeOptions> {
         o.normalize = n.parse::<Normalize>()?;
     }
     o.principal = a.principal;
+    let pack = a.pack.parse::<Pack>()?;
+    if pack.scale_free() && a.normalize.is_none() {
+        o.normalize = Normalize::BBox; // the scale-free modes' default
+    }
     o.validate()?;
     if !(a.weld_tolerance.is_finite() && a.weld_tolerance >= 0.0) {
         bail!("--weld-tolerance must be finite and >= 0");
@@ -133,10 +168,29 @@ pub fn options_from_args(a: &BakeArgs) -> Result<BakeOptions> {
         curvature: o,
         preset_name: preset.name().to_string(),
         attribute: a.attribute.clone(),
-        pack: a.pack.parse::<Pack>()?,
+        pack,
         morph_targets: a.morph_targets,
         weld_tolerance: a.weld_tolerance,
+        space: a.space.parse()?,
+        replace_colors: a.replace_vertex_colors,
     })
+}
+
+/// The OBJ normal generation the flags stand for.
+pub fn obj_normals_from_args(a: &BakeArgs) -> Result<ObjNormals> {
+    if !(a.obj_crease_angle.is_finite() && (0.0..=180.0).contains(&a.obj_crease_angle)) {
+        bail!(
+            "--obj-crease-angle must be in [0, 180] degrees, got {}",
+            a.obj_crease_angle
+        );
+    }
+    match a.obj_normals.as_str() {
+        "none" => Ok(ObjNormals::None),
+        "auto" => Ok(ObjNormals::Auto {
+            crease_degrees: a.obj_crease_angle,
+        }),
+        o => bail!("--obj-normals must be auto or none, got '{o}'"),
+    }
 }
 
 /// Writes `extras.curvature_lighting` into the selected materials (from --effects/--profile).
@@ -173,7 +227,7 @@ pub fn apply_effect_flags(doc: &mut Document, a: &BakeArgs) -> Result<Vec<usize>
 /// A background thread redraws it every 100 ms after the first half second (small bakes
 /// never show it), so a single long mesh still shows elapsed time; the bake itself only
 /// stores counters. Cleared when the bake ends.
-struct Progress {
+pub(super) struct Progress {
     done: Arc<AtomicUsize>,
     total: Arc<AtomicUsize>,
     stop: Arc<AtomicBool>,
@@ -181,7 +235,7 @@ struct Progress {
 }
 
 impl Progress {
-    fn new(quiet: bool) -> Progress {
+    pub(super) fn new(quiet: bool, unit: &'static str) -> Progress {
         let mut p = Progress {
             done: Arc::new(AtomicUsize::new(0)),
             total: Arc::new(AtomicUsize::new(0)),
@@ -206,10 +260,7 @@ impl Progress {
                 let width = 30;
                 let filled = d * width / n;
                 let bar = "#".repeat(filled) + &"-".repeat(width - filled);
-                let _ = write!(
-                    std::io::stderr(),
-                    "\rbaking [{bar}] {d}/{n} mesh groups {t:.1}s"
-                );
+                let _ = write!(std::io::stderr(), "\rbaking [{bar}] {d}/{n} {unit} {t:.1}s");
                 let _ = std::io::stderr().flush();
                 drawn = true;
             }
@@ -220,11 +271,11 @@ impl Progress {
         }));
         p
     }
-    fn update(&self, done: usize, total: usize) {
+    pub(super) fn update(&self, done: usize, total: usize) {
         self.total.store(total, Ordering::Relaxed);
         self.done.store(done, Ordering::Relaxed);
     }
-    fn finish(&mut self) {
+    pub(super) fn finish(&mut self) {
         self.stop.store(true, Ordering::Relaxed);
         if let Some(t) = self.thread.take() {
             let _ = t.join();
@@ -232,32 +283,65 @@ impl Progress {
     }
 }
 
+/// `curvbake bake`: one input to `-o`, or (`--out-dir`) a batch ([`super::batch`]).
 pub fn run(a: BakeArgs) -> Result<()> {
+    if a.out_dir.is_some() {
+        return super::batch::run(&a);
+    }
     let start = Instant::now();
-    let opts = options_from_args(&a)?;
-    write::Format::from_path(&a.output)?;
-    let mut doc = crate::load::load_input(&a.input, a.allow_external_uris)?;
-    let input_file = a.input.display().to_string();
-    let changed = apply_effect_flags(&mut doc, &a).with_context(|| input_file.clone())?;
-    let mut progress = Progress::new(a.quiet);
-    let report = bake::bake(&mut doc, &opts, &mut |d, t| progress.update(d, t));
+    let (input, output) = match (a.inputs.as_slice(), &a.output) {
+        ([input], Some(output)) => (input.clone(), output.clone()),
+        (_, Some(_)) => bail!(
+            "{} inputs given: several inputs need --out-dir DIR instead of -o",
+            a.inputs.len()
+        ),
+        (_, None) => bail!("give -o OUTPUT or --out-dir DIR"),
+    };
+    let mut progress = Progress::new(a.quiet, "mesh groups");
+    let res = bake_file(&a, &input, &output, a.report.as_deref(), &mut |d, t| {
+        progress.update(d, t)
+    });
     progress.finish();
+    let report = res?;
+    if !a.quiet {
+        print_summary(&report, &a, &output, start.elapsed().as_secs_f64());
+    }
+    Ok(())
+}
+
+/// Bakes `input` into `output` (atomic write) with the flags of `a`, writing `report_path`
+/// when given. `progress(done, total)` is called per mesh group. Nothing is written on error.
+pub fn bake_file(
+    a: &BakeArgs,
+    input: &Path,
+    output: &Path,
+    report_path: Option<&Path>,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<Report> {
+    let start = Instant::now();
+    let opts = options_from_args(a)?;
+    write::Format::from_path(output)?;
+    let mut doc =
+        crate::load::load_input_with(input, a.allow_external_uris, obj_normals_from_args(a)?)?;
+    let input_file = input.display().to_string();
+    let changed = apply_effect_flags(&mut doc, a).with_context(|| input_file.clone())?;
+    let report = bake::bake(&mut doc, &opts, progress);
     let mut report = report.with_context(|| input_file.clone())?;
-    let mut protected = vec![a.input.clone()];
+    let mut protected = vec![input.to_path_buf()];
     protected.extend(write::referenced_files(&doc));
     let notes = write::write(
         &doc,
-        &a.output,
+        output,
         &WriteOptions {
             overwrite_input: a.overwrite_input,
             protected,
         },
     )?;
     report.notes.extend(notes);
-    if let Some(rp) = &a.report {
+    if let Some(rp) = report_path {
         let mut j = report.to_json();
         j["input"] = serde_json::json!(input_file);
-        j["output"] = serde_json::json!(a.output.display().to_string());
+        j["output"] = serde_json::json!(output.display().to_string());
         j["materials_set"] = serde_json::json!(changed);
         j["seconds_total"] = serde_json::json!(start.elapsed().as_secs_f64());
         if let Some(peak) = peak_rss_bytes() {
@@ -267,10 +351,7 @@ pub fn run(a: BakeArgs) -> Result<()> {
         text.push(b'\n');
         write::atomic_write(rp, text).with_context(|| format!("--report {}", rp.display()))?;
     }
-    if !a.quiet {
-        print_summary(&report, &a, start.elapsed().as_secs_f64());
-    }
-    Ok(())
+    Ok(report)
 }
 
 /// The process's peak resident memory so far (VmHWM in /proc/self/status; Linux only).
@@ -281,21 +362,25 @@ fn peak_rss_bytes() -> Option<u64> {
     Some(kb * 1024)
 }
 
-fn print_summary(r: &Report, a: &BakeArgs, secs: f64) {
+/// Prints what a bake did (stderr): counts, notes, warnings, and with -v every primitive.
+pub(super) fn print_summary(r: &Report, a: &BakeArgs, output: &Path, secs: f64) {
     let skipped = r.primitives.len() - r.baked();
     eprintln!(
         "curvbake: baked {} primitive(s), skipped {skipped}, wrote {} in {secs:.2}s",
         r.baked(),
-        a.output.display()
+        output.display()
     );
     for n in &r.non_uniform_instances {
         eprintln!(
-            "curvbake: note: node {} scales mesh {} non-uniformly ({:.4}, {:.4}, {:.4}); curvature is baked in mesh space",
+            "curvbake: note: node {} scales mesh {} non-uniformly ({:.4}, {:.4}, {:.4}); its curvature is baked in mesh units",
             n.node, n.mesh, n.scale[0], n.scale[1], n.scale[2]
         );
     }
     for n in &r.notes {
         eprintln!("curvbake: note: {n}");
+    }
+    for w in &r.warnings {
+        eprintln!("curvbake: warning: {w}");
     }
     if a.verbose > 0 {
         for p in &r.primitives {

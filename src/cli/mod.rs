@@ -4,6 +4,7 @@
 //! `crate::...` through the imports at the top of `main.rs`.
 
 pub mod bake;
+pub mod batch;
 pub mod bench;
 pub mod shader;
 
