@@ -345,6 +345,9 @@ fn bake_group(doc: &mut Document, ctx: &GroupCtx, state: &mut BakeState) -> Resu
         weld_by_position(&gg.positions, &triangles, opts.weld_tolerance).context("welding")?;
     drop(triangles);
     space::apply(&mut welded.mesh.positions, gg.scale);
+    // The welded mesh carries the triangles from here on: free the decoded copy before the
+    // estimate, the bake's peak (12 B per triangle, ~24 B per vertex).
+    gg.triangles = Vec::new();
     t.weld = clock.elapsed().as_secs_f64();
 
     let clock = Instant::now();

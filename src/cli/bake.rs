@@ -429,6 +429,9 @@ pub fn bake_file(
         j["output"] = serde_json::json!(output.display().to_string());
         j["materials_set"] = serde_json::json!(changed);
         j["seconds_total"] = serde_json::json!(start.elapsed().as_secs_f64());
+        if let Some(peak) = peak_rss_bytes() {
+            j["peak_rss_bytes"] = serde_json::json!(peak);
+        }
         let mut text = serde_json::to_vec_pretty(&j)?;
         text.push(b'\n');
         // Written with the output, all-or-nothing; never onto the input, a file it uses or
@@ -438,6 +441,14 @@ pub fn bake_file(
     }
     plan.commit()?;
     Ok(report)
+}
+
+/// The process's peak resident memory so far (VmHWM in /proc/self/status; Linux only).
+fn peak_rss_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
 }
 
 /// Prints what a bake did (stderr): counts, notes, warnings, and with -v every primitive.
