@@ -4,9 +4,10 @@
 //! apart).
 
 use crate::bake::record::{AutoRecord, BakeRecord, RecordStatus, RecordedNeighborhood};
-use crate::gltf::{accessor, array, geometry, Document};
+use crate::gltf::{accessor, array, geometry, safety, Document};
 use crate::{Context, Result};
 use serde_json::Value;
+use std::collections::HashMap;
 use std::fmt::Write as _;
 
 fn fmt_num(x: f64) -> String {
@@ -29,8 +30,26 @@ fn fmt_vec(v: &[f64]) -> String {
     }
 }
 
-/// Lays out rows as left-aligned columns separated by two spaces.
+/// Longest cell shown; longer ones (names can be any length) are cut and end in an ellipsis.
+const MAX_CELL_CHARS: usize = 120;
+
+/// A cell as shown: control characters escaped, cut to [`MAX_CELL_CHARS`] with a trailing `…`.
+fn cell_text(cell: &str) -> String {
+    let s = crate::error::escape_controls(cell);
+    if s.chars().count() <= MAX_CELL_CHARS {
+        return s.into_owned();
+    }
+    let mut t: String = s.chars().take(MAX_CELL_CHARS - 1).collect();
+    t.push('…');
+    t
+}
+
+/// Lays out rows as left-aligned columns separated by two spaces (cells via [`cell_text`]).
 fn table(out: &mut String, rows: &[Vec<String>]) {
+    let rows: Vec<Vec<String>> = rows
+        .iter()
+        .map(|r| r.iter().map(|c| cell_text(c)).collect())
+        .collect();
     let cols = rows.iter().map(Vec::len).max().unwrap_or(0);
     let widths: Vec<usize> = (0..cols)
         .map(|c| {
@@ -41,13 +60,14 @@ fn table(out: &mut String, rows: &[Vec<String>]) {
                 .unwrap_or(0)
         })
         .collect();
-    for r in rows {
+    for r in &rows {
         let mut line = String::new();
         for (c, cell) in r.iter().enumerate() {
-            if c + 1 == r.len() {
-                line.push_str(cell);
-            } else {
-                let _ = write!(line, "{cell:<w$}  ", w = widths[c]);
+            line.push_str(cell);
+            if c + 1 < r.len() {
+                // Padded by hand: format!'s width is limited to u16.
+                let pad = widths[c] - cell.chars().count() + 2;
+                line.extend(std::iter::repeat_n(' ', pad));
             }
         }
         out.push_str(line.trim_end());
@@ -66,9 +86,10 @@ pub fn render(doc: &Document) -> Result<String> {
         .unwrap_or("-");
     let _ = writeln!(
         out,
-        "{} ({:?}, generator: {gen})",
-        doc.path.display(),
-        doc.kind
+        "{} ({:?}, generator: {})",
+        cell_text(&doc.path.display().to_string()),
+        doc.kind,
+        cell_text(gen)
     );
     let count = |k: &str| array(j, k).len();
     let bytes: usize = doc.buffers.iter().map(Vec::len).sum();
@@ -80,7 +101,7 @@ pub fn render(doc: &Document) -> Result<String> {
     for key in ["extensionsUsed", "extensionsRequired"] {
         let e: Vec<&str> = array(j, key).iter().filter_map(Value::as_str).collect();
         if !e.is_empty() {
-            let _ = writeln!(out, "{key}: {}", e.join(", "));
+            let _ = writeln!(out, "{key}: {}", cell_text(&e.join(", ")));
         }
     }
 
@@ -100,6 +121,7 @@ pub fn render(doc: &Document) -> Result<String> {
     ])];
     let mut records = Vec::new();
     let mut autos = Vec::new();
+    let mut ranges = Ranges::new(bytes);
     let mut stale = Vec::new();
     let mut decoded = crate::bake::record::DecodeCache::new();
     for (m, mesh) in array(j, "meshes").iter().enumerate() {
@@ -107,7 +129,9 @@ pub fn render(doc: &Document) -> Result<String> {
         for (p, pj) in array(mesh, "primitives").iter().enumerate() {
             prim_rows.push(primitive_row(doc, m, p, name, pj));
             for (sem, acc) in attributes(pj) {
-                attr_rows.push(attribute_row(doc, m, p, sem, acc)?);
+                let ctx = || format!("mesh {m} primitive {p} {sem}");
+                let d = ranges.get(doc, acc).with_context(ctx)?;
+                attr_rows.push(attribute_row(m, p, sem, acc, d));
             }
             match BakeRecord::check_cached(doc, pj, &mut decoded) {
                 RecordStatus::Absent => {}
@@ -125,6 +149,17 @@ pub fn render(doc: &Document) -> Result<String> {
     table(&mut out, &prim_rows);
     out.push_str("\nattributes (ranges read from the data)\n");
     table(&mut out, &attr_rows);
+    let long = |rows: &[Vec<String>]| {
+        rows.iter()
+            .flatten()
+            .any(|c| c.chars().count() > MAX_CELL_CHARS)
+    };
+    if long(&prim_rows) || long(&attr_rows) {
+        let _ = writeln!(
+            out,
+            "(cells longer than {MAX_CELL_CHARS} characters are shortened, ending in …)"
+        );
+    }
     if !records.is_empty() {
         out.push_str("\ncurvature bakes (extras.curvbake)\n");
         let mut rows = vec![header(&[
@@ -174,6 +209,7 @@ fn auto_row(m: usize, p: usize, a: &AutoRecord) -> Vec<String> {
         Some(RecordedNeighborhood::Rings(k)) => format!("{k} rings"),
         Some(RecordedNeighborhood::Radius(r)) => format!("ball {}", fmt_num(r)),
         Some(RecordedNeighborhood::RadiusEdges(x)) => format!("ball {} edges", fmt_num(x)),
+        Some(RecordedNeighborhood::RadiusDiagonal(x)) => format!("ball {} x diagonal", fmt_num(x)),
         None => "-".into(),
     };
     let list = if a.overridden.is_empty() {
@@ -243,26 +279,59 @@ fn attributes(pj: &Value) -> Vec<(String, u64)> {
     list
 }
 
-/// mesh, prim, attribute, accessor, type, component, count, min, max (read from the data).
-fn attribute_row(doc: &Document, m: usize, p: usize, sem: String, acc: u64) -> Result<Vec<String>> {
-    let d = accessor::decode(doc, acc as usize)
-        .with_context(|| format!("mesh {m} primitive {p} {sem}"))?;
-    let c = d.layout.components;
-    let mut lo = vec![f64::INFINITY; c];
-    let mut hi = vec![f64::NEG_INFINITY; c];
-    for e in d.values.chunks_exact(c) {
-        for k in 0..c {
-            lo[k] = lo[k].min(e[k]);
-            hi[k] = hi[k].max(e[k]);
+/// Value ranges read so far: each accessor is read once however many attributes name it, and
+/// all reads together are capped like the bake's decoding ([`safety::decode_budget`]), so
+/// aliased accessors cannot amplify the work past the bytes present.
+struct Ranges {
+    read: HashMap<u64, accessor::ValueRange>,
+    budget: usize,
+    spent: usize,
+    bytes: usize,
+}
+
+impl Ranges {
+    fn new(bytes: usize) -> Ranges {
+        Ranges {
+            read: HashMap::new(),
+            budget: safety::decode_budget(bytes),
+            spent: 0,
+            bytes,
         }
     }
+
+    fn get(&mut self, doc: &Document, acc: u64) -> Result<&accessor::ValueRange> {
+        if let std::collections::hash_map::Entry::Vacant(slot) = self.read.entry(acc) {
+            let r = accessor::value_range(doc, acc as usize)?;
+            self.spent = self.spent.saturating_add(r.bytes_read);
+            if self.spent > self.budget {
+                crate::bail!(
+                    "reading accessor {acc} would exceed the {}-byte budget for an asset with {} bytes of buffers \
+                     (accessors alias the same data implausibly often); refusing",
+                    self.budget,
+                    self.bytes
+                );
+            }
+            slot.insert(r);
+        }
+        Ok(&self.read[&acc])
+    }
+}
+
+/// mesh, prim, attribute, accessor, type, component, count, min, max (read from the data).
+fn attribute_row(
+    m: usize,
+    p: usize,
+    sem: String,
+    acc: u64,
+    d: &accessor::ValueRange,
+) -> Vec<String> {
     let (lo, hi) = if d.layout.count == 0 {
         ("-".into(), "-".into())
     } else {
-        (fmt_vec(&lo), fmt_vec(&hi))
+        (fmt_vec(&d.min), fmt_vec(&d.max))
     };
     let norm = if d.layout.normalized { " norm" } else { "" };
-    Ok(vec![
+    vec![
         m.to_string(),
         p.to_string(),
         sem,
@@ -275,7 +344,7 @@ fn attribute_row(doc: &Document, m: usize, p: usize, sem: String, acc: u64) -> R
         d.layout.count.to_string(),
         lo,
         hi,
-    ])
+    ]
 }
 
 /// mesh, prim, attribute, pack, method, preset, normalization, factor, range.

@@ -25,11 +25,15 @@
 pub mod bake;
 pub mod curvature;
 pub mod error;
+pub mod files;
 pub mod gltf;
 pub mod inspect;
+pub mod lighting;
 pub mod load;
+pub mod memory;
 pub mod mesh;
 pub mod obj;
+pub mod preview;
 pub mod shading;
 
 pub use error::{Context, Error, Result};

@@ -73,10 +73,13 @@ fn batch_bakes_files_folders_and_globs_and_reports_each_failure() {
         assert!(files[k]["baked"].as_u64().unwrap() > 0);
         assert!(out.join(name).exists(), "{name}");
     }
-    assert!(
-        out.join("quant.bin").exists(),
-        ".gltf output writes its .bin"
-    );
+    // The .bin is named by its content (`quant.<hash8>.bin`), as the .gltf says.
+    let uri = read_json_any(&out.join("quant.gltf"))["buffers"][0]["uri"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    assert!(uri.starts_with("quant.") && uri.ends_with(".bin"), "{uri}");
+    assert!(out.join(&uri).exists(), ".gltf output writes its .bin");
     // Each output is what a single bake writes, byte for byte.
     let single = dir.join("single_b.glb");
     let o1 = curvbake(

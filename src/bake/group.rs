@@ -141,8 +141,14 @@ pub(super) fn group_geometry(
     };
     let buffer_bytes: usize = doc.buffers.iter().map(Vec::len).sum();
     let total_budget = *budget;
+    // Members drawing exactly the same triangles (same POSITION, indices and mode) add
+    // nothing: decoded once, so N such primitives cost what one costs.
+    let mut seen: std::collections::HashSet<(usize, Option<usize>, u64)> = Default::default();
     for &i in members {
         let p = &selected[i];
+        if !seen.insert((p.position, p.indices, p.mode)) {
+            continue;
+        }
         let ctx = || format!("primitive {}", p.prim);
         // Decode first (each accessor alone is bounded by its own bytes and gets the precise
         // error), then check the group's total against the budget before keeping it.
@@ -202,4 +208,42 @@ pub(super) fn check_finite(v: &[f64], what: &str) -> Result<()> {
         bail!("internal: estimator returned a non-finite {what} at welded vertex {i}");
     }
     Ok(())
+}
+
+/// Values are written as 32-bit floats: curvature of a valid but extremely small mesh (H ~
+/// 1/size) can exceed f32's range. That is the input's scale, not a bug, so the error says
+/// what to do instead of writing infinities.
+pub(super) fn fits_f32(
+    v: &[f64],
+    what: &str,
+    positions: &[[f64; 3]],
+    opts: &super::BakeOptions,
+) -> Result<()> {
+    use crate::curvature::Normalize;
+    let max = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    if max <= f32::MAX as f64 {
+        return Ok(());
+    }
+    let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+    for p in positions {
+        for c in 0..3 {
+            lo[c] = lo[c].min(p[c]);
+            hi[c] = hi[c].max(p[c]);
+        }
+    }
+    let diag = (0..3).map(|c| (hi[c] - lo[c]).powi(2)).sum::<f64>().sqrt();
+    let hint = match opts.curvature.normalize {
+        Normalize::BBox => "scale the mesh up before baking".to_string(),
+        Normalize::Length(l) => {
+            format!("use a smaller --normalize length= than {l}, or --normalize bbox")
+        }
+        Normalize::None => {
+            "pass --normalize bbox to store scale-free values (or scale the mesh up)".to_string()
+        }
+    };
+    bail!(
+        "{what} reaches {max:.3e}, beyond the range of the 32-bit floats glTF stores \
+         ({:.3e}): the mesh is {diag:.3e} units across; {hint}",
+        f32::MAX
+    );
 }

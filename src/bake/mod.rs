@@ -27,7 +27,7 @@ mod report;
 pub mod space;
 mod write;
 
-use group::{check_finite, BakeState, GroupCtx, Prim};
+use group::{check_finite, fits_f32, BakeState, GroupCtx, Prim};
 pub use record::{options_json, BakeRecord, RECORD_KEY};
 pub use report::{PrimitiveReport, Report, Stats, Timings};
 pub use space::{Space, SpaceMode};
@@ -45,7 +45,7 @@ use serde_json::Value;
 use std::time::Instant;
 
 /// Decoded bytes every mesh may use regardless of the asset's size (see `group::group_geometry`).
-pub const MIN_DECODE_BUDGET: usize = 16 << 20;
+pub const MIN_DECODE_BUDGET: usize = crate::gltf::safety::MIN_DECODE_BUDGET;
 
 /// Everything the bake needs besides the document.
 #[derive(Debug, Clone)]
@@ -129,9 +129,7 @@ pub fn bake(
     let mut state = BakeState {
         reports: vec![None; selected.len()],
         notes: Vec::new(),
-        budget: buffer_bytes
-            .saturating_mul(16)
-            .saturating_add(MIN_DECODE_BUDGET),
+        budget: crate::gltf::safety::decode_budget(buffer_bytes),
         replaced: Vec::new(),
     };
     let refs = crate::gltf::refs::accessor_refs(&doc.json);
@@ -362,9 +360,15 @@ fn bake_group(doc: &mut Document, ctx: &GroupCtx, state: &mut BakeState) -> Resu
     t.decode = clock.elapsed().as_secs_f64();
 
     let clock = Instant::now();
+    // The split triangles are only the weld's input: freed right after (peak memory).
+    let triangles = std::mem::take(&mut gg.triangles);
     let mut welded =
-        weld_by_position(&gg.positions, &gg.triangles, opts.weld_tolerance).context("welding")?;
+        weld_by_position(&gg.positions, &triangles, opts.weld_tolerance).context("welding")?;
+    drop(triangles);
     space::apply(&mut welded.mesh.positions, gg.scale);
+    // The welded mesh carries the triangles from here on: free the decoded copy before the
+    // estimate, the bake's peak (12 B per triangle, ~24 B per vertex).
+    gg.triangles = Vec::new();
     t.weld = clock.elapsed().as_secs_f64();
 
     let clock = Instant::now();
@@ -374,6 +378,7 @@ fn bake_group(doc: &mut Document, ctx: &GroupCtx, state: &mut BakeState) -> Resu
     check_finite(&curv.mean, "mean curvature")?;
     let warnings = cotan_warning(&welded.mesh, opts, ctx.index);
     state.notes.extend(warnings.iter().cloned());
+    fits_f32(&curv.mean, "mean curvature", &welded.mesh.positions, opts)?;
     let factor = curv.normalization_factor;
     let scatter = |v: &[f64]| -> Vec<f64> { welded.remap.iter().map(|&w| v[w as usize]).collect() };
     let mean = scatter(&curv.mean);
@@ -383,6 +388,8 @@ fn bake_group(doc: &mut Document, ctx: &GroupCtx, state: &mut BakeState) -> Resu
     {
         check_finite(&curv.k1, "k1")?;
         check_finite(&curv.k2, "k2")?;
+        fits_f32(&curv.k1, "k1", &welded.mesh.positions, opts)?;
+        fits_f32(&curv.k2, "k2", &welded.mesh.positions, opts)?;
         Some((scatter(&curv.k1), scatter(&curv.k2)))
     } else {
         if opts.curvature.principal {
@@ -397,15 +404,24 @@ fn bake_group(doc: &mut Document, ctx: &GroupCtx, state: &mut BakeState) -> Resu
     // Morph targets: curvature of the fully applied target minus the base, in the base's units.
     let clock = Instant::now();
     let morphs = if opts.morph_targets {
-        morph::morph_deltas(
+        let m = morph::morph_deltas(
             doc,
             ctx,
             &gg,
             &welded,
-            &curv,
-            auto.as_ref(),
+            (&curv, auto.as_ref()),
             &mut state.notes,
-        )?
+            &mut state.budget,
+        )?;
+        for d in m.iter().flatten() {
+            fits_f32(
+                d,
+                "morph target curvature delta",
+                &welded.mesh.positions,
+                opts,
+            )?;
+        }
+        m
     } else {
         Vec::new()
     };

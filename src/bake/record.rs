@@ -142,6 +142,7 @@ impl RecordedNeighborhood {
             Neighborhood::Rings(k) => RecordedNeighborhood::Rings(k),
             Neighborhood::Radius(r) => RecordedNeighborhood::Radius(r),
             Neighborhood::RadiusEdges(x) => RecordedNeighborhood::RadiusEdges(x),
+            Neighborhood::RadiusDiagonal(x) => RecordedNeighborhood::RadiusDiagonal(x),
         }
     }
 }
@@ -244,13 +245,14 @@ pub enum RecordedMethod {
     Cotan,
 }
 
-/// `{"rings": k}`, `{"radius": r}` or `{"radius_edges": x}`.
+/// `{"rings": k}`, `{"radius": r}`, `{"radius_edges": x}` or `{"radius_diagonal": x}`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum RecordedNeighborhood {
     Rings(u32),
     Radius(f64),
     RadiusEdges(f64),
+    RadiusDiagonal(f64),
 }
 
 /// Field smoothing as recorded.

@@ -15,6 +15,8 @@ use crate::gltf::{accessor, append, Document};
 use crate::mesh::weld::Welded;
 use crate::{bail, Context, Result};
 use serde_json::{json, Value};
+use std::collections::HashMap;
+use std::sync::Arc;
 use std::time::Instant;
 
 /// A group's estimates, scattered to every split vertex of the group (`GroupGeometry` order).
@@ -23,7 +25,8 @@ pub(super) struct Scattered {
     /// (k1, k2) when `--principal` and the estimator returned them.
     pub principal: Option<(Vec<f64>, Vec<f64>)>,
     /// Per morph target: the curvature delta, or None when that target cannot be baked.
-    pub morphs: Vec<Option<Vec<f64>>>,
+    /// Targets with the same accessors share one delta (and one written accessor).
+    pub morphs: Vec<Option<Arc<Vec<f64>>>>,
     pub factor: f64,
 }
 
@@ -43,7 +46,9 @@ pub(super) struct Estimated<'a> {
 struct Written {
     member: usize,
     accessor: usize,
-    values: Vec<f64>,
+    /// Value statistics and fallback counts (per POSITION accessor, shared by its members).
+    stats: Stats,
+    fallbacks: Vec<(String, usize)>,
     /// Colour packing: the user's COLOR_0 before any curvbake bake.
     color_original: Option<usize>,
 }
@@ -57,7 +62,7 @@ struct Dedupe {
     principal: Vec<(usize, usize)>,
     /// POSITION accessor -> `portable`'s COLOR_1 accessor.
     companion: Vec<(usize, usize)>,
-    /// (POSITION accessor, target) -> delta accessor.
+    /// (POSITION accessor, delta identity) -> delta accessor.
     morph: Vec<((usize, usize), usize)>,
 }
 
@@ -176,6 +181,20 @@ pub(super) fn write_group(
     for (&i, prev) in ctx.members.iter().zip(previous) {
         written.push(write_member(doc, ctx, est, enc, (i, prev), &mut dedupe)?);
     }
+    // Statistics depend only on the POSITION accessor: computed once per accessor, not once
+    // per primitive sharing it (N primitives over one accessor cost what one costs).
+    let mut per_position: HashMap<usize, (Stats, Vec<(String, usize)>)> = HashMap::new();
+    for w in &mut written {
+        let position = ctx.selected[w.member].position;
+        let (_, lo, hi) = est.gg.span(position);
+        let (st, fb) = per_position.entry(position).or_insert_with(|| {
+            (
+                Stats::of(&est.values.mean[lo..hi]),
+                fallback_counts(est.quality, &est.welded.remap[lo..hi]),
+            )
+        });
+        (w.stats, w.fallbacks) = (*st, fb.clone());
+    }
     for w in &written {
         write_record(doc, ctx, est, enc, w, t, state)?;
     }
@@ -284,7 +303,7 @@ fn write_member(
     }
     for (ti, delta) in est.values.morphs.iter().enumerate() {
         let Some(delta) = delta else { continue };
-        let key = (p.position, ti);
+        let key = (p.position, Arc::as_ptr(delta) as usize);
         let ma = match find(&dedupe.morph, key) {
             Some(a) => a,
             None => {
@@ -304,7 +323,8 @@ fn write_member(
     Ok(Written {
         member: i,
         accessor: acc,
-        values: values.to_vec(),
+        stats: Stats::default(),
+        fallbacks: Vec::new(),
         color_original,
     })
 }
@@ -349,7 +369,7 @@ fn main_values(
 }
 
 /// Targets that received a delta.
-fn baked_targets(morphs: &[Option<Vec<f64>>]) -> Vec<usize> {
+fn baked_targets(morphs: &[Option<Arc<Vec<f64>>>]) -> Vec<usize> {
     morphs
         .iter()
         .enumerate()
@@ -370,7 +390,7 @@ fn write_record(
 ) -> Result<()> {
     let opts = ctx.opts;
     let p = &ctx.selected[w.member];
-    let st = Stats::of(&w.values);
+    let st = w.stats;
     let semantic = ctx.semantic();
     let principal_name = ctx.principal_name();
     let targets = baked_targets(&est.values.morphs);
@@ -421,7 +441,7 @@ fn write_record(
         group: Some(ctx.index),
         vertices: hi - lo,
         welded_vertices: est.welded.mesh.positions.len(),
-        fallbacks: fallback_counts(est.quality, &est.welded.remap[lo..hi]),
+        fallbacks: w.fallbacks.clone(),
         stats: st,
         timings: t,
         accessor: Some(w.accessor),

@@ -6,8 +6,9 @@ use crate::curvature::{Method, Neighborhood, Normalize, Preset};
 use crate::gltf::pack::Pack;
 use crate::gltf::write::{self, WriteOptions};
 use crate::gltf::{materials, Document};
+use crate::lighting::{self, calibrate, calibrate::CalibrateOptions};
 use crate::obj::ObjNormals;
-use crate::shading::effects::Effects;
+use crate::shading::effects::{Effects, EXTRAS_KEY};
 use crate::{bail, Context, Result};
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
@@ -106,7 +107,8 @@ pub struct BakeArgs {
     /// Allow the output to replace the input file (or files it references).
     #[arg(long)]
     pub overwrite_input: bool,
-    /// Set effects (diffuse-gain,ambient-attenuation; default parameters) on --material(s).
+    /// Set effects on --material(s): diffuse-gain,ambient-attenuation (default parameters), or
+    /// `auto`: both, calibrated against ray-traced AO and inscattering (see `calibrate`).
     #[arg(long, value_name = "LIST")]
     pub effects: Option<String>,
     /// Material (index or exact name) that --effects/--profile apply to; repeatable. Default: all.
@@ -115,6 +117,10 @@ pub struct BakeArgs {
     /// JSON profile of effects: a curvature_lighting object, or {"materials": {NAME: {...}}}.
     #[arg(long, value_name = "FILE.json")]
     pub profile: Option<PathBuf>,
+    /// Memory the bake may use, e.g. 8G (default: the machine's available memory; also
+    /// CURVBAKE_MAX_MEMORY). A bake estimated to need more is refused before it allocates.
+    #[arg(long, value_name = "SIZE")]
+    pub max_memory: Option<String>,
     /// Print nothing but errors.
     #[arg(short, long, conflicts_with = "verbose")]
     pub quiet: bool,
@@ -211,7 +217,8 @@ pub fn obj_normals_from_args(a: &BakeArgs) -> Result<ObjNormals> {
 pub fn apply_effect_flags(doc: &mut Document, a: &BakeArgs) -> Result<Vec<usize>> {
     let mut changed = Vec::new();
     if let Some(p) = &a.profile {
-        let text = std::fs::read(p).with_context(|| format!("--profile {}", p.display()))?;
+        let text = crate::files::read_regular(p, 64 << 20)
+            .with_context(|| format!("--profile {}", p.display()))?;
         let v: serde_json::Value =
             serde_json::from_slice(&text).with_context(|| format!("--profile {}", p.display()))?;
         changed.extend(
@@ -219,7 +226,19 @@ pub fn apply_effect_flags(doc: &mut Document, a: &BakeArgs) -> Result<Vec<usize>
                 .with_context(|| format!("--profile {}", p.display()))?,
         );
     }
-    if let Some(list) = &a.effects {
+    if a.effects.as_deref().map(str::trim) == Some("auto") {
+        // Fit both effects per selected material against ray-traced references.
+        let both = Effects::from_list("diffuse-gain,ambient-attenuation")?;
+        let req = calibrate::requests(&doc.json, &a.materials, both)?;
+        let o = CalibrateOptions {
+            weld_tolerance: a.weld_tolerance,
+            ..CalibrateOptions::default()
+        };
+        for m in calibrate::calibrate(doc, &req, &o)?.materials {
+            materials::set_lighting(&mut doc.json, m.material, m.to_json())?;
+            changed.push(m.material);
+        }
+    } else if let Some(list) = &a.effects {
         let e = Effects::from_list(list).context("--effects")?;
         if e.is_empty() {
             bail!("--effects '{list}' names no effect");
@@ -234,6 +253,58 @@ pub fn apply_effect_flags(doc: &mut Document, a: &BakeArgs) -> Result<Vec<usize>
     changed.sort_unstable();
     changed.dedup();
     Ok(changed)
+}
+
+/// When materials carry a calibration (`--effects auto`, or a `calibrate` profile), bake the
+/// curvature they were calibrated on: [`lighting::curvature_options`] at their radius, so the
+/// baked values and the parameters agree as written. Flags that would change it are refused,
+/// and so are materials calibrated at different radii or mixed with uncalibrated ones.
+pub fn apply_calibrated_curvature(
+    doc: &Document,
+    a: &BakeArgs,
+    opts: &mut BakeOptions,
+) -> Result<()> {
+    let mut radii = Vec::new();
+    let mut plain = Vec::new();
+    for (i, m) in doc.array("materials").iter().enumerate() {
+        let Some(l) = m.get("extras").and_then(|x| x.get(EXTRAS_KEY)) else {
+            continue;
+        };
+        if Effects::from_json(l).is_ok_and(|e| !e.is_empty()) {
+            match calibrate::calibrated_radius(l) {
+                Some(r) => radii.push((i, r)),
+                None => plain.push(i),
+            }
+        }
+    }
+    let Some(&(first, r)) = radii.first() else {
+        return Ok(());
+    };
+    if let Some(&(i, r2)) = radii.iter().find(|(_, x)| *x != r) {
+        bail!("materials {first} and {i} were calibrated at different curvature radii ({r} and {r2} x diagonal), but one curvature attribute is baked; calibrate them together");
+    }
+    if let Some(i) = plain.first() {
+        bail!("material {first} is calibrated (curvature radius {r} x diagonal) but material {i} calls for effects without a calibration; one curvature attribute serves both: calibrate all or none (--effects auto)");
+    }
+    let set = [
+        ("--method", a.method.is_some()),
+        ("--rings", a.rings.is_some()),
+        ("--radius", a.radius.is_some()),
+        ("--radius-edges", a.radius_edges.is_some()),
+        ("--degree", a.degree.is_some()),
+        ("--smooth", a.smooth.is_some()),
+        (
+            "--normalize",
+            a.normalize.as_deref().is_some_and(|n| n != "bbox"),
+        ),
+    ];
+    if let Some((flag, _)) = set.iter().find(|(_, on)| *on) {
+        bail!("{flag} conflicts with calibrated lighting: the calibration fixes the curvature (quadric, metric ball of {r} x diagonal, --normalize bbox)");
+    }
+    opts.curvature = lighting::curvature_options(r);
+    opts.curvature.principal = a.principal;
+    opts.preset_name = "calibrated".into();
+    Ok(())
 }
 
 /// A one-line progress bar on stderr, drawn only when stderr is a terminal (and not -q).
@@ -333,17 +404,31 @@ pub fn bake_file(
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Report> {
     let start = Instant::now();
-    let opts = options_from_args(a)?;
+    let mut opts = options_from_args(a)?;
     write::Format::from_path(output)?;
+    let input_file = input.display().to_string();
+    // Memory: the load, then the bake, each checked before it allocates.
+    let limit = crate::memory::limit(a.max_memory.as_deref())?;
+    if let Ok(m) = std::fs::metadata(input) {
+        let obj = input
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("obj"));
+        crate::memory::check(crate::memory::load_need(m.len(), obj), &limit, "loading it")
+            .with_context(|| input_file.clone())?;
+    }
     let mut doc =
         crate::load::load_input_with(input, a.allow_external_uris, obj_normals_from_args(a)?)?;
-    let input_file = input.display().to_string();
+    let held: usize = doc.buffers.iter().map(Vec::len).sum();
+    let need = crate::memory::bake_need(&doc, opts.curvature.principal, opts.morph_targets)
+        .saturating_add(held as u64);
+    crate::memory::check(need, &limit, "the bake").with_context(|| input_file.clone())?;
     let changed = apply_effect_flags(&mut doc, a).with_context(|| input_file.clone())?;
+    apply_calibrated_curvature(&doc, a, &mut opts).with_context(|| input_file.clone())?;
     let report = bake::bake(&mut doc, &opts, progress);
     let mut report = report.with_context(|| input_file.clone())?;
     let mut protected = vec![input.to_path_buf()];
     protected.extend(write::referenced_files(&doc));
-    let notes = write::write(
+    let mut plan = write::prepare(
         &doc,
         output,
         &WriteOptions {
@@ -351,18 +436,33 @@ pub fn bake_file(
             protected,
         },
     )?;
-    report.notes.extend(notes);
+    report.notes.extend(plan.notes.clone());
     if let Some(rp) = report_path {
         let mut j = report.to_json();
         j["input"] = serde_json::json!(input_file);
         j["output"] = serde_json::json!(output.display().to_string());
         j["materials_set"] = serde_json::json!(changed);
         j["seconds_total"] = serde_json::json!(start.elapsed().as_secs_f64());
+        if let Some(peak) = peak_rss_bytes() {
+            j["peak_rss_bytes"] = serde_json::json!(peak);
+        }
         let mut text = serde_json::to_vec_pretty(&j)?;
         text.push(b'\n');
-        write::atomic_write(rp, text).with_context(|| format!("--report {}", rp.display()))?;
+        // Written with the output, all-or-nothing; never onto the input, a file it uses or
+        // the output.
+        plan.add_file(rp, "--report", text)
+            .with_context(|| format!("--report {}", rp.display()))?;
     }
+    plan.commit()?;
     Ok(report)
+}
+
+/// The process's peak resident memory so far (VmHWM in /proc/self/status; Linux only).
+fn peak_rss_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
 }
 
 /// Prints what a bake did (stderr): counts, notes, warnings, and with -v every primitive.
@@ -371,7 +471,7 @@ pub(super) fn print_summary(r: &Report, a: &BakeArgs, output: &Path, secs: f64) 
     eprintln!(
         "curvbake: baked {} primitive(s), skipped {skipped}, wrote {} in {secs:.2}s",
         r.baked(),
-        output.display()
+        crate::error::escape_controls(&output.display().to_string())
     );
     for n in &r.non_uniform_instances {
         eprintln!(
@@ -380,7 +480,7 @@ pub(super) fn print_summary(r: &Report, a: &BakeArgs, output: &Path, secs: f64) 
         );
     }
     for n in &r.notes {
-        eprintln!("curvbake: note: {n}");
+        eprintln!("curvbake: note: {}", crate::error::escape_controls(n));
     }
     for w in &r.warnings {
         eprintln!("curvbake: warning: {w}");

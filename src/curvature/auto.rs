@@ -547,7 +547,7 @@ pub fn estimate_auto(
         neighborhood: hood,
         ..*opts
     }
-    .fit_params(mel);
+    .fit_params(mel, crate::mesh::bbox_diagonal(positions));
     // Auto's own balls are per vertex, in the tangent plane (an override keeps its meaning).
     let radii: Option<Vec<f64>> = match (auto.neighborhood, hood) {
         (None, Neighborhood::RadiusEdges(x)) => Some(

@@ -70,7 +70,10 @@ impl FromStr for Neighborhood {
         if let Some(x) = s.strip_prefix("edges").and_then(num) {
             return Ok(Neighborhood::RadiusEdges(x));
         }
-        bail!("neighbourhood must be ringsK, radiusR or edgesX (R, X > 0), got '{s}'")
+        if let Some(x) = s.strip_prefix("diag").and_then(num) {
+            return Ok(Neighborhood::RadiusDiagonal(x));
+        }
+        bail!("neighbourhood must be ringsK, radiusR, edgesX or diagD (R, X, D > 0), got '{s}'")
     }
 }
 
@@ -81,6 +84,7 @@ impl fmt::Display for Neighborhood {
             // Rust's shortest round-trip form: `2`, `2.5`, `0.1` (never a trailing `.0`).
             Neighborhood::Radius(r) => write!(f, "radius{r}"),
             Neighborhood::RadiusEdges(x) => write!(f, "edges{x}"),
+            Neighborhood::RadiusDiagonal(x) => write!(f, "diag{x}"),
         }
     }
 }
