@@ -221,7 +221,13 @@ fn scattered_300k_corner_obj_ngon_imports_fast() {
         curvbake(&["inspect", input.to_str().unwrap()], &[])
     });
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(String::from_utf8_lossy(&o.stdout).contains("300000"));
+    // n - 2 triangles (a flat n-gon); vertices are split where the generated normals face
+    // opposite ways (the fallback fan folds over itself), so count indices, not vertices.
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains(&(3 * (300_000 - 2)).to_string()),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
 }
 
 #[test]
@@ -249,6 +255,7 @@ fn self_intersecting_obj_ngon_falls_back_to_a_fan_and_bakes_fast() {
         .as_u64()
         .unwrap() as usize;
     let h = read_f32_accessor(&j, &common::glb_bin(&output).unwrap(), acc);
-    assert_eq!(h.len(), 100_000);
+    // Every position at least once; the generated normals split the folded fan's corners.
+    assert!(h.len() >= 100_000, "{}", h.len());
     assert!(h.iter().all(|&x| x == 0.0), "a flat fan has H = 0");
 }

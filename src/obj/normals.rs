@@ -41,7 +41,10 @@ fn unit(v: [f64; 3]) -> Option<[f64; 3]> {
 /// Zero-area triangles add nothing; a corner whose sum is zero takes +Z. `groups` (one per
 /// triangle) is read only for [`Smoothing::Groups`]. Ids must be < `id_count`.
 ///
-/// Cost: O(sum over positions of valence^2) time, O(triangles) memory.
+/// Cost: O(T log T) time for smoothing groups; for a crease angle, O(T log T + sum over
+/// positions of d^2), d the number of distinct face normals around a position (1 on a flat
+/// fan, the valence on a cone's apex); above `MAX_CLASSES` distinct normals a corner compares
+/// against an even sample of them, weighted by the stride. O(T) memory.
 pub fn corner_normals(
     positions: &[[f64; 3]],
     position_id: &[u32],
@@ -55,11 +58,17 @@ pub fn corner_normals(
         .map(|&t| face_normal(positions, t))
         .collect();
     let units: Vec<Option<[f64; 3]>> = normals.iter().map(|&n| unit(n)).collect();
-    // CSR: triangles around each position id.
+    // CSR: distinct triangles around each position id (a triangle touching P twice, which is
+    // degenerate, is listed once: its corners are pushed consecutively).
     let mut start = vec![0usize; id_count + 1];
-    for t in triangles {
+    let mut last = vec![u32::MAX; id_count];
+    for (ti, t) in triangles.iter().enumerate() {
         for &v in t {
-            start[position_id[v as usize] as usize + 1] += 1;
+            let id = position_id[v as usize] as usize;
+            if last[id] != ti as u32 {
+                last[id] = ti as u32;
+                start[id + 1] += 1;
+            }
         }
     }
     for i in 0..id_count {
@@ -67,47 +76,99 @@ pub fn corner_normals(
     }
     let mut fill = start.clone();
     let mut around = vec![0u32; start[id_count]];
+    last.iter_mut().for_each(|l| *l = u32::MAX);
     for (ti, t) in triangles.iter().enumerate() {
         for &v in t {
             let id = position_id[v as usize] as usize;
-            around[fill[id]] = ti as u32;
-            fill[id] += 1;
+            if last[id] != ti as u32 {
+                last[id] = ti as u32;
+                around[fill[id]] = ti as u32;
+                fill[id] += 1;
+            }
         }
     }
-    let smooth = |a: usize, b: usize| -> bool {
-        if a == b {
-            return true;
-        }
+    // A triangle's class at a position: triangles of one class get the same corner normal.
+    // Groups: the group (0 = flat: the triangle alone); crease: the exact unit normal (a
+    // zero-area triangle alone). `None` = a class of its own.
+    let class_key = |t: usize| -> Option<[u64; 3]> {
         match smoothing {
-            Smoothing::Groups => groups[a] != 0 && groups[a] == groups[b],
-            Smoothing::Crease { cos_angle } => match (units[a], units[b]) {
-                (Some(x), Some(y)) => x[0] * y[0] + x[1] * y[1] + x[2] * y[2] >= cos_angle,
-                _ => false,
-            },
+            Smoothing::Groups => (groups[t] != 0).then(|| [groups[t] as u64, 0, 0]),
+            Smoothing::Crease { .. } => units[t].map(|u| u.map(|x| (x + 0.0).to_bits())),
         }
     };
-    let mut out = Vec::with_capacity(triangles.len() * 3);
-    for (ti, t) in triangles.iter().enumerate() {
-        for &v in t {
-            let id = position_id[v as usize] as usize;
-            let mut sum = [0.0; 3];
-            let mut seen: Vec<u32> = Vec::new();
-            for &o in &around[start[id]..start[id + 1]] {
-                // A triangle touching P twice (degenerate) is counted once.
-                if seen.contains(&o) || !smooth(ti, o as usize) {
-                    continue;
-                }
-                seen.push(o);
-                for k in 0..3 {
-                    sum[k] += normals[o as usize][k];
+    let mut out = vec![[0.0f32, 0.0, 1.0]; triangles.len() * 3];
+    let mut items: Vec<(Option<[u64; 3]>, u32)> = Vec::new();
+    let mut classes: Vec<([f64; 3], Option<[f64; 3]>, usize, usize)> = Vec::new();
+    for id in 0..id_count {
+        let list = &around[start[id]..start[id + 1]];
+        items.clear();
+        items.extend(list.iter().map(|&o| (class_key(o as usize), o)));
+        items.sort_unstable();
+        // Classes: (sum of normals, representative unit, first item, end item).
+        classes.clear();
+        let mut i = 0;
+        while i < items.len() {
+            let mut j = i + 1;
+            if items[i].0.is_some() {
+                while j < items.len() && items[j].0 == items[i].0 {
+                    j += 1;
                 }
             }
-            let n = unit(sum).or(units[ti]).unwrap_or([0.0, 0.0, 1.0]);
-            out.push(n.map(|x| x as f32));
+            let mut sum = [0.0; 3];
+            for it in &items[i..j] {
+                let n = normals[it.1 as usize];
+                for k in 0..3 {
+                    sum[k] += n[k];
+                }
+            }
+            classes.push((sum, units[items[i].1 as usize], i, j));
+            i = j;
+        }
+        let d = classes.len();
+        let stride = d.div_ceil(MAX_CLASSES).max(1);
+        for c in 0..d {
+            let (own, u, lo, hi) = classes[c];
+            let mut sum = own;
+            if let (Smoothing::Crease { cos_angle }, Some(x), true) =
+                (smoothing, u, items[lo].0.is_some())
+            {
+                // Summed in class order (not own class first), so classes that are smooth
+                // with the same set get bit-identical normals (seam twins, one-region fans).
+                sum = [0.0; 3];
+                if c % stride != 0 {
+                    sum = own;
+                }
+                for (j, &(sj, uj, lj, _)) in classes.iter().enumerate().step_by(stride) {
+                    let w = if j == c { 1.0 } else { stride as f64 };
+                    let smooth = j == c
+                        || items[lj].0.is_some() && {
+                            let y = uj.expect("a keyed crease class has a unit normal");
+                            x[0] * y[0] + x[1] * y[1] + x[2] * y[2] >= cos_angle
+                        };
+                    if smooth {
+                        for k in 0..3 {
+                            sum[k] += sj[k] * w;
+                        }
+                    }
+                }
+            }
+            for it in &items[lo..hi] {
+                let t = it.1 as usize;
+                let n = unit(sum).or(units[t]).unwrap_or([0.0, 0.0, 1.0]);
+                for (k, &v) in triangles[t].iter().enumerate() {
+                    if position_id[v as usize] as usize == id {
+                        out[3 * t + k] = n.map(|x| x as f32);
+                    }
+                }
+            }
         }
     }
     out
 }
+
+/// Distinct face normals around one position compared pairwise before sampling (see
+/// [`corner_normals`]).
+const MAX_CLASSES: usize = 2048;
 
 #[cfg(test)]
 mod tests {
