@@ -98,7 +98,7 @@ pub fn corner_normals(
     };
     let mut out = vec![[0.0f32, 0.0, 1.0]; triangles.len() * 3];
     let mut items: Vec<(Option<[u64; 3]>, u32)> = Vec::new();
-    let mut classes: Vec<([f64; 3], Option<[f64; 3]>, usize, usize)> = Vec::new();
+    let mut classes: Vec<Class> = Vec::new();
     for id in 0..id_count {
         let list = &around[start[id]..start[id + 1]];
         items.clear();
@@ -165,6 +165,10 @@ pub fn corner_normals(
     }
     out
 }
+
+/// Triangles of one class around a position: (sum of their normals, representative unit
+/// normal, first item, end item) in the position's sorted item list.
+type Class = ([f64; 3], Option<[f64; 3]>, usize, usize);
 
 /// Distinct face normals around one position compared pairwise before sampling (see
 /// [`corner_normals`]).
