@@ -25,7 +25,7 @@ pub mod inscatter;
 pub mod sampling;
 pub mod source;
 
-use crate::curvature::{self, Method, Neighborhood, Normalize, Options, Smoothing};
+use crate::curvature::{self, Neighborhood, Normalize, Options, Preset};
 use crate::mesh::normals::vertex_normals;
 use crate::mesh::topology::Topology;
 use crate::mesh::TriMesh;
@@ -167,21 +167,11 @@ pub fn orientation(mesh: &TriMesh) -> f64 {
 /// the model's `C = -H` (scale 1). `curvbake bake` uses exactly these options for a
 /// material with a calibration, so the baked values and the parameters agree as written.
 pub fn curvature_options(radius: f64) -> Options {
+    // `fast` is the paper's unsmoothed degree-2 fit; only the neighbourhood and units differ.
     Options {
-        method: Method::Quadric,
-        degree: 2,
         neighborhood: Neighborhood::RadiusDiagonal(radius),
-        gaussian_weights: false,
-        refit: false,
-        smoothing: Smoothing {
-            iterations: 0,
-            step: 0.5,
-            robust: false,
-        },
-        clamp_percentile: None,
         normalize: Normalize::BBox,
-        principal: false,
-        offset: false,
+        ..Options::from_preset(Preset::Fast)
     }
 }
 
