@@ -183,7 +183,7 @@ pub fn render(doc: &Document) -> Result<String> {
             "prim",
             "noise (edges)",
             "quartic noise",
-            "clean",
+            "class (coarse share)",
             "anisotropy",
             "degree",
             "neighbourhood",
@@ -222,7 +222,15 @@ fn auto_row(m: usize, p: usize, a: &AutoRecord) -> Vec<String> {
         p.to_string(),
         fmt_num(a.noise),
         fmt_num(a.quartic_noise),
-        a.clean.to_string(),
+        format!(
+            "{} ({})",
+            match (a.coarse, a.clean) {
+                (true, _) => "coarse",
+                (false, true) => "clean",
+                (false, false) => "noisy",
+            },
+            fmt_num(a.coarse_share)
+        ),
         fmt_num(a.anisotropy),
         a.degree.to_string(),
         hood,

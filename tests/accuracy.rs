@@ -395,6 +395,14 @@ fn auto_meets_the_noise_targets() {
                 choice.noise
             );
             assert!(!choice.clean);
+            // Noise is not mistaken for coarse sampling (it barely moves the quadratic).
+            // (The 13:1 torus's 18 segments around the tube sit at the threshold: 0.35.)
+            let share = if s == Surface::TorusAniso { 0.5 } else { 0.02 };
+            assert!(
+                !choice.coarse && choice.coarse_share < share,
+                "{} noise {noise}: {choice:?}",
+                s.name()
+            );
         }
     }
 }
@@ -448,17 +456,23 @@ fn auto_on_noisy_real_meshes_correlates_with_auto_on_the_originals() {
     use curvbake::mesh::topology::Topology;
     // Issue 9 target: Pearson >= 0.95 between auto on a copy with noise 0.1 mean edge along
     // the vertex normals and auto on the original. Measured: spot 0.959, cow 0.968, fandisk
-    // 0.973, suzanne 0.996 — met; teapot 0.716 — MISSED (open boundaries and non-manifold
-    // spots: the original reads as noisy (0.05 edges) and gets 3 rings, the copy 4 rings, and
-    // the boundary values differ most), asserted at its measured value.
+    // 0.973, suzanne 0.997 — met; teapot 0.724 — MISSED, asserted at its measured value:
+    // the spout's rim (vertices ~1900-2080 of the welded mesh, an open tube of few segments)
+    // reads H ~ 14 on the original and 1 or -10 on the noisy copy, whatever the neighbourhood
+    // and smoothing (2-4 rings x 0-32 steps: at most 0.72).
     for (name, bound) in [
         ("spot.obj", 0.95),
         ("cow.obj", 0.95),
         ("fandisk.obj", 0.95),
         ("suzanne.obj", 0.95),
-        ("teapot.obj", 0.70),
+        ("teapot.obj", 0.71),
     ] {
-        let m = obj_mesh(name);
+        // Welded exactly, as `curvbake bake` does: the teapot's patches repeat their seam
+        // positions (3644 -> 3241 vertices), and noise on unwelded copies would tear the seams.
+        let raw = obj_mesh(name);
+        let m = curvbake::mesh::weld::weld_by_position(&raw.positions, &raw.triangles, 0.0)
+            .unwrap()
+            .mesh;
         let topo = Topology::build(&m).unwrap();
         let normals = vertex_normals(&m.positions, &topo);
         let sigma = 0.1 * topo.mean_edge_length(&m.positions);
@@ -468,8 +482,9 @@ fn auto_on_noisy_real_meshes_correlates_with_auto_on_the_originals() {
             let d = sigma * rng.normal();
             *p = [p[0] + d * n[0], p[1] + d * n[1], p[2] + d * n[2]];
         }
-        let a = estimate(&m, &Preset::Auto.options()).unwrap();
-        let b = estimate(&noisy, &Preset::Auto.options()).unwrap();
+        let (a, ca) = estimate_reported(&m, &Preset::Auto.options()).unwrap();
+        let (b, cb) = estimate_reported(&noisy, &Preset::Auto.options()).unwrap();
+        eprintln!("{name}: original {ca:?}\n  noisy {cb:?}");
         // Vertices in no valid triangle are 0 in both; score the rest.
         let keep: Vec<usize> = (0..m.positions.len())
             .filter(|&v| !topo.is_isolated(v))
@@ -478,5 +493,53 @@ fn auto_on_noisy_real_meshes_correlates_with_auto_on_the_originals() {
         let r = pearson(&x, &y);
         eprintln!("{name}: Pearson {r:.4}");
         assert!(r >= bound, "{name}: Pearson {r} < {bound}");
+    }
+}
+
+#[test]
+fn auto_on_coarse_meshes_does_not_read_their_shape_as_noise() {
+    // Game-style UV spheres. A quartic's residual on a ball of 2.5 mean edges is the sphere's
+    // own higher-order terms once the ball spans a curvature radius; before the resolution
+    // check auto read the 12 x 6 sphere's as noise 0.12 and chose 4 rings and 128 smoothing
+    // steps: H = 2.09 everywhere (truth 1). Measured now: 12 x 6 coarse, 2-ring degree 2,
+    // error 26 % (balanced 27 %, degree 4 on the 2-ring 50 %); 24 x 12 and 48 x 24 clean,
+    // degree 4, 0.7 % and 0.02 %.
+    for (lon, lat, coarse, bound) in [
+        (12, 6, true, 0.30),
+        (24, 12, false, 0.01),
+        (48, 24, false, 0.001),
+    ] {
+        let s = uv_sphere(lon, lat, 1.0);
+        let (c, choice) = estimate_reported(&s.mesh, &Preset::Auto.options()).unwrap();
+        let choice = choice.unwrap();
+        let e = relative_error(&c.mean, &s);
+        assert_eq!(choice.coarse, coarse, "{lon} x {lat}: {choice:?}");
+        assert!(
+            e <= bound,
+            "{lon} x {lat}: error {e} > {bound} ({choice:?})"
+        );
+        if coarse {
+            assert_eq!((choice.degree, choice.smoothing), (2, 0), "{choice:?}");
+            assert_eq!(
+                choice.neighborhood,
+                Some(curvbake::curvature::Neighborhood::Rings(2))
+            );
+        } else {
+            assert!(choice.clean && choice.degree == 4, "{choice:?}");
+        }
+        // Scaling the mesh changes neither the choice nor the relative values.
+        let mut big = s.mesh.clone();
+        for p in &mut big.positions {
+            *p = [p[0] * 1e3, p[1] * 1e3, p[2] * 1e3];
+        }
+        let (cb, cbig) = estimate_reported(&big, &Preset::Auto.options()).unwrap();
+        assert_eq!(cbig.unwrap().coarse, coarse);
+        for (a, b) in c.mean.iter().zip(&cb.mean) {
+            assert!(
+                (a - b * 1e3).abs() <= 1e-6 * a.abs().max(1.0),
+                "{a} vs {}",
+                b * 1e3
+            );
+        }
     }
 }

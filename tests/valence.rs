@@ -78,7 +78,9 @@ fn flat_100k_fan_is_fast_and_exactly_flat_for_every_method() {
         if name != "cotan" {
             assert!(c.quality[0].points < 400, "{name}: {:?}", c.quality[0]);
         }
-        if name != "accurate" {
+        // (The default reads the fan as clean and anisotropic, so it fits degree 4 too, on
+        // the hub's sampled 2-ring.)
+        if name != "accurate" && name != "default" {
             assert_eq!(c.quality[0].fallback, Fallback::None, "{name}");
         }
     }

@@ -108,6 +108,13 @@ pub struct AutoRecord {
     /// `noise` is at most 0.001.
     pub quartic_noise: f64,
     pub clean: bool,
+    /// Share of the noise samples too coarse to measure noise at (mean edge x largest
+    /// |principal curvature| above 0.35); above 0.5 the mesh is `coarse` and gets degree 2
+    /// on the 2-ring without smoothing.
+    #[serde(default)]
+    pub coarse_share: f64,
+    #[serde(default)]
+    pub coarse: bool,
     /// Median longest / shortest incident edge (anisotropic above 6).
     pub anisotropy: f64,
     /// Chosen fit degree, neighbourhood (`rings` or tangent-plane `radius_edges` in local
@@ -127,6 +134,8 @@ impl AutoRecord {
             noise_samples: c.noise_samples,
             quartic_noise: c.quartic_noise,
             clean: c.clean,
+            coarse_share: c.coarse_share,
+            coarse: c.coarse,
             anisotropy: c.anisotropy,
             degree: c.degree,
             neighborhood: c.neighborhood.map(RecordedNeighborhood::new),

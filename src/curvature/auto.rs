@@ -34,11 +34,11 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use super::quadric::{
-    curvature_at, fit_vertex, min_points, FitParams, FitScratch, VertexCurvature,
+    curvature_at, fit_vertex, min_points, FitParams, FitScratch, Hood, VertexCurvature,
 };
 use super::smooth::{vertex_areas, Smoother};
 use super::{Curvature, Fallback, Neighborhood, Options, Quality};
-use crate::mesh::neighborhood::{metric_ball, Scratch};
+use crate::mesh::neighborhood::{metric_ball, Scratch, MAX_EXPAND};
 use crate::mesh::normals::vertex_normal;
 use crate::mesh::topology::Topology;
 use crate::mesh::{cross, dot, norm, normalized, scale, sub, CHUNK};
@@ -54,6 +54,12 @@ pub const BALL_LONGEST_EDGES: f64 = 2.0;
 /// medians: regular grids and geodesic spheres 1.2-1.7, random hull triangulations ~3-4, the
 /// 13:1 torus 13).
 pub const ANISOTROPIC: f64 = 6.0;
+/// Longest / shortest incident edge above which a vertex of an anisotropic mesh is a sliver
+/// (a fan's rim, a degenerate strip), not a grid point: its ball of two longest edges would
+/// span the mesh (a 100k-triangle fan's rim vertices reach every other: 19 s), so it is
+/// fitted on its 2-ring instead. Grids of 13:1 triangles read 13-20. So is a hub of valence
+/// above [`MAX_EXPAND`] (a fan's centre), whose neighbourhood is sampled.
+pub const SLIVER: f64 = 64.0;
 /// Most smoothing steps on anisotropic meshes: the one-ring step diffuses as far across a
 /// long edge as along a short one, so it blurs across the long edges 10x faster, and the
 /// discrepancy of `select_smoothing` does not see that bias (measured on the noisy 13:1
@@ -79,6 +85,22 @@ pub const NU_CLEAN: f64 = 0.001;
 pub const SCALES: [u32; 9] = [0, 2, 4, 8, 16, 32, 64, 128, 256];
 /// Step of the smoothing scales.
 pub const STEP: f64 = 0.5;
+/// Resolution (local mean edge x largest |principal curvature| of a quadratic fit in the
+/// noise ball) above which a sample is under-resolved: its ball of 2.5 mean edges spans
+/// more than ~0.9 curvature radii, so a quartic's residual there is the surface's own
+/// higher-order terms, not noise (for a sphere it is ~15 res^5 mean edges: 0.08 at 0.5).
+/// Measured: UV spheres of 12 x 24 read 0.28 and are estimated best by the clean choice
+/// (degree 4: 0.7 % error), 6 x 12 read 0.96 (degree 4: 50 %, degree 2 2-ring: 26 %, the
+/// old noise reading 0.12 chose 4 rings and 128 steps: 109 %); noise of 0.2 mean edges moves
+/// the quadratic's curvature by ~0.03 / mean edge.
+pub const RES_COARSE: f64 = 0.35;
+/// Meshes with more than this share of under-resolved samples are coarse: degree 2 on the
+/// 2-ring, no smoothing (the least-blurring fit; noise cannot be told from shape there).
+/// Measured shares: UV spheres of 12 x 6 1.0, 24 x 12 0; analytic meshes at any noise 0
+/// (the 13:1 torus 0.35); the real fixtures 0.26 (fandisk) to 0.69 (suzanne), which keep
+/// the noise path: at 0.5 the cow (0.53) went unsmoothed and its noisy copy's estimate
+/// correlated 0.87 with it, against 0.97 on the noise path.
+pub const COARSE_SHARE: f64 = 0.75;
 /// Subsample size of the noise measurement: `min(V, SAMPLES_BASE + V / SAMPLES_PER, SAMPLES_MAX)`.
 const SAMPLES_BASE: usize = 256;
 const SAMPLES_PER: usize = 128;
@@ -119,7 +141,13 @@ pub struct AutoChoice {
     pub noise_samples: usize,
     /// Predicted relative H noise of a quartic fit (median H noise over median |H|).
     pub quartic_noise: f64,
-    /// Mesh classified as clean (`quartic_noise <= RHO4_CLEAN` or `noise <= NU_CLEAN`).
+    /// Share of the noise samples that are under-resolved ([`RES_COARSE`]).
+    pub coarse_share: f64,
+    /// Mesh classified as coarse (`coarse_share > COARSE_SHARE`): degree 2, 2-ring, no
+    /// smoothing, whatever the noise reads.
+    pub coarse: bool,
+    /// Mesh classified as clean (not coarse, and `quartic_noise <= RHO4_CLEAN` or
+    /// `noise <= NU_CLEAN`).
     pub clean: bool,
     /// Median longest / shortest incident edge.
     pub anisotropy: f64,
@@ -165,6 +193,9 @@ struct NoiseSample {
     sd4: f64,
     /// |H| of the quartic fit (1/mesh units): the signal the noise is compared with.
     h: f64,
+    /// Resolution: the local mean edge times the largest |principal curvature| of a
+    /// quadratic fit in the same ball (see [`RES_COARSE`]).
+    res: f64,
 }
 
 /// Standard deviation of the H of a height fit with design `a` (scaled coordinates, columns
@@ -275,13 +306,18 @@ fn noise_at(
             }
         }
     }
-    let (res, _, _, x) = qr_residual(a4, &z)?;
-    let sigma = res / ((m - 15) as f64).sqrt() * radius;
+    // The quadratic part alone: barely moved by noise (its H noise is ~0.1 sigma / R^2 at 20
+    // points), so its curvature tells a coarse surface from a noisy one.
+    let (_, _, _, x2) = qr_residual(a4.columns(0, 6).into_owned(), &z)?;
+    let kmax = ((x2[3] + x2[5]).abs() + ((x2[3] - x2[5]).powi(2) + x2[4] * x2[4]).sqrt()) * inv;
+    let (rss, _, _, x) = qr_residual(a4, &z)?;
+    let sigma = rss / ((m - 15) as f64).sqrt() * radius;
     // Scaled units: z' = z / R, H' = a' + c', H = H' / R; noise sigma' = sigma / R.
     let h = ((x[3] + x[5]) * inv).abs();
     let sd4 = h_noise_factor(d4).map_or(f64::INFINITY, |f| f * inv * inv * sigma);
     let nu = sigma / edges[0];
-    (nu.is_finite() && h.is_finite()).then_some(NoiseSample { nu, sd4, h })
+    let res = kmax * edges[0];
+    (nu.is_finite() && h.is_finite() && res.is_finite()).then_some(NoiseSample { nu, sd4, h, res })
 }
 
 /// The value at quantile `q` of `x` (sorted copy; nearest rank). 0 when empty.
@@ -302,6 +338,8 @@ struct Measured {
     /// Median degree-4 H noise over median |H|: the relative noise a quartic fit would show.
     rho4: f64,
     samples: usize,
+    /// Share of the measured samples that are under-resolved (`res > RES_COARSE`).
+    coarse: f64,
 }
 
 /// Measures noise and H-noise factors on the subsample (module comment, step 2).
@@ -323,6 +361,7 @@ fn measure_noise(positions: &[[f64; 3]], topo: &Topology, edges: &[[f64; 3]]) ->
         })
         .collect();
     let ok: Vec<NoiseSample> = samples.into_iter().flatten().collect();
+    let coarse = ok.iter().filter(|s| s.res > RES_COARSE).count() as f64 / ok.len().max(1) as f64;
     let col = |f: fn(&NoiseSample) -> f64| ok.iter().map(f).collect::<Vec<f64>>();
     let (nus, sd4, hs) = (col(|s| s.nu), col(|s| s.sd4), col(|s| s.h));
     let h = quantile(&hs, 0.5);
@@ -332,6 +371,7 @@ fn measure_noise(positions: &[[f64; 3]], topo: &Topology, edges: &[[f64; 3]]) ->
         nu_p90: quantile(&nus, 0.9),
         rho4: if rho4.is_finite() { rho4 } else { 0.0 },
         samples: ok.len(),
+        coarse,
     }
 }
 
@@ -412,6 +452,11 @@ fn fit_all(
     principal: bool,
 ) -> Curvature {
     let n = topo.vertex_count();
+    // Vertices whose ball radius is 0 (slivers, see `SLIVER`) are fitted on their 2-ring.
+    let slivers = FitParams {
+        hood: Hood::Rings(2),
+        ..base
+    };
     let mut mean = vec![0.0; n];
     let mut quality = vec![Quality::UNSET; n];
     let mut prin = vec![([0.0f64; 2], [0.0f64; 3], [0.0f64; 3]); if principal { n } else { 0 }];
@@ -427,9 +472,10 @@ fn fit_all(
             for k in 0..ms.len() {
                 let v = c * CHUNK + k;
                 let r = match radii {
-                    Some(r) => tangent_ball_fit(
+                    Some(r) if r[v] > 0.0 => tangent_ball_fit(
                         positions, topo, normals, v, r[v], &base, &mut s, &mut kept,
                     ),
+                    Some(_) => curvature_at(positions, topo, normals, v, &slivers, &mut s),
                     None => curvature_at(positions, topo, normals, v, &base, &mut s),
                 };
                 ms[k] = r.mean;
@@ -513,26 +559,33 @@ pub fn estimate_auto(
 ) -> (Curvature, AutoChoice) {
     let edges = local_edges(positions, topo);
     let ms = measure_noise(positions, topo, &edges);
-    let clean = ms.nu <= NU_CLEAN || ms.rho4 <= RHO4_CLEAN;
+    let coarse = ms.coarse > COARSE_SHARE;
+    let clean = !coarse && (ms.nu <= NU_CLEAN || ms.rho4 <= RHO4_CLEAN);
     let ratios: Vec<f64> = edges
         .iter()
         .filter(|e| e[2] > 0.0)
         .map(|e| e[1] / e[2])
         .collect();
     let anisotropy = quantile(&ratios, 0.5);
-    let aniso = anisotropy > ANISOTROPIC;
+    let aniso = !coarse && anisotropy > ANISOTROPIC;
     let mut choice = AutoChoice {
         noise: ms.nu,
         noise_p90: ms.nu_p90,
         noise_samples: ms.samples,
         quartic_noise: ms.rho4,
+        coarse_share: ms.coarse,
+        coarse,
         clean,
         anisotropy,
         degree: auto.degree.unwrap_or(if clean || aniso { 4 } else { 2 }),
         ..AutoChoice::default()
     };
     let mel = topo.mean_edge_length(positions);
-    let size = if clean { 2.0 } else { noisy_size(ms.nu) };
+    let size = if clean || coarse {
+        2.0
+    } else {
+        noisy_size(ms.nu)
+    };
     let hood = match auto.neighborhood {
         Some(nb) => {
             choice.overridden.push("neighborhood");
@@ -553,7 +606,14 @@ pub fn estimate_auto(
         (None, Neighborhood::RadiusEdges(x)) => Some(
             edges
                 .iter()
-                .map(|e| (x * e[0]).max(BALL_LONGEST_EDGES * e[1]))
+                .enumerate()
+                .map(|(v, e)| {
+                    if e[1] > SLIVER * e[2] || topo.neighbors(v).len() > MAX_EXPAND {
+                        0.0
+                    } else {
+                        (x * e[0]).max(BALL_LONGEST_EDGES * e[1])
+                    }
+                })
                 .collect(),
         ),
         _ => None,
@@ -576,7 +636,7 @@ pub fn estimate_auto(
             op.run(topo, &mut c.mean, &mut Vec::new(), k, STEP);
             choice.smoothing = k;
         }
-        None if !clean => {
+        None if !clean && !coarse => {
             let detail = ms.nu_p90 > DETAIL_RATIO * ms.nu;
             let max = match (aniso, detail) {
                 (true, _) => ANISOTROPIC_MAX_STEPS,
