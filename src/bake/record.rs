@@ -109,7 +109,7 @@ pub struct AutoRecord {
     pub quartic_noise: f64,
     pub clean: bool,
     /// Share of the noise samples too coarse to measure noise at (mean edge x largest
-    /// |principal curvature| above 0.35); above 0.5 the mesh is `coarse` and gets degree 2
+    /// |principal curvature| above 0.35); above 0.75 the mesh is `coarse` and gets degree 2
     /// on the 2-ring without smoothing.
     #[serde(default)]
     pub coarse_share: f64,

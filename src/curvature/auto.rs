@@ -10,6 +10,10 @@
 //!    normal noise of sigma mean edges reads ~sigma (measured: 0.049 for 0.05, 0.19 for 0.2).
 //!    The same samples give the H noise a quartic fit would have (`sigma |w|`, w the fit's
 //!    linear weights of H, the centre's noise included) over the median |H|: `rho4`.
+//!    **Resolution:** a quadratic fit in the same ball gives each sample's mean edge x largest
+//!    |principal curvature|; above [`RES_COARSE`] the ball spans most of a curvature radius and
+//!    the residual is shape, not noise. A mesh with more than [`COARSE_SHARE`] such samples is
+//!    *coarse* (a game-style UV sphere of 12 x 6): degree 2 on the 2-ring, no smoothing.
 //! 3. **Degree.** `rho4 <= RHO4_CLEAN` or `nu <= NU_CLEAN`: a degree-4 jet and no smoothing (on clean meshes it
 //!    has the least bias and smoothing only adds bias). Otherwise degree 2 (a quartic
 //!    amplifies noise: f32 positions 1e4 from the origin read `nu` = 0.004 but give a quartic
@@ -18,7 +22,8 @@
 //!    noise; metric balls measured 5-10x the 2-ring's error on a noisy sphere after
 //!    smoothing). Anisotropic meshes: balls in the tangent plane sized from the local mean and
 //!    longest edge, so a fit spans several rows across long edges (a k-ring spans 13x more
-//!    along the short edges: 198 % error on the 13:1 torus). Size: 2 rings (2.5 mean edges)
+//!    along the short edges: 198 % error on the 13:1 torus); slivers and hubs ([`SLIVER`]) keep
+//!    their 2-ring, so a fan's fits stay bounded. Size: 2 rings (2.5 mean edges)
 //!    on clean meshes; on noisy ones `3 (nu / 0.05)^(1/5)` clamped to 2..4, since a fit's H
 //!    noise falls as radius^-3 while its bias grows as radius^2 (minimum-MSE radius
 //!    ~ nu^(1/5)).
