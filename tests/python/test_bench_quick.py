@@ -15,7 +15,10 @@ import pytest
 
 import _meshes as M
 
-SURFACES = ["sphere", "ellipsoid", "torus", "cylinder", "saddle"]
+# Every surface class the bench builds by default: the five regular ones, then irregular,
+# graded, anisotropic and far-offset f32.
+SURFACES = ["sphere", "ellipsoid", "torus", "cylinder", "saddle", "sphere-random", "sphere-graded",
+            "ellipsoid-random", "torus-aniso", "sphere-far-f32"]
 NOISE = [0.0, 0.05, 0.2]
 SVG = "{http://www.w3.org/2000/svg}"
 
@@ -75,8 +78,13 @@ def test_values_are_finite_and_plausible(quick):
     for r in recs:
         if r["noise"] == 0 and r["surface"] in ("sphere", "ellipsoid", "torus") and r["setting"] in ("quadric-d2-rings2", "cotan"):
             assert r["error"] < 0.1, r
+    # (Not on the 13:1 torus: a k-ring spans 13x more along the short edges, and that bias,
+    # ~1000 % here, dwarfs the noise's; auto uses tangent-plane balls there.)
     for s in SURFACES:
         e = {r["noise"]: r["error"] for r in recs if r["surface"] == s and r["setting"] == "quadric-d2-rings2"}
+        if s == "torus-aniso":
+            assert e[0.0] > 1.0, (s, e)
+            continue
         assert e[0.0] < e[0.05] < e[0.2], (s, e)
 
 
