@@ -203,16 +203,29 @@ fn results_are_bit_identical_for_one_and_two_threads() {
         normalize: curvbake::curvature::Normalize::BBox,
         ..Preset::Balanced.options()
     });
-    // Auto on the paths it can take: noisy (degree 2 + chosen smoothing) and anisotropic
-    // (tangent-plane balls, degree 4).
+    // Auto on the paths it can take: noisy (degree 2 + chosen smoothing), anisotropic
+    // (tangent-plane balls, degree 4; the fan's slivers and hub on their 2-rings) and coarse
+    // (degree 2 on the 2-ring).
     let mut noisy = torus(1.0, 0.4, 160, 80);
     add_normal_noise(&mut noisy, 0.1, 3);
     let aniso = torus(1.0, 0.4, 1024, 32).mesh;
-    for m in [&noisy.mesh, &aniso] {
+    let coarse = curvbake::mesh::shapes::uv_sphere(12, 6, 1.0).mesh;
+    let n = 20_000u32;
+    let fan = curvbake::mesh::TriMesh::new(
+        std::iter::once([0.0, 0.0, 0.3])
+            .chain((0..n).map(|i| {
+                let a = std::f64::consts::TAU * f64::from(i) / f64::from(n);
+                [a.cos(), a.sin(), 0.0]
+            }))
+            .collect(),
+        (0..n).map(|i| [0, 1 + i, 1 + (i + 1) % n]).collect(),
+    );
+    for m in [&noisy.mesh, &aniso, &coarse, &fan] {
         let o = Preset::Auto.options();
         let a = one.install(|| estimate(m, &o).unwrap());
         let b = two.install(|| estimate(m, &o).unwrap());
         assert_eq!(bits(&a), bits(&b), "auto");
+        assert!(a.mean.iter().all(|h| h.is_finite()));
     }
     for o in opts {
         let a = one.install(|| estimate(&m, &o).unwrap());
