@@ -456,7 +456,7 @@ fn auto_on_noisy_real_meshes_correlates_with_auto_on_the_originals() {
     use curvbake::mesh::topology::Topology;
     // Issue 9 target: Pearson >= 0.95 between auto on a copy with noise 0.1 mean edge along
     // the vertex normals and auto on the original. Measured: spot 0.959, cow 0.968, fandisk
-    // 0.973, suzanne 0.997 — met; teapot 0.724 — MISSED, asserted at its measured value:
+    // 0.973, suzanne 0.975 — met; teapot 0.724 — MISSED, asserted at its measured value:
     // the spout's rim (vertices ~1900-2080 of the welded mesh, an open tube of few segments)
     // reads H ~ 14 on the original and 1 or -10 on the noisy copy, whatever the neighbourhood
     // and smoothing (2-4 rings x 0-32 steps: at most 0.72).
@@ -485,6 +485,14 @@ fn auto_on_noisy_real_meshes_correlates_with_auto_on_the_originals() {
         let (a, ca) = estimate_reported(&m, &Preset::Auto.options()).unwrap();
         let (b, cb) = estimate_reported(&noisy, &Preset::Auto.options()).unwrap();
         eprintln!("{name}: original {ca:?}\n  noisy {cb:?}");
+        // Real meshes have detail at their sampling scale: smoothing stays capped so features
+        // survive (suzanne was smoothed 128 steps before the coarse share counted as detail).
+        for c in [ca.unwrap(), cb.unwrap()] {
+            assert!(
+                c.smoothing <= curvbake::curvature::auto::DETAIL_MAX_STEPS,
+                "{name}: {c:?}"
+            );
+        }
         // Vertices in no valid triangle are 0 in both; score the rest.
         let keep: Vec<usize> = (0..m.positions.len())
             .filter(|&v| !topo.is_isolated(v))

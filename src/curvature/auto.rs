@@ -77,6 +77,11 @@ pub const ANISOTROPIC_MAX_STEPS: u32 = 8;
 /// analytic case; the real fixtures 1.9-46); smoothing is then capped at [`DETAIL_MAX_STEPS`],
 /// so features survive (uncapped, the discrepancy rule smoothed spot's concave parts away).
 pub const DETAIL_RATIO: f64 = 3.0;
+/// A share of under-resolved samples ([`RES_COARSE`]) above which a mesh has surface detail
+/// at its sampling scale, so smoothing is capped as for [`DETAIL_RATIO`]. Analytic meshes at
+/// any noise read 0 (the 13:1 torus 0.35, capped lower anyway); the real fixtures 0.26-0.69.
+/// Without it suzanne (0.66; residual p90 / median 2.2) was smoothed 128 steps on 4 rings.
+pub const DETAIL_SHARE: f64 = 0.2;
 /// See [`DETAIL_RATIO`]: the balanced preset's amount.
 pub const DETAIL_MAX_STEPS: u32 = 16;
 /// A mesh counts as clean when a quartic fit's predicted H noise is at most this fraction of
@@ -642,7 +647,7 @@ pub fn estimate_auto(
             choice.smoothing = k;
         }
         None if !clean && !coarse => {
-            let detail = ms.nu_p90 > DETAIL_RATIO * ms.nu;
+            let detail = ms.nu_p90 > DETAIL_RATIO * ms.nu || ms.coarse > DETAIL_SHARE;
             let max = match (aniso, detail) {
                 (true, _) => ANISOTROPIC_MAX_STEPS,
                 (false, true) => DETAIL_MAX_STEPS,
