@@ -551,3 +551,30 @@ fn auto_on_coarse_meshes_does_not_read_their_shape_as_noise() {
         }
     }
 }
+
+#[test]
+fn auto_on_finer_noisy_anisotropic_meshes_switches_to_the_quadratic() {
+    // The same noise in edge units is rougher on a finer mesh; on the 13:1 torus the quartic
+    // wins at 10k vertices (576 x 18, `auto_meets_the_noise_targets`) but not at 32k
+    // (1024 x 32): its field's roughness says so. Measured: 6.7 % / 11.4 % (degree 2, 8 / 16
+    // steps), against 19 % / 48 % for the quartic with at most 8 steps.
+    for (noise, bound) in [(0.05, 0.08), (0.2, 0.13)] {
+        let mut s = torus(1.0, 0.4, 1024, 32);
+        add_normal_noise(&mut s, noise, 1);
+        let (c, choice) = estimate_reported(&s.mesh, &Preset::Auto.options()).unwrap();
+        let choice = choice.unwrap();
+        let e = relative_error(&c.mean, &s);
+        assert!(e <= bound, "noise {noise}: {e} > {bound} ({choice:?})");
+        assert_eq!(choice.degree, 2, "{choice:?}");
+        assert!(choice.roughness > curvbake::curvature::auto::ANISOTROPIC_ROUGH);
+    }
+    // At 10k the quartic stays (its roughness is below the threshold).
+    let mut s = torus(1.0, 0.4, 576, 18);
+    add_normal_noise(&mut s, 0.2, 1);
+    let (_, choice) = estimate_reported(&s.mesh, &Preset::Auto.options()).unwrap();
+    let choice = choice.unwrap();
+    assert_eq!(choice.degree, 4, "{choice:?}");
+    assert!(
+        choice.roughness > 0.0 && choice.roughness <= curvbake::curvature::auto::ANISOTROPIC_ROUGH
+    );
+}

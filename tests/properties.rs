@@ -209,6 +209,9 @@ fn results_are_bit_identical_for_one_and_two_threads() {
     let mut noisy = torus(1.0, 0.4, 160, 80);
     add_normal_noise(&mut noisy, 0.1, 3);
     let aniso = torus(1.0, 0.4, 1024, 32).mesh;
+    // Noisy and anisotropic at 32k vertices: the quartic's roughness switches it to degree 2.
+    let mut aniso_noisy = torus(1.0, 0.4, 1024, 32);
+    add_normal_noise(&mut aniso_noisy, 0.1, 5);
     let coarse = curvbake::mesh::shapes::uv_sphere(12, 6, 1.0).mesh;
     let n = 20_000u32;
     let fan = curvbake::mesh::TriMesh::new(
@@ -220,7 +223,7 @@ fn results_are_bit_identical_for_one_and_two_threads() {
             .collect(),
         (0..n).map(|i| [0, 1 + i, 1 + (i + 1) % n]).collect(),
     );
-    for m in [&noisy.mesh, &aniso, &coarse, &fan] {
+    for m in [&noisy.mesh, &aniso, &aniso_noisy.mesh, &coarse, &fan] {
         let o = Preset::Auto.options();
         let a = one.install(|| estimate(m, &o).unwrap());
         let b = two.install(|| estimate(m, &o).unwrap());

@@ -122,6 +122,10 @@ pub struct AutoRecord {
     pub degree: u8,
     pub neighborhood: Option<RecordedNeighborhood>,
     pub smoothing: u32,
+    /// Noisy anisotropic meshes: roughness of the quartic's field (`rms(h - S^2 h) / median
+    /// |h|`); above 0.7 auto fitted degree 2 instead. 0 where not measured.
+    #[serde(default)]
+    pub roughness: f64,
     /// Aspects fixed by flags (`neighborhood`, `degree`, `smoothing`) instead of chosen.
     pub overridden: Vec<String>,
 }
@@ -140,6 +144,7 @@ impl AutoRecord {
             degree: c.degree,
             neighborhood: c.neighborhood.map(RecordedNeighborhood::new),
             smoothing: c.smoothing,
+            roughness: c.roughness,
             overridden: c.overridden.iter().map(|s| s.to_string()).collect(),
         }
     }

@@ -59,6 +59,16 @@ pub const BALL_LONGEST_EDGES: f64 = 2.0;
 /// medians: regular grids and geodesic spheres 1.2-1.7, random hull triangulations ~3-4, the
 /// 13:1 torus 13).
 pub const ANISOTROPIC: f64 = 6.0;
+/// Roughness ([`roughness`]) of the quartic's field on a noisy anisotropic mesh above which
+/// auto fits degree 2 instead and lets the discrepancy choose up to
+/// [`ANISOTROPIC_QUADRATIC_MAX_STEPS`]. A finer mesh makes the same noise in edge units
+/// rougher: on the noisy 13:1 torus (noise 0.05-0.2) the quartic reads 0.31-0.54 at 10k
+/// vertices, where it wins (11-21 % against degree 2's best 13-36 %), 0.57-0.79 at 32k and
+/// 0.85-0.97 at 100k, where degree 2 with the chosen 8-32 steps wins (6.6-11 % against the
+/// quartic's 19-65 % with at most 8 steps).
+pub const ANISOTROPIC_ROUGH: f64 = 0.55;
+/// See [`ANISOTROPIC_ROUGH`].
+pub const ANISOTROPIC_QUADRATIC_MAX_STEPS: u32 = 64;
 /// Longest / shortest incident edge above which a vertex of an anisotropic mesh is a sliver
 /// (a fan's rim, a degenerate strip), not a grid point: its ball of two longest edges would
 /// span the mesh (a 100k-triangle fan's rim vertices reach every other: 19 s), so it is
@@ -167,6 +177,9 @@ pub struct AutoChoice {
     pub neighborhood: Option<Neighborhood>,
     /// Laplacian smoothing steps (step 0.5) applied.
     pub smoothing: u32,
+    /// Roughness of the quartic's field on noisy anisotropic meshes ([`ANISOTROPIC_ROUGH`]);
+    /// 0 where not measured.
+    pub roughness: f64,
     /// The caller's overrides that replaced auto's choice.
     pub overridden: Vec<&'static str>,
 }
@@ -512,6 +525,34 @@ fn fit_all(
     }
 }
 
+/// Roughness of a field: `rms(h - S^2 h) / median |h|`, S one smoothing step (step 0.5).
+/// Tracks the unsmoothed field's relative error under noise (measured on the noisy 13:1 torus
+/// at 10k-100k vertices: roughness 0.1-0.97 for errors 0.18-1.1). Cost: two smoothing steps.
+fn roughness(h: &[f64], topo: &Topology, op: &Smoother) -> f64 {
+    let mut s = h.to_vec();
+    op.run(topo, &mut s, &mut Vec::new(), 2, STEP);
+    let n = h.len().max(1) as f64;
+    let rms = (h
+        .iter()
+        .zip(&s)
+        .map(|(a, b)| (a - b) * (a - b))
+        .sum::<f64>()
+        / n)
+        .sqrt();
+    let mut abs: Vec<f64> = h.iter().map(|x| x.abs()).collect();
+    if abs.is_empty() {
+        return 0.0;
+    }
+    let mid = abs.len() / 2;
+    let med = *abs.select_nth_unstable_by(mid, f64::total_cmp).1;
+    let r = rms / med;
+    if r.is_finite() {
+        r
+    } else {
+        0.0
+    }
+}
+
 /// Chooses the smoothing scale of the whole mesh by the stability of the smoothed field
 /// across scale doublings: `D(k) = rms(h_k - h_2k)`. Noise makes `D` fall with k (the noise
 /// left at scale k is what the next doubling removes), smoothing bias makes it grow (it
@@ -640,6 +681,25 @@ pub fn estimate_auto(
         opts.principal,
     );
     let op = Smoother::new(topo, &vertex_areas(positions, topo));
+    // Anisotropic and noisy: the quartic keeps its noise low only while the mesh is coarse
+    // enough; its field's roughness tells (see `ANISOTROPIC_ROUGH`).
+    let mut aniso_quadratic = false;
+    if aniso && !clean && auto.degree.is_none() && auto.smoothing.is_none() {
+        choice.roughness = roughness(&c.mean, topo, &op);
+        if choice.roughness > ANISOTROPIC_ROUGH {
+            aniso_quadratic = true;
+            choice.degree = 2;
+            let quadratic = FitParams { degree: 2, ..base };
+            c = fit_all(
+                positions,
+                topo,
+                normals,
+                quadratic,
+                radii.as_deref(),
+                opts.principal,
+            );
+        }
+    }
     match auto.smoothing {
         Some(k) => {
             choice.overridden.push("smoothing");
@@ -649,6 +709,7 @@ pub fn estimate_auto(
         None if !clean && !coarse => {
             let detail = ms.nu_p90 > DETAIL_RATIO * ms.nu || ms.coarse > DETAIL_SHARE;
             let max = match (aniso, detail) {
+                (true, _) if aniso_quadratic => ANISOTROPIC_QUADRATIC_MAX_STEPS,
                 (true, _) => ANISOTROPIC_MAX_STEPS,
                 (false, true) => DETAIL_MAX_STEPS,
                 _ => u32::MAX,
