@@ -59,7 +59,7 @@ pub const BALL_LONGEST_EDGES: f64 = 2.0;
 /// medians: regular grids and geodesic spheres 1.2-1.7, random hull triangulations ~3-4, the
 /// 13:1 torus 13).
 pub const ANISOTROPIC: f64 = 6.0;
-/// Roughness ([`roughness`]) of the quartic's field on a noisy anisotropic mesh above which
+/// Roughness (`rms(h - S^2 h) / median |h|`, S one smoothing step) of the quartic's field on a noisy anisotropic mesh above which
 /// auto fits degree 2 instead and lets the discrepancy choose up to
 /// [`ANISOTROPIC_QUADRATIC_MAX_STEPS`]. A finer mesh makes the same noise in edge units
 /// rougher: on the noisy 13:1 torus (noise 0.05-0.2) the quartic reads 0.31-0.54 at 10k
