@@ -188,6 +188,7 @@ pub fn render(doc: &Document) -> Result<String> {
             "degree",
             "neighbourhood",
             "smoothing",
+            "quartic roughness",
             "overridden",
         ])];
         rows.extend(autos);
@@ -235,6 +236,11 @@ fn auto_row(m: usize, p: usize, a: &AutoRecord) -> Vec<String> {
         a.degree.to_string(),
         hood,
         format!("{} steps", a.smoothing),
+        if a.roughness > 0.0 {
+            fmt_num(a.roughness)
+        } else {
+            "-".into()
+        },
         list,
     ]
 }

@@ -460,3 +460,46 @@ fn a_materials_that_is_not_an_array_is_one_clear_error_for_bake_and_shader_scene
     }
     assert!(!out.exists());
 }
+
+#[test]
+fn inspect_shows_what_auto_measured_and_chose() {
+    // A coarse game-style sphere (6 x 12) and a fine one (24 x 48): auto's class, degree and
+    // smoothing appear in inspect's auto table, read from the record.
+    let dir = temp_dir("cli-inspect-auto");
+    for (lat, lon, class, degree) in [(6, 12, "coarse (1)", "2"), (24, 48, "clean (0)", "4")] {
+        let (p, t) = uv_sphere(1.0, lat, lon, false);
+        let mut b = Builder::new();
+        let prim = b.tri_primitive(&p, &t);
+        b.mesh("s", vec![prim]);
+        let input = dir.join(format!("s{lat}.glb"));
+        std::fs::write(&input, b.glb()).unwrap();
+        let out = dir.join(format!("o{lat}.glb"));
+        ok(&[
+            "bake",
+            input.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "-q",
+        ]);
+        let o = ok(&["inspect", out.to_str().unwrap()]);
+        let t = String::from_utf8_lossy(&o.stdout).into_owned();
+        let table = t
+            .split("auto preset: measured and chosen")
+            .nth(1)
+            .unwrap_or_else(|| panic!("{t}"));
+        let row = table.lines().nth(2).unwrap_or_else(|| panic!("{t}"));
+        assert!(row.contains(class), "{row}");
+        let cols: Vec<&str> = row
+            .split("  ")
+            .map(str::trim)
+            .filter(|c| !c.is_empty())
+            .collect();
+        assert_eq!(cols[6], degree, "{row}");
+        assert_eq!(cols[7], "2 rings", "{row}");
+        assert_eq!(cols[8], "0 steps", "{row}");
+        // The record says the same.
+        let j = read_json_any(&out);
+        let a = &j["meshes"][0]["primitives"][0]["extras"]["curvbake"]["auto"];
+        assert_eq!(a["coarse"], json!(lat == 6), "{a}");
+    }
+}
