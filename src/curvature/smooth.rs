@@ -39,33 +39,29 @@ fn median(x: &mut [f64]) -> f64 {
 /// median are ignored by the robust smoother — the usual 3-sigma rule.
 const ROBUST_SIGMAS: f64 = 3.0;
 
-/// The plain smoothing step of [`laplacian_smooth`] with its weights gathered once: each
-/// vertex's neighbour areas in CSR order and their sum, so repeated steps (the auto preset's
-/// scale sweep) read them sequentially and allocate nothing. Results are bit-identical to
-/// [`laplacian_smooth`]'s plain variant (same operations in the same order).
+/// The plain smoothing step of [`laplacian_smooth`] with its weights prepared once: each
+/// vertex's clamped area and the sum over its neighbours, so repeated steps (the auto preset's
+/// scale sweep) allocate nothing. Per-vertex areas, not per-edge copies: a step reads 8 B per
+/// vertex instead of 8 B per CSR entry, gathered at the same indices as the values (the
+/// step is memory-bound: see README, *auto* cost). Results are
+/// bit-identical to [`laplacian_smooth`]'s plain variant (same operations in the same order).
 #[derive(Debug, Clone)]
 pub struct Smoother {
-    /// Neighbour areas (clamped to `f64::MIN_POSITIVE`), parallel to `topo.neighbors`.
+    /// Vertex areas clamped to `f64::MIN_POSITIVE` (the weight of a vertex as a neighbour).
     weights: Vec<f64>,
     /// Per vertex: the sum of its neighbours' weights (0 for vertices without neighbours).
     sums: Vec<f64>,
 }
 
 impl Smoother {
-    /// Gathers the weights from `areas` ([`vertex_areas`]). Cost O(E); 8 B per CSR entry.
+    /// Prepares the weights from `areas` ([`vertex_areas`]). Cost O(V + E); 16 B per vertex.
     pub fn new(topo: &Topology, areas: &[f64]) -> Smoother {
-        let weights: Vec<f64> = topo
-            .neighbors
-            .iter()
-            .map(|&w| areas[w as usize].max(f64::MIN_POSITIVE))
-            .collect();
+        let weights: Vec<f64> = areas.iter().map(|&a| a.max(f64::MIN_POSITIVE)).collect();
         let sums = (0..topo.vertex_count())
             .map(|v| {
-                let (a, b) = (
-                    topo.neighbor_offsets[v] as usize,
-                    topo.neighbor_offsets[v + 1] as usize,
-                );
-                weights[a..b].iter().fold(0.0, |s, &x| s + x)
+                topo.neighbors(v)
+                    .iter()
+                    .fold(0.0, |s, &w| s + weights[w as usize])
             })
             .collect();
         Smoother { weights, sums }
@@ -87,8 +83,8 @@ impl Smoother {
                     continue;
                 }
                 let mut swh = 0.0;
-                for (&w, &x) in topo.neighbors[a..b].iter().zip(&self.weights[a..b]) {
-                    swh += x * cur[w as usize];
+                for &w in &topo.neighbors[a..b] {
+                    swh += self.weights[w as usize] * cur[w as usize];
                 }
                 let sw = self.sums[v];
                 let target = if sw > 0.0 { swh / sw } else { h };
