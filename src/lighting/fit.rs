@@ -73,12 +73,33 @@ struct Data<'a> {
     w: &'a [f64],
 }
 
+/// An owned subsample of a [`Data`] ([`Data::strided`]); [`Sample::data`] views it.
+struct Sample {
+    c: Vec<f64>,
+    r: Vec<f64>,
+    w: Vec<f64>,
+}
+
+impl Sample {
+    fn data(&self) -> Data<'_> {
+        Data {
+            c: &self.c,
+            r: &self.r,
+            w: &self.w,
+        }
+    }
+}
+
 impl Data<'_> {
     /// Every `step`-th point, at most about `limit` of them.
-    fn strided(&self, limit: usize) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    fn strided(&self, limit: usize) -> Sample {
         let step = self.c.len().div_ceil(limit).max(1);
         let pick = |v: &[f64]| v.iter().step_by(step).copied().collect::<Vec<_>>();
-        (pick(self.c), pick(self.r), pick(self.w))
+        Sample {
+            c: pick(self.c),
+            r: pick(self.r),
+            w: pick(self.w),
+        }
     }
 }
 
@@ -134,18 +155,8 @@ pub fn fit_ambient(c: &[f64], ao: &[f64], w: &[f64]) -> AmbientFit {
         let (l, g) = unpack(x);
         project(d, 0.0, |c| ambient_attenuation(c, l, g)).0
     };
-    let (sc, sr, sw) = full.strided(GRID_POINTS);
-    let sub = Data {
-        c: &sc,
-        r: &sr,
-        w: &sw,
-    };
-    let (rc, rr, rw) = full.strided(REFINE_POINTS);
-    let refine = Data {
-        c: &rc,
-        r: &rr,
-        w: &rw,
-    };
+    let (sub, refine) = (full.strided(GRID_POINTS), full.strided(REFINE_POINTS));
+    let (sub, refine) = (sub.data(), refine.data());
     let mut best = ([0.0, 0.0], f64::INFINITY);
     for s in -9..=30 {
         for gi in -6..=6 {
@@ -224,18 +235,8 @@ pub fn fit_gain(c: &[f64], g: &[f64], w: &[f64]) -> GainFit {
             x[1].clamp(-12.0 * ln2, 12.0 * ln2).exp() * spread * spread,
         )
     };
-    let (sc, sr, sw) = full.strided(GRID_POINTS);
-    let sub = Data {
-        c: &sc,
-        r: &sr,
-        w: &sw,
-    };
-    let (rc, rr, rw) = full.strided(REFINE_POINTS);
-    let refine = Data {
-        c: &rc,
-        r: &rr,
-        w: &rw,
-    };
+    let (sub, refine) = (full.strided(GRID_POINTS), full.strided(REFINE_POINTS));
+    let (sub, refine) = (sub.data(), refine.data());
     let mut best = ([0.0, 0.0], f64::INFINITY);
     for q in 0..=32 {
         let mu = -quantile(&sorted, q as f64 / 32.0);

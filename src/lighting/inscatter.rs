@@ -14,7 +14,7 @@
 //! ambient occlusion (open when the nearest hit is beyond the AO distance) when it is asked
 //! for too, with exactly the values [`super::ao::ambient_occlusion`] returns.
 
-use super::sampling::{cosine_hemisphere, vertex_seed};
+use super::sampling::hemisphere_pass;
 use super::{RayOptions, Surface};
 use crate::mesh::CHUNK;
 use rayon::prelude::*;
@@ -94,65 +94,39 @@ pub fn inscattering(
 ) -> Inscattering {
     let nl = direct.lights.max(1);
     let dl = &direct.per_light;
-    let nv = s.positions.len();
-    let mut indirect = vec![0.0; nv];
-    let mut ao = if with_ao { vec![1.0; nv] } else { Vec::new() };
     let d_ao = (o.ao_distance * s.diagonal) as f32;
-    let eps = s.ray_offset();
-    let chunks: Vec<(usize, &mut [f64])> = indirect.chunks_mut(CHUNK).enumerate().collect();
-    let mut ao_chunks: Vec<Option<&mut [f64]>> = if with_ao {
-        ao.chunks_mut(CHUNK).map(Some).collect()
-    } else {
-        (0..chunks.len()).map(|_| None).collect()
-    };
-    chunks
-        .into_par_iter()
-        .zip(ao_chunks.par_iter_mut())
-        .for_each(|((c, chunk), ao_chunk)| {
-            let mut dirs = vec![[0.0f32; 3]; o.rays];
-            for (k, e) in chunk.iter_mut().enumerate() {
-                let v = c * CHUNK + k;
-                if !(mask.is_empty() || mask[v]) || s.normals[v] == [0.0; 3] {
-                    continue;
-                }
-                let n = s.normals[v];
-                cosine_hemisphere(n, vertex_seed(o.seed, v), &mut dirs);
-                let org = s
-                    .bvh
-                    .local(std::array::from_fn(|a| s.positions[v][a] + eps * n[a]));
-                let on: Vec<usize> = (0..direct.lights)
-                    .filter(|&j| !lit_only || dl[v * nl + j] > 0.0)
-                    .collect();
-                let (mut sum, mut open) = (0.0, 0usize);
-                for dir in &dirs {
-                    match s.bvh.closest(org, *dir, 0.0, f32::INFINITY) {
-                        None => open += 1,
-                        Some(h) => {
-                            if h.t >= d_ao {
-                                open += 1;
-                            }
-                            let t = s.triangles[h.triangle as usize];
-                            let (u, w) = (h.u as f64, h.v as f64);
-                            let bary = [1.0 - u - w, u, w];
-                            let nq: [f64; 3] = std::array::from_fn(|a| {
-                                (0..3).map(|i| bary[i] * s.normals[t[i] as usize][a]).sum()
-                            });
-                            let facing = (0..3).map(|a| nq[a] * dir[a] as f64).sum::<f64>();
-                            if facing < 0.0 {
-                                for i in 0..3 {
-                                    let row = &dl[t[i] as usize * nl..t[i] as usize * nl + nl];
-                                    sum += bary[i] * on.iter().map(|&j| row[j] as f64).sum::<f64>();
-                                }
-                            }
+    let per_vertex = hemisphere_pass(s, o, mask, (0.0, 1.0), |v, org, dirs| {
+        let on: Vec<usize> = (0..direct.lights)
+            .filter(|&j| !lit_only || dl[v * nl + j] > 0.0)
+            .collect();
+        let (mut sum, mut open) = (0.0, 0usize);
+        for dir in dirs {
+            match s.bvh.closest(org, *dir, 0.0, f32::INFINITY) {
+                None => open += 1,
+                Some(h) => {
+                    if h.t >= d_ao {
+                        open += 1;
+                    }
+                    let t = s.triangles[h.triangle as usize];
+                    let (u, w) = (h.u as f64, h.v as f64);
+                    let bary = [1.0 - u - w, u, w];
+                    let nq: [f64; 3] = std::array::from_fn(|a| {
+                        (0..3).map(|i| bary[i] * s.normals[t[i] as usize][a]).sum()
+                    });
+                    let facing = (0..3).map(|a| nq[a] * dir[a] as f64).sum::<f64>();
+                    if facing < 0.0 {
+                        for i in 0..3 {
+                            let row = &dl[t[i] as usize * nl..t[i] as usize * nl + nl];
+                            sum += bary[i] * on.iter().map(|&j| row[j] as f64).sum::<f64>();
                         }
                     }
                 }
-                *e = o.albedo * sum / o.rays as f64;
-                if let Some(a) = ao_chunk.as_deref_mut() {
-                    a[k] = open as f64 / o.rays as f64;
-                }
             }
-        });
+        }
+        (o.albedo * sum / o.rays as f64, open as f64 / o.rays as f64)
+    });
+    let (indirect, ao): (Vec<f64>, Vec<f64>) = per_vertex.into_iter().unzip();
+    let ao = if with_ao { ao } else { Vec::new() };
     Inscattering { indirect, ao }
 }
 

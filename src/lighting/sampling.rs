@@ -1,7 +1,11 @@
 //! Deterministic direction sets: stratified cosine-weighted hemisphere samples around a
-//! normal (one seeded stream per vertex), and the fixed light set of the inscattering gain.
+//! normal (one seeded stream per vertex), the per-vertex hemisphere pass the AO and the
+//! inscattering share ([`hemisphere_pass`]), and the fixed light set of the inscattering gain.
 
+use super::{RayOptions, Surface};
 use crate::mesh::shapes::Rng;
+use crate::mesh::CHUNK;
+use rayon::prelude::*;
 use std::f64::consts::PI;
 
 /// An orthonormal tangent frame `(t, b)` for unit `n` (Duff et al. 2017, branch-free up to
@@ -51,6 +55,42 @@ pub fn cosine_hemisphere(n: [f64; 3], seed: u64, out: &mut [[f32; 3]]) {
         let (x, y, z) = (r * c, r * s, (1.0 - u1).max(0.0).sqrt());
         *o = std::array::from_fn(|a| (x * t[a] + y * b[a] + z * n[a]) as f32);
     }
+}
+
+/// The per-vertex loop of the hemisphere references: for every vertex `v` in `mask` (all
+/// when `mask` is empty) that has a normal, `f(v, origin, dirs)` with its `o.rays` stratified
+/// cosine-weighted directions ([`cosine_hemisphere`], seeded by [`vertex_seed`]) and the ray
+/// origin `p + eps * n` (`eps` = [`Surface::ray_offset`]) in the BVH's local frame; every
+/// other vertex gets `skip`. Fixed chunks of [`CHUNK`] vertices over rayon, so the result
+/// is identical for any thread count. Cost: `f` per vertex plus O(rays) to draw the
+/// directions; one direction buffer per chunk.
+pub fn hemisphere_pass<T: Clone + Send>(
+    s: &Surface,
+    o: &RayOptions,
+    mask: &[bool],
+    skip: T,
+    f: impl Fn(usize, [f32; 3], &[[f32; 3]]) -> T + Sync,
+) -> Vec<T> {
+    let mut out = vec![skip; s.positions.len()];
+    let eps = s.ray_offset();
+    out.par_chunks_mut(CHUNK)
+        .enumerate()
+        .for_each(|(c, chunk)| {
+            let mut dirs = vec![[0.0f32; 3]; o.rays];
+            for (k, r) in chunk.iter_mut().enumerate() {
+                let v = c * CHUNK + k;
+                if !(mask.is_empty() || mask[v]) || s.normals[v] == [0.0; 3] {
+                    continue;
+                }
+                let n = s.normals[v];
+                cosine_hemisphere(n, vertex_seed(o.seed, v), &mut dirs);
+                let org = s
+                    .bvh
+                    .local(std::array::from_fn(|a| s.positions[v][a] + eps * n[a]));
+                *r = f(v, org, &dirs);
+            }
+        });
+    out
 }
 
 /// Number of light directions of the inscattering gain.
