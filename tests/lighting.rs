@@ -78,7 +78,7 @@ fn ao_matches_closed_forms_sphere_bowl_and_distance() {
     let d = direct_light(&b, &lights);
     let ins = inscattering(&b, &rays(1024, 1.0), &mask, &d, true, true);
     assert_eq!(ins.ao[0], far[0]);
-    let (g, w) = gain(&d.total(), &ins.indirect);
+    let (g, w) = gain(&ins.moments);
     assert!(g[0] > 1.05 && w[0] > 0.0, "{}", g[0]);
     let ds = direct_light(&s, &lights);
     let si = inscattering(&s, &rays(32, 0.05), &[], &ds, false, true);
@@ -281,4 +281,53 @@ fn outputs_are_byte_identical_across_runs_and_thread_counts() {
     assert_eq!(a, run(2));
     assert_eq!(a, run(2));
     assert_eq!(&a.1[1..4], b"PNG");
+}
+
+#[test]
+fn calibration_turns_on_only_the_effects_that_bring_the_image_closer() {
+    // Both effects requested; the shading check (image error under ambient + one light at a
+    // time, lit pairs) decides which are written. Measured: spot and fandisk keep only the
+    // diffuse gain, suzanne keeps both.
+    for mesh in ["spot", "fandisk", "suzanne"] {
+        let out = calibrate_file(
+            &format!("fixtures/real-meshes/{mesh}.obj"),
+            "diffuse-gain,ambient-attenuation",
+            &CalibrateOptions::default(),
+        );
+        let m = &out.materials[0];
+        let c = m.check.expect("the gain was requested: a shading check");
+        let on = (
+            m.effects.ambient_attenuation.is_some(),
+            m.effects.diffuse_gain.is_some(),
+        );
+        assert_eq!(on, c.choose((true, true)), "{mesh}: {c:?}");
+        let chosen = match on {
+            (true, true) => c.both,
+            (true, false) => c.ambient,
+            (false, true) => c.gain,
+            (false, false) => c.standard,
+        };
+        assert!(chosen <= c.standard, "{mesh}: {c:?}");
+        assert!(
+            [c.ambient, c.gain, c.both].iter().all(|&x| chosen <= x),
+            "{mesh}: {c:?}"
+        );
+        // Both fits are reported whatever is turned on; the effects written are the ones on,
+        // and a dropped one says so with its fitted parameters.
+        assert!(m.fitted.ambient_attenuation.is_some() && m.fitted.diffuse_gain.is_some());
+        let j = m.to_json();
+        let check = &j["calibration"]["shading_check"];
+        for (key, is_on) in [("ambient_attenuation", on.0), ("diffuse_gain", on.1)] {
+            assert_eq!(j.get(key).is_some(), is_on, "{mesh} {key}");
+            assert!(j["calibration"][key]["rms"].as_f64().is_some());
+            let off = &check[format!("{key}_off")];
+            assert_eq!(off.is_object(), !is_on, "{mesh} {key}: {check}");
+            if !is_on {
+                assert!(off["reason"].as_str().unwrap().contains("not turned on"));
+                assert!(off["parameters"].is_object());
+            }
+        }
+        assert_eq!(j["calibration"].get("ambient_scale").is_some(), on.0);
+        assert_eq!(Effects::from_json(&j).unwrap(), m.effects);
+    }
 }

@@ -28,7 +28,12 @@ pub struct PreviewArgs {
     #[arg(long, default_value_t = 256)]
     pub size: usize,
     /// View direction AZIMUTH,ELEVATION in degrees (azimuth about +Y from +Z).
-    #[arg(long, default_value = "30,20", value_name = "AZ,EL")]
+    #[arg(
+        long,
+        default_value = "30,20",
+        value_name = "AZ,EL",
+        allow_hyphen_values = true
+    )]
     pub view: String,
     /// Direction towards the light X,Y,Z (world space). Default: upper left of the view.
     #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]

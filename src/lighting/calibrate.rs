@@ -14,11 +14,13 @@
 //! the gain's weight is also multiplied by the square of the vertex's direct light, so the error
 //! weighs as it shows in the diffuse term (`G_D * max(n . l, 0)`).
 
-use super::fit::{fit_ambient, fit_gain, weighted_rms};
-use super::inscatter::{direct_light, gain, inscattering};
+use super::check::{shading_check, CheckPoint, ShadingCheck};
+use super::fit::{fit_ambient, fit_gain, weighted_rms, AmbientFit, GainFit};
+use super::inscatter::{direct_light, gain, inscattering, LightMoments};
 use super::sampling::{light_directions, LIGHT_COUNT};
 use super::source::{mesh_sources, MeshSource};
 use super::{ao::ambient_occlusion, curvature_options, model_curvature, RayOptions, Surface};
+use super::{RIG_AMBIENT, RIG_LIGHT};
 use crate::curvature::{Normalize, Options};
 use crate::gltf::Document;
 use crate::mesh::cross;
@@ -61,6 +63,10 @@ impl Default for CalibrateOptions {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EffectFit {
     pub rms: f64,
+    /// RMS of the parameters as written (the image-fitted `k` or `alpha`, see
+    /// [`super::check`]) against the same reference; equal to `rms` for an ambient-only
+    /// calibration.
+    pub written_rms: f64,
     pub constant_rms: f64,
     pub constant: f64,
     pub default_rms: f64,
@@ -79,14 +85,19 @@ pub struct RadiusScore {
 pub struct MaterialCalibration {
     pub material: usize,
     pub name: Option<String>,
-    /// The fitted parameters (only the effects requested), for `C = -H` with `H` baked by
-    /// [`curvature_options`]`(curvature_radius)`.
+    /// The effects turned on (those of `fitted` that pass the shading check), for
+    /// `C = -H * scale` with `H` baked by [`curvature_options`]`(curvature_radius)`.
     pub effects: Effects,
+    /// The fitted parameters of every effect requested.
+    pub fitted: Effects,
     pub curvature_radius: f64,
     /// The ambient scale `k` (only with ambient attenuation).
     pub ambient_scale: Option<f64>,
     pub ambient: Option<EffectFit>,
     pub gain: Option<EffectFit>,
+    /// The shading check (with the diffuse gain requested): which of the fitted effects
+    /// bring the image closer to the reference; `effects` holds only those.
+    pub check: Option<ShadingCheck>,
     pub radii: Vec<RadiusScore>,
     /// Welded vertices (with positive weight) the fit used.
     pub vertices: usize,
@@ -121,10 +132,14 @@ struct Pool {
     /// Lighting curvature at each candidate radius, and the default bake's.
     c: Vec<Vec<f64>>,
     c_default: Vec<f64>,
+    /// Vertex weight (area share), for every vertex of the pool.
+    area: Vec<f64>,
     ao: Vec<f64>,
     w_ao: Vec<f64>,
     g: Vec<f64>,
     w_g: Vec<f64>,
+    /// Light-by-light sums (with the diffuse gain).
+    moments: Vec<LightMoments>,
     /// The meshes' [`Surface::orientation`] (all must agree).
     orientation: f64,
 }
@@ -184,7 +199,7 @@ pub fn calibrate_sources(
         }
     }
     // Fits at every radius, then the asset's radius.
-    let fits: Vec<Vec<(Option<super::fit::AmbientFit>, Option<super::fit::GainFit>)>> = requests
+    let fits: Vec<Vec<(Option<AmbientFit>, Option<GainFit>)>> = requests
         .iter()
         .zip(&pools)
         .map(|(r, p)| {
@@ -238,14 +253,49 @@ pub fn calibrate_sources(
 fn material_result(
     r: &Request,
     p: &Pool,
-    f: &[(Option<super::fit::AmbientFit>, Option<super::fit::GainFit>)],
+    f: &[(Option<AmbientFit>, Option<GainFit>)],
     best: usize,
     o: &CalibrateOptions,
 ) -> MaterialCalibration {
     let (a, g) = f[best];
+    let checked = g.map(|g| check_material(p, a, g, best));
+    let check = checked.map(|c| c.0);
+    let (use_a, use_g) = check.map_or((a.is_some(), g.is_some()), |c| {
+        c.choose((a.is_some(), g.is_some()))
+    });
+    // The linear parameters (k, alpha) of the combination turned on, fitted to the image
+    // (the check's rig); the shapes (lambda, gamma; mu, sigma) stay the per-term fits'.
+    let (k_img, alpha_img) = checked.map_or(
+        (a.map_or(1.0, |a| a.k), g.map_or(0.0, |g| g.alpha)),
+        |(_, sc)| match (use_a, use_g) {
+            (true, true) => sc[2],
+            (true, false) => sc[0],
+            (false, true) => sc[1],
+            (false, false) => (1.0, 0.0),
+        },
+    );
+    let fitted = Effects {
+        ambient_attenuation: a.map(|a| AmbientAttenuation {
+            lambda: a.lambda,
+            gamma: a.gamma,
+        }),
+        diffuse_gain: g.map(|g| DiffuseGain {
+            alpha: g.alpha,
+            mu: g.mu,
+            sigma: g.sigma,
+        }),
+    };
     let d_aa = AmbientAttenuation::DEFAULT;
     let d_gd = DiffuseGain::DEFAULT;
     let ambient = a.map(|a| EffectFit {
+        written_rms: weighted_rms(
+            &p.c[best]
+                .iter()
+                .map(|&c| k_img * ambient_attenuation(c, a.lambda, a.gamma))
+                .collect::<Vec<_>>(),
+            &p.ao,
+            &p.w_ao,
+        ),
         rms: a.rms,
         constant_rms: a.constant_rms,
         constant: a.constant,
@@ -259,6 +309,14 @@ fn material_result(
         ),
     });
     let gain_fit = g.map(|g| EffectFit {
+        written_rms: weighted_rms(
+            &p.c[best]
+                .iter()
+                .map(|&c| diffuse_gain(c, alpha_img, g.mu, g.sigma))
+                .collect::<Vec<_>>(),
+            &p.g,
+            &p.w_g,
+        ),
         rms: g.rms,
         constant_rms: g.constant_rms,
         constant: g.constant,
@@ -275,18 +333,16 @@ fn material_result(
         material: r.material,
         name: None,
         effects: Effects {
-            ambient_attenuation: a.map(|a| AmbientAttenuation {
-                lambda: a.lambda,
-                gamma: a.gamma,
-            }),
-            diffuse_gain: g.map(|g| DiffuseGain {
-                alpha: g.alpha,
-                mu: g.mu,
-                sigma: g.sigma,
+            ambient_attenuation: fitted.ambient_attenuation.filter(|_| use_a),
+            diffuse_gain: fitted.diffuse_gain.filter(|_| use_g).map(|d| DiffuseGain {
+                alpha: alpha_img,
+                ..d
             }),
         },
+        fitted,
         curvature_radius: o.radii[best],
-        ambient_scale: a.map(|a| a.k),
+        ambient_scale: a.filter(|_| use_a).map(|_| k_img),
+        check,
         ambient,
         gain: gain_fit,
         radii: o
@@ -303,6 +359,33 @@ fn material_result(
         scale: p.orientation,
         rays: o.rays,
     }
+}
+
+/// The [`ShadingCheck`] of a material with a gain fit (and maybe an ambient fit) at radius
+/// index `best`, with the image-fitted `(k, alpha)` of each combination.
+fn check_material(
+    p: &Pool,
+    a: Option<AmbientFit>,
+    g: GainFit,
+    best: usize,
+) -> (ShadingCheck, [(f64, f64); 3]) {
+    let points: Vec<CheckPoint> = (0..p.area.len())
+        .map(|i| {
+            let c = p.c[best][i];
+            let (ambient, ao) = match a {
+                Some(a) => (ambient_attenuation(c, a.lambda, a.gamma), p.ao[i]),
+                None => (1.0, 1.0),
+            };
+            CheckPoint {
+                weight: p.area[i],
+                ambient,
+                ao,
+                gain: diffuse_gain(c, 1.0, g.mu, g.sigma),
+                moments: p.moments[i],
+            }
+        })
+        .collect();
+    shading_check(&points)
 }
 
 /// Traces and estimates one mesh and appends each requested material's vertices to its pool.
@@ -351,7 +434,7 @@ fn pool_mesh(
     let (any_ao, any_g) = (m_ao.iter().any(|&x| x), m_g.iter().any(|&x| x));
     let count = |m: &[bool]| m.iter().filter(|&&x| x).count() as u64;
     let rays = o.rays.rays as u64;
-    let (mut ao, mut g, mut wg) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut ao, mut g, mut wg, mut moments) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let (mut hemi, mut shadow) = (0, 0);
     if any_g {
         let lights = light_directions();
@@ -367,8 +450,9 @@ fn pool_mesh(
             true,
         );
         hemi = rays * count(if any_ao { &both } else { &m_g });
-        (g, wg) = gain(&direct.total(), &ins.indirect);
+        (g, wg) = gain(&ins.moments);
         ao = ins.ao;
+        moments = ins.moments;
     } else if any_ao {
         ao = ambient_occlusion(&surface, &o.rays, &m_ao);
         hemi = rays * count(&m_ao);
@@ -408,13 +492,15 @@ fn pool_mesh(
                 pool.c[i].push(c[v]);
             }
             pool.c_default.push(c_default[v]);
+            pool.area.push(w[v]);
             if r.effects.ambient_attenuation.is_some() {
                 pool.ao.push(ao[v]);
                 pool.w_ao.push(w[v]);
             }
             if r.effects.diffuse_gain.is_some() {
                 pool.g.push(g[v]);
-                pool.w_g.push(w[v] * wg[v] * wg[v]);
+                pool.w_g.push(w[v] * wg[v]);
+                pool.moments.push(moments[v]);
             }
         }
     }
@@ -427,13 +513,13 @@ impl MaterialCalibration {
     pub fn to_json(&self) -> Value {
         let mut v = self.effects.to_json();
         let fit = |f: &EffectFit| {
-            json!({"rms": f.rms, "constant_rms": f.constant_rms, "constant": f.constant,
+            json!({"rms": f.rms, "rms_as_written": f.written_rms, "constant_rms": f.constant_rms, "constant": f.constant,
                    "default_parameters_rms": f.default_rms})
         };
         let mut cal = json!({
             "generator": concat!("curvbake ", env!("CARGO_PKG_VERSION")),
             "curvature": "C = -H * scale, H = the baked _CURVATURE: mean curvature times the mesh's bounding-box diagonal (normalization bbox) from a degree-2 quadric fit over a metric ball of curvature_radius (no smoothing)",
-            "units": "curvature_radius and ao_distance are fractions of the mesh's bounding-box diagonal; rms are weighted by vertex area (the gain's also by the square of the vertex's direct light)",
+            "units": "curvature_radius and ao_distance are fractions of the mesh's bounding-box diagonal; rms are weighted by vertex area (the gain's also by the sum over lights of the vertex's direct light squared: the diffuse term's error light by light)",
             "curvature_radius": self.curvature_radius,
         });
         if let Some(k) = self.ambient_scale {
@@ -453,6 +539,9 @@ impl MaterialCalibration {
         }
         if let Some(g) = &self.gain {
             cal["diffuse_gain"] = fit(g);
+        }
+        if let Some(c) = &self.check {
+            cal["shading_check"] = self.check_json(c);
         }
         cal["radii"] = Value::Array(
             self.radii
@@ -475,6 +564,44 @@ impl MaterialCalibration {
         v["scale"] = json!(self.scale);
         v["calibration"] = cal;
         v
+    }
+}
+
+impl MaterialCalibration {
+    /// The `shading_check` object: the rig, the image RMS of each combination, and for each
+    /// fitted effect whether it is on (with its parameters and the reason when it is not).
+    fn check_json(&self, c: &ShadingCheck) -> Value {
+        let mut j = json!({
+            "rig": format!("ambient {RIG_AMBIENT} + one directional light {RIG_LIGHT} at a time from each of the {LIGHT_COUNT} light directions (linear, times the base colour), as the preview shades"),
+            "pixels": "the (vertex, light) pairs the light reaches directly, weighted by vertex area: the preview's lit pixels",
+            "standard_rms": c.standard,
+        });
+        let fitted = self.fitted.to_json();
+        let mut on = Vec::new();
+        for (key, rms, enabled) in [
+            (
+                "ambient_attenuation",
+                c.ambient,
+                self.effects.ambient_attenuation.is_some(),
+            ),
+            ("diffuse_gain", c.gain, self.effects.diffuse_gain.is_some()),
+        ] {
+            let Some(params) = fitted.get(key) else {
+                continue;
+            };
+            j[format!("{key}_alone_rms")] = json!(rms);
+            if enabled {
+                on.push(key);
+            } else {
+                j[format!("{key}_off")] = json!({"parameters": params,
+                    "reason": format!("not turned on: with it the shaded image is not closer to the ray-traced reference than without (image RMS over the rig's lit pairs, see the other fields); the fitted parameters are kept here for reference")});
+            }
+        }
+        if self.fitted.ambient_attenuation.is_some() {
+            j["both_rms"] = json!(c.both);
+        }
+        j["enabled"] = json!(on);
+        j
     }
 }
 

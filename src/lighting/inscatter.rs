@@ -74,6 +74,26 @@ pub struct Inscattering {
     pub indirect: Vec<f64>,
     /// Ambient occlusion from the same rays, when asked for (else empty).
     pub ao: Vec<f64>,
+    /// Per-light sums over the lights counted at each vertex ([`LightMoments`]).
+    pub moments: Vec<LightMoments>,
+}
+
+/// Sums over the lights `j` counted at a vertex (with `lit_only`, those with `D_j > 0`) of
+/// its direct light `D_j` and one-bounce irradiance `E_j`, light by light: what the error
+/// of a shading model summed over one-light images needs. For a diffuse term
+/// `G * D_j` against `D_j + E_j`, `sum_j ((G - 1) D_j - E_j)^2 =
+/// dd (G - 1)^2 - 2 de (G - 1) + ee`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LightMoments {
+    /// Number of lights counted.
+    pub lights: f64,
+    /// `sum_j D_j`, `sum_j D_j^2`.
+    pub d: f64,
+    pub dd: f64,
+    /// `sum_j E_j` (= the vertex's `indirect`), `sum_j D_j E_j`, `sum_j E_j^2`.
+    pub e: f64,
+    pub de: f64,
+    pub ee: f64,
 }
 
 /// One-bounce irradiance of every vertex in `mask` (all when empty) from the `direct` light
@@ -81,9 +101,9 @@ pub struct Inscattering {
 /// the AO of the same seed); optionally the AO from those rays. With `lit_only`, only the
 /// lights that reach the vertex directly count (`D_j(p) > 0`): the gain `G_D` multiplies the
 /// Lambert term, so bounce light arriving while the point itself is unlit is no part of it.
-/// Vertices outside the mask or without a normal get 0 (and AO 1).
+/// Vertices outside the mask or without a normal get 0 (and AO 1, zero moments).
 /// Deterministic (per-vertex seeds, fixed chunks). Cost: `rays` closest-hit queries per
-/// vertex, plus `3 * lights` multiply-adds per hit.
+/// vertex, plus `6 * lights` multiply-adds per hit.
 pub fn inscattering(
     s: &Surface,
     o: &RayOptions,
@@ -95,10 +115,12 @@ pub fn inscattering(
     let nl = direct.lights.max(1);
     let dl = &direct.per_light;
     let d_ao = (o.ao_distance * s.diagonal) as f32;
-    let per_vertex = hemisphere_pass(s, o, mask, (0.0, 1.0), |v, org, dirs| {
+    let skip = (0.0, 1.0, LightMoments::default());
+    let per_vertex = hemisphere_pass(s, o, mask, skip, |v, org, dirs| {
         let on: Vec<usize> = (0..direct.lights)
             .filter(|&j| !lit_only || dl[v * nl + j] > 0.0)
             .collect();
+        let mut per_light = vec![0.0f64; on.len()];
         let (mut sum, mut open) = (0.0, 0usize);
         for dir in dirs {
             match s.bvh.closest(org, *dir, 0.0, f32::INFINITY) {
@@ -118,28 +140,59 @@ pub fn inscattering(
                         for i in 0..3 {
                             let row = &dl[t[i] as usize * nl..t[i] as usize * nl + nl];
                             sum += bary[i] * on.iter().map(|&j| row[j] as f64).sum::<f64>();
+                            for (e, &j) in per_light.iter_mut().zip(&on) {
+                                *e += bary[i] * row[j] as f64;
+                            }
                         }
                     }
                 }
             }
         }
-        (o.albedo * sum / o.rays as f64, open as f64 / o.rays as f64)
+        let indirect = o.albedo * sum / o.rays as f64;
+        let mut m = LightMoments {
+            lights: on.len() as f64,
+            e: indirect,
+            ..LightMoments::default()
+        };
+        for (&e, &j) in per_light.iter().zip(&on) {
+            let (d, e) = (dl[v * nl + j] as f64, o.albedo * e / o.rays as f64);
+            m.d += d;
+            m.dd += d * d;
+            m.de += d * e;
+            m.ee += e * e;
+        }
+        (indirect, open as f64 / o.rays as f64, m)
     });
-    let (indirect, ao): (Vec<f64>, Vec<f64>) = per_vertex.into_iter().unzip();
-    let ao = if with_ao { ao } else { Vec::new() };
-    Inscattering { indirect, ao }
+    let mut indirect = Vec::with_capacity(per_vertex.len());
+    let mut ao = Vec::with_capacity(if with_ao { per_vertex.len() } else { 0 });
+    let mut moments = Vec::with_capacity(per_vertex.len());
+    for (e, a, m) in per_vertex {
+        indirect.push(e);
+        if with_ao {
+            ao.push(a);
+        }
+        moments.push(m);
+    }
+    Inscattering {
+        indirect,
+        ao,
+        moments,
+    }
 }
 
-/// The inscattering gain `(direct + indirect) / direct` per vertex, and its natural fit
-/// weight, the direct light (a point that light barely reaches says little about the gain).
-/// Where `direct` is 0 the gain is 1 with weight 0. Every value finite.
-pub fn gain(direct: &[f64], indirect: &[f64]) -> (Vec<f64>, Vec<f64>) {
-    direct
-        .iter()
-        .zip(indirect)
-        .map(|(&d, &e)| {
-            if d > 0.0 && (d + e).is_finite() {
-                ((d + e) / d, d)
+/// The inscattering gain per vertex that a diffuse factor `G` should match, and its fit
+/// weight, from the light-by-light sums ([`LightMoments`]): `g = 1 + de / dd` with weight
+/// `dd`, so that `dd (G - g)^2` is, up to a constant, `sum_j ((G - 1) D_j - E_j)^2`, the
+/// squared error of the diffuse term summed over one-light images. (The ratio of sums
+/// `sum (D_j + E_j) / sum D_j` would instead fit all lights switched on at once, which
+/// over-weights bounce light at grazing lights.) Where `dd` is 0 the gain is 1 with weight
+/// 0. Every value finite.
+pub fn gain(m: &[LightMoments]) -> (Vec<f64>, Vec<f64>) {
+    m.iter()
+        .map(|m| {
+            let g = 1.0 + m.de / m.dd;
+            if m.dd > 0.0 && g.is_finite() {
+                (g, m.dd)
             } else {
                 (1.0, 0.0)
             }

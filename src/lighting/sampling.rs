@@ -61,7 +61,7 @@ pub fn cosine_hemisphere(n: [f64; 3], seed: u64, out: &mut [[f32; 3]]) {
 /// when `mask` is empty) that has a normal, `f(v, origin, dirs)` with its `o.rays` stratified
 /// cosine-weighted directions ([`cosine_hemisphere`], seeded by [`vertex_seed`]) and the ray
 /// origin `p + eps * n` (`eps` = [`Surface::ray_offset`]) in the BVH's local frame; every
-/// other vertex gets `skip`. Fixed chunks of [`CHUNK`] vertices over rayon, so the result
+/// other vertex gets `skip`. Fixed chunks of 2048 vertices over rayon, so the result
 /// is identical for any thread count. Cost: `f` per vertex plus O(rays) to draw the
 /// directions; one direction buffer per chunk.
 pub fn hemisphere_pass<T: Clone + Send>(

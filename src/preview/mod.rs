@@ -142,8 +142,17 @@ pub fn preview(doc: &mut Document, o: &PreviewOptions) -> Result<(Figure, Timing
             .and_then(|v| v.get("calibration")?.get("ambient_scale")?.as_f64())
             .filter(|k| k.is_finite())
             .unwrap_or(1.0);
+        // The reference simulates what the material calls for, and what its calibration
+        // measured (an effect the shading check left off is still shown against it).
+        let measured = |key: &str| {
+            lj.as_ref()
+                .and_then(|v| v.get("calibration")?.get(key))
+                .is_some()
+        };
         shading.push(MaterialShading {
             base: base_color(&doc.json, *m),
+            reference_ao: effects.ambient_attenuation.is_some() || measured("ambient_attenuation"),
+            reference_bounce: effects.diffuse_gain.is_some() || measured("diffuse_gain"),
             effects,
             k,
             field,
@@ -164,10 +173,8 @@ pub fn preview(doc: &mut Document, o: &PreviewOptions) -> Result<(Figure, Timing
         None => cam.view_to_world(DEFAULT_LIGHT_VIEW),
     };
     let clock = Instant::now();
-    let any_ao = shading
-        .iter()
-        .any(|m| m.effects.ambient_attenuation.is_some());
-    let any_g = shading.iter().any(|m| m.effects.diffuse_gain.is_some());
+    let any_ao = shading.iter().any(|m| m.reference_ao);
+    let any_g = shading.iter().any(|m| m.reference_bounce);
     let (ao, indirect) = if any_g {
         let direct = direct_light(&surface, &[light]);
         let ins = inscattering(&surface, &o.rays, &[], &direct, any_ao, false);
@@ -204,9 +211,16 @@ fn resolve_effects(
     used: &[Option<usize>],
 ) -> Result<()> {
     let mats: Vec<usize> = used.iter().flatten().copied().collect();
+    // A material calls for effects, or was calibrated (possibly with every effect left off
+    // by the shading check: then the standard model is the calibrated answer).
     let calls = |doc: &Document| {
         mats.iter().any(|&i| {
-            Effects::from_material(&doc.json["materials"][i]).is_ok_and(|e| !e.is_empty())
+            let m = &doc.json["materials"][i];
+            Effects::from_material(m).is_ok_and(|e| !e.is_empty())
+                || m.get("extras")
+                    .and_then(|x| x.get(EXTRAS_KEY))
+                    .and_then(calibrated_radius)
+                    .is_some()
         })
     };
     match &o.effects {

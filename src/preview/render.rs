@@ -17,10 +17,10 @@ use crate::shading::effects::Effects;
 use crate::shading::model::{curv_from_baked, diffuse_gain, shade, standard};
 use rayon::prelude::*;
 
-/// Ambient intensity (times the base colour).
-pub const AMBIENT: f64 = 0.25;
-/// Directional light intensity (times the base colour).
-pub const DIFFUSE: f64 = 0.55;
+/// Ambient intensity (times the base colour): the calibration's shading-check rig.
+pub const AMBIENT: f64 = crate::lighting::RIG_AMBIENT;
+/// Directional light intensity (times the base colour): the same rig.
+pub const DIFFUSE: f64 = crate::lighting::RIG_LIGHT;
 /// Background (display value).
 const BACKGROUND: [u8; 3] = [38, 38, 42];
 /// Rows per parallel work item (fixed: results do not depend on the thread count).
@@ -32,6 +32,9 @@ pub struct MaterialShading {
     /// Linear base colour.
     pub base: [f64; 3],
     pub effects: Effects,
+    /// Whether the reference simulates occlusion (AO) and the bounce for this material.
+    pub reference_ao: bool,
+    pub reference_bounce: bool,
     /// Ambient scale `k` (1 without a calibration).
     pub k: f64,
     /// Which curvature field (`Inputs::fields`) and the `scale` of `C = -H * scale`.
@@ -126,12 +129,12 @@ fn pixel(inp: &Inputs, cam: &Camera, x: usize, y: usize, size: usize) -> Px {
     let dif = m.base.map(|v| v * DIFFUSE);
     let std = standard(n, l, amb, dif, [0.0; 3]);
     let modu = shade(c, n, l, amb.map(|v| v * m.k), dif, [0.0; 3], &m.effects);
-    let ao = if m.effects.ambient_attenuation.is_some() {
+    let ao = if m.reference_ao {
         interp(inp.ao, t, b)
     } else {
         1.0
     };
-    let bounce = if m.effects.diffuse_gain.is_some() {
+    let bounce = if m.reference_bounce {
         interp(inp.indirect, t, b)
     } else {
         0.0

@@ -1,0 +1,243 @@
+//! The shading check: does a fitted effect make the shaded image closer to the ray-traced
+//! reference than the standard model? Calibration turns an effect on only when it does
+//! ("simulate only the effects a scene calls for").
+//!
+//! The fits ([`super::fit`]) match each factor to its own reference: `k * A_A` to AO,
+//! `G_D` to the inscattering gain. An image is their sum, and errors of the two terms can
+//! cancel or add: the standard model is too bright in the ambient term (no occlusion) and
+//! too dark in the diffuse term (no bounce), so an effect that fixes one term alone can make
+//! the image worse. The check measures the image error directly, per vertex and light, for
+//! the rig of [`super::RIG_AMBIENT`] + one directional light of [`super::RIG_LIGHT`] at a
+//! time from each of the fixed light directions, over the (vertex, light) pairs the light
+//! reaches (the preview's "lit pixels"), each vertex weighted by its area share:
+//!
+//! `err_j = a (K - AO) + l ((G - 1) D_j - E_j)`, with `K = k A_A(C)` (or 1 without ambient
+//! attenuation), `G = G_D(C)` (or 1), `D_j`, `E_j` the direct and one-bounce light; summed
+//! over `j` through the [`LightMoments`] in closed form. Without a traced AO (ambient
+//! attenuation not requested) the ambient term is taken as exact (`AO = K = 1`).
+
+use super::inscatter::LightMoments;
+use super::{RIG_AMBIENT, RIG_LIGHT};
+
+/// One vertex's shading factors and references.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CheckPoint {
+    /// Area share.
+    pub weight: f64,
+    /// The model's ambient factor `k A_A(C)` and the reference AO (both 1 when not traced).
+    pub ambient: f64,
+    pub ao: f64,
+    /// The model's diffuse factor `G_D(C)`.
+    pub gain: f64,
+    pub moments: LightMoments,
+}
+
+/// Image RMS (linear, in units of the base colour) of the four combinations: standard,
+/// ambient attenuation alone, diffuse gain alone, both.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShadingCheck {
+    pub standard: f64,
+    pub ambient: f64,
+    pub gain: f64,
+    pub both: f64,
+}
+
+impl ShadingCheck {
+    /// Which effects to turn on among those `allowed` (ambient, gain): the combination with
+    /// the lowest error; an effect is kept only when it lowers it (ties go to fewer effects).
+    pub fn choose(&self, allowed: (bool, bool)) -> (bool, bool) {
+        let mut best = ((false, false), self.standard);
+        for (on, rms) in [
+            ((true, false), self.ambient),
+            ((false, true), self.gain),
+            ((true, true), self.both),
+        ] {
+            if (!on.0 || allowed.0) && (!on.1 || allowed.1) && rms < best.1 {
+                best = (on, rms);
+            }
+        }
+        best.0
+    }
+}
+
+/// Sum over the lights of `err_j^2` for one vertex, with ambient factor `k_a` and gain `g`.
+fn squared_error(p: &CheckPoint, k_a: f64, g: f64) -> f64 {
+    let m = &p.moments;
+    let a = RIG_AMBIENT * (k_a - p.ao);
+    let b = g - 1.0;
+    let diffuse = b * b * m.dd - 2.0 * b * m.de + m.ee;
+    m.lights * a * a + 2.0 * a * RIG_LIGHT * (b * m.d - m.e) + RIG_LIGHT * RIG_LIGHT * diffuse
+}
+
+/// Image RMS of `points` with ambient factor `ambient(p)` and gain `gain(p)`:
+/// `sqrt(sum_v w_v sum_j err_j^2 / sum_v w_v n_v)` (0 when no light reaches any point).
+fn rms(
+    points: &[CheckPoint],
+    ambient: impl Fn(&CheckPoint) -> f64,
+    gain: impl Fn(&CheckPoint) -> f64,
+) -> f64 {
+    let (mut se, mut n) = (0.0, 0.0);
+    for p in points {
+        n += p.weight * p.moments.lights;
+        se += p.weight * squared_error(p, ambient(p), gain(p));
+    }
+    if n > 0.0 {
+        (se.max(0.0) / n).sqrt()
+    } else {
+        0.0
+    }
+}
+
+/// The [`ShadingCheck`] of `points` (`ambient` = `A_A(C)`, `gain` = `G_D(C)` at alpha 1)
+/// with the linear parameters of each combination fitted to the image ([`image_scales`]),
+/// and those parameters: `[(k, alpha)]` for ambient alone, gain alone, both. Cost: O(points).
+pub fn shading_check(points: &[CheckPoint]) -> (ShadingCheck, [(f64, f64); 3]) {
+    let scales = [
+        image_scales(points, (true, false)),
+        image_scales(points, (false, true)),
+        image_scales(points, (true, true)),
+    ];
+    let with = |(k, alpha): (f64, f64), a: bool| {
+        rms(
+            points,
+            move |p| if a { k * p.ambient } else { 1.0 },
+            move |p| 1.0 + alpha * (p.gain - 1.0),
+        )
+    };
+    let check = ShadingCheck {
+        standard: rms(points, |_| 1.0, |_| 1.0),
+        ambient: with(scales[0], true),
+        gain: with(scales[1], false),
+        both: with(scales[2], true),
+    };
+    (check, scales)
+}
+
+/// The linear parameters `(k, alpha)` that minimise the check's image error for fixed
+/// shapes: `points[i].ambient` holds `A_A(C)` (k = 1) and `points[i].gain` `G_D(C)` with
+/// alpha = 1 (so `gain - 1` is the bell). `which` = (fit k, fit alpha); a parameter not
+/// fitted stays at its neutral value (k = 1 with `A_A` = 1 meaning no attenuation is
+/// applied, alpha = 0). Returns (k, alpha); a singular system keeps the neutral values.
+pub fn image_scales(points: &[CheckPoint], which: (bool, bool)) -> (f64, f64) {
+    let (a, l) = (RIG_AMBIENT, RIG_LIGHT);
+    let (mut m11, mut m12, mut m22, mut y1, mut y2) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for p in points {
+        let (w, m) = (p.weight, &p.moments);
+        let aa = if which.0 { p.ambient } else { 1.0 };
+        let b = p.gain - 1.0;
+        // Residual per light: a aa k + l b D_j alpha - (a AO + l E_j).
+        m11 += w * m.lights * a * a * aa * aa;
+        m12 += w * a * aa * l * b * m.d;
+        m22 += w * l * l * b * b * m.dd;
+        y1 += w * a * aa * (m.lights * a * p.ao + l * m.e);
+        y2 += w * l * b * (a * p.ao * m.d + l * m.de);
+    }
+    match which {
+        (true, true) => {
+            let det = m11 * m22 - m12 * m12;
+            if det > 1e-300 * (m11 * m22).max(1e-300) && det.is_finite() {
+                ((y1 * m22 - y2 * m12) / det, (m11 * y2 - m12 * y1) / det)
+            } else {
+                (1.0, 0.0)
+            }
+        }
+        (true, false) if m11 > 0.0 => (y1 / m11, 0.0),
+        (false, true) if m22 > 0.0 => (1.0, (y2 - m12) / m22),
+        _ => (1.0, 0.0),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn point(d: &[f64], e: &[f64]) -> LightMoments {
+        let mut m = LightMoments {
+            lights: d.len() as f64,
+            ..LightMoments::default()
+        };
+        for (&d, &e) in d.iter().zip(e) {
+            m.d += d;
+            m.dd += d * d;
+            m.e += e;
+            m.de += d * e;
+            m.ee += e * e;
+        }
+        m
+    }
+
+    #[test]
+    fn closed_form_equals_the_sum_over_lights_and_choice_keeps_only_what_helps() {
+        let (d, e) = ([0.9, 0.4, 0.1], [0.02, 0.05, 0.04]);
+        let p = CheckPoint {
+            weight: 2.0,
+            ambient: 0.93,
+            ao: 0.9,
+            gain: 1.07,
+            moments: point(&d, &e),
+        };
+        let direct: f64 = d
+            .iter()
+            .zip(&e)
+            .map(|(&d, &e)| {
+                let err = RIG_AMBIENT * (0.93 - 0.9) + RIG_LIGHT * (0.07 * d - e);
+                err * err
+            })
+            .sum();
+        assert!((squared_error(&p, 0.93, 1.07) - direct).abs() < 1e-15);
+        assert!((rms(&[p], |p| p.ambient, |p| p.gain) - (direct / 3.0).sqrt()).abs() < 1e-15);
+        // Errors of the two terms cancel in the standard model here (too bright ambient,
+        // missing bounce): the image error sees it, the separate fits cannot.
+        let cancel = CheckPoint {
+            ambient: 0.9,
+            ao: 0.9,
+            gain: 1.0,
+            moments: point(&[0.5], &[0.1 * RIG_AMBIENT / RIG_LIGHT]),
+            weight: 1.0,
+        };
+        assert!(rms(&[cancel], |_| 1.0, |_| 1.0) < 1e-15);
+        assert!(rms(&[cancel], |p| p.ambient, |_| 1.0) > 0.02);
+        let c = ShadingCheck {
+            standard: 1.0,
+            ambient: 0.5,
+            gain: 0.9,
+            both: 0.6,
+        };
+        assert_eq!(c.choose((true, true)), (true, false));
+        assert_eq!(c.choose((false, true)), (false, true));
+        assert_eq!(c.choose((false, false)), (false, false));
+        let worse = ShadingCheck { standard: 0.4, ..c };
+        assert_eq!(worse.choose((true, true)), (false, false));
+        assert_eq!(shading_check(&[]).0.standard, 0.0);
+    }
+
+    #[test]
+    fn image_scales_recover_k_and_alpha_of_a_reference_the_model_generates() {
+        // Reference built from the model with k = 1.08, alpha = 0.3: AO := k A_A(C) and
+        // E_j := alpha * bell * D_j, so the image error at those values is 0.
+        let (k, alpha) = (1.08, 0.3);
+        let mut rng = crate::mesh::shapes::Rng::new(4);
+        let points: Vec<CheckPoint> = (0..500)
+            .map(|_| {
+                let (aa, bell) = (0.6 + 0.4 * rng.uniform(), rng.uniform());
+                let d: Vec<f64> = (0..8).map(|_| rng.uniform()).collect();
+                let e: Vec<f64> = d.iter().map(|d| alpha * bell * d).collect();
+                CheckPoint {
+                    weight: 0.5 + rng.uniform(),
+                    ambient: aa,
+                    ao: k * aa,
+                    gain: 1.0 + bell,
+                    moments: point(&d, &e),
+                }
+            })
+            .collect();
+        let (c, scales) = shading_check(&points);
+        assert!(
+            (scales[2].0 - k).abs() < 1e-9 && (scales[2].1 - alpha).abs() < 1e-9,
+            "{scales:?}"
+        );
+        assert!(c.both < 1e-9 && c.standard > 0.01, "{c:?}");
+        assert!(c.both <= c.ambient && c.both <= c.gain);
+        assert_eq!(c.choose((true, true)), (true, true));
+    }
+}
