@@ -36,13 +36,20 @@ pub struct Hit {
     pub v: f32,
 }
 
-/// The hierarchy and its triangles (corner 0 and two edges, in leaf order).
+/// One stored triangle: corner 0 and the two edges from it, together (36 bytes: one cache
+/// line holds what the intersection test reads).
+#[derive(Debug, Clone, Copy)]
+struct Tri {
+    v0: [f32; 3],
+    e1: [f32; 3],
+    e2: [f32; 3],
+}
+
+/// The hierarchy and its triangles (in leaf order).
 #[derive(Debug, Clone)]
 pub struct Bvh {
     nodes: Vec<Node>,
-    v0: Vec<[f32; 3]>,
-    e1: Vec<[f32; 3]>,
-    e2: Vec<[f32; 3]>,
+    tris: Vec<Tri>,
     /// Input triangle index of each stored triangle.
     index: Vec<u32>,
     /// Subtracted from every position before storing (bounding-box centre, f64).
@@ -131,17 +138,17 @@ impl Bvh {
         }
         let mut bvh = Bvh {
             nodes,
-            v0: Vec::with_capacity(items.len()),
-            e1: Vec::with_capacity(items.len()),
-            e2: Vec::with_capacity(items.len()),
+            tris: Vec::with_capacity(items.len()),
             index: Vec::with_capacity(items.len()),
             origin,
         };
         for (i, _, _) in &items {
             let [a, b, c] = triangles[*i as usize].map(|v| p32[v as usize]);
-            bvh.v0.push(a);
-            bvh.e1.push(sub3(b, a));
-            bvh.e2.push(sub3(c, a));
+            bvh.tris.push(Tri {
+                v0: a,
+                e1: sub3(b, a),
+                e2: sub3(c, a),
+            });
             bvh.index.push(*i);
         }
         bvh
@@ -178,7 +185,10 @@ impl Bvh {
         let inv: [f32; 3] = std::array::from_fn(|k| 1.0 / if d[k] == 0.0 { 1e-30 } else { d[k] });
         let mut best: Option<Hit> = None;
         let mut t_far = t_max;
-        let mut stack = [0u32; STACK];
+        // Far children still to visit, with the distance at which the ray enters their box:
+        // a popped child is skipped once a hit nearer than that entry is known (the same
+        // test as re-intersecting its box with the shortened interval).
+        let mut stack = [(0u32, 0f32); STACK];
         let mut sp = 0usize;
         let mut node = 0usize;
         slab(&self.nodes[0], o, inv, t_min, t_far)?;
@@ -205,9 +215,9 @@ impl Bvh {
                 let tb = slab(&self.nodes[b], o, inv, t_min, t_far);
                 match (ta, tb) {
                     (Some(x), Some(y)) => {
-                        let (near, far) = if x <= y { (a, b) } else { (b, a) };
+                        let (near, far, t_far_child) = if x <= y { (a, b, y) } else { (b, a, x) };
                         if sp < STACK {
-                            stack[sp] = far as u32;
+                            stack[sp] = (far as u32, t_far_child);
                             sp += 1;
                         }
                         node = near;
@@ -230,9 +240,9 @@ impl Bvh {
                     return best;
                 }
                 sp -= 1;
-                let c = stack[sp] as usize;
-                if slab(&self.nodes[c], o, inv, t_min, t_far).is_some() {
-                    node = c;
+                let (c, t_enter) = stack[sp];
+                if t_enter <= t_far {
+                    node = c as usize;
                     break;
                 }
             }
@@ -249,14 +259,14 @@ impl Bvh {
         t_min: f32,
         t_max: f32,
     ) -> Option<(f32, f32, f32)> {
-        let (e1, e2) = (self.e1[i], self.e2[i]);
+        let Tri { v0, e1, e2 } = self.tris[i];
         let p = cross3(d, e2);
         let det = dot3(e1, p);
         if det == 0.0 || !det.is_finite() {
             return None;
         }
         let inv = 1.0 / det;
-        let s = sub3(o, self.v0[i]);
+        let s = sub3(o, v0);
         let u = dot3(s, p) * inv;
         if !(0.0..=1.0).contains(&u) {
             return None;
@@ -272,15 +282,35 @@ impl Bvh {
 }
 
 /// Entry distance of the ray into a node's box, if it meets the box within (t_min, t_max).
+/// Plain comparisons instead of `f32::min`/`max`: those also order NaN, which costs three
+/// extra instructions each in this, the hottest loop; no operand here is NaN (finite boxes,
+/// finite origins, an inverse direction made finite by the caller), so the results are the
+/// same.
 #[inline]
 fn slab(n: &Node, o: [f32; 3], inv: [f32; 3], t_min: f32, t_max: f32) -> Option<f32> {
+    #[inline(always)]
+    fn lesser(a: f32, b: f32) -> f32 {
+        if a < b {
+            a
+        } else {
+            b
+        }
+    }
+    #[inline(always)]
+    fn greater(a: f32, b: f32) -> f32 {
+        if a > b {
+            a
+        } else {
+            b
+        }
+    }
     let mut t0 = t_min;
     let mut t1 = t_max;
     for k in 0..3 {
         let a = (n.lo[k] - o[k]) * inv[k];
         let b = (n.hi[k] - o[k]) * inv[k];
-        t0 = t0.max(a.min(b));
-        t1 = t1.min(a.max(b));
+        t0 = greater(t0, lesser(a, b));
+        t1 = lesser(t1, greater(a, b));
     }
     (t0 <= t1).then_some(t0)
 }
