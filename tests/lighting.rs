@@ -286,8 +286,9 @@ fn outputs_are_byte_identical_across_runs_and_thread_counts() {
 #[test]
 fn calibration_turns_on_only_the_effects_that_bring_the_image_closer() {
     // Both effects requested; the shading check (image error under ambient + one light at a
-    // time, lit pairs) decides which are written. Measured: spot and fandisk keep only the
-    // diffuse gain, suzanne keeps both.
+    // time, lit pairs) decides which are written. Measured: spot, fandisk and suzanne keep
+    // only the diffuse gain (ambient attenuation alone makes their lit pixels worse: the
+    // bounce fills the concavities AO darkens).
     for mesh in ["spot", "fandisk", "suzanne"] {
         let out = calibrate_file(
             &format!("fixtures/real-meshes/{mesh}.obj"),
@@ -328,6 +329,11 @@ fn calibration_turns_on_only_the_effects_that_bring_the_image_closer() {
             }
         }
         assert_eq!(j["calibration"].get("ambient_scale").is_some(), on.0);
+        // What is written keeps the ambient fit's guarantee against AO (k is the AO fit's).
+        let a = &j["calibration"]["ambient_attenuation"];
+        if let Some(w) = a["rms_as_written"].as_f64() {
+            assert!(w <= a["constant_rms"].as_f64().unwrap(), "{mesh}: {a}");
+        }
         assert_eq!(Effects::from_json(&j).unwrap(), m.effects);
     }
 }

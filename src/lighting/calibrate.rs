@@ -65,8 +65,8 @@ pub struct EffectFit {
     pub rms: f64,
     /// RMS of the parameters as written (the image-fitted `k` or `alpha`, see
     /// [`super::check`]) against the same reference; equal to `rms` for an ambient-only
-    /// calibration.
-    pub written_rms: f64,
+    /// calibration; `None` when the effect is not turned on.
+    pub written_rms: Option<f64>,
     pub constant_rms: f64,
     pub constant: f64,
     pub default_rms: f64,
@@ -88,8 +88,9 @@ pub struct MaterialCalibration {
     /// The effects turned on (those of `fitted` that pass the shading check), for
     /// `C = -H * scale` with `H` baked by [`curvature_options`]`(curvature_radius)`.
     pub effects: Effects,
-    /// The fitted parameters of every effect requested.
+    /// The fitted parameters of every effect requested, and the ambient fit's `k`.
     pub fitted: Effects,
+    pub ambient_k: Option<f64>,
     pub curvature_radius: f64,
     /// The ambient scale `k` (only with ambient attenuation).
     pub ambient_scale: Option<f64>,
@@ -263,17 +264,16 @@ fn material_result(
     let (use_a, use_g) = check.map_or((a.is_some(), g.is_some()), |c| {
         c.choose((a.is_some(), g.is_some()))
     });
-    // The linear parameters (k, alpha) of the combination turned on, fitted to the image
-    // (the check's rig); the shapes (lambda, gamma; mu, sigma) stay the per-term fits'.
-    let (k_img, alpha_img) = checked.map_or(
-        (a.map_or(1.0, |a| a.k), g.map_or(0.0, |g| g.alpha)),
-        |(_, sc)| match (use_a, use_g) {
-            (true, true) => sc[2],
-            (true, false) => sc[0],
-            (false, true) => sc[1],
-            (false, false) => (1.0, 0.0),
-        },
-    );
+    // The gain's amplitude of the combination turned on is fitted to the image (the
+    // check's rig); everything else is the per-term fits'.
+    let k_img = a.map_or(1.0, |a| a.k);
+    let alpha_img = checked.map_or(g.map_or(0.0, |g| g.alpha), |(_, al)| {
+        if use_a {
+            al[1]
+        } else {
+            al[0]
+        }
+    });
     let fitted = Effects {
         ambient_attenuation: a.map(|a| AmbientAttenuation {
             lambda: a.lambda,
@@ -288,14 +288,16 @@ fn material_result(
     let d_aa = AmbientAttenuation::DEFAULT;
     let d_gd = DiffuseGain::DEFAULT;
     let ambient = a.map(|a| EffectFit {
-        written_rms: weighted_rms(
-            &p.c[best]
-                .iter()
-                .map(|&c| k_img * ambient_attenuation(c, a.lambda, a.gamma))
-                .collect::<Vec<_>>(),
-            &p.ao,
-            &p.w_ao,
-        ),
+        written_rms: use_a.then(|| {
+            weighted_rms(
+                &p.c[best]
+                    .iter()
+                    .map(|&c| k_img * ambient_attenuation(c, a.lambda, a.gamma))
+                    .collect::<Vec<_>>(),
+                &p.ao,
+                &p.w_ao,
+            )
+        }),
         rms: a.rms,
         constant_rms: a.constant_rms,
         constant: a.constant,
@@ -309,14 +311,16 @@ fn material_result(
         ),
     });
     let gain_fit = g.map(|g| EffectFit {
-        written_rms: weighted_rms(
-            &p.c[best]
-                .iter()
-                .map(|&c| diffuse_gain(c, alpha_img, g.mu, g.sigma))
-                .collect::<Vec<_>>(),
-            &p.g,
-            &p.w_g,
-        ),
+        written_rms: use_g.then(|| {
+            weighted_rms(
+                &p.c[best]
+                    .iter()
+                    .map(|&c| diffuse_gain(c, alpha_img, g.mu, g.sigma))
+                    .collect::<Vec<_>>(),
+                &p.g,
+                &p.w_g,
+            )
+        }),
         rms: g.rms,
         constant_rms: g.constant_rms,
         constant: g.constant,
@@ -340,6 +344,7 @@ fn material_result(
             }),
         },
         fitted,
+        ambient_k: a.map(|a| a.k),
         curvature_radius: o.radii[best],
         ambient_scale: a.filter(|_| use_a).map(|_| k_img),
         check,
@@ -362,18 +367,18 @@ fn material_result(
 }
 
 /// The [`ShadingCheck`] of a material with a gain fit (and maybe an ambient fit) at radius
-/// index `best`, with the image-fitted `(k, alpha)` of each combination.
+/// index `best`, with the image-fitted alpha of the gain alone and of both.
 fn check_material(
     p: &Pool,
     a: Option<AmbientFit>,
     g: GainFit,
     best: usize,
-) -> (ShadingCheck, [(f64, f64); 3]) {
+) -> (ShadingCheck, [f64; 2]) {
     let points: Vec<CheckPoint> = (0..p.area.len())
         .map(|i| {
             let c = p.c[best][i];
             let (ambient, ao) = match a {
-                Some(a) => (ambient_attenuation(c, a.lambda, a.gamma), p.ao[i]),
+                Some(a) => (a.k * ambient_attenuation(c, a.lambda, a.gamma), p.ao[i]),
                 None => (1.0, 1.0),
             };
             CheckPoint {
@@ -513,8 +518,14 @@ impl MaterialCalibration {
     pub fn to_json(&self) -> Value {
         let mut v = self.effects.to_json();
         let fit = |f: &EffectFit| {
-            json!({"rms": f.rms, "rms_as_written": f.written_rms, "constant_rms": f.constant_rms, "constant": f.constant,
-                   "default_parameters_rms": f.default_rms})
+            let mut j = json!({"rms": f.rms});
+            if let Some(w) = f.written_rms {
+                j["rms_as_written"] = json!(w);
+            }
+            j["constant_rms"] = json!(f.constant_rms);
+            j["constant"] = json!(f.constant);
+            j["default_parameters_rms"] = json!(f.default_rms);
+            j
         };
         let mut cal = json!({
             "generator": concat!("curvbake ", env!("CARGO_PKG_VERSION")),

@@ -1,20 +1,23 @@
 //! The shading check: does a fitted effect make the shaded image closer to the ray-traced
 //! reference than the standard model? Calibration turns an effect on only when it does
-//! ("simulate only the effects a scene calls for").
+//! ("simulate only the effects a scene calls for"), and says why in the record.
 //!
 //! The fits ([`super::fit`]) match each factor to its own reference: `k * A_A` to AO,
 //! `G_D` to the inscattering gain. An image is their sum, and errors of the two terms can
 //! cancel or add: the standard model is too bright in the ambient term (no occlusion) and
-//! too dark in the diffuse term (no bounce), so an effect that fixes one term alone can make
-//! the image worse. The check measures the image error directly, per vertex and light, for
-//! the rig of [`super::RIG_AMBIENT`] + one directional light of [`super::RIG_LIGHT`] at a
-//! time from each of the fixed light directions, over the (vertex, light) pairs the light
+//! too dark in the diffuse term (no bounce), and on a bright diffuse surface the bounce
+//! fills the very concavities that AO darkens, so an effect that fixes one term alone can
+//! make the image worse. The check measures the image error directly, per vertex and light,
+//! for the rig of [`super::RIG_AMBIENT`] + one directional light of [`super::RIG_LIGHT`] at
+//! a time from each of the fixed light directions, over the (vertex, light) pairs the light
 //! reaches (the preview's "lit pixels"), each vertex weighted by its area share:
 //!
 //! `err_j = a (K - AO) + l ((G - 1) D_j - E_j)`, with `K = k A_A(C)` (or 1 without ambient
 //! attenuation), `G = G_D(C)` (or 1), `D_j`, `E_j` the direct and one-bounce light; summed
 //! over `j` through the [`LightMoments`] in closed form. Without a traced AO (ambient
-//! attenuation not requested) the ambient term is taken as exact (`AO = K = 1`).
+//! attenuation not requested) the ambient term is taken as exact (`AO = K = 1`). The gain's
+//! amplitude `alpha` is fitted to this error ([`image_alpha`]); `k`, `lambda`, `gamma`,
+//! `mu`, `sigma` are the per-term fits'.
 
 use super::inscatter::LightMoments;
 use super::{RIG_AMBIENT, RIG_LIGHT};
@@ -88,62 +91,52 @@ fn rms(
     }
 }
 
-/// The [`ShadingCheck`] of `points` (`ambient` = `A_A(C)`, `gain` = `G_D(C)` at alpha 1)
-/// with the linear parameters of each combination fitted to the image ([`image_scales`]),
-/// and those parameters: `[(k, alpha)]` for ambient alone, gain alone, both. Cost: O(points).
-pub fn shading_check(points: &[CheckPoint]) -> (ShadingCheck, [(f64, f64); 3]) {
-    let scales = [
-        image_scales(points, (true, false)),
-        image_scales(points, (false, true)),
-        image_scales(points, (true, true)),
-    ];
-    let with = |(k, alpha): (f64, f64), a: bool| {
+/// The [`ShadingCheck`] of `points` (`ambient` = `k A_A(C)` as fitted to AO, `gain` =
+/// `G_D(C)` at alpha 1) with the gain's amplitude of each combination fitted to the image
+/// ([`image_alpha`]), and those amplitudes: `[gain alone, both]`. Cost: O(points).
+pub fn shading_check(points: &[CheckPoint]) -> (ShadingCheck, [f64; 2]) {
+    let alpha = [image_alpha(points, false), image_alpha(points, true)];
+    let with = |alpha: f64, ambient: bool| {
         rms(
             points,
-            move |p| if a { k * p.ambient } else { 1.0 },
+            move |p| if ambient { p.ambient } else { 1.0 },
             move |p| 1.0 + alpha * (p.gain - 1.0),
         )
     };
     let check = ShadingCheck {
-        standard: rms(points, |_| 1.0, |_| 1.0),
-        ambient: with(scales[0], true),
-        gain: with(scales[1], false),
-        both: with(scales[2], true),
+        standard: with(0.0, false),
+        ambient: with(0.0, true),
+        gain: with(alpha[0], false),
+        both: with(alpha[1], true),
     };
-    (check, scales)
+    (check, alpha)
 }
 
-/// The linear parameters `(k, alpha)` that minimise the check's image error for fixed
-/// shapes: `points[i].ambient` holds `A_A(C)` (k = 1) and `points[i].gain` `G_D(C)` with
-/// alpha = 1 (so `gain - 1` is the bell). `which` = (fit k, fit alpha); a parameter not
-/// fitted stays at its neutral value (k = 1 with `A_A` = 1 meaning no attenuation is
-/// applied, alpha = 0). Returns (k, alpha); a singular system keeps the neutral values.
-pub fn image_scales(points: &[CheckPoint], which: (bool, bool)) -> (f64, f64) {
+/// The amplitude `alpha` of `G_D` that minimises the check's image error, the shape fixed
+/// (`points[i].gain` is `G_D(C)` at alpha 1, so `gain - 1` is the bell), with the ambient
+/// factor `points[i].ambient` (`k A_A(C)`, as fitted to AO) when `with_ambient`, else 1.
+/// Closed form (the error is quadratic in alpha); 0 when no light reaches a bell.
+///
+/// Why alpha and not the gain's own fit: the image error adds the two terms' errors, so the
+/// best amplitude depends on what the ambient term leaves; `k`, `lambda`, `gamma` stay
+/// the AO fit's, so `k A_A` keeps its guarantee against AO.
+pub fn image_alpha(points: &[CheckPoint], with_ambient: bool) -> f64 {
     let (a, l) = (RIG_AMBIENT, RIG_LIGHT);
-    let (mut m11, mut m12, mut m22, mut y1, mut y2) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    let (mut mm, mut y) = (0.0, 0.0);
     for p in points {
         let (w, m) = (p.weight, &p.moments);
-        let aa = if which.0 { p.ambient } else { 1.0 };
+        let k_a = if with_ambient { p.ambient } else { 1.0 };
         let b = p.gain - 1.0;
-        // Residual per light: a aa k + l b D_j alpha - (a AO + l E_j).
-        m11 += w * m.lights * a * a * aa * aa;
-        m12 += w * a * aa * l * b * m.d;
-        m22 += w * l * l * b * b * m.dd;
-        y1 += w * a * aa * (m.lights * a * p.ao + l * m.e);
-        y2 += w * l * b * (a * p.ao * m.d + l * m.de);
+        // Residual per light: a (K - AO) + l (alpha b D_j - E_j).
+        let amb = a * (k_a - p.ao);
+        mm += w * l * l * b * b * m.dd;
+        y += w * l * b * (l * m.de - amb * m.d);
     }
-    match which {
-        (true, true) => {
-            let det = m11 * m22 - m12 * m12;
-            if det > 1e-300 * (m11 * m22).max(1e-300) && det.is_finite() {
-                ((y1 * m22 - y2 * m12) / det, (m11 * y2 - m12 * y1) / det)
-            } else {
-                (1.0, 0.0)
-            }
-        }
-        (true, false) if m11 > 0.0 => (y1 / m11, 0.0),
-        (false, true) if m22 > 0.0 => (1.0, (y2 - m12) / m22),
-        _ => (1.0, 0.0),
+    let alpha = y / mm;
+    if mm > 0.0 && alpha.is_finite() {
+        alpha
+    } else {
+        0.0
     }
 }
 
@@ -212,32 +205,32 @@ mod tests {
     }
 
     #[test]
-    fn image_scales_recover_k_and_alpha_of_a_reference_the_model_generates() {
-        // Reference built from the model with k = 1.08, alpha = 0.3: AO := k A_A(C) and
-        // E_j := alpha * bell * D_j, so the image error at those values is 0.
-        let (k, alpha) = (1.08, 0.3);
+    fn image_alpha_recovers_the_amplitude_of_a_reference_the_model_generates() {
+        // Reference built from the model with alpha = 0.3 and the ambient exact: AO := K and
+        // E_j := alpha * bell * D_j, so the image error at that amplitude is 0.
+        let alpha = 0.3;
         let mut rng = crate::mesh::shapes::Rng::new(4);
         let points: Vec<CheckPoint> = (0..500)
             .map(|_| {
-                let (aa, bell) = (0.6 + 0.4 * rng.uniform(), rng.uniform());
+                let (k_aa, bell) = (0.6 + 0.4 * rng.uniform(), rng.uniform());
                 let d: Vec<f64> = (0..8).map(|_| rng.uniform()).collect();
                 let e: Vec<f64> = d.iter().map(|d| alpha * bell * d).collect();
                 CheckPoint {
                     weight: 0.5 + rng.uniform(),
-                    ambient: aa,
-                    ao: k * aa,
+                    ambient: k_aa,
+                    ao: k_aa,
                     gain: 1.0 + bell,
                     moments: point(&d, &e),
                 }
             })
             .collect();
-        let (c, scales) = shading_check(&points);
-        assert!(
-            (scales[2].0 - k).abs() < 1e-9 && (scales[2].1 - alpha).abs() < 1e-9,
-            "{scales:?}"
-        );
+        let (c, a) = shading_check(&points);
+        assert!((a[1] - alpha).abs() < 1e-9, "{a:?}");
         assert!(c.both < 1e-9 && c.standard > 0.01, "{c:?}");
         assert!(c.both <= c.ambient && c.both <= c.gain);
         assert_eq!(c.choose((true, true)), (true, true));
+        // Without the ambient factor the missing occlusion (AO < 1) is what alpha must
+        // balance: a smaller amplitude, and a larger error than with both.
+        assert!(a[0] < alpha && c.gain > c.both, "{a:?} {c:?}");
     }
 }
