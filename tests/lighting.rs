@@ -326,6 +326,9 @@ fn calibration_turns_on_only_the_effects_that_bring_the_image_closer() {
             if !is_on {
                 assert!(off["reason"].as_str().unwrap().contains("not turned on"));
                 assert!(off["parameters"].is_object());
+                if key == "ambient_attenuation" {
+                    assert!(off["parameters"]["ambient_scale"].as_f64().unwrap() > 0.5);
+                }
             }
         }
         assert_eq!(j["calibration"].get("ambient_scale").is_some(), on.0);

@@ -597,9 +597,14 @@ impl MaterialCalibration {
             ),
             ("diffuse_gain", c.gain, self.effects.diffuse_gain.is_some()),
         ] {
-            let Some(params) = fitted.get(key) else {
+            let Some(mut params) = fitted.get(key).cloned() else {
                 continue;
             };
+            if key == "ambient_attenuation" {
+                if let Some(k) = self.ambient_k {
+                    params["ambient_scale"] = json!(k);
+                }
+            }
             j[format!("{key}_alone_rms")] = json!(rms);
             if enabled {
                 on.push(key);
