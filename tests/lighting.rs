@@ -340,3 +340,56 @@ fn calibration_turns_on_only_the_effects_that_bring_the_image_closer() {
         assert_eq!(Effects::from_json(&j).unwrap(), m.effects);
     }
 }
+
+#[test]
+fn a_calibration_with_every_effect_off_previews_as_the_standard_against_the_full_reference() {
+    // A record the shading check left without effects: only `scale` and `calibration`.
+    let out = calibrate_file(
+        "fixtures/real-meshes/spot.obj",
+        "diffuse-gain,ambient-attenuation",
+        &CalibrateOptions {
+            rays: rays(16, 0.05),
+            ..CalibrateOptions::default()
+        },
+    );
+    let mut lighting = out.materials[0].to_json();
+    lighting.as_object_mut().unwrap().remove("diffuse_gain");
+    lighting
+        .as_object_mut()
+        .unwrap()
+        .remove("ambient_attenuation");
+    assert!(Effects::from_json(&lighting).unwrap().is_empty());
+    let mut doc =
+        curvbake::load::load_input(&root("fixtures/real-meshes/spot.obj"), false).unwrap();
+    curvbake::gltf::materials::set_lighting(&mut doc.json, 0, lighting.clone()).unwrap();
+    // From the file: not re-calibrated (the material is left as it is).
+    let (fig, _) = preview::preview(&mut doc, &preview_options(EffectsSource::File)).unwrap();
+    assert_eq!(
+        doc.json["materials"][0]["extras"]["curvature_lighting"],
+        lighting
+    );
+    let panel = |fig: &preview::render::Figure, p: usize| -> Vec<u8> {
+        let (w, n) = (fig.image.width, 48);
+        (0..n)
+            .flat_map(|y| fig.image.rgb[(y * w + p * n) * 3..(y * w + p * n + n) * 3].to_vec())
+            .collect()
+    };
+    // Modulated = standard; the reference still has the AO and the bounce the calibration
+    // measured: without those measurements in the record it would be direct light only.
+    assert!(panel(&fig, 1) == panel(&fig, 2));
+    assert_eq!(fig.rms_standard, fig.rms_modulated);
+    let mut unmeasured = lighting.clone();
+    for key in ["ambient_attenuation", "diffuse_gain"] {
+        unmeasured["calibration"]
+            .as_object_mut()
+            .unwrap()
+            .remove(key);
+    }
+    curvbake::gltf::materials::set_lighting(&mut doc.json, 0, unmeasured).unwrap();
+    let (direct_only, _) =
+        preview::preview(&mut doc, &preview_options(EffectsSource::File)).unwrap();
+    assert!(panel(&direct_only, 3) != panel(&fig, 3));
+    // Lit pixels of a direct-only reference are the standard image exactly.
+    assert_eq!(direct_only.rms_standard, 0.0);
+    assert!(fig.rms_standard > 0.0);
+}
