@@ -3,7 +3,7 @@
 //! and the bake record of curvature attributes (verified against the data; stale ones listed
 //! apart).
 
-use crate::bake::record::{BakeRecord, RecordStatus};
+use crate::bake::record::{AutoRecord, BakeRecord, RecordStatus, RecordedNeighborhood};
 use crate::gltf::{accessor, array, geometry, safety, Document};
 use crate::{Context, Result};
 use serde_json::Value;
@@ -120,6 +120,7 @@ pub fn render(doc: &Document) -> Result<String> {
         "max",
     ])];
     let mut records = Vec::new();
+    let mut autos = Vec::new();
     let mut ranges = Ranges::new(bytes);
     let mut stale = Vec::new();
     let mut decoded = crate::bake::record::DecodeCache::new();
@@ -134,7 +135,12 @@ pub fn render(doc: &Document) -> Result<String> {
             }
             match BakeRecord::check_cached(doc, pj, &mut decoded) {
                 RecordStatus::Absent => {}
-                RecordStatus::Verified(r, _) => records.push(record_row(m, p, &r)),
+                RecordStatus::Verified(r, _) => {
+                    records.push(record_row(m, p, &r));
+                    if let Some(a) = &r.auto {
+                        autos.push(auto_row(m, p, a));
+                    }
+                }
                 RecordStatus::Stale(why) => stale.push(format!("mesh {m} prim {p}: {why}")),
             }
         }
@@ -170,6 +176,23 @@ pub fn render(doc: &Document) -> Result<String> {
         rows.extend(records);
         table(&mut out, &rows);
     }
+    if !autos.is_empty() {
+        out.push_str("\nauto preset: measured and chosen (extras.curvbake.auto)\n");
+        let mut rows = vec![header(&[
+            "mesh",
+            "prim",
+            "noise (edges)",
+            "quartic noise",
+            "class (coarse share)",
+            "anisotropy",
+            "degree",
+            "neighbourhood",
+            "smoothing",
+            "overridden",
+        ])];
+        rows.extend(autos);
+        table(&mut out, &rows);
+    }
     if !stale.is_empty() {
         out.push_str("\nstale curvature records (extras.curvbake does not match the data; ignored, a re-bake replaces them)\n");
         for line in stale {
@@ -178,6 +201,42 @@ pub fn render(doc: &Document) -> Result<String> {
         }
     }
     Ok(out)
+}
+
+/// One row of the auto table: what `--preset auto` measured and chose.
+fn auto_row(m: usize, p: usize, a: &AutoRecord) -> Vec<String> {
+    let hood = match a.neighborhood {
+        Some(RecordedNeighborhood::Rings(k)) => format!("{k} rings"),
+        Some(RecordedNeighborhood::Radius(r)) => format!("ball {}", fmt_num(r)),
+        Some(RecordedNeighborhood::RadiusEdges(x)) => format!("ball {} edges", fmt_num(x)),
+        Some(RecordedNeighborhood::RadiusDiagonal(x)) => format!("ball {} x diagonal", fmt_num(x)),
+        None => "-".into(),
+    };
+    let list = if a.overridden.is_empty() {
+        "-".to_string()
+    } else {
+        a.overridden.join(",")
+    };
+    vec![
+        m.to_string(),
+        p.to_string(),
+        fmt_num(a.noise),
+        fmt_num(a.quartic_noise),
+        format!(
+            "{} ({})",
+            match (a.coarse, a.clean) {
+                (true, _) => "coarse",
+                (false, true) => "clean",
+                (false, false) => "noisy",
+            },
+            fmt_num(a.coarse_share)
+        ),
+        fmt_num(a.anisotropy),
+        a.degree.to_string(),
+        hood,
+        format!("{} steps", a.smoothing),
+        list,
+    ]
 }
 
 fn header(cells: &[&str]) -> Vec<String> {

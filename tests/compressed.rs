@@ -10,6 +10,8 @@ use curvbake::gltf::{accessor, read};
 use serde_json::Value;
 use std::path::Path;
 
+/// A fixed preset: these tests compare decoders, and `auto` (the default) reads 14-bit
+/// quantisation as noise and may choose differently for a quantised twin than for the float one.
 fn bake(input: &Path, out: &Path) -> (Value, Vec<u8>) {
     let o = curvbake(
         &[
@@ -17,6 +19,8 @@ fn bake(input: &Path, out: &Path) -> (Value, Vec<u8>) {
             input.to_str().unwrap(),
             "-o",
             out.to_str().unwrap(),
+            "--preset",
+            "balanced",
             "-q",
         ],
         &[],

@@ -2,6 +2,7 @@
 //! welded topology and in the base's units, so engines that blend morphs blend curvature.
 
 use super::group::{check_finite, GroupCtx, GroupGeometry};
+use crate::curvature::auto::AutoChoice;
 use crate::curvature::{self, Curvature, Normalize};
 use crate::gltf::{accessor, Document};
 use crate::mesh::weld::Welded;
@@ -16,7 +17,7 @@ pub(super) fn morph_deltas(
     ctx: &GroupCtx,
     gg: &GroupGeometry,
     welded: &Welded,
-    base: &Curvature,
+    (base, auto): (&Curvature, Option<&AutoChoice>),
     notes: &mut Vec<String>,
     budget: &mut usize,
 ) -> Result<Vec<Option<Arc<Vec<f64>>>>> {
@@ -34,6 +35,9 @@ pub(super) fn morph_deltas(
     }
     // Same factor as the base so deltas are in the base's units.
     let mut topts = opts.curvature;
+    if let (Some(a), Some(choice)) = (topts.auto.as_mut(), auto) {
+        *a = choice.frozen();
+    }
     if !matches!(topts.normalize, Normalize::None) {
         topts.normalize = Normalize::Length(base.normalization_factor);
     }
