@@ -265,8 +265,7 @@ fn material_result(
         c.choose((a.is_some(), g.is_some()))
     });
     // The gain's amplitude of the combination turned on is fitted to the image (the
-    // check's rig); everything else is the per-term fits'.
-    let k_img = a.map_or(1.0, |a| a.k);
+    // check's rig); everything else, `k` included, is the per-term fits'.
     let alpha_img = checked.map_or(g.map_or(0.0, |g| g.alpha), |(_, al)| {
         if use_a {
             al[1]
@@ -288,16 +287,7 @@ fn material_result(
     let d_aa = AmbientAttenuation::DEFAULT;
     let d_gd = DiffuseGain::DEFAULT;
     let ambient = a.map(|a| EffectFit {
-        written_rms: use_a.then(|| {
-            weighted_rms(
-                &p.c[best]
-                    .iter()
-                    .map(|&c| k_img * ambient_attenuation(c, a.lambda, a.gamma))
-                    .collect::<Vec<_>>(),
-                &p.ao,
-                &p.w_ao,
-            )
-        }),
+        written_rms: use_a.then_some(a.rms),
         rms: a.rms,
         constant_rms: a.constant_rms,
         constant: a.constant,
@@ -346,7 +336,7 @@ fn material_result(
         fitted,
         ambient_k: a.map(|a| a.k),
         curvature_radius: o.radii[best],
-        ambient_scale: a.filter(|_| use_a).map(|_| k_img),
+        ambient_scale: a.filter(|_| use_a).map(|a| a.k),
         check,
         ambient,
         gain: gain_fit,
