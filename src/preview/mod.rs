@@ -175,12 +175,19 @@ pub fn preview(doc: &mut Document, o: &PreviewOptions) -> Result<(Figure, Timing
     let clock = Instant::now();
     let any_ao = shading.iter().any(|m| m.reference_ao);
     let any_g = shading.iter().any(|m| m.reference_bounce);
+    // Only the vertices of triangles in view are read (same pixels as tracing them all).
+    let seen = if any_g || any_ao {
+        render::visible_vertices(&surface, &cam, o.size)
+    } else {
+        Vec::new()
+    };
     let (ao, indirect) = if any_g {
+        // The bounce reads the direct light at every hit point: all vertices.
         let direct = direct_light(&surface, &[light]);
-        let ins = inscattering(&surface, &o.rays, &[], &direct, any_ao, false);
+        let ins = inscattering(&surface, &o.rays, &seen, &direct, any_ao, false);
         (ins.ao, ins.indirect)
     } else if any_ao {
-        (ambient_occlusion(&surface, &o.rays, &[]), Vec::new())
+        (ambient_occlusion(&surface, &o.rays, &seen), Vec::new())
     } else {
         (Vec::new(), Vec::new())
     };

@@ -12,6 +12,7 @@
 
 use super::camera::Camera;
 use super::image::{byte, false_colour, srgb, Image};
+use crate::lighting::bvh::Hit;
 use crate::lighting::Surface;
 use crate::shading::effects::Effects;
 use crate::shading::model::{curv_from_baked, diffuse_gain, shade, standard};
@@ -98,8 +99,7 @@ fn pixel(inp: &Inputs, cam: &Camera, x: usize, y: usize, size: usize) -> Px {
     };
     let s = inp.surface;
     let d = cam.ray(x, y, size);
-    let d32 = d.map(|v| v as f32);
-    let Some(h) = s.bvh.closest(s.bvh.local(cam.eye), d32, 0.0, f32::INFINITY) else {
+    let Some(h) = camera_hit(s, cam, x, y, size) else {
         return miss;
     };
     let t = s.triangles[h.triangle as usize];
@@ -153,6 +153,37 @@ fn pixel(inp: &Inputs, cam: &Camera, x: usize, y: usize, size: usize) -> Px {
         modu: display(modu),
         refr: display(refr),
     }
+}
+
+/// The camera ray of pixel `(x, y)`'s nearest hit (the one query every pixel starts with).
+fn camera_hit(s: &Surface, cam: &Camera, x: usize, y: usize, size: usize) -> Option<Hit> {
+    let d32 = cam.ray(x, y, size).map(|v| v as f32);
+    s.bvh.closest(s.bvh.local(cam.eye), d32, 0.0, f32::INFINITY)
+}
+
+/// Which vertices the figure reads: the corners of every triangle a camera ray hits at
+/// `size` pixels per panel (the same rays as [`render`]), so the references need tracing
+/// only there (about the half of a closed mesh that faces the camera); the pixels are the
+/// same as with every vertex traced. Deterministic. Cost: `size^2` camera rays.
+pub fn visible_vertices(s: &Surface, cam: &Camera, size: usize) -> Vec<bool> {
+    let mut hit = vec![u32::MAX; size * size];
+    hit.par_chunks_mut(ROWS * size)
+        .enumerate()
+        .for_each(|(c, chunk)| {
+            for (i, t) in chunk.iter_mut().enumerate() {
+                let k = c * ROWS * size + i;
+                if let Some(h) = camera_hit(s, cam, k % size, k / size, size) {
+                    *t = h.triangle;
+                }
+            }
+        });
+    let mut mask = vec![false; s.positions.len()];
+    for t in hit.into_iter().filter(|&t| t != u32::MAX) {
+        for v in s.triangles[t as usize] {
+            mask[v as usize] = true;
+        }
+    }
+    mask
 }
 
 /// Renders the figure at `size` pixels per panel. Deterministic for any thread count.
