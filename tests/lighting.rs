@@ -393,3 +393,62 @@ fn a_calibration_with_every_effect_off_previews_as_the_standard_against_the_full
     assert_eq!(direct_only.rms_standard, 0.0);
     assert!(fig.rms_standard > 0.0);
 }
+
+#[test]
+fn preview_traces_only_the_vertices_in_view_and_renders_the_same_pixels() {
+    use curvbake::preview::camera::Camera;
+    use curvbake::preview::render::{self, Inputs, MaterialShading};
+    let doc = curvbake::load::load_input(&root("fixtures/real-meshes/spot.obj"), false).unwrap();
+    let src = curvbake::lighting::source::mesh_sources(&doc, 0.0).unwrap();
+    let s = Surface::new(src[0].welded.mesh.clone()).unwrap();
+    let cam = Camera::frame(&s.positions, 30.0, 20.0);
+    let size = 64;
+    let seen = render::visible_vertices(&s, &cam, size);
+    let n_seen = seen.iter().filter(|&&x| x).count();
+    // A closed mesh: the far side is not in view.
+    assert!(
+        n_seen > 100 && n_seen < s.vertex_count() * 3 / 4,
+        "{n_seen}"
+    );
+    let o = rays(16, 0.05);
+    let light = cam.view_to_world(curvbake::preview::DEFAULT_LIGHT_VIEW);
+    let d = direct_light(&s, &[light]);
+    let all = inscattering(&s, &o, &[], &d, true, false);
+    let part = inscattering(&s, &o, &seen, &d, true, false);
+    let h = curvbake::curvature::estimate(&s.mesh, &curvature_options(0.02))
+        .unwrap()
+        .mean;
+    let e = Effects::from_list("diffuse-gain,ambient-attenuation").unwrap();
+    let m = [MaterialShading {
+        base: [0.8, 0.8, 0.8],
+        effects: e,
+        reference_ao: true,
+        reference_bounce: true,
+        k: 1.0,
+        field: 0,
+        scale: 1.0,
+    }];
+    let tri = vec![0usize; s.triangles.len()];
+    let fields = [h];
+    let fig = |ins: &curvbake::lighting::inscatter::Inscattering| {
+        render::render(
+            &Inputs {
+                surface: &s,
+                triangle_material: &tri,
+                materials: &m,
+                fields: &fields,
+                ao: &ins.ao,
+                indirect: &ins.indirect,
+                light,
+            },
+            &cam,
+            size,
+        )
+    };
+    let (a, b) = (fig(&all), fig(&part));
+    assert!(a.image == b.image && a.rms_modulated == b.rms_modulated);
+    // The masked pass really skipped the rest: AO 1 and no bounce outside the view.
+    assert!((0..s.vertex_count())
+        .filter(|&v| !seen[v])
+        .all(|v| part.ao[v] == 1.0 && part.indirect[v] == 0.0));
+}
