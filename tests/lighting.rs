@@ -78,7 +78,7 @@ fn ao_matches_closed_forms_sphere_bowl_and_distance() {
     let d = direct_light(&b, &lights);
     let ins = inscattering(&b, &rays(1024, 1.0), &mask, &d, true, true);
     assert_eq!(ins.ao[0], far[0]);
-    let (g, w) = gain(&d.total(), &ins.indirect);
+    let (g, w) = gain(&ins.moments);
     assert!(g[0] > 1.05 && w[0] > 0.0, "{}", g[0]);
     let ds = direct_light(&s, &lights);
     let si = inscattering(&s, &rays(32, 0.05), &[], &ds, false, true);
@@ -281,4 +281,174 @@ fn outputs_are_byte_identical_across_runs_and_thread_counts() {
     assert_eq!(a, run(2));
     assert_eq!(a, run(2));
     assert_eq!(&a.1[1..4], b"PNG");
+}
+
+#[test]
+fn calibration_turns_on_only_the_effects_that_bring_the_image_closer() {
+    // Both effects requested; the shading check (image error under ambient + one light at a
+    // time, lit pairs) decides which are written. Measured: spot, fandisk and suzanne keep
+    // only the diffuse gain (ambient attenuation alone makes their lit pixels worse: the
+    // bounce fills the concavities AO darkens).
+    for mesh in ["spot", "fandisk", "suzanne"] {
+        let out = calibrate_file(
+            &format!("fixtures/real-meshes/{mesh}.obj"),
+            "diffuse-gain,ambient-attenuation",
+            &CalibrateOptions::default(),
+        );
+        let m = &out.materials[0];
+        let c = m.check.expect("the gain was requested: a shading check");
+        let on = (
+            m.effects.ambient_attenuation.is_some(),
+            m.effects.diffuse_gain.is_some(),
+        );
+        assert_eq!(on, c.choose((true, true)), "{mesh}: {c:?}");
+        let chosen = match on {
+            (true, true) => c.both,
+            (true, false) => c.ambient,
+            (false, true) => c.gain,
+            (false, false) => c.standard,
+        };
+        assert!(chosen <= c.standard, "{mesh}: {c:?}");
+        assert!(
+            [c.ambient, c.gain, c.both].iter().all(|&x| chosen <= x),
+            "{mesh}: {c:?}"
+        );
+        // Both fits are reported whatever is turned on; the effects written are the ones on,
+        // and a dropped one says so with its fitted parameters.
+        assert!(m.fitted.ambient_attenuation.is_some() && m.fitted.diffuse_gain.is_some());
+        let j = m.to_json();
+        let check = &j["calibration"]["shading_check"];
+        for (key, is_on) in [("ambient_attenuation", on.0), ("diffuse_gain", on.1)] {
+            assert_eq!(j.get(key).is_some(), is_on, "{mesh} {key}");
+            assert!(j["calibration"][key]["rms"].as_f64().is_some());
+            let off = &check[format!("{key}_off")];
+            assert_eq!(off.is_object(), !is_on, "{mesh} {key}: {check}");
+            if !is_on {
+                assert!(off["reason"].as_str().unwrap().contains("not turned on"));
+                assert!(off["parameters"].is_object());
+                if key == "ambient_attenuation" {
+                    assert!(off["parameters"]["ambient_scale"].as_f64().unwrap() > 0.5);
+                }
+            }
+        }
+        assert_eq!(j["calibration"].get("ambient_scale").is_some(), on.0);
+        // What is written keeps the ambient fit's guarantee against AO (k is the AO fit's).
+        let a = &j["calibration"]["ambient_attenuation"];
+        if let Some(w) = a["rms_as_written"].as_f64() {
+            assert!(w <= a["constant_rms"].as_f64().unwrap(), "{mesh}: {a}");
+        }
+        assert_eq!(Effects::from_json(&j).unwrap(), m.effects);
+    }
+}
+
+#[test]
+fn a_calibration_with_every_effect_off_previews_as_the_standard_against_the_full_reference() {
+    // A record the shading check left without effects: only `scale` and `calibration`.
+    let out = calibrate_file(
+        "fixtures/real-meshes/spot.obj",
+        "diffuse-gain,ambient-attenuation",
+        &CalibrateOptions {
+            rays: rays(16, 0.05),
+            ..CalibrateOptions::default()
+        },
+    );
+    let mut lighting = out.materials[0].to_json();
+    lighting.as_object_mut().unwrap().remove("diffuse_gain");
+    lighting
+        .as_object_mut()
+        .unwrap()
+        .remove("ambient_attenuation");
+    assert!(Effects::from_json(&lighting).unwrap().is_empty());
+    let mut doc =
+        curvbake::load::load_input(&root("fixtures/real-meshes/spot.obj"), false).unwrap();
+    curvbake::gltf::materials::set_lighting(&mut doc.json, 0, lighting.clone()).unwrap();
+    // From the file: not re-calibrated (the material is left as it is).
+    let (fig, _) = preview::preview(&mut doc, &preview_options(EffectsSource::File)).unwrap();
+    assert_eq!(
+        doc.json["materials"][0]["extras"]["curvature_lighting"],
+        lighting
+    );
+    let panel = |fig: &preview::render::Figure, p: usize| -> Vec<u8> {
+        let (w, n) = (fig.image.width, 48);
+        (0..n)
+            .flat_map(|y| fig.image.rgb[(y * w + p * n) * 3..(y * w + p * n + n) * 3].to_vec())
+            .collect()
+    };
+    // Modulated = standard; the reference still has the AO and the bounce the calibration
+    // measured: without those measurements in the record it would be direct light only.
+    assert!(panel(&fig, 1) == panel(&fig, 2));
+    assert_eq!(fig.rms_standard, fig.rms_modulated);
+    let mut unmeasured = lighting.clone();
+    for key in ["ambient_attenuation", "diffuse_gain"] {
+        unmeasured["calibration"]
+            .as_object_mut()
+            .unwrap()
+            .remove(key);
+    }
+    curvbake::gltf::materials::set_lighting(&mut doc.json, 0, unmeasured).unwrap();
+    let (direct_only, _) =
+        preview::preview(&mut doc, &preview_options(EffectsSource::File)).unwrap();
+    assert!(panel(&direct_only, 3) != panel(&fig, 3));
+    // Lit pixels of a direct-only reference are the standard image exactly.
+    assert_eq!(direct_only.rms_standard, 0.0);
+    assert!(fig.rms_standard > 0.0);
+}
+
+#[test]
+fn preview_traces_only_the_vertices_in_view_and_renders_the_same_pixels() {
+    use curvbake::preview::camera::Camera;
+    use curvbake::preview::render::{self, Inputs, MaterialShading};
+    let doc = curvbake::load::load_input(&root("fixtures/real-meshes/spot.obj"), false).unwrap();
+    let src = curvbake::lighting::source::mesh_sources(&doc, 0.0).unwrap();
+    let s = Surface::new(src[0].welded.mesh.clone()).unwrap();
+    let cam = Camera::frame(&s.positions, 30.0, 20.0);
+    let size = 64;
+    let seen = render::visible_vertices(&s, &cam, size);
+    let n_seen = seen.iter().filter(|&&x| x).count();
+    // A closed mesh: the far side is not in view.
+    assert!(
+        n_seen > 100 && n_seen < s.vertex_count() * 3 / 4,
+        "{n_seen}"
+    );
+    let o = rays(16, 0.05);
+    let light = cam.view_to_world(curvbake::preview::DEFAULT_LIGHT_VIEW);
+    let d = direct_light(&s, &[light]);
+    let all = inscattering(&s, &o, &[], &d, true, false);
+    let part = inscattering(&s, &o, &seen, &d, true, false);
+    let h = curvbake::curvature::estimate(&s.mesh, &curvature_options(0.02))
+        .unwrap()
+        .mean;
+    let e = Effects::from_list("diffuse-gain,ambient-attenuation").unwrap();
+    let m = [MaterialShading {
+        base: [0.8, 0.8, 0.8],
+        effects: e,
+        reference_ao: true,
+        reference_bounce: true,
+        k: 1.0,
+        field: 0,
+        scale: 1.0,
+    }];
+    let tri = vec![0usize; s.triangles.len()];
+    let fields = [h];
+    let fig = |ins: &curvbake::lighting::inscatter::Inscattering| {
+        render::render(
+            &Inputs {
+                surface: &s,
+                triangle_material: &tri,
+                materials: &m,
+                fields: &fields,
+                ao: &ins.ao,
+                indirect: &ins.indirect,
+                light,
+            },
+            &cam,
+            size,
+        )
+    };
+    let (a, b) = (fig(&all), fig(&part));
+    assert!(a.image == b.image && a.rms_modulated == b.rms_modulated);
+    // The masked pass really skipped the rest: AO 1 and no bounce outside the view.
+    assert!((0..s.vertex_count())
+        .filter(|&v| !seen[v])
+        .all(|v| part.ao[v] == 1.0 && part.indirect[v] == 0.0));
 }
