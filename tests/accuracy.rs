@@ -578,3 +578,31 @@ fn auto_on_finer_noisy_anisotropic_meshes_switches_to_the_quadratic() {
         choice.roughness > 0.0 && choice.roughness <= curvbake::curvature::auto::ANISOTROPIC_ROUGH
     );
 }
+
+#[test]
+fn auto_on_clean_f32_meshes_keeps_the_quartic_only_where_it_wins() {
+    // Every GLB stores f32 positions. Their rounding is far below any noise threshold (nu
+    // ~1e-6), but a quartic amplifies it once the edges are short: on the f32 unit sphere at
+    // 100k vertices the quartic is 2.5e-4 and the quadratic 1.5e-4. Auto compares the
+    // quartic's predicted noise with the quadratic's measured bias (QUARTIC_MARGIN).
+    for (freq, degree) in [(32, 4), (100, 2)] {
+        let mut s = geodesic_sphere(freq, 1.0);
+        for p in &mut s.mesh.positions {
+            *p = [p[0] as f32 as f64, p[1] as f32 as f64, p[2] as f32 as f64];
+        }
+        let (c, choice) = estimate_reported(&s.mesh, &Preset::Auto.options()).unwrap();
+        let choice = choice.unwrap();
+        let fast = estimate(&s.mesh, &Preset::Fast.options()).unwrap();
+        let (ea, ef) = (relative_error(&c.mean, &s), relative_error(&fast.mean, &s));
+        assert!(
+            choice.clean && choice.degree == degree,
+            "{freq}: {choice:?}"
+        );
+        assert!(choice.quadratic_bias > 0.0);
+        if degree == 4 {
+            assert!(ea < ef / 10.0, "{freq}: auto {ea} fast {ef}");
+        } else {
+            assert!(ea <= ef * 1.000001, "{freq}: auto {ea} fast {ef}");
+        }
+    }
+}

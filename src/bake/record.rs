@@ -115,6 +115,10 @@ pub struct AutoRecord {
     pub coarse_share: f64,
     #[serde(default)]
     pub coarse: bool,
+    /// Relative bias of a quadratic fit on the samples; a clean mesh gets degree 4 only where
+    /// `quartic_noise` is at most this (a 1M-vertex f32 mesh gets degree 2).
+    #[serde(default)]
+    pub quadratic_bias: f64,
     /// Median longest / shortest incident edge (anisotropic above 6).
     pub anisotropy: f64,
     /// Chosen fit degree, neighbourhood (`rings` or tangent-plane `radius_edges` in local
@@ -140,6 +144,7 @@ impl AutoRecord {
             clean: c.clean,
             coarse_share: c.coarse_share,
             coarse: c.coarse,
+            quadratic_bias: c.quadratic_bias,
             anisotropy: c.anisotropy,
             degree: c.degree,
             neighborhood: c.neighborhood.map(RecordedNeighborhood::new),

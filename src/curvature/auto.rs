@@ -14,8 +14,11 @@
 //!    |principal curvature|; above [`RES_COARSE`] the ball spans most of a curvature radius and
 //!    the residual is shape, not noise. A mesh with more than [`COARSE_SHARE`] such samples is
 //!    *coarse* (a game-style UV sphere of 12 x 6): degree 2 on the 2-ring, no smoothing.
-//! 3. **Degree.** `rho4 <= RHO4_CLEAN` or `nu <= NU_CLEAN`: a degree-4 jet and no smoothing (on clean meshes it
-//!    has the least bias and smoothing only adds bias). Otherwise degree 2 (a quartic
+//! 3. **Degree.** `rho4 <= RHO4_CLEAN` or `nu <= NU_CLEAN`: clean, no smoothing (it only adds
+//!    bias), and a degree-4 jet (the least bias) unless [`QUARTIC_MARGIN`] x `rho4` exceeds the
+//!    quadratic's relative bias measured on the same samples (median |H2 - H4| / median |H|):
+//!    then degree 2. A 1M-vertex unit sphere stored in f32 reads `nu` 4e-6 but `rho4` above its
+//!    quadratic bias, and the quartic's error there is 0.25 % against the quadratic's 0.074 %. Otherwise degree 2 (a quartic
 //!    amplifies noise: f32 positions 1e4 from the origin read `nu` = 0.004 but give a quartic
 //!    22 % error at 10k vertices), except on anisotropic meshes ([`ANISOTROPIC_MAX_STEPS`]).
 //! 4. **Neighbourhood.** Isotropic meshes: k-rings (topological, so unbiased under normal
@@ -101,6 +104,13 @@ pub const RHO4_CLEAN: f64 = 0.002;
 /// own 6th-order terms, not noise, and the quartic does not amplify them (a clean 64 x 16
 /// cone reads 1e-4 with `rho4` 0.0022; f32 rounding 1e4 from the origin reads 0.004).
 pub const NU_CLEAN: f64 = 0.001;
+/// Margin of the clean degree choice (module comment, step 3): degree 4 needs `rho4` at most
+/// 1/4 of the quadratic's measured bias. Measured on unit spheres stored in f32: the quartic's
+/// error is ~2.6x the `rho4` it predicts (f32 rounding is not white noise along the normal),
+/// the 2-ring quadratic's ~0.4x the bias measured in the 2.5-edge noise ball; at 100k vertices
+/// `rho4` 9.7e-5 and bias 3.7e-4 give the quartic 2.5e-4 and the quadratic 1.5e-4, at 1M 9.7e-4
+/// and 3.6e-4 give 2.5e-3 and 7.4e-4; at 10k (f64 or f32) the quartic wins by 50x.
+pub const QUARTIC_MARGIN: f64 = 4.0;
 /// Smoothing scales (cumulative Laplacian steps of step 0.5) `select_smoothing` compares.
 pub const SCALES: [u32; 9] = [0, 2, 4, 8, 16, 32, 64, 128, 256];
 /// Step of the smoothing scales.
@@ -166,6 +176,9 @@ pub struct AutoChoice {
     /// Mesh classified as coarse (`coarse_share > COARSE_SHARE`): degree 2, 2-ring, no
     /// smoothing, whatever the noise reads.
     pub coarse: bool,
+    /// Relative bias of a quadratic fit on the samples (median |H2 - H4| / median |H|); a
+    /// clean mesh gets degree 4 only where `quartic_noise` is at most this.
+    pub quadratic_bias: f64,
     /// Mesh classified as clean (not coarse, and `quartic_noise <= RHO4_CLEAN` or
     /// `noise <= NU_CLEAN`).
     pub clean: bool,
@@ -216,6 +229,9 @@ struct NoiseSample {
     sd4: f64,
     /// |H| of the quartic fit (1/mesh units): the signal the noise is compared with.
     h: f64,
+    /// |H2 - H4| between the quadratic and the quartic fit: the quadratic's bias where the
+    /// data are clean.
+    bias2: f64,
     /// Resolution: the local mean edge times the largest |principal curvature| of a
     /// quadratic fit in the same ball (see [`RES_COARSE`]).
     res: f64,
@@ -336,11 +352,21 @@ fn noise_at(
     let (rss, _, _, x) = qr_residual(a4, &z)?;
     let sigma = rss / ((m - 15) as f64).sqrt() * radius;
     // Scaled units: z' = z / R, H' = a' + c', H = H' / R; noise sigma' = sigma / R.
-    let h = ((x[3] + x[5]) * inv).abs();
+    let h4 = (x[3] + x[5]) * inv;
+    let h = h4.abs();
+    let bias2 = ((x2[3] + x2[5]) * inv - h4).abs();
     let sd4 = h_noise_factor(d4).map_or(f64::INFINITY, |f| f * inv * inv * sigma);
     let nu = sigma / edges[0];
     let res = kmax * edges[0];
-    (nu.is_finite() && h.is_finite() && res.is_finite()).then_some(NoiseSample { nu, sd4, h, res })
+    (nu.is_finite() && h.is_finite() && res.is_finite() && bias2.is_finite()).then_some(
+        NoiseSample {
+            nu,
+            sd4,
+            h,
+            bias2,
+            res,
+        },
+    )
 }
 
 /// The value at quantile `q` of `x` (sorted copy; nearest rank). 0 when empty.
@@ -360,6 +386,8 @@ struct Measured {
     nu_p90: f64,
     /// Median degree-4 H noise over median |H|: the relative noise a quartic fit would show.
     rho4: f64,
+    /// Median |H2 - H4| over median |H|: the relative bias of a quadratic fit on clean data.
+    bias2: f64,
     samples: usize,
     /// Share of the measured samples that are under-resolved (`res > RES_COARSE`).
     coarse: f64,
@@ -389,10 +417,12 @@ fn measure_noise(positions: &[[f64; 3]], topo: &Topology, edges: &[[f64; 3]]) ->
     let (nus, sd4, hs) = (col(|s| s.nu), col(|s| s.sd4), col(|s| s.h));
     let h = quantile(&hs, 0.5);
     let rho4 = quantile(&sd4, 0.5) / h;
+    let bias2 = quantile(&col(|s| s.bias2), 0.5) / h;
     Measured {
         nu: quantile(&nus, 0.5),
         nu_p90: quantile(&nus, 0.9),
         rho4: if rho4.is_finite() { rho4 } else { 0.0 },
+        bias2: if bias2.is_finite() { bias2 } else { 0.0 },
         samples: ok.len(),
         coarse,
     }
@@ -625,10 +655,19 @@ pub fn estimate_auto(
         noise_samples: ms.samples,
         quartic_noise: ms.rho4,
         coarse_share: ms.coarse,
+        quadratic_bias: ms.bias2,
         coarse,
         clean,
         anisotropy,
-        degree: auto.degree.unwrap_or(if clean || aniso { 4 } else { 2 }),
+        // Clean: the quartic unless its predicted noise (f32 rounding counts) exceeds the
+        // quadratic's measured bias, as on 1M-vertex f32 spheres (module comment, step 3).
+        degree: auto.degree.unwrap_or(
+            if (clean && QUARTIC_MARGIN * ms.rho4 <= ms.bias2) || aniso {
+                4
+            } else {
+                2
+            },
+        ),
         ..AutoChoice::default()
     };
     let mel = topo.mean_edge_length(positions);
