@@ -63,8 +63,12 @@ pub(super) struct GroupGeometry {
     pub accessors: Vec<usize>,
     /// Start of each accessor's vertices in `positions`.
     pub offsets: Vec<usize>,
+    /// The decoded positions; handed to the weld (left empty) when nothing later needs them
+    /// (no morph targets), so [`GroupGeometry::vertices`] holds the count.
     pub positions: Vec<[f64; 3]>,
     pub triangles: Vec<[u32; 3]>,
+    /// Number of decoded vertices (all accessors).
+    pub vertices: usize,
     /// Mesh units -> bake units ([`super::Space::scale`]); applied to welded positions
     /// before any estimate (base and morph targets).
     pub scale: f64,
@@ -78,11 +82,7 @@ impl GroupGeometry {
             .iter()
             .position(|&a| a == position)
             .expect("every member's POSITION accessor is in its group");
-        let end = self
-            .offsets
-            .get(slot + 1)
-            .copied()
-            .unwrap_or(self.positions.len());
+        let end = self.offsets.get(slot + 1).copied().unwrap_or(self.vertices);
         (slot, self.offsets[slot], end)
     }
 }
@@ -137,6 +137,7 @@ pub(super) fn group_geometry(
         offsets: Vec::new(),
         positions: Vec::new(),
         triangles: Vec::new(),
+        vertices: 0,
         scale: 1.0,
     };
     let buffer_bytes: usize = doc.buffers.iter().map(Vec::len).sum();
@@ -181,7 +182,11 @@ pub(super) fn group_geometry(
             (None, Some(pos)) => {
                 gg.accessors.push(p.position);
                 gg.offsets.push(gg.positions.len());
-                gg.positions.extend(pos);
+                if gg.positions.is_empty() {
+                    gg.positions = pos; // the first (often only) accessor: moved, not copied
+                } else {
+                    gg.positions.extend(pos);
+                }
                 gg.accessors.len() - 1
             }
             (None, None) => unreachable!("decoded above"),
@@ -194,9 +199,14 @@ pub(super) fn group_geometry(
             )
         })?;
         let off = gg.offsets[slot] as u32;
-        gg.triangles
-            .extend(tris.into_iter().map(|t| t.map(|v| v + off)));
+        if gg.triangles.is_empty() && off == 0 {
+            gg.triangles = tris;
+        } else {
+            gg.triangles
+                .extend(tris.into_iter().map(|t| t.map(|v| v + off)));
+        }
     }
+    gg.vertices = gg.positions.len();
     *budget -= (gg.positions.len() * 24 + gg.triangles.len() * 12).min(*budget);
     Ok(gg)
 }

@@ -37,7 +37,7 @@ use crate::curvature::{self, Options};
 use crate::gltf::fields::opt_index;
 use crate::gltf::pack::{self, Pack};
 use crate::gltf::{accessor, array, geometry, nodes, Document};
-use crate::mesh::weld::weld_by_position;
+use crate::mesh::weld::{weld_by_position, weld_owned};
 use crate::shading::effects::Effects;
 use crate::shading::scene;
 use crate::{bail, Context, Result};
@@ -339,15 +339,22 @@ fn bake_group(doc: &mut Document, ctx: &GroupCtx, state: &mut BakeState) -> Resu
     t.decode = clock.elapsed().as_secs_f64();
 
     let clock = Instant::now();
-    // The split triangles are only the weld's input: freed right after (peak memory).
+    // The split triangles are only the weld's input, and the decoded positions are needed
+    // later only by morph targets: otherwise both are handed to the weld, which renumbers the
+    // triangles in place and keeps the positions when nothing merges (no copy of the mesh at
+    // the bake's peak).
     let triangles = std::mem::take(&mut gg.triangles);
-    let mut welded =
-        weld_by_position(&gg.positions, &triangles, opts.weld_tolerance).context("welding")?;
-    drop(triangles);
+    let mut welded = if opts.morph_targets {
+        weld_by_position(&gg.positions, &triangles, opts.weld_tolerance)
+    } else {
+        weld_owned(
+            std::mem::take(&mut gg.positions),
+            triangles,
+            opts.weld_tolerance,
+        )
+    }
+    .context("welding")?;
     space::apply(&mut welded.mesh.positions, gg.scale);
-    // The welded mesh carries the triangles from here on: free the decoded copy before the
-    // estimate, the bake's peak (12 B per triangle, ~24 B per vertex).
-    gg.triangles = Vec::new();
     t.weld = clock.elapsed().as_secs_f64();
 
     let clock = Instant::now();

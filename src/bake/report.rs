@@ -18,23 +18,42 @@ pub struct Stats {
 }
 
 impl Stats {
-    /// Nearest-rank percentiles of `v` (empty -> all zero). Cost: O(n log n).
+    /// Nearest-rank percentiles of `v` (empty -> all zero), in the total order of f64.
+    /// Selection, not a sort: each rank (ascending) is selected within what lies above the
+    /// previous one; the k-th element of a total order is one value, so this equals indexing
+    /// the sorted copy. Cost: O(n) expected, one copy of `v`.
     pub fn of(v: &[f64]) -> Stats {
         if v.is_empty() {
             return Stats::default();
         }
         let mut s = v.to_vec();
-        s.sort_by(f64::total_cmp);
-        let p =
-            |q: f64| s[(((q / 100.0) * (s.len() - 1) as f64).round() as usize).min(s.len() - 1)];
+        let last = s.len() - 1;
+        let rank = |q: f64| (((q / 100.0) * last as f64).round() as usize).min(last);
+        let ranks = [
+            0,
+            rank(1.0),
+            rank(5.0),
+            rank(50.0),
+            rank(95.0),
+            rank(99.0),
+            last,
+        ];
+        let mut at = [0.0f64; 7];
+        let mut lo = 0;
+        for (k, &r) in ranks.iter().enumerate() {
+            // Ranks ascend, so rank r lies in s[lo..] once everything below lo is settled.
+            let (_, x, _) = s[lo..].select_nth_unstable_by(r - lo, f64::total_cmp);
+            at[k] = *x;
+            lo = r;
+        }
         Stats {
-            min: s[0],
-            max: s[s.len() - 1],
-            p1: p(1.0),
-            p5: p(5.0),
-            p50: p(50.0),
-            p95: p(95.0),
-            p99: p(99.0),
+            min: at[0],
+            max: at[6],
+            p1: at[1],
+            p5: at[2],
+            p50: at[3],
+            p95: at[4],
+            p99: at[5],
         }
     }
     fn to_json(self) -> Value {
@@ -166,4 +185,50 @@ pub(super) fn fallback_counts(quality: &[Quality], remap: &[u32]) -> Vec<(String
     }
     fb.sort();
     fb
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The sorting definition `Stats::of` replaced: the reference for its values.
+    fn sorted_stats(v: &[f64]) -> [f64; 7] {
+        let mut s = v.to_vec();
+        s.sort_by(f64::total_cmp);
+        let p =
+            |q: f64| s[(((q / 100.0) * (s.len() - 1) as f64).round() as usize).min(s.len() - 1)];
+        [
+            s[0],
+            p(1.0),
+            p(5.0),
+            p(50.0),
+            p(95.0),
+            p(99.0),
+            s[s.len() - 1],
+        ]
+    }
+
+    #[test]
+    fn selected_percentiles_equal_the_sorted_ones_bit_for_bit() {
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        for n in [1usize, 2, 3, 7, 100, 101, 1000, 12_345] {
+            let v: Vec<f64> = (0..n)
+                .map(|i| {
+                    x ^= x << 13;
+                    x ^= x >> 7;
+                    x ^= x << 17;
+                    match i % 5 {
+                        0 => -0.0,
+                        1 => 0.0,
+                        2 => (x % 17) as f64, // many ties
+                        _ => (x as f64 / u64::MAX as f64) * 2.0 - 1.0,
+                    }
+                })
+                .collect();
+            let s = Stats::of(&v);
+            let got = [s.min, s.p1, s.p5, s.p50, s.p95, s.p99, s.max];
+            let want = sorted_stats(&v);
+            assert_eq!(got.map(f64::to_bits), want.map(f64::to_bits), "n {n}");
+        }
+    }
 }

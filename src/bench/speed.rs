@@ -31,7 +31,7 @@ use crate::gltf::read::{self, ReadOptions};
 use crate::gltf::write::{self, WriteOptions};
 use crate::mesh::shapes::relative_error;
 use crate::mesh::topology::Topology;
-use crate::mesh::weld::weld_by_position;
+use crate::mesh::weld::weld_owned;
 use crate::mesh::TriMesh;
 use crate::{bail, Context, Result};
 use serde::Serialize;
@@ -52,6 +52,8 @@ pub struct SpeedConfig {
     pub python: Option<PathBuf>,
     /// The peer script (tests/python/speed_peer.py).
     pub peer_script: PathBuf,
+    /// Leave each generated GLB in `work` instead of removing it after its measurements.
+    pub keep_inputs: bool,
 }
 
 /// The presets measured: label, CLI flags, options. `default` is whatever the CLI and
@@ -309,7 +311,9 @@ pub fn run(config: &SpeedConfig, progress: &mut dyn FnMut(&str)) -> Result<Speed
                 ));
                 records.push(r);
             }
-            let _ = std::fs::remove_file(&input);
+            if !config.keep_inputs {
+                let _ = std::fs::remove_file(&input);
+            }
         }
     }
     machine.load_average_end = super::load_average();
@@ -396,10 +400,14 @@ fn measure_one(
         let p = accessor::decode_vec3(&doc, 0, "POSITION")?;
         let ix = accessor::decode_indices(&doc, 1)?;
         // Mode 4 (TRIANGLES), indices in range by construction.
-        let t: Vec<[u32; 3]> = ix.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
+        // As `gltf::geometry::triangles` makes them (in parallel).
+        let t: Vec<[u32; 3]> = {
+            use rayon::prelude::*;
+            ix.par_chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect()
+        };
         Ok((p, t))
     })?;
-    let (weld_s, weld_min, welded) = timed(reps, || weld_by_position(&positions, &triangles, 0.0))?;
+    let (weld_s, weld_min, welded) = time_weld(reps, &positions, &triangles)?;
     let mesh = &welded.mesh;
     let (topo_s, topo_min, topo) = timed(reps, || Topology::build(mesh))?;
     let (fit_s, fit_min, curv) = timed(reps, || estimate_with(mesh, &topo, &[], opts))?;
@@ -512,6 +520,26 @@ fn measure_one(
         libigl_r2_error: None,
         speedup_vs_libigl: None,
     })
+}
+
+/// The weld as the bake runs it (`weld_owned` on the decoded arrays), timed on fresh copies
+/// made outside the clock: (median, min) seconds and the last result.
+fn time_weld(
+    repeats: u32,
+    positions: &[[f64; 3]],
+    triangles: &[[u32; 3]],
+) -> Result<(f64, f64, crate::mesh::weld::Welded)> {
+    let mut times = Vec::new();
+    let mut welded = None;
+    for _ in 0..repeats.max(1) {
+        let (p, t) = (positions.to_vec(), triangles.to_vec());
+        drop(welded.take());
+        let clock = Instant::now();
+        welded = Some(weld_owned(p, t, 0.0)?);
+        times.push(clock.elapsed().as_secs_f64());
+    }
+    let min = times.iter().copied().fold(f64::INFINITY, f64::min);
+    Ok((median(&times), min, welded.expect("one run")))
 }
 
 /// Spawns `curvbake bake` `repeats` times: (min, median, max) wall seconds and the largest

@@ -321,7 +321,8 @@ impl Progress {
             let start = Instant::now();
             let mut drawn = false;
             while !stop.load(Ordering::Relaxed) {
-                std::thread::sleep(std::time::Duration::from_millis(100));
+                // Parked, not slept: `finish` unparks it, so the bake never waits for a tick.
+                std::thread::park_timeout(std::time::Duration::from_millis(100));
                 let t = start.elapsed().as_secs_f64();
                 let n = total.load(Ordering::Relaxed);
                 if t < 0.5 || n == 0 || stop.load(Ordering::Relaxed) {
@@ -349,6 +350,7 @@ impl Progress {
     pub(super) fn finish(&mut self) {
         self.stop.store(true, Ordering::Relaxed);
         if let Some(t) = self.thread.take() {
+            t.thread().unpark();
             let _ = t.join();
         }
     }

@@ -68,6 +68,10 @@ pub struct BenchArgs {
     /// Work folder for --speed's generated GLBs (default: a folder in the system temp dir).
     #[arg(long)]
     pub work: Option<PathBuf>,
+    /// Keep --speed's generated GLBs (`<surface>-<size>.glb`) in --work, e.g. to time or
+    /// profile one bake by hand; requires --work.
+    #[arg(long, requires = "work")]
+    pub keep_inputs: bool,
 }
 
 /// `curvbake bench --speed`.
@@ -103,6 +107,7 @@ fn run_speed(args: &BenchArgs) -> Result<()> {
         work: work.clone(),
         python,
         peer_script: script,
+        keep_inputs: args.keep_inputs,
     };
     let quiet = args.quiet;
     let mut progress = |line: &str| {

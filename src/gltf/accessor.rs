@@ -9,6 +9,7 @@
 use super::fields::{usize_field, usize_field_or};
 use super::{safety, Document};
 use crate::{bail, Context, Result};
+use rayon::prelude::*;
 use serde_json::Value;
 
 pub const BYTE: u32 = 5120;
@@ -493,15 +494,17 @@ pub fn decode_indices(doc: &Document, index: usize) -> Result<Vec<u32>> {
         let (bytes, offset, stride, _, _) =
             region(doc, acc, &l, csize).with_context(|| format!("accessor {index}"))?;
         let at = |i: usize| offset + i * stride;
+        // Parallel, in order (an indexed collect writes each element in place).
+        let all = || (0..l.count).into_par_iter().with_min_len(1 << 14);
         let out: Option<Vec<u32>> = match l.component_type {
-            UNSIGNED_BYTE => Some((0..l.count).map(|i| bytes[at(i)] as u32).collect()),
+            UNSIGNED_BYTE => Some(all().map(|i| bytes[at(i)] as u32).collect()),
             UNSIGNED_SHORT => Some(
-                (0..l.count)
+                all()
                     .map(|i| u16::from_le_bytes([bytes[at(i)], bytes[at(i) + 1]]) as u32)
                     .collect(),
             ),
             UNSIGNED_INT => Some(
-                (0..l.count)
+                all()
                     .map(|i| {
                         let b = &bytes[at(i)..at(i) + 4];
                         u32::from_le_bytes([b[0], b[1], b[2], b[3]])
@@ -536,6 +539,21 @@ pub fn decode_indices(doc: &Document, index: usize) -> Result<Vec<u32>> {
 ///
 /// `what` names the attribute in errors ("POSITION", "target 2 POSITION").
 pub fn decode_vec3(doc: &Document, index: usize, what: &str) -> Result<Vec<[f64; 3]>> {
+    if let Some(out) = plain_f32_vec3(doc, index) {
+        if let Some(i) = out
+            .par_iter()
+            .position_first(|p| !p.iter().all(|x| x.is_finite()))
+        {
+            let p = out[i];
+            bail!(
+                "accessor {index} ({what}): element {i} is not finite ({}, {}, {})",
+                p[0],
+                p[1],
+                p[2]
+            );
+        }
+        return Ok(out);
+    }
     let d = decode(doc, index)?;
     if d.layout.kind != "VEC3" {
         bail!(
@@ -556,6 +574,31 @@ pub fn decode_vec3(doc: &Document, index: usize, what: &str) -> Result<Vec<[f64;
         out.push([p[0], p[1], p[2]]);
     }
     Ok(out)
+}
+
+/// The common POSITION layout (f32 VEC3 in a bufferView, not sparse) decoded straight into
+/// `[f64; 3]`, in parallel, without the f64 staging vector of [`decode`]: the same values
+/// (`f32 as f64` is exact). `None` for any other layout and for any error, which the general
+/// path then reports exactly as it would have. Cost: O(count), one allocation of the output.
+fn plain_f32_vec3(doc: &Document, index: usize) -> Option<Vec<[f64; 3]>> {
+    let acc = accessor_json(doc, index).ok()?;
+    let l = layout_inner(doc, index).ok()?;
+    let plain = l.kind == "VEC3" && l.component_type == FLOAT && acc.get("sparse").is_none();
+    if !plain || acc.get("bufferView").is_none() {
+        return None;
+    }
+    let (bytes, offset, stride, _, _) = region(doc, acc, &l, 4).ok()?;
+    let f = |b: &[u8], k: usize| f32::from_le_bytes([b[k], b[k + 1], b[k + 2], b[k + 3]]) as f64;
+    Some(
+        (0..l.count)
+            .into_par_iter()
+            .with_min_len(1 << 14)
+            .map(|i| {
+                let e = &bytes[offset + i * stride..offset + i * stride + 12];
+                [f(e, 0), f(e, 4), f(e, 8)]
+            })
+            .collect(),
+    )
 }
 
 #[cfg(test)]

@@ -1,6 +1,7 @@
 //! Primitive topology -> triangle list, for the three triangle modes of glTF.
 
 use crate::{bail, Result};
+use rayon::prelude::*;
 
 pub const POINTS: u64 = 0;
 pub const LINES: u64 = 1;
@@ -46,7 +47,10 @@ pub fn triangles(mode: u64, indices: Option<&[u32]>, vertex_count: usize) -> Res
     let seq: Vec<u32>;
     let v: &[u32] = match indices {
         Some(ix) => {
-            if let Some(pos) = ix.iter().position(|&i| i as usize >= vertex_count) {
+            if let Some(pos) = ix
+                .par_iter()
+                .position_first(|&i| i as usize >= vertex_count)
+            {
                 bail!(
                     "index {} at position {pos} is out of range ({vertex_count} vertices)",
                     ix[pos]
@@ -63,8 +67,11 @@ pub fn triangles(mode: u64, indices: Option<&[u32]>, vertex_count: usize) -> Res
     let mut out = Vec::new();
     match mode {
         TRIANGLES => {
-            out.reserve(n / 3);
-            out.extend(v.chunks_exact(3).map(|t| [t[0], t[1], t[2]]));
+            out = v
+                .par_chunks_exact(3)
+                .with_min_len(1 << 14)
+                .map(|t| [t[0], t[1], t[2]])
+                .collect();
         }
         TRIANGLE_STRIP => {
             for i in 0..n.saturating_sub(2) {

@@ -54,18 +54,15 @@ pub fn validate_parts(positions: &[[f64; 3]], triangles: &[[u32; 3]]) -> Result<
             u32::MAX
         );
     }
-    // Parallel scans; `position_first` still reports the first offender.
-    if let Some(i) = positions
-        .par_iter()
-        .position_first(|p| !p.iter().all(|c| c.is_finite()))
-    {
+    // Parallel scans over fixed chunks (a per-element `position_first` pays for its
+    // coordination on every element); the first offending chunk, then the first offender in
+    // it, is still the first offender.
+    let bad_position = |p: &[f64; 3]| !p.iter().all(|c| c.is_finite());
+    if let Some(i) = first_where(positions, bad_position) {
         bail!("vertex {i} has a non-finite position {:?}", positions[i]);
     }
     let n = positions.len() as u64;
-    if let Some(t) = triangles
-        .par_iter()
-        .position_first(|t| t.iter().any(|&i| u64::from(i) >= n))
-    {
+    if let Some(t) = first_where(triangles, |t| t.iter().any(|&i| u64::from(i) >= n)) {
         bail!(
             "triangle {t} has vertex index out of range: {:?} with {} vertices",
             triangles[t],
@@ -73,6 +70,15 @@ pub fn validate_parts(positions: &[[f64; 3]], triangles: &[[u32; 3]]) -> Result<
         );
     }
     Ok(())
+}
+
+/// Index of the first element satisfying `bad`, scanning fixed chunks in parallel.
+pub(crate) fn first_where<T: Sync>(items: &[T], bad: impl Fn(&T) -> bool + Sync) -> Option<usize> {
+    let c = items
+        .par_chunks(1 << 14)
+        .position_first(|c| c.iter().any(&bad))?;
+    let start = c << 14;
+    items[start..].iter().position(bad).map(|i| start + i)
 }
 
 /// Bounding-box diagonal of a point set (0 when empty). O(V).

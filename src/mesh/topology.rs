@@ -54,24 +54,154 @@ pub fn is_degenerate(positions: &[[f64; 3]], t: [u32; 3]) -> bool {
     !(dot(n, n) > (DEGENERATE_RATIO * longest) * (DEGENERATE_RATIO * longest))
 }
 
+/// Triangles per work item of the triangle passes (fixed: the split never depends on the
+/// thread count).
+const TRI_CHUNK: usize = 1 << 14;
+
+/// The non-degenerate triangles in input order. Each fixed chunk marks its degenerate
+/// triangles in a bit set and counts the valid ones (in parallel); the valid triangles are then
+/// copied, chunk by chunk in parallel, into their place in one output array. Cost: O(T), one
+/// degeneracy test per triangle, the output plus 1 bit per triangle.
+fn valid_triangles(positions: &[[f64; 3]], triangles: &[[u32; 3]]) -> Vec<[u32; 3]> {
+    let marks: Vec<(usize, Vec<u64>)> = triangles
+        .par_chunks(TRI_CHUNK)
+        .map(|c| {
+            let mut bits = vec![0u64; c.len().div_ceil(64)];
+            let mut valid = 0;
+            for (k, &t) in c.iter().enumerate() {
+                if is_degenerate(positions, t) {
+                    bits[k / 64] |= 1 << (k % 64);
+                } else {
+                    valid += 1;
+                }
+            }
+            (valid, bits)
+        })
+        .collect();
+    let total = marks.iter().map(|m| m.0).sum();
+    let mut out = vec![[0u32; 3]; total];
+    let mut rest: &mut [[u32; 3]] = &mut out;
+    let mut jobs = Vec::with_capacity(marks.len());
+    for (c, (valid, bits)) in triangles.chunks(TRI_CHUNK).zip(&marks) {
+        let (head, tail) = std::mem::take(&mut rest).split_at_mut(*valid);
+        jobs.push((c, bits, head));
+        rest = tail;
+    }
+    jobs.into_par_iter().for_each(|(c, bits, dst)| {
+        if dst.len() == c.len() {
+            dst.copy_from_slice(c);
+            return;
+        }
+        let kept = c
+            .iter()
+            .enumerate()
+            .filter(|&(k, _)| bits[k / 64] & (1 << (k % 64)) == 0);
+        for (d, (_, &t)) in dst.iter_mut().zip(kept) {
+            *d = t;
+        }
+    });
+    out
+}
+
+/// vertex -> incident triangles (CSR offsets and triangle indices, ascending per vertex) by a
+/// counting sort split by triangle range: each range (one per thread) counts the corners of its
+/// triangles per vertex in its own count array, every (vertex, range) pair then gets its own
+/// output slots (vertex-major, ranges in order), and the ranges place their corners in
+/// parallel. So each vertex's list is in triangle order whatever the number of ranges, with no
+/// atomics and no sorting. Cost: O(T + V * ranges) time; 4 B per corner plus 4 B per vertex
+/// and range of scratch.
+fn incidences(n: usize, triangles: &[[u32; 3]]) -> (Vec<u32>, Vec<u32>) {
+    let ranges = rayon::current_num_threads()
+        .clamp(1, 16)
+        .min(triangles.len().div_ceil(TRI_CHUNK).max(1));
+    let per = triangles.len().div_ceil(ranges).max(1);
+    let mut counts: Vec<Vec<u32>> = triangles
+        .par_chunks(per)
+        .map(|c| {
+            let mut h = vec![0u32; n];
+            for t in c {
+                for &i in t {
+                    h[i as usize] += 1;
+                }
+            }
+            h
+        })
+        .collect();
+    // offsets[v] = first slot of v; each range's count array becomes its first slot per vertex.
+    let mut offsets = vec![0u32; n + 1];
+    let mut next = 0u32;
+    for v in 0..n {
+        offsets[v] = next;
+        for h in counts.iter_mut() {
+            let c = h[v];
+            h[v] = next;
+            next += c;
+        }
+    }
+    offsets[n] = next;
+    let mut incident = vec![0u32; triangles.len() * 3];
+    let out = SharedSlots(incident.as_mut_ptr());
+    triangles
+        .par_chunks(per)
+        .zip(counts.par_iter_mut())
+        .enumerate()
+        .for_each(|(r, (c, fill))| {
+            let base = (r * per) as u32;
+            for (k, t) in c.iter().enumerate() {
+                for &i in t {
+                    let slot = &mut fill[i as usize];
+                    // SAFETY: every (vertex, range) pair owns the slots from its start in
+                    // `fill` to the next pair's start, inside `incident` (they sum to its
+                    // length), and only this range writes them, each once.
+                    unsafe { out.write(*slot as usize, base + k as u32) };
+                    *slot += 1;
+                }
+            }
+        });
+    (offsets, incident)
+}
+
+/// A pointer into a slot array that ranges of a parallel loop fill at disjoint slots.
+#[derive(Clone, Copy)]
+struct SharedSlots(*mut u32);
+// SAFETY: used only where each slot is written by one task (see `incidences`).
+unsafe impl Send for SharedSlots {}
+unsafe impl Sync for SharedSlots {}
+impl SharedSlots {
+    /// # Safety
+    /// `i` is in bounds and no other task reads or writes slot `i` during the loop.
+    #[inline]
+    unsafe fn write(self, i: usize, v: u32) {
+        unsafe { *self.0.add(i) = v };
+    }
+}
+
+/// The concatenation of `parts` (`total` elements), copied in parallel.
+fn concat(parts: &[Vec<u32>], total: usize) -> Vec<u32> {
+    let mut out = vec![0u32; total];
+    let mut rest: &mut [u32] = &mut out;
+    let mut jobs = Vec::with_capacity(parts.len());
+    for p in parts {
+        let (head, tail) = std::mem::take(&mut rest).split_at_mut(p.len());
+        jobs.push((p, head));
+        rest = tail;
+    }
+    jobs.into_par_iter().for_each(|(p, d)| d.copy_from_slice(p));
+    out
+}
+
 impl Topology {
     /// Builds the CSR adjacency of `mesh`.
     ///
     /// Requires nothing beyond a valid mesh; out-of-range indices or non-finite positions are
     /// an error. Returns neighbours (sorted), incident valid triangles and per-vertex flags.
     /// Cost: O(V + T) time (a counting sort plus a small per-vertex sort), parallel over
-    /// vertices; memory 4 B per CSR entry (about 48 B per vertex on a closed mesh).
+    /// triangle ranges and vertices; memory 4 B per CSR entry (about 48 B per vertex on a
+    /// closed mesh).
     pub fn build(mesh: &TriMesh) -> Result<Topology> {
         mesh.validate()?;
         let n = mesh.positions.len();
-        let pos = &mesh.positions;
-        // Order-preserving parallel filter (rayon's collect keeps input order).
-        let triangles: Vec<[u32; 3]> = mesh
-            .triangles
-            .par_iter()
-            .copied()
-            .filter(|&t| !is_degenerate(pos, t))
-            .collect();
+        let triangles = valid_triangles(&mesh.positions, &mesh.triangles);
         let degenerate_triangles = mesh.triangles.len() - triangles.len();
         if triangles.len() * 3 > u32::MAX as usize {
             bail!(
@@ -80,27 +210,7 @@ impl Topology {
                 u32::MAX / 3
             );
         }
-
-        // vertex -> triangles by counting sort (sequential: deterministic and memory bound).
-        let mut triangle_offsets = vec![0u32; n + 1];
-        for t in &triangles {
-            for &i in t {
-                triangle_offsets[i as usize + 1] += 1;
-            }
-        }
-        for v in 0..n {
-            triangle_offsets[v + 1] += triangle_offsets[v];
-        }
-        let mut fill = triangle_offsets.clone();
-        let mut vertex_triangles = vec![0u32; triangles.len() * 3];
-        for (ti, t) in triangles.iter().enumerate() {
-            for &i in t {
-                let slot = &mut fill[i as usize];
-                vertex_triangles[*slot as usize] = ti as u32;
-                *slot += 1;
-            }
-        }
-        drop(fill);
+        let (triangle_offsets, vertex_triangles) = incidences(n, &triangles);
 
         // Pass 1: neighbour counts and flags per vertex. Pass 2: fill the neighbour lists.
         let ring = |v: usize, buf: &mut Vec<u32>| -> u8 {
@@ -162,10 +272,7 @@ impl Topology {
             neighbor_offsets[v + 1] = neighbor_offsets[v] + counts[v];
         }
         drop(counts);
-        let mut neighbors = Vec::with_capacity(neighbor_offsets[n] as usize);
-        for p in parts {
-            neighbors.extend_from_slice(&p);
-        }
+        let neighbors = concat(&parts, neighbor_offsets[n] as usize);
 
         Ok(Topology {
             triangles,

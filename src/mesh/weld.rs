@@ -28,48 +28,93 @@ pub struct Welded {
 /// existing group whose representative is within `tolerance`; welded vertices are numbered
 /// in order of first appearance, so an already welded mesh maps to itself. Groups are not
 /// chained transitively (a chain of points each `0.9 * tolerance` apart is not collapsed).
-/// Cost: exact, O(V log V) by a parallel sort of position hashes; with a tolerance, O(V)
+/// Cost: exact, O(V) by a parallel radix sort of position hashes; with a tolerance, O(V)
 /// expected with a hash grid of cell size `tolerance` (27 cells probed per vertex).
+/// [`weld_owned`] gives the same result without copying its input.
 pub fn weld_by_position(
     positions: &[[f64; 3]],
     triangles: &[[u32; 3]],
     tolerance: f64,
 ) -> Result<Welded> {
+    let (first, merged) = leaders(positions, triangles, tolerance)?;
+    let welded = if merged {
+        leader_positions(positions, &first)
+    } else {
+        positions.to_vec()
+    };
+    let remap = number_groups(first);
+    let triangles = triangles
+        .par_iter()
+        .with_min_len(WELD_CHUNK)
+        .map(|t| t.map(|v| remap[v as usize]))
+        .collect();
+    Ok(Welded {
+        mesh: TriMesh::new(welded, triangles),
+        remap,
+    })
+}
+
+/// [`weld_by_position`] over owned arrays, with the same result: the positions are moved into
+/// the welded mesh when nothing merges (a mesh without seams) and the triangles are renumbered
+/// in place, so the weld allocates only its scratch and the remap (no second copy of the mesh:
+/// less memory at the bake's peak, no page faults for it).
+pub fn weld_owned(
+    positions: Vec<[f64; 3]>,
+    mut triangles: Vec<[u32; 3]>,
+    tolerance: f64,
+) -> Result<Welded> {
+    let (first, merged) = leaders(&positions, &triangles, tolerance)?;
+    let welded = if merged {
+        leader_positions(&positions, &first)
+    } else {
+        positions
+    };
+    let remap = number_groups(first);
+    triangles
+        .par_iter_mut()
+        .with_min_len(WELD_CHUNK)
+        .for_each(|t| *t = t.map(|v| remap[v as usize]));
+    Ok(Welded {
+        mesh: TriMesh::new(welded, triangles),
+        remap,
+    })
+}
+
+/// Checks the input and finds each vertex's group leader (`first[i] <= i`, the lowest-numbered
+/// vertex of its group); the flag says whether any vertex merged.
+fn leaders(
+    positions: &[[f64; 3]],
+    triangles: &[[u32; 3]],
+    tolerance: f64,
+) -> Result<(Vec<u32>, bool)> {
     validate_parts(positions, triangles)?;
     if !(tolerance.is_finite() && tolerance >= 0.0) {
         bail!("weld tolerance must be finite and >= 0, got {tolerance}");
     }
-    let remap = if tolerance == 0.0 {
+    let first = if tolerance == 0.0 {
         exact_groups(positions)
     } else {
         tolerance_groups(positions, tolerance)
     };
-    let welded_count = remap.iter().copied().max().map_or(0, |m| m as usize + 1);
-    let mut welded_positions = Vec::with_capacity(welded_count);
-    if welded_count == positions.len() {
-        // Nothing merged: groups are numbered in input order, so remap is the identity.
-        welded_positions.extend_from_slice(positions);
-    } else {
-        for (i, &r) in remap.iter().enumerate() {
-            if r as usize == welded_positions.len() {
-                welded_positions.push(positions[i]);
-            }
-        }
-    }
-    let triangles = triangles
+    let merged = first.par_chunks(WELD_CHUNK).enumerate().any(|(c, f)| {
+        f.iter()
+            .enumerate()
+            .any(|(k, &l)| l as usize != c * WELD_CHUNK + k)
+    });
+    Ok((first, merged))
+}
+
+/// The leaders' positions in input order: the welded vertices, numbered as
+/// [`number_groups`] numbers them.
+fn leader_positions(positions: &[[f64; 3]], first: &[u32]) -> Vec<[f64; 3]> {
+    positions
         .par_iter()
-        .map(|t| {
-            [
-                remap[t[0] as usize],
-                remap[t[1] as usize],
-                remap[t[2] as usize],
-            ]
-        })
-        .collect();
-    Ok(Welded {
-        mesh: TriMesh::new(welded_positions, triangles),
-        remap,
-    })
+        .zip(first.par_iter())
+        .enumerate()
+        .with_min_len(WELD_CHUNK)
+        .filter(|&(i, (_, &l))| l as usize == i)
+        .map(|(_, (p, _))| *p)
+        .collect()
 }
 
 fn exact_key(p: &[f64; 3]) -> [u64; 3] {
@@ -93,39 +138,86 @@ fn key_hash(k: &[u64; 3]) -> u64 {
     h ^ (h >> 32)
 }
 
-/// Exact groups by sorting (hash, index) pairs instead of a hash map: a parallel sort of 16-byte
-/// records (no pointer chasing, no table), then one pass over the runs. Equal positions get
-/// the same hash, so each group is inside one run of equal hash, its members ascending; the
-/// group's first member is the lowest-numbered vertex. Groups are then numbered in order of
-/// first appearance, exactly as a first-come hash map numbers them.
-/// Cost: O(V log V) (about 30 ms per 1M vertices on 2 cores), 16 B per vertex of scratch.
+/// Vertices per work item of the weld's parallel passes (fixed, so the work split, though it
+/// cannot change any result here, does not depend on the thread count either).
+const WELD_CHUNK: usize = 1 << 15;
+
+/// Exact groups by sorting instead of a hash map: each vertex becomes one u64, its 32-bit
+/// position hash above its index, so sorting the u64s puts equal positions next to each other
+/// with their members ascending (no pointer chasing, no table). [`sort_by_hash`] partitions
+/// the keys by the hash's top byte and sorts each part in cache, stably; every key is distinct,
+/// so this is exactly the order of a full sort. Each part's runs of equal hash then give each
+/// vertex's group leader (a collision of different positions is split by the full key): its
+/// lowest-numbered member. [`number_groups`] numbers the groups in order of first appearance,
+/// exactly as a first-come hash map numbers them.
+/// Cost: O(V): one scatter through memory, three in-cache radix passes, parallel over parts;
+/// 24 B per vertex of scratch.
 fn exact_groups(positions: &[[f64; 3]]) -> Vec<u32> {
     let n = positions.len();
-    let mut order: Vec<(u64, u32)> = positions
+    let keys: Vec<u64> = positions
         .par_iter()
+        .with_min_len(WELD_CHUNK)
         .enumerate()
-        .map(|(i, p)| (key_hash(&exact_key(p)), i as u32))
+        .map(|(i, p)| (key_hash(&exact_key(p)) & !0xFFFF_FFFF) | i as u64)
         .collect();
-    order.par_sort_unstable();
-    // first[i]: the lowest-numbered vertex with vertex i's position (<= i).
-    let mut first = vec![0u32; n];
+    let index = |k: u64| (k & 0xFFFF_FFFF) as u32;
+    let (keys, parts) = sort_by_hash(keys);
+    // lead[j]: the leader of the vertex at sorted position j, found part by part in parallel
+    // (equal positions have equal hashes, so a group never spans two parts).
+    let mut lead = vec![0u32; n];
+    let mut rest: &mut [u32] = &mut lead;
+    let mut jobs = Vec::with_capacity(parts.len());
+    let mut at = 0;
+    for &len in &parts {
+        let (head, tail) = std::mem::take(&mut rest).split_at_mut(len);
+        jobs.push((&keys[at..at + len], head));
+        rest = tail;
+        at += len;
+    }
+    jobs.into_par_iter()
+        .for_each(|(k, l)| part_leaders(positions, k, l));
+    // Back to vertex order. Most vertices lead their own group (all of them in a mesh without
+    // seams): start from the identity, in parallel, and write only the others.
+    let mut first: Vec<u32> = (0..n as u32).into_par_iter().collect();
+    for (&k, &l) in keys.iter().zip(&lead) {
+        if l != index(k) {
+            first[index(k) as usize] = l;
+        }
+    }
+    first
+}
+
+/// The group leader of every key of one sorted part (`keys` sorted by hash, index ascending
+/// within equal hashes), written to `lead` (aligned with `keys`).
+fn part_leaders(positions: &[[f64; 3]], keys: &[u64], lead: &mut [u32]) {
+    let index = |k: u64| (k & 0xFFFF_FFFF) as u32;
     let mut reps: Vec<u32> = Vec::new();
-    for run in order.chunk_by(|a, b| a.0 == b.0) {
-        if let [(_, only)] = run {
-            first[*only as usize] = *only;
+    let mut big: Vec<([u64; 3], u32, usize)> = Vec::new();
+    let mut j = 0;
+    while j < keys.len() {
+        let h = keys[j] >> 32;
+        let mut e = j + 1;
+        while e < keys.len() && keys[e] >> 32 == h {
+            e += 1;
+        }
+        let (run, out) = (&keys[j..e], &mut lead[j..e]);
+        j = e;
+        if let [only] = run {
+            out[0] = index(*only);
             continue;
         }
         if run.len() > 64 {
             // Many vertices on one hash (a huge split fan, or colliding positions): sort the
             // run by full key so the cost stays O(k log k).
-            let mut m: Vec<([u64; 3], u32)> = run
-                .iter()
-                .map(|&(_, i)| (exact_key(&positions[i as usize]), i))
-                .collect();
-            m.sort_unstable();
-            for group in m.chunk_by(|a, b| a.0 == b.0) {
-                for &(_, i) in group {
-                    first[i as usize] = group[0].1;
+            big.clear();
+            big.extend(run.iter().enumerate().map(|(r, &k)| {
+                let i = index(k);
+                (exact_key(&positions[i as usize]), i, r)
+            }));
+            big.sort_unstable();
+            for group in big.chunk_by(|a, b| a.0 == b.0) {
+                for &(_, _, r) in group {
+                    out[r] = group[0].1;
                 }
             }
             continue;
@@ -134,35 +226,157 @@ fn exact_groups(positions: &[[f64; 3]]) -> Vec<u32> {
         // joins the first earlier member with its exact key, else starts a group; `reps`
         // holds the run's distinct keys (one per group, in ascending first member).
         reps.clear();
-        for &(_, i) in run {
-            let k = exact_key(&positions[i as usize]);
+        for (&k, o) in run.iter().zip(out.iter_mut()) {
+            let i = index(k);
+            let key = exact_key(&positions[i as usize]);
             match reps
                 .iter()
-                .find(|&&r| exact_key(&positions[r as usize]) == k)
+                .find(|&&r| exact_key(&positions[r as usize]) == key)
             {
-                Some(&r) => first[i as usize] = r,
+                Some(&r) => *o = r,
                 None => {
-                    first[i as usize] = i;
+                    *o = i;
                     reps.push(i);
                 }
             }
         }
     }
-    drop(order);
-    let mut remap = vec![0u32; n];
-    let mut next = 0u32;
-    for i in 0..n {
-        let f = first[i] as usize;
-        if f == i {
-            remap[i] = next;
-            next += 1;
-        } else {
-            remap[i] = remap[f];
-        }
-    }
-    remap
 }
 
+/// Turns `first` (each vertex's group leader, `first[i] <= i`, leaders map to themselves)
+/// into group numbers in order of first appearance, in place: fixed chunks count their
+/// leaders, a prefix sum gives each chunk's first number, then every vertex takes its
+/// leader's number. Cost: O(V), parallel, 4 B per vertex of scratch.
+fn number_groups(mut first: Vec<u32>) -> Vec<u32> {
+    let leaders: Vec<u32> = first
+        .par_chunks(WELD_CHUNK)
+        .enumerate()
+        .map(|(c, f)| {
+            let base = c * WELD_CHUNK;
+            f.iter()
+                .enumerate()
+                .filter(|&(k, &l)| l as usize == base + k)
+                .count() as u32
+        })
+        .collect();
+    let mut next = 0u32;
+    let starts: Vec<u32> = leaders
+        .iter()
+        .map(|&c| {
+            let s = next;
+            next += c;
+            s
+        })
+        .collect();
+    // rank[i]: the number of leader i (only read for leaders).
+    let mut rank = vec![0u32; first.len()];
+    rank.par_chunks_mut(WELD_CHUNK)
+        .zip(first.par_chunks(WELD_CHUNK))
+        .enumerate()
+        .for_each(|(c, (r, f))| {
+            let (base, mut next) = (c * WELD_CHUNK, starts[c]);
+            for (k, (r, &l)) in r.iter_mut().zip(f).enumerate() {
+                if l as usize == base + k {
+                    *r = next;
+                    next += 1;
+                }
+            }
+        });
+    first
+        .par_iter_mut()
+        .with_min_len(WELD_CHUNK)
+        .for_each(|f| *f = rank[*f as usize]);
+    first
+}
+
+/// Sorts `keys` (in ascending order of their low 32 bits) by their high 32 bits, stably;
+/// since the low bits make every key distinct this is `keys.sort()`. Returns the sorted keys
+/// and the lengths of its parts (one per value of the top byte, in order).
+///
+/// First a counting-sort pass by the top byte (fixed chunks count in parallel; every
+/// (byte, chunk) pair gets its own output range, byte-major and chunk order inside a byte,
+/// which keeps it stable; the chunks scatter in parallel), then each part, a few thousand keys
+/// at 1M, is finished in cache by a least-significant-digit radix sort over the remaining
+/// three bytes, parts in parallel. Cost: O(n) time, 8 B per key of scratch.
+fn sort_by_hash(mut keys: Vec<u64>) -> (Vec<u64>, Vec<usize>) {
+    const CHUNK: usize = 1 << 17;
+    if keys.len() < 1 << 12 {
+        keys.sort_unstable();
+        let n = keys.len();
+        return (keys, vec![n]);
+    }
+    let digit = |k: u64, shift: u32| ((k >> shift) & 0xFF) as usize;
+    let counts: Vec<[usize; 256]> = keys
+        .par_chunks(CHUNK)
+        .map(|c| {
+            let mut h = [0usize; 256];
+            for &k in c {
+                h[digit(k, 56)] += 1;
+            }
+            h
+        })
+        .collect();
+    let mut sorted = vec![0u64; keys.len()];
+    let mut outs: Vec<Vec<&mut [u64]>> =
+        (0..counts.len()).map(|_| Vec::with_capacity(256)).collect();
+    let mut parts = vec![0usize; 256];
+    let mut rest: &mut [u64] = &mut sorted;
+    for (d, part) in parts.iter_mut().enumerate() {
+        for (c, h) in counts.iter().enumerate() {
+            let (head, tail) = std::mem::take(&mut rest).split_at_mut(h[d]);
+            outs[c].push(head);
+            rest = tail;
+            *part += h[d];
+        }
+    }
+    keys.par_chunks(CHUNK)
+        .zip(outs.into_par_iter())
+        .for_each(|(c, mut out)| {
+            let mut fill = [0usize; 256];
+            for &k in c {
+                let d = digit(k, 56);
+                out[d][fill[d]] = k;
+                fill[d] += 1;
+            }
+        });
+    drop(keys);
+    let mut slices = Vec::with_capacity(256);
+    let mut rest: &mut [u64] = &mut sorted;
+    for &len in &parts {
+        let (head, tail) = std::mem::take(&mut rest).split_at_mut(len);
+        slices.push(head);
+        rest = tail;
+    }
+    slices
+        .into_par_iter()
+        .for_each_init(Vec::new, |scratch: &mut Vec<u64>, part| {
+            scratch.resize(part.len(), 0);
+            let mut src: &mut [u64] = part;
+            let mut dst: &mut [u64] = scratch;
+            for shift in [32u32, 40, 48] {
+                let mut h = [0usize; 256];
+                for &k in src.iter() {
+                    h[digit(k, shift)] += 1;
+                }
+                let mut sum = 0;
+                for c in h.iter_mut() {
+                    (*c, sum) = (sum, sum + *c);
+                }
+                for &k in src.iter() {
+                    let d = digit(k, shift);
+                    dst[h[d]] = k;
+                    h[d] += 1;
+                }
+                std::mem::swap(&mut src, &mut dst);
+            }
+            // Three passes: the result is in `scratch`'s buffer; copy it back.
+            dst.copy_from_slice(src);
+        });
+    (sorted, parts)
+}
+
+/// Each vertex's group leader within `tol` (groups numbered by creation, each led by the
+/// vertex that created it: the lowest-numbered member).
 fn tolerance_groups(positions: &[[f64; 3]], tol: f64) -> Vec<u32> {
     // Grid of cell size `tol`: any point within `tol` lies in one of the 27 surrounding cells.
     // `as i64` saturates, so absurd coordinate / tolerance ratios merge cells (still correct
@@ -179,8 +393,10 @@ fn tolerance_groups(positions: &[[f64; 3]], tol: f64) -> Vec<u32> {
     let mut head: HashMap<[i64; 3], u32> = HashMap::new();
     let mut chain: Vec<u32> = Vec::new();
     let mut rep: Vec<[f64; 3]> = Vec::new();
-    let mut remap = Vec::with_capacity(positions.len());
-    for p in positions {
+    // The vertex that started each group, and each vertex's group leader.
+    let mut rep_vertex: Vec<u32> = Vec::new();
+    let mut first = Vec::with_capacity(positions.len());
+    for (i, p) in positions.iter().enumerate() {
         let c = cell(p);
         let mut best = u32::MAX;
         for dx in -1i64..=1 {
@@ -206,12 +422,13 @@ fn tolerance_groups(positions: &[[f64; 3]], tol: f64) -> Vec<u32> {
         if best == u32::MAX {
             best = rep.len() as u32;
             rep.push(*p);
+            rep_vertex.push(i as u32);
             let prev = head.insert(c, best).unwrap_or(u32::MAX);
             chain.push(prev);
         }
-        remap.push(best);
+        first.push(rep_vertex[best as usize]);
     }
-    remap
+    first
 }
 
 #[cfg(test)]
@@ -283,6 +500,65 @@ mod tests {
                 assert_eq!(exact_key(&w.mesh.positions[r as usize]), exact_key(&p[i]));
             }
         }
+    }
+
+    #[test]
+    fn hash_sort_is_a_full_sort_in_parts_of_one_top_byte() {
+        let mut s = 0x9e37_79b9_7f4a_7c15u64;
+        for (n, spread) in [
+            (5000usize, 1u64 << 32),
+            (300_000, 1000),
+            (200_000, 3),
+            (100, 7),
+        ] {
+            let keys: Vec<u64> = (0..n as u64)
+                .map(|i| {
+                    s ^= s << 13;
+                    s ^= s >> 7;
+                    s ^= s << 17;
+                    // Few distinct hashes, spread over the top byte too.
+                    let h = (s % spread).wrapping_mul(0x9E37_79B9) as u32;
+                    (u64::from(h) << 32) | i
+                })
+                .collect();
+            let mut want = keys.clone();
+            want.sort_unstable();
+            let (got, parts) = sort_by_hash(keys);
+            assert_eq!(got, want, "n {n}, spread {spread}");
+            assert_eq!(parts.iter().sum::<usize>(), n);
+            let mut at = 0;
+            for &len in &parts {
+                let part = &got[at..at + len];
+                assert!(part.iter().all(|k| k >> 56 == part[0] >> 56) || parts.len() == 1);
+                at += len;
+            }
+        }
+    }
+
+    #[test]
+    fn large_exact_weld_takes_the_radix_path_and_numbers_like_a_map() {
+        // Far over the sort's small-input threshold, split 1-6 ways, shuffled.
+        let mut s = 0x0123_4567_89ab_cdefu64;
+        let mut rnd = move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            s
+        };
+        let mut p: Vec<[f64; 3]> = Vec::new();
+        for k in 0..60_000u64 {
+            for _ in 0..1 + rnd() % 6 {
+                p.push([k as f64 * 0.5, (k % 97) as f64, -((k % 13) as f64)]);
+            }
+        }
+        for i in (1..p.len()).rev() {
+            p.swap(i, (rnd() % (i as u64 + 1)) as usize);
+        }
+        p.extend(std::iter::repeat_n([1e9, 1e9, 1e9], 300));
+        assert!(p.len() > 1 << 17);
+        let w = weld_by_position(&p, &[], 0.0).unwrap();
+        assert_eq!(w.remap, hash_map_groups(&p));
+        assert_eq!(w.mesh.positions.len(), 60_001);
     }
 
     #[test]
