@@ -71,7 +71,7 @@ impl Default for BakeOptions {
     fn default() -> Self {
         BakeOptions {
             curvature: curvature::Preset::default().options(),
-            preset_name: "balanced".into(),
+            preset_name: curvature::Preset::default().name().into(),
             attribute: "_CURVATURE".into(),
             pack: Pack::Custom,
             morph_targets: false,
@@ -267,6 +267,7 @@ fn select(
                     stats: Stats::default(),
                     timings: Timings::default(),
                     accessor: None,
+                    auto: None,
                 }))
             };
             let ctx = || format!("mesh {m} primitive {p}");
@@ -328,6 +329,26 @@ fn select(
     Ok((entries, selected))
 }
 
+/// With `--method cotan`: a warning when the triangulation is too irregular for the cotangent
+/// formula ([`curvature::cotan::tangential_ratio`] above its measured threshold), else none.
+fn cotan_warning(mesh: &crate::mesh::TriMesh, opts: &BakeOptions, group: usize) -> Vec<String> {
+    use crate::curvature::cotan::{tangential_ratio, TANGENTIAL_WARN};
+    if opts.curvature.method != curvature::Method::Cotan {
+        return Vec::new();
+    }
+    let Ok(topo) = crate::mesh::topology::Topology::build(mesh) else {
+        return Vec::new();
+    };
+    let r = tangential_ratio(&mesh.positions, &topo);
+    if r <= TANGENTIAL_WARN {
+        return Vec::new();
+    }
+    vec![format!(
+        "group {group}: the triangulation is too irregular for cotan (tangential ratio {r:.4} > {TANGENTIAL_WARN}; \
+         measured cotan errors 30-45 % on such meshes): use --preset auto or --method quadric"
+    )]
+}
+
 /// Bakes one group: decode -> weld -> estimate -> scatter to split vertices -> morph deltas
 /// -> write ([`write::write_group`]). Returns the normalisation factor used.
 fn bake_group(doc: &mut Document, ctx: &GroupCtx, state: &mut BakeState) -> Result<f64> {
@@ -358,10 +379,12 @@ fn bake_group(doc: &mut Document, ctx: &GroupCtx, state: &mut BakeState) -> Resu
     t.weld = clock.elapsed().as_secs_f64();
 
     let clock = Instant::now();
-    let curv =
-        curvature::estimate(&welded.mesh, &opts.curvature).context("estimating curvature")?;
+    let (curv, auto) = curvature::estimate_reported(&welded.mesh, &opts.curvature)
+        .context("estimating curvature")?;
     t.estimate = clock.elapsed().as_secs_f64();
     check_finite(&curv.mean, "mean curvature")?;
+    let warnings = cotan_warning(&welded.mesh, opts, ctx.index);
+    state.notes.extend(warnings.iter().cloned());
     fits_f32(&curv.mean, "mean curvature", &welded.mesh.positions, opts)?;
     let factor = curv.normalization_factor;
     let scatter = |v: &[f64]| -> Vec<f64> { welded.remap.iter().map(|&w| v[w as usize]).collect() };
@@ -393,7 +416,7 @@ fn bake_group(doc: &mut Document, ctx: &GroupCtx, state: &mut BakeState) -> Resu
             ctx,
             &gg,
             &welded,
-            &curv,
+            (&curv, auto.as_ref()),
             &mut state.notes,
             &mut state.budget,
         )?;
@@ -415,6 +438,8 @@ fn bake_group(doc: &mut Document, ctx: &GroupCtx, state: &mut BakeState) -> Resu
         gg: &gg,
         welded: &welded,
         quality: &curv.quality,
+        auto: auto.as_ref(),
+        warnings: &warnings,
         values: Scattered {
             mean,
             principal,
