@@ -33,6 +33,7 @@ pub mod load;
 pub mod memory;
 pub mod mesh;
 pub mod obj;
+mod par;
 pub mod preview;
 pub mod shading;
 

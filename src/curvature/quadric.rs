@@ -107,6 +107,7 @@ pub struct FitScratch {
     pub hood: Scratch,
     pub points: Vec<u32>,
     local: Vec<[f64; 4]>,
+    rows6: Vec<[f64; 6]>,
     rows8: Vec<[f64; 8]>,
     rows12: Vec<[f64; 12]>,
     rows16: Vec<[f64; 16]>,
@@ -332,10 +333,8 @@ fn fit_in_frame(
     let mut x = [0.0f64; 16];
     let local = &s.local;
     let cond = match p + 1 {
-        // Up to 7 columns take full-width rows of 8 (two AVX2 vectors): the extra columns are
-        // zero and stay zero, and no column's arithmetic depends on the width, so the
-        // results are the same as with rows of exactly p + 1.
-        0..=8 => fill_and_solve::<8>(local, inv, model, params, p, &mut s.rows8, &mut s.h, &mut x),
+        0..=6 => fill_and_solve::<6>(local, inv, model, params, p, &mut s.rows6, &mut s.h, &mut x),
+        7..=8 => fill_and_solve::<8>(local, inv, model, params, p, &mut s.rows8, &mut s.h, &mut x),
         9..=12 => fill_and_solve::<12>(
             local,
             inv,

@@ -8,6 +8,7 @@
 
 use super::fields::{usize_field, usize_field_or};
 use super::{safety, Document};
+use crate::par::first_where;
 use crate::{bail, Context, Result};
 use rayon::prelude::*;
 use serde_json::Value;
@@ -540,10 +541,7 @@ pub fn decode_indices(doc: &Document, index: usize) -> Result<Vec<u32>> {
 /// `what` names the attribute in errors ("POSITION", "target 2 POSITION").
 pub fn decode_vec3(doc: &Document, index: usize, what: &str) -> Result<Vec<[f64; 3]>> {
     if let Some(out) = plain_f32_vec3(doc, index) {
-        if let Some(i) = out
-            .par_iter()
-            .position_first(|p| !p.iter().all(|x| x.is_finite()))
-        {
+        if let Some(i) = first_where(&out, |p| !p.iter().all(|x| x.is_finite())) {
             let p = out[i];
             bail!(
                 "accessor {index} ({what}): element {i} is not finite ({}, {}, {})",

@@ -1,5 +1,6 @@
 //! Primitive topology -> triangle list, for the three triangle modes of glTF.
 
+use crate::par::first_where;
 use crate::{bail, Result};
 use rayon::prelude::*;
 
@@ -47,10 +48,7 @@ pub fn triangles(mode: u64, indices: Option<&[u32]>, vertex_count: usize) -> Res
     let seq: Vec<u32>;
     let v: &[u32] = match indices {
         Some(ix) => {
-            if let Some(pos) = ix
-                .par_iter()
-                .position_first(|&i| i as usize >= vertex_count)
-            {
+            if let Some(pos) = first_where(ix, |&i| i as usize >= vertex_count) {
                 bail!(
                     "index {} at position {pos} is out of range ({vertex_count} vertices)",
                     ix[pos]

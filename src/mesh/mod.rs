@@ -9,8 +9,8 @@ pub mod sphere_hull;
 pub mod topology;
 pub mod weld;
 
+use crate::par::first_where;
 use crate::{bail, Result};
-use rayon::prelude::*;
 
 /// A triangle mesh: f64 positions and u32 vertex-index triangles.
 ///
@@ -55,9 +55,7 @@ pub fn validate_parts(positions: &[[f64; 3]], triangles: &[[u32; 3]]) -> Result<
             u32::MAX
         );
     }
-    // Parallel scans over fixed chunks (a per-element `position_first` pays for its
-    // coordination on every element); the first offending chunk, then the first offender in
-    // it, is still the first offender.
+    // Parallel scans; each reports the first offender.
     let bad_position = |p: &[f64; 3]| !p.iter().all(|c| c.is_finite());
     if let Some(i) = first_where(positions, bad_position) {
         bail!("vertex {i} has a non-finite position {:?}", positions[i]);
@@ -71,15 +69,6 @@ pub fn validate_parts(positions: &[[f64; 3]], triangles: &[[u32; 3]]) -> Result<
         );
     }
     Ok(())
-}
-
-/// Index of the first element satisfying `bad`, scanning fixed chunks in parallel.
-pub(crate) fn first_where<T: Sync>(items: &[T], bad: impl Fn(&T) -> bool + Sync) -> Option<usize> {
-    let c = items
-        .par_chunks(1 << 14)
-        .position_first(|c| c.iter().any(&bad))?;
-    let start = c << 14;
-    items[start..].iter().position(bad).map(|i| start + i)
 }
 
 /// Bounding-box diagonal of a point set (0 when empty). O(V).
