@@ -9,8 +9,8 @@ pub mod sphere_hull;
 pub mod topology;
 pub mod weld;
 
+use crate::par::first_where;
 use crate::{bail, Result};
-use rayon::prelude::*;
 
 /// A triangle mesh: f64 positions and u32 vertex-index triangles.
 ///
@@ -55,18 +55,13 @@ pub fn validate_parts(positions: &[[f64; 3]], triangles: &[[u32; 3]]) -> Result<
             u32::MAX
         );
     }
-    // Parallel scans; `position_first` still reports the first offender.
-    if let Some(i) = positions
-        .par_iter()
-        .position_first(|p| !p.iter().all(|c| c.is_finite()))
-    {
+    // Parallel scans; each reports the first offender.
+    let bad_position = |p: &[f64; 3]| !p.iter().all(|c| c.is_finite());
+    if let Some(i) = first_where(positions, bad_position) {
         bail!("vertex {i} has a non-finite position {:?}", positions[i]);
     }
     let n = positions.len() as u64;
-    if let Some(t) = triangles
-        .par_iter()
-        .position_first(|t| t.iter().any(|&i| u64::from(i) >= n))
-    {
+    if let Some(t) = first_where(triangles, |t| t.iter().any(|&i| u64::from(i) >= n)) {
         bail!(
             "triangle {t} has vertex index out of range: {:?} with {} vertices",
             triangles[t],
