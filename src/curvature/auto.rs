@@ -177,7 +177,7 @@ pub struct AutoChoice {
     /// smoothing, whatever the noise reads.
     pub coarse: bool,
     /// Relative bias of a quadratic fit on the samples (median |H2 - H4| / median |H|); a
-    /// clean mesh gets degree 4 only where `quartic_noise` is at most this.
+    /// clean mesh gets degree 4 only where [`QUARTIC_MARGIN`] x `quartic_noise` is at most this.
     pub quadratic_bias: f64,
     /// Mesh classified as clean (not coarse, and `quartic_noise <= RHO4_CLEAN` or
     /// `noise <= NU_CLEAN`).
