@@ -42,14 +42,14 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use super::quadric::{
-    curvature_at, fit_vertex, min_points, FitParams, FitScratch, Hood, VertexCurvature,
+    curvature_at, fit_vertex, frame, min_points, FitParams, FitScratch, Hood, VertexCurvature,
 };
-use super::smooth::{vertex_areas, Smoother};
+use super::smooth::{percentile, vertex_areas, Smoother};
 use super::{Curvature, Fallback, Neighborhood, Options, Quality};
 use crate::mesh::neighborhood::{metric_ball, Scratch, MAX_EXPAND};
 use crate::mesh::normals::vertex_normal;
 use crate::mesh::topology::Topology;
-use crate::mesh::{cross, dot, norm, normalized, scale, sub, CHUNK};
+use crate::mesh::{dot, norm, normalized, sub, CHUNK};
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 
@@ -253,17 +253,6 @@ fn h_noise_factor(a: DMatrix<f64>) -> Option<f64> {
     Some((w.norm_squared() + sum_w * sum_w).sqrt())
 }
 
-/// Local frame (t1, t2) around unit n (the quadric fit's convention is irrelevant here).
-fn tangents(n: [f64; 3]) -> ([f64; 3], [f64; 3]) {
-    let axis = if n[0].abs() < 0.6 {
-        [1.0, 0.0, 0.0]
-    } else {
-        [0.0, 1.0, 0.0]
-    };
-    let t1 = normalized(sub(axis, scale(n, dot(axis, n)))).unwrap_or([0.0, 0.0, 1.0]);
-    (t1, cross(n, t1))
-}
-
 /// Least-squares residual norm of `a x = b` and the thin QR's Q, by Householder QR
 /// (nalgebra); None when rank-deficient.
 /// Returns (residual norm, Q, R, solution).
@@ -307,7 +296,7 @@ fn noise_at(
     let n = normalized(vertex_normal(positions, topo, v))?;
     let radius = BALL_MEAN_EDGES * edges[0];
     metric_ball(topo, positions, v, radius, 24, hood, points);
-    let (t1, t2) = tangents(n);
+    let (t1, t2) = frame(n);
     let o = positions[v];
     let m = points.len();
     let inv = 1.0 / radius;
@@ -369,16 +358,6 @@ fn noise_at(
     )
 }
 
-/// The value at quantile `q` of `x` (sorted copy; nearest rank). 0 when empty.
-fn quantile(x: &[f64], q: f64) -> f64 {
-    if x.is_empty() {
-        return 0.0;
-    }
-    let mut s = x.to_vec();
-    s.sort_by(f64::total_cmp);
-    s[((q * (s.len() - 1) as f64).round() as usize).min(s.len() - 1)]
-}
-
 /// What the subsample measured (medians over the samples).
 #[derive(Debug, Clone, Copy, Default)]
 struct Measured {
@@ -415,12 +394,12 @@ fn measure_noise(positions: &[[f64; 3]], topo: &Topology, edges: &[[f64; 3]]) ->
     let coarse = ok.iter().filter(|s| s.res > RES_COARSE).count() as f64 / ok.len().max(1) as f64;
     let col = |f: fn(&NoiseSample) -> f64| ok.iter().map(f).collect::<Vec<f64>>();
     let (nus, sd4, hs) = (col(|s| s.nu), col(|s| s.sd4), col(|s| s.h));
-    let h = quantile(&hs, 0.5);
-    let rho4 = quantile(&sd4, 0.5) / h;
-    let bias2 = quantile(&col(|s| s.bias2), 0.5) / h;
+    let h = percentile(&hs, 50.0);
+    let rho4 = percentile(&sd4, 50.0) / h;
+    let bias2 = percentile(&col(|s| s.bias2), 50.0) / h;
     Measured {
-        nu: quantile(&nus, 0.5),
-        nu_p90: quantile(&nus, 0.9),
+        nu: percentile(&nus, 50.0),
+        nu_p90: percentile(&nus, 90.0),
         rho4: if rho4.is_finite() { rho4 } else { 0.0 },
         bias2: if bias2.is_finite() { bias2 } else { 0.0 },
         samples: ok.len(),
@@ -561,26 +540,18 @@ fn fit_all(
 fn roughness(h: &[f64], topo: &Topology, op: &Smoother) -> f64 {
     let mut s = h.to_vec();
     op.run(topo, &mut s, &mut Vec::new(), 2, STEP);
-    let n = h.len().max(1) as f64;
-    let rms = (h
-        .iter()
-        .zip(&s)
-        .map(|(a, b)| (a - b) * (a - b))
-        .sum::<f64>()
-        / n)
-        .sqrt();
-    let mut abs: Vec<f64> = h.iter().map(|x| x.abs()).collect();
-    if abs.is_empty() {
-        return 0.0;
-    }
-    let mid = abs.len() / 2;
-    let med = *abs.select_nth_unstable_by(mid, f64::total_cmp).1;
-    let r = rms / med;
+    let abs: Vec<f64> = h.iter().map(|x| x.abs()).collect();
+    let r = rms_diff(h, &s) / percentile(&abs, 50.0);
     if r.is_finite() {
         r
     } else {
         0.0
     }
+}
+
+/// `sqrt(mean((a - b)^2))` over paired values; 0 when empty.
+fn rms_diff(a: &[f64], b: &[f64]) -> f64 {
+    (a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>() / a.len().max(1) as f64).sqrt()
 }
 
 /// Chooses the smoothing scale of the whole mesh by the stability of the smoothed field
@@ -591,17 +562,13 @@ fn roughness(h: &[f64], topo: &Topology, op: &Smoother) -> f64 {
 /// applied to the global discrepancy). Scales beyond `max_steps` are not considered. Returns
 /// the field and the chosen steps.
 fn select_smoothing(h: &[f64], topo: &Topology, op: &Smoother, max_steps: u32) -> (Vec<f64>, u32) {
-    let rms = |a: &[f64], b: &[f64]| {
-        (a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>() / a.len().max(1) as f64)
-            .sqrt()
-    };
     let mut buf = Vec::new();
     let mut prev = h.to_vec();
     let mut best: Option<(f64, u32, Vec<f64>)> = None;
     for w in SCALES.windows(2).filter(|w| w[1] <= max_steps) {
         let mut next = prev.clone();
         op.run(topo, &mut next, &mut buf, w[1] - w[0], STEP);
-        let d = rms(&prev, &next);
+        let d = rms_diff(&prev, &next);
         // h_k, not h_2k: where bias dominates, the smaller scale is the better one.
         if best.as_ref().is_none_or(|b| d < b.0) {
             best = Some((d, w[0], std::mem::take(&mut prev)));
@@ -647,7 +614,7 @@ pub fn estimate_auto(
         .filter(|e| e[2] > 0.0)
         .map(|e| e[1] / e[2])
         .collect();
-    let anisotropy = quantile(&ratios, 0.5);
+    let anisotropy = percentile(&ratios, 50.0);
     let aniso = !coarse && anisotropy > ANISOTROPIC;
     let mut choice = AutoChoice {
         noise: ms.nu,

@@ -121,7 +121,7 @@ impl FitScratch {
 }
 
 /// Local orthonormal frame (t1, t2, n) around unit `n`; deterministic.
-fn frame(n: [f64; 3]) -> ([f64; 3], [f64; 3]) {
+pub(super) fn frame(n: [f64; 3]) -> ([f64; 3], [f64; 3]) {
     let axis = if n[0].abs() < 0.6 {
         [1.0, 0.0, 0.0]
     } else {
