@@ -109,21 +109,9 @@ fn run_speed(args: &BenchArgs) -> Result<()> {
         peer_script: script,
         keep_inputs: args.keep_inputs,
     };
-    let quiet = args.quiet;
-    let mut progress = |line: &str| {
-        if !quiet {
-            eprintln!("{line}");
-        }
-    };
-    let report = match args.threads {
-        Some(0) => crate::bail!("--threads must be at least 1"),
-        Some(n) => rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build()
-            .map_err(|e| crate::Error::new(format!("cannot start {n} threads: {e}")))?
-            .install(|| bench::speed::run(&config, &mut progress)),
-        None => bench::speed::run(&config, &mut progress),
-    };
+    let report = with_threads(args.threads, args.quiet, |progress| {
+        bench::speed::run(&config, progress)
+    })?;
     if args.work.is_none() {
         let _ = std::fs::remove_dir_all(&work);
     }
@@ -131,6 +119,29 @@ fn run_speed(args: &BenchArgs) -> Result<()> {
         println!("{}", path.display());
     }
     Ok(())
+}
+
+/// Runs `f` with a progress printer (silent with `quiet`) on `threads` worker threads (`None`:
+/// rayon's global pool); `Some(0)` and a pool that cannot start are errors.
+fn with_threads<T: Send>(
+    threads: Option<usize>,
+    quiet: bool,
+    f: impl FnOnce(&mut dyn FnMut(&str)) -> T + Send,
+) -> Result<T> {
+    let mut progress = |line: &str| {
+        if !quiet {
+            eprintln!("{line}");
+        }
+    };
+    match threads {
+        Some(0) => crate::bail!("--threads must be at least 1"),
+        Some(n) => Ok(rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .map_err(|e| crate::Error::new(format!("cannot start {n} threads: {e}")))?
+            .install(|| f(&mut progress))),
+        None => Ok(f(&mut progress)),
+    }
 }
 
 pub fn run(args: BenchArgs) -> Result<()> {
@@ -186,21 +197,9 @@ pub fn run(args: BenchArgs) -> Result<()> {
         .enumerate()
         .map(|(i, a)| if i == 0 { "curvbake".into() } else { a })
         .collect();
-    let quiet = args.quiet;
-    let mut progress = |line: &str| {
-        if !quiet {
-            eprintln!("{line}");
-        }
-    };
-    let report = match args.threads {
-        Some(0) => crate::bail!("--threads must be at least 1"),
-        Some(n) => rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build()
-            .map_err(|e| crate::Error::new(format!("cannot start {n} threads: {e}")))?
-            .install(|| bench::run(&config, command, &mut progress))?,
-        None => bench::run(&config, command, &mut progress)?,
-    };
+    let report = with_threads(args.threads, args.quiet, |progress| {
+        bench::run(&config, command, progress)
+    })??;
     for path in bench::report::write_all(&report, &args.out)? {
         println!("{}", path.display());
     }
