@@ -268,6 +268,7 @@ fn select(
                     timings: Timings::default(),
                     accessor: None,
                     auto: None,
+                    reordered: false,
                 }))
             };
             let ctx = || format!("mesh {m} primitive {p}");
@@ -376,6 +377,10 @@ fn bake_group(doc: &mut Document, ctx: &GroupCtx, state: &mut BakeState) -> Resu
     }
     .context("welding")?;
     space::apply(&mut welded.mesh.positions, gg.scale);
+    // A large mesh whose vertex numbering has no locality is renumbered spatially (the weld's
+    // remap follows), which makes its estimate up to 4x faster; surface-ordered meshes are
+    // left as they are (mesh/order.rs says what this can change: rounding only).
+    let reordered = crate::mesh::order::localize(&mut welded);
     t.weld = clock.elapsed().as_secs_f64();
 
     let clock = Instant::now();
@@ -440,6 +445,7 @@ fn bake_group(doc: &mut Document, ctx: &GroupCtx, state: &mut BakeState) -> Resu
         quality: &curv.quality,
         auto: auto.as_ref(),
         warnings: &warnings,
+        reordered,
         values: Scattered {
             mean,
             principal,

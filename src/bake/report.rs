@@ -91,6 +91,9 @@ pub struct PrimitiveReport {
     pub accessor: Option<usize>,
     /// `--preset auto`: what it measured and chose (the record's `auto`).
     pub auto: Option<super::record::AutoRecord>,
+    /// The group's welded vertices were renumbered in a spatial order for the estimate
+    /// (`mesh::order`): `"vertex_order": "spatial"` in the JSON, else `"input"`.
+    pub reordered: bool,
 }
 
 /// The bake report (`--report FILE.json` writes [`Report::to_json`]).
@@ -136,6 +139,10 @@ impl Report {
                         m.insert("accessor".into(), json!(p.accessor));
                         m.insert("vertices".into(), json!(p.vertices));
                         m.insert("welded_vertices".into(), json!(p.welded_vertices));
+                        m.insert(
+                            "vertex_order".into(),
+                            json!(if p.reordered { "spatial" } else { "input" }),
+                        );
                         let fb: Map<String, Value> = p.fallbacks.iter().map(|(k, n)| (k.clone(), json!(n))).collect();
                         m.insert("fallbacks".into(), Value::Object(fb));
                         m.insert("values".into(), p.stats.to_json());

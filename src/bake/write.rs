@@ -39,6 +39,8 @@ pub(super) struct Estimated<'a> {
     pub auto: Option<&'a AutoChoice>,
     /// Warnings about the estimate (recorded and printed).
     pub warnings: &'a [String],
+    /// The welded mesh was renumbered in a spatial order (`mesh::order::localize`).
+    pub reordered: bool,
     pub values: Scattered,
 }
 
@@ -446,6 +448,7 @@ fn write_record(
         timings: t,
         accessor: Some(w.accessor),
         auto: est.auto.map(AutoRecord::new),
+        reordered: est.reordered,
     });
     Ok(())
 }

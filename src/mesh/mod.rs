@@ -4,6 +4,7 @@
 
 pub mod neighborhood;
 pub mod normals;
+pub mod order;
 pub mod shapes;
 pub mod sphere_hull;
 pub mod topology;
