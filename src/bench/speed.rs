@@ -54,6 +54,9 @@ pub struct SpeedConfig {
     pub peer_script: PathBuf,
     /// Leave each generated GLB in `work` instead of removing it after its measurements.
     pub keep_inputs: bool,
+    /// Also measure each mesh with its vertex buffer shuffled (`<surface>-shuffled-<size>`):
+    /// what a numbering without locality costs, and what `mesh::order` recovers.
+    pub shuffled: bool,
 }
 
 /// The presets measured: label, CLI flags, options. `default` is whatever the CLI and
@@ -286,9 +289,20 @@ pub fn run(config: &SpeedConfig, progress: &mut dyn FnMut(&str)) -> Result<Speed
     };
     let mut records = Vec::new();
     for &size in &config.sizes {
-        for &surface in &config.surfaces {
-            let case = cases::build(surface, size)?;
-            let label = format!("{}-{}", surface.name(), super::size_label(size));
+        for (surface, shuffle) in config
+            .surfaces
+            .iter()
+            .flat_map(|&s| [(s, false), (s, true)])
+            .filter(|&(_, sh)| !sh || config.shuffled)
+        {
+            let mut case = cases::build(surface, size)?;
+            let mesh_name = if shuffle {
+                case = shuffled(case);
+                format!("{}-shuffled", surface.name())
+            } else {
+                surface.name().to_string()
+            };
+            let label = format!("{mesh_name}-{}", super::size_label(size));
             let input = config.work.join(format!("{label}.glb"));
             std::fs::write(&input, mesh_glb(&case.mesh)?)
                 .with_context(|| format!("cannot write {}", input.display()))?;
@@ -296,7 +310,7 @@ pub fn run(config: &SpeedConfig, progress: &mut dyn FnMut(&str)) -> Result<Speed
             for (name, flags, opts) in presets() {
                 let r = measure_one(config, &limits, &exe, &input, &case, name, &flags, &opts)?;
                 let mut r = SpeedRecord {
-                    surface: surface.name().into(),
+                    surface: mesh_name.clone(),
                     size: super::size_label(size),
                     process_start_s,
                     libigl_r2_s: peer.map(|p| p.0),
@@ -323,6 +337,39 @@ pub fn run(config: &SpeedConfig, progress: &mut dyn FnMut(&str)) -> Result<Speed
         records,
         notes,
     })
+}
+
+/// `case` with its vertices renumbered by a fixed random permutation (Fisher-Yates from
+/// the bench's seeded generator): the same surface, analytic values moved with their vertices.
+fn shuffled(mut case: cases::Case) -> cases::Case {
+    let n = case.mesh.positions.len();
+    let mut perm: Vec<u32> = (0..n as u32).collect();
+    let mut rng = crate::mesh::shapes::Rng::new(0x5eed);
+    for i in (1..n).rev() {
+        perm.swap(i, rng.below(i + 1));
+    }
+    fn moved<T: Copy>(v: &[T], perm: &[u32]) -> Vec<T> {
+        let mut out = v.to_vec();
+        for (old, &new) in perm.iter().enumerate() {
+            out[new as usize] = v[old];
+        }
+        out
+    }
+    let a = &mut case.analytic;
+    if a.mesh.positions.len() == n {
+        a.mean = moved(&a.mean, &perm);
+        a.normals = moved(&a.normals, &perm);
+        a.interior = moved(&a.interior, &perm);
+        a.mesh.positions = moved(&a.mesh.positions, &perm);
+        for t in &mut a.mesh.triangles {
+            *t = t.map(|i| perm[i as usize]);
+        }
+    }
+    case.mesh.positions = moved(&case.mesh.positions, &perm);
+    for t in &mut case.mesh.triangles {
+        *t = t.map(|i| perm[i as usize]);
+    }
+    case
 }
 
 /// libigl r2 (seconds, error) on the decoded mesh, through the Python peer script.
@@ -515,14 +562,23 @@ fn measure_one(
         process_start_s: 0.0,
         peak_rss_bytes: peak,
         rss_bytes_per_vertex: (peak as f64 - input_bytes as f64) / v.max(1.0),
-        error: relative_error(&curv.mean, &case.analytic),
+        // Through the remap: the welded numbering may differ from the input's (localize).
+        error: relative_error(
+            &welded
+                .remap
+                .iter()
+                .map(|&w| curv.mean[w as usize])
+                .collect::<Vec<_>>(),
+            &case.analytic,
+        ),
         libigl_r2_s: None,
         libigl_r2_error: None,
         speedup_vs_libigl: None,
     })
 }
 
-/// The weld as the bake runs it (`weld_owned` on the decoded arrays), timed on fresh copies
+/// The weld as the bake runs it (`weld_owned` on the decoded arrays, then
+/// `mesh::order::localize`), timed on fresh copies
 /// made outside the clock: (median, min) seconds and the last result.
 fn time_weld(
     repeats: u32,
@@ -535,7 +591,10 @@ fn time_weld(
         let (p, t) = (positions.to_vec(), triangles.to_vec());
         drop(welded.take());
         let clock = Instant::now();
-        welded = Some(weld_owned(p, t, 0.0)?);
+        let mut w = weld_owned(p, t, 0.0)?;
+        // As the bake does: a scattered numbering is renumbered spatially.
+        crate::mesh::order::localize(&mut w);
+        welded = Some(w);
         times.push(clock.elapsed().as_secs_f64());
     }
     let min = times.iter().copied().fold(f64::INFINITY, f64::min);

@@ -72,6 +72,10 @@ pub struct BenchArgs {
     /// profile one bake by hand; requires --work.
     #[arg(long, requires = "work")]
     pub keep_inputs: bool,
+    /// --speed: also measure each mesh with its vertex buffer shuffled (`<surface>-shuffled`),
+    /// the cost of a numbering without locality and what the bake's renumbering recovers.
+    #[arg(long, requires = "speed")]
+    pub shuffled: bool,
 }
 
 /// `curvbake bench --speed`.
@@ -108,6 +112,7 @@ fn run_speed(args: &BenchArgs) -> Result<()> {
         python,
         peer_script: script,
         keep_inputs: args.keep_inputs,
+        shuffled: args.shuffled,
     };
     let report = with_threads(args.threads, args.quiet, |progress| {
         bench::speed::run(&config, progress)
