@@ -17,6 +17,7 @@
 //! that made it. Resident memory is unchanged except that a huge page is resident as a whole:
 //! at most 2 MiB more per block, and the mapping's tail beyond its last 2 MiB boundary uses
 //! small pages. Cost: one `mmap` + `madvise` (+ up to two `munmap` trims) per large block.
+//! `CURVBAKE_HUGEPAGES=0` in the environment turns it off (see [`enabled`]).
 
 use std::alloc::{GlobalAlloc, Layout, System};
 
@@ -107,8 +108,36 @@ mod imp {
     }
 }
 
+/// `CURVBAKE_HUGEPAGES=0` turns the large-block path off for the whole process (every block
+/// then comes from the system allocator): for comparing, or where huge pages are unwanted.
+/// Read once, without allocating (this runs inside the allocator); 0 = unread, 1 = on, 2 = off.
+static MODE: std::sync::atomic::AtomicU8 = std::sync::atomic::AtomicU8::new(0);
+
+fn enabled() -> bool {
+    use std::sync::atomic::Ordering::Relaxed;
+    match MODE.load(Relaxed) {
+        1 => true,
+        2 => false,
+        _ => {
+            #[cfg(target_os = "linux")]
+            // SAFETY: getenv reads the environment without allocating; the pointer is only
+            // read here, before any other thread of ours could change the environment.
+            let off = unsafe {
+                let v = libc::getenv(c"CURVBAKE_HUGEPAGES".as_ptr());
+                !v.is_null() && *v == b'0' as libc::c_char
+            };
+            #[cfg(not(target_os = "linux"))]
+            let off = true;
+            MODE.store(if off { 2 } else { 1 }, Relaxed);
+            !off
+        }
+    }
+}
+
+/// Whether a block of this layout takes the huge-page path. The first large request fixes
+/// [`enabled`] before any block is large, so the answer for a layout never changes.
 fn is_large(layout: &Layout) -> bool {
-    cfg!(target_os = "linux") && layout.size() >= LARGE && layout.align() <= HUGE
+    cfg!(target_os = "linux") && layout.size() >= LARGE && layout.align() <= HUGE && enabled()
 }
 
 // SAFETY: small blocks go to `System` unchanged; large blocks are private anonymous mappings
