@@ -27,7 +27,6 @@ pub mod curvature;
 pub mod error;
 pub mod files;
 pub mod gltf;
-pub mod hugepages;
 pub mod inspect;
 pub mod lighting;
 pub mod load;

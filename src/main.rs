@@ -11,11 +11,6 @@ use curvbake::{
     shading, Context, Error, Result,
 };
 
-/// Large blocks on transparent huge pages (see `hugepages`: fewer page faults and TLB misses
-/// in a big bake; identical results, it changes only where memory comes from).
-#[global_allocator]
-static ALLOC: curvbake::hugepages::HugePages = curvbake::hugepages::HugePages;
-
 #[derive(Parser)]
 #[command(
     name = "curvbake",
