@@ -483,6 +483,10 @@ fn fit_all(
     radii: Option<&[f64]>,
     principal: bool,
 ) -> Curvature {
+    let Some(radii) = radii else {
+        // One neighbourhood for every vertex: the quadric estimator's own loop (batched).
+        return super::quadric::estimate_all(positions, topo, normals, &base, principal);
+    };
     let n = topo.vertex_count();
     // Vertices whose ball radius is 0 (slivers, see `SLIVER`) are fitted on their 2-ring.
     let slivers = FitParams {
@@ -503,12 +507,12 @@ fn fit_all(
             let (mut s, mut kept) = (FitScratch::new(), Vec::new());
             for k in 0..ms.len() {
                 let v = c * CHUNK + k;
-                let r = match radii {
-                    Some(r) if r[v] > 0.0 => tangent_ball_fit(
-                        positions, topo, normals, v, r[v], &base, &mut s, &mut kept,
-                    ),
-                    Some(_) => curvature_at(positions, topo, normals, v, &slivers, &mut s),
-                    None => curvature_at(positions, topo, normals, v, &base, &mut s),
+                let r = if radii[v] > 0.0 {
+                    tangent_ball_fit(
+                        positions, topo, normals, v, radii[v], &base, &mut s, &mut kept,
+                    )
+                } else {
+                    curvature_at(positions, topo, normals, v, &slivers, &mut s)
                 };
                 ms[k] = r.mean;
                 qs[k] = r.quality;
