@@ -9,6 +9,7 @@ use crate::mesh::TriMesh;
 use crate::{bail, Result};
 
 pub mod auto;
+pub mod batch;
 pub mod cotan;
 mod names;
 pub mod quadric;

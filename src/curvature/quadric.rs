@@ -16,6 +16,7 @@
 // `!(x > 0.0)` is deliberate throughout: it is also true for NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+use super::batch::{self, Batch};
 use super::{Fallback, Quality};
 use crate::mesh::neighborhood::{k_ring, metric_ball, Scratch};
 use crate::mesh::normals::vertex_normal;
@@ -157,11 +158,63 @@ fn pca_normal(positions: &[[f64; 3]], points: &[u32]) -> Option<[f64; 3]> {
 
 /// Height-function model: which monomials are fitted.
 #[derive(Clone, Copy, PartialEq, Eq)]
-enum Model {
+pub(super) enum Model {
     /// Complete polynomial of this degree without constant term.
     Poly(u8),
     /// z = a (u^2 + v^2).
     Isotropic,
+}
+
+impl Model {
+    /// The fallback chain of [`fit_vertex`] for a requested degree, first model first.
+    pub(super) fn chain(degree: u8) -> &'static [Model] {
+        match degree {
+            0..=2 => &[Model::Poly(2), Model::Isotropic],
+            3 => &[Model::Poly(3), Model::Poly(2), Model::Isotropic],
+            _ => &[Model::Poly(4), Model::Poly(2), Model::Isotropic],
+        }
+    }
+
+    /// The first model of [`Model::chain`].
+    pub(super) fn first(degree: u8) -> Model {
+        Model::chain(degree)[0]
+    }
+
+    /// Number of basis values (no constant term), as [`basis`] returns.
+    pub(super) fn unknowns(self) -> usize {
+        match self {
+            Model::Isotropic => 1,
+            Model::Poly(d) => unknowns(d),
+        }
+    }
+
+    /// The jet of a solved fit: `x(k)` the k-th coefficient of the scaled fit, `inv` the
+    /// inverse extent. Undoes the scaling: a coefficient of total order k scales by
+    /// extent^(1 - k).
+    #[inline]
+    pub(super) fn jet(self, x: impl Fn(usize) -> f64, inv: f64, condition: f64) -> Jet {
+        match self {
+            Model::Isotropic => {
+                let a = x(0) * inv;
+                Jet {
+                    fu: 0.0,
+                    fv: 0.0,
+                    fuu: 2.0 * a,
+                    fuv: 0.0,
+                    fvv: 2.0 * a,
+                    condition,
+                }
+            }
+            Model::Poly(_) => Jet {
+                fu: x(0),
+                fv: x(1),
+                fuu: 2.0 * x(2) * inv,
+                fuv: x(3) * inv,
+                fvv: 2.0 * x(4) * inv,
+                condition,
+            },
+        }
+    }
 }
 
 /// Fills `row` with the basis values at (u, v); returns the count. Order: u, v, u^2, uv,
@@ -190,7 +243,7 @@ fn basis(model: Model, u: f64, v: f64, row: &mut [f64]) -> usize {
 }
 
 /// Result of one least-squares fit in a given frame (coefficients in mesh units).
-struct Jet {
+pub(super) struct Jet {
     /// First derivatives f_u, f_v and second derivatives f_uu, f_uv, f_vv at the vertex.
     fu: f64,
     fv: f64,
@@ -359,28 +412,7 @@ fn fit_in_frame(
     if !cond.is_finite() {
         return Err(FitError::Degenerate);
     }
-    // Undo the scaling: a coefficient of total order k scales by extent^(1 - k).
-    Ok(match model {
-        Model::Isotropic => {
-            let a = x[0] * inv;
-            Jet {
-                fu: 0.0,
-                fv: 0.0,
-                fuu: 2.0 * a,
-                fuv: 0.0,
-                fvv: 2.0 * a,
-                condition: cond,
-            }
-        }
-        Model::Poly(_) => Jet {
-            fu: x[0],
-            fv: x[1],
-            fuu: 2.0 * x[2] * inv,
-            fuv: x[3] * inv,
-            fvv: 2.0 * x[4] * inv,
-            condition: cond,
-        },
-    })
+    Ok(model.jet(|k| x[k], inv, cond))
 }
 
 /// Builds the scaled, weighted design rows (width W) from local coordinates and solves.
@@ -462,7 +494,7 @@ fn fill_and_solve_impl<const W: usize>(
 }
 
 /// Mean and principal curvatures of the graph z = f(u, v) at the origin, world directions.
-fn shape_operator(
+pub(super) fn shape_operator(
     directions: bool,
     j: &Jet,
     t1: [f64; 3],
@@ -535,11 +567,7 @@ pub fn fit_vertex(
             None => return VertexCurvature::zero(count, Fallback::TooFewPoints),
         },
     };
-    let models: &[Model] = match params.degree {
-        0..=2 => &[Model::Poly(2), Model::Isotropic],
-        3 => &[Model::Poly(3), Model::Poly(2), Model::Isotropic],
-        _ => &[Model::Poly(4), Model::Poly(2), Model::Isotropic],
-    };
+    let models = Model::chain(params.degree);
     let (t1, t2) = frame(n);
     for (level, &model) in models.iter().enumerate() {
         match fit_in_frame(positions, points, o, t1, t2, n, model, params, s) {
@@ -629,6 +657,48 @@ pub fn curvature_at(
     r
 }
 
+/// The curvature of the `len` vertices from `start` (at most [`CHUNK`]), each handed to
+/// `out(offset from start, result)`; the results are [`curvature_at`]'s to the bit, in any
+/// order. Vertices are fitted [`batch::LANES`] at a time by [`Batch`] when [`batch::supports`] the
+/// parameters, else one by one. Cost: O(len m p^2); one scratch set per call.
+fn estimate_chunk(
+    positions: &[[f64; 3]],
+    topo: &Topology,
+    normals: &[[f64; 3]],
+    params: &FitParams,
+    start: usize,
+    out: &mut impl FnMut(usize, VertexCurvature),
+) {
+    let len = CHUNK.min(topo.vertex_count() - start);
+    let mut s = FitScratch::new();
+    if !batch::supports(params) {
+        for k in 0..len {
+            out(
+                k,
+                curvature_at(positions, topo, normals, start + k, params, &mut s),
+            );
+        }
+        return;
+    }
+    let mut b = Batch::new();
+    for k in 0..len {
+        let v = start + k;
+        if topo.is_isolated(v) {
+            out(k, VertexCurvature::zero(1, Fallback::Isolated));
+            continue;
+        }
+        gather(positions, topo, v, params, &mut s);
+        let normal = match normals.get(v) {
+            Some(&n) => n,
+            None => vertex_normal(positions, topo, v),
+        };
+        if b.push(k, normal, &mut s.points) {
+            b.flush(positions, params, &mut s, out);
+        }
+    }
+    b.flush(positions, params, &mut s, out);
+}
+
 /// (k1, k2), dir1, dir2 of one vertex.
 type Principal = ([f64; 2], [f64; 3], [f64; 3]);
 
@@ -661,15 +731,14 @@ pub fn estimate_all(
         .zip(prin_chunks.into_par_iter())
         .enumerate()
         .for_each(|(c, ((ms, qs), ps))| {
-            let mut s = FitScratch::new();
-            for k in 0..ms.len() {
-                let r = curvature_at(positions, topo, normals, c * CHUNK + k, params, &mut s);
+            let mut out = |k: usize, r: VertexCurvature| {
                 ms[k] = r.mean;
                 qs[k] = r.quality;
                 if !ps.is_empty() {
                     ps[k] = ([r.k1, r.k2], r.dir1, r.dir2);
                 }
-            }
+            };
+            estimate_chunk(positions, topo, normals, params, c * CHUNK, &mut out);
         });
     let (mut k1, mut k2, mut dir1, mut dir2) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     if principal {
@@ -686,5 +755,100 @@ pub fn estimate_all(
         dir2,
         quality,
         normalization_factor: 1.0,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::shapes::{self, Sampling};
+    use crate::mesh::TriMesh;
+
+    /// Meshes with every hard case of a fit: boundaries, high-valence poles, irregular and
+    /// graded triangulations, far-offset f32 positions, slivers, an isolated vertex, a flipped
+    /// triangle, a lone triangle (too few points).
+    fn meshes() -> Vec<TriMesh> {
+        let mut out = vec![
+            shapes::geodesic_sphere(6, 1.0).mesh,
+            shapes::random_sphere(800, 2.0, Sampling::Graded, 3)
+                .unwrap()
+                .mesh,
+            shapes::saddle(1.0, 12).mesh,
+            shapes::cylinder(0.5, 3.0, 24, 4).mesh,
+            shapes::uv_sphere(96, 12, 1.0).mesh,
+            shapes::offset_to_f32(&shapes::torus(1.0, 0.3, 40, 16), [1e4, -2e4, 3e3]).mesh,
+        ];
+        let mut noisy = shapes::geodesic_sphere(5, 1.0);
+        shapes::add_normal_noise(&mut noisy, 0.3, 5);
+        out.push(noisy.mesh);
+        // A sliver strip, a flipped triangle, a lone triangle and an isolated vertex.
+        let mut p = Vec::new();
+        let mut t = Vec::new();
+        for i in 0..30u32 {
+            p.push([i as f64, 0.0, 0.0]);
+            p.push([i as f64 + 0.5, 1e-7 * (i as f64).sin(), 1e-9 * i as f64]);
+        }
+        for i in 0..29u32 {
+            let (a, b, c, d) = (2 * i, 2 * i + 1, 2 * i + 2, 2 * i + 3);
+            t.push([a, c, b]);
+            t.push(if i == 10 { [b, d, c] } else { [b, c, d] });
+        }
+        let n = p.len() as u32;
+        p.extend([
+            [5.0, 5.0, 5.0],
+            [6.0, 5.0, 5.0],
+            [5.0, 6.0, 5.2],
+            [9.0, 9.0, 9.0],
+        ]);
+        t.push([n, n + 1, n + 2]);
+        out.push(TriMesh::new(p, t));
+        out
+    }
+
+    #[test]
+    fn estimate_all_equals_the_scalar_curvature_at_to_the_bit() {
+        let params = |degree, hood, gaussian_weights, offset, directions| FitParams {
+            degree,
+            hood,
+            gaussian_weights,
+            refit: false,
+            offset,
+            directions,
+        };
+        let sets = [
+            params(2, Hood::Rings(2), false, false, false),
+            params(2, Hood::Rings(1), false, true, true),
+            params(3, Hood::Rings(3), true, false, false),
+            params(4, Hood::Rings(3), true, true, true),
+            params(2, Hood::Ball(0.3), false, false, true),
+        ];
+        for (k, mesh) in meshes().iter().enumerate() {
+            let topo = Topology::build(mesh).unwrap();
+            for p in &sets {
+                let c = estimate_all(&mesh.positions, &topo, &[], p, p.directions);
+                let mut s = FitScratch::new();
+                for v in 0..mesh.positions.len() {
+                    let want = curvature_at(&mesh.positions, &topo, &[], v, p, &mut s);
+                    let (got, exp) = (
+                        (c.mean[v].to_bits(), c.quality[v]),
+                        (want.mean.to_bits(), want.quality),
+                    );
+                    assert_eq!(got.0, exp.0, "mesh {k} {p:?} vertex {v}");
+                    assert_eq!(
+                        got.1.condition.to_bits(),
+                        exp.1.condition.to_bits(),
+                        "mesh {k} {p:?} vertex {v}"
+                    );
+                    assert_eq!(got.1.points, exp.1.points);
+                    assert_eq!(got.1.fallback, exp.1.fallback);
+                    if p.directions {
+                        let b = |x: &[f64]| x.iter().map(|c| c.to_bits()).collect::<Vec<_>>();
+                        assert_eq!(b(&[c.k1[v], c.k2[v]]), b(&[want.k1, want.k2]));
+                        assert_eq!(b(&c.dir1[v]), b(&want.dir1));
+                        assert_eq!(b(&c.dir2[v]), b(&want.dir2));
+                    }
+                }
+            }
+        }
     }
 }

@@ -333,6 +333,76 @@ mod tests {
         assert_eq!(out.len(), MAX_POINTS);
     }
 
+    /// The k-ring by its definition, over a std hash set: rings in neighbour order, then the
+    /// top-up, capped at MAX_POINTS.
+    fn reference_k_ring(topo: &Topology, center: usize, k: u32, min: usize) -> Vec<u32> {
+        let mut out = vec![center as u32];
+        let mut seen = std::collections::HashSet::from([center as u32]);
+        let (mut start, mut ring) = (0, 0);
+        while out.len() < MAX_POINTS && (ring < k.max(1) || out.len() < min) {
+            let before = out.len();
+            'ring: for i in start..before {
+                let mut stop = false;
+                for_each_expanded(topo, out[i] as usize, |w| {
+                    if seen.insert(w) {
+                        out.push(w);
+                        stop = out.len() >= MAX_POINTS;
+                    }
+                    !stop
+                });
+                if stop {
+                    break 'ring;
+                }
+            }
+            if out.len() == before {
+                break;
+            }
+            (start, ring) = (before, ring + 1);
+        }
+        out
+    }
+
+    #[test]
+    fn k_rings_are_the_definition_whatever_the_scratch_held() {
+        // Regular, high-valence (fan hub > MAX_EXPAND) and boundary vertices; k-rings of every
+        // size with balls in between on the same scratch (a ball leaves the set in its own state).
+        let mut p = vec![[0.0, 0.0, 0.0]];
+        let mut t = Vec::new();
+        let n = 100u32;
+        for i in 0..n {
+            let a = i as f64 / n as f64 * std::f64::consts::TAU;
+            p.push([a.cos(), a.sin(), 0.0]);
+            p.push([2.0 * a.cos(), 2.0 * a.sin(), 0.3]);
+            let (r0, r1, o0, o1) = (
+                1 + 2 * i,
+                1 + 2 * ((i + 1) % n),
+                2 + 2 * i,
+                2 + 2 * ((i + 1) % n),
+            );
+            t.push([0, r0, r1]);
+            t.push([r0, o0, r1]);
+            if i % 7 != 0 {
+                t.push([r1, o0, o1]);
+            }
+        }
+        let fan = TriMesh::new(p, t);
+        for m in [strip(40), fan] {
+            let topo = Topology::build(&m).unwrap();
+            let (mut s, mut out) = (Scratch::new(), Vec::new());
+            for v in 0..m.positions.len() {
+                for (k, min) in [(1, 0), (2, 0), (2, 9), (3, 0), (1, 70), (5, 12), (9, 0)] {
+                    k_ring(&topo, v, k, min, &mut s, &mut out);
+                    assert_eq!(
+                        out,
+                        reference_k_ring(&topo, v, k, min),
+                        "v {v} k {k} min {min}"
+                    );
+                    metric_ball(&topo, &m.positions, v, 0.7, 20, &mut s, &mut out);
+                }
+            }
+        }
+    }
+
     #[test]
     fn scratch_survives_growth_over_many_queries() {
         let m = strip(300);
