@@ -19,6 +19,8 @@
 
 // `!(x > 0.0)` is deliberate throughout: it is also true for NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
+// Lane loops (`for l in 0..LANES`) index several per-lane arrays in step, on purpose.
+#![allow(clippy::needless_range_loop)]
 
 use super::quadric::{
     fit_vertex, frame, shape_operator, FitParams, FitScratch, Model, VertexCurvature, GAUSS_SIGMA,
@@ -297,7 +299,7 @@ fn solve_impl(
         ok[l] = extent2[l] > 0.0;
         inv[l] = 1.0 / extent2[l].sqrt();
     }
-    let local = &w.local;
+    let local = &w.local[..rows];
     let h = &mut w.h;
     let mut cond = match p + 1 {
         0..=6 => fill_and_solve_impl::<6>(local, inv, model, params, p, &mut w.rows6, h, x),
@@ -315,7 +317,8 @@ fn solve_impl(
 
 /// Pass 1: local coordinates (u, v, z, |q|^2, 1) of every row of every lane, rows past a lane's
 /// neighbourhood taken at its centre (exact zeros, and 0 for the constant). Returns each lane's squared extent (the
-/// largest u^2 + v^2). The same operations as `fit_in_frame`'s loop, lane-wise.
+/// largest u^2 + v^2). The same operations as `fit_in_frame`'s loop, lane-wise. Cost: O(rows)
+/// lane-wide operations, one gathered position per row and lane; `local` only grows.
 #[inline(always)]
 fn local_coords(
     positions: &[[f64; 3]],
@@ -325,14 +328,16 @@ fn local_coords(
     params: &FitParams,
     local: &mut Vec<[Lane; 5]>,
 ) -> Lane {
-    local.clear();
-    local.resize(rows, [[0.0; LANES]; 5]);
+    // Grown, never cleared: every field read later is written below (|q|^2 with Gaussian
+    // weights, the constant's column with an offset).
+    if local.len() < rows {
+        local.resize(rows, [[0.0; LANES]; 5]);
+    }
     let mut extent2 = [0.0f64; LANES];
-    for (i, out) in local.iter_mut().enumerate() {
+    for (i, out) in local[..rows].iter_mut().enumerate() {
         let mut pos = [[0.0f64; LANES]; 3];
         for l in 0..LANES {
             let pts = f.points[l];
-            out[4][l] = if first + i < pts.len() { 1.0 } else { 0.0 };
             let idx = pts.get(first + i).copied().unwrap_or(pts[0]);
             let p = positions[idx as usize];
             (pos[0][l], pos[1][l], pos[2][l]) = (p[0], p[1], p[2]);
@@ -357,6 +362,15 @@ fn local_coords(
         if params.gaussian_weights {
             out[3] = dot(&q);
         }
+        if params.offset {
+            for l in 0..LANES {
+                out[4][l] = if first + i < f.points[l].len() {
+                    1.0
+                } else {
+                    0.0
+                };
+            }
+        }
     }
     extent2
 }
@@ -375,11 +389,13 @@ fn fill_and_solve_impl<const W: usize>(
     x: &mut [Lane; 16],
 ) -> Lane {
     fill_rows::<W>(local, inv, model, params, rows);
-    householder_solve_lanes::<W>(rows, p, h, x)
+    householder_solve_lanes::<W>(&mut rows[..local.len()], p, h, x)
 }
 
 /// The design rows of `fill_and_solve_impl` in quadric, lane-wise: basis values of the scaled
 /// (u, v), the constant if any, the scaled z, zeros to W, all times the Gaussian weight.
+/// Cost: O(rows W) lane-wide operations (plus one `exp` per row and lane with weights);
+/// `rows` only grows.
 #[inline(always)]
 fn fill_rows<const W: usize>(
     local: &[[Lane; 5]],
@@ -393,18 +409,20 @@ fn fill_rows<const W: usize>(
         Model::Poly(d) => d,
         Model::Isotropic => unreachable!("batches fit the first model, a polynomial"),
     };
-    rows.clear();
-    rows.resize(local.len(), [[0.0; LANES]; W]);
+    // Grown, never cleared: every column of every row used is written below.
+    if rows.len() < local.len() {
+        rows.resize(local.len(), [[0.0; LANES]; W]);
+    }
+    let rows = &mut rows[..local.len()];
     for (r, l) in rows.iter_mut().zip(local) {
-        let mut e = [[0.0f64; LANES]; 16];
         let (u, v, z) = (mul(l[0], inv), mul(l[1], inv), mul(l[2], inv));
         let (uu, uv, vv) = (mul(u, u), mul(u, v), mul(v, v));
-        e[..5].copy_from_slice(&[u, v, uu, uv, vv]);
+        r[..5].copy_from_slice(&[u, v, uu, uv, vv]);
         if degree >= 3 {
-            e[5..9].copy_from_slice(&[mul(uu, u), mul(uu, v), mul(u, vv), mul(vv, v)]);
+            r[5..9].copy_from_slice(&[mul(uu, u), mul(uu, v), mul(u, vv), mul(vv, v)]);
         }
         if degree >= 4 {
-            e[9..14].copy_from_slice(&[
+            r[9..14].copy_from_slice(&[
                 mul(uu, uu),
                 mul(uu, uv),
                 mul(uu, vv),
@@ -412,14 +430,13 @@ fn fill_rows<const W: usize>(
                 mul(vv, vv),
             ]);
         }
-        e[15] = z;
         let mut q = model.unknowns();
         if params.offset {
-            e[q] = l[4]; // 1, or 0 in a padding row, which must stay zero
+            r[q] = l[4]; // 1, or 0 in a padding row, which must stay zero
             q += 1;
         }
-        e[q] = e[15];
-        r[..=q].copy_from_slice(&e[..=q]);
+        r[q] = z;
+        r[q + 1..].fill([0.0; LANES]);
         if params.gaussian_weights {
             let mut w = [0.0f64; LANES];
             for k in 0..LANES {
