@@ -685,6 +685,60 @@ mod tests {
     }
 
     #[test]
+    fn the_dispatched_and_the_portable_build_agree_to_the_bit() {
+        // `solve` takes the AVX2 build where the CPU has it; `solve_impl` is the portable one.
+        // Every lane's condition, inverse extent and coefficients match (NaN for NaN: a NaN's
+        // payload is not a result).
+        let mut rng = Rng::new(5);
+        let mut positions = Vec::new();
+        let hoods: Vec<_> = (0..240)
+            .map(|k| hood(&mut rng, &mut positions, k))
+            .collect();
+        let same_bits = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
+        for params in all_params() {
+            let model = Model::first(params.degree);
+            let p = model.unknowns() + usize::from(params.offset);
+            let first = usize::from(!params.offset);
+            for group in hoods.chunks_exact(LANES) {
+                if group.iter().any(|(pts, _)| pts.len() <= first) {
+                    continue;
+                }
+                let mut f = Frames {
+                    o: [[0.0; LANES]; 3],
+                    t1: [[0.0; LANES]; 3],
+                    t2: [[0.0; LANES]; 3],
+                    n: [[0.0; LANES]; 3],
+                    points: [&[]; LANES],
+                };
+                for (j, (pts, normal)) in group.iter().enumerate() {
+                    let n = normalized(*normal).unwrap_or([0.0, 0.0, 1.0]);
+                    let (t1, t2) = frame(n);
+                    let o = positions[pts[0] as usize];
+                    f.points[j] = pts;
+                    for c in 0..3 {
+                        (f.o[c][j], f.t1[c][j], f.t2[c][j], f.n[c][j]) = (o[c], t1[c], t2[c], n[c]);
+                    }
+                }
+                let rows = group
+                    .iter()
+                    .map(|(pts, _)| pts.len() - first)
+                    .max()
+                    .unwrap();
+                let (mut w1, mut w2) = (Work::default(), Work::default());
+                let (mut x1, mut x2) = ([[0.0; LANES]; 16], [[0.0; LANES]; 16]);
+                let a = solve(&mut w1, &positions, &f, rows, model, &params, p, &mut x1);
+                let b = solve_impl(&mut w2, &positions, &f, rows, model, &params, p, &mut x2);
+                for l in 0..LANES {
+                    assert!(same_bits(a.0[l], b.0[l]) && same_bits(a.1[l], b.1[l]));
+                    for k in 0..p {
+                        assert!(same_bits(x1[k][l], x2[k][l]), "{params:?} lane {l} x{k}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
     fn padding_rows_stay_exact_zeros_and_a_lane_is_independent_of_its_neighbours() {
         // The same vertex fitted beside neighbourhoods of very different sizes gives the same
         // bits as alone.
