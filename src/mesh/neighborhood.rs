@@ -105,22 +105,51 @@ impl Scratch {
     /// covering this insert.
     #[inline]
     fn insert(&mut self, v: u32) -> bool {
-        let mask = self.slots.len() - 1;
+        let mut set = self.view();
+        let new = set.insert(v);
+        self.len += set.added;
+        new
+    }
+
+    /// The table with its stamp and mask in locals, for a run of inserts (a ring): stores into
+    /// the slots cannot then force the compiler to reload them. Add `added` to `len` after.
+    #[inline]
+    fn view(&mut self) -> SetView<'_> {
+        SetView {
+            mask: self.slots.len() - 1,
+            tag: u64::from(self.stamp) << 32,
+            slots: &mut self.slots,
+            added: 0,
+        }
+    }
+}
+
+/// A borrowed [`Scratch`] table (see [`Scratch::view`]).
+struct SetView<'a> {
+    slots: &'a mut [u64],
+    mask: usize,
+    tag: u64,
+    added: usize,
+}
+
+impl SetView<'_> {
+    /// [`Scratch::insert`]: the same probe sequence, so the same table contents.
+    #[inline]
+    fn insert(&mut self, v: u32) -> bool {
         // Fibonacci hashing; the table size is a power of two.
-        let mut s = (v.wrapping_mul(0x9E37_79B9) ^ (v >> 15)) as usize & mask;
-        let tag = u64::from(self.stamp) << 32;
-        let want = tag | u64::from(v);
+        let mut s = (v.wrapping_mul(0x9E37_79B9) ^ (v >> 15)) as usize & self.mask;
+        let want = self.tag | u64::from(v);
         loop {
             let e = self.slots[s];
-            if e & !0xFFFF_FFFF != tag {
+            if e & !0xFFFF_FFFF != self.tag {
                 self.slots[s] = want;
-                self.len += 1;
+                self.added += 1;
                 return true;
             }
             if e == want {
                 return false;
             }
-            s = (s + 1) & mask;
+            s = (s + 1) & self.mask;
         }
     }
 }
@@ -133,10 +162,11 @@ fn grow_ring(topo: &Topology, from: usize, out: &mut Vec<u32>, scratch: &mut Scr
         .map(|&u| expanded_len(topo, u as usize))
         .sum();
     scratch.reserve(candidates, out);
+    let mut set = scratch.view();
     for i in from..before {
         let u = out[i] as usize;
         let go_on = for_each_expanded(topo, u, |w| {
-            if scratch.insert(w) {
+            if set.insert(w) {
                 out.push(w);
                 if out.len() >= MAX_POINTS {
                     return false;
@@ -148,6 +178,7 @@ fn grow_ring(topo: &Topology, from: usize, out: &mut Vec<u32>, scratch: &mut Scr
             break;
         }
     }
+    scratch.len += set.added;
     out.len() - before
 }
 
