@@ -105,22 +105,51 @@ impl Scratch {
     /// covering this insert.
     #[inline]
     fn insert(&mut self, v: u32) -> bool {
-        let mask = self.slots.len() - 1;
+        let mut set = self.view();
+        let new = set.insert(v);
+        self.len += set.added;
+        new
+    }
+
+    /// The table with its stamp and mask in locals, for a run of inserts (a ring): stores into
+    /// the slots cannot then force the compiler to reload them. Add `added` to `len` after.
+    #[inline]
+    fn view(&mut self) -> SetView<'_> {
+        SetView {
+            mask: self.slots.len() - 1,
+            tag: u64::from(self.stamp) << 32,
+            slots: &mut self.slots,
+            added: 0,
+        }
+    }
+}
+
+/// A borrowed [`Scratch`] table (see [`Scratch::view`]).
+struct SetView<'a> {
+    slots: &'a mut [u64],
+    mask: usize,
+    tag: u64,
+    added: usize,
+}
+
+impl SetView<'_> {
+    /// [`Scratch::insert`]: the same probe sequence, so the same table contents.
+    #[inline]
+    fn insert(&mut self, v: u32) -> bool {
         // Fibonacci hashing; the table size is a power of two.
-        let mut s = (v.wrapping_mul(0x9E37_79B9) ^ (v >> 15)) as usize & mask;
-        let tag = u64::from(self.stamp) << 32;
-        let want = tag | u64::from(v);
+        let mut s = (v.wrapping_mul(0x9E37_79B9) ^ (v >> 15)) as usize & self.mask;
+        let want = self.tag | u64::from(v);
         loop {
             let e = self.slots[s];
-            if e & !0xFFFF_FFFF != tag {
+            if e & !0xFFFF_FFFF != self.tag {
                 self.slots[s] = want;
-                self.len += 1;
+                self.added += 1;
                 return true;
             }
             if e == want {
                 return false;
             }
-            s = (s + 1) & mask;
+            s = (s + 1) & self.mask;
         }
     }
 }
@@ -133,10 +162,11 @@ fn grow_ring(topo: &Topology, from: usize, out: &mut Vec<u32>, scratch: &mut Scr
         .map(|&u| expanded_len(topo, u as usize))
         .sum();
     scratch.reserve(candidates, out);
+    let mut set = scratch.view();
     for i in from..before {
         let u = out[i] as usize;
         let go_on = for_each_expanded(topo, u, |w| {
-            if scratch.insert(w) {
+            if set.insert(w) {
                 out.push(w);
                 if out.len() >= MAX_POINTS {
                     return false;
@@ -148,6 +178,7 @@ fn grow_ring(topo: &Topology, from: usize, out: &mut Vec<u32>, scratch: &mut Scr
             break;
         }
     }
+    scratch.len += set.added;
     out.len() - before
 }
 
@@ -331,6 +362,76 @@ mod tests {
         assert_eq!(out.len(), MAX_POINTS);
         k_ring(&t, 0, 1, usize::MAX, &mut s, &mut out);
         assert_eq!(out.len(), MAX_POINTS);
+    }
+
+    /// The k-ring by its definition, over a std hash set: rings in neighbour order, then the
+    /// top-up, capped at MAX_POINTS.
+    fn reference_k_ring(topo: &Topology, center: usize, k: u32, min: usize) -> Vec<u32> {
+        let mut out = vec![center as u32];
+        let mut seen = std::collections::HashSet::from([center as u32]);
+        let (mut start, mut ring) = (0, 0);
+        while out.len() < MAX_POINTS && (ring < k.max(1) || out.len() < min) {
+            let before = out.len();
+            'ring: for i in start..before {
+                let mut stop = false;
+                for_each_expanded(topo, out[i] as usize, |w| {
+                    if seen.insert(w) {
+                        out.push(w);
+                        stop = out.len() >= MAX_POINTS;
+                    }
+                    !stop
+                });
+                if stop {
+                    break 'ring;
+                }
+            }
+            if out.len() == before {
+                break;
+            }
+            (start, ring) = (before, ring + 1);
+        }
+        out
+    }
+
+    #[test]
+    fn k_rings_are_the_definition_whatever_the_scratch_held() {
+        // Regular, high-valence (fan hub > MAX_EXPAND) and boundary vertices; k-rings of every
+        // size with balls in between on the same scratch (a ball leaves the set in its own state).
+        let mut p = vec![[0.0, 0.0, 0.0]];
+        let mut t = Vec::new();
+        let n = 100u32;
+        for i in 0..n {
+            let a = i as f64 / n as f64 * std::f64::consts::TAU;
+            p.push([a.cos(), a.sin(), 0.0]);
+            p.push([2.0 * a.cos(), 2.0 * a.sin(), 0.3]);
+            let (r0, r1, o0, o1) = (
+                1 + 2 * i,
+                1 + 2 * ((i + 1) % n),
+                2 + 2 * i,
+                2 + 2 * ((i + 1) % n),
+            );
+            t.push([0, r0, r1]);
+            t.push([r0, o0, r1]);
+            if i % 7 != 0 {
+                t.push([r1, o0, o1]);
+            }
+        }
+        let fan = TriMesh::new(p, t);
+        for m in [strip(40), fan] {
+            let topo = Topology::build(&m).unwrap();
+            let (mut s, mut out) = (Scratch::new(), Vec::new());
+            for v in 0..m.positions.len() {
+                for (k, min) in [(1, 0), (2, 0), (2, 9), (3, 0), (1, 70), (5, 12), (9, 0)] {
+                    k_ring(&topo, v, k, min, &mut s, &mut out);
+                    assert_eq!(
+                        out,
+                        reference_k_ring(&topo, v, k, min),
+                        "v {v} k {k} min {min}"
+                    );
+                    metric_ball(&topo, &m.positions, v, 0.7, 20, &mut s, &mut out);
+                }
+            }
+        }
     }
 
     #[test]
