@@ -657,7 +657,7 @@ pub fn curvature_at(
     r
 }
 
-/// The curvature of the `len` vertices from `start` (at most [`CHUNK`]), each handed to
+/// The curvature of the `len` vertices from `start`, each handed to
 /// `out(offset from start, result)`; the results are [`curvature_at`]'s to the bit, in any
 /// order. Vertices are fitted [`batch::LANES`] at a time by [`Batch`] when [`batch::supports`] the
 /// parameters, else one by one. Cost: O(len m p^2); one scratch set per call.
@@ -667,9 +667,9 @@ fn estimate_chunk(
     normals: &[[f64; 3]],
     params: &FitParams,
     start: usize,
+    len: usize,
     out: &mut impl FnMut(usize, VertexCurvature),
 ) {
-    let len = CHUNK.min(topo.vertex_count() - start);
     let mut s = FitScratch::new();
     if !batch::supports(params) {
         for k in 0..len {
@@ -702,6 +702,14 @@ fn estimate_chunk(
 /// (k1, k2), dir1, dir2 of one vertex.
 type Principal = ([f64; 2], [f64; 3], [f64; 3]);
 
+/// Vertices per work chunk of [`estimate_all`]: [`CHUNK`], or fewer on small meshes so that
+/// there are at least 32 chunks to share between the threads (10k vertices made 5 chunks of
+/// 2048: one thread fitted 3 of them). Each vertex's result does not depend on its chunk, so
+/// this changes no value. A multiple of [`batch::LANES`], at least 256.
+fn fit_chunk(n: usize) -> usize {
+    (n / 32).clamp(256, CHUNK) / batch::LANES * batch::LANES
+}
+
 /// Per-vertex mean curvature and quality for all vertices; principal curvatures and
 /// directions too when `principal`.
 ///
@@ -716,6 +724,7 @@ pub fn estimate_all(
     principal: bool,
 ) -> super::Curvature {
     let n = topo.vertex_count();
+    let chunk = fit_chunk(n);
     let mut mean = vec![0.0; n];
     let mut quality = vec![Quality::UNSET; n];
     let mut prin: Vec<Principal> = if principal {
@@ -723,14 +732,15 @@ pub fn estimate_all(
     } else {
         Vec::new()
     };
-    let pchunk = if principal { CHUNK } else { 1 };
+    let pchunk = if principal { chunk } else { 1 };
     let mut prin_chunks: Vec<&mut [Principal]> = prin.chunks_mut(pchunk).collect();
-    prin_chunks.resize_with(n.div_ceil(CHUNK), Default::default);
-    mean.par_chunks_mut(CHUNK)
-        .zip(quality.par_chunks_mut(CHUNK))
+    prin_chunks.resize_with(n.div_ceil(chunk), Default::default);
+    mean.par_chunks_mut(chunk)
+        .zip(quality.par_chunks_mut(chunk))
         .zip(prin_chunks.into_par_iter())
         .enumerate()
         .for_each(|(c, ((ms, qs), ps))| {
+            let len = ms.len();
             let mut out = |k: usize, r: VertexCurvature| {
                 ms[k] = r.mean;
                 qs[k] = r.quality;
@@ -738,7 +748,7 @@ pub fn estimate_all(
                     ps[k] = ([r.k1, r.k2], r.dir1, r.dir2);
                 }
             };
-            estimate_chunk(positions, topo, normals, params, c * CHUNK, &mut out);
+            estimate_chunk(positions, topo, normals, params, c * chunk, len, &mut out);
         });
     let (mut k1, mut k2, mut dir1, mut dir2) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     if principal {
