@@ -77,8 +77,10 @@ fn laplacian_at(
 }
 
 /// Vertices per block of the batched Laplacian ([`Corners`]): a block's corners (about six
-/// per vertex) stay in L2 cache between the gather, the arithmetic and the sums.
-const BLOCK: usize = 256;
+/// per vertex, 14 columns of 8 B) stay in L1 cache between the gather, the arithmetic and the
+/// sums, and its positions are still cached when the vertex normals read them (measured: 256
+/// vertices, L2-sized, ran 8 % slower).
+const BLOCK: usize = 32;
 
 /// The corners of a block of vertices as columns (structure of arrays), so the per-corner
 /// arithmetic of [`laplacian_at`] (cross product, square root, three divisions) runs as one
@@ -114,7 +116,8 @@ impl Corners {
                 c.resize(m, 0.0);
             }
         }
-        let mut rest: [&mut [f64]; 9] = self.p.each_mut().map(|c| &mut c[..m]);
+        let [x0, x1, x2, x3, x4, x5, x6, x7, x8] = &mut self.p;
+        let mut i = 0;
         for v in vs {
             if topo.flags[v] != 0 {
                 continue;
@@ -122,11 +125,11 @@ impl Corners {
             let pv = positions[v];
             let tris = topo.triangles_of(v);
             // This vertex's corners: the next `tris.len()` rows of every column.
-            let [x0, x1, x2, x3, x4, x5, x6, x7, x8] = rest.each_mut().map(|c| {
-                let (head, tail) = std::mem::take(c).split_at_mut(tris.len());
-                *c = tail;
-                head
-            });
+            let r = i..i + tris.len();
+            i = r.end;
+            let (x0, x1, x2) = (&mut x0[r.clone()], &mut x1[r.clone()], &mut x2[r.clone()]);
+            let (x3, x4, x5) = (&mut x3[r.clone()], &mut x4[r.clone()], &mut x5[r.clone()]);
+            let (x6, x7, x8) = (&mut x6[r.clone()], &mut x7[r.clone()], &mut x8[r]);
             for (j, &t) in tris.iter().enumerate() {
                 let tri = topo.triangles[t as usize];
                 let (a, b) = if tri[0] as usize == v {

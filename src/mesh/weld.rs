@@ -4,6 +4,7 @@
 //! surface; curvature needs the connected surface. Welding merges vertices by position and
 //! returns the map back so callers can scatter per-vertex results to the split vertices.
 
+use super::buffer::zeroed;
 use super::{validate_parts, TriMesh};
 use crate::{bail, Result};
 use rayon::prelude::*;
@@ -37,11 +38,14 @@ pub fn weld_by_position(
     tolerance: f64,
 ) -> Result<Welded> {
     let (first, merged) = leaders(positions, triangles, tolerance)?;
-    let welded = if merged {
-        leader_positions(positions, &first)
-    } else {
-        positions.to_vec()
-    };
+    if !merged {
+        // Every vertex leads its own group: `first` is the identity, and so is the remap.
+        return Ok(Welded {
+            mesh: TriMesh::new(positions.to_vec(), triangles.to_vec()),
+            remap: first,
+        });
+    }
+    let welded = leader_positions(positions, &first);
     let remap = number_groups(first);
     let triangles = triangles
         .par_iter()
@@ -57,18 +61,22 @@ pub fn weld_by_position(
 /// [`weld_by_position`] over owned arrays, with the same result: the positions are moved into
 /// the welded mesh when nothing merges (a mesh without seams) and the triangles are renumbered
 /// in place, so the weld allocates only its scratch and the remap (no second copy of the mesh:
-/// less memory at the bake's peak, no page faults for it).
+/// less memory at the bake's peak, no page faults for it); when nothing merges, the triangles
+/// are not even read again (the remap is the identity).
 pub fn weld_owned(
     positions: Vec<[f64; 3]>,
     mut triangles: Vec<[u32; 3]>,
     tolerance: f64,
 ) -> Result<Welded> {
     let (first, merged) = leaders(&positions, &triangles, tolerance)?;
-    let welded = if merged {
-        leader_positions(&positions, &first)
-    } else {
-        positions
-    };
+    if !merged {
+        // Every vertex leads its own group: `first` is the identity, and so is the remap.
+        return Ok(Welded {
+            mesh: TriMesh::new(positions, triangles),
+            remap: first,
+        });
+    }
+    let welded = leader_positions(&positions, &first);
     let remap = number_groups(first);
     triangles
         .par_iter_mut()
@@ -91,11 +99,10 @@ fn leaders(
     if !(tolerance.is_finite() && tolerance >= 0.0) {
         bail!("weld tolerance must be finite and >= 0, got {tolerance}");
     }
-    let first = if tolerance == 0.0 {
-        exact_groups(positions)
-    } else {
-        tolerance_groups(positions, tolerance)
-    };
+    if tolerance == 0.0 {
+        return Ok(exact_groups(positions));
+    }
+    let first = tolerance_groups(positions, tolerance);
     let merged = first.par_chunks(WELD_CHUNK).enumerate().any(|(c, f)| {
         f.iter()
             .enumerate()
@@ -150,21 +157,25 @@ const WELD_CHUNK: usize = 1 << 15;
 /// vertex's group leader (a collision of different positions is split by the full key): its
 /// lowest-numbered member. [`number_groups`] numbers the groups in order of first appearance,
 /// exactly as a first-come hash map numbers them.
+/// Also returns whether any vertex merged.
 /// Cost: O(V): one scatter through memory, three in-cache radix passes, parallel over parts;
 /// 24 B per vertex of scratch.
-fn exact_groups(positions: &[[f64; 3]]) -> Vec<u32> {
+fn exact_groups(positions: &[[f64; 3]]) -> (Vec<u32>, bool) {
     let n = positions.len();
-    let keys: Vec<u64> = positions
-        .par_iter()
-        .with_min_len(WELD_CHUNK)
+    let mut keys = zeroed::<u64>(n);
+    keys.par_chunks_mut(WELD_CHUNK)
+        .zip(positions.par_chunks(WELD_CHUNK))
         .enumerate()
-        .map(|(i, p)| (key_hash(&exact_key(p)) & !0xFFFF_FFFF) | i as u64)
-        .collect();
+        .for_each(|(c, (ks, ps))| {
+            for (k, (key, p)) in ks.iter_mut().zip(ps).enumerate() {
+                *key = (key_hash(&exact_key(p)) & !0xFFFF_FFFF) | (c * WELD_CHUNK + k) as u64;
+            }
+        });
     let index = |k: u64| (k & 0xFFFF_FFFF) as u32;
     let (keys, parts) = sort_by_hash(keys);
     // lead[j]: the leader of the vertex at sorted position j, found part by part in parallel
     // (equal positions have equal hashes, so a group never spans two parts).
-    let mut lead = vec![0u32; n];
+    let mut lead = zeroed::<u32>(n);
     let mut rest: &mut [u32] = &mut lead;
     let mut jobs = Vec::with_capacity(parts.len());
     let mut at = 0;
@@ -174,17 +185,35 @@ fn exact_groups(positions: &[[f64; 3]]) -> Vec<u32> {
         rest = tail;
         at += len;
     }
-    jobs.into_par_iter()
-        .for_each(|(k, l)| part_leaders(positions, k, l));
+    // Each part also says whether any of its vertices joined another's group (checked while
+    // the part is still in cache).
+    let merged = jobs
+        .into_par_iter()
+        .map(|(k, l)| {
+            part_leaders(positions, k, l);
+            k.iter().zip(l.iter()).any(|(&k, &l)| l != index(k))
+        })
+        .reduce(|| false, |a, b| a || b);
     // Back to vertex order. Most vertices lead their own group (all of them in a mesh without
-    // seams): start from the identity, in parallel, and write only the others.
-    let mut first: Vec<u32> = (0..n as u32).into_par_iter().collect();
-    for (&k, &l) in keys.iter().zip(&lead) {
-        if l != index(k) {
-            first[index(k) as usize] = l;
+    // seams, where nothing else is written): start from the identity, in parallel, and write
+    // only the others.
+    let mut first = zeroed::<u32>(n);
+    first
+        .par_chunks_mut(WELD_CHUNK)
+        .enumerate()
+        .for_each(|(c, f)| {
+            for (k, x) in f.iter_mut().enumerate() {
+                *x = (c * WELD_CHUNK + k) as u32;
+            }
+        });
+    if merged {
+        for (&k, &l) in keys.iter().zip(&lead) {
+            if l != index(k) {
+                first[index(k) as usize] = l;
+            }
         }
     }
-    first
+    (first, merged)
 }
 
 /// The group leader of every key of one sorted part (`keys` sorted by hash, index ascending
@@ -269,7 +298,7 @@ fn number_groups(mut first: Vec<u32>) -> Vec<u32> {
         })
         .collect();
     // rank[i]: the number of leader i (only read for leaders).
-    let mut rank = vec![0u32; first.len()];
+    let mut rank = zeroed::<u32>(first.len());
     rank.par_chunks_mut(WELD_CHUNK)
         .zip(first.par_chunks(WELD_CHUNK))
         .enumerate()
@@ -316,7 +345,7 @@ fn sort_by_hash(mut keys: Vec<u64>) -> (Vec<u64>, Vec<usize>) {
             h
         })
         .collect();
-    let mut sorted = vec![0u64; keys.len()];
+    let mut sorted = zeroed::<u64>(keys.len());
     let mut outs: Vec<Vec<&mut [u64]>> =
         (0..counts.len()).map(|_| Vec::with_capacity(256)).collect();
     let mut parts = vec![0usize; 256];
@@ -559,6 +588,34 @@ mod tests {
         let w = weld_by_position(&p, &[], 0.0).unwrap();
         assert_eq!(w.remap, hash_map_groups(&p));
         assert_eq!(w.mesh.positions.len(), 60_001);
+    }
+
+    #[test]
+    fn owned_and_borrowed_welds_agree_with_and_without_merges() {
+        // Distinct positions (nothing merges: the identity shortcut) and the same with every
+        // 7th vertex duplicated at the end (merges), both far over the radix threshold.
+        let n = 50_000u32;
+        let distinct: Vec<[f64; 3]> = (0..n)
+            .map(|i| [f64::from(i), f64::from(i % 13), -f64::from(i % 101)])
+            .collect();
+        let tris: Vec<[u32; 3]> = (0..n - 2).map(|i| [i, i + 1, (i * 7 + 2) % n]).collect();
+        let mut split = distinct.clone();
+        split.extend((0..n).step_by(7).map(|i| distinct[i as usize]));
+        let mut split_tris = tris.clone();
+        for (k, t) in split_tris.iter_mut().enumerate().step_by(5) {
+            t[0] = n + (k as u32 % (n / 7));
+        }
+        for (p, t, merges) in [(&distinct, &tris, false), (&split, &split_tris, true)] {
+            let a = weld_by_position(p, t, 0.0).unwrap();
+            let b = weld_owned(p.clone(), t.clone(), 0.0).unwrap();
+            assert_eq!(a, b);
+            assert_eq!(a.remap, hash_map_groups(p));
+            assert_eq!(a.mesh.positions.len() < p.len(), merges);
+            if !merges {
+                assert!(a.remap.iter().enumerate().all(|(i, &r)| r as usize == i));
+                assert_eq!(&a.mesh.triangles, t);
+            }
+        }
     }
 
     #[test]
