@@ -17,6 +17,7 @@
 
 use super::quadric::{curvature_at, FitParams, FitScratch, VertexCurvature};
 use super::{Curvature, Fallback, Quality};
+use crate::mesh::buffer::filled;
 use crate::mesh::normals::vertex_normal;
 use crate::mesh::topology::Topology;
 use crate::mesh::{cross, dot, norm, normalized, sub, CHUNK};
@@ -350,8 +351,8 @@ pub fn estimate_all(
     principal: bool,
 ) -> Curvature {
     let n = topo.vertex_count();
-    let mut mean = vec![0.0; n];
-    let mut quality = vec![Quality::UNSET; n];
+    let mut mean = filled(n, 0.0);
+    let mut quality = filled(n, Quality::UNSET);
     let mut k12 = if principal {
         vec![[0.0; 2]; n]
     } else {

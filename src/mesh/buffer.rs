@@ -7,6 +7,7 @@
 //! or `madvise`) before the first touch makes that one fault per 2 MiB. Nothing else changes:
 //! same bytes, same allocator, an ordinary `Vec` the caller owns and frees.
 
+use rayon::prelude::*;
 use std::alloc::{alloc_zeroed, handle_alloc_error, Layout};
 
 /// Element types whose all-zero bit pattern is a valid value (`0`, `0.0`, arrays of them).
@@ -44,6 +45,19 @@ pub(crate) fn zeroed<T: Zeroable>(len: usize) -> Vec<T> {
     // SAFETY: `ptr` was allocated by the global allocator with the layout of `[T; len]`
     // (exactly what `Vec` itself allocates), and all-zero bytes are valid `T`s (`Zeroable`).
     unsafe { Vec::from_raw_parts(ptr.cast::<T>(), len, len) }
+}
+
+/// A `Vec` of `len` copies of `value` with huge pages asked for as in [`zeroed`], written in
+/// parallel (fixed chunks), so the first touch of its pages is spread over the threads too.
+/// Cost: O(len), parallel; one `madvise`.
+pub(crate) fn filled<T: Copy + Send + Sync>(len: usize, value: T) -> Vec<T> {
+    let mut v: Vec<T> = Vec::with_capacity(len);
+    let bytes = len * std::mem::size_of::<T>();
+    if bytes >= HUGE_MIN {
+        advise_huge(v.as_mut_ptr().cast::<u8>(), bytes);
+    }
+    v.par_extend(rayon::iter::repeat_n(value, len).with_min_len(1 << 14));
+    v
 }
 
 /// The all-zero `T`.
@@ -87,5 +101,10 @@ mod tests {
         }
         let t: Vec<[u32; 3]> = zeroed(HUGE_MIN / 12 + 1);
         assert!(t.iter().all(|x| *x == [0; 3]));
+        for len in [0usize, 5, HUGE_MIN / 8 + 3] {
+            let f = filled(len, (7u32, -1.5f64));
+            assert_eq!(f.len(), len);
+            assert!(f.iter().all(|&x| x == (7, -1.5)));
+        }
     }
 }

@@ -2,7 +2,7 @@
 //!
 //! Knows nothing about file formats or least squares.
 
-mod buffer;
+pub(crate) mod buffer;
 pub mod neighborhood;
 pub mod normals;
 pub mod shapes;
