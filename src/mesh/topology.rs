@@ -229,7 +229,7 @@ impl SharedSlots {
 }
 
 /// The concatenation of `parts` (`total` elements), copied in parallel.
-fn concat(parts: &[Vec<u32>], total: usize) -> Vec<u32> {
+fn concat(parts: &[&[u32]], total: usize) -> Vec<u32> {
     let mut out = zeroed::<u32>(total);
     let mut rest: &mut [u32] = &mut out;
     let mut jobs = Vec::with_capacity(parts.len());
@@ -284,9 +284,14 @@ fn ring(
 
 /// Neighbour CSR (offsets, sorted lists) and flags of every vertex from the vertex ->
 /// triangle CSR. One parallel pass over fixed vertex chunks: each writes its flags and its
-/// vertices' list ends relative to the chunk in place and returns its lists; the chunks'
-/// starts are then added to the ends and the lists concatenated, both in parallel.
-/// Deterministic. Cost: O(T log valence); the lists twice (parts, then the output).
+/// vertices' list ends relative to the chunk in place and builds its lists in a scratch
+/// buffer (in cache). A chunk whose lists are exactly as long as its incidences (every
+/// vertex of a closed manifold: as many neighbours as triangles) copies them straight to
+/// their guessed place, the incidences' slots in an output laid out like `vertex_triangles`;
+/// the other chunks keep theirs. If every chunk fitted, that output is the result (no further
+/// copy); otherwise the chunks are concatenated into a new one. The chunks' starts are then
+/// added to the ends. Deterministic. Cost: O(T log valence); the lists written once (closed
+/// meshes) or twice.
 fn rings(
     triangles: &[[u32; 3]],
     triangle_offsets: &[u32],
@@ -295,29 +300,48 @@ fn rings(
     let n = triangle_offsets.len() - 1;
     let mut offsets = zeroed::<u32>(n + 1);
     let mut flags = zeroed::<u8>(n);
-    let parts: Vec<Vec<u32>> = offsets[1..]
+    let mut guess = zeroed::<u32>(vertex_triangles.len());
+    // Each chunk's slice of the guessed layout.
+    let mut regions: Vec<&mut [u32]> = Vec::with_capacity(n.div_ceil(CHUNK));
+    let mut rest: &mut [u32] = &mut guess;
+    for c in 0..n.div_ceil(CHUNK) {
+        let len = triangle_offsets[((c + 1) * CHUNK).min(n)] - triangle_offsets[c * CHUNK];
+        let (head, tail) = std::mem::take(&mut rest).split_at_mut(len as usize);
+        regions.push(head);
+        rest = tail;
+    }
+    // Per chunk: its list length, and its lists unless they went to their guessed place.
+    let parts: Vec<(u32, Option<Vec<u32>>)> = offsets[1..]
         .par_chunks_mut(CHUNK)
         .zip(flags.par_chunks_mut(CHUNK))
+        .zip(regions.into_par_iter())
         .enumerate()
-        .map(|(c, (ends, fs))| {
-            let mut buf = Vec::new();
-            let mut out = Vec::with_capacity(ends.len() * 7);
-            for (k, (end, f)) in ends.iter_mut().zip(fs).enumerate() {
-                let v = c * CHUNK + k;
-                let (s, e) = (triangle_offsets[v], triangle_offsets[v + 1]);
-                let incident = &vertex_triangles[s as usize..e as usize];
-                *f = ring(v, triangles, incident, &mut out, &mut buf);
-                *end = out.len() as u32;
-            }
-            out
-        })
+        .map_init(
+            || (Vec::new(), Vec::new()),
+            |(buf, out), (c, ((ends, fs), region))| {
+                out.clear();
+                for (k, (end, f)) in ends.iter_mut().zip(fs).enumerate() {
+                    let v = c * CHUNK + k;
+                    let (s, e) = (triangle_offsets[v], triangle_offsets[v + 1]);
+                    let incident = &vertex_triangles[s as usize..e as usize];
+                    *f = ring(v, triangles, incident, out, buf);
+                    *end = out.len() as u32;
+                }
+                if out.len() == region.len() {
+                    region.copy_from_slice(out);
+                    (out.len() as u32, None)
+                } else {
+                    (out.len() as u32, Some(out.clone()))
+                }
+            },
+        )
         .collect();
     let mut next = 0u32;
     let starts: Vec<u32> = parts
         .iter()
         .map(|p| {
             let start = next;
-            next += p.len() as u32;
+            next += p.0;
             start
         })
         .collect();
@@ -325,7 +349,22 @@ fn rings(
         .par_chunks_mut(CHUNK)
         .zip(starts.par_iter())
         .for_each(|(ends, &s)| ends.iter_mut().for_each(|e| *e += s));
-    let neighbors = concat(&parts, next as usize);
+    if parts.iter().all(|p| p.1.is_none()) {
+        return (offsets, guess, flags);
+    }
+    // Sources in chunk order: the guessed place (chunks that fitted) or the kept lists.
+    let sources: Vec<&[u32]> = parts
+        .iter()
+        .enumerate()
+        .map(|(c, p)| match &p.1 {
+            Some(own) => own.as_slice(),
+            None => {
+                let s = triangle_offsets[c * CHUNK] as usize;
+                &guess[s..s + p.0 as usize]
+            }
+        })
+        .collect();
+    let neighbors = concat(&sources, next as usize);
     (offsets, neighbors, flags)
 }
 
@@ -616,6 +655,18 @@ mod tests {
                 assert_same(&got, &want, &format!("side {side}, ranges {ranges}"));
             }
             assert_same(&Topology::build(&m).unwrap(), &want, "build");
+        }
+        // Closed manifolds (every ring chunk goes straight to its guessed place), and the
+        // same with one hole (the chunks around it do not).
+        let sphere = crate::mesh::shapes::geodesic_sphere(40, 1.0).mesh;
+        let mut holed = sphere.clone();
+        holed.triangles.remove(holed.triangles.len() / 2);
+        for m in [sphere, holed] {
+            let want = reference(&m);
+            for ranges in [1, 2] {
+                let got = Topology::build_split(&m, ranges).unwrap();
+                assert_same(&got, &want, &format!("sphere, ranges {ranges}"));
+            }
         }
         let empty = TriMesh::new(vec![[0.0; 3]; 3], Vec::new());
         assert_same(
