@@ -37,6 +37,7 @@ use crate::curvature::{self, Options};
 use crate::gltf::fields::opt_index;
 use crate::gltf::pack::{self, Pack};
 use crate::gltf::{accessor, array, geometry, nodes, Document};
+use crate::mesh::topology::Topology;
 use crate::mesh::weld::{weld_by_position, weld_owned};
 use crate::shading::effects::Effects;
 use crate::shading::scene;
@@ -332,15 +333,17 @@ fn select(
 
 /// With `--method cotan`: a warning when the triangulation is too irregular for the cotangent
 /// formula ([`curvature::cotan::tangential_ratio`] above its measured threshold), else none.
-fn cotan_warning(mesh: &crate::mesh::TriMesh, opts: &BakeOptions, group: usize) -> Vec<String> {
+fn cotan_warning(
+    mesh: &crate::mesh::TriMesh,
+    topo: &Topology,
+    opts: &BakeOptions,
+    group: usize,
+) -> Vec<String> {
     use crate::curvature::cotan::{tangential_ratio, TANGENTIAL_WARN};
     if opts.curvature.method != curvature::Method::Cotan {
         return Vec::new();
     }
-    let Ok(topo) = crate::mesh::topology::Topology::build(mesh) else {
-        return Vec::new();
-    };
-    let r = tangential_ratio(&mesh.positions, &topo);
+    let r = tangential_ratio(&mesh.positions, topo);
     if r <= TANGENTIAL_WARN {
         return Vec::new();
     }
@@ -384,11 +387,18 @@ fn bake_group(doc: &mut Document, ctx: &GroupCtx, state: &mut BakeState) -> Resu
     t.weld = clock.elapsed().as_secs_f64();
 
     let clock = Instant::now();
-    let (curv, auto) = curvature::estimate_reported(&welded.mesh, &opts.curvature)
-        .context("estimating curvature")?;
-    t.estimate = clock.elapsed().as_secs_f64();
+    // One topology for the estimate and the cotan check (it was built twice for cotan).
+    let (curv, auto, warnings) = {
+        opts.curvature.validate().context("estimating curvature")?;
+        let topo = Topology::build(&welded.mesh).context("estimating curvature")?;
+        let (curv, auto) =
+            curvature::estimate_with_reported(&welded.mesh, &topo, &[], &opts.curvature)
+                .context("estimating curvature")?;
+        t.estimate = clock.elapsed().as_secs_f64();
+        let warnings = cotan_warning(&welded.mesh, &topo, opts, ctx.index);
+        (curv, auto, warnings)
+    };
     check_finite(&curv.mean, "mean curvature")?;
-    let warnings = cotan_warning(&welded.mesh, opts, ctx.index);
     state.notes.extend(warnings.iter().cloned());
     fits_f32(&curv.mean, "mean curvature", &welded.mesh.positions, opts)?;
     let factor = curv.normalization_factor;
