@@ -6,21 +6,8 @@
 mod common;
 
 use common::*;
-use curvbake::mesh::shapes::geodesic_sphere;
+use curvbake::mesh::shapes::{geodesic_sphere, shuffled};
 use serde_json::Value;
-
-/// A fixed permutation (LCG Fisher-Yates): `perm[old] = new`.
-fn permutation(n: usize) -> Vec<u32> {
-    let mut perm: Vec<u32> = (0..n as u32).collect();
-    let mut s = 7u64;
-    for i in (1..n).rev() {
-        s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        perm.swap(i, (s >> 33) as usize % (i + 1));
-    }
-    perm
-}
 
 fn bake(
     dir: &std::path::Path,
@@ -63,20 +50,16 @@ fn bake(
 fn a_shuffled_vertex_buffer_is_renumbered_and_bakes_the_same_values() {
     let dir = temp_dir("order");
     let m = geodesic_sphere(64, 2.0).mesh; // 40,962 vertices, above mesh::order::MIN_VERTICES
-    let n = m.positions.len();
-    let perm = permutation(n);
-    let mut shuffled = vec![[0.0; 3]; n];
-    for (old, &new) in perm.iter().enumerate() {
-        shuffled[new as usize] = m.positions[old];
-    }
-    let tris: Vec<[u32; 3]> = m
-        .triangles
-        .iter()
-        .map(|t| t.map(|i| perm[i as usize]))
-        .collect();
+    let (mixed_mesh, perm) = shuffled(&m, 7);
     for preset in ["fast", "auto"] {
         let (ordered, r1) = bake(&dir, "ordered", &m.positions, &m.triangles, preset);
-        let (mixed, r2) = bake(&dir, "shuffled", &shuffled, &tris, preset);
+        let (mixed, r2) = bake(
+            &dir,
+            "shuffled",
+            &mixed_mesh.positions,
+            &mixed_mesh.triangles,
+            preset,
+        );
         assert_eq!(r1["primitives"][0]["vertex_order"], "input", "{preset}");
         assert_eq!(r2["primitives"][0]["vertex_order"], "spatial", "{preset}");
         let mut worst = 0.0f64;

@@ -339,15 +339,11 @@ pub fn run(config: &SpeedConfig, progress: &mut dyn FnMut(&str)) -> Result<Speed
     })
 }
 
-/// `case` with its vertices renumbered by a fixed random permutation (Fisher-Yates from
-/// the bench's seeded generator): the same surface, analytic values moved with their vertices.
+/// `case` with its vertices renumbered by a fixed random permutation
+/// ([`crate::mesh::shapes::shuffled`]): the same surface, analytic values moved with their
+/// vertices.
 fn shuffled(mut case: cases::Case) -> cases::Case {
-    let n = case.mesh.positions.len();
-    let mut perm: Vec<u32> = (0..n as u32).collect();
-    let mut rng = crate::mesh::shapes::Rng::new(0x5eed);
-    for i in (1..n).rev() {
-        perm.swap(i, rng.below(i + 1));
-    }
+    let (mesh, perm) = crate::mesh::shapes::shuffled(&case.mesh, 0x5eed);
     fn moved<T: Copy>(v: &[T], perm: &[u32]) -> Vec<T> {
         let mut out = v.to_vec();
         for (old, &new) in perm.iter().enumerate() {
@@ -356,7 +352,7 @@ fn shuffled(mut case: cases::Case) -> cases::Case {
         out
     }
     let a = &mut case.analytic;
-    if a.mesh.positions.len() == n {
+    if a.mesh.positions.len() == perm.len() {
         a.mean = moved(&a.mean, &perm);
         a.normals = moved(&a.normals, &perm);
         a.interior = moved(&a.interior, &perm);
@@ -365,10 +361,7 @@ fn shuffled(mut case: cases::Case) -> cases::Case {
             *t = t.map(|i| perm[i as usize]);
         }
     }
-    case.mesh.positions = moved(&case.mesh.positions, &perm);
-    for t in &mut case.mesh.triangles {
-        *t = t.map(|i| perm[i as usize]);
-    }
+    case.mesh = mesh;
     case
 }
 

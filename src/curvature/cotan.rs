@@ -24,6 +24,19 @@ use crate::mesh::{cross, dot, norm, normalized, sub, CHUNK};
 use rayon::prelude::*;
 use std::f64::consts::PI;
 
+/// The other two corners of triangle `tri` around its corner `v`, in winding order (so
+/// `(v, a, b)` has the triangle's orientation).
+#[inline(always)]
+fn others(tri: [u32; 3], v: usize) -> (u32, u32) {
+    if tri[0] as usize == v {
+        (tri[1], tri[2])
+    } else if tri[1] as usize == v {
+        (tri[2], tri[0])
+    } else {
+        (tri[0], tri[1])
+    }
+}
+
 /// The cotangent Laplacian of the positions at interior vertex `v`, summed over its fan:
 /// (`sum (cot a + cot b) (x_v - x_j)` halved, i.e. `2 A_mixed K(v)` with `K = 2 H n` on a
 /// consistent mesh), the mixed Voronoi area and (when `gaussian`, else 0) the angle sum; `None` for vertices the rule
@@ -43,13 +56,7 @@ fn laplacian_at(
     let mut angle = 0.0f64;
     for &t in topo.triangles_of(v) {
         let tri = topo.triangles[t as usize];
-        let (a, b) = if tri[0] as usize == v {
-            (tri[1], tri[2])
-        } else if tri[1] as usize == v {
-            (tri[2], tri[0])
-        } else {
-            (tri[0], tri[1])
-        };
+        let (a, b) = others(tri, v);
         let (pa, pb) = (positions[a as usize], positions[b as usize]);
         let (ea, eb, eab) = (sub(pa, pv), sub(pb, pv), sub(pb, pa));
         let a2 = norm(cross(ea, eb)); // twice the triangle area, > 0 for valid triangles
@@ -133,13 +140,7 @@ impl Corners {
             let (x6, x7, x8) = (&mut x6[r.clone()], &mut x7[r.clone()], &mut x8[r]);
             for (j, &t) in tris.iter().enumerate() {
                 let tri = topo.triangles[t as usize];
-                let (a, b) = if tri[0] as usize == v {
-                    (tri[1], tri[2])
-                } else if tri[1] as usize == v {
-                    (tri[2], tri[0])
-                } else {
-                    (tri[0], tri[1])
-                };
+                let (a, b) = others(tri, v);
                 let (pa, pb) = (positions[a as usize], positions[b as usize]);
                 (x0[j], x1[j], x2[j]) = (pv[0], pv[1], pv[2]);
                 (x3[j], x4[j], x5[j]) = (pa[0], pa[1], pa[2]);

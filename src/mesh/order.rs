@@ -151,46 +151,25 @@ mod tests {
     use crate::mesh::shapes;
     use crate::mesh::weld::weld_by_position;
 
-    /// Shuffles the vertex numbers of a mesh (a fixed LCG permutation).
-    fn shuffled(positions: &[[f64; 3]], triangles: &[[u32; 3]]) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
-        let n = positions.len();
-        let mut perm: Vec<u32> = (0..n as u32).collect();
-        let mut s = 12345u64;
-        for i in (1..n).rev() {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            perm.swap(i, (s >> 33) as usize % (i + 1));
-        }
-        let mut pos = vec![[0.0; 3]; n];
-        for (old, &new) in perm.iter().enumerate() {
-            pos[new as usize] = positions[old];
-        }
-        let tris = triangles
-            .iter()
-            .map(|t| t.map(|i| perm[i as usize]))
-            .collect();
-        (pos, tris)
-    }
-
     #[test]
     fn surface_order_is_kept_and_a_shuffle_is_detected() {
         let m = shapes::geodesic_sphere(64, 1.0).mesh; // 40,962 vertices
         assert!(m.positions.len() >= MIN_VERTICES);
         assert!(!is_scattered(m.positions.len(), &m.triangles));
-        let (p, t) = shuffled(&m.positions, &m.triangles);
-        assert!(is_scattered(p.len(), &t));
+        let (sh, _) = shapes::shuffled(&m, 1);
+        assert!(is_scattered(sh.positions.len(), &sh.triangles));
         // Small meshes are left alone whatever their order.
         let s = shapes::geodesic_sphere(20, 1.0).mesh;
-        let (p, t) = shuffled(&s.positions, &s.triangles);
-        assert!(!is_scattered(p.len(), &t));
+        let (sh, _) = shapes::shuffled(&s, 1);
+        assert!(!is_scattered(sh.positions.len(), &sh.triangles));
     }
 
     #[test]
     fn localize_renumbers_consistently_and_restores_locality() {
         let m = shapes::geodesic_sphere(64, 1.0).mesh;
-        let (p, t) = shuffled(&m.positions, &m.triangles);
-        let mut w = weld_by_position(&p, &t, 0.0).unwrap();
+        let (sh, _) = shapes::shuffled(&m, 1);
+        let (p, t) = (&sh.positions, &sh.triangles);
+        let mut w = weld_by_position(p, t, 0.0).unwrap();
         let before = w.clone();
         assert!(localize(&mut w));
         // A permutation: same multiset of positions, remap onto it, same triangle order.

@@ -469,6 +469,28 @@ pub fn mean_edge_length(mesh: &TriMesh) -> f64 {
         .unwrap_or(0.0)
 }
 
+/// `mesh` with its vertices renumbered by a seeded random permutation (Fisher-Yates with
+/// [`Rng`]): the same surface without locality in its numbering, for testing and measuring
+/// what a scattered vertex buffer costs. Returns the mesh and `perm`, `perm[old] = new`.
+pub fn shuffled(mesh: &TriMesh, seed: u64) -> (TriMesh, Vec<u32>) {
+    let n = mesh.positions.len();
+    let mut perm: Vec<u32> = (0..n as u32).collect();
+    let mut rng = Rng::new(seed);
+    for i in (1..n).rev() {
+        perm.swap(i, rng.below(i + 1));
+    }
+    let mut positions = vec![[0.0; 3]; n];
+    for (old, &new) in perm.iter().enumerate() {
+        positions[new as usize] = mesh.positions[old];
+    }
+    let triangles = mesh
+        .triangles
+        .iter()
+        .map(|t| t.map(|i| perm[i as usize]))
+        .collect();
+    (TriMesh::new(positions, triangles), perm)
+}
+
 /// Moves every vertex along its true normal by Gaussian noise of standard deviation
 /// `sigma_edges` mean edge lengths (seeded, deterministic). Ground truth is left as is: the
 /// estimators are scored against the clean surface.
