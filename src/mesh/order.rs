@@ -11,9 +11,14 @@
 //! 1M vertices).
 //!
 //! What it changes: a renumbered mesh is the same surface with other vertex numbers, so
-//! every welded vertex's neighbourhood holds the same points in another order and its fitted
-//! values can differ in the last bits (rounding, never more: tested). A mesh in surface order
-//! is never renumbered, so its output stays bit-identical.
+//! every welded vertex's neighbourhood holds the same points in another order. For a given
+//! estimator setting its values can differ in the last bits (rounding, never more). `auto`
+//! measures an evenly strided sample of vertices by number, so on a renumbered mesh it
+//! measures other vertices. On a mesh near one of its thresholds it can then choose another
+//! setting, just as it could for the same mesh numbered another way by its exporter.
+//! `tests/order.rs` bakes a shuffled sphere equal to the ordered one after f32 rounding, under
+//! `fast` and `auto`. A mesh in surface order is never renumbered, so its output stays
+//! bit-identical.
 
 use super::weld::Welded;
 use rayon::prelude::*;
