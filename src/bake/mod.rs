@@ -381,8 +381,8 @@ fn bake_group(doc: &mut Document, ctx: &GroupCtx, state: &mut BakeState) -> Resu
     .context("welding")?;
     space::apply(&mut welded.mesh.positions, gg.scale);
     // A large mesh whose vertex numbering has no locality is renumbered spatially (the weld's
-    // remap follows), which makes its estimate up to 4x faster; surface-ordered meshes are
-    // left as they are (mesh/order.rs says what this can change: rounding only).
+    // remap follows), which makes its estimate about 3x faster at 1M vertices; surface-ordered
+    // meshes are left as they are (mesh/order.rs says what renumbering can change).
     let reordered = crate::mesh::order::localize(&mut welded);
     t.weld = clock.elapsed().as_secs_f64();
 
