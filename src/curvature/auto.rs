@@ -42,10 +42,11 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use super::quadric::{
-    curvature_at, fit_vertex, frame, min_points, FitParams, FitScratch, Hood, VertexCurvature,
+    curvature_at, estimate_all, fit_vertex, frame, min_points, per_vertex, FitParams, FitScratch,
+    Hood, VertexCurvature,
 };
 use super::smooth::{percentile, vertex_areas, Smoother};
-use super::{Curvature, Fallback, Neighborhood, Options, Quality};
+use super::{Curvature, Fallback, Neighborhood, Options};
 use crate::mesh::neighborhood::{metric_ball, Scratch, MAX_EXPAND};
 use crate::mesh::normals::vertex_normal;
 use crate::mesh::topology::Topology;
@@ -471,9 +472,6 @@ fn tangent_ball_fit(
 /// normal curvature), so 1.5 R covers every ball with R k < 2.2.
 const GATHER: f64 = 1.5;
 
-/// (k1, k2), dir1, dir2 of one vertex.
-type Principal = ([f64; 2], [f64; 3], [f64; 3]);
-
 /// Per-vertex fits with per-vertex ball radii (or the caller's fixed neighbourhood).
 fn fit_all(
     positions: &[[f64; 3]],
@@ -485,57 +483,27 @@ fn fit_all(
 ) -> Curvature {
     let Some(radii) = radii else {
         // One neighbourhood for every vertex: the quadric estimator's own loop (batched).
-        return super::quadric::estimate_all(positions, topo, normals, &base, principal);
+        return estimate_all(positions, topo, normals, &base, principal);
     };
-    let n = topo.vertex_count();
     // Vertices whose ball radius is 0 (slivers, see `SLIVER`) are fitted on their 2-ring.
     let slivers = FitParams {
         hood: Hood::Rings(2),
         ..base
     };
-    let mut mean = vec![0.0; n];
-    let mut quality = vec![Quality::UNSET; n];
-    let mut prin = vec![([0.0f64; 2], [0.0f64; 3], [0.0f64; 3]); if principal { n } else { 0 }];
-    let pchunk = if principal { CHUNK } else { 1 };
-    let mut pchunks: Vec<&mut [Principal]> = prin.chunks_mut(pchunk).collect();
-    pchunks.resize_with(n.div_ceil(CHUNK), Default::default);
-    mean.par_chunks_mut(CHUNK)
-        .zip(quality.par_chunks_mut(CHUNK))
-        .zip(pchunks.into_par_iter())
-        .enumerate()
-        .for_each(|(c, ((ms, qs), ps))| {
-            let (mut s, mut kept) = (FitScratch::new(), Vec::new());
-            for k in 0..ms.len() {
-                let v = c * CHUNK + k;
-                let r = if radii[v] > 0.0 {
-                    tangent_ball_fit(
-                        positions, topo, normals, v, radii[v], &base, &mut s, &mut kept,
-                    )
-                } else {
-                    curvature_at(positions, topo, normals, v, &slivers, &mut s)
-                };
-                ms[k] = r.mean;
-                qs[k] = r.quality;
-                if !ps.is_empty() {
-                    ps[k] = ([r.k1, r.k2], r.dir1, r.dir2);
-                }
-            }
-        });
-    let pick = |f: fn(&Principal) -> f64| prin.iter().map(f).collect();
-    let (k1, k2) = if principal {
-        (pick(|p| p.0[0]), pick(|p| p.0[1]))
-    } else {
-        (Vec::new(), Vec::new())
-    };
-    Curvature {
-        mean,
-        k1,
-        k2,
-        dir1: prin.iter().map(|p| p.1).collect(),
-        dir2: prin.iter().map(|p| p.2).collect(),
-        quality,
-        normalization_factor: 1.0,
-    }
+    per_vertex(topo.vertex_count(), CHUNK, principal, |start, slots| {
+        let (mut s, mut kept) = (FitScratch::new(), Vec::new());
+        for k in 0..slots.len() {
+            let v = start + k;
+            let r = if radii[v] > 0.0 {
+                tangent_ball_fit(
+                    positions, topo, normals, v, radii[v], &base, &mut s, &mut kept,
+                )
+            } else {
+                curvature_at(positions, topo, normals, v, &slivers, &mut s)
+            };
+            slots.set(k, r);
+        }
+    })
 }
 
 /// Roughness of a field: `rms(h - S^2 h) / median |h|`, S one smoothing step (step 0.5).

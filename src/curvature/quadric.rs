@@ -724,7 +724,51 @@ pub fn estimate_all(
     principal: bool,
 ) -> super::Curvature {
     let n = topo.vertex_count();
-    let chunk = fit_chunk(n);
+    per_vertex(n, fit_chunk(n), principal, |start, slots| {
+        let len = slots.len();
+        estimate_chunk(positions, topo, normals, params, start, len, &mut |k, r| {
+            slots.set(k, r)
+        });
+    })
+}
+
+/// One work chunk's output slots of [`per_vertex`]: mean, quality and (when principal
+/// curvatures are wanted) k1, k2 and directions of vertices `start..start + len`.
+pub(super) struct Slots<'a> {
+    mean: &'a mut [f64],
+    quality: &'a mut [Quality],
+    principal: &'a mut [Principal],
+}
+
+impl Slots<'_> {
+    /// Vertices in this chunk.
+    pub(super) fn len(&self) -> usize {
+        self.mean.len()
+    }
+
+    /// Stores the result of the chunk's `k`-th vertex.
+    #[inline(always)]
+    pub(super) fn set(&mut self, k: usize, r: VertexCurvature) {
+        self.mean[k] = r.mean;
+        self.quality[k] = r.quality;
+        if !self.principal.is_empty() {
+            self.principal[k] = ([r.k1, r.k2], r.dir1, r.dir2);
+        }
+    }
+}
+
+/// The per-vertex loop shared by the fitted estimators ([`estimate_all`], `auto`'s per-vertex
+/// balls): `fit(start, slots)` fills the slots of vertices `start..start + slots.len()`, over
+/// fixed chunks of `chunk` vertices in parallel, and the results become a [`super::Curvature`]
+/// (k1, k2 and directions only when `principal`). Deterministic whatever the thread count as
+/// long as each vertex's result depends on the mesh alone. Cost: the outputs, plus 56 B per
+/// vertex transient with `principal`.
+pub(super) fn per_vertex(
+    n: usize,
+    chunk: usize,
+    principal: bool,
+    fit: impl Fn(usize, &mut Slots) + Sync,
+) -> super::Curvature {
     let mut mean = vec![0.0; n];
     let mut quality = vec![Quality::UNSET; n];
     let mut prin: Vec<Principal> = if principal {
@@ -739,16 +783,13 @@ pub fn estimate_all(
         .zip(quality.par_chunks_mut(chunk))
         .zip(prin_chunks.into_par_iter())
         .enumerate()
-        .for_each(|(c, ((ms, qs), ps))| {
-            let len = ms.len();
-            let mut out = |k: usize, r: VertexCurvature| {
-                ms[k] = r.mean;
-                qs[k] = r.quality;
-                if !ps.is_empty() {
-                    ps[k] = ([r.k1, r.k2], r.dir1, r.dir2);
-                }
+        .for_each(|(c, ((mean, quality), principal))| {
+            let mut slots = Slots {
+                mean,
+                quality,
+                principal,
             };
-            estimate_chunk(positions, topo, normals, params, c * chunk, len, &mut out);
+            fit(c * chunk, &mut slots);
         });
     let (mut k1, mut k2, mut dir1, mut dir2) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     if principal {
