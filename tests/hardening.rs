@@ -1,5 +1,5 @@
-//! Issue 8: each numbered attack on the Safety promises, reproduced through the real binary.
-//! Every case here failed (or hung) on the code before the fix.
+//! Each attack on the Safety promises, reproduced through the real binary. Every case here
+//! failed (or hung) on the code before its fix.
 //!
 //! `CURVBAKE_TEST_BIN=/path/to/other/curvbake` runs the cases against another build (e.g. the
 //! base of a change, to see them fail).
@@ -785,4 +785,51 @@ fn a_bake_that_needs_more_memory_than_allowed_fails_early_and_clearly() {
         &run(&["bake", s(&input), "-o", s(&out), "--max-memory", "lots"]),
         &["--max-memory"],
     );
+}
+
+// ---- calibration records -------------------------------------------------------------------------
+
+/// A sphere whose one material carries `lighting` as its `extras.curvature_lighting`.
+fn sphere_with_lighting(lighting: Option<Value>) -> Builder {
+    let mut b = sphere();
+    let m = b.material("mat", lighting.map(|l| json!({ "curvature_lighting": l })));
+    b.json["meshes"][0]["primitives"][0]["material"] = json!(m);
+    b
+}
+
+#[test]
+fn a_calibration_radius_outside_its_range_is_refused_wherever_it_is_read() {
+    let dir = temp_dir("h3-radius");
+    let input = dir.join("in.glb");
+    std::fs::write(&input, sphere_with_lighting(None).glb()).unwrap();
+    let out = dir.join("o.glb");
+    let lighting = |r: Value| {
+        json!({"diffuse_gain": {"alpha": 0.5, "mu": 0.0, "sigma": 1.0},
+               "calibration": {"curvature_radius": r}})
+    };
+    for bad in [json!(-1.0), json!("x"), json!(1e300), json!(0.0), json!(null)] {
+        // In a profile, keyed by material and bare.
+        let prof = dir.join("p.json");
+        for profile in [json!({"materials": {"mat": lighting(bad.clone())}}), lighting(bad.clone())] {
+            std::fs::write(&prof, profile.to_string()).unwrap();
+            let o = run(&["bake", s(&input), "-o", s(&out), "--profile", s(&prof)]);
+            fails(&o, &["p.json", "calibration.curvature_radius", "(0, 1]"]);
+            assert!(!out.exists(), "{bad}");
+        }
+        // In the input's material: bake and preview refuse it too.
+        let marked = dir.join("marked.glb");
+        std::fs::write(&marked, sphere_with_lighting(Some(lighting(bad.clone()))).glb()).unwrap();
+        let o = run(&["bake", s(&marked), "-o", s(&out)]);
+        fails(&o, &["marked.glb", "material 0", "calibration.curvature_radius"]);
+        assert!(!out.exists(), "{bad}");
+        let png = dir.join("p.png");
+        let o = run(&["preview", s(&marked), "-o", s(&png)]);
+        fails(&o, &["marked.glb", "calibration.curvature_radius"]);
+        assert!(!png.exists(), "{bad}");
+    }
+    // A radius in range is taken: the bake uses the curvature it was calibrated on.
+    let prof = dir.join("good.json");
+    std::fs::write(&prof, json!({"materials": {"mat": lighting(json!(0.02))}}).to_string()).unwrap();
+    let o = run(&["bake", s(&input), "-o", s(&out), "--profile", s(&prof), "-q"]);
+    assert!(o.status.success(), "{}", stderr(&o));
 }

@@ -271,7 +271,7 @@ pub fn apply_calibrated_curvature(
             continue;
         };
         if Effects::from_json(l).is_ok_and(|e| !e.is_empty()) {
-            match calibrate::calibrated_radius(l) {
+            match calibrate::calibrated_radius(l).with_context(|| format!("material {i}"))? {
                 Some(r) => radii.push((i, r)),
                 None => plain.push(i),
             }

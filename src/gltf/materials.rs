@@ -2,6 +2,7 @@
 //! effect model lives in [`crate::shading::effects`]; reading which effects each material
 //! calls for is [`crate::shading::scene::material_effects`].
 
+use crate::lighting::calibrate::calibrated_radius;
 use crate::shading::effects::{Effects, EXTRAS_KEY};
 use crate::{bail, Context, Result};
 use serde_json::{Map, Value};
@@ -82,6 +83,7 @@ pub fn apply_profile(
             for (sel, eff) in map {
                 let e =
                     Effects::from_json(eff).with_context(|| format!("profile material '{sel}'"))?;
+                calibrated_radius(eff).with_context(|| format!("profile material '{sel}'"))?;
                 for i in select(json, std::slice::from_ref(sel))? {
                     set_lighting(json, i, e.to_json_from(eff))?;
                     changed.push(i);
@@ -91,6 +93,7 @@ pub fn apply_profile(
         Some(_) => bail!("profile 'materials' must be an object of material name/index -> effects"),
         None => {
             let e = Effects::from_json(profile).context("profile")?;
+            calibrated_radius(profile).context("profile")?;
             for i in select(json, selectors)? {
                 set_lighting(json, i, e.to_json_from(profile))?;
                 changed.push(i);

@@ -24,7 +24,7 @@ use super::{RIG_AMBIENT, RIG_LIGHT};
 use crate::curvature::{Normalize, Options};
 use crate::gltf::Document;
 use crate::mesh::cross;
-use crate::shading::effects::{AmbientAttenuation, DiffuseGain, Effects};
+use crate::shading::effects::{AmbientAttenuation, DiffuseGain, Effects, EXTRAS_KEY};
 use crate::shading::model::{ambient_attenuation, diffuse_gain};
 use crate::{bail, Context, Result};
 use rayon::prelude::*;
@@ -611,14 +611,23 @@ impl MaterialCalibration {
     }
 }
 
-/// The curvature radius a `curvature_lighting` object was calibrated at, if it has a
-/// calibration record.
-pub fn calibrated_radius(lighting: &Value) -> Option<f64> {
-    lighting
-        .get("calibration")?
-        .get("curvature_radius")?
-        .as_f64()
-        .filter(|r| r.is_finite() && *r > 0.0)
+/// The curvature radius a `curvature_lighting` object was calibrated at: `None` without a
+/// calibration record (or one without a radius); an error when the radius is not a number in
+/// (0, 1] (a fraction of the diagonal, as [`CalibrateOptions::radii`]), since the calibrated
+/// parameters would then be written over a curvature they were not fitted to.
+pub fn calibrated_radius(lighting: &Value) -> Result<Option<f64>> {
+    let Some(r) = lighting
+        .get("calibration")
+        .and_then(|c| c.get("curvature_radius"))
+    else {
+        return Ok(None);
+    };
+    match r.as_f64() {
+        Some(x) if x > 0.0 && x <= 1.0 => Ok(Some(x)),
+        _ => bail!(
+            "'{EXTRAS_KEY}.calibration.curvature_radius' must be a number in (0, 1] (a fraction of the bounding-box diagonal), got {r}"
+        ),
+    }
 }
 
 /// One request per selected material (`selectors` as `--material`: indices or exact names,

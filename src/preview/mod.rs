@@ -117,7 +117,10 @@ pub fn preview(doc: &mut Document, o: &PreviewOptions) -> Result<(Figure, Timing
             Some(v) => Effects::from_json(v).with_context(|| format!("{ctx}: {}", label()))?,
             None => Effects::default(),
         };
-        let radius = lj.as_ref().and_then(calibrated_radius);
+        let radius = match &lj {
+            Some(v) => calibrated_radius(v).with_context(|| format!("{ctx}: {}", label()))?,
+            None => None,
+        };
         let field = match keys.iter().position(|k| *k == radius) {
             Some(f) => f,
             None => {
@@ -226,8 +229,7 @@ fn resolve_effects(
             Effects::from_material(m).is_ok_and(|e| !e.is_empty())
                 || m.get("extras")
                     .and_then(|x| x.get(EXTRAS_KEY))
-                    .and_then(calibrated_radius)
-                    .is_some()
+                    .is_some_and(|l| calibrated_radius(l).is_ok_and(|r| r.is_some()))
         })
     };
     match &o.effects {
