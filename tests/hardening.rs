@@ -833,3 +833,32 @@ fn a_calibration_radius_outside_its_range_is_refused_wherever_it_is_read() {
     let o = run(&["bake", s(&input), "-o", s(&out), "--profile", s(&prof), "-q"]);
     assert!(o.status.success(), "{}", stderr(&o));
 }
+
+#[test]
+fn preview_of_a_surface_the_standard_model_already_matches_prints_a_sane_figure() {
+    // A flat square: nothing occludes or scatters, so the standard image is the reference
+    // (the ratio of the errors once printed with 300 digits).
+    let dir = temp_dir("h3-preview-ratio");
+    let p = [[-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [1.0, 1.0, 0.0], [-1.0, 1.0, 0.0]];
+    let mut b = Builder::new();
+    let mut prim = b.tri_primitive(&p, &[[0, 1, 2], [0, 2, 3]]);
+    prim["material"] = json!(b.material("flat", None));
+    b.mesh("square", vec![prim]);
+    let input = dir.join("square.glb");
+    std::fs::write(&input, b.glb()).unwrap();
+    // A diffuse gain the square does not need: the modulated image errs, the standard not.
+    let prof = dir.join("gain.json");
+    std::fs::write(&prof, r#"{"diffuse_gain": {"alpha": 0.5, "mu": 0.0, "sigma": 1.0}}"#).unwrap();
+    let png = dir.join("square.png");
+    let o = run(&["preview", s(&input), "-o", s(&png), "--size", "64", "--profile", s(&prof)]);
+    let e = stderr(&o);
+    assert!(o.status.success(), "{e}");
+    // No figure in the summary runs to more than a dozen digits.
+    let longest = e
+        .split(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .map(str::len)
+        .max()
+        .unwrap_or(0);
+    assert!(longest <= 12, "a {longest}-character number in: {e}");
+    assert!(e.contains("within one 8-bit step"), "{e}");
+}

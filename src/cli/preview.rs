@@ -110,9 +110,9 @@ pub fn run(a: PreviewArgs) -> Result<()> {
         .with_context(|| format!("-o {}", a.output.display()))?;
     if !a.quiet {
         eprintln!(
-            "curvbake: wrote {} ({}x{}); RMS vs the ray-traced reference over {} lit pixels: standard {:.4}, modulated {:.4} ({:.2}x); calibrate {:.2}s, curvature {:.2}s, trace {:.2}s, render {:.2}s",
+            "curvbake: wrote {} ({}x{}); RMS vs the ray-traced reference over {} lit pixels: standard {:.4}, modulated {:.4} ({}); calibrate {:.2}s, curvature {:.2}s, trace {:.2}s, render {:.2}s",
             a.output.display(), fig.image.width, fig.image.height, fig.lit_pixels, fig.rms_standard, fig.rms_modulated,
-            fig.rms_modulated / fig.rms_standard.max(1e-300), t.calibrate, t.curvature, t.trace, t.render
+            fig.ratio_text(), t.calibrate, t.curvature, t.trace, t.render
         );
     }
     Ok(())

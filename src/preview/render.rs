@@ -70,6 +70,20 @@ pub struct Figure {
     pub rms_modulated: f64,
 }
 
+impl Figure {
+    /// The modulated image's error against the standard's, for the summary line: a ratio when
+    /// the standard's error is at least one 8-bit step (1/255); below that the ratio measures
+    /// only rounding (it reaches 10^300 when the standard matches the reference exactly).
+    pub fn ratio_text(&self) -> String {
+        const STEP: f64 = 1.0 / 255.0;
+        if self.rms_standard >= STEP {
+            format!("{:.2}x", self.rms_modulated / self.rms_standard)
+        } else {
+            "standard within one 8-bit step of the reference".into()
+        }
+    }
+}
+
 #[derive(Clone, Copy)]
 struct Px {
     hit: bool,
