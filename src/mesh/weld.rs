@@ -30,7 +30,8 @@ pub struct Welded {
 /// in order of first appearance, so an already welded mesh maps to itself. Groups are not
 /// chained transitively (a chain of points each `0.9 * tolerance` apart is not collapsed).
 /// Cost: exact, O(V) by a parallel radix sort of position hashes; with a tolerance, O(V)
-/// expected with a hash grid of cell size `tolerance` (27 cells probed per vertex).
+/// expected with a hash grid of cells about `tolerance` wide (at most 27 cells probed per
+/// vertex, a bounded number of groups in each, whatever the coordinates).
 /// [`weld_owned`] gives the same result without copying its input.
 pub fn weld_by_position(
     positions: &[[f64; 3]],
@@ -407,40 +408,106 @@ fn sort_by_hash(mut keys: Vec<u64>) -> (Vec<u64>, Vec<usize>) {
 /// Each vertex's group leader within `tol` (groups numbered by creation, each led by the
 /// vertex that created it: the lowest-numbered member).
 fn tolerance_groups(positions: &[[f64; 3]], tol: f64) -> Vec<u32> {
-    // Grid of cell size `tol`: any point within `tol` lies in one of the 27 surrounding cells.
-    // `as i64` saturates, so absurd coordinate / tolerance ratios merge cells (still correct
-    // distances are checked below) instead of overflowing.
-    let cell = |p: &[f64; 3]| -> [i64; 3] {
-        [
-            (p[0] / tol).floor() as i64,
-            (p[1] / tol).floor() as i64,
-            (p[2] / tol).floor() as i64,
-        ]
-    };
-    let tol2 = tol * tol;
-    // cell -> first group in that cell; `chain[g]` -> next group in the same cell.
-    let mut head: HashMap<[i64; 3], u32> = HashMap::new();
+    tolerance_grid(positions, tol).0
+}
+
+/// One axis of a grid key: the index of the cell holding the coordinate, or, far from the
+/// origin, the coordinate itself (its bits), where neighbouring floats are more than `tol`
+/// apart, so a point within `tol` has exactly the same coordinate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+enum Axis {
+    Cell(i64),
+    Exact(u64),
+}
+
+/// The weld grid: cells of side `cell`, the least power of two >= `tol` (so the division
+/// that finds a cell is exact), capped at 2^1023 (then `reach` = 2 cells cover `tol`).
+struct Grid {
+    cell: f64,
+    reach: i64,
+    /// Coordinates at least this far from 0 are keyed exactly (2^54 cells: below it floats
+    /// are spaced 2 cells apart, so no two distinct ones lie within `tol`).
+    exact_from: f64,
+}
+
+impl Grid {
+    fn new(tol: f64) -> Grid {
+        // log2 only guesses the exponent; the loops make it exact.
+        let mut cell = pow2(tol.log2().ceil().clamp(-1074.0, 1023.0) as i32);
+        while cell < tol && cell < pow2(1023) {
+            cell *= 2.0;
+        }
+        while cell / 2.0 >= tol && cell / 2.0 > 0.0 {
+            cell /= 2.0;
+        }
+        Grid {
+            cell,
+            reach: if cell >= tol { 1 } else { 2 },
+            exact_from: cell * pow2(54),
+        }
+    }
+
+    fn axis(&self, x: f64) -> Axis {
+        if x.abs() >= self.exact_from {
+            Axis::Exact(x.to_bits())
+        } else if x.abs() < self.cell {
+            // Decided by sign: the quotient could be subnormal (inexact); -0.0 is cell 0.
+            Axis::Cell(if x < 0.0 { -1 } else { 0 })
+        } else {
+            Axis::Cell((x / self.cell).floor() as i64)
+        }
+    }
+
+    /// The keys of the axis values a point within `tol` of one keyed `a` can have.
+    fn around(&self, a: Axis) -> impl Iterator<Item = Axis> {
+        let (lo, hi, exact) = match a {
+            Axis::Cell(c) => (c - self.reach, c + self.reach, None),
+            Axis::Exact(b) => (0, 0, Some(b)),
+        };
+        (lo..=hi).map(move |c| exact.map_or(Axis::Cell(c), Axis::Exact))
+    }
+}
+
+/// 2^e for e in -1074..=1023, exactly (subnormal below -1022).
+fn pow2(e: i32) -> f64 {
+    if e >= -1022 {
+        f64::from_bits(((e + 1023) as u64) << 52)
+    } else {
+        f64::from_bits(1u64 << (e + 1074))
+    }
+}
+
+/// [`tolerance_groups`], and the number of distance tests it made. Every group's first
+/// vertex lies more than `tol` from every other's, so a cell holds a bounded number of groups
+/// whatever the coordinates: O(V) expected, at most 27 cells probed per vertex (cells are keyed
+/// without overflow; far from the origin, where floats are coarser than `tol`, by the exact
+/// coordinate). Distances are compared in units of the cell (exact: a power of two), so
+/// neither `tol^2` nor a squared distance under- or overflows.
+fn tolerance_grid(positions: &[[f64; 3]], tol: f64) -> (Vec<u32>, u64) {
+    let grid = Grid::new(tol);
+    let key = |p: &[f64; 3]| p.map(|x| grid.axis(x));
+    let t = tol / grid.cell;
+    let t2 = t * t;
+    // key -> first group in that cell; `chain[g]` -> next group in the same cell.
+    let mut head: HashMap<[Axis; 3], u32> = HashMap::new();
     let mut chain: Vec<u32> = Vec::new();
     let mut rep: Vec<[f64; 3]> = Vec::new();
     // The vertex that started each group, and each vertex's group leader.
     let mut rep_vertex: Vec<u32> = Vec::new();
     let mut first = Vec::with_capacity(positions.len());
+    let mut tests = 0u64;
     for (i, p) in positions.iter().enumerate() {
-        let c = cell(p);
+        let c = key(p);
         let mut best = u32::MAX;
-        for dx in -1i64..=1 {
-            for dy in -1i64..=1 {
-                for dz in -1i64..=1 {
-                    let key = [
-                        c[0].saturating_add(dx),
-                        c[1].saturating_add(dy),
-                        c[2].saturating_add(dz),
-                    ];
-                    let mut g = head.get(&key).copied().unwrap_or(u32::MAX);
+        for kx in grid.around(c[0]) {
+            for ky in grid.around(c[1]) {
+                for kz in grid.around(c[2]) {
+                    let mut g = head.get(&[kx, ky, kz]).copied().unwrap_or(u32::MAX);
                     while g != u32::MAX {
                         let q = rep[g as usize];
-                        let d = [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
-                        if d[0] * d[0] + d[1] * d[1] + d[2] * d[2] <= tol2 && g < best {
+                        let d = [0, 1, 2].map(|k| (p[k] - q[k]) / grid.cell);
+                        tests += 1;
+                        if d[0] * d[0] + d[1] * d[1] + d[2] * d[2] <= t2 && g < best {
                             best = g;
                         }
                         g = chain[g as usize];
@@ -457,7 +524,7 @@ fn tolerance_groups(positions: &[[f64; 3]], tol: f64) -> Vec<u32> {
         }
         first.push(rep_vertex[best as usize]);
     }
-    first
+    (first, tests)
 }
 
 #[cfg(test)]
@@ -628,6 +695,94 @@ mod tests {
         ];
         let w = weld_by_position(&p, &[], 0.1).unwrap();
         assert_eq!(w.remap, vec![0, 0, 1, 2]);
+    }
+
+    /// The definition the grid implements: each vertex joins the lowest-numbered group whose
+    /// first vertex is within `tol` (compared as the grid compares, in units of its cell).
+    fn brute_groups(positions: &[[f64; 3]], tol: f64) -> Vec<u32> {
+        let c = Grid::new(tol).cell;
+        let t2 = (tol / c) * (tol / c);
+        let mut reps: Vec<usize> = Vec::new();
+        let mut first = Vec::new();
+        for (i, p) in positions.iter().enumerate() {
+            let within = |q: &[f64; 3]| {
+                let d = [0, 1, 2].map(|k| (p[k] - q[k]) / c);
+                d[0] * d[0] + d[1] * d[1] + d[2] * d[2] <= t2
+            };
+            match reps.iter().find(|&&r| within(&positions[r])) {
+                Some(&r) => first.push(r as u32),
+                None => {
+                    reps.push(i);
+                    first.push(i as u32);
+                }
+            }
+        }
+        first
+    }
+
+    #[test]
+    fn tolerance_grid_matches_its_definition_at_every_magnitude() {
+        let mut rng = crate::mesh::shapes::Rng::new(11);
+        for (centre, tol) in [
+            (0.0f64, 0.1f64),
+            (1e18, 1e-6),
+            (1e10, 1e-12),
+            (1e300, 1e290),
+            (-3e15, 0.25),
+            (1.0, 1e-320),
+            (0.0, 1.7e308),
+            (1e-300, 1e-310),
+        ] {
+            let mut p: Vec<[f64; 3]> = Vec::new();
+            for _ in 0..400 {
+                // Clusters a few tolerances wide, some points a few ulps apart.
+                let base: [f64; 3] = std::array::from_fn(|_| centre * (1.0 + rng.uniform() * 1e-12));
+                for _ in 0..3 {
+                    let q: [f64; 3] = std::array::from_fn(|k| {
+                        let x = base[k] + (rng.uniform() - 0.5) * 3.0 * tol.min(1e307);
+                        if rng.uniform() < 0.3 {
+                            f64::from_bits(base[k].to_bits() + (rng.uniform() * 3.0) as u64)
+                        } else if x.is_finite() {
+                            x
+                        } else {
+                            base[k]
+                        }
+                    });
+                    p.push(q);
+                }
+            }
+            assert_eq!(tolerance_groups(&p, tol), brute_groups(&p, tol), "{centre:e} {tol:e}");
+        }
+    }
+
+    #[test]
+    fn tolerance_grid_is_linear_whatever_the_coordinates() {
+        // Distinct points along a line far from the origin, or spaced far wider than a tiny
+        // tolerance: the grid once saturated its cell index there and put every point in one
+        // cell (n^2 / 2 distance tests).
+        let n = 20_000;
+        let cases: [(f64, f64, f64); 4] = [
+            (1e18, 256.0, 1e-6),
+            (1e10, 4e-6, 1e-12),
+            (-1e300, 1e285, 1.0),
+            (0.0, 1e-3, 1e-300),
+        ];
+        for (start, step, tol) in cases {
+            let p: Vec<[f64; 3]> = (0..n)
+                .map(|i| [start + i as f64 * step, start, 0.5 * step * (i % 3) as f64])
+                .collect();
+            let (first, tests) = tolerance_grid(&p, tol);
+            assert!(first.iter().enumerate().all(|(i, &f)| f as usize == i), "{start:e} {tol:e}");
+            assert!(tests <= 4 * n as u64, "{start:e} {tol:e}: {tests} distance tests for {n} points");
+        }
+        // Many points within one tolerance merge into a bounded number of groups, so the tests
+        // stay linear too.
+        let mut rng = crate::mesh::shapes::Rng::new(3);
+        let p: Vec<[f64; 3]> = (0..n)
+            .map(|_| std::array::from_fn(|_| 1e18 + rng.uniform() * 4096.0))
+            .collect();
+        let (_, tests) = tolerance_grid(&p, 1000.0);
+        assert!(tests <= 200 * n as u64, "{tests} distance tests for {n} points");
     }
 
     #[test]
