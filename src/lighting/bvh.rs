@@ -54,6 +54,17 @@ pub struct Bvh {
     index: Vec<u32>,
     /// Subtracted from every position before storing (bounding-box centre, f64).
     origin: [f64; 3],
+    /// Triangle tests one query may make ([`test_budget`]).
+    budget: u32,
+}
+
+/// Triangle tests one query may make over `t` stored triangles: far above what any ray on a
+/// mesh whose triangles do not overlap needs (a ray meets O(sqrt T) leaves even when it grazes
+/// a flat, dense surface), so results there are exact; it bounds what overlapping triangles
+/// (a self-overlapping polygon's fan, which no box can separate) cost: without it every
+/// ray tests every one of them.
+fn test_budget(t: usize) -> u32 {
+    (1024.0 + 16.0 * (t as f64).sqrt()).min(u32::MAX as f64) as u32
 }
 
 const LEAF_MAX: usize = 4;
@@ -114,10 +125,18 @@ impl Bvh {
             .map(|p| std::array::from_fn(|k| (p[k] - origin[k]) as f32))
             .collect();
         let mut items: Vec<(u32, Bounds, [f32; 3])> = Vec::with_capacity(triangles.len());
+        // Coincident triangles (the same three corners, in any order) are one surface to a
+        // ray: only the lowest-numbered is kept, so a soup of copies costs what one costs.
+        let mut seen = std::collections::HashSet::new();
         for (i, t) in triangles.iter().enumerate() {
             let [a, b, c] = t.map(|v| p32[v as usize]);
             let n = cross3(sub3(b, a), sub3(c, a));
             if !(dot3(n, n) > 0.0 && dot3(n, n).is_finite()) {
+                continue;
+            }
+            let mut corners = [a, b, c].map(|p| p.map(f32::to_bits));
+            corners.sort_unstable();
+            if !seen.insert(corners) {
                 continue;
             }
             let mut bb = Bounds::EMPTY;
@@ -141,6 +160,7 @@ impl Bvh {
             tris: Vec::with_capacity(items.len()),
             index: Vec::with_capacity(items.len()),
             origin,
+            budget: test_budget(items.len()),
         };
         for (i, _, _) in &items {
             let [a, b, c] = triangles[*i as usize].map(|v| p32[v as usize]);
@@ -165,20 +185,29 @@ impl Bvh {
     }
 
     /// The nearest hit of the ray `o + t d` with `t_min < t < t_max` (`o` from [`Bvh::local`],
-    /// `d` unit length), either side of a triangle; `None` if there is none.
+    /// `d` unit length), either side of a triangle; `None` if there is none. A ray whose
+    /// candidates exceed the test budget (overlapping triangles only) gets the nearest hit
+    /// among those it tested (`None` if none of them is hit).
     pub fn closest(&self, o: [f32; 3], d: [f32; 3], t_min: f32, t_max: f32) -> Option<Hit> {
-        self.traverse(o, d, t_min, t_max, false)
+        self.traverse(o, d, t_min, t_max, false).hit
     }
 
     /// Whether any triangle is hit with `t_min < t < t_max` (shadow / occlusion query; stops
-    /// at the first hit found).
+    /// at the first hit found). A ray whose candidates exceed the test budget (overlapping
+    /// triangles only) counts as occluded, as by clutter that dense.
     pub fn occluded(&self, o: [f32; 3], d: [f32; 3], t_min: f32, t_max: f32) -> bool {
-        self.traverse(o, d, t_min, t_max, true).is_some()
+        let q = self.traverse(o, d, t_min, t_max, true);
+        q.hit.is_some() || q.exhausted
     }
 
-    fn traverse(&self, o: [f32; 3], d: [f32; 3], t_min: f32, t_max: f32, any: bool) -> Option<Hit> {
+    fn traverse(&self, o: [f32; 3], d: [f32; 3], t_min: f32, t_max: f32, any: bool) -> Query {
+        let mut q = Query {
+            hit: None,
+            tests: 0,
+            exhausted: false,
+        };
         if self.index.is_empty() {
-            return None;
+            return q;
         }
         // A zero component becomes 1e-30 so the inverse is finite: a ray lying in a box face
         // then gives 0 * 1e30 = 0, never 0 * inf = NaN.
@@ -191,10 +220,18 @@ impl Bvh {
         let mut stack = [(0u32, 0f32); STACK];
         let mut sp = 0usize;
         let mut node = 0usize;
-        slab(&self.nodes[0], o, inv, t_min, t_far)?;
+        if slab(&self.nodes[0], o, inv, t_min, t_far).is_none() {
+            return q;
+        }
         loop {
             let n = &self.nodes[node];
             if n.count > 0 {
+                if q.tests + n.count > self.budget {
+                    q.exhausted = true;
+                    q.hit = best;
+                    return q;
+                }
+                q.tests += n.count;
                 for i in n.first as usize..(n.first + n.count) as usize {
                     if let Some((t, u, v)) = self.intersect(i, o, d, t_min, t_far) {
                         t_far = t;
@@ -205,7 +242,8 @@ impl Bvh {
                             v,
                         });
                         if any {
-                            return best;
+                            q.hit = best;
+                            return q;
                         }
                     }
                 }
@@ -237,7 +275,8 @@ impl Bvh {
             // Pop the next node still in front of the nearest hit.
             loop {
                 if sp == 0 {
-                    return best;
+                    q.hit = best;
+                    return q;
                 }
                 sp -= 1;
                 let (c, t_enter) = stack[sp];
@@ -279,6 +318,15 @@ impl Bvh {
         let t = dot3(e2, q) * inv;
         (t > t_min && t < t_max).then_some((t, u, v))
     }
+}
+
+/// One query's answer and what it cost.
+struct Query {
+    hit: Option<Hit>,
+    /// Triangle tests made.
+    tests: u32,
+    /// Stopped at the test budget before the answer was certain.
+    exhausted: bool,
 }
 
 /// Entry distance of the ray into a node's box, if it meets the box within (t_min, t_max).
@@ -465,6 +513,114 @@ mod tests {
         let h = b.closest([0.0; 3], [0.0, 0.0, 1.0], 0.0, 10.0).unwrap();
         assert!((h.t - 1.0).abs() < 0.01, "{}", h.t);
         assert!(!b.occluded([0.0; 3], [0.0, 0.0, 1.0], 0.0, 0.9));
+    }
+
+    fn unit(mut d: [f32; 3]) -> [f32; 3] {
+        let l = dot3(d, d).sqrt();
+        d.iter_mut().for_each(|x| *x /= l);
+        d
+    }
+
+    #[test]
+    fn coincident_copies_cost_what_one_triangle_costs() {
+        let p = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+        let orders = [[0, 1, 2], [1, 2, 0], [2, 1, 0], [0, 2, 1]];
+        let soup: Vec<[u32; 3]> = (0..20_000).map(|i| orders[i % 4]).collect();
+        let b = Bvh::build(&p, &soup);
+        assert_eq!(b.triangle_count(), 1);
+        let o = b.local([0.25, 0.25, 1.0]);
+        let h = b.closest(o, [0.0, 0.0, -1.0], 0.0, 10.0).unwrap();
+        assert_eq!((h.triangle, h.t), (0, 1.0));
+        assert_eq!(b.traverse(o, [0.0, 0.0, -1.0], 0.0, 10.0, false).tests, 1);
+    }
+
+    /// A polygon winding `turns` times around the unit circle, fanned from its first corner:
+    /// `n - 2` triangles that overlap everywhere (no box separates them).
+    fn self_overlapping_fan(n: usize, turns: f64) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
+        let p = (0..n)
+            .map(|i| {
+                let a = std::f64::consts::TAU * turns * i as f64 / n as f64;
+                [a.cos(), a.sin(), 0.0]
+            })
+            .collect();
+        let t = (1..n as u32 - 1).map(|i| [0, i, i + 1]).collect();
+        (p, t)
+    }
+
+    #[test]
+    fn overlapping_triangles_cost_a_bounded_number_of_tests_per_ray() {
+        let (p, t) = self_overlapping_fan(40_000, 997.0);
+        let mut b = Bvh::build(&p, &t);
+        let n = b.triangle_count();
+        let mut rng = Rng::new(5);
+        let rays: Vec<([f32; 3], [f32; 3])> = (0..200)
+            .map(|_| {
+                let o = [(rng.uniform() - 0.5) as f32, (rng.uniform() - 0.5) as f32, 2.0];
+                let d = unit([(rng.uniform() - 0.5) as f32 * 0.2, 0.1, -1.0]);
+                (o, d)
+            })
+            .collect();
+        let worst = |b: &Bvh, any: bool| {
+            rays.iter()
+                .map(|&(o, d)| b.traverse(o, d, 0.0, 10.0, any).tests)
+                .max()
+                .unwrap()
+        };
+        let bound = test_budget(n);
+        assert!(worst(&b, false) <= bound && worst(&b, true) <= bound);
+        assert!((bound as usize) < n / 4, "the budget bounds the cost: {bound} for {n}");
+        // What a ray reports is still a hit of the plane (the nearest among those tested),
+        // and a ray that meets that many candidates counts as occluded.
+        for &(o, d) in &rays {
+            if let Some(h) = b.closest(o, d, 0.0, 10.0) {
+                assert!((o[2] + h.t * d[2]).abs() < 1e-5);
+            }
+            assert!(b.occluded(o, d, 0.0, 10.0));
+        }
+        // Without the budget a closest-hit query tests most triangles of the fan.
+        b.budget = u32::MAX;
+        let unbounded = worst(&b, false);
+        assert!(unbounded as usize > n / 8, "{unbounded} tests of {n}");
+    }
+
+    #[test]
+    fn no_ray_on_a_mesh_without_overlaps_reaches_the_budget() {
+        // A fine sphere and a dense flat grid seen at grazing angles: every answer is exact
+        // (brute force) and the worst ray stays far below the budget.
+        let s = icosphere(5, 1.0);
+        let k = 300usize;
+        let grid_p: Vec<[f64; 3]> = (0..k * k)
+            .map(|i| [(i % k) as f64 / k as f64, (i / k) as f64 / k as f64, 0.0])
+            .collect();
+        let mut grid_t = Vec::new();
+        for y in 0..k as u32 - 1 {
+            for x in 0..k as u32 - 1 {
+                let v = y * k as u32 + x;
+                grid_t.push([v, v + 1, v + k as u32]);
+                grid_t.push([v + 1, v + k as u32 + 1, v + k as u32]);
+            }
+        }
+        let mut rng = Rng::new(9);
+        for (p, t, grazing) in [(&s.mesh.positions, &s.mesh.triangles, false), (&grid_p, &grid_t, true)] {
+            let b = Bvh::build(p, t);
+            let mut worst = 0;
+            for _ in 0..2000 {
+                let (o, d) = if grazing {
+                    // Half of them in the plane itself: they cross every leaf on their way.
+                    let h = if rng.uniform() < 0.5 { 0.0 } else { 1e-3 };
+                    let o = [rng.uniform() as f32, -0.1, h * rng.uniform() as f32];
+                    (o, unit([(rng.uniform() - 0.5) as f32, 1.0, -h as f32]))
+                } else {
+                    let o: [f32; 3] = std::array::from_fn(|_| (rng.uniform() * 4.0 - 2.0) as f32);
+                    (o, unit(std::array::from_fn(|_| rng.normal() as f32)))
+                };
+                let q = b.traverse(o, d, 0.0, f32::INFINITY, false);
+                assert!(!q.exhausted);
+                assert_eq!(q.hit.map(|h| h.t), brute(&b, o, d));
+                worst = worst.max(q.tests);
+            }
+            assert!(worst * 4 < b.budget, "{worst} tests of {}", b.budget);
+        }
     }
 
     #[test]
