@@ -862,3 +862,85 @@ fn preview_of_a_surface_the_standard_model_already_matches_prints_a_sane_figure(
     assert!(longest <= 12, "a {longest}-character number in: {e}");
     assert!(e.contains("within one 8-bit step"), "{e}");
 }
+
+// ---- node scales ------------------------------------------------------------------------------------
+
+/// The unit sphere drawn through a chain of nodes with these uniform scales (root first).
+fn sphere_under(scales: &[f64]) -> Vec<u8> {
+    let mut b = sphere();
+    let n = scales.len();
+    let nodes: Vec<Value> = scales
+        .iter()
+        .enumerate()
+        .map(|(k, &s)| {
+            let mut node = json!({ "scale": [s, s, s] });
+            if k + 1 < n {
+                node["children"] = json!([k + 1]);
+            } else {
+                node["mesh"] = json!(0);
+            }
+            node
+        })
+        .collect();
+    b.json["nodes"] = json!(nodes);
+    b.json["scenes"][0]["nodes"] = json!([0]);
+    b.glb()
+}
+
+#[test]
+fn extreme_node_scales_bake_scale_free_values_or_are_refused_never_zeros() {
+    let dir = temp_dir("h3-node-scale");
+    let out = dir.join("o.glb");
+    let bake_values = |input: &Path, extra: &[&str]| -> Result<(Vec<f32>, Value), String> {
+        let mut args = vec!["bake", s(input), "-o", s(&out), "-q"];
+        args.extend_from_slice(extra);
+        let o = run(&args);
+        if !o.status.success() {
+            let e = fails(&o, &[]);
+            assert!(!out.exists());
+            return Err(e);
+        }
+        let j = read_json_any(&out);
+        let acc = j["meshes"][0]["primitives"][0]["attributes"]["_CURVATURE"]
+            .as_u64()
+            .unwrap() as usize;
+        let v = read_f32_accessor(&j, &glb_bin(&out).unwrap(), acc);
+        let rec = j["meshes"][0]["primitives"][0]["extras"]["curvbake"].clone();
+        let _ = std::fs::remove_file(&out);
+        Ok((v, rec))
+    };
+    let plain = dir.join("plain.glb");
+    std::fs::write(&plain, sphere_under(&[1.0])).unwrap();
+    let (reference, _) = bake_values(&plain, &["--normalize", "bbox"]).unwrap();
+    assert!(reference.iter().all(|&x| x > 1.0), "the unit sphere's H x diagonal");
+    for scales in [
+        vec![1e-100],
+        vec![1e-80],
+        vec![1e80],
+        vec![1e100],
+        vec![1e-30, 1e-30, 1e-30],
+        vec![1e30, 1e30, 1e30],
+    ] {
+        let input = dir.join("scaled.glb");
+        std::fs::write(&input, sphere_under(&scales)).unwrap();
+        let s: f64 = scales.iter().product();
+        // Values per world unit would be ~1/s: refused, with what to do.
+        let e = bake_values(&input, &[]).unwrap_err();
+        assert!(e.contains("scaled.glb") && e.contains("world units across"), "{s:e}: {e}");
+        assert!(e.contains("--normalize bbox"), "{e}");
+        // Scale-free values are the unscaled sphere's, and the record's length is in world units.
+        let (v, rec) = bake_values(&input, &["--normalize", "bbox"]).unwrap_or_else(|e| panic!("{s:e}: {e}"));
+        assert_eq!(v, reference, "{s:e}");
+        let factor = rec["normalization"]["factor"].as_f64().unwrap();
+        let diag = 2.0 * 3f64.sqrt();
+        assert!((factor / (diag * s) - 1.0).abs() < 0.05, "{s:e}: factor {factor:e}");
+    }
+    // Moderate scales still bake in world units: H of the unit sphere drawn at s is 1/s.
+    for s in [1e-20, 1e20] {
+        let input = dir.join("moderate.glb");
+        std::fs::write(&input, sphere_under(&[s])).unwrap();
+        let (v, _) = bake_values(&input, &[]).unwrap();
+        let mean = v.iter().map(|&x| x as f64).sum::<f64>() / v.len() as f64;
+        assert!((mean * s - 1.0).abs() < 0.05, "{s:e}: mean H {mean:e}");
+    }
+}

@@ -379,6 +379,7 @@ fn bake_group(doc: &mut Document, ctx: &GroupCtx, state: &mut BakeState) -> Resu
         )
     }
     .context("welding")?;
+    gg.scale = space::estimate_scale(&welded.mesh.positions, ctx.space, &opts.curvature)?;
     space::apply(&mut welded.mesh.positions, gg.scale);
     // A large mesh whose vertex numbering has no locality is renumbered spatially (the weld's
     // remap follows), which makes its estimate about 3x faster at 1M vertices; surface-ordered
@@ -401,7 +402,15 @@ fn bake_group(doc: &mut Document, ctx: &GroupCtx, state: &mut BakeState) -> Resu
     check_finite(&curv.mean, "mean curvature")?;
     state.notes.extend(warnings.iter().cloned());
     fits_f32(&curv.mean, "mean curvature", &welded.mesh.positions, opts)?;
-    let factor = curv.normalization_factor;
+    // Estimated in mesh units (an extreme world scale): the scale-free values hold as they are,
+    // and the normalisation length is the world one.
+    let mut factor = curv.normalization_factor;
+    if gg.scale != ctx.space.scale {
+        factor *= ctx.space.scale;
+        if !(factor.is_finite() && factor > 0.0) {
+            bail!("the mesh's bounding-box diagonal in world units ({factor:e}) is beyond the range of 64-bit floats");
+        }
+    }
     let scatter = |v: &[f64]| -> Vec<f64> { welded.remap.iter().map(|&w| v[w as usize]).collect() };
     let mean = scatter(&curv.mean);
     let principal = if opts.curvature.principal

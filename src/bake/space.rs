@@ -104,6 +104,52 @@ pub fn apply(positions: &mut [[f64; 3]], scale: f64) {
     }
 }
 
+/// Bounding-box diagonals, in bake units, at which the estimate runs in bake units: the range
+/// of 32-bit positions (what a glTF mesh holds in its own units, where the estimators are
+/// tested); beyond it their squares and higher powers under- or overflow.
+const ESTIMATE_EXTENT: (f64, f64) = (f32::MIN_POSITIVE as f64, f32::MAX as f64);
+
+/// The scale the estimate's positions get (mesh units -> estimate units): the bake's own
+/// (`space.scale`) when the mesh is then [`ESTIMATE_EXTENT`] across; beyond, mesh units (1)
+/// when the values are scale-free (`--normalize bbox` with a relative neighbourhood: the same
+/// in any units), else an error naming the extent, so an extreme node scale never gives
+/// silent fallback zeros. Cost: O(n).
+pub fn estimate_scale(
+    positions: &[[f64; 3]],
+    space: &Space,
+    opts: &crate::curvature::Options,
+) -> Result<f64> {
+    use crate::curvature::{Neighborhood, Normalize};
+    let s = space.scale;
+    if s == 1.0 || positions.is_empty() {
+        return Ok(s);
+    }
+    let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+    for p in positions {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    let diag = (0..3).map(|k| hi[k] - lo[k]).fold(0.0f64, f64::hypot);
+    let extent = diag * s;
+    if diag == 0.0 || (ESTIMATE_EXTENT.0..=ESTIMATE_EXTENT.1).contains(&extent) {
+        return Ok(s);
+    }
+    let scale_free = opts.normalize == Normalize::BBox
+        && !matches!(opts.neighborhood, Neighborhood::Radius(_));
+    if scale_free && extent.is_finite() && extent > 0.0 {
+        return Ok(1.0);
+    }
+    bail!(
+        "drawn at a world scale of {s:e}, the mesh is {extent:e} world units across, outside the \
+         {:e} to {:e} curvbake estimates at: pass --normalize bbox (scale-free values, without an \
+         absolute --radius) or --space mesh",
+        ESTIMATE_EXTENT.0,
+        ESTIMATE_EXTENT.1
+    );
+}
+
 /// Relative difference under which two uniform scales count as one (as for non-uniform axes).
 const AGREE: f64 = 1e-4;
 
