@@ -238,6 +238,22 @@ struct Staged {
     mode: Mode,
 }
 
+/// An exclusive advisory lock on a folder (`flock`), held until dropped: curvbake processes
+/// committing into one folder take turns, so what each one replaced is exactly what it reads
+/// back. `None` where the file system cannot lock (then commits are unordered, as before).
+pub fn lock_folder(dir: &Path) -> Option<File> {
+    let f = File::open(dir).ok()?;
+    #[cfg(unix)]
+    {
+        use std::os::unix::io::AsRawFd;
+        // SAFETY: flock on a descriptor this function owns; it blocks until granted.
+        if unsafe { libc::flock(f.as_raw_fd(), libc::LOCK_EX) } != 0 {
+            return None;
+        }
+    }
+    Some(f)
+}
+
 /// A set of files written all-or-nothing; see the module docs. Dropping an uncommitted
 /// transaction removes its temporary files and the folders it created.
 #[derive(Default)]
@@ -359,7 +375,15 @@ impl Transaction {
     /// Moves every staged file into place, in staging order. On any failure, every step
     /// already taken is undone (replaced files restored, new files removed, created folders
     /// removed) and the error returned.
-    pub fn commit(mut self) -> Result<()> {
+    pub fn commit(self) -> Result<()> {
+        self.commit_keeping_replaced().map(drop)
+    }
+
+    /// [`Transaction::commit`], returning for each destination it replaced (dst, a hard-link
+    /// backup of the file that was there), so the caller can read what it replaced; the
+    /// backups are removed when the list is dropped. A file system without hard links gives
+    /// no backup.
+    pub fn commit_keeping_replaced(mut self) -> Result<Vec<(PathBuf, tempfile::TempPath)>> {
         let staged = std::mem::take(&mut self.staged);
         let mut undo: Vec<Undo> = Vec::new();
         let mut result = Ok(());
@@ -384,10 +408,16 @@ impl Transaction {
                     Undo::Nothing => {}
                 }
             }
-            return result; // Drop removes the created folders.
+            return result.map(|_| Vec::new()); // Drop removes the created folders.
         }
         self.created_dirs.clear();
-        Ok(())
+        Ok(undo
+            .into_iter()
+            .filter_map(|u| match u {
+                Undo::Restore(backup, dst) => Some((dst, backup)),
+                _ => None,
+            })
+            .collect())
     }
 }
 

@@ -944,3 +944,67 @@ fn extreme_node_scales_bake_scale_free_values_or_are_refused_never_zeros() {
         assert!((mean * s - 1.0).abs() < 0.05, "{s:e}: mean H {mean:e}");
     }
 }
+
+// ---- superseded .bin files ---------------------------------------------------------------------------
+
+fn bins(dir: &Path) -> Vec<String> {
+    names(dir).into_iter().filter(|n| n.ends_with(".bin")).collect()
+}
+
+#[test]
+fn rebaking_a_gltf_leaves_one_pair_and_keeps_a_bin_something_else_references() {
+    let dir = temp_dir("h3-bins");
+    let input = dir.join("in.glb");
+    std::fs::write(&input, seam_split_sphere(true).glb()).unwrap();
+    let out_dir = dir.join("out");
+    std::fs::create_dir(&out_dir).unwrap();
+    let out = out_dir.join("o.gltf");
+    // A user's file that only looks like one of ours, referenced by nothing: never touched.
+    std::fs::write(out_dir.join("o.0badf00d.bin"), b"mine").unwrap();
+    let mine = 1;
+    for smooth in ["0", "1", "2", "3", "3", "4"] {
+        let o = run(&["bake", s(&input), "-o", s(&out), "-q", "--smooth", smooth]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let uri = check_pair(&out).unwrap();
+        assert_eq!(bins(&out_dir).len(), 1 + mine, "--smooth {smooth}: {:?}", names(&out_dir));
+        assert!(bins(&out_dir).contains(&uri));
+    }
+    // In place: the replaced .gltf was the input, its bin goes with it.
+    let o = run(&["bake", s(&out), "-o", s(&out), "-q", "--overwrite-input", "--smooth", "6"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let uri = check_pair(&out).unwrap();
+    assert_eq!(bins(&out_dir).len(), 1 + mine, "{:?}", names(&out_dir));
+    // A copy of the .gltf references the current bin: a re-bake keeps it for the copy.
+    std::fs::copy(&out, out_dir.join("copy.gltf")).unwrap();
+    let o = run(&["bake", s(&input), "-o", s(&out), "-q", "--smooth", "7"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(check_pair(&out_dir.join("copy.gltf")).unwrap(), uri);
+    assert_ne!(check_pair(&out).unwrap(), uri);
+    assert_eq!(bins(&out_dir).len(), 2 + mine, "{:?}", names(&out_dir));
+    assert_eq!(std::fs::read(out_dir.join("o.0badf00d.bin")).unwrap(), b"mine");
+    // Concurrent bakes into one .gltf leave one pair once they are done.
+    std::fs::remove_file(out_dir.join("copy.gltf")).unwrap();
+    let procs: Vec<_> = (0..8)
+        .map(|k| {
+            Command::new(bin())
+                .args(["bake", s(&input), "-o", s(&out), "-q", "--smooth", &(k % 5).to_string()])
+                .stderr(Stdio::piped())
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    for p in procs {
+        let o = p.wait_with_output().unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    let o = run(&["bake", s(&input), "-o", s(&out), "-q", "--smooth", "9"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let current = check_pair(&out).unwrap();
+    let mut left: Vec<String> = bins(&out_dir).into_iter().filter(|b| *b != current).collect();
+    left.sort();
+    // Besides the pair: the user's file, and the bin the copy kept (no bake replaced a .gltf
+    // that referenced it since).
+    let mut expected = vec!["o.0badf00d.bin".to_string(), uri];
+    expected.sort();
+    assert_eq!(left, expected);
+}

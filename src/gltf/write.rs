@@ -219,6 +219,8 @@ pub struct Plan<'a> {
     /// Identity of every destination so far, with what it is (for "same file" errors).
     outputs: Vec<(FileId, String)>,
     protected: Vec<FileId>,
+    /// The output replaces the input (an in-place bake).
+    replaces_input: bool,
     dir: PathBuf,
     /// Notes for the user (see [`write()`]).
     pub notes: Vec<String>,
@@ -253,12 +255,14 @@ fn prepare_inner<'a>(doc: &'a Document, path: &Path, opts: &WriteOptions) -> Res
     // not use): name it.
     let (json, bin_bytes) =
         finish_parts(doc, format, &bin_name).with_context(|| doc.path.display())?;
-    let protected = opts
+    let protected: Vec<FileId> = opts
         .protected
         .iter()
         .filter_map(|p| FileId::of(p).ok())
         .collect();
+    let replaces_input = FileId::of(path).is_ok_and(|id| protected.contains(&id));
     let mut plan = Plan {
+        replaces_input,
         format,
         path: path.to_path_buf(),
         json,
@@ -365,8 +369,90 @@ impl Plan<'_> {
                 tx.stage_bytes(&self.path, Mode::Replace, &text)?;
             }
         }
-        tx.commit()
+        // Bakes into one folder commit in turn, so the .gltf each one replaced (and whose bin
+        // it may remove) is exactly the one it read back.
+        let _lock = (self.format == Format::Gltf).then(|| files::lock_folder(&self.dir));
+        let replaced = tx.commit_keeping_replaced()?;
+        if self.format == Format::Gltf {
+            if let Some((_, old)) = replaced.iter().find(|(d, _)| *d == self.path) {
+                self.remove_superseded_bins(old);
+            }
+        }
+        Ok(())
     }
+
+    /// Once a `.gltf` output has replaced an earlier one (`old`: the replaced file), removes
+    /// the `.bin` files that one referenced and this one does not: only a name this tool gives
+    /// (`<stem>.<8 hex>.bin` beside the output), only a regular file, never one the input uses
+    /// (unless the input was the replaced file), and never one another `.gltf` in the folder
+    /// mentions. Best effort: a bin that cannot be checked or removed is left.
+    fn remove_superseded_bins(&self, old: &Path) {
+        let Some(stem) = self.path.file_stem().and_then(|s| s.to_str()) else {
+            return;
+        };
+        let new_bin = self.bin.as_ref().map(|(p, _)| p.as_path());
+        let Ok(old_json) = files::read_regular(old, MAX_SCANNED_GLTF)
+            .map_err(drop)
+            .and_then(|b| serde_json::from_slice::<Value>(&b).map_err(drop))
+        else {
+            return;
+        };
+        for b in super::array(&old_json, "buffers") {
+            let Some(uri) = b.get("uri").and_then(Value::as_str) else {
+                continue;
+            };
+            if !is_our_bin_name(stem, uri) {
+                continue;
+            }
+            let bin = self.dir.join(uri);
+            let regular = std::fs::symlink_metadata(&bin).is_ok_and(|m| m.file_type().is_file());
+            if !regular || Some(bin.as_path()) == new_bin {
+                continue;
+            }
+            let protected = FileId::of(&bin).is_ok_and(|id| self.protected.contains(&id));
+            if (protected && !self.replaces_input) || self.mentioned_elsewhere(uri) {
+                continue;
+            }
+            let _ = std::fs::remove_file(&bin);
+        }
+    }
+
+    /// True when a `.gltf` in the output folder other than the output mentions `name` (or
+    /// cannot be read to tell).
+    fn mentioned_elsewhere(&self, name: &str) -> bool {
+        let Ok(entries) = std::fs::read_dir(&self.dir) else {
+            return true;
+        };
+        let needle = name.as_bytes();
+        for e in entries {
+            let Ok(e) = e else { return true };
+            let p = e.path();
+            let gltf = p
+                .extension()
+                .and_then(|x| x.to_str())
+                .is_some_and(|x| x.eq_ignore_ascii_case("gltf"));
+            if !gltf || p == self.path {
+                continue;
+            }
+            match files::read_regular(&p, MAX_SCANNED_GLTF) {
+                Ok(bytes) if !bytes.windows(needle.len()).any(|w| w == needle) => {}
+                _ => return true,
+            }
+        }
+        false
+    }
+}
+
+/// Largest `.gltf` read when looking for references to a superseded bin (a larger one is
+/// taken to reference it, so the bin is kept).
+const MAX_SCANNED_GLTF: u64 = 256 << 20;
+
+/// True for `<stem>.<8 lowercase hex digits>.bin`, the name [`prepare`] gives a `.gltf`'s bin.
+fn is_our_bin_name(stem: &str, uri: &str) -> bool {
+    uri.strip_prefix(stem)
+        .and_then(|r| r.strip_prefix('.'))
+        .and_then(|r| r.strip_suffix(".bin"))
+        .is_some_and(|h| h.len() == 8 && h.bytes().all(|c| matches!(c, b'0'..=b'9' | b'a'..=b'f')))
 }
 
 /// A 64-bit FNV-1a hash over 8-byte words (not cryptographic): names a .bin by its content.
