@@ -1008,3 +1008,60 @@ fn rebaking_a_gltf_leaves_one_pair_and_keeps_a_bin_something_else_references() {
     expected.sort();
     assert_eq!(left, expected);
 }
+
+// ---- COLOR_1 continuity ------------------------------------------------------------------------------
+
+#[test]
+fn color1_and_portable_never_write_color_1_without_color_0() {
+    let dir = temp_dir("h3-color1");
+    let input = dir.join("in.glb");
+    std::fs::write(&input, sphere().glb()).unwrap();
+    let out = dir.join("o.glb");
+    let attrs = |j: &Value| j["meshes"][0]["primitives"][0]["attributes"].clone();
+    let bake = |input: &Path, extra: &[&str]| -> Value {
+        let mut args = vec!["bake", s(input), "-o", s(&out), "-q"];
+        args.extend_from_slice(extra);
+        let o = run(&args);
+        assert!(o.status.success(), "{extra:?}: {}", stderr(&o));
+        read_json_any(&out)
+    };
+    for pack in ["color1", "portable"] {
+        let j = bake(&input, &["--pack", pack]);
+        let a = attrs(&j);
+        let c0 = a["COLOR_0"].as_u64().unwrap_or_else(|| panic!("{pack}: no COLOR_0 beside COLOR_1: {a}")) as usize;
+        assert!(a["COLOR_1"].is_u64());
+        // White: the base colour is left as it is.
+        let white = read_f32_accessor(&j, &glb_bin(&out).unwrap(), c0);
+        let vertices = j["accessors"][a["POSITION"].as_u64().unwrap() as usize]["count"].as_u64().unwrap();
+        assert_eq!(white.len() as u64, 3 * vertices);
+        assert!(white.iter().all(|&x| x == 1.0), "{pack}");
+        assert_eq!(j["accessors"][c0]["type"], "VEC3");
+        let rec = &j["meshes"][0]["primitives"][0]["extras"]["curvbake"];
+        assert_eq!(rec["neutral_color_0"].as_u64(), Some(c0 as u64), "{pack}");
+        // Re-baking the output in place keeps one white COLOR_0; a switch to another pack
+        // removes it with COLOR_1, and so does a switch to color:r (which creates its own).
+        let again = dir.join("again.glb");
+        std::fs::copy(&out, &again).unwrap();
+        let j2 = bake(&again, &["--pack", pack]);
+        assert_eq!(j2["accessors"].as_array().unwrap().len(), j["accessors"].as_array().unwrap().len());
+        assert!(attrs(&j2)["COLOR_0"].is_u64());
+        let j3 = bake(&again, &["--pack", "custom"]);
+        let a3 = attrs(&j3);
+        assert!(a3.get("COLOR_0").is_none() && a3.get("COLOR_1").is_none(), "{pack} -> custom: {a3}");
+        let j4 = bake(&again, &["--pack", "color:r"]);
+        let rec4 = &j4["meshes"][0]["primitives"][0]["extras"]["curvbake"];
+        assert_eq!(rec4["replaced"]["COLOR_0"], Value::Null, "curvbake's white is not the user's colour");
+        assert!(attrs(&j4).get("COLOR_1").is_none());
+    }
+    // A primitive with its own vertex colours keeps them, untouched, beside COLOR_1.
+    let mut b = sphere();
+    let n = b.json["accessors"][0]["count"].as_u64().unwrap() as usize;
+    let colours: Vec<[f64; 3]> = (0..n).map(|i| [0.2, (i % 7) as f64 / 7.0, 0.9]).collect();
+    let ca = b.vec3(&colours);
+    b.json["meshes"][0]["primitives"][0]["attributes"]["COLOR_0"] = json!(ca);
+    let coloured = dir.join("coloured.glb");
+    std::fs::write(&coloured, b.glb()).unwrap();
+    let j = bake(&coloured, &["--pack", "color1"]);
+    assert_eq!(attrs(&j)["COLOR_0"].as_u64(), Some(ca as u64));
+    assert!(j["meshes"][0]["primitives"][0]["extras"]["curvbake"].get("neutral_color_0").is_none());
+}

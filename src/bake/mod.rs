@@ -227,6 +227,9 @@ fn drop_replaced(doc: &mut Document, state: &mut BakeState) -> Result<()> {
             if let Some(c) = rec.companion.as_mut() {
                 c.accessor = at(c.accessor);
             }
+            if let Some(c) = rec.neutral_color_0.as_mut() {
+                *c = at(*c);
+            }
             for m in rec.morph_targets.iter_mut().flatten() {
                 m.accessor = at(m.accessor);
             }

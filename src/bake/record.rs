@@ -36,6 +36,7 @@
 //! | `replaced` | `{COLOR_0: integer or null}` | colour packing: the user's COLOR_0 accessor before curvbake (null: curvbake created COLOR_0) |
 //! | `code` | `{code, decode, value}` | `color1`: the fixed COLOR_1 code (decoding never needs it) |
 //! | `companion` | `{attribute, accessor, code}` | `portable`: the COLOR_1 written beside `_CURVATURE_SF` |
+//! | `neutral_color_0` | integer | `color1`/`portable` on a primitive without vertex colours: the white COLOR_0 accessor written so that COLOR_1 does not stand alone (glTF requires COLOR_0 before COLOR_1; white leaves the base colour as it is) |
 //! | `normalization` | `{mode, factor, units}` | `none`/`bbox`/`length=L`; raw values (1/`space` units) were multiplied by `factor` |
 //! | `space` | `{mode, scale, instances, reason?}` | `world`: positions were multiplied by `scale` (the instances' uniform world scale) before estimating; `mesh`: not (why, when world was asked for) |
 //! | `method` | string | `quadric` or `cotan` |
@@ -78,6 +79,8 @@ pub struct BakeRecord {
     pub code: Option<FixedCode>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub companion: Option<CompanionRecord>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub neutral_color_0: Option<usize>,
     pub normalization: Normalization,
     /// Absent in records written before `--space` existed (then: mesh units).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -506,6 +509,19 @@ impl BakeRecord {
         for m in self.morph_targets.iter().flatten() {
             extra(Some(m.target), &self.attribute, &comps[..1]);
         }
+        // The white COLOR_0 beside COLOR_1: ours only while it is the recorded, all-white one.
+        if let Some(c) = self.neutral_color_0.filter(|_| pack.scale_free()) {
+            let white = attribute_index(pj, None, "COLOR_0") == Some(c)
+                && float_data(doc, cache, (c, n), &[3], 0).is_ok_and(|(_, lo, hi)| (lo, hi) == (1.0, 1.0));
+            if white {
+                out.push(RecordEntry {
+                    target: None,
+                    name: "COLOR_0".into(),
+                    accessor: c,
+                    components: 3,
+                });
+            }
+        }
         Ok(out)
     }
 }
@@ -631,6 +647,8 @@ pub(super) struct RecordInputs<'a> {
     pub encoding: Option<Encoding>,
     /// Colour packing only: the user's COLOR_0 accessor before curvbake (None: created).
     pub color_original: Option<usize>,
+    /// `color1`/`portable`: the white COLOR_0 written beside COLOR_1, if any.
+    pub neutral_color_0: Option<usize>,
     pub factor: f64,
     /// The units the group was baked in.
     pub space: &'a super::Space,
@@ -672,6 +690,7 @@ pub(super) fn build_record(r: &RecordInputs, pj: &Value) -> BakeRecord {
             accessor: index(&pj["attributes"][c]),
             code: FixedCode::color1(),
         }),
+        neutral_color_0: r.neutral_color_0,
         normalization: Normalization {
             mode: n.to_string(),
             factor: r.factor,

@@ -4,7 +4,7 @@
 //! morph-delta attributes; stale entries of an earlier bake removed; then the record and the
 //! per-primitive report.
 
-use super::group::{BakeState, GroupCtx, GroupGeometry};
+use super::group::{BakeState, GroupCtx, GroupGeometry, Prim};
 use super::record::{self, AutoRecord, BakeRecord, Range, RecordEntry, RecordInputs, RecordStatus};
 use super::report::{fallback_counts, PrimitiveReport, Stats, Timings};
 use crate::curvature::auto::AutoChoice;
@@ -53,6 +53,8 @@ struct Written {
     fallbacks: Vec<(String, usize)>,
     /// Colour packing: the user's COLOR_0 before any curvbake bake.
     color_original: Option<usize>,
+    /// The white COLOR_0 written beside COLOR_1 ([`neutral_color_0`]).
+    neutral_color_0: Option<usize>,
 }
 
 /// Accessors written so far in this group, keyed so shared sources share one accessor.
@@ -64,6 +66,8 @@ struct Dedupe {
     principal: Vec<(usize, usize)>,
     /// POSITION accessor -> `portable`'s COLOR_1 accessor.
     companion: Vec<(usize, usize)>,
+    /// POSITION accessor -> white COLOR_0 accessor.
+    neutral: Vec<(usize, usize)>,
     /// (POSITION accessor, delta identity) -> delta accessor.
     morph: Vec<((usize, usize), usize)>,
 }
@@ -234,6 +238,12 @@ fn write_member(
     if est.values.principal.is_some() {
         now.push((None, principal_name.clone()));
     }
+    // COLOR_1 needs a COLOR_0 beside it: white when the primitive has none (or ours).
+    let needs_neutral = opts.pack.scale_free()
+        && (pj["attributes"].get("COLOR_0").is_none() || prev.ours(None, "COLOR_0").is_some());
+    if needs_neutral {
+        now.push((None, "COLOR_0".to_string()));
+    }
     now.extend(
         baked_targets(&est.values.morphs)
             .into_iter()
@@ -288,6 +298,11 @@ fn write_member(
         };
         set_attribute(doc, p.mesh, p.prim, None, cn, ca)?;
     }
+    let neutral = if needs_neutral {
+        Some(neutral_color_0(doc, p, hi - lo, (&mut prev, &now), dedupe).with_context(c)?)
+    } else {
+        None
+    };
     if let Some((k1, k2)) = &est.values.principal {
         let pa = match find(&dedupe.principal, p.position) {
             Some(a) => a,
@@ -328,7 +343,31 @@ fn write_member(
         stats: Stats::default(),
         fallbacks: Vec::new(),
         color_original,
+        neutral_color_0: neutral,
     })
+}
+
+/// Writes (or reuses) the white COLOR_0 of a `color1`/`portable` primitive that has no vertex
+/// colours: glTF requires COLOR_0 before COLOR_1, and a white one leaves the base colour as it
+/// is (viewers multiply only COLOR_0 into it). One per POSITION accessor.
+fn neutral_color_0(
+    doc: &mut Document,
+    p: &Prim,
+    vertices: usize,
+    (prev, now): (&mut Previous, &[(Option<usize>, String)]),
+    dedupe: &mut Dedupe,
+) -> Result<usize> {
+    let a = match find(&dedupe.neutral, p.position) {
+        Some(a) => a,
+        None => {
+            let slot = prev.slot(None, "COLOR_0", now);
+            let a = append::push_f32(doc, &vec![1.0; 3 * vertices], 3, "VEC3", slot)?;
+            dedupe.neutral.push((p.position, a));
+            a
+        }
+    };
+    set_attribute(doc, p.mesh, p.prim, None, "COLOR_0", a)?;
+    Ok(a)
 }
 
 /// The main attribute's data and component count: plain (custom, texcoord) or COLOR_0 with
@@ -410,6 +449,7 @@ fn write_record(
             },
             encoding: enc,
             color_original: w.color_original,
+            neutral_color_0: w.neutral_color_0,
             factor: est.values.factor,
             space: ctx.space,
             welded_vertices: est.welded.mesh.positions.len(),

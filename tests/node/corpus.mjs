@@ -25,6 +25,8 @@ export const VARIANTS = [
   { name: 'texcoord1', ext: '.glb', args: ['--pack', 'texcoord:1'] },
   { name: 'color_r', ext: '.gltf', args: ['--pack', 'color:r', '--replace-vertex-colors'] },
   { name: 'principal', ext: '.glb', args: ['--principal'] },
+  { name: 'color1', ext: '.glb', args: ['--pack', 'color1'] },
+  { name: 'portable', ext: '.gltf', args: ['--pack', 'portable'] },
   { name: 'morph', ext: '.glb', args: ['--morph-targets'], onlyIf: hasMorphTargets },
 ];
 

@@ -77,7 +77,7 @@ test('corpus is not empty and covers every source and variant', () => {
   assert.ok(labels.some((l) => l.includes('gltf-samples/')), 'Khronos samples');
   assert.ok(labels.some((l) => l.includes('real-meshes/')), 'real OBJ meshes');
   assert.ok(labels.some((l) => l.includes('generated star_prism.obj')), 'generated OBJ case');
-  for (const v of ['glb', 'gltf', 'texcoord1', 'color_r', 'principal', 'morph']) {
+  for (const v of ['glb', 'gltf', 'texcoord1', 'color_r', 'principal', 'morph', 'color1', 'portable']) {
     assert.ok(
       corpus.entries.some((e) => e.variant.name === v && e.result.ok),
       `variant ${v} baked at least once`,
