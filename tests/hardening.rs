@@ -1065,3 +1065,42 @@ fn color1_and_portable_never_write_color_1_without_color_0() {
     assert_eq!(attrs(&j)["COLOR_0"].as_u64(), Some(ca as u64));
     assert!(j["meshes"][0]["primitives"][0]["extras"]["curvbake"].get("neutral_color_0").is_none());
 }
+
+// ---- in-place re-bakes ---------------------------------------------------------------------------------
+
+#[test]
+fn rebakes_in_place_give_the_bytes_of_one_and_alternating_settings_stay_bounded() {
+    let dir = temp_dir("h3-rebake");
+    let input = dir.join("in.glb");
+    std::fs::write(&input, seam_split_sphere(true).glb()).unwrap();
+    let file = dir.join("f.glb");
+    let bake = |args: &[&str]| {
+        let mut all = vec!["bake", s(&file), "-o", s(&file), "-q", "--overwrite-input"];
+        all.extend_from_slice(args);
+        let o = run(&all);
+        assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+        std::fs::read(&file).unwrap()
+    };
+    for settings in [&[][..], &["--principal"][..], &["--pack", "portable"][..], &["--pack", "color:r"][..]] {
+        std::fs::copy(&input, &file).unwrap();
+        let once = bake(settings);
+        for _ in 0..3 {
+            assert_eq!(bake(settings), once, "{settings:?}: a re-bake changed the bytes");
+        }
+    }
+    // Twenty re-bakes alternating pack, --principal and the estimator: the file stops growing
+    // once every layout has been written once.
+    std::fs::copy(&input, &file).unwrap();
+    let cycle: [&[&str]; 4] = [
+        &["--principal"],
+        &["--pack", "texcoord:1", "--smooth", "3"],
+        &["--pack", "portable"],
+        &["--preset", "fast"],
+    ];
+    let mut sizes = Vec::new();
+    for k in 0..20 {
+        sizes.push(bake(cycle[k % 4]).len());
+    }
+    assert_eq!(sizes[8..12], sizes[16..20], "sizes per re-bake: {sizes:?}");
+    assert!(sizes.iter().max().unwrap() < &(2 * sizes[0]), "{sizes:?}");
+}

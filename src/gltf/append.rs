@@ -1,6 +1,8 @@
 //! New float accessors appended to buffer 0: bytes 4-byte aligned at the end of the buffer,
 //! a bufferView with target ARRAY_BUFFER, an accessor with exact min/max, and the buffer's
-//! `byteLength` updated. Existing bytes are never moved or changed.
+//! `byteLength` updated. Existing bytes are never moved or changed, except those of an
+//! accessor being rewritten whose bufferView nothing else uses (a re-bake's own): its new
+//! bytes go where the old ones were when they fit, or replace them at the buffer's end.
 
 use super::fields::usize_field;
 use super::Document;
@@ -122,6 +124,30 @@ fn view_exclusive_to(doc: &Document, acc: usize) -> Option<usize> {
     (view.get("buffer")?.as_u64()? == 0).then_some(bv)
 }
 
+/// (offset, length, whether no other view of buffer 0 reaches past it) of bufferView `bv` of
+/// buffer 0, when it is 4-byte aligned and no other view overlaps it.
+fn old_bytes(doc: &Document, bv: usize) -> Option<(usize, usize, bool)> {
+    let range = |w: &Value| -> Option<(usize, usize)> {
+        let off = w.get("byteOffset").map_or(Some(0), Value::as_u64)? as usize;
+        let len = w.get("byteLength")?.as_u64()? as usize;
+        Some((off, off.checked_add(len)?))
+    };
+    let views = doc.array("bufferViews");
+    let (off, end) = range(views.get(bv)?)?;
+    let mut last = true;
+    for (i, w) in views.iter().enumerate() {
+        if i == bv || w.get("buffer").and_then(Value::as_u64) != Some(0) {
+            continue;
+        }
+        let (w_off, w_end) = range(w)?;
+        if w_off < end && w_end > off {
+            return None;
+        }
+        last &= w_end <= off;
+    }
+    (off % 4 == 0).then_some((off, end - off, last))
+}
+
 /// Appends `values` (element-major, `components` per element) as a float accessor of `kind`
 /// ("SCALAR", "VEC2", "VEC3", "VEC4") and returns its index.
 ///
@@ -153,15 +179,31 @@ pub fn push_f32(
     let count = values.len() / components;
     let reuse_view = replace.and_then(|a| view_exclusive_to(doc, a));
 
-    let buf = &mut doc.buffers[0];
     let declared = usize_field(&doc.json["buffers"][0], "byteLength")?;
-    if declared != buf.len() {
+    if declared != doc.buffers[0].len() {
         bail!(
             "internal: buffer 0 byteLength {declared} != its {} bytes",
-            buf.len()
+            doc.buffers[0].len()
         );
     }
-    let offset = append_aligned(buf, &f32_bytes(values));
+    let bytes = f32_bytes(values);
+    // The old bytes of an exclusive view being rewritten: reused when the new ones fit (so a
+    // re-bake with the same settings leaves the buffer as it was), dropped when they end the
+    // buffer; otherwise they stay (dead) and the new bytes are appended. Never when another
+    // view holds any of them.
+    let old = reuse_view.and_then(|bv| old_bytes(doc, bv));
+    let buf = &mut doc.buffers[0];
+    let offset = match old {
+        Some((off, len, _)) if off + len <= buf.len() && bytes.len() <= len => {
+            buf[off..off + bytes.len()].copy_from_slice(&bytes);
+            off
+        }
+        Some((off, len, last)) if last && off <= buf.len() && (off + len + 3) & !3 >= buf.len() => {
+            buf.truncate(off);
+            append_aligned(buf, &bytes)
+        }
+        _ => append_aligned(buf, &bytes),
+    };
     let new_len = buf.len();
     doc.json["buffers"][0]["byteLength"] = json!(new_len);
 

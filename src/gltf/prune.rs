@@ -85,11 +85,50 @@ pub fn remove_unreferenced_accessors(
     dead.sort_unstable();
     dead.dedup();
     if !dead.is_empty() {
+        let dead_ranges: Vec<(usize, usize)> =
+            dead.iter().filter_map(|&v| buffer0_range(doc, v)).collect();
         let views = renumbering(doc.array("bufferViews").len(), &dead);
         renumber_view_refs(&mut doc.json, &views);
         retain(at(&mut doc.json, &["bufferViews"]), &views);
+        trim_dead_tail(doc, &dead_ranges);
     }
     Some(new_index)
+}
+
+/// (start, end) of bufferView `v`'s bytes when it is a view of buffer 0.
+fn buffer0_range(doc: &Document, v: usize) -> Option<(usize, usize)> {
+    let w = doc.array("bufferViews").get(v)?;
+    if w.get("buffer").and_then(Value::as_u64) != Some(0) {
+        return None;
+    }
+    let off = w.get("byteOffset").map_or(Some(0), Value::as_u64)? as usize;
+    let len = w.get("byteLength")?.as_u64()? as usize;
+    Some((off, off.checked_add(len)?))
+}
+
+/// Cuts from buffer 0 the bytes of removed views (`dead`) that end it (with their alignment
+/// padding) and that no remaining view reaches, so removed accessors do not keep growing a
+/// file that is re-baked again and again.
+fn trim_dead_tail(doc: &mut Document, dead: &[(usize, usize)]) {
+    let live_end = (0..doc.array("bufferViews").len())
+        .filter_map(|v| buffer0_range(doc, v))
+        .map(|(_, e)| e)
+        .max()
+        .unwrap_or(0);
+    let Some(len) = doc.buffers.first().map(Vec::len) else {
+        return;
+    };
+    let mut end = len;
+    while let Some(&(off, _)) = dead
+        .iter()
+        .find(|&&(off, e)| off < end && e <= end && (e + 3) & !3 >= end && off >= live_end)
+    {
+        end = off;
+    }
+    if end < len {
+        doc.buffers[0].truncate(end);
+        doc.json["buffers"][0]["byteLength"] = serde_json::json!(end);
+    }
 }
 
 /// `new[old]`: the index after removing `gone` (sorted), None for a removed one.
