@@ -27,7 +27,7 @@ pub struct BakeArgs {
     /// .gltf/.glb/.obj files) or globs (`*`, `?` in the file name).
     #[arg(required = true, value_name = "INPUT")]
     pub inputs: Vec<PathBuf>,
-    /// Output .glb or .gltf (format by extension; .gltf writes <stem>.bin beside it).
+    /// Output .glb or .gltf (format by extension; .gltf writes <stem>.<hash8>.bin beside it).
     #[arg(
         short,
         long,

@@ -191,7 +191,7 @@ impl Options {
     ///
     /// - `Fast`: degree-2 quadric on the 2-ring, unweighted (the seed paper's fit, and
     ///   libigl's); the fastest fit, but a 2-ring is too small to average noise out.
-    /// - `Balanced` (default): the `Fast` fit followed by 15 plain area-weighted Laplacian
+    /// - `Balanced`: the `Fast` fit followed by 15 plain area-weighted Laplacian
     ///   smoothing steps (step 0.5), for scanned, noisy or coarse meshes; about 1.25x `Fast`.
     /// - `Accurate`: degree-4 jet on the 3-ring, Gaussian weights, for clean (CAD, procedural,
     ///   subdivided) meshes; it amplifies noise.

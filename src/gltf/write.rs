@@ -1,9 +1,9 @@
 //! [`Document`] -> .glb or .gltf(+.bin) on disk, atomically.
 //!
-//! Buffer policy (documented in README): the bake appends to buffer 0, so buffer 0 is the one
+//! Buffer policy (documented in docs/output-format.md): the bake appends to buffer 0, so buffer 0 is the one
 //! buffer the writer re-homes; its bytes are written unchanged with the new data after them.
 //! - .glb output: buffer 0 becomes the BIN chunk (its `uri`, if any, is removed).
-//! - .gltf output: buffer 0 is written to `<output stem>.bin` beside the output and its `uri`
+//! - .gltf output: buffer 0 is written to `<stem>.<hash8>.bin` beside the output and its `uri`
 //!   set to that name; a data-URI buffer 0 is thereby moved into the .bin.
 //! - .glb output also moves every other data-URI buffer into the BIN chunk (bufferViews
 //!   re-pointed, see `merge_data_uri_buffers`): a GLB should not carry data URIs.
