@@ -1,12 +1,12 @@
 // The pipeline-tool matrix (pipeline-tools.mjs) run with the pinned glTF-Transform and gltfpack:
-// the facts the README states about each tool are asserted here, and the README's generated
+// the facts docs/engines.md states about each tool are asserted here, and its generated
 // table must equal what this run measures, so it cannot go stale (regenerate with
-// `node tests/node/pipeline-tools.mjs --write-readme`).
+// `node tests/node/pipeline-tools.mjs --write-docs`).
 
 import { test, before } from 'node:test';
 import assert from 'node:assert/strict';
 import { PACKS, labelOf } from './packs.mjs';
-import { TOOLS, key, markdown, readmeSection, runMatrix } from './pipeline-tools.mjs';
+import { TOOLS, key, markdown, docSection, runMatrix } from './pipeline-tools.mjs';
 
 let m;
 before(async () => {
@@ -113,8 +113,8 @@ test('--pack color1: gltfpack keeps the COLOR_1 code exactly with every flag set
   assert.ok(cell('glTF-Transform', 'copy', 'color1').maxRel < 2e-4);
 });
 
-test('the README table is what this run measured', () => {
-  const section = readmeSection();
-  assert.ok(section !== null, 'README.md has the pipeline-tools section markers');
-  assert.equal(section, markdown(m), 'README table is stale: run `node tests/node/pipeline-tools.mjs --write-readme`');
+test('the docs/engines.md table is what this run measured', () => {
+  const section = docSection();
+  assert.ok(section !== null, 'docs/engines.md has the pipeline-tools section markers');
+  assert.equal(section, markdown(m), 'docs/engines.md table is stale: run `node tests/node/pipeline-tools.mjs --write-docs`');
 });
