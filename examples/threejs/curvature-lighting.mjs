@@ -105,7 +105,7 @@ export function threeAttributeName(semantic) {
   return { POSITION: 'position', NORMAL: 'normal', COLOR_0: 'color' }[semantic] ?? semantic.toLowerCase();
 }
 
-/** The fixed scale-free COLOR_1 code of `--pack color1` / `portable` (README *Output format*):
+/** The fixed scale-free COLOR_1 code of `--pack color1` / `portable` (docs/output-format.md):
  *  q = 256 round(255 r) + round(255 g), k = sinh((2 q / 65535 - 1) asinh(1e4)). Exact after any
  *  8-bit (or finer) quantisation of the colour; needs no record. */
 export function decodeColor1(r, g) {
@@ -168,8 +168,8 @@ export function useBakedCurvature(geometry, BufferAttribute, record = geometry.u
 }
 
 /**
- * The `scale` for parameters tuned on scale-free values (curvbake's defaults are, see README
- * *Shading*), from the record's normalisation: values baked with `--normalize bbox` or
+ * The `scale` for parameters tuned on scale-free values (curvbake's defaults are, see
+ * docs/shading.md), from the record's normalisation: values baked with `--normalize bbox` or
  * `length=L` are scale-free already (1); a raw bake (`none`, 1/mesh units) is multiplied by the
  * mesh's bounding-box diagonal `diagonal` (mesh units), as `--normalize bbox` would, times the
  * recorded world scale when the bake was in world units (`space.mode` 'world', 1/world units).

@@ -2,7 +2,7 @@
 // Babylon.js (NullEngine, @babylonjs/loaders). Each consumer's values are decoded the way an
 // application would (three: geometry attribute + the record GLTFLoader puts in
 // geometry.userData; Babylon: vertex data kind) and compared per vertex, matched by position,
-// with the reference custom bake. The asserted facts are the README's engine table.
+// with the reference custom bake. The asserted facts are the engine table of docs/engines.md.
 
 import { test, after } from 'node:test';
 import assert from 'node:assert/strict';

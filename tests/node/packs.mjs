@@ -39,7 +39,7 @@ const affine = (channel) => ({
   bound: exact,
 });
 
-/** The fixed scale-free COLOR_1 code of `--pack color1` (README *Output format*), decoded
+/** The fixed scale-free COLOR_1 code of `--pack color1` (docs/output-format.md), decoded
  *  from the channels as read: k = sinh((2 q / 65535 - 1) asinh(1e4)), q = 256 round(255 r) +
  *  round(255 g). Needs no record. */
 export function color1Decode(element) {

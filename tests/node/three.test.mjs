@@ -75,7 +75,7 @@ for (const entry of corpus.entries) {
         }
       }
       // three turns on vertexColors whenever COLOR_0 exists: with --pack color:* the curvature
-      // tints the material unless the app turns it off (README engine note).
+      // tints the material unless the app turns it off (docs/engines.md).
       if (record.attribute === 'COLOR_0') assert.equal(mesh.material.vertexColors, true, `${key}: vertexColors`);
       // Principal curvatures too, when written.
       const principalName = Object.keys(prim.attributes).find((n) => n.endsWith('_PRINCIPAL'));
@@ -92,7 +92,7 @@ for (const entry of corpus.entries) {
       }
 
       // Morph deltas (--morph-targets): in the file per target, but three.js only loads
-      // POSITION/NORMAL/COLOR_0 morph attributes, so it drops them (README engine note).
+      // POSITION/NORMAL/COLOR_0 morph attributes, so it drops them (docs/engines.md).
       for (const [t, target] of (prim.targets ?? []).entries()) {
         if (target[record.attribute] === undefined) continue;
         const delta = readAccessor(asset, target[record.attribute]);

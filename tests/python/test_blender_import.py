@@ -116,7 +116,7 @@ SRGB_SLOPE_AT_1 = 2.4 / 1.055
 
 
 def color1_decode(rgb: np.ndarray) -> np.ndarray:
-    """The fixed COLOR_1 code (README *Output format*): k from the r and g channels."""
+    """The fixed COLOR_1 code (docs/output-format.md): k from the r and g channels."""
     byte = np.round(np.clip(rgb[:, :2], 0, 1) * 255)
     q = byte[:, 0] * 256 + byte[:, 1]
     return np.sinh((2 * q / 65535 - 1) * np.arcsinh(1e4))

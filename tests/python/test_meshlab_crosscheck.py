@@ -125,7 +125,7 @@ def test_quadric_2ring_correlates_with_meshlab_on_real_meshes(name, tmp_path, cu
 @pytest.fixture(scope="module")
 def analytic_export(tmp_path_factory, curvbake_exe):
     out = tmp_path_factory.mktemp("meshlab-export")
-    # The five regular surfaces (the peer comparison the README reports).
+    # The five regular surfaces (the peer comparison of bench/results/peers.md).
     M.run_curvbake("bench", "--sizes", "10k", "--noise", "0,0.05,0.2", "--repeats", "1",
                    "--surfaces", "sphere,ellipsoid,torus,cylinder,saddle",
                    "--only", ",".join(PRESETS + [TWO_RING]), "--export-settings", ",".join(PRESETS + [TWO_RING]),
