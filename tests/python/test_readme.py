@@ -115,3 +115,26 @@ def test_document_links_resolve(doc: str):
         elif fragment and dest.suffix == ".md" and fragment not in anchors(dest):
             broken.append(f"{target}: no heading '#{fragment}' in {dest.relative_to(REPO)}")
     assert not broken, f"{doc}: broken links:\n" + "\n".join(broken)
+
+
+def help_text(exe: Path, *args: str) -> str:
+    proc = subprocess.run([str(exe), *args, "--help"], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    return proc.stdout
+
+
+def test_guide_documents_every_command_and_flag(curvbake_exe: Path):
+    """docs/guide.md names every subcommand and every flag that `curvbake <command> --help` lists."""
+    guide = (REPO / "docs" / "guide.md").read_text(encoding="utf-8")
+    top = help_text(curvbake_exe)
+    commands = re.findall(r"^  ([a-z][a-z-]*)\s{2,}", top.split("Commands:", 1)[1].split("Options:", 1)[0], re.M)
+    commands = [c for c in commands if c != "help"]
+    assert len(commands) >= 5, top
+    missing = []
+    for command in commands:
+        if f"`curvbake {command}" not in guide and f"## `curvbake {command}`" not in guide:
+            missing.append(f"curvbake {command}")
+        for flag in re.findall(r"^\s+(?:-\w, )?(--[a-z][a-z0-9-]*)", help_text(curvbake_exe, command), re.M):
+            if flag not in ("--help", "--version") and f"`{flag}" not in guide:
+                missing.append(f"curvbake {command} {flag}")
+    assert not missing, "docs/guide.md does not document: " + ", ".join(missing)
