@@ -8,12 +8,19 @@ use serde_json::{json, Map, Value};
 /// Summary statistics of baked values.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Stats {
+    /// Smallest value.
     pub min: f64,
+    /// Largest value.
     pub max: f64,
+    /// 1st percentile (nearest rank).
     pub p1: f64,
+    /// 5th percentile.
     pub p5: f64,
+    /// Median.
     pub p50: f64,
+    /// 95th percentile.
     pub p95: f64,
+    /// 99th percentile.
     pub p99: f64,
 }
 
@@ -64,30 +71,42 @@ impl Stats {
 /// Seconds spent per stage (for the group a primitive was baked in).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Timings {
+    /// Reading the group's accessors into f64 arrays.
     pub decode: f64,
+    /// Welding by position (and the spatial renumbering, when it ran).
     pub weld: f64,
+    /// The curvature estimate on the welded mesh.
     pub estimate: f64,
+    /// Morph-target curvature deltas.
     pub morph: f64,
+    /// Encoding the values and appending the accessors.
     pub write: f64,
 }
 
 /// What happened to one primitive.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PrimitiveReport {
+    /// Index of the mesh in `meshes`.
     pub mesh: usize,
+    /// Index of the primitive in the mesh.
     pub primitive: usize,
+    /// The mesh's `name`, if it has one.
     pub mesh_name: Option<String>,
     /// `None` when baked, else why it was skipped.
     pub skipped: Option<String>,
     /// Index of the group (primitives welded together); shared by its members.
     pub group: Option<usize>,
+    /// Vertex count of this primitive (its POSITION accessor's count).
     pub vertices: usize,
     /// Welded vertex count of the whole group.
     pub welded_vertices: usize,
     /// (fallback kind, count) over this primitive's vertices; only non-zero kinds.
     pub fallbacks: Vec<(String, usize)>,
+    /// Statistics of the values baked for this primitive.
     pub stats: Stats,
+    /// Seconds per stage of the primitive's group.
     pub timings: Timings,
+    /// The accessor the values were written to (`None` when skipped).
     pub accessor: Option<usize>,
     /// `--preset auto`: what it measured and chose (the record's `auto`).
     pub auto: Option<super::record::AutoRecord>,
@@ -99,18 +118,23 @@ pub struct PrimitiveReport {
 /// The bake report (`--report FILE.json` writes [`Report::to_json`]).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Report {
+    /// One entry per primitive of the document, in mesh then primitive order.
     pub primitives: Vec<PrimitiveReport>,
+    /// Nodes that scale a mesh non-uniformly (its curvature is then baked in mesh units).
     pub non_uniform_instances: Vec<nodes::NonUniformInstance>,
     /// True when some material called for effects, so only those primitives were baked.
     pub effects_filter: bool,
+    /// Things worth knowing that need no action (printed as notes).
     pub notes: Vec<String>,
     /// Things the user must know (e.g. a mesh baked in mesh units because its instances
     /// disagree on its scale); printed as warnings even without -v.
     pub warnings: Vec<String>,
+    /// Per group: the factor the values were multiplied by (`--normalize`).
     pub normalization_factor: Vec<f64>,
 }
 
 impl Report {
+    /// How many primitives were baked (not skipped).
     pub fn baked(&self) -> usize {
         self.primitives
             .iter()

@@ -13,18 +13,27 @@ use crate::{bail, Context, Result};
 use rayon::prelude::*;
 use serde_json::Value;
 
+/// glTF `componentType` of signed 8-bit integers.
 pub const BYTE: u32 = 5120;
+/// glTF `componentType` of unsigned 8-bit integers.
 pub const UNSIGNED_BYTE: u32 = 5121;
+/// glTF `componentType` of signed 16-bit integers.
 pub const SHORT: u32 = 5122;
+/// glTF `componentType` of unsigned 16-bit integers.
 pub const UNSIGNED_SHORT: u32 = 5123;
+/// glTF `componentType` of unsigned 32-bit integers.
 pub const UNSIGNED_INT: u32 = 5125;
+/// glTF `componentType` of 32-bit floats.
 pub const FLOAT: u32 = 5126;
 
 /// An accessor's declared layout (from its JSON, validated).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Layout {
+    /// glTF `componentType` (one of the constants above).
     pub component_type: u32,
+    /// Integer components map to [0, 1] / [-1, 1] (`normalized: true`).
     pub normalized: bool,
+    /// Number of elements.
     pub count: usize,
     /// Components per element (SCALAR 1 ... MAT4 16).
     pub components: usize,
@@ -37,7 +46,9 @@ pub struct Layout {
 /// A decoded accessor: `count * components` values, element-major, as f64.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Decoded {
+    /// The accessor's layout.
     pub layout: Layout,
+    /// `count * components` values, element-major.
     pub values: Vec<f64>,
 }
 
@@ -380,9 +391,11 @@ fn for_each_sparse(
 /// Per-component value range of an accessor, as `inspect` shows it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ValueRange {
+    /// The accessor's layout.
     pub layout: Layout,
     /// Per-component minimum and maximum; empty when the accessor has no elements.
     pub min: Vec<f64>,
+    /// Per-component maximum (see `min`).
     pub max: Vec<f64>,
     /// Bytes of the file this read (for callers that budget repeated reads of aliased data).
     pub bytes_read: usize,

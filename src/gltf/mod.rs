@@ -68,6 +68,7 @@ pub struct Document {
     pub buffers: Vec<Vec<u8>>,
     /// The file this document was read from (for error messages and relative URIs).
     pub path: PathBuf,
+    /// What the document was read from (`.gltf`, `.glb` or `.obj`).
     pub kind: SourceKind,
 }
 

@@ -12,9 +12,13 @@ pub enum AccessorRef {
     /// `meshes[mesh].primitives[prim].attributes[name]` (`target: None`) or
     /// `.targets[t][name]` (`target: Some(t)`).
     Attribute {
+        /// Index in `meshes`.
         mesh: usize,
+        /// Index in the mesh's `primitives`.
         prim: usize,
+        /// The morph target, or `None` for the primitive's own attributes.
         target: Option<usize>,
+        /// The attribute semantic (`POSITION`, `_CURVATURE`, ...).
         name: String,
     },
     /// Anything else: indices, a skin, an animation sampler, an extension (described).

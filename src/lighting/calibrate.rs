@@ -34,13 +34,16 @@ use std::time::Instant;
 /// A material to calibrate and the effects to fit for it (their parameters are ignored).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Request {
+    /// Index in `materials`.
     pub material: usize,
+    /// The effects to fit.
     pub effects: Effects,
 }
 
 /// Calibration settings.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CalibrateOptions {
+    /// How the references are traced.
     pub rays: RayOptions,
     /// Candidate curvature radii, fractions of the diagonal (non-empty, each in (0, 1]).
     pub radii: Vec<f64>,
@@ -62,68 +65,91 @@ impl Default for CalibrateOptions {
 /// constant), and of the default parameters on the default bake's curvature.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EffectFit {
+    /// Weighted RMS of the fitted parameters against the reference.
     pub rms: f64,
     /// RMS of the parameters as written (the image-fitted `k` or `alpha`, see
     /// [`super::check`]) against the same reference; equal to `rms` for an ambient-only
     /// calibration; `None` when the effect is not turned on.
     pub written_rms: Option<f64>,
+    /// Weighted RMS of the best constant (no curvature dependence).
     pub constant_rms: f64,
+    /// That best constant.
     pub constant: f64,
+    /// Weighted RMS of the default parameters on the default bake's curvature.
     pub default_rms: f64,
 }
 
 /// Fit RMS of each effect at one candidate radius.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RadiusScore {
+    /// Curvature radius, a fraction of the diagonal.
     pub radius: f64,
+    /// Ambient fit RMS at this radius (when fitted).
     pub ambient_rms: Option<f64>,
+    /// Gain fit RMS at this radius (when fitted).
     pub gain_rms: Option<f64>,
 }
 
 /// One material's calibrated effects and how they were obtained.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MaterialCalibration {
+    /// Index in `materials`.
     pub material: usize,
+    /// The material's `name`, if it has one.
     pub name: Option<String>,
     /// The effects turned on (those of `fitted` that pass the shading check), for
     /// `C = -H * scale` with `H` baked by [`curvature_options`]`(curvature_radius)`.
     pub effects: Effects,
     /// The fitted parameters of every effect requested, and the ambient fit's `k`.
     pub fitted: Effects,
+    /// The ambient fit's scale `k` (with ambient attenuation requested).
     pub ambient_k: Option<f64>,
+    /// The curvature radius the parameters apply to (fraction of the diagonal).
     pub curvature_radius: f64,
     /// The ambient scale `k` (only with ambient attenuation).
     pub ambient_scale: Option<f64>,
+    /// How well the ambient attenuation fits the AO reference.
     pub ambient: Option<EffectFit>,
+    /// How well the diffuse gain fits the inscattering reference.
     pub gain: Option<EffectFit>,
     /// The shading check (with the diffuse gain requested): which of the fitted effects
     /// bring the image closer to the reference; `effects` holds only those.
     pub check: Option<ShadingCheck>,
+    /// The score of every candidate radius.
     pub radii: Vec<RadiusScore>,
     /// Welded vertices (with positive weight) the fit used.
     pub vertices: usize,
     /// `C = -H * scale` for the baked `H`: 1, or -1 for a mesh wound inside out.
     pub scale: f64,
+    /// How the references were traced.
     pub rays: RayOptions,
 }
 
 /// Wall time of each stage, seconds.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Timings {
+    /// Decoding and welding the meshes.
     pub decode: f64,
+    /// Tracing the AO and inscattering references.
     pub trace: f64,
+    /// Estimating the curvature at every candidate radius.
     pub curvature: f64,
+    /// The fits and the shading check.
     pub fit: f64,
 }
 
 /// Everything a calibration produced.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Outcome {
+    /// One entry per calibrated material.
     pub materials: Vec<MaterialCalibration>,
+    /// The radius chosen for the asset (fraction of the diagonal).
     pub curvature_radius: f64,
+    /// Wall time per stage.
     pub timings: Timings,
     /// Rays traced: AO / inscattering hemisphere rays, and shadow rays of the direct light.
     pub hemisphere_rays: u64,
+    /// Shadow rays of the direct light.
     pub shadow_rays: u64,
 }
 

@@ -29,9 +29,11 @@ pub struct CheckPoint {
     pub weight: f64,
     /// The model's ambient factor `k A_A(C)` and the reference AO (both 1 when not traced).
     pub ambient: f64,
+    /// The reference AO (1 when not traced).
     pub ao: f64,
     /// The model's diffuse factor `G_D(C)`.
     pub gain: f64,
+    /// The vertex's light-by-light direct and indirect sums.
     pub moments: LightMoments,
 }
 
@@ -39,9 +41,13 @@ pub struct CheckPoint {
 /// ambient attenuation alone, diffuse gain alone, both.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ShadingCheck {
+    /// The standard model (no effect).
     pub standard: f64,
+    /// Ambient attenuation alone.
     pub ambient: f64,
+    /// Diffuse gain alone.
     pub gain: f64,
+    /// Both effects.
     pub both: f64,
 }
 

@@ -40,23 +40,34 @@ pub fn best_constant(reference: &[f64], w: &[f64]) -> (f64, f64) {
 /// A fitted `k * A_A(C; lambda, gamma)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AmbientFit {
+    /// Curvature scale `lambda` of `A_A`.
     pub lambda: f64,
+    /// Exponent `gamma` of `A_A`.
     pub gamma: f64,
     /// Ambient scale `k` (folds into the ambient colour).
     pub k: f64,
+    /// Weighted RMS of the fit against the reference AO.
     pub rms: f64,
+    /// The best constant (the AO's weighted mean).
     pub constant: f64,
+    /// Weighted RMS of that constant.
     pub constant_rms: f64,
 }
 
 /// A fitted `G_D(C; alpha, mu, sigma)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GainFit {
+    /// Amplitude `alpha` of `G_D`.
     pub alpha: f64,
+    /// Centre offset `mu` of `G_D`.
     pub mu: f64,
+    /// Width `sigma` of `G_D`.
     pub sigma: f64,
+    /// Weighted RMS of the fit against the reference gain.
     pub rms: f64,
+    /// The best constant gain.
     pub constant: f64,
+    /// Weighted RMS of that constant.
     pub constant_rms: f64,
 }
 

@@ -22,6 +22,7 @@ use rayon::prelude::*;
 /// Direct irradiance per vertex and light: `D_j(p) = max(n . L_j, 0) * V(p + eps n, L_j)`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DirectLight {
+    /// Number of lights.
     pub lights: usize,
     /// `per_light[v * lights + j]`; 0 for a vertex without a normal.
     pub per_light: Vec<f32>,
@@ -87,12 +88,15 @@ pub struct Inscattering {
 pub struct LightMoments {
     /// Number of lights counted.
     pub lights: f64,
-    /// `sum_j D_j`, `sum_j D_j^2`.
+    /// `sum_j D_j`.
     pub d: f64,
+    /// `sum_j D_j^2`.
     pub dd: f64,
-    /// `sum_j E_j` (= the vertex's `indirect`), `sum_j D_j E_j`, `sum_j E_j^2`.
+    /// `sum_j E_j` (= the vertex's `indirect`).
     pub e: f64,
+    /// `sum_j D_j E_j`.
     pub de: f64,
+    /// `sum_j E_j^2`.
     pub ee: f64,
 }
 

@@ -63,6 +63,7 @@ pub struct RayOptions {
     pub ao_distance: f64,
     /// Lambertian albedo of the bounce.
     pub albedo: f64,
+    /// Seed of the per-vertex sample streams (results are a function of it and the input).
     pub seed: u64,
 }
 
@@ -96,9 +97,13 @@ impl RayOptions {
 /// A mesh ready for ray tracing: positions, triangles, unit vertex normals (zero where
 /// undefined), the hierarchy and the bounding-box diagonal.
 pub struct Surface {
+    /// The welded mesh.
     pub mesh: TriMesh,
+    /// Unit vertex normals, pointing outwards; zero where undefined.
     pub normals: Vec<[f64; 3]>,
+    /// The ray-tracing hierarchy over `mesh`.
     pub bvh: bvh::Bvh,
+    /// Bounding-box diagonal (mesh units).
     pub diagonal: f64,
     /// +1, or -1 when a closed mesh is wound inside out ([`orientation`]); `normals` are then
     /// already flipped to point outwards, and the curvature the estimator returns (signed by
@@ -137,6 +142,7 @@ impl Surface {
         RAY_OFFSET * self.diagonal
     }
 
+    /// Number of vertices.
     pub fn vertex_count(&self) -> usize {
         self.positions_len
     }

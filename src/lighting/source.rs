@@ -17,6 +17,7 @@ use serde_json::Value;
 pub struct MeshSource {
     /// Index in `meshes`.
     pub mesh: usize,
+    /// The mesh's `name`, if it has one.
     pub name: Option<String>,
     /// Welded positions and triangles (all triangle primitives, in primitive order) and the
     /// remap from the concatenated primitive vertices.

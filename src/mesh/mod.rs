@@ -20,17 +20,21 @@ use crate::{bail, Result};
 /// topology filters those out and counts them rather than failing.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct TriMesh {
+    /// Vertex positions.
     pub positions: Vec<[f64; 3]>,
+    /// Vertex indices, counter-clockwise seen from outside.
     pub triangles: Vec<[u32; 3]>,
 }
 
 impl TriMesh {
+    /// A mesh of these positions and triangles (not validated here: the stages check).
     pub fn new(positions: Vec<[f64; 3]>, triangles: Vec<[u32; 3]>) -> Self {
         TriMesh {
             positions,
             triangles,
         }
     }
+    /// Number of vertices.
     pub fn vertex_count(&self) -> usize {
         self.positions.len()
     }

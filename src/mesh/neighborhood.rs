@@ -67,6 +67,7 @@ pub struct Scratch {
 }
 
 impl Scratch {
+    /// An empty scratch; it grows to the largest neighbourhood gathered, then allocates no more.
     pub fn new() -> Self {
         Scratch::default()
     }

@@ -33,10 +33,12 @@ pub struct Topology {
     pub degenerate_triangles: usize,
     /// `neighbors[neighbor_offsets[v]..neighbor_offsets[v + 1]]`: edge neighbours of v, sorted.
     pub neighbor_offsets: Vec<u32>,
+    /// The neighbour lists, concatenated (see `neighbor_offsets`).
     pub neighbors: Vec<u32>,
     /// `vertex_triangles[triangle_offsets[v]..triangle_offsets[v + 1]]`: indices into
     /// `triangles` of the valid triangles using v, ascending.
     pub triangle_offsets: Vec<u32>,
+    /// The incident-triangle lists, concatenated (see `triangle_offsets`).
     pub vertex_triangles: Vec<u32>,
     /// Per-vertex bit set of [`BOUNDARY`], [`NON_MANIFOLD`], [`ISOLATED`].
     pub flags: Vec<u8>,
@@ -422,12 +424,15 @@ impl Topology {
         let (s, e) = (self.triangle_offsets[v], self.triangle_offsets[v + 1]);
         &self.vertex_triangles[s as usize..e as usize]
     }
+    /// `v` lies on an edge used by one valid triangle only.
     pub fn is_boundary(&self, v: usize) -> bool {
         self.flags[v] & BOUNDARY != 0
     }
+    /// `v` lies on an edge used by three or more valid triangles.
     pub fn is_non_manifold(&self, v: usize) -> bool {
         self.flags[v] & NON_MANIFOLD != 0
     }
+    /// `v` is in no valid triangle.
     pub fn is_isolated(&self, v: usize) -> bool {
         self.flags[v] & ISOLATED != 0
     }

@@ -5,10 +5,13 @@ use crate::mesh::{cross, normalized, sub};
 /// A pinhole camera looking at the mesh's bounding sphere from azimuth/elevation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Camera {
+    /// Eye position (world units).
     pub eye: [f64; 3],
     /// Unit forward, right and up vectors.
     pub forward: [f64; 3],
+    /// See `forward`.
     pub right: [f64; 3],
+    /// See `forward`.
     pub up: [f64; 3],
     /// `tan(fov / 2)`.
     pub tan_half: f64,

@@ -6,12 +6,16 @@ use crate::Result;
 /// An 8-bit RGB image, rows top to bottom.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Image {
+    /// Width in pixels.
     pub width: usize,
+    /// Height in pixels.
     pub height: usize,
+    /// 8-bit sRGB triples, row-major from the top-left pixel.
     pub rgb: Vec<u8>,
 }
 
 impl Image {
+    /// An image of one colour.
     pub fn new(width: usize, height: usize, fill: [u8; 3]) -> Image {
         Image {
             width,
@@ -25,6 +29,7 @@ impl Image {
         }
     }
 
+    /// Sets pixel (x, y), which must lie inside the image.
     pub fn set(&mut self, x: usize, y: usize, c: [u8; 3]) {
         let i = (y * self.width + x) * 3;
         self.rgb[i..i + 3].copy_from_slice(&c);

@@ -47,11 +47,15 @@ pub struct PreviewOptions {
     pub size: usize,
     /// View direction (degrees): azimuth about +Y from +Z, elevation.
     pub azimuth: f64,
+    /// View elevation above the horizontal plane (degrees).
     pub elevation: f64,
     /// Direction towards the light, world space; `None`: upper left of the view.
     pub light: Option<[f64; 3]>,
+    /// Where the effects come from (the file, a list, a profile, or a calibration now).
     pub effects: EffectsSource,
+    /// How the reference is traced.
     pub rays: RayOptions,
+    /// The bake's weld tolerance (mesh units).
     pub weld_tolerance: f64,
 }
 
@@ -61,9 +65,13 @@ pub const DEFAULT_LIGHT_VIEW: [f64; 3] = [-0.45, 0.6, 0.65];
 /// Stage times, seconds.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Timings {
+    /// Calibrating the effects (when asked to).
     pub calibrate: f64,
+    /// Estimating the curvature.
     pub curvature: f64,
+    /// Tracing the reference at the visible vertices.
     pub trace: f64,
+    /// Rendering the panels.
     pub render: f64,
 }
 

@@ -32,22 +32,27 @@ const ROWS: usize = 8;
 pub struct MaterialShading {
     /// Linear base colour.
     pub base: [f64; 3],
+    /// The effects the material's curvature lighting applies.
     pub effects: Effects,
     /// Whether the reference simulates occlusion (AO) and the bounce for this material.
     pub reference_ao: bool,
+    /// See `reference_ao`.
     pub reference_bounce: bool,
     /// Ambient scale `k` (1 without a calibration).
     pub k: f64,
     /// Which curvature field (`Inputs::fields`) and the `scale` of `C = -H * scale`.
     pub field: usize,
+    /// See `field`.
     pub scale: f64,
 }
 
 /// Everything the renderer reads.
 pub struct Inputs<'a> {
+    /// The mesh, its normals and its hierarchy.
     pub surface: &'a Surface,
     /// Per triangle, an index into `materials`.
     pub triangle_material: &'a [usize],
+    /// How each material is shaded.
     pub materials: &'a [MaterialShading],
     /// Baked-style curvature `H` per vertex, one field per curvature option set.
     pub fields: &'a [Vec<f64>],
@@ -62,11 +67,13 @@ pub struct Inputs<'a> {
 /// The rendered figure and how close each model image is to the reference.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Figure {
+    /// The whole figure.
     pub image: Image,
     /// Pixels of the mesh that the light reaches directly (n . l > 0, not shadowed).
     pub lit_pixels: usize,
     /// RMS over lit pixels of display values in [0, 1] (sRGB, all channels).
     pub rms_standard: f64,
+    /// The same for the curvature-modulated image.
     pub rms_modulated: f64,
 }
 

@@ -25,7 +25,9 @@ use crate::{bail, Result};
 /// Shader source language of a snippet.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Language {
+    /// WGSL (WebGPU, Bevy).
     Wgsl,
+    /// GLSL (OpenGL, WebGL2, three.js, Godot's shading language is close to it).
     Glsl,
 }
 

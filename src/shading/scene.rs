@@ -25,8 +25,11 @@ pub const NEUTRAL_AMBIENT_ATTENUATION: AmbientAttenuation = AmbientAttenuation {
 /// One material's name (if any) and the effects it calls for.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MaterialEffects {
+    /// Index in `materials`.
     pub index: usize,
+    /// The material's `name`, if it has one.
     pub name: Option<String>,
+    /// The effects its `extras.curvature_lighting` calls for.
     pub effects: Effects,
 }
 
