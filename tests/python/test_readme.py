@@ -138,3 +138,13 @@ def test_guide_documents_every_command_and_flag(curvbake_exe: Path):
             if flag not in ("--help", "--version") and f"`{flag}" not in guide:
                 missing.append(f"curvbake {command} {flag}")
     assert not missing, "docs/guide.md does not document: " + ", ".join(missing)
+
+
+def test_security_promises_name_tests_that_exist():
+    """Every test docs/security.md names as backing a promise is a test function in tests/."""
+    text = (REPO / "docs" / "security.md").read_text(encoding="utf-8")
+    named = set(re.findall(r"`(?:tests/\w+\.rs::)?([a-z]+(?:_[a-z0-9]+){3,})`", text))
+    sources = {p: p.read_text(encoding="utf-8") for p in (REPO / "tests").glob("*.rs")}
+    assert len(named) >= 10, named
+    missing = sorted(n for n in named if not any(f"fn {n}(" in s for s in sources.values()))
+    assert not missing, f"docs/security.md names tests that do not exist: {missing}"
