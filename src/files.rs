@@ -80,7 +80,7 @@ pub fn open_regular(path: &Path) -> Result<(File, u64)> {
 pub fn read_regular(path: &Path, max: u64) -> Result<Vec<u8>> {
     let (f, len) = open_regular(path)?;
     if len > max {
-        bail!(
+        crate::bail_limit!(
             "'{}' is {len} bytes, more than the {max} bytes allowed here",
             path.display()
         );
@@ -90,11 +90,11 @@ pub fn read_regular(path: &Path, max: u64) -> Result<Vec<u8>> {
 
 /// Reads exactly `len` bytes from the start of `f` (one allocation of `len`).
 pub fn read_exact_len(f: File, len: u64, path: &Path) -> Result<Vec<u8>> {
-    let len_usize =
-        usize::try_from(len).map_err(|_| crate::Error::new("file too large for this machine"))?;
+    let len_usize = usize::try_from(len)
+        .map_err(|_| crate::Error::resource_limit("file too large for this machine"))?;
     let mut data = Vec::new();
     data.try_reserve_exact(len_usize).map_err(|_| {
-        crate::Error::new(format!(
+        crate::Error::resource_limit(format!(
             "cannot allocate {len} bytes to read '{}'",
             path.display()
         ))
@@ -103,7 +103,7 @@ pub fn read_exact_len(f: File, len: u64, path: &Path) -> Result<Vec<u8>> {
         .read_to_end(&mut data)
         .with_context(|| format!("cannot read '{}'", path.display()))?;
     if data.len() as u64 != len {
-        bail!(
+        crate::bail_io!(
             "'{}' ended after {} of {len} bytes (changed while reading?)",
             path.display(),
             data.len()
@@ -416,7 +416,7 @@ fn place(s: Staged) -> Result<Undo> {
                     )
                 }
             }
-            Err(e) => bail!("cannot create '{}': {}", dst.display(), e.error),
+            Err(e) => crate::bail_io!("cannot create '{}': {}", dst.display(), e.error),
         },
         Mode::Replace => {
             // None: nothing was there; Some(None): replaced without a backup.
@@ -440,7 +440,7 @@ fn place(s: Staged) -> Result<Undo> {
                 }
             };
             tmp.persist(&dst).map_err(|e| {
-                crate::Error::new(format!(
+                crate::Error::io(format!(
                     "cannot rename into '{}': {}",
                     dst.display(),
                     e.error

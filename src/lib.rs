@@ -28,6 +28,7 @@ pub mod error;
 pub mod files;
 pub mod gltf;
 pub mod inspect;
+pub mod job;
 pub mod lighting;
 pub mod load;
 pub mod memory;
@@ -37,4 +38,4 @@ mod par;
 pub mod preview;
 pub mod shading;
 
-pub use error::{Context, Error, Result};
+pub use error::{Context, Error, ErrorKind, Result};

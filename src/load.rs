@@ -4,8 +4,22 @@
 use crate::gltf::read::{self, ReadOptions};
 use crate::gltf::Document;
 use crate::obj::ObjNormals;
-use crate::{bail, Result};
+use crate::{bail, Error, Result};
 use std::path::Path;
+use std::str::FromStr;
+
+/// `auto` (normals generated, default crease angle) or `none` (`--obj-normals`); the crease
+/// angle is a separate setting of [`ObjNormals::Auto`].
+impl FromStr for ObjNormals {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<ObjNormals> {
+        match s {
+            "auto" => Ok(ObjNormals::default()),
+            "none" => Ok(ObjNormals::None),
+            _ => crate::bail_usage!("--obj-normals must be auto or none, got '{s}'"),
+        }
+    }
+}
 
 /// Loads .gltf/.glb/.obj by extension (.obj) or content (glTF/GLB).
 ///

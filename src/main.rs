@@ -4,12 +4,9 @@ mod bench;
 mod cli;
 
 use clap::{Parser, Subcommand};
-// The binary's modules (`cli`, `bench`) name library items as `crate::...`: these imports make
-// those paths resolve here, so the modules read the same as library code.
-use curvbake::{
-    bail, bake, curvature, error, files, gltf, inspect, lighting, load, memory, mesh, obj, preview,
-    shading, Context, Error, Result,
-};
+// Only for `bench` and `cli/bench.rs` (developer tooling on its way to its own crate), which
+// still name library items as `crate::...`; `cli` names them `curvbake::...`.
+use curvbake::{bail, bake, curvature, gltf, mesh, Context, Error, Result};
 
 #[derive(Parser)]
 #[command(
@@ -41,7 +38,15 @@ enum Command {
 }
 
 fn main() {
-    let cli = Cli::parse();
+    // A value the library's parser refused is reported in its one line, as any other error;
+    // other command-line errors get clap's usage text.
+    let cli = Cli::try_parse().unwrap_or_else(|e| match cli::value_error_line(&e) {
+        Some(line) => {
+            eprintln!("curvbake: error: {line}");
+            std::process::exit(1);
+        }
+        None => e.exit(),
+    });
     let result = match cli.command {
         Command::Bake(args) => cli::bake::run(args),
         Command::Inspect(args) => cli::inspect::run(args),

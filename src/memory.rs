@@ -8,7 +8,7 @@
 //! sets one. Where none of these is known (not Linux), nothing is checked.
 
 use crate::gltf::{accessor, array, Document};
-use crate::{bail, Result};
+use crate::Result;
 use serde_json::Value;
 
 /// Bytes per welded-mesh vertex a bake allocates at its peak (f64 positions of the group and
@@ -25,7 +25,9 @@ pub const BYTES_PER_VERTEX_PER_TARGET: u64 = 16;
 /// A memory limit and where it came from (for the error message).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Limit {
+    /// The bytes a bake may use.
     pub bytes: u64,
+    /// Where the limit came from, as the refusal message names it (`--max-memory`).
     pub source: String,
 }
 
@@ -45,13 +47,13 @@ pub fn parse_size(s: &str) -> Result<u64> {
         _ => (t, 1),
     };
     if num.is_empty() || !num.trim().chars().all(|c| c.is_ascii_digit() || c == '.') {
-        bail!("'{s}' is not a memory size (e.g. 512M, 8G)");
+        crate::bail_usage!("'{s}' is not a memory size (e.g. 512M, 8G)");
     }
     match num.trim().parse::<f64>() {
         Ok(x) if x.is_finite() && x >= 0.0 && x * (mul as f64) < 1.8e19 => {
             Ok((x * mul as f64) as u64)
         }
-        _ => bail!("'{s}' is not a memory size (e.g. 512M, 8G)"),
+        _ => crate::bail_usage!("'{s}' is not a memory size (e.g. 512M, 8G)"),
     }
 }
 
@@ -183,7 +185,7 @@ pub fn check(need: u64, limit: &Option<Limit>, what: &str) -> Result<()> {
     let Some(l) = limit else { return Ok(()) };
     if need > l.bytes {
         let mib = |b: u64| b as f64 / (1u64 << 20) as f64;
-        bail!(
+        crate::bail_limit!(
             "{what} needs about {:.0} MiB of memory, more than the {:.0} MiB allowed ({}); \
              free memory, bake the meshes separately, or set --max-memory if the estimate is too cautious",
             mib(need),

@@ -52,8 +52,8 @@ pub const MIN_DECODE_BUDGET: usize = crate::gltf::safety::MIN_DECODE_BUDGET;
 #[derive(Debug, Clone)]
 pub struct BakeOptions {
     pub curvature: Options,
-    /// Name of the preset the options started from (recorded; "custom" if none).
-    pub preset_name: String,
+    /// Where the curvature options came from (recorded as `preset`).
+    pub provenance: Provenance,
     /// Custom attribute name (`_CURVATURE` by default); the principal attribute is
     /// `<attribute>_PRINCIPAL`.
     pub attribute: String,
@@ -68,11 +68,31 @@ pub struct BakeOptions {
     pub replace_colors: bool,
 }
 
+/// Where a bake's curvature options came from, recorded as the `preset` string.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Provenance {
+    /// A preset, possibly with single aspects fixed by flags (recorded as its name).
+    Preset(curvature::Preset),
+    /// The curvature a material's lighting was calibrated on
+    /// ([`crate::lighting::curvature_options`]; recorded as `calibrated`).
+    Calibrated,
+}
+
+impl Provenance {
+    /// The recorded spelling: the preset's name, or `calibrated`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Provenance::Preset(p) => p.name(),
+            Provenance::Calibrated => "calibrated",
+        }
+    }
+}
+
 impl Default for BakeOptions {
     fn default() -> Self {
         BakeOptions {
             curvature: curvature::Preset::default().options(),
-            preset_name: curvature::Preset::default().name().into(),
+            provenance: Provenance::Preset(curvature::Preset::default()),
             attribute: "_CURVATURE".into(),
             pack: Pack::Custom,
             morph_targets: false,

@@ -400,7 +400,7 @@ fn write_record(
         &RecordInputs {
             pack: opts.pack,
             options: &opts.curvature,
-            preset: &opts.preset_name,
+            preset: opts.provenance.name(),
             weld_tolerance: opts.weld_tolerance,
             semantic: &semantic,
             accessor: w.accessor,

@@ -1,33 +1,43 @@
-//! `curvbake calibrate IN -o profile.json`: fits the lighting model per material against
-//! ray-traced references ([`crate::lighting::calibrate`]) and writes a profile that
-//! `curvbake bake --profile` accepts. Timings go to stderr, not into the file.
+//! `curvbake calibrate IN -o profile.json`: the flags -> a [`CalibrateJob`], one call to
+//! [`job::calibrate_file`] (which writes a profile that `curvbake bake --profile` accepts),
+//! the timings printed on stderr.
 
-use crate::gltf::write;
-use crate::lighting::calibrate::{self, CalibrateOptions};
-use crate::lighting::RayOptions;
-use crate::shading::effects::Effects;
-use crate::{bail, Context, Result};
+use curvbake::job::{self, CalibrateJob};
+use curvbake::lighting::calibrate::{self, CalibrateOptions};
+use curvbake::lighting::RayOptions;
+use curvbake::shading::effects::Effects;
+use curvbake::{bail_usage, Context, Result};
 use std::path::PathBuf;
 use std::time::Instant;
+
+/// An effects list naming at least one effect (`--effects` of `calibrate` and `preview`).
+pub fn parse_effect_list(list: &str) -> Result<Effects> {
+    let e = Effects::from_list(list).context("--effects")?;
+    if e.is_empty() {
+        bail_usage!("--effects '{list}' names no effect");
+    }
+    Ok(e)
+}
 
 /// Ray-tracing flags shared by `calibrate` and `preview`.
 #[derive(clap::Args, Debug, Clone)]
 pub struct RayArgs {
     /// Directions per vertex (stratified, cosine-weighted).
-    #[arg(long, default_value_t = crate::lighting::DEFAULT_RAYS)]
+    #[arg(long, default_value_t = curvbake::lighting::DEFAULT_RAYS)]
     pub rays: usize,
     /// AO distance, a fraction of the bounding-box diagonal.
-    #[arg(long, default_value_t = crate::lighting::DEFAULT_AO_DISTANCE)]
+    #[arg(long, default_value_t = curvbake::lighting::DEFAULT_AO_DISTANCE)]
     pub ao_distance: f64,
     /// Albedo of the one-bounce reference (Lambertian).
-    #[arg(long, default_value_t = crate::lighting::DEFAULT_ALBEDO)]
+    #[arg(long, default_value_t = curvbake::lighting::DEFAULT_ALBEDO)]
     pub albedo: f64,
     /// Seed of the per-vertex sample streams.
-    #[arg(long, default_value_t = crate::lighting::DEFAULT_SEED)]
+    #[arg(long, default_value_t = curvbake::lighting::DEFAULT_SEED)]
     pub seed: u64,
 }
 
 impl RayArgs {
+    /// The ray options the flags stand for, validated.
     pub fn options(&self) -> Result<RayOptions> {
         let o = RayOptions {
             rays: self.rays,
@@ -55,9 +65,10 @@ pub struct CalibrateArgs {
     #[arg(
         long,
         value_name = "LIST",
-        default_value = "diffuse-gain,ambient-attenuation"
+        default_value = "diffuse-gain,ambient-attenuation",
+        value_parser = parse_effect_list
     )]
-    pub effects: String,
+    pub effects: Effects,
     /// Material (index or exact name) to calibrate; repeatable. Default: all.
     #[arg(long = "material", value_name = "NAME_OR_INDEX")]
     pub materials: Vec<String>,
@@ -78,28 +89,25 @@ pub struct CalibrateArgs {
     pub quiet: bool,
 }
 
+/// `curvbake calibrate`: one [`job::calibrate_file`] call, then its summary on stderr.
 pub fn run(a: CalibrateArgs) -> Result<()> {
     let start = Instant::now();
-    let effects = Effects::from_list(&a.effects).context("--effects")?;
-    if effects.is_empty() {
-        bail!("--effects '{}' names no effect", a.effects);
-    }
-    let mut o = CalibrateOptions {
+    let mut options = CalibrateOptions {
         rays: a.rays.options()?,
         weld_tolerance: a.weld_tolerance,
         ..CalibrateOptions::default()
     };
     if !a.radii.is_empty() {
-        o.radii = a.radii.clone();
+        options.radii = a.radii.clone();
     }
-    let input = a.input.display().to_string();
-    let doc = crate::load::load_input(&a.input, a.allow_external_uris)?;
-    let req =
-        calibrate::requests(&doc.json, &a.materials, effects).with_context(|| input.clone())?;
-    let out = calibrate::calibrate(&doc, &req, &o).with_context(|| input.clone())?;
-    let mut text = serde_json::to_vec_pretty(&calibrate::profile_json(&out, &doc.json))?;
-    text.push(b'\n');
-    write::atomic_write(&a.output, text).with_context(|| format!("-o {}", a.output.display()))?;
+    let out = job::calibrate_file(&CalibrateJob {
+        input: a.input.clone(),
+        output: a.output.clone(),
+        effects: a.effects,
+        materials: a.materials.clone(),
+        options,
+        allow_external_uris: a.allow_external_uris,
+    })?;
     if !a.quiet {
         print_summary(&out, &a, start.elapsed().as_secs_f64());
     }

@@ -1,7 +1,5 @@
-//! Subcommands: argument structs -> library calls -> printed report. No processing here.
-//!
-//! These modules belong to the binary, not the library: they name the library's items as
-//! `crate::...` through the imports at the top of `main.rs`.
+//! Subcommands: argument structs (clap, parsing straight into the library's types) -> one
+//! [`curvbake::job`] call -> printed report. No processing here.
 
 pub mod bake;
 pub mod batch;
@@ -10,11 +8,12 @@ pub mod calibrate;
 pub mod preview;
 pub mod shader;
 
-/// `curvbake inspect FILE`: one call to [`crate::inspect::render`], printed.
+/// `curvbake inspect FILE`: one call to [`curvbake::job::inspect_file`], printed.
 pub mod inspect {
-    use crate::{Context, Result};
+    use curvbake::Result;
     use std::path::PathBuf;
 
+    /// The `inspect` flags.
     #[derive(clap::Args, Debug)]
     pub struct InspectArgs {
         /// A .gltf, .glb or .obj file.
@@ -24,10 +23,39 @@ pub mod inspect {
         pub allow_external_uris: bool,
     }
 
+    /// Prints the tables.
     pub fn run(a: InspectArgs) -> Result<()> {
-        let doc = crate::load::load_input(&a.file, a.allow_external_uris)?;
-        let text = crate::inspect::render(&doc).with_context(|| a.file.display())?;
-        print!("{text}");
+        print!(
+            "{}",
+            curvbake::job::inspect_file(&a.file, a.allow_external_uris)?
+        );
         Ok(())
     }
+}
+
+/// The one-line message of a flag whose value the library's parser refused: the parser's own
+/// message when it names the flag (`--pack color:C needs ...`), else prefixed with the flag
+/// (and the value, unless the message quotes it); `None` for other command-line errors (clap
+/// prints those with the usage).
+pub fn value_error_line(e: &clap::Error) -> Option<String> {
+    use clap::error::{ContextKind, ContextValue, ErrorKind};
+    if e.kind() != ErrorKind::ValueValidation {
+        return None;
+    }
+    let source = std::error::Error::source(e)?.to_string();
+    let context = |k| match e.get(k) {
+        Some(ContextValue::String(s)) => s.clone(),
+        _ => String::new(),
+    };
+    let arg = context(ContextKind::InvalidArg);
+    let flag = arg.split([' ', '=']).next().unwrap_or("");
+    let value = context(ContextKind::InvalidValue);
+    let line = if flag.is_empty() || source.starts_with(flag) {
+        source
+    } else if source.contains(&format!("'{value}'")) {
+        format!("{flag}: {source}")
+    } else {
+        format!("{flag} '{value}': {source}")
+    };
+    Some(curvbake::error::escape_controls(&line).into_owned())
 }

@@ -1,11 +1,11 @@
-//! `curvbake preview IN -o fig.png`: the paper's Figure 3 (plus the ray-traced reference and
-//! a difference strip) rendered on the CPU ([`crate::preview`]); prints how close the
-//! standard and the modulated images are to the reference.
+//! `curvbake preview IN -o fig.png`: the flags -> a [`PreviewJob`], one call to
+//! [`job::preview_file`] (the paper's Figure 3 plus the ray-traced reference and a difference
+//! strip, rendered on the CPU); prints how close the standard and the modulated images are to
+//! the reference.
 
-use crate::gltf::write;
-use crate::preview::{self, EffectsSource, PreviewOptions};
-use crate::shading::effects::Effects;
-use crate::{bail, Context, Result};
+use curvbake::job::{self, PreviewJob};
+use curvbake::preview::{EffectsSource, PreviewOptions};
+use curvbake::{bail_usage, Result};
 use std::path::PathBuf;
 
 #[derive(clap::Args, Debug, Clone)]
@@ -32,16 +32,17 @@ pub struct PreviewArgs {
         long,
         default_value = "30,20",
         value_name = "AZ,EL",
-        allow_hyphen_values = true
+        allow_hyphen_values = true,
+        value_parser = numbers::<2>
     )]
-    pub view: String,
+    pub view: [f64; 2],
     /// Direction towards the light X,Y,Z (world space). Default: upper left of the view.
-    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
-    pub light: Option<String>,
+    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true, value_parser = numbers::<3>)]
+    pub light: Option<[f64; 3]>,
     /// Effects: auto (calibrate now), or a list with default parameters. Default: the
     /// materials' own effects, auto when they call for none.
-    #[arg(long, value_name = "LIST", conflicts_with = "profile")]
-    pub effects: Option<String>,
+    #[arg(long, value_name = "LIST", conflicts_with = "profile", value_parser = parse_effects)]
+    pub effects: Option<EffectsSource>,
     /// A profile of effects (as `bake --profile`, e.g. from `curvbake calibrate`).
     #[arg(long, value_name = "FILE.json")]
     pub profile: Option<PathBuf>,
@@ -58,56 +59,54 @@ pub struct PreviewArgs {
     pub quiet: bool,
 }
 
-fn numbers<const N: usize>(s: &str, flag: &str) -> Result<[f64; N]> {
-    let v: Vec<f64> = s
-        .split(',')
-        .map(|x| x.trim().parse::<f64>())
-        .collect::<Result<_, _>>()
-        .map_err(|_| {
-            crate::Error::new(format!(
-                "{flag} '{s}': expected {N} comma-separated numbers"
-            ))
-        })?;
-    if v.len() != N || !v.iter().all(|x| x.is_finite()) {
-        bail!("{flag} '{s}': expected {N} comma-separated finite numbers");
+/// `N` comma-separated finite numbers (`--view`, `--light`).
+fn numbers<const N: usize>(s: &str) -> Result<[f64; N]> {
+    let v: Option<Vec<f64>> = s.split(',').map(|x| x.trim().parse::<f64>().ok()).collect();
+    match v {
+        Some(v) if v.len() == N && v.iter().all(|x| x.is_finite()) => {
+            Ok(std::array::from_fn(|i| v[i]))
+        }
+        _ => bail_usage!("expected {N} comma-separated finite numbers"),
     }
-    Ok(std::array::from_fn(|i| v[i]))
 }
 
+/// `--effects`: `auto` (calibrate now) or a list with default parameters.
+fn parse_effects(list: &str) -> Result<EffectsSource> {
+    if list.trim() == "auto" {
+        return Ok(EffectsSource::Auto);
+    }
+    let e = curvbake::shading::effects::Effects::from_list(list);
+    Ok(EffectsSource::List(curvbake::Context::context(
+        e,
+        "--effects",
+    )?))
+}
+
+/// `curvbake preview`: one [`job::preview_file`] call, then its errors against the
+/// reference on stderr.
 pub fn run(a: PreviewArgs) -> Result<()> {
-    let [azimuth, elevation] = numbers::<2>(&a.view, "--view")?;
-    let light = a
-        .light
-        .as_deref()
-        .map(|l| numbers::<3>(l, "--light"))
-        .transpose()?;
+    let [azimuth, elevation] = a.view;
     let effects = match (&a.effects, &a.profile) {
-        (_, Some(p)) => {
-            let text = std::fs::read(p).with_context(|| format!("--profile {}", p.display()))?;
-            EffectsSource::Profile(
-                serde_json::from_slice(&text)
-                    .with_context(|| format!("--profile {}", p.display()))?,
-            )
-        }
-        (Some(l), None) if l.trim() == "auto" => EffectsSource::Auto,
-        (Some(l), None) => EffectsSource::List(Effects::from_list(l).context("--effects")?),
+        (_, Some(p)) => EffectsSource::Profile(job::read_profile(p)?),
+        (Some(e), None) => e.clone(),
         (None, None) => EffectsSource::File,
     };
-    let o = PreviewOptions {
+    let options = PreviewOptions {
         mesh: a.mesh,
         size: a.size,
         azimuth,
         elevation,
-        light,
+        light: a.light,
         effects,
         rays: a.rays.options()?,
         weld_tolerance: a.weld_tolerance,
     };
-    let input = a.input.display().to_string();
-    let mut doc = crate::load::load_input(&a.input, a.allow_external_uris)?;
-    let (fig, t) = preview::preview(&mut doc, &o).with_context(|| input.clone())?;
-    write::atomic_write(&a.output, fig.image.png()?)
-        .with_context(|| format!("-o {}", a.output.display()))?;
+    let (fig, t) = job::preview_file(&PreviewJob {
+        input: a.input.clone(),
+        output: a.output.clone(),
+        options,
+        allow_external_uris: a.allow_external_uris,
+    })?;
     if !a.quiet {
         eprintln!(
             "curvbake: wrote {} ({}x{}); RMS vs the ray-traced reference over {} lit pixels: standard {:.4}, modulated {:.4} ({:.2}x); calibrate {:.2}s, curvature {:.2}s, trace {:.2}s, render {:.2}s",

@@ -1,10 +1,17 @@
-//! `curvbake shader`: prints a WGSL or GLSL snippet of the curvature lighting model holding
-//! only the chosen effects, or (`--eval-grid`) the f64 reference model's values as JSON.
+//! `curvbake shader`: the flags -> a [`ShaderJob`], one call to [`job::shader_text`] (a WGSL
+//! or GLSL snippet of the curvature lighting model holding only the chosen effects, or with
+//! `--eval-grid` the f64 reference model's values as JSON), printed once it all succeeded.
 
-use crate::shading::{effects::Effects, grid, scene, snippet, Language};
-use crate::{Context, Result};
+use curvbake::job::{self, ShaderJob};
+use curvbake::shading::{effects::Effects, Language};
+use curvbake::{Context, Result};
 use std::io::Write;
 use std::path::PathBuf;
+
+/// `--effects` of `shader`: a list, `none` for the standard model.
+fn parse_effects(list: &str) -> Result<Effects> {
+    Effects::from_list(list).context("--effects")
+}
 
 #[derive(clap::Args, Debug)]
 #[command(after_help = "Examples:\n  \
@@ -15,12 +22,17 @@ use std::path::PathBuf;
 The snippet's header states the model, its safe form and the sign convention (C = -H * scale).")]
 pub struct ShaderArgs {
     /// Shader language: wgsl or glsl (GLSL ES 3.00 / 330 core; you supply the #version line).
-    #[arg(long, value_name = "wgsl|glsl", required_unless_present = "eval_grid")]
-    pub lang: Option<String>,
+    #[arg(
+        long,
+        value_name = "wgsl|glsl",
+        required_unless_present = "eval_grid",
+        value_parser = Language::parse
+    )]
+    pub lang: Option<Language>,
     /// Effects to include, comma separated: diffuse-gain, ambient-attenuation, or none
     /// (the standard model). Default: both.
-    #[arg(long, value_name = "LIST", conflicts_with = "scene")]
-    pub effects: Option<String>,
+    #[arg(long, value_name = "LIST", conflicts_with = "scene", value_parser = parse_effects)]
+    pub effects: Option<Effects>,
     /// A .gltf/.glb whose materials choose the effects (extras.curvature_lighting); the header
     /// lists each material's parameters.
     #[arg(long, value_name = "FILE")]
@@ -35,35 +47,24 @@ pub struct ShaderArgs {
     pub eval_grid: Option<PathBuf>,
 }
 
+/// `curvbake shader`: the text on stdout, written only once everything succeeded.
 pub fn run(args: ShaderArgs) -> Result<()> {
-    let text = if let Some(path) = &args.eval_grid {
-        let bytes = crate::files::read_regular(path, 1 << 30)
-            .with_context(|| format!("{}: cannot read", path.display()))?;
-        let input: serde_json::Value =
-            serde_json::from_slice(&bytes).with_context(|| path.display())?;
-        let out = grid::evaluate(&input).with_context(|| path.display())?;
-        let mut s = serde_json::to_string(&out)?;
-        s.push('\n');
-        s
-    } else {
-        let lang = Language::parse(args.lang.as_deref().unwrap_or_default())?;
-        match &args.scene {
-            Some(path) => {
-                let json = crate::gltf::read_json(path)?;
-                let materials = scene::material_effects(&json).with_context(|| path.display())?;
-                let effects = scene::union(&materials);
-                let notes = scene::notes(&path.display().to_string(), &materials, &effects);
-                snippet::emit_with_notes(lang, &effects, &notes)
-            }
-            None => {
-                let effects = match &args.effects {
-                    Some(list) => Effects::from_list(list).context("--effects")?,
-                    None => Effects::from_list("diffuse-gain,ambient-attenuation")?,
-                };
-                snippet::emit(lang, &effects)
-            }
-        }
+    let job = match (&args.eval_grid, args.lang, &args.scene) {
+        (Some(path), _, _) => ShaderJob::EvalGrid(path.clone()),
+        (None, Some(lang), Some(path)) => ShaderJob::Scene {
+            lang,
+            path: path.clone(),
+        },
+        (None, Some(lang), None) => ShaderJob::Snippet {
+            lang,
+            effects: match args.effects {
+                Some(e) => e,
+                None => Effects::from_list("diffuse-gain,ambient-attenuation")?,
+            },
+        },
+        (None, None, _) => curvbake::bail_usage!("give --lang wgsl|glsl"),
     };
+    let text = job::shader_text(&job)?;
     let mut out = std::io::stdout().lock();
     out.write_all(text.as_bytes())
         .and_then(|_| out.flush())

@@ -11,6 +11,7 @@ use crate::{bail, Result};
 pub mod auto;
 pub mod batch;
 pub mod cotan;
+pub mod flags;
 mod names;
 pub mod quadric;
 pub mod smooth;

@@ -1,10 +1,10 @@
 //! The one spelling of each option value, for flags, records, reports and bench ids:
 //! `FromStr` / `Display` for [`Method`] (`quadric`, `cotan`), [`Normalize`] (`none`, `bbox`,
 //! `length=L`) and [`Neighborhood`] (`rings2`, `radius0.1` in mesh units, `edges2.5` in mean
-//! edge lengths: file-safe, as the bench uses them in file names). `parse(x.to_string())`
-//! gives `x` back.
+//! edge lengths: file-safe, as the bench uses them in file names) and [`Preset`] (`auto`,
+//! `fast`, `balanced`, `accurate`). `parse(x.to_string())` gives `x` back.
 
-use super::{Method, Neighborhood, Normalize};
+use super::{Method, Neighborhood, Normalize, Preset};
 use crate::{bail, Error, Result};
 use std::fmt;
 use std::str::FromStr;
@@ -15,7 +15,7 @@ impl FromStr for Method {
         match s {
             "quadric" => Ok(Method::Quadric),
             "cotan" => Ok(Method::Cotan),
-            _ => bail!("--method must be quadric or cotan, got '{s}'"),
+            _ => crate::bail_usage!("--method must be quadric or cotan, got '{s}'"),
         }
     }
 }
@@ -29,6 +29,25 @@ impl fmt::Display for Method {
     }
 }
 
+impl FromStr for Preset {
+    type Err = Error;
+    /// Case-insensitive, as [`Preset::parse`].
+    fn from_str(s: &str) -> Result<Preset> {
+        match Preset::parse(s) {
+            Some(p) => Ok(p),
+            None => {
+                crate::bail_usage!("--preset must be auto, fast, balanced or accurate, got '{s}'")
+            }
+        }
+    }
+}
+
+impl fmt::Display for Preset {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 impl FromStr for Normalize {
     type Err = Error;
     fn from_str(s: &str) -> Result<Normalize> {
@@ -37,7 +56,9 @@ impl FromStr for Normalize {
             "bbox" => Ok(Normalize::BBox),
             _ => match s.strip_prefix("length=").map(str::parse::<f64>) {
                 Some(Ok(l)) if l.is_finite() && l > 0.0 => Ok(Normalize::Length(l)),
-                _ => bail!("--normalize must be none, bbox or length=L with L > 0, got '{s}'"),
+                _ => crate::bail_usage!(
+                    "--normalize must be none, bbox or length=L with L > 0, got '{s}'"
+                ),
             },
         }
     }

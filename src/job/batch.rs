@@ -1,0 +1,277 @@
+//! Many bakes at once: expand files, folders and globs into inputs, bake each into an output
+//! folder with [`super::bake_file`] (one file per task, in parallel), collect per-file
+//! results without stopping at a failure, and summarise them. Each output is written
+//! atomically, exactly as a single bake writes it.
+
+use super::{bake_file, BakeJob, BakeSettings};
+use crate::bake::Report;
+use crate::{bail, Context, Error, Result};
+use rayon::prelude::*;
+use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+/// Input extensions a folder or glob contributes (case-insensitive).
+const EXTENSIONS: [&str; 3] = ["gltf", "glb", "obj"];
+
+fn has_input_extension(p: &Path) -> bool {
+    p.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| EXTENSIONS.contains(&e.to_ascii_lowercase().as_str()))
+}
+
+/// `*` (any run, also empty) and `?` (one character) match of a file name. Cost: O(n m).
+pub fn wildcard_match(pattern: &str, name: &str) -> bool {
+    let (p, n): (Vec<char>, Vec<char>) = (pattern.chars().collect(), name.chars().collect());
+    // dp[j]: pattern[..i] matches name[..j].
+    let mut dp = vec![false; n.len() + 1];
+    dp[0] = true;
+    for &pc in &p {
+        let mut next = vec![false; n.len() + 1];
+        if pc == '*' {
+            let mut any = false;
+            for j in 0..=n.len() {
+                any |= dp[j];
+                next[j] = any;
+            }
+        } else {
+            for j in 1..=n.len() {
+                next[j] = dp[j - 1] && (pc == '?' || pc == n[j - 1]);
+            }
+        }
+        dp = next;
+    }
+    dp[n.len()]
+}
+
+/// The input files `args` stand for, in order, without duplicates: a file as given; a folder's
+/// .gltf/.glb/.obj files (not recursive, sorted); a glob (`*`/`?` in the last component)
+/// its matching .gltf/.glb/.obj files, sorted. A folder or glob with no match is an error
+/// (a typo should not give an empty, successful batch); so is a missing file.
+pub fn expand_inputs(args: &[PathBuf]) -> Result<Vec<PathBuf>> {
+    let mut out: Vec<PathBuf> = Vec::new();
+    for a in args {
+        let name = a.file_name().and_then(|n| n.to_str()).unwrap_or("");
+        let mut found: Vec<PathBuf> = if name.contains(['*', '?']) {
+            let dir = a
+                .parent()
+                .filter(|d| !d.as_os_str().is_empty())
+                .unwrap_or(Path::new("."));
+            if dir.to_string_lossy().contains(['*', '?']) {
+                crate::bail_usage!(
+                    "{}: wildcards only in the file name, not in folders",
+                    a.display()
+                );
+            }
+            list_dir(dir)?
+                .into_iter()
+                .filter(|p| {
+                    p.file_name()
+                        .and_then(|n| n.to_str())
+                        .is_some_and(|n| wildcard_match(name, n))
+                })
+                .collect()
+        } else if a.is_dir() {
+            list_dir(a)?
+        } else if a.is_file() {
+            vec![a.clone()]
+        } else {
+            crate::bail_io!("{}: no such file or folder", a.display());
+        };
+        if found.is_empty() {
+            bail!("{}: matches no .gltf, .glb or .obj file", a.display());
+        }
+        found.retain(|p| !out.contains(p));
+        out.extend(found);
+    }
+    Ok(out)
+}
+
+/// The .gltf/.glb/.obj files directly in `dir`, sorted.
+fn list_dir(dir: &Path) -> Result<Vec<PathBuf>> {
+    let rd = std::fs::read_dir(dir)
+        .map_err(|e| Error::io(format!("{}: cannot list: {e}", dir.display())))?;
+    let mut v: Vec<PathBuf> = rd
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.is_file() && has_input_extension(p))
+        .collect();
+    v.sort();
+    Ok(v)
+}
+
+/// Output path of `input` in `out_dir`: `<stem>.gltf` for a .gltf input, `<stem>.glb`
+/// otherwise.
+pub fn output_for(input: &Path, out_dir: &Path) -> PathBuf {
+    let stem = input.file_stem().unwrap_or_default().to_string_lossy();
+    let ext = match input.extension().and_then(|e| e.to_str()) {
+        Some(e) if e.eq_ignore_ascii_case("gltf") => "gltf",
+        _ => "glb",
+    };
+    out_dir.join(format!("{stem}.{ext}"))
+}
+
+/// A batch: every input (files, folders, globs; see [`expand_inputs`]) baked into
+/// `out_dir` (see [`output_for`]) with the same settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BatchJob {
+    /// Files, folders and globs, expanded in order without duplicates.
+    pub inputs: Vec<PathBuf>,
+    /// The folder the outputs go to (created if missing).
+    pub out_dir: PathBuf,
+    /// How to bake every file.
+    pub settings: BakeSettings,
+}
+
+/// One input's result.
+#[derive(Debug, Clone)]
+pub struct FileOutcome {
+    /// The input file.
+    pub input: PathBuf,
+    /// Where its output was (or would have been) written.
+    pub output: PathBuf,
+    /// Wall time of this file's bake, seconds.
+    pub seconds: f64,
+    /// The bake's report, or why it failed.
+    pub result: Result<Report>,
+}
+
+/// What a batch did: every input's outcome, in input order.
+#[derive(Debug, Clone)]
+pub struct BatchSummary {
+    /// One per expanded input.
+    pub files: Vec<FileOutcome>,
+    /// Wall time of the whole batch, seconds.
+    pub seconds_total: f64,
+}
+
+impl BatchSummary {
+    /// How many inputs failed.
+    pub fn failed(&self) -> usize {
+        self.files.iter().filter(|f| f.result.is_err()).count()
+    }
+
+    /// The summary as JSON: `inputs`, `ok`, `failed`, `seconds_total`, and per file `input`,
+    /// `output` (if it succeeded), `seconds`, `status` (`ok`/`failed`), then `baked`,
+    /// `skipped`, `warnings` or `error`.
+    pub fn to_json(&self) -> Value {
+        let files: Vec<Value> = self
+            .files
+            .iter()
+            .map(|f| {
+                let mut v = json!({ "input": f.input.display().to_string() });
+                if f.result.is_ok() {
+                    v["output"] = json!(f.output.display().to_string());
+                }
+                v["seconds"] = json!(f.seconds);
+                match &f.result {
+                    Ok(rep) => {
+                        v["status"] = json!("ok");
+                        v["baked"] = json!(rep.baked());
+                        v["skipped"] = json!(rep.primitives.len() - rep.baked());
+                        v["warnings"] = json!(rep.warnings);
+                    }
+                    Err(e) => {
+                        v["status"] = json!("failed");
+                        v["error"] = json!(e.to_string());
+                    }
+                }
+                v
+            })
+            .collect();
+        let failed = self.failed();
+        json!({
+            "inputs": self.files.len(),
+            "ok": self.files.len() - failed,
+            "failed": failed,
+            "seconds_total": self.seconds_total,
+            "files": files,
+        })
+    }
+
+    /// [`BatchSummary::to_json`] pretty-printed, with a final newline.
+    pub fn to_json_bytes(&self) -> Result<Vec<u8>> {
+        let mut text = serde_json::to_vec_pretty(&self.to_json())?;
+        text.push(b'\n');
+        Ok(text)
+    }
+
+    /// Writes the JSON summary to `path` atomically (errors name it as `--summary`).
+    pub fn write(&self, path: &Path) -> Result<()> {
+        crate::gltf::write::atomic_write(path, self.to_json_bytes()?)
+            .with_context(|| format!("--summary {}", path.display()))
+    }
+}
+
+/// Runs a batch: settings checked once and the inputs expanded before any file is baked (an
+/// error there is the batch's `Err`), then every input baked in parallel; a file's failure
+/// is its [`FileOutcome::result`], never stopping the others. Two inputs with one output
+/// (`a.obj`, `a.glb`) both fail. `progress(done, total)` is called per finished file.
+pub fn run_batch(job: &BatchJob, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<BatchSummary> {
+    let start = Instant::now();
+    job.settings.options()?; // setting errors once, before any file
+    let inputs = expand_inputs(&job.inputs)?;
+    let out_dir = &job.out_dir;
+    std::fs::create_dir_all(out_dir)
+        .map_err(|e| Error::io(format!("--out-dir {}: {e}", out_dir.display())))?;
+    let outputs: Vec<PathBuf> = inputs.iter().map(|i| output_for(i, out_dir)).collect();
+    let clash = |k: usize| (0..outputs.len()).find(|&j| j != k && outputs[j] == outputs[k]);
+    let done = AtomicUsize::new(0);
+    progress(0, inputs.len());
+    let files: Vec<FileOutcome> = (0..inputs.len())
+        .into_par_iter()
+        .map(|k| {
+            let t = Instant::now();
+            let result = match clash(k) {
+                Some(j) => Err(Error::usage(format!(
+                    "{}: its output {} is also the output of {}; bake them into different folders",
+                    inputs[k].display(),
+                    outputs[k].display(),
+                    inputs[j].display()
+                ))),
+                None => {
+                    let single = BakeJob {
+                        input: inputs[k].clone(),
+                        output: outputs[k].clone(),
+                        report: None,
+                        settings: job.settings.clone(),
+                    };
+                    bake_file(&single, &mut |_, _| {})
+                }
+            };
+            progress(done.fetch_add(1, Ordering::Relaxed) + 1, inputs.len());
+            FileOutcome {
+                input: inputs[k].clone(),
+                output: outputs[k].clone(),
+                seconds: t.elapsed().as_secs_f64(),
+                result,
+            }
+        })
+        .collect();
+    Ok(BatchSummary {
+        files,
+        seconds_total: start.elapsed().as_secs_f64(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wildcards_and_output_names() {
+        assert!(wildcard_match("*.glb", "a.glb"));
+        assert!(wildcard_match("a?c*", "abc.obj"));
+        assert!(!wildcard_match("*.glb", "a.gltf"));
+        assert!(wildcard_match("*", ""));
+        assert!(!wildcard_match("?", ""));
+        assert_eq!(
+            output_for(Path::new("x/Spot.OBJ"), Path::new("out")),
+            PathBuf::from("out/Spot.glb")
+        );
+        assert_eq!(
+            output_for(Path::new("a.gltf"), Path::new("o")),
+            PathBuf::from("o/a.gltf")
+        );
+    }
+}

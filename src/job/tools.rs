@@ -1,0 +1,124 @@
+//! The commands beside the bake, each one call: calibrate a file into a profile, render a
+//! preview, inspect a file, a shader snippet's text.
+
+use crate::gltf::write;
+use crate::lighting::calibrate::{self, CalibrateOptions, Outcome};
+use crate::preview::{self, render::Figure, PreviewOptions, Timings};
+use crate::shading::effects::Effects;
+use crate::shading::{grid, scene, snippet, Language};
+use crate::{bail_usage, Context, Result};
+use std::path::PathBuf;
+
+/// A calibration: fit the lighting model per material of `input` against ray-traced
+/// references and write the profile to `output` (JSON that `BakeSettings::profile` accepts).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CalibrateJob {
+    /// A .gltf, .glb or .obj file.
+    pub input: PathBuf,
+    /// The profile file to write.
+    pub output: PathBuf,
+    /// Effects to fit (not empty).
+    pub effects: Effects,
+    /// Materials (index or exact name) to calibrate; empty: all.
+    pub materials: Vec<String>,
+    /// Rays, candidate radii, weld tolerance.
+    pub options: CalibrateOptions,
+    /// Read URIs outside the input's folder (never network URIs).
+    pub allow_external_uris: bool,
+}
+
+/// Runs a [`CalibrateJob`]: load, fit, write the profile atomically; returns what was fitted
+/// (with timings). Nothing is written on error.
+pub fn calibrate_file(job: &CalibrateJob) -> Result<Outcome> {
+    if job.effects.is_empty() {
+        bail_usage!("--effects names no effect");
+    }
+    let input = job.input.display().to_string();
+    let doc = crate::load::load_input(&job.input, job.allow_external_uris)?;
+    let req = calibrate::requests(&doc.json, &job.materials, job.effects)
+        .with_context(|| input.clone())?;
+    let out = calibrate::calibrate(&doc, &req, &job.options).with_context(|| input.clone())?;
+    let mut text = serde_json::to_vec_pretty(&calibrate::profile_json(&out, &doc.json))?;
+    text.push(b'\n');
+    write::atomic_write(&job.output, text)
+        .with_context(|| format!("-o {}", job.output.display()))?;
+    Ok(out)
+}
+
+/// A preview: the paper's Figure 3 for one mesh of `input`, with the ray-traced reference,
+/// rendered on the CPU into the PNG `output`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PreviewJob {
+    /// A .gltf, .glb or .obj file.
+    pub input: PathBuf,
+    /// The PNG to write.
+    pub output: PathBuf,
+    /// Mesh, size, view, light, effects, rays.
+    pub options: PreviewOptions,
+    /// Read URIs outside the input's folder (never network URIs).
+    pub allow_external_uris: bool,
+}
+
+/// Runs a [`PreviewJob`]: load, render, write the PNG atomically; returns the figure (its
+/// image and errors against the reference) and the stage times.
+pub fn preview_file(job: &PreviewJob) -> Result<(Figure, Timings)> {
+    let input = job.input.display().to_string();
+    let mut doc = crate::load::load_input(&job.input, job.allow_external_uris)?;
+    let (fig, t) = preview::preview(&mut doc, &job.options).with_context(|| input.clone())?;
+    write::atomic_write(&job.output, fig.image.png()?)
+        .with_context(|| format!("-o {}", job.output.display()))?;
+    Ok((fig, t))
+}
+
+/// The tables `curvbake inspect` prints for `path` (meshes, primitives, attributes with the
+/// value ranges read from the data, bake records). Errors name the file.
+pub fn inspect_file(path: &std::path::Path, allow_external_uris: bool) -> Result<String> {
+    let doc = crate::load::load_input(path, allow_external_uris)?;
+    crate::inspect::render(&doc).with_context(|| path.display())
+}
+
+/// What `curvbake shader` prints.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ShaderJob {
+    /// A snippet holding these effects' functions.
+    Snippet {
+        /// WGSL or GLSL.
+        lang: Language,
+        /// The effects to include (empty: the standard model).
+        effects: Effects,
+    },
+    /// A snippet for the effects a glTF's materials call for, each material's parameters
+    /// listed in its header.
+    Scene {
+        /// WGSL or GLSL.
+        lang: Language,
+        /// The .gltf/.glb whose materials choose the effects.
+        path: PathBuf,
+    },
+    /// The f64 reference model evaluated at the inputs of this JSON file, as JSON.
+    EvalGrid(PathBuf),
+}
+
+/// The text of a [`ShaderJob`] (a snippet, or the evaluated grid's JSON line).
+pub fn shader_text(job: &ShaderJob) -> Result<String> {
+    Ok(match job {
+        ShaderJob::EvalGrid(path) => {
+            let bytes = crate::files::read_regular(path, 1 << 30)
+                .with_context(|| format!("{}: cannot read", path.display()))?;
+            let input: serde_json::Value =
+                serde_json::from_slice(&bytes).with_context(|| path.display())?;
+            let out = grid::evaluate(&input).with_context(|| path.display())?;
+            let mut s = serde_json::to_string(&out)?;
+            s.push('\n');
+            s
+        }
+        ShaderJob::Scene { lang, path } => {
+            let json = crate::gltf::read_json(path)?;
+            let materials = scene::material_effects(&json).with_context(|| path.display())?;
+            let effects = scene::union(&materials);
+            let notes = scene::notes(&path.display().to_string(), &materials, &effects);
+            snippet::emit_with_notes(*lang, &effects, &notes)
+        }
+        ShaderJob::Snippet { lang, effects } => snippet::emit(*lang, effects),
+    })
+}
