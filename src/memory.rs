@@ -184,16 +184,44 @@ fn backed_count(doc: &Document, index: usize) -> u64 {
 pub fn check(need: u64, limit: &Option<Limit>, what: &str) -> Result<()> {
     let Some(l) = limit else { return Ok(()) };
     if need > l.bytes {
-        let mib = |b: u64| b as f64 / (1u64 << 20) as f64;
+        let (mut a, mut b) = (size_text(need), size_text(l.bytes));
+        if a == b {
+            // Rounded alike: the exact counts show the difference.
+            (a, b) = (
+                format!("{a} ({need} bytes)"),
+                format!("{b} ({} bytes)", l.bytes),
+            );
+        }
         crate::bail_limit!(
-            "{what} needs about {:.0} MiB of memory, more than the {:.0} MiB allowed ({}); \
+            "{what} needs about {a} of memory, more than the {b} allowed ({}); \
              free memory, bake the meshes separately, or set --max-memory if the estimate is too cautious",
-            mib(need),
-            mib(l.bytes),
             l.source
         );
     }
     Ok(())
+}
+
+/// A byte count in the largest binary unit it reaches, with three significant digits
+/// ("512 bytes", "3.40 KiB", "264 MiB"), so small limits do not print as 0 MiB.
+pub fn size_text(bytes: u64) -> String {
+    const UNITS: [&str; 5] = ["KiB", "MiB", "GiB", "TiB", "PiB"];
+    if bytes < 1024 {
+        return format!("{bytes} bytes");
+    }
+    let mut v = bytes as f64 / 1024.0;
+    let mut unit = 0;
+    while v >= 1024.0 && unit + 1 < UNITS.len() {
+        v /= 1024.0;
+        unit += 1;
+    }
+    let digits = if v >= 100.0 {
+        0
+    } else if v >= 10.0 {
+        1
+    } else {
+        2
+    };
+    format!("{v:.digits$} {}", UNITS[unit])
 }
 
 #[cfg(test)]
@@ -220,9 +248,25 @@ mod tests {
         });
         let e = check(3 << 20, &l, "the bake").unwrap_err().to_string();
         assert!(
-            e.contains("3 MiB") && e.contains("1 MiB") && e.contains("--max-memory"),
+            e.contains("3.00 MiB") && e.contains("1.00 MiB") && e.contains("--max-memory"),
             "{e}"
         );
+        // Small sizes show their numbers (once "needs about 0 MiB, more than 0 MiB allowed").
+        let tiny = Some(Limit {
+            bytes: 1000,
+            source: "--max-memory".into(),
+        });
+        let e = check(300_000, &tiny, "the bake").unwrap_err().to_string();
+        assert!(e.contains("293 KiB") && e.contains("1000 bytes"), "{e}");
+        let e = check((1 << 20) + 1, &l, "the bake")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("1048577 bytes") && e.contains("1048576 bytes"),
+            "{e}"
+        );
+        assert_eq!(size_text(264 << 20), "264 MiB");
+        assert_eq!(size_text(3 << 29), "1.50 GiB");
         assert!(check(1 << 20, &l, "the bake").is_ok());
         assert!(check(u64::MAX, &None, "the bake").is_ok());
     }
