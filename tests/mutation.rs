@@ -2,13 +2,15 @@
 //! `.bin` variant and curvbake's own baked outputs, so the re-bake path is hit too), mutated
 //! by a seeded mutator that knows their structure — glTF JSON fields (counts, offsets,
 //! strides, component types, indices, URIs, NaN/Inf, missing or mistyped fields, deep
-//! nesting), GLB chunk headers and bytes, OBJ lines — and run through the real binary
+//! nesting), GLB chunk headers and bytes, OBJ and MTL lines — and run through the real binary
 //! (`bake` with varied options, and `inspect`). For every case:
 //! - the process exits 0 or 1 (never a panic's 101, never a signal) within the time limit;
 //! - exit 1 prints exactly one line on stderr, `curvbake: error: ...`, naming the input file,
 //!   and leaves the folder exactly as it was (no output, no temporary file);
 //! - exit 0 of a bake leaves an output that `curvbake inspect` reads back;
-//! - the input and every file beside it are unchanged.
+//! - the input and every file beside it are unchanged;
+//! - every tenth successful bake's output has no glTF-Validator error its input did not have
+//!   (the npm package in tests/node; skipped without node unless `CURVBAKE_REQUIRE_ALL=1`).
 //!
 //! `CURVBAKE_MUTATION_CASES` (default 2000) and `CURVBAKE_MUTATION_SEED` (default 8) set the
 //! run; failing inputs are kept under `target/mutation-failures/` with the command to rerun.
@@ -142,6 +144,20 @@ fn seeds(work: &Path) -> Vec<Seed> {
                 serde_json::to_vec_pretty(&j).unwrap(),
             ),
             ("m.bin".into(), bin_bytes),
+            ("tex.png".into(), b"\x89PNG not really".to_vec()),
+        ],
+    });
+    // An OBJ with a material library (MTL lines get mutated too).
+    let cube_obj = "mtllib m.mtl\no cube\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\n\
+        vt 0 0\nvt 1 0\nvt 1 1\nusemtl red\nf 1 3 2\nf 1 4 3\nf 5 6 7\nf 5 7 8\nusemtl blue\nf 1 2 6\nf 1 6 5\n\
+        f 2 3 7\nf 2 7 6\nf 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n";
+    let cube_mtl =
+        "newmtl red\nKa 0.1 0.1 0.1\nKd 0.8 0.1 0.1\nKs 0.5 0.5 0.5\nNs 32\nd 1\nillum 2\n\
+        map_Kd tex.png\nnewmtl blue\nKd 0.1 0.1 0.8\nKe 0 0 0\n";
+    out.push(Seed {
+        files: vec![
+            ("cube.obj".into(), cube_obj.as_bytes().to_vec()),
+            ("m.mtl".into(), cube_mtl.as_bytes().to_vec()),
             ("tex.png".into(), b"\x89PNG not really".to_vec()),
         ],
     });
@@ -617,11 +633,80 @@ fn mutate(r: &mut Rng, seed: &Seed) -> Vec<(String, Vec<u8>)> {
     } else {
         mutate_obj(r, &bytes)
     };
-    // Sometimes the side files (external .bin) are damaged instead/as well.
-    if files.len() > 1 && r.chance(25) {
+    // Sometimes the side files (external .bin, .mtl) are damaged instead/as well.
+    if files.len() > 1 && files[1].0.ends_with(".mtl") && r.chance(60) {
+        files[1].1 = mutate_mtl(r, &files[1].1);
+    } else if files.len() > 1 && r.chance(25) {
         mutate_bytes(r, &mut files[1].1);
     }
     files
+}
+
+/// MTL lines: colour statements with too few or hostile numbers, bad scalars, texture paths
+/// out of the folder or onto devices, huge or non-UTF-8 names, cut and repeated lines.
+fn mutate_mtl(r: &mut Rng, b: &[u8]) -> Vec<u8> {
+    let mut lines: Vec<Vec<u8>> = b.split(|&c| c == b'\n').map(<[u8]>::to_vec).collect();
+    for _ in 0..1 + r.below(4) {
+        if lines.is_empty() {
+            lines.push(b"newmtl m".to_vec());
+        }
+        let i = r.below(lines.len());
+        match r.below(7) {
+            0 => {
+                let key = *r.pick(&["Kd", "Ka", "Ks", "Ke", "Tf"]);
+                let args = *r.pick(&[
+                    "",
+                    " 1",
+                    " 0.5 0.5",
+                    " nan nan nan",
+                    " 1e39 0 0",
+                    " -1 2 3",
+                    " x y z",
+                    " 1 2 3 4 5",
+                ]);
+                lines.insert(i, format!("{key}{args}").into_bytes());
+            }
+            1 => {
+                let l = *r.pick(&["Ns", "Ni", "d", "Tr", "illum", "sharpness"]);
+                let v = *r.pick(&["", " abc", " nan", " -1", " 99999999999999999999", " 1e309"]);
+                lines.insert(i, format!("{l}{v}").into_bytes());
+            }
+            2 => {
+                let key = *r.pick(&["map_Kd", "map_Ks", "map_Bump", "bump", "map_d", "disp"]);
+                let path = *r.pick(&[
+                    "../../etc/passwd",
+                    "/dev/zero",
+                    "missing.png",
+                    "tex.png",
+                    "-bm 1 tex.png",
+                    "",
+                ]);
+                lines.insert(i, format!("{key} {path}").into_bytes());
+            }
+            3 => {
+                let name = match r.below(3) {
+                    0 => "n".repeat(70_000).into_bytes(),
+                    1 => b"caf\xe9".to_vec(),
+                    _ => b"red".to_vec(),
+                };
+                let mut l = b"newmtl ".to_vec();
+                l.extend(name);
+                lines.insert(i, l);
+            }
+            4 => {
+                let cut = r.below(lines[i].len() + 1);
+                lines[i].truncate(cut);
+            }
+            5 => {
+                let l = lines[i].clone();
+                lines.insert(r.below(lines.len() + 1), l);
+            }
+            _ => {
+                lines.remove(i);
+            }
+        }
+    }
+    lines.join(&b'\n')
 }
 
 fn listing(dir: &Path) -> BTreeMap<String, Vec<u8>> {
@@ -673,6 +758,69 @@ fn run_case(dir: &Path, args: &[String]) -> (Option<i32>, String, Duration, bool
     (status.code(), err, start.elapsed(), timed_out)
 }
 
+/// Every this many cases, a successful bake's output is also run through glTF-Validator.
+const VALIDATE_EVERY: usize = 10;
+
+/// (input, output) pairs kept for the validator.
+static VALIDATE: Mutex<Vec<(PathBuf, PathBuf)>> = Mutex::new(Vec::new());
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let e = e.unwrap();
+        if e.file_type().unwrap().is_file() {
+            std::fs::copy(e.path(), to.join(e.file_name())).unwrap();
+        }
+    }
+}
+
+/// Runs glTF-Validator (the npm package in tests/node) over the kept pairs; returns the
+/// outputs with an error their input did not have. `None` when node or the package is missing
+/// (a failure under `CURVBAKE_REQUIRE_ALL=1`).
+fn validate_sample(work: &Path) -> Option<Vec<String>> {
+    let pairs = VALIDATE.lock().unwrap().clone();
+    let node_dir = common::root("tests/node");
+    let missing = !node_dir.join("node_modules/gltf-validator").exists()
+        || Command::new("node").arg("--version").output().is_err();
+    if missing {
+        assert!(
+            std::env::var("CURVBAKE_REQUIRE_ALL").as_deref() != Ok("1"),
+            "node or tests/node/node_modules/gltf-validator is missing (CURVBAKE_REQUIRE_ALL=1)"
+        );
+        return None;
+    }
+    let list: Vec<Value> = pairs
+        .iter()
+        .map(|(i, o)| json!({"input": i, "output": o}))
+        .collect();
+    let file = work.join("validate-pairs.json");
+    std::fs::write(&file, serde_json::to_vec(&list).unwrap()).unwrap();
+    let o = Command::new("node")
+        .arg(node_dir.join("validate-pairs.mjs"))
+        .arg(&file)
+        .current_dir(&node_dir)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "validator: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let mut bad = Vec::new();
+    for line in String::from_utf8_lossy(&o.stdout).lines() {
+        let v: Value = serde_json::from_str(line).unwrap();
+        if v["fresh"].as_array().is_some_and(|f| !f.is_empty()) {
+            bad.push(format!("{}: {}", v["output"], v["fresh"]));
+        }
+    }
+    eprintln!(
+        "mutation: glTF-Validator over {} sampled outputs: {} with new errors",
+        pairs.len(),
+        bad.len()
+    );
+    Some(bad)
+}
+
 /// Outcome counters: [bake ok, bake refused, inspect ok, inspect refused].
 static OUTCOMES: [AtomicUsize; 4] = [const { AtomicUsize::new(0) }; 4];
 
@@ -710,6 +858,8 @@ fn one_case(i: usize, seed0: u64, seeds: &[Seed], work: &Path) -> Option<String>
             &["--report", "r.json"],
             &["--weld-tolerance", "0.01"],
             &["--effects", "diffuse-gain"],
+            &["--pack", "color1"],
+            &["--pack", "portable"],
         ];
         for _ in 0..r.below(3) {
             let o = r.pick(opts);
@@ -754,6 +904,14 @@ fn one_case(i: usize, seed0: u64, seeds: &[Seed], work: &Path) -> Option<String>
                         if c3 == Some(0) {
                             problems.push(format!("its own output does not inspect: {e2}"));
                         }
+                    } else if i % VALIDATE_EVERY == 0 {
+                        // Kept (with its input) for the glTF-Validator pass at the end.
+                        let keep = work.join("validate").join(format!("case-{i}"));
+                        copy_dir(&dir, &keep);
+                        VALIDATE
+                            .lock()
+                            .unwrap()
+                            .push((keep.join(&input), keep.join(&out)));
                     }
                 }
             }
@@ -848,7 +1006,14 @@ fn mutated_fixtures_keep_every_safety_promise() {
         n(2),
         n(3)
     );
+    let invalid = validate_sample(&work).unwrap_or_default();
     let _ = std::fs::remove_dir_all(&work);
+    assert!(
+        invalid.is_empty(),
+        "{} sampled outputs have glTF-Validator errors their input did not have:\n{}",
+        invalid.len(),
+        invalid.join("\n")
+    );
     let f = failures.lock().unwrap();
     assert!(
         f.is_empty(),
