@@ -807,10 +807,19 @@ fn a_calibration_radius_outside_its_range_is_refused_wherever_it_is_read() {
         json!({"diffuse_gain": {"alpha": 0.5, "mu": 0.0, "sigma": 1.0},
                "calibration": {"curvature_radius": r}})
     };
-    for bad in [json!(-1.0), json!("x"), json!(1e300), json!(0.0), json!(null)] {
+    for bad in [
+        json!(-1.0),
+        json!("x"),
+        json!(1e300),
+        json!(0.0),
+        json!(null),
+    ] {
         // In a profile, keyed by material and bare.
         let prof = dir.join("p.json");
-        for profile in [json!({"materials": {"mat": lighting(bad.clone())}}), lighting(bad.clone())] {
+        for profile in [
+            json!({"materials": {"mat": lighting(bad.clone())}}),
+            lighting(bad.clone()),
+        ] {
             std::fs::write(&prof, profile.to_string()).unwrap();
             let o = run(&["bake", s(&input), "-o", s(&out), "--profile", s(&prof)]);
             fails(&o, &["p.json", "calibration.curvature_radius", "(0, 1]"]);
@@ -818,9 +827,16 @@ fn a_calibration_radius_outside_its_range_is_refused_wherever_it_is_read() {
         }
         // In the input's material: bake and preview refuse it too.
         let marked = dir.join("marked.glb");
-        std::fs::write(&marked, sphere_with_lighting(Some(lighting(bad.clone()))).glb()).unwrap();
+        std::fs::write(
+            &marked,
+            sphere_with_lighting(Some(lighting(bad.clone()))).glb(),
+        )
+        .unwrap();
         let o = run(&["bake", s(&marked), "-o", s(&out)]);
-        fails(&o, &["marked.glb", "material 0", "calibration.curvature_radius"]);
+        fails(
+            &o,
+            &["marked.glb", "material 0", "calibration.curvature_radius"],
+        );
         assert!(!out.exists(), "{bad}");
         let png = dir.join("p.png");
         let o = run(&["preview", s(&marked), "-o", s(&png)]);
@@ -829,8 +845,20 @@ fn a_calibration_radius_outside_its_range_is_refused_wherever_it_is_read() {
     }
     // A radius in range is taken: the bake uses the curvature it was calibrated on.
     let prof = dir.join("good.json");
-    std::fs::write(&prof, json!({"materials": {"mat": lighting(json!(0.02))}}).to_string()).unwrap();
-    let o = run(&["bake", s(&input), "-o", s(&out), "--profile", s(&prof), "-q"]);
+    std::fs::write(
+        &prof,
+        json!({"materials": {"mat": lighting(json!(0.02))}}).to_string(),
+    )
+    .unwrap();
+    let o = run(&[
+        "bake",
+        s(&input),
+        "-o",
+        s(&out),
+        "--profile",
+        s(&prof),
+        "-q",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
 }
 
@@ -839,7 +867,12 @@ fn preview_of_a_surface_the_standard_model_already_matches_prints_a_sane_figure(
     // A flat square: nothing occludes or scatters, so the standard image is the reference
     // (the ratio of the errors once printed with 300 digits).
     let dir = temp_dir("h3-preview-ratio");
-    let p = [[-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [1.0, 1.0, 0.0], [-1.0, 1.0, 0.0]];
+    let p = [
+        [-1.0, -1.0, 0.0],
+        [1.0, -1.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [-1.0, 1.0, 0.0],
+    ];
     let mut b = Builder::new();
     let mut prim = b.tri_primitive(&p, &[[0, 1, 2], [0, 2, 3]]);
     prim["material"] = json!(b.material("flat", None));
@@ -848,9 +881,22 @@ fn preview_of_a_surface_the_standard_model_already_matches_prints_a_sane_figure(
     std::fs::write(&input, b.glb()).unwrap();
     // A diffuse gain the square does not need: the modulated image errs, the standard not.
     let prof = dir.join("gain.json");
-    std::fs::write(&prof, r#"{"diffuse_gain": {"alpha": 0.5, "mu": 0.0, "sigma": 1.0}}"#).unwrap();
+    std::fs::write(
+        &prof,
+        r#"{"diffuse_gain": {"alpha": 0.5, "mu": 0.0, "sigma": 1.0}}"#,
+    )
+    .unwrap();
     let png = dir.join("square.png");
-    let o = run(&["preview", s(&input), "-o", s(&png), "--size", "64", "--profile", s(&prof)]);
+    let o = run(&[
+        "preview",
+        s(&input),
+        "-o",
+        s(&png),
+        "--size",
+        "64",
+        "--profile",
+        s(&prof),
+    ]);
     let e = stderr(&o);
     assert!(o.status.success(), "{e}");
     // No figure in the summary runs to more than a dozen digits.
@@ -912,7 +958,10 @@ fn extreme_node_scales_bake_scale_free_values_or_are_refused_never_zeros() {
     let plain = dir.join("plain.glb");
     std::fs::write(&plain, sphere_under(&[1.0])).unwrap();
     let (reference, _) = bake_values(&plain, &["--normalize", "bbox"]).unwrap();
-    assert!(reference.iter().all(|&x| x > 1.0), "the unit sphere's H x diagonal");
+    assert!(
+        reference.iter().all(|&x| x > 1.0),
+        "the unit sphere's H x diagonal"
+    );
     for scales in [
         vec![1e-100],
         vec![1e-80],
@@ -926,14 +975,21 @@ fn extreme_node_scales_bake_scale_free_values_or_are_refused_never_zeros() {
         let s: f64 = scales.iter().product();
         // Values per world unit would be ~1/s: refused, with what to do.
         let e = bake_values(&input, &[]).unwrap_err();
-        assert!(e.contains("scaled.glb") && e.contains("world units across"), "{s:e}: {e}");
+        assert!(
+            e.contains("scaled.glb") && e.contains("world units across"),
+            "{s:e}: {e}"
+        );
         assert!(e.contains("--normalize bbox"), "{e}");
         // Scale-free values are the unscaled sphere's, and the record's length is in world units.
-        let (v, rec) = bake_values(&input, &["--normalize", "bbox"]).unwrap_or_else(|e| panic!("{s:e}: {e}"));
+        let (v, rec) =
+            bake_values(&input, &["--normalize", "bbox"]).unwrap_or_else(|e| panic!("{s:e}: {e}"));
         assert_eq!(v, reference, "{s:e}");
         let factor = rec["normalization"]["factor"].as_f64().unwrap();
         let diag = 2.0 * 3f64.sqrt();
-        assert!((factor / (diag * s) - 1.0).abs() < 0.05, "{s:e}: factor {factor:e}");
+        assert!(
+            (factor / (diag * s) - 1.0).abs() < 0.05,
+            "{s:e}: factor {factor:e}"
+        );
     }
     // Moderate scales still bake in world units: H of the unit sphere drawn at s is 1/s.
     for s in [1e-20, 1e20] {
@@ -948,7 +1004,10 @@ fn extreme_node_scales_bake_scale_free_values_or_are_refused_never_zeros() {
 // ---- superseded .bin files ---------------------------------------------------------------------------
 
 fn bins(dir: &Path) -> Vec<String> {
-    names(dir).into_iter().filter(|n| n.ends_with(".bin")).collect()
+    names(dir)
+        .into_iter()
+        .filter(|n| n.ends_with(".bin"))
+        .collect()
 }
 
 #[test]
@@ -966,11 +1025,25 @@ fn rebaking_a_gltf_leaves_one_pair_and_keeps_a_bin_something_else_references() {
         let o = run(&["bake", s(&input), "-o", s(&out), "-q", "--smooth", smooth]);
         assert!(o.status.success(), "{}", stderr(&o));
         let uri = check_pair(&out).unwrap();
-        assert_eq!(bins(&out_dir).len(), 1 + mine, "--smooth {smooth}: {:?}", names(&out_dir));
+        assert_eq!(
+            bins(&out_dir).len(),
+            1 + mine,
+            "--smooth {smooth}: {:?}",
+            names(&out_dir)
+        );
         assert!(bins(&out_dir).contains(&uri));
     }
     // In place: the replaced .gltf was the input, its bin goes with it.
-    let o = run(&["bake", s(&out), "-o", s(&out), "-q", "--overwrite-input", "--smooth", "6"]);
+    let o = run(&[
+        "bake",
+        s(&out),
+        "-o",
+        s(&out),
+        "-q",
+        "--overwrite-input",
+        "--smooth",
+        "6",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let uri = check_pair(&out).unwrap();
     assert_eq!(bins(&out_dir).len(), 1 + mine, "{:?}", names(&out_dir));
@@ -981,13 +1054,24 @@ fn rebaking_a_gltf_leaves_one_pair_and_keeps_a_bin_something_else_references() {
     assert_eq!(check_pair(&out_dir.join("copy.gltf")).unwrap(), uri);
     assert_ne!(check_pair(&out).unwrap(), uri);
     assert_eq!(bins(&out_dir).len(), 2 + mine, "{:?}", names(&out_dir));
-    assert_eq!(std::fs::read(out_dir.join("o.0badf00d.bin")).unwrap(), b"mine");
+    assert_eq!(
+        std::fs::read(out_dir.join("o.0badf00d.bin")).unwrap(),
+        b"mine"
+    );
     // Concurrent bakes into one .gltf leave one pair once they are done.
     std::fs::remove_file(out_dir.join("copy.gltf")).unwrap();
     let procs: Vec<_> = (0..8)
         .map(|k| {
             Command::new(bin())
-                .args(["bake", s(&input), "-o", s(&out), "-q", "--smooth", &(k % 5).to_string()])
+                .args([
+                    "bake",
+                    s(&input),
+                    "-o",
+                    s(&out),
+                    "-q",
+                    "--smooth",
+                    &(k % 5).to_string(),
+                ])
                 .stderr(Stdio::piped())
                 .spawn()
                 .unwrap()
@@ -1000,7 +1084,10 @@ fn rebaking_a_gltf_leaves_one_pair_and_keeps_a_bin_something_else_references() {
     let o = run(&["bake", s(&input), "-o", s(&out), "-q", "--smooth", "9"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let current = check_pair(&out).unwrap();
-    let mut left: Vec<String> = bins(&out_dir).into_iter().filter(|b| *b != current).collect();
+    let mut left: Vec<String> = bins(&out_dir)
+        .into_iter()
+        .filter(|b| *b != current)
+        .collect();
     left.sort();
     // Besides the pair: the user's file, and the bin the copy kept (no bake replaced a .gltf
     // that referenced it since).
@@ -1028,11 +1115,16 @@ fn color1_and_portable_never_write_color_1_without_color_0() {
     for pack in ["color1", "portable"] {
         let j = bake(&input, &["--pack", pack]);
         let a = attrs(&j);
-        let c0 = a["COLOR_0"].as_u64().unwrap_or_else(|| panic!("{pack}: no COLOR_0 beside COLOR_1: {a}")) as usize;
+        let c0 = a["COLOR_0"]
+            .as_u64()
+            .unwrap_or_else(|| panic!("{pack}: no COLOR_0 beside COLOR_1: {a}"))
+            as usize;
         assert!(a["COLOR_1"].is_u64());
         // White: the base colour is left as it is.
         let white = read_f32_accessor(&j, &glb_bin(&out).unwrap(), c0);
-        let vertices = j["accessors"][a["POSITION"].as_u64().unwrap() as usize]["count"].as_u64().unwrap();
+        let vertices = j["accessors"][a["POSITION"].as_u64().unwrap() as usize]["count"]
+            .as_u64()
+            .unwrap();
         assert_eq!(white.len() as u64, 3 * vertices);
         assert!(white.iter().all(|&x| x == 1.0), "{pack}");
         assert_eq!(j["accessors"][c0]["type"], "VEC3");
@@ -1043,14 +1135,24 @@ fn color1_and_portable_never_write_color_1_without_color_0() {
         let again = dir.join("again.glb");
         std::fs::copy(&out, &again).unwrap();
         let j2 = bake(&again, &["--pack", pack]);
-        assert_eq!(j2["accessors"].as_array().unwrap().len(), j["accessors"].as_array().unwrap().len());
+        assert_eq!(
+            j2["accessors"].as_array().unwrap().len(),
+            j["accessors"].as_array().unwrap().len()
+        );
         assert!(attrs(&j2)["COLOR_0"].is_u64());
         let j3 = bake(&again, &["--pack", "custom"]);
         let a3 = attrs(&j3);
-        assert!(a3.get("COLOR_0").is_none() && a3.get("COLOR_1").is_none(), "{pack} -> custom: {a3}");
+        assert!(
+            a3.get("COLOR_0").is_none() && a3.get("COLOR_1").is_none(),
+            "{pack} -> custom: {a3}"
+        );
         let j4 = bake(&again, &["--pack", "color:r"]);
         let rec4 = &j4["meshes"][0]["primitives"][0]["extras"]["curvbake"];
-        assert_eq!(rec4["replaced"]["COLOR_0"], Value::Null, "curvbake's white is not the user's colour");
+        assert_eq!(
+            rec4["replaced"]["COLOR_0"],
+            Value::Null,
+            "curvbake's white is not the user's colour"
+        );
         assert!(attrs(&j4).get("COLOR_1").is_none());
     }
     // A primitive with its own vertex colours keeps them, untouched, beside COLOR_1.
@@ -1063,7 +1165,9 @@ fn color1_and_portable_never_write_color_1_without_color_0() {
     std::fs::write(&coloured, b.glb()).unwrap();
     let j = bake(&coloured, &["--pack", "color1"]);
     assert_eq!(attrs(&j)["COLOR_0"].as_u64(), Some(ca as u64));
-    assert!(j["meshes"][0]["primitives"][0]["extras"]["curvbake"].get("neutral_color_0").is_none());
+    assert!(j["meshes"][0]["primitives"][0]["extras"]["curvbake"]
+        .get("neutral_color_0")
+        .is_none());
 }
 
 // ---- in-place re-bakes ---------------------------------------------------------------------------------
@@ -1081,11 +1185,20 @@ fn rebakes_in_place_give_the_bytes_of_one_and_alternating_settings_stay_bounded(
         assert!(o.status.success(), "{args:?}: {}", stderr(&o));
         std::fs::read(&file).unwrap()
     };
-    for settings in [&[][..], &["--principal"][..], &["--pack", "portable"][..], &["--pack", "color:r"][..]] {
+    for settings in [
+        &[][..],
+        &["--principal"][..],
+        &["--pack", "portable"][..],
+        &["--pack", "color:r"][..],
+    ] {
         std::fs::copy(&input, &file).unwrap();
         let once = bake(settings);
         for _ in 0..3 {
-            assert_eq!(bake(settings), once, "{settings:?}: a re-bake changed the bytes");
+            assert_eq!(
+                bake(settings),
+                once,
+                "{settings:?}: a re-bake changed the bytes"
+            );
         }
     }
     // Twenty re-bakes alternating pack, --principal and the estimator: the file stops growing

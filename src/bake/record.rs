@@ -512,7 +512,8 @@ impl BakeRecord {
         // The white COLOR_0 beside COLOR_1: ours only while it is the recorded, all-white one.
         if let Some(c) = self.neutral_color_0.filter(|_| pack.scale_free()) {
             let white = attribute_index(pj, None, "COLOR_0") == Some(c)
-                && float_data(doc, cache, (c, n), &[3], 0).is_ok_and(|(_, lo, hi)| (lo, hi) == (1.0, 1.0));
+                && float_data(doc, cache, (c, n), &[3], 0)
+                    .is_ok_and(|(_, lo, hi)| (lo, hi) == (1.0, 1.0));
             if white {
                 out.push(RecordEntry {
                     target: None,

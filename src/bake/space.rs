@@ -136,8 +136,8 @@ pub fn estimate_scale(
     if diag == 0.0 || (ESTIMATE_EXTENT.0..=ESTIMATE_EXTENT.1).contains(&extent) {
         return Ok(s);
     }
-    let scale_free = opts.normalize == Normalize::BBox
-        && !matches!(opts.neighborhood, Neighborhood::Radius(_));
+    let scale_free =
+        opts.normalize == Normalize::BBox && !matches!(opts.neighborhood, Neighborhood::Radius(_));
     if scale_free && extent.is_finite() && extent > 0.0 {
         return Ok(1.0);
     }

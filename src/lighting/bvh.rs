@@ -555,7 +555,11 @@ mod tests {
         let mut rng = Rng::new(5);
         let rays: Vec<([f32; 3], [f32; 3])> = (0..200)
             .map(|_| {
-                let o = [(rng.uniform() - 0.5) as f32, (rng.uniform() - 0.5) as f32, 2.0];
+                let o = [
+                    (rng.uniform() - 0.5) as f32,
+                    (rng.uniform() - 0.5) as f32,
+                    2.0,
+                ];
                 let d = unit([(rng.uniform() - 0.5) as f32 * 0.2, 0.1, -1.0]);
                 (o, d)
             })
@@ -568,7 +572,10 @@ mod tests {
         };
         let bound = test_budget(n);
         assert!(worst(&b, false) <= bound && worst(&b, true) <= bound);
-        assert!((bound as usize) < n / 4, "the budget bounds the cost: {bound} for {n}");
+        assert!(
+            (bound as usize) < n / 4,
+            "the budget bounds the cost: {bound} for {n}"
+        );
         // What a ray reports is still a hit of the plane (the nearest among those tested),
         // and a ray that meets that many candidates counts as occluded.
         for &(o, d) in &rays {
@@ -601,7 +608,10 @@ mod tests {
             }
         }
         let mut rng = Rng::new(9);
-        for (p, t, grazing) in [(&s.mesh.positions, &s.mesh.triangles, false), (&grid_p, &grid_t, true)] {
+        for (p, t, grazing) in [
+            (&s.mesh.positions, &s.mesh.triangles, false),
+            (&grid_p, &grid_t, true),
+        ] {
             let b = Bvh::build(p, t);
             let mut worst = 0;
             for _ in 0..2000 {

@@ -736,7 +736,8 @@ mod tests {
             let mut p: Vec<[f64; 3]> = Vec::new();
             for _ in 0..400 {
                 // Clusters a few tolerances wide, some points a few ulps apart.
-                let base: [f64; 3] = std::array::from_fn(|_| centre * (1.0 + rng.uniform() * 1e-12));
+                let base: [f64; 3] =
+                    std::array::from_fn(|_| centre * (1.0 + rng.uniform() * 1e-12));
                 for _ in 0..3 {
                     let q: [f64; 3] = std::array::from_fn(|k| {
                         let x = base[k] + (rng.uniform() - 0.5) * 3.0 * tol.min(1e307);
@@ -751,7 +752,11 @@ mod tests {
                     p.push(q);
                 }
             }
-            assert_eq!(tolerance_groups(&p, tol), brute_groups(&p, tol), "{centre:e} {tol:e}");
+            assert_eq!(
+                tolerance_groups(&p, tol),
+                brute_groups(&p, tol),
+                "{centre:e} {tol:e}"
+            );
         }
     }
 
@@ -772,8 +777,14 @@ mod tests {
                 .map(|i| [start + i as f64 * step, start, 0.5 * step * (i % 3) as f64])
                 .collect();
             let (first, tests) = tolerance_grid(&p, tol);
-            assert!(first.iter().enumerate().all(|(i, &f)| f as usize == i), "{start:e} {tol:e}");
-            assert!(tests <= 4 * n as u64, "{start:e} {tol:e}: {tests} distance tests for {n} points");
+            assert!(
+                first.iter().enumerate().all(|(i, &f)| f as usize == i),
+                "{start:e} {tol:e}"
+            );
+            assert!(
+                tests <= 4 * n as u64,
+                "{start:e} {tol:e}: {tests} distance tests for {n} points"
+            );
         }
         // Many points within one tolerance merge into a bounded number of groups, so the tests
         // stay linear too.
@@ -782,7 +793,10 @@ mod tests {
             .map(|_| std::array::from_fn(|_| 1e18 + rng.uniform() * 4096.0))
             .collect();
         let (_, tests) = tolerance_grid(&p, 1000.0);
-        assert!(tests <= 200 * n as u64, "{tests} distance tests for {n} points");
+        assert!(
+            tests <= 200 * n as u64,
+            "{tests} distance tests for {n} points"
+        );
     }
 
     #[test]
