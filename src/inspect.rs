@@ -3,7 +3,8 @@
 //! and the bake record of curvature attributes (verified against the data; stale ones listed
 //! apart).
 
-use crate::bake::record::{AutoRecord, BakeRecord, RecordStatus, RecordedNeighborhood};
+use crate::bake::record::{AutoRecord, BakeRecord, RecordStatus};
+use crate::curvature::Neighborhood;
 use crate::gltf::{accessor, array, geometry, safety, Document};
 use crate::{Context, Result};
 use serde_json::Value;
@@ -207,10 +208,10 @@ pub fn render(doc: &Document) -> Result<String> {
 /// One row of the auto table: what `--preset auto` measured and chose.
 fn auto_row(m: usize, p: usize, a: &AutoRecord) -> Vec<String> {
     let hood = match a.neighborhood {
-        Some(RecordedNeighborhood::Rings(k)) => format!("{k} rings"),
-        Some(RecordedNeighborhood::Radius(r)) => format!("ball {}", fmt_num(r)),
-        Some(RecordedNeighborhood::RadiusEdges(x)) => format!("ball {} edges", fmt_num(x)),
-        Some(RecordedNeighborhood::RadiusDiagonal(x)) => format!("ball {} x diagonal", fmt_num(x)),
+        Some(Neighborhood::Rings(k)) => format!("{k} rings"),
+        Some(Neighborhood::Radius(r)) => format!("ball {}", fmt_num(r)),
+        Some(Neighborhood::RadiusEdges(x)) => format!("ball {} edges", fmt_num(x)),
+        Some(Neighborhood::RadiusDiagonal(x)) => format!("ball {} x diagonal", fmt_num(x)),
         None => "-".into(),
     };
     let list = if a.overridden.is_empty() {

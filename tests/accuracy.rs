@@ -10,11 +10,17 @@
 //! Bounds are our measured values (in comments) with a margin of roughly 1.5-3x, so a
 //! regression fails while rounding/platform differences do not.
 
-use curvbake::curvature::{estimate, Method, Options, Preset};
+use curvbake::curvature::{Curvature, Estimator, Inputs, Options, Preset};
 use curvbake::mesh::shapes::{
     add_normal_noise, cylinder, ellipsoid, icosphere, relative_error, relative_error_p95, saddle,
     torus, uv_sphere, AnalyticSurface,
 };
+use curvbake::mesh::TriMesh;
+
+/// The curvature of the one entry point, without precomputed inputs.
+fn curvature_of(mesh: &TriMesh, opts: &Options) -> curvbake::Result<Curvature> {
+    Ok(curvbake::curvature::estimate(mesh, opts, Inputs::default())?.curvature)
+}
 
 const LIBIGL: [(&str, f64); 3] = [
     ("sphere", 0.00126),
@@ -40,16 +46,13 @@ fn noisy(name: &str, sigma: f64) -> AnalyticSurface {
 }
 
 fn error(s: &AnalyticSurface, opts: &Options) -> f64 {
-    let c = estimate(&s.mesh, opts).expect("analytic surfaces are valid");
+    let c = curvature_of(&s.mesh, opts).expect("analytic surfaces are valid");
     assert!(c.mean.iter().all(|h| h.is_finite()));
     relative_error(&c.mean, s)
 }
 
 fn cotan() -> Options {
-    Options {
-        method: Method::Cotan,
-        ..Preset::Fast.options()
-    }
+    Options::cotan()
 }
 
 #[test]
@@ -128,7 +131,7 @@ fn balanced_stays_under_ten_percent_at_noise_sigma_0_05() {
         assert!(e < 0.10, "{name}: balanced {e} at sigma 0.05");
         assert!(e < 0.085, "{name}: balanced {e} regressed from ~0.03-0.063");
         if name == "torus" {
-            let c = estimate(&s.mesh, &Preset::Balanced.options()).unwrap();
+            let c = curvature_of(&s.mesh, &Preset::Balanced.options()).unwrap();
             assert!(relative_error_p95(&c.mean, &s) < 0.2);
             let two_ring = error(&s, &Preset::Fast.options());
             assert!(two_ring > 1.0, "2-ring fits exceed 100 % here: {two_ring}");
@@ -179,14 +182,14 @@ fn signs_follow_the_convention() {
             Preset::Accurate.options(),
             cotan(),
         ] {
-            let c = estimate(&s.mesh, &opts).unwrap();
+            let c = curvature_of(&s.mesh, &opts).unwrap();
             assert!(c.mean.iter().all(|&h| h > 0.0), "{:?}", opts.method);
         }
     }
     // Saddle: the sign follows the analytic H wherever |H| is not tiny.
     let s = saddle(1.0, 64);
     for opts in [Preset::Fast.options(), Preset::Accurate.options(), cotan()] {
-        let c = estimate(&s.mesh, &opts).unwrap();
+        let c = curvature_of(&s.mesh, &opts).unwrap();
         let mut checked = 0;
         for v in 0..s.mean.len() {
             if s.interior[v] && s.mean[v].abs() > 0.02 {
@@ -199,7 +202,7 @@ fn signs_follow_the_convention() {
     // Torus with R < 2r: H < 0 on the inner ring (and positive outside).
     let s = torus(1.0, 0.6, 128, 64);
     for opts in [Preset::Fast.options(), Preset::Balanced.options(), cotan()] {
-        let c = estimate(&s.mesh, &opts).unwrap();
+        let c = curvature_of(&s.mesh, &opts).unwrap();
         let mut negative = 0;
         for v in 0..s.mean.len() {
             if s.mean[v].abs() > 0.1 {
@@ -215,19 +218,21 @@ fn signs_follow_the_convention() {
 fn principal_curvatures_and_directions_on_the_cylinder_and_ellipsoid() {
     // Cylinder r = 1: k1 = 1 around, k2 = 0 along the axis (dir2 = +-z).
     let s = cylinder(1.0, 4.0, 64, 64);
-    for method in [Method::Quadric, Method::Cotan] {
+    for (method, opts) in [
+        (Estimator::Quadric, Preset::Fast.options()),
+        (Estimator::Cotan, Options::cotan()),
+    ] {
         let opts = Options {
-            method,
             principal: true,
-            ..Preset::Fast.options()
+            ..opts
         };
-        let c = estimate(&s.mesh, &opts).unwrap();
+        let c = curvature_of(&s.mesh, &opts).unwrap();
         for v in (0..s.mean.len()).filter(|&v| s.interior[v]) {
             assert!(c.k1[v] >= c.k2[v]);
             // Measured worst interior: quadric k1 0.987, |k2| 0.004; cotan exact.
             assert!((c.k1[v] - 1.0).abs() < 0.03, "{method:?} k1 {}", c.k1[v]);
             assert!(c.k2[v].abs() < 0.03, "{method:?} k2 {}", c.k2[v]);
-            if method == Method::Quadric {
+            if method == Estimator::Quadric {
                 assert!(
                     c.dir2[v][2].abs() > 0.999,
                     "dir2 along the axis: {:?}",
@@ -242,7 +247,7 @@ fn principal_curvatures_and_directions_on_the_cylinder_and_ellipsoid() {
     }
     // Ellipsoid pole (0, 0, 0.4): k = c / a^2 = 0.4 and c / b^2 = 0.816 (accurate preset).
     let s = ellipsoid(5, [1.0, 0.7, 0.4]);
-    let c = estimate(
+    let c = curvature_of(
         &s.mesh,
         &Options {
             principal: true,
@@ -268,7 +273,14 @@ fn principal_curvatures_and_directions_on_the_cylinder_and_ellipsoid() {
 // Oracle figures are the best setting of the bench grid on the same mesh
 // (bench/results/auto-10k.md); auto must stay within 1.5x of it or under 0.2 % absolute.
 
-use curvbake::curvature::estimate_reported;
+/// The curvature and auto's choice from the one entry point.
+fn estimate_reported(
+    mesh: &TriMesh,
+    opts: &Options,
+) -> curvbake::Result<(Curvature, Option<curvbake::curvature::auto::AutoChoice>)> {
+    let e = curvbake::curvature::estimate(mesh, opts, Inputs::default())?;
+    Ok((e.curvature, e.auto))
+}
 use curvbake::mesh::shapes::{
     geodesic_sphere, offset_to_f32, random_ellipsoid, random_sphere, Sampling,
 };
@@ -351,7 +363,7 @@ fn auto_is_within_the_oracle_target_on_clean_meshes() {
         assert!(e <= bound, "{}: auto {e} > {bound} ({choice:?})", s.name());
         if s != Surface::SphereFar {
             assert!(
-                choice.clean && choice.degree == 4,
+                choice.clean && choice.degree.get() == 4,
                 "{}: {choice:?}",
                 s.name()
             );
@@ -527,13 +539,17 @@ fn auto_on_coarse_meshes_does_not_read_their_shape_as_noise() {
             "{lon} x {lat}: error {e} > {bound} ({choice:?})"
         );
         if coarse {
-            assert_eq!((choice.degree, choice.smoothing), (2, 0), "{choice:?}");
+            assert_eq!(
+                (choice.degree.get(), choice.smoothing),
+                (2, 0),
+                "{choice:?}"
+            );
             assert_eq!(
                 choice.neighborhood,
-                Some(curvbake::curvature::Neighborhood::Rings(2))
+                Some(curvbake::curvature::Neighborhood::TWO_RINGS)
             );
         } else {
-            assert!(choice.clean && choice.degree == 4, "{choice:?}");
+            assert!(choice.clean && choice.degree.get() == 4, "{choice:?}");
         }
         // Scaling the mesh changes neither the choice nor the relative values.
         let mut big = s.mesh.clone();
@@ -565,7 +581,7 @@ fn auto_on_finer_noisy_anisotropic_meshes_switches_to_the_quadratic() {
         let choice = choice.unwrap();
         let e = relative_error(&c.mean, &s);
         assert!(e <= bound, "noise {noise}: {e} > {bound} ({choice:?})");
-        assert_eq!(choice.degree, 2, "{choice:?}");
+        assert_eq!(choice.degree.get(), 2, "{choice:?}");
         assert!(choice.roughness > curvbake::curvature::auto::ANISOTROPIC_ROUGH);
     }
     // At 10k the quartic stays (its roughness is below the threshold).
@@ -573,7 +589,7 @@ fn auto_on_finer_noisy_anisotropic_meshes_switches_to_the_quadratic() {
     add_normal_noise(&mut s, 0.2, 1);
     let (_, choice) = estimate_reported(&s.mesh, &Preset::Auto.options()).unwrap();
     let choice = choice.unwrap();
-    assert_eq!(choice.degree, 4, "{choice:?}");
+    assert_eq!(choice.degree.get(), 4, "{choice:?}");
     assert!(
         choice.roughness > 0.0 && choice.roughness <= curvbake::curvature::auto::ANISOTROPIC_ROUGH
     );
@@ -592,10 +608,10 @@ fn auto_on_clean_f32_meshes_keeps_the_quartic_only_where_it_wins() {
         }
         let (c, choice) = estimate_reported(&s.mesh, &Preset::Auto.options()).unwrap();
         let choice = choice.unwrap();
-        let fast = estimate(&s.mesh, &Preset::Fast.options()).unwrap();
+        let fast = curvature_of(&s.mesh, &Preset::Fast.options()).unwrap();
         let (ea, ef) = (relative_error(&c.mean, &s), relative_error(&fast.mean, &s));
         assert!(
-            choice.clean && choice.degree == degree,
+            choice.clean && choice.degree.get() == degree,
             "{freq}: {choice:?}"
         );
         assert!(choice.quadratic_bias > 0.0);

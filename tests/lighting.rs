@@ -415,8 +415,10 @@ fn preview_traces_only_the_vertices_in_view_and_renders_the_same_pixels() {
     let d = direct_light(&s, &[light]);
     let all = inscattering(&s, &o, &[], &d, true, false);
     let part = inscattering(&s, &o, &seen, &d, true, false);
-    let h = curvbake::curvature::estimate(&s.mesh, &curvature_options(0.02))
+    let inputs = curvbake::curvature::Inputs::default();
+    let h = curvbake::curvature::estimate(&s.mesh, &curvature_options(0.02), inputs)
         .unwrap()
+        .curvature
         .mean;
     let e = Effects::from_list("diffuse-gain,ambient-attenuation").unwrap();
     let m = [MaterialShading {

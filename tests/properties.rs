@@ -6,9 +6,14 @@
 //! allow 1e-9 relative (plus 1e-9 absolute for near-zero saddle values). A vertex reorder
 //! changes only summation order: same tolerance.
 
-use curvbake::curvature::{estimate, Curvature, Method, Options, Preset};
+use curvbake::curvature::{Curvature, Degree, Inputs, Options, Preset};
 use curvbake::mesh::shapes::{add_normal_noise, ellipsoid, saddle, torus, Rng};
 use curvbake::mesh::TriMesh;
+
+/// The curvature of the one entry point, without precomputed inputs.
+fn curvature_of(mesh: &TriMesh, opts: &Options) -> curvbake::Result<Curvature> {
+    Ok(curvbake::curvature::estimate(mesh, opts, Inputs::default())?.curvature)
+}
 
 fn all_options() -> Vec<Options> {
     vec![
@@ -16,12 +21,12 @@ fn all_options() -> Vec<Options> {
         Preset::Fast.options(),
         Preset::Balanced.options(),
         Preset::Accurate.options(),
+        Options::cotan(),
         Options {
-            method: Method::Cotan,
-            ..Preset::Fast.options()
-        },
-        Options {
-            degree: 3,
+            method: Preset::Fast
+                .options()
+                .method
+                .with_fixed(None, Some(Degree::Three), None),
             principal: true,
             ..Preset::Fast.options()
         },
@@ -92,7 +97,7 @@ fn rigid_motions_leave_curvature_unchanged() {
     let mut rng = Rng::new(1);
     for m in meshes() {
         for opts in all_options() {
-            let base = estimate(&m, &opts).unwrap();
+            let base = curvature_of(&m, &opts).unwrap();
             for trial in 0..3 {
                 let rot = random_rotation(&mut rng);
                 let shift = [
@@ -100,7 +105,7 @@ fn rigid_motions_leave_curvature_unchanged() {
                     100.0 * rng.normal(),
                     100.0 * rng.normal(),
                 ];
-                let c = estimate(&transform(&m, rot, 1.0, shift), &opts).unwrap();
+                let c = curvature_of(&transform(&m, rot, 1.0, shift), &opts).unwrap();
                 assert_close(
                     &c.mean,
                     &base.mean,
@@ -120,10 +125,10 @@ fn uniform_scale_divides_curvature() {
     let mut rng = Rng::new(2);
     for m in meshes() {
         for opts in all_options() {
-            let base = estimate(&m, &opts).unwrap();
+            let base = curvature_of(&m, &opts).unwrap();
             for _ in 0..3 {
                 let s = 10f64.powf(6.0 * rng.uniform() - 3.0); // 1e-3 .. 1e3
-                let c = estimate(
+                let c = curvature_of(
                     &transform(&m, random_rotation(&mut rng), s, [0.0; 3]),
                     &opts,
                 )
@@ -163,8 +168,8 @@ fn vertex_reorder_permutes_values() {
             .for_each(|t| t.rotate_left(rng.below(3)));
         let shuffled = TriMesh::new(positions, triangles);
         for opts in all_options() {
-            let base = estimate(&m, &opts).unwrap();
-            let c = estimate(&shuffled, &opts).unwrap();
+            let base = curvature_of(&m, &opts).unwrap();
+            let c = curvature_of(&shuffled, &opts).unwrap();
             let back: Vec<f64> = perm.iter().map(|&p| c.mean[p as usize]).collect();
             assert_close(&back, &base.mean, &format!("{:?} reorder", opts.method));
         }
@@ -197,8 +202,12 @@ fn results_are_bit_identical_for_one_and_two_threads() {
     };
     let (one, two) = (pool(1), pool(2));
     let mut opts = all_options();
+    let balls = Some(curvbake::curvature::Neighborhood::RadiusEdges(2.5));
     opts.push(Options {
-        neighborhood: curvbake::curvature::Neighborhood::RadiusEdges(2.5),
+        method: Preset::Balanced
+            .options()
+            .method
+            .with_fixed(balls, None, None),
         clamp_percentile: Some(1.0),
         normalize: curvbake::curvature::Normalize::BBox,
         ..Preset::Balanced.options()
@@ -225,14 +234,14 @@ fn results_are_bit_identical_for_one_and_two_threads() {
     );
     for m in [&noisy.mesh, &aniso, &aniso_noisy.mesh, &coarse, &fan] {
         let o = Preset::Auto.options();
-        let a = one.install(|| estimate(m, &o).unwrap());
-        let b = two.install(|| estimate(m, &o).unwrap());
+        let a = one.install(|| curvature_of(m, &o).unwrap());
+        let b = two.install(|| curvature_of(m, &o).unwrap());
         assert_eq!(bits(&a), bits(&b), "auto");
         assert!(a.mean.iter().all(|h| h.is_finite()));
     }
     for o in opts {
-        let a = one.install(|| estimate(&m, &o).unwrap());
-        let b = two.install(|| estimate(&m, &o).unwrap());
+        let a = one.install(|| curvature_of(&m, &o).unwrap());
+        let b = two.install(|| curvature_of(&m, &o).unwrap());
         assert_eq!(bits(&a), bits(&b), "{:?}", o.method);
         assert_eq!(
             a.normalization_factor.to_bits(),

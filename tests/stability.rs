@@ -1,11 +1,16 @@
 //! Numerical-stability suite: hard inputs, each asserting every value is finite AND the
 //! expected value or fallback kind.
 
-use curvbake::curvature::{estimate, Curvature, Fallback, Method, Options, Preset};
+use curvbake::curvature::{Curvature, Estimator, Fallback, Inputs, Options, Preset};
 use curvbake::mesh::shapes::{icosphere, relative_error, saddle, uv_sphere, AnalyticSurface};
 use curvbake::mesh::topology::Topology;
 use curvbake::mesh::weld::weld_by_position;
 use curvbake::mesh::TriMesh;
+
+/// The curvature of the one entry point, without precomputed inputs.
+fn curvature_of(mesh: &TriMesh, opts: &Options) -> curvbake::Result<Curvature> {
+    Ok(curvbake::curvature::estimate(mesh, opts, Inputs::default())?.curvature)
+}
 
 fn all_options() -> Vec<Options> {
     vec![
@@ -13,15 +18,12 @@ fn all_options() -> Vec<Options> {
         Preset::Fast.options(),
         Preset::Balanced.options(),
         Preset::Accurate.options(),
-        Options {
-            method: Method::Cotan,
-            ..Preset::Fast.options()
-        },
+        Options::cotan(),
     ]
 }
 
 fn run(mesh: &TriMesh, opts: &Options) -> Curvature {
-    let c = estimate(mesh, opts).expect("estimate succeeds");
+    let c = curvature_of(mesh, opts).expect("estimate succeeds");
     assert_eq!(c.mean.len(), mesh.positions.len());
     assert_eq!(c.quality.len(), mesh.positions.len());
     assert!(c.mean.iter().all(|h| h.is_finite()), "finite values");
@@ -164,7 +166,7 @@ fn lone_triangle_and_tiny_components_use_the_documented_fallbacks() {
         let c = run(&tet, &opts);
         for v in 0..4 {
             assert!(c.mean[v] > 0.0, "{:?} {v}: {}", opts.method, c.mean[v]);
-            if opts.method == Method::Quadric {
+            if opts.method.estimator() == Estimator::Quadric {
                 assert_eq!(c.quality[v].fallback, Fallback::TooFewPoints);
             }
         }
@@ -192,7 +194,7 @@ fn collinear_needle_fan_falls_back_instead_of_blowing_up() {
     let m = TriMesh::new(p, t);
     for opts in all_options() {
         let c = run(&m, &opts);
-        if opts.method == Method::Quadric {
+        if opts.method.estimator() == Estimator::Quadric {
             assert_ne!(c.quality[0].fallback, Fallback::None, "{:?}", c.quality[0]);
         }
         assert!(c.mean[0].abs() < 10.0, "bounded: {}", c.mean[0]);
@@ -213,7 +215,7 @@ fn open_hemisphere_boundary_stays_near_one() {
                 opts.method,
                 c.mean[v]
             );
-            if opts.method == Method::Cotan {
+            if opts.method.estimator() == Estimator::Cotan {
                 assert_eq!(c.quality[v].fallback, Fallback::Boundary);
             }
         }
@@ -237,7 +239,7 @@ fn non_manifold_fin_edge_is_flagged_and_finite() {
     assert!(topo.is_non_manifold(a as usize) && topo.is_non_manifold(b as usize));
     for opts in all_options() {
         let c = run(&m, &opts);
-        if opts.method == Method::Cotan {
+        if opts.method.estimator() == Estimator::Cotan {
             assert_eq!(c.quality[a as usize].fallback, Fallback::Boundary);
         }
         // Vertices away from the fin are untouched by it: still ~1.
@@ -409,15 +411,19 @@ fn invalid_input_is_an_error_naming_the_problem() {
         vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
         vec![[0, 1, 3]],
     );
-    let e = estimate(&m, &Options::default()).unwrap_err().to_string();
+    let e = curvature_of(&m, &Options::default())
+        .unwrap_err()
+        .to_string();
     assert!(
         e.contains("triangle 0") && e.contains("out of range"),
         "{e}"
     );
     let m = TriMesh::new(vec![[0.0, f64::INFINITY, 0.0]], vec![]);
-    let e = estimate(&m, &Options::default()).unwrap_err().to_string();
+    let e = curvature_of(&m, &Options::default())
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("vertex 0") && e.contains("non-finite"), "{e}");
     // Empty mesh: nothing to do, not an error.
-    let c = estimate(&TriMesh::default(), &Options::default()).unwrap();
+    let c = curvature_of(&TriMesh::default(), &Options::default()).unwrap();
     assert!(c.mean.is_empty());
 }

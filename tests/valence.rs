@@ -10,12 +10,17 @@
 mod common;
 
 use common::{curvbake, read_f32_accessor, read_json_any, stderr, temp_dir, Builder};
-use curvbake::curvature::{estimate, Fallback, Method, Options, Preset};
+use curvbake::curvature::{Curvature, Fallback, Inputs, Options, Preset};
 use curvbake::mesh::shapes::uv_sphere;
 use curvbake::mesh::TriMesh;
 use serde_json::json;
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
+
+/// The curvature of the one entry point, without precomputed inputs.
+fn curvature_of(mesh: &TriMesh, opts: &Options) -> curvbake::Result<Curvature> {
+    Ok(curvbake::curvature::estimate(mesh, opts, Inputs::default())?.curvature)
+}
 
 /// A flat, closed disc drawn as one fan: centre 0 at the origin, `n` rim vertices on the unit
 /// circle in the z = 0 plane, triangles (0, i, i + 1) wound counter-clockwise (normal +z).
@@ -45,10 +50,7 @@ fn within<T>(what: &str, limit: Duration, f: impl FnOnce() -> T) -> T {
 }
 
 fn cotan() -> Options {
-    Options {
-        method: Method::Cotan,
-        ..Preset::Fast.options()
-    }
+    Options::cotan()
 }
 
 #[test]
@@ -62,7 +64,7 @@ fn flat_100k_fan_is_fast_and_exactly_flat_for_every_method() {
         ("cotan", cotan(), 3),
     ] {
         let c = within(name, Duration::from_secs(limit), || {
-            estimate(&m, &opts).unwrap()
+            curvature_of(&m, &opts).unwrap()
         });
         assert_eq!(c.mean.len(), m.positions.len());
         // A plane has H = 0: the fit's right-hand side is exactly zero, so is every value.
@@ -90,11 +92,11 @@ fn flat_100k_fan_is_fast_and_exactly_flat_for_every_method() {
 fn flat_1m_fan_is_fast() {
     let m = flat_fan(1_000_000);
     let c = within("1M fan, fast", Duration::from_secs(20), || {
-        estimate(&m, &Preset::Fast.options()).unwrap()
+        curvature_of(&m, &Preset::Fast.options()).unwrap()
     });
     assert!(c.mean.iter().all(|&h| h == 0.0));
     let c = within("1M fan, cotan", Duration::from_secs(20), || {
-        estimate(&m, &cotan()).unwrap()
+        curvature_of(&m, &cotan()).unwrap()
     });
     assert!(c.mean.iter().all(|&h| h == 0.0));
 }
@@ -112,7 +114,7 @@ fn inconsistently_wound_100k_fan_is_fast_and_keeps_the_majority_normal() {
         }
     }
     let c = within("flipped fan", Duration::from_secs(3), || {
-        estimate(&m, &Preset::Fast.options()).unwrap()
+        curvature_of(&m, &Preset::Fast.options()).unwrap()
     });
     assert!(c.mean.iter().all(|h| h.is_finite()));
     // The majority (+z) orientation wins: a cone bulging up is convex about +z, H > 0 at the hub.
@@ -127,7 +129,7 @@ fn uv_sphere_poles_of_valence_512_keep_the_right_curvature() {
     let (nlon, nlat) = (512usize, 256usize);
     let s = uv_sphere(nlon as u32, nlat as u32, 2.0);
     let c = within("uv sphere", Duration::from_secs(5), || {
-        estimate(&s.mesh, &Preset::Fast.options()).unwrap()
+        curvature_of(&s.mesh, &Preset::Fast.options()).unwrap()
     });
     let rel = |v: usize| (c.mean[v] - 0.5).abs() / 0.5;
     let south = s.mesh.positions.len() - 1;

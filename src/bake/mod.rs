@@ -340,7 +340,7 @@ fn cotan_warning(
     group: usize,
 ) -> Vec<String> {
     use crate::curvature::cotan::{tangential_ratio, TANGENTIAL_WARN};
-    if opts.curvature.method != curvature::Method::Cotan {
+    if !matches!(opts.curvature.method, curvature::Method::Cotan(_)) {
         return Vec::new();
     }
     let r = tangential_ratio(&mesh.positions, topo);
@@ -391,9 +391,15 @@ fn bake_group(doc: &mut Document, ctx: &GroupCtx, state: &mut BakeState) -> Resu
     let (curv, auto, warnings) = {
         opts.curvature.validate().context("estimating curvature")?;
         let topo = Topology::build(&welded.mesh).context("estimating curvature")?;
-        let (curv, auto) =
-            curvature::estimate_with_reported(&welded.mesh, &topo, &[], &opts.curvature)
-                .context("estimating curvature")?;
+        let inputs = curvature::Inputs {
+            topology: Some(&topo),
+            normals: &[],
+        };
+        let curvature::Estimate {
+            curvature: curv,
+            auto,
+        } = curvature::estimate(&welded.mesh, &opts.curvature, inputs)
+            .context("estimating curvature")?;
         t.estimate = clock.elapsed().as_secs_f64();
         let warnings = cotan_warning(&welded.mesh, &topo, opts, ctx.index);
         (curv, auto, warnings)

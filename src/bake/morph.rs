@@ -3,7 +3,7 @@
 
 use super::group::{check_finite, GroupCtx, GroupGeometry};
 use crate::curvature::auto::AutoChoice;
-use crate::curvature::{self, Curvature, Normalize};
+use crate::curvature::{self, Curvature, Inputs, Method, Normalize};
 use crate::gltf::{accessor, Document};
 use crate::mesh::weld::Welded;
 use crate::mesh::TriMesh;
@@ -35,7 +35,7 @@ pub(super) fn morph_deltas(
     }
     // Same factor as the base so deltas are in the base's units.
     let mut topts = opts.curvature;
-    if let (Some(a), Some(choice)) = (topts.auto.as_mut(), auto) {
+    if let (Method::Auto(a), Some(choice)) = (&mut topts.method, auto) {
         *a = choice.frozen();
     }
     if !matches!(topts.normalize, Normalize::None) {
@@ -116,7 +116,9 @@ pub(super) fn morph_deltas(
             }
         }
         let tm = TriMesh::new(wpos, welded.mesh.triangles.clone());
-        let c = curvature::estimate(&tm, &topts).with_context(|| format!("target {t}"))?;
+        let c = curvature::estimate(&tm, &topts, Inputs::default())
+            .with_context(|| format!("target {t}"))?
+            .curvature;
         check_finite(&c.mean, "target mean curvature")?;
         let delta: Arc<Vec<f64>> = Arc::new(
             welded

@@ -48,7 +48,7 @@
 //! | `warnings` | `[string]` | where the estimate is known to be unreliable (cotan on an irregular triangulation) |
 
 use crate::curvature::auto::AutoChoice;
-use crate::curvature::{Neighborhood, Normalize, Options};
+use crate::curvature::{Degree, Estimator, Neighborhood, Normalize, Options, Smoothing};
 use crate::gltf::accessor::{self, FLOAT};
 use crate::gltf::pack::{Encoding, Pack};
 use crate::gltf::refs::AccessorRef;
@@ -123,8 +123,8 @@ pub struct AutoRecord {
     pub anisotropy: f64,
     /// Chosen fit degree, neighbourhood (`rings` or tangent-plane `radius_edges` in local
     /// mean edges) and smoothing steps (step 0.5).
-    pub degree: u8,
-    pub neighborhood: Option<RecordedNeighborhood>,
+    pub degree: Degree,
+    pub neighborhood: Option<Neighborhood>,
     pub smoothing: u32,
     /// Noisy anisotropic meshes: roughness of the quartic's field (`rms(h - S^2 h) / median
     /// |h|`); above 0.7 auto fitted degree 2 instead. 0 where not measured.
@@ -147,21 +147,10 @@ impl AutoRecord {
             quadratic_bias: c.quadratic_bias,
             anisotropy: c.anisotropy,
             degree: c.degree,
-            neighborhood: c.neighborhood.map(RecordedNeighborhood::new),
+            neighborhood: c.neighborhood,
             smoothing: c.smoothing,
             roughness: c.roughness,
             overridden: c.overridden.iter().map(|s| s.to_string()).collect(),
-        }
-    }
-}
-
-impl RecordedNeighborhood {
-    pub fn new(n: Neighborhood) -> RecordedNeighborhood {
-        match n {
-            Neighborhood::Rings(k) => RecordedNeighborhood::Rings(k),
-            Neighborhood::Radius(r) => RecordedNeighborhood::Radius(r),
-            Neighborhood::RadiusEdges(x) => RecordedNeighborhood::RadiusEdges(x),
-            Neighborhood::RadiusDiagonal(x) => RecordedNeighborhood::RadiusDiagonal(x),
         }
     }
 }
@@ -242,44 +231,21 @@ pub struct Normalization {
     pub units: String,
 }
 
-/// The estimator options as recorded (`extras.curvbake.options`).
+/// The estimator options as recorded (`extras.curvbake.options`): the flat form of the
+/// method ([`crate::curvature::MethodSummary`]: auto's overrides over the `fast` fit, cotan's
+/// fallback fit), each value in its curvature type's serde form, and the weld tolerance.
+/// Normalisation and principal output are recorded under `normalization` and `principal`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct RecordedOptions {
-    pub method: RecordedMethod,
-    pub degree: u8,
-    pub neighborhood: RecordedNeighborhood,
+    pub method: Estimator,
+    pub degree: Degree,
+    pub neighborhood: Neighborhood,
     pub gaussian_weights: bool,
     pub refit: bool,
-    pub smoothing: RecordedSmoothing,
+    pub smoothing: Smoothing,
     pub clamp_percentile: Option<f64>,
     pub offset: bool,
     pub weld_tolerance: f64,
-}
-
-/// `quadric` or `cotan`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum RecordedMethod {
-    Quadric,
-    Cotan,
-}
-
-/// `{"rings": k}`, `{"radius": r}`, `{"radius_edges": x}` or `{"radius_diagonal": x}`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum RecordedNeighborhood {
-    Rings(u32),
-    Radius(f64),
-    RadiusEdges(f64),
-    RadiusDiagonal(f64),
-}
-
-/// Field smoothing as recorded.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct RecordedSmoothing {
-    pub iterations: u32,
-    pub step: f64,
-    pub robust: bool,
 }
 
 /// The principal-curvature attribute (`--principal`).
@@ -301,22 +267,16 @@ pub struct MorphRecord {
 impl RecordedOptions {
     /// The record of `o` (and the weld tolerance, which is a bake option).
     pub fn new(o: &Options, weld_tolerance: f64) -> RecordedOptions {
+        let m = o.method.summary();
         RecordedOptions {
-            method: match o.method {
-                crate::curvature::Method::Quadric => RecordedMethod::Quadric,
-                crate::curvature::Method::Cotan => RecordedMethod::Cotan,
-            },
-            degree: o.degree,
-            neighborhood: RecordedNeighborhood::new(o.neighborhood),
-            gaussian_weights: o.gaussian_weights,
-            refit: o.refit,
-            smoothing: RecordedSmoothing {
-                iterations: o.smoothing.iterations,
-                step: o.smoothing.step,
-                robust: o.smoothing.robust,
-            },
+            method: m.estimator,
+            degree: m.fit.degree,
+            neighborhood: m.fit.neighborhood,
+            gaussian_weights: m.fit.gaussian_weights,
+            refit: m.fit.refit,
+            smoothing: m.smoothing,
             clamp_percentile: o.clamp_percentile,
-            offset: o.offset,
+            offset: m.fit.offset,
             weld_tolerance,
         }
     }
@@ -682,7 +642,7 @@ pub(super) fn build_record(r: &RecordInputs, pj: &Value) -> BakeRecord {
             },
         },
         space: Some(r.space.to_record()),
-        method: r.options.method.to_string(),
+        method: r.options.method.estimator().to_string(),
         preset: r.preset.into(),
         options: RecordedOptions::new(r.options, r.weld_tolerance),
         welded_vertices: r.welded_vertices,

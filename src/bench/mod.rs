@@ -20,7 +20,7 @@ pub mod settings;
 pub mod speed;
 pub mod timing;
 
-use crate::curvature::{estimate, Fallback, Options};
+use crate::curvature::{estimate, Fallback, Inputs, Options};
 use crate::Result;
 use cases::{Case, Surface};
 use serde::Serialize;
@@ -316,7 +316,7 @@ fn measure(
 ) -> Result<(Record, Vec<f64>)> {
     let o: &Options = &setting.options;
     let (curv, seconds) = timing::time_runs(config.repeats, config.time_budget, || {
-        estimate(&case.mesh, o)
+        estimate(&case.mesh, o, Inputs::default()).map(|e| e.curvature)
     })
     .map_err(|e| {
         e.context(format!(
@@ -330,6 +330,7 @@ fn measure(
     let median = timing::median(&seconds);
     let n = case.mesh.vertex_count();
     let (error, error_p95) = case.errors(&curv.mean);
+    let m = o.method.summary();
     let record = Record {
         size: size_label(size),
         surface: case.surface.name().into(),
@@ -337,13 +338,13 @@ fn measure(
         vertices: n,
         evaluated: case.evaluated(),
         setting: setting.id.clone(),
-        method: o.method.to_string(),
-        degree: o.degree,
-        neighborhood: o.neighborhood.to_string(),
-        gaussian: o.gaussian_weights,
-        refit: o.refit,
-        smoothing: o.smoothing.iterations,
-        robust: o.smoothing.robust,
+        method: m.estimator.to_string(),
+        degree: m.fit.degree.get(),
+        neighborhood: m.fit.neighborhood.to_string(),
+        gaussian: m.fit.gaussian_weights,
+        refit: m.fit.refit,
+        smoothing: m.smoothing.iterations,
+        robust: m.smoothing.robust,
         error,
         error_p95,
         ns_per_vertex: median / n.max(1) as f64 * 1e9,

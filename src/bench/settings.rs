@@ -1,6 +1,9 @@
 //! The estimator settings the benchmark sweeps, built from the curvature core's options.
 
-use crate::curvature::{Method, Neighborhood, Normalize, Options, Preset, Smoothing};
+use crate::curvature::{
+    CotanOptions, Degree, Estimator, Method, Neighborhood, Normalize, Options, Preset, QuadricFit,
+    QuadricOptions, Smoothing,
+};
 
 /// One named combination of estimator options.
 #[derive(Debug, Clone)]
@@ -43,9 +46,12 @@ pub fn settings(scope: Scope) -> Vec<Setting> {
             }
         })
         .collect();
-    let two_ring = quadric(2, Neighborhood::Rings(2), false);
+    let two_ring = quadric(Degree::Two, rings(2), false);
     let cotan = Options {
-        method: Method::Cotan,
+        method: Method::Cotan(CotanOptions {
+            fallback: QuadricFit::FAST,
+            smoothing: Smoothing::OFF,
+        }),
         ..two_ring
     };
     out.push(setting(two_ring));
@@ -57,12 +63,12 @@ pub fn settings(scope: Scope) -> Vec<Setting> {
             out.push(setting(smoothed(cotan, 20, false)));
         }
         Scope::Quick => {
-            out.push(setting(quadric(3, Neighborhood::Rings(3), true)));
+            out.push(setting(quadric(Degree::Three, rings(3), true)));
             out.push(setting(smoothed(two_ring, 5, false)));
         }
         Scope::Full => {
-            for degree in [2u8, 3] {
-                let mut hoods: Vec<Neighborhood> = (1..=4).map(Neighborhood::Rings).collect();
+            for degree in [Degree::Two, Degree::Three] {
+                let mut hoods: Vec<Neighborhood> = (1..=4).map(rings).collect();
                 hoods.extend(RADII_EDGES.iter().map(|&r| Neighborhood::RadiusEdges(r)));
                 for hood in hoods {
                     for gaussian in [false, true] {
@@ -92,63 +98,68 @@ pub fn settings(scope: Scope) -> Vec<Setting> {
 fn oracle_extension() -> Vec<Options> {
     let mut out = Vec::new();
     let hoods4 = [
-        Neighborhood::Rings(2),
-        Neighborhood::Rings(3),
+        rings(2),
+        rings(3),
         Neighborhood::RadiusEdges(2.5),
         Neighborhood::RadiusEdges(3.5),
         Neighborhood::RadiusEdges(5.0),
     ];
-    out.extend(hoods4.iter().map(|&h| quadric(4, h, false)));
+    out.extend(hoods4.iter().map(|&h| quadric(Degree::Four, h, false)));
     let bases = [
-        quadric(2, Neighborhood::Rings(3), false),
-        quadric(2, Neighborhood::Rings(4), false),
-        quadric(2, Neighborhood::RadiusEdges(3.5), false),
-        quadric(2, Neighborhood::RadiusEdges(5.0), false),
-        quadric(4, Neighborhood::RadiusEdges(3.5), false),
+        quadric(Degree::Two, rings(3), false),
+        quadric(Degree::Two, rings(4), false),
+        quadric(Degree::Two, Neighborhood::RadiusEdges(3.5), false),
+        quadric(Degree::Two, Neighborhood::RadiusEdges(5.0), false),
+        quadric(Degree::Four, Neighborhood::RadiusEdges(3.5), false),
     ];
     for b in bases {
         for n in [5, 10, 20, 40] {
             out.push(smoothed(b, n, false));
         }
     }
-    out.push(smoothed(
-        quadric(2, Neighborhood::Rings(2), false),
-        40,
-        false,
-    ));
+    out.push(smoothed(quadric(Degree::Two, rings(2), false), 40, false));
     out
 }
 
 /// A plain height-function fit through the vertex (no constant term, no refit, smoothing,
 /// clamping or normalisation): with degree 2 on the 2-ring, the seed's, libigl's and MeshLab's
 /// estimator.
-pub fn quadric(degree: u8, neighborhood: Neighborhood, gaussian_weights: bool) -> Options {
+pub fn quadric(degree: Degree, neighborhood: Neighborhood, gaussian_weights: bool) -> Options {
     raw(Options {
-        method: Method::Quadric,
-        degree,
-        neighborhood,
-        gaussian_weights,
-        refit: false,
-        offset: false,
-        smoothing: Smoothing {
-            iterations: 0,
-            step: SMOOTHING_STEP,
-            robust: false,
-        },
+        method: Method::Quadric(QuadricOptions {
+            fit: QuadricFit {
+                degree,
+                neighborhood,
+                gaussian_weights,
+                ..QuadricFit::FAST
+            },
+            smoothing: Smoothing {
+                step: SMOOTHING_STEP,
+                ..Smoothing::OFF
+            },
+        }),
         clamp_percentile: None,
         ..Options::from_preset(Preset::Fast)
     })
 }
 
+/// The `k`-ring (`k >= 1`).
+fn rings(k: u32) -> Neighborhood {
+    Neighborhood::rings(k).expect("the swept rings are >= 1")
+}
+
 fn smoothed(base: Options, iterations: u32, robust: bool) -> Options {
-    Options {
-        smoothing: Smoothing {
-            iterations,
-            step: SMOOTHING_STEP,
-            robust,
-        },
-        ..base
-    }
+    let smoothing = Smoothing {
+        iterations,
+        step: SMOOTHING_STEP,
+        robust,
+    };
+    let method = match base.method {
+        Method::Quadric(q) => Method::Quadric(QuadricOptions { smoothing, ..q }),
+        Method::Cotan(c) => Method::Cotan(CotanOptions { smoothing, ..c }),
+        auto @ Method::Auto(_) => auto,
+    };
+    Options { method, ..base }
 }
 
 fn raw(o: Options) -> Options {
@@ -168,26 +179,29 @@ fn setting(options: Options) -> Setting {
 
 /// A stable identifier describing `o`, e.g. `quadric-d2-rings2-gauss-smooth5`.
 pub fn options_id(o: &Options) -> String {
-    let mut id = match o.method {
-        Method::Cotan => o.method.to_string(),
-        Method::Quadric => format!("{}-d{}-{}", o.method, o.degree, o.neighborhood),
+    let m = o.method.summary();
+    let quadric = m.estimator == Estimator::Quadric;
+    let mut id = if quadric {
+        format!("{}-d{}-{}", m.estimator, m.fit.degree, m.fit.neighborhood)
+    } else {
+        m.estimator.to_string()
     };
-    if o.method == Method::Quadric && o.gaussian_weights {
+    if quadric && m.fit.gaussian_weights {
         id.push_str("-gauss");
     }
-    if o.method == Method::Quadric && o.offset {
+    if quadric && m.fit.offset {
         id.push_str("-offset");
     }
-    if o.method == Method::Quadric && o.refit {
+    if quadric && m.fit.refit {
         id.push_str("-refit");
     }
-    if o.smoothing.iterations > 0 {
-        let kind = if o.smoothing.robust {
+    if m.smoothing.iterations > 0 {
+        let kind = if m.smoothing.robust {
             "robust"
         } else {
             "smooth"
         };
-        id.push_str(&format!("-{kind}{}", o.smoothing.iterations));
+        id.push_str(&format!("-{kind}{}", m.smoothing.iterations));
     }
     if let Some(p) = o.clamp_percentile {
         id.push_str(&format!("-clamp{}", format_number(p)));

@@ -5,7 +5,7 @@
 //! GLB (f32 POSITION, u32 indices) into a work folder, then
 //! 1. times each stage in-process with the same library calls the bake makes: `read` (file ->
 //!    Document: read + JSON parse), `decode` (accessors -> f64 positions, triangles), `weld`,
-//!    `topology`, `fit` (neighbourhoods + fit + smoothing: [`estimate_with`]) and `encode`
+//!    `topology`, `fit` (neighbourhoods + fit + smoothing: [`estimate`]) and `encode`
 //!    (the bake's own pack/append/record step, as its report times it, plus serialising and
 //!    writing the file);
 //! 2. spawns the real binary (`curvbake bake in.glb -o out.glb`, the preset's flags) for the
@@ -25,7 +25,7 @@
 use super::cases::{self, Surface};
 use super::timing::median;
 use crate::bake::{self, BakeOptions};
-use crate::curvature::{estimate_with, quadric, Options, Preset};
+use crate::curvature::{estimate, quadric, Inputs, Options, Preset};
 use crate::gltf::accessor;
 use crate::gltf::read::{self, ReadOptions};
 use crate::gltf::write::{self, WriteOptions};
@@ -450,7 +450,11 @@ fn measure_one(
     let (weld_s, weld_min, welded) = time_weld(reps, &positions, &triangles)?;
     let mesh = &welded.mesh;
     let (topo_s, topo_min, topo) = timed(reps, || Topology::build(mesh))?;
-    let (fit_s, fit_min, curv) = timed(reps, || estimate_with(mesh, &topo, &[], opts))?;
+    let inputs = Inputs {
+        topology: Some(&topo),
+        normals: &[],
+    };
+    let (fit_s, fit_min, curv) = timed(reps, || estimate(mesh, opts, inputs).map(|e| e.curvature))?;
     let output = input.with_extension("out.glb");
     let bake_opts = BakeOptions {
         curvature: *opts,
@@ -485,7 +489,7 @@ fn measure_one(
         .map(|q| f64::from(q.points))
         .sum::<f64>()
         / v.max(1.0);
-    let p = quadric::unknowns(opts.degree) as f64;
+    let p = quadric::unknowns(opts.method.summary().fit.degree.get()) as f64;
     let m = (points - 1.0).max(p);
     let fit_flops = v * (2.0 * m * p * p - 2.0 / 3.0 * p * p * p);
     let out_bytes = std::fs::metadata(&output).map(|m| m.len()).unwrap_or(0) as f64;

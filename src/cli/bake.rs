@@ -2,7 +2,7 @@
 //! [`crate::bake::bake`], the write, the report and the progress bar.
 
 use crate::bake::{self, BakeOptions, Report};
-use crate::curvature::{Method, Neighborhood, Normalize, Preset};
+use crate::curvature::{CotanOptions, Degree, Estimator, Method, Neighborhood, Normalize, Preset};
 use crate::gltf::pack::Pack;
 use crate::gltf::write::{self, WriteOptions};
 use crate::gltf::{materials, Document};
@@ -139,39 +139,34 @@ pub fn options_from_args(a: &BakeArgs) -> Result<BakeOptions> {
     })?;
     let mut o = preset.options();
     if let Some(m) = &a.method {
-        o.method = m.parse::<Method>()?;
+        if m.parse::<Estimator>()? == Estimator::Cotan {
+            let m = o.method.summary();
+            o.method = Method::Cotan(CotanOptions {
+                fallback: m.fit,
+                smoothing: m.smoothing,
+            });
+        }
     }
     let hood = match (a.rings, a.radius, a.radius_edges) {
-        (Some(k), _, _) => Some(Neighborhood::Rings(k)),
+        (Some(k), _, _) => Some(
+            Neighborhood::rings(k)
+                .ok_or_else(|| crate::Error::new("neighbourhood rings must be >= 1, got 0"))?,
+        ),
         (_, Some(r), _) => Some(Neighborhood::Radius(r)),
         (_, _, Some(x)) => Some(Neighborhood::RadiusEdges(x)),
         _ => None,
     };
-    if let Some(d) = a.degree {
-        if !(2..=4).contains(&d) {
-            bail!("--degree must be 2 (quadric), 3 (cubic jet) or 4 (quartic jet), got {d}");
-        }
-    }
+    let degree = match a.degree {
+        Some(d) => Some(Degree::try_from(d).map_err(|_| {
+            crate::Error::new(format!(
+                "--degree must be 2 (quadric), 3 (cubic jet) or 4 (quartic jet), got {d}"
+            ))
+        })?),
+        None => None,
+    };
     // With auto, a flag fixes its aspect and auto chooses the rest; otherwise it replaces
     // the preset's value.
-    match o.auto.as_mut() {
-        Some(auto) => {
-            auto.neighborhood = hood.or(auto.neighborhood);
-            auto.degree = a.degree.or(auto.degree);
-            auto.smoothing = a.smooth.or(auto.smoothing);
-        }
-        None => {
-            o.neighborhood = hood.unwrap_or(o.neighborhood);
-            o.degree = a.degree.unwrap_or(o.degree);
-            o.smoothing.iterations = a.smooth.unwrap_or(o.smoothing.iterations);
-        }
-    }
-    // Auto's overridden aspects are also the options' own fields, so the record shows them.
-    if let Some(auto) = o.auto {
-        o.neighborhood = auto.neighborhood.unwrap_or(o.neighborhood);
-        o.degree = auto.degree.unwrap_or(o.degree);
-        o.smoothing.iterations = auto.smoothing.unwrap_or(o.smoothing.iterations);
-    }
+    o.method = o.method.with_fixed(hood, degree, a.smooth);
     if let Some(n) = &a.normalize {
         o.normalize = n.parse::<Normalize>()?;
     }

@@ -41,12 +41,13 @@
 // `!(x > 0.0)` is deliberate throughout: it is also true for NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+use super::jet::frame;
+use super::per_vertex::{estimate_all, per_vertex};
 use super::quadric::{
-    curvature_at, estimate_all, fit_vertex, frame, min_points, per_vertex, FitParams, FitScratch,
-    Hood, VertexCurvature,
+    curvature_at, fit_vertex, min_points, FitParams, FitScratch, Hood, VertexCurvature,
 };
 use super::smooth::{percentile, vertex_areas, Smoother};
-use super::{Curvature, Fallback, Neighborhood, Options};
+use super::{Curvature, Degree, Fallback, Neighborhood, QuadricFit};
 use crate::mesh::neighborhood::{metric_ball, Scratch, MAX_EXPAND};
 use crate::mesh::normals::vertex_normal;
 use crate::mesh::topology::Topology;
@@ -141,7 +142,7 @@ const SAMPLES_MAX: usize = 4096;
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct AutoOverrides {
     pub neighborhood: Option<Neighborhood>,
-    pub degree: Option<u8>,
+    pub degree: Option<Degree>,
     /// Fixed smoothing iterations (step 0.5) instead of the chosen scale.
     pub smoothing: Option<u32>,
 }
@@ -185,7 +186,7 @@ pub struct AutoChoice {
     pub clean: bool,
     /// Median longest / shortest incident edge.
     pub anisotropy: f64,
-    pub degree: u8,
+    pub degree: Degree,
     /// The neighbourhood used: `Rings(k)`, or `RadiusEdges(x)` for tangent-plane balls of x
     /// local mean edges (at least [`BALL_LONGEST_EDGES`] longest edges), or the override.
     pub neighborhood: Option<Neighborhood>,
@@ -566,16 +567,16 @@ pub fn noisy_size(nu: f64) -> f64 {
     }
 }
 
-/// The auto estimate (module comment) of `opts` with `auto` overrides. Requires valid
-/// options; returns finite values and what was chosen. Cost: the noise subsample (quartic
+/// The auto estimate (module comment) with `auto`'s aspects fixed (`principal`: also the
+/// principal curvatures). Requires valid overrides; returns finite values and what was chosen. Cost: the noise subsample (quartic
 /// fits at ~1/128 of the vertices), one fit per vertex, and on noisy meshes up to 256
 /// smoothing steps.
 pub fn estimate_auto(
     positions: &[[f64; 3]],
     topo: &Topology,
     normals: &[[f64; 3]],
-    opts: &Options,
     auto: &AutoOverrides,
+    principal: bool,
 ) -> (Curvature, AutoChoice) {
     let edges = local_edges(positions, topo);
     let ms = measure_noise(positions, topo, &edges);
@@ -602,9 +603,9 @@ pub fn estimate_auto(
         // quadratic's measured bias, as on 1M-vertex f32 spheres (module comment, step 3).
         degree: auto.degree.unwrap_or(
             if (clean && QUARTIC_MARGIN * ms.rho4 <= ms.bias2) || aniso {
-                4
+                Degree::Four
             } else {
-                2
+                Degree::Two
             },
         ),
         ..AutoChoice::default()
@@ -621,15 +622,15 @@ pub fn estimate_auto(
             nb
         }
         None if aniso => Neighborhood::RadiusEdges(size.max(BALL_MEAN_EDGES)),
-        None => Neighborhood::Rings(size.round() as u32),
+        None => Neighborhood::rings(size.round() as u32).unwrap_or(Neighborhood::TWO_RINGS),
     };
     choice.neighborhood = Some(hood);
-    let base = Options {
+    let base = QuadricFit {
         degree: choice.degree,
         neighborhood: hood,
-        ..*opts
+        ..QuadricFit::FAST
     }
-    .fit_params(mel, crate::mesh::bbox_diagonal(positions));
+    .params(mel, crate::mesh::bbox_diagonal(positions), principal);
     // Auto's own balls are per vertex, in the tangent plane (an override keeps its meaning).
     let radii: Option<Vec<f64>> = match (auto.neighborhood, hood) {
         (None, Neighborhood::RadiusEdges(x)) => Some(
@@ -650,14 +651,7 @@ pub fn estimate_auto(
     if auto.degree.is_some() {
         choice.overridden.push("degree");
     }
-    let mut c = fit_all(
-        positions,
-        topo,
-        normals,
-        base,
-        radii.as_deref(),
-        opts.principal,
-    );
+    let mut c = fit_all(positions, topo, normals, base, radii.as_deref(), principal);
     let op = Smoother::new(topo, &vertex_areas(positions, topo));
     // Anisotropic and noisy: the quartic keeps its noise low only while the mesh is coarse
     // enough; its field's roughness tells (see `ANISOTROPIC_ROUGH`).
@@ -666,7 +660,7 @@ pub fn estimate_auto(
         choice.roughness = roughness(&c.mean, topo, &op);
         if choice.roughness > ANISOTROPIC_ROUGH {
             aniso_quadratic = true;
-            choice.degree = 2;
+            choice.degree = Degree::Two;
             let quadratic = FitParams { degree: 2, ..base };
             c = fit_all(
                 positions,
@@ -674,7 +668,7 @@ pub fn estimate_auto(
                 normals,
                 quadratic,
                 radii.as_deref(),
-                opts.principal,
+                principal,
             );
         }
     }

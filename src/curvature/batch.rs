@@ -22,9 +22,9 @@
 // Lane loops (`for l in 0..LANES`) index several per-lane arrays in step, on purpose.
 #![allow(clippy::needless_range_loop)]
 
+use super::jet::{frame, shape_operator, Model};
 use super::quadric::{
-    fit_vertex, frame, shape_operator, FitParams, FitScratch, Model, VertexCurvature, GAUSS_SIGMA,
-    MAX_CONDITION,
+    fit_vertex, FitParams, FitScratch, VertexCurvature, GAUSS_SIGMA, MAX_CONDITION,
 };
 use super::{Fallback, Quality};
 use crate::mesh::normalized;
@@ -392,7 +392,7 @@ fn fill_and_solve_impl<const W: usize>(
     householder_solve_lanes::<W>(&mut rows[..local.len()], p, h, x)
 }
 
-/// The design rows of `fill_and_solve_impl` in quadric, lane-wise: basis values of the scaled
+/// The design rows of `fill_and_solve_impl` in householder, lane-wise: basis values of the scaled
 /// (u, v), the constant if any, the scaled z, zeros to W, all times the Gaussian weight.
 /// Cost: O(rows W) lane-wide operations (plus one `exp` per row and lane with weights);
 /// `rows` only grows.
@@ -450,7 +450,7 @@ fn fill_rows<const W: usize>(
     }
 }
 
-/// `householder_solve` of quadric with one vertex per lane: the same reflections, the same
+/// `householder_solve` of householder with one vertex per lane: the same reflections, the same
 /// sums in the same order, per lane. A lane whose column norm vanishes is marked and carried
 /// along (its values are garbage, never used); its condition is infinite, as is that of a lane
 /// above [`MAX_CONDITION`]. Writes the solution of every lane into `x[..p]` (garbage for

@@ -499,7 +499,7 @@ mod tests {
     fn estimates_and_ratio_are_identical_for_any_thread_count() {
         let m = awkward_mesh();
         let topo = Topology::build(&m).unwrap();
-        let params = crate::curvature::Options::default().fit_params(0.0, 0.0);
+        let params = crate::curvature::QuadricFit::FAST.params(0.0, 0.0, false);
         let run = |threads: usize, principal: bool| {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)

@@ -1,30 +1,30 @@
 //! The one spelling of each option value, for flags, records, reports and bench ids:
-//! `FromStr` / `Display` for [`Method`] (`quadric`, `cotan`), [`Normalize`] (`none`, `bbox`,
+//! `FromStr` / `Display` for [`Estimator`] (`quadric`, `cotan`), [`Normalize`] (`none`, `bbox`,
 //! `length=L`) and [`Neighborhood`] (`rings2`, `radius0.1` in mesh units, `edges2.5` in mean
 //! edge lengths: file-safe, as the bench uses them in file names). `parse(x.to_string())`
 //! gives `x` back.
 
-use super::{Method, Neighborhood, Normalize};
+use super::{Estimator, Neighborhood, Normalize};
 use crate::{bail, Error, Result};
 use std::fmt;
 use std::str::FromStr;
 
-impl FromStr for Method {
+impl FromStr for Estimator {
     type Err = Error;
-    fn from_str(s: &str) -> Result<Method> {
+    fn from_str(s: &str) -> Result<Estimator> {
         match s {
-            "quadric" => Ok(Method::Quadric),
-            "cotan" => Ok(Method::Cotan),
+            "quadric" => Ok(Estimator::Quadric),
+            "cotan" => Ok(Estimator::Cotan),
             _ => bail!("--method must be quadric or cotan, got '{s}'"),
         }
     }
 }
 
-impl fmt::Display for Method {
+impl fmt::Display for Estimator {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(match self {
-            Method::Quadric => "quadric",
-            Method::Cotan => "cotan",
+            Estimator::Quadric => "quadric",
+            Estimator::Cotan => "cotan",
         })
     }
 }
@@ -61,7 +61,7 @@ impl FromStr for Neighborhood {
                 .ok()
                 .filter(|x| x.is_finite() && *x > 0.0)
         };
-        if let Some(k) = s.strip_prefix("rings").and_then(|k| k.parse::<u32>().ok()) {
+        if let Some(k) = s.strip_prefix("rings").and_then(|k| k.parse().ok()) {
             return Ok(Neighborhood::Rings(k));
         }
         if let Some(r) = s.strip_prefix("radius").and_then(num) {
@@ -95,14 +95,14 @@ mod tests {
 
     #[test]
     fn every_spelling_round_trips() {
-        for m in [Method::Quadric, Method::Cotan] {
-            assert_eq!(m.to_string().parse::<Method>().unwrap(), m);
+        for m in [Estimator::Quadric, Estimator::Cotan] {
+            assert_eq!(m.to_string().parse::<Estimator>().unwrap(), m);
         }
         for n in [Normalize::None, Normalize::BBox, Normalize::Length(2.5)] {
             assert_eq!(n.to_string().parse::<Normalize>().unwrap(), n);
         }
         for n in [
-            Neighborhood::Rings(2),
+            Neighborhood::TWO_RINGS,
             Neighborhood::Radius(0.1),
             Neighborhood::RadiusEdges(2.5),
             Neighborhood::RadiusEdges(3.0),
@@ -115,13 +115,13 @@ mod tests {
 
     #[test]
     fn bad_spellings_name_the_flag_and_value() {
-        let e = "foo".parse::<Method>().unwrap_err().to_string();
+        let e = "foo".parse::<Estimator>().unwrap_err().to_string();
         assert_eq!(e, "--method must be quadric or cotan, got 'foo'");
         for bad in ["length=0", "length=-1", "length=inf", "length=", "box"] {
             let e = bad.parse::<Normalize>().unwrap_err().to_string();
             assert!(e.starts_with("--normalize") && e.contains(bad), "{e}");
         }
-        for bad in ["rings", "ringsx", "radius0", "edges-1", "ring2"] {
+        for bad in ["rings", "ringsx", "rings0", "radius0", "edges-1", "ring2"] {
             assert!(bad.parse::<Neighborhood>().is_err(), "{bad}");
         }
     }

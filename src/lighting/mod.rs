@@ -176,16 +176,19 @@ pub fn orientation(mesh: &TriMesh) -> f64 {
 /// material with a calibration, so the baked values and the parameters agree as written.
 pub fn curvature_options(radius: f64) -> Options {
     // `fast` is the paper's unsmoothed degree-2 fit; only the neighbourhood and units differ.
+    let fast = Options::from_preset(Preset::Fast);
     Options {
-        neighborhood: Neighborhood::RadiusDiagonal(radius),
+        method: fast
+            .method
+            .with_fixed(Some(Neighborhood::RadiusDiagonal(radius)), None, None),
         normalize: Normalize::BBox,
-        ..Options::from_preset(Preset::Fast)
+        ..fast
     }
 }
 
 /// The model's `C` per vertex from [`curvature_options`]`(radius)` (or from `opts` when
 /// given): `C = curv_from_baked(H, 1)`. Every value finite.
 pub fn model_curvature(mesh: &TriMesh, opts: &Options) -> Result<Vec<f64>> {
-    let c = curvature::estimate(mesh, opts)?;
+    let c = curvature::estimate(mesh, opts, curvature::Inputs::default())?.curvature;
     Ok(c.mean.iter().map(|&h| curv_from_baked(h, 1.0)).collect())
 }

@@ -129,8 +129,9 @@ pub fn preview(doc: &mut Document, o: &PreviewOptions) -> Result<(Figure, Timing
                     },
                 };
                 fields.push(
-                    curvature::estimate(&surface.mesh, &opts)
+                    curvature::estimate(&surface.mesh, &opts, curvature::Inputs::default())
                         .with_context(|| ctx.clone())?
+                        .curvature
                         .mean,
                 );
                 keys.push(radius);
