@@ -101,7 +101,7 @@ pub fn bake(
     if opts.pack == Pack::Custom {
         pack::check_custom_name(&opts.attribute)?;
     }
-    if opts.morph_targets && matches!(opts.pack, Pack::Color(_) | Pack::Color1 | Pack::Portable) {
+    if opts.morph_targets && !opts.pack.layout().morph_deltas() {
         bail!("--morph-targets cannot be combined with --pack {} (encoded colour deltas would not blend to the right value); use custom or texcoord:N", opts.pack);
     }
     if opts.pack.scale_free() && matches!(opts.curvature.normalize, curvature::Normalize::None) {

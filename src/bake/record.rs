@@ -50,7 +50,7 @@
 use crate::curvature::auto::AutoChoice;
 use crate::curvature::{Degree, Estimator, Neighborhood, Normalize, Options, Smoothing};
 use crate::gltf::accessor::{self, FLOAT};
-use crate::gltf::pack::{Encoding, Pack};
+use crate::gltf::pack::{self, stored_range, Encoding, Pack, ValueEncoding};
 use crate::gltf::refs::AccessorRef;
 use crate::gltf::Document;
 use crate::{bail, Result};
@@ -189,12 +189,12 @@ pub struct FixedCode {
 }
 
 impl FixedCode {
-    /// The code as documented in README "Output format".
+    /// The code's rules as [`crate::gltf::pack`] states them.
     pub fn color1() -> FixedCode {
         FixedCode {
-            code: "q = round(65535 * (0.5 + 0.5 * asinh(k) / asinh(1e4))), r = (q >> 8) / 255, g = (q & 255) / 255, b = 0".into(),
-            decode: "k = sinh((2 * (round(255 r) * 256 + round(255 g)) / 65535 - 1) * asinh(1e4))".into(),
-            value: "k = H * normalization.factor (scale-free)".into(),
+            code: pack::FIXED_CODE_ENCODE.into(),
+            decode: pack::FIXED_CODE_DECODE.into(),
+            value: pack::FIXED_CODE_VALUE.into(),
         }
     }
 }
@@ -401,27 +401,15 @@ impl BakeRecord {
             .ok_or("POSITION is missing or unreadable")?;
         let main = attribute_index(pj, None, &self.attribute)
             .ok_or_else(|| format!("{} is missing", self.attribute))?;
-        // What the packed channel must span, as stored (f32).
-        let f = |x: f64| f64::from(x as f32);
-        let (comps, channel, expect) = match pack {
-            Pack::Custom | Pack::Portable => (&[1][..], 0, (f(self.range.min), f(self.range.max))),
-            Pack::TexCoord(_) => (&[2][..], 0, (f(self.range.min), f(self.range.max))),
-            Pack::Color(c) => {
-                let e = self
-                    .encoding
-                    .as_ref()
-                    .ok_or("a colour record without its encoding")?;
-                let enc = |h: f64| f(((h - e.offset) / e.scale).clamp(0.0, 1.0));
-                (&[3, 4][..], c, (enc(self.range.min), enc(self.range.max)))
-            }
-            // The code is monotonic in the value, so its high byte (red) spans the codes of
-            // the range's ends.
-            Pack::Color1 => {
-                let high =
-                    |k: f64| f64::from((crate::gltf::pack::sf_encode(k) >> 8) as f32 / 255.0);
-                (&[3][..], 0, (high(self.range.min), high(self.range.max)))
-            }
-        };
+        // What the packed channel must span, as stored.
+        let layout = pack.layout();
+        let (comps, channel) = (layout.components, layout.channel);
+        let enc = self.encoding.as_ref().map(|e| Encoding {
+            scale: e.scale,
+            offset: e.offset,
+        });
+        let expect = stored_range(&layout, (self.range.min, self.range.max), enc)
+            .ok_or("a colour record without its encoding")?;
         let (components, lo, hi) = float_data(doc, cache, (main, n), comps, channel)
             .map_err(|why| format!("{} (accessor {main}) {why}", self.attribute))?;
         if (lo, hi) != expect {
@@ -459,7 +447,7 @@ impl BakeRecord {
         if let Some(c) = self
             .companion
             .as_ref()
-            .filter(|c| Some(c.attribute.as_str()) == pack.companion())
+            .filter(|c| Some(c.attribute.as_str()) == layout.companion)
         {
             extra(None, &c.attribute, &[3]);
         }
@@ -609,6 +597,7 @@ pub(super) struct RecordInputs<'a> {
 pub(super) fn build_record(r: &RecordInputs, pj: &Value) -> BakeRecord {
     let index = |v: &Value| v.as_u64().expect("curvbake wrote this index") as usize;
     let n = r.options.normalize;
+    let layout = r.pack.layout();
     BakeRecord {
         generator: concat!("curvbake ", env!("CARGO_PKG_VERSION")).into(),
         quantity: "mean_curvature".into(),
@@ -618,16 +607,16 @@ pub(super) fn build_record(r: &RecordInputs, pj: &Value) -> BakeRecord {
         accessor: r.accessor,
         range: r.range,
         encoding: r.encoding.map(|e| ColorEncoding {
-            channel: r.pack.to_string().trim_start_matches("color:").into(),
-            decode: "H = stored * scale + offset".into(),
+            channel: ["r", "g", "b", "a"][layout.channel].into(),
+            decode: pack::COLOR_DECODE.into(),
             scale: e.scale,
             offset: e.offset,
         }),
         replaced: r.encoding.map(|_| Replaced {
             color_0: r.color_original,
         }),
-        code: (r.pack == Pack::Color1).then(FixedCode::color1),
-        companion: r.pack.companion().map(|c| CompanionRecord {
+        code: (layout.encoding == ValueEncoding::FixedCode).then(FixedCode::color1),
+        companion: layout.companion.map(|c| CompanionRecord {
             attribute: c.into(),
             accessor: index(&pj["attributes"][c]),
             code: FixedCode::color1(),

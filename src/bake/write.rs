@@ -10,7 +10,7 @@ use super::report::{fallback_counts, PrimitiveReport, Stats, Timings};
 use crate::curvature::auto::AutoChoice;
 use crate::curvature::Quality;
 use crate::gltf::fields::opt_index;
-use crate::gltf::pack::{self, Encoding, Pack};
+use crate::gltf::pack::{self, Encoding, PackLayout, ValueEncoding};
 use crate::gltf::{accessor, append, Document};
 use crate::mesh::weld::Welded;
 use crate::{bail, Context, Result};
@@ -173,10 +173,9 @@ pub(super) fn write_group(
 ) -> Result<()> {
     let opts = ctx.opts;
     let max_abs = est.values.mean.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    let enc = match opts.pack {
-        Pack::Color(_) => Some(pack::color_encoding(max_abs)),
-        _ => None,
-    };
+    let layout = opts.pack.layout();
+    let enc =
+        (layout.encoding == ValueEncoding::ColorChannel).then(|| pack::color_encoding(max_abs));
     let mut dedupe = Dedupe::default();
     let mut written = Vec::with_capacity(ctx.members.len());
     let previous = previous_bakes(doc, ctx, state);
@@ -227,7 +226,9 @@ fn write_member(
     let principal_name = ctx.principal_name();
     let pj = super::prim_json(doc, p.mesh, p.prim).clone();
     let c = || format!("primitive {}", p.prim);
-    let companion = opts.pack.companion();
+    let layout = opts.pack.layout();
+    let colour = layout.encoding == ValueEncoding::ColorChannel;
+    let companion = layout.companion;
     // (target, name) of every entry this bake writes.
     let mut now: Vec<(Option<usize>, String)> = vec![(None, semantic.clone())];
     now.extend(companion.map(|cn| (None, cn.to_string())));
@@ -240,9 +241,9 @@ fn write_member(
             .map(|t| (Some(t), semantic.clone())),
     );
     let ours = prev.ours(None, &semantic);
-    let color_src = match opts.pack {
-        Pack::Color(_) => opt_index(&pj["attributes"], "COLOR_0").with_context(c)?,
-        _ => None,
+    let color_src = match colour {
+        true => opt_index(&pj["attributes"], "COLOR_0").with_context(c)?,
+        false => None,
     };
     record::check_slot_free(&pj, &semantic, ours, opts.pack, opts.replace_colors)
         .with_context(c)?;
@@ -252,20 +253,20 @@ fn write_member(
     }
     // The user's own COLOR_0 before any curvbake colour bake (restored if a later bake packs
     // elsewhere): carried over from the previous record when COLOR_0 is ours.
-    let color_original = match (opts.pack, ours) {
-        (Pack::Color(_), Some(_)) => prev
+    let color_original = match (colour, ours) {
+        (true, Some(_)) => prev
             .record
             .as_ref()
             .and_then(|(r, _)| r.replaced)
             .and_then(|r| r.color_0),
-        (Pack::Color(_), None) => color_src,
-        _ => None,
+        (true, None) => color_src,
+        (false, _) => None,
     };
     let key = (p.position, color_src);
     let acc = match find(&dedupe.main, key) {
         Some(a) => a,
         None => {
-            let (data, comps) = main_values(doc, opts.pack, values, color_src, enc, p.prim)?;
+            let (data, comps) = main_values(doc, &layout, values, color_src, enc, p.prim)?;
             let kind = ["", "SCALAR", "VEC2", "VEC3", "VEC4"][comps];
             let slot = prev.slot(None, &semantic, &now);
             let a = append::push_f32(doc, &data, comps, kind, slot).with_context(c)?;
@@ -309,7 +310,8 @@ fn write_member(
         let ma = match find(&dedupe.morph, key) {
             Some(a) => a,
             None => {
-                let (data, comps) = pack::plain_values(opts.pack, &delta[lo..hi]);
+                let comps = layout.components[0];
+                let data = pack::plain_values(comps, &delta[lo..hi]);
                 let slot = prev.slot(Some(ti), &semantic, &now);
                 let kind = ["", "SCALAR", "VEC2"][comps];
                 let a = append::push_f32(doc, &data, comps, kind, slot).with_context(c)?;
@@ -331,22 +333,17 @@ fn write_member(
     })
 }
 
-/// The main attribute's data and component count: plain (custom, texcoord) or COLOR_0 with
-/// one channel replaced (re-baking our own COLOR_0 keeps its other channels: they are copies).
+/// The main attribute's data and component count in `layout` (re-baking our own COLOR_0
+/// keeps its other channels: they are copies).
 fn main_values(
     doc: &Document,
-    pack: Pack,
+    layout: &PackLayout,
     values: &[f64],
     color_src: Option<usize>,
     enc: Option<Encoding>,
     prim: usize,
 ) -> Result<(Vec<f32>, usize)> {
-    let ch = match pack {
-        Pack::Color(ch) => ch,
-        Pack::Color1 => return Ok((pack::color1_values(values), 3)),
-        _ => return Ok(pack::plain_values(pack, values)),
-    };
-    let base = match color_src {
+    let base = match color_src.filter(|_| layout.encoding == ValueEncoding::ColorChannel) {
         Some(c) => {
             let d = accessor::decode(doc, c).with_context(|| format!("primitive {prim}"))?;
             if !(d.layout.kind == "VEC3" || d.layout.kind == "VEC4")
@@ -361,13 +358,10 @@ fn main_values(
         }
         None => None,
     };
-    Ok(pack::color_values(
-        values,
-        base.as_ref()
-            .map(|d| (d.values.as_slice(), d.layout.components)),
-        ch,
-        enc.expect("colour encoding"),
-    ))
+    let base = base
+        .as_ref()
+        .map(|d| (d.values.as_slice(), d.layout.components));
+    Ok(pack::encode(layout, values, base, enc))
 }
 
 /// Targets that received a delta.

@@ -128,7 +128,87 @@ impl fmt::Display for Pack {
     }
 }
 
+/// How a pack mode stores the values (what a reader undoes to get them back).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ValueEncoding {
+    /// f32 as computed, in channel 0 (other channels 0).
+    Float,
+    /// One channel of COLOR_0 remapped into [0, 1] by the bake's affine [`Encoding`] (other
+    /// channels keep the user's colour): decoded by [`COLOR_DECODE`].
+    ColorChannel,
+    /// The fixed scale-free 16-bit code of [`sf_encode`] over r and g ([`color1_values`]):
+    /// decoded by [`FIXED_CODE_DECODE`] without the record.
+    FixedCode,
+}
+
+/// The decode rule of [`ValueEncoding::ColorChannel`], as recorded.
+pub const COLOR_DECODE: &str = "H = stored * scale + offset";
+/// The encode rule of [`ValueEncoding::FixedCode`] ([`sf_encode`], [`color1_values`]).
+pub const FIXED_CODE_ENCODE: &str = "q = round(65535 * (0.5 + 0.5 * asinh(k) / asinh(1e4))), r = (q >> 8) / 255, g = (q & 255) / 255, b = 0";
+/// The decode rule of [`ValueEncoding::FixedCode`] ([`color1_decode`]).
+pub const FIXED_CODE_DECODE: &str =
+    "k = sinh((2 * (round(255 r) * 256 + round(255 g)) / 65535 - 1) * asinh(1e4))";
+/// What a [`ValueEncoding::FixedCode`] value is.
+pub const FIXED_CODE_VALUE: &str = "k = H * normalization.factor (scale-free)";
+
+/// One pack mode as the writer (`bake::write`) and the record (`bake::record`: verification,
+/// `encoding`, `code`, `companion`) both see it, so a new mode is its [`Pack::layout`] (plus
+/// its spelling and [`Pack::semantic`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PackLayout {
+    /// Float components per element of the main attribute that a record accepts; plain
+    /// floats and the fixed code write the first, a colour channel 3 or 4 ([`color_values`]).
+    pub components: &'static [usize],
+    /// The component holding the value.
+    pub channel: usize,
+    pub encoding: ValueEncoding,
+    /// A second attribute written beside the main one: the same values as VEC3
+    /// [`ValueEncoding::FixedCode`] (`portable`: COLOR_1).
+    pub companion: Option<&'static str>,
+    /// The stored values must be scale-free (`--normalize bbox` or `length=L`): the fixed
+    /// code, which every reader decodes the same way, is only meaningful for them.
+    pub scale_free: bool,
+}
+
+impl PackLayout {
+    /// True when morph-target deltas can be written in the main attribute's layout (plain
+    /// floats without a companion).
+    pub fn morph_deltas(&self) -> bool {
+        self.encoding == ValueEncoding::Float && self.companion.is_none()
+    }
+}
+
 impl Pack {
+    /// The layout, encoding and decode rule of this mode.
+    pub fn layout(&self) -> PackLayout {
+        let float = |components| PackLayout {
+            components,
+            channel: 0,
+            encoding: ValueEncoding::Float,
+            companion: None,
+            scale_free: false,
+        };
+        match *self {
+            Pack::Custom => float(&[1]),
+            Pack::TexCoord(_) => float(&[2]),
+            Pack::Color(channel) => PackLayout {
+                channel,
+                encoding: ValueEncoding::ColorChannel,
+                ..float(&[3, 4])
+            },
+            Pack::Color1 => PackLayout {
+                encoding: ValueEncoding::FixedCode,
+                scale_free: true,
+                ..float(&[3])
+            },
+            Pack::Portable => PackLayout {
+                companion: Some("COLOR_1"),
+                scale_free: true,
+                ..float(&[1])
+            },
+        }
+    }
+
     /// The attribute semantic this mode writes, given the custom attribute name.
     pub fn semantic(&self, custom: &str) -> String {
         match self {
@@ -140,18 +220,9 @@ impl Pack {
         }
     }
 
-    /// The second attribute a mode writes besides [`Pack::semantic`] (`portable`: COLOR_1).
-    pub fn companion(&self) -> Option<&'static str> {
-        match self {
-            Pack::Portable => Some("COLOR_1"),
-            _ => None,
-        }
-    }
-
-    /// True for the modes whose stored values are the fixed scale-free encoding, which need a
-    /// scale-free normalisation (`--normalize bbox` or `length=L`).
+    /// [`PackLayout::scale_free`] of this mode.
     pub fn scale_free(&self) -> bool {
-        matches!(self, Pack::Color1 | Pack::Portable)
+        self.layout().scale_free
     }
 }
 
@@ -188,12 +259,60 @@ pub fn color_encoding(max_abs: f64) -> Encoding {
     }
 }
 
-/// Values for `custom` (SCALAR) or `texcoord` (VEC2: x = value, y = 0). Returns
-/// (data, components). Colour packing goes through [`color_values`].
-pub fn plain_values(pack: Pack, values: &[f64]) -> (Vec<f32>, usize) {
-    match pack {
-        Pack::TexCoord(_) => (values.iter().flat_map(|&h| [h as f32, 0.0]).collect(), 2),
-        _ => (values.iter().map(|&h| h as f32).collect(), 1),
+/// [`ValueEncoding::Float`] data: `components` floats per value, the value first, zeros
+/// after (SCALAR for `custom`, VEC2 for `texcoord`: x = value, y = 0).
+pub fn plain_values(components: usize, values: &[f64]) -> Vec<f32> {
+    let mut out = Vec::with_capacity(values.len() * components);
+    for &h in values {
+        out.push(h as f32);
+        out.extend(std::iter::repeat_n(0.0, components - 1));
+    }
+    out
+}
+
+/// The stored data of `values` in `layout` (colour: through [`color_values`] over the
+/// existing COLOR_0 `base`, with `enc`). Returns (data, components).
+pub fn encode(
+    layout: &PackLayout,
+    values: &[f64],
+    base: Option<(&[f64], usize)>,
+    enc: Option<Encoding>,
+) -> (Vec<f32>, usize) {
+    match layout.encoding {
+        ValueEncoding::Float => (
+            plain_values(layout.components[0], values),
+            layout.components[0],
+        ),
+        ValueEncoding::FixedCode => (color1_values(values), 3),
+        ValueEncoding::ColorChannel => color_values(
+            values,
+            base,
+            layout.channel,
+            enc.expect("a colour channel has its encoding"),
+        ),
+    }
+}
+
+/// The value range `(lo, hi)` as stored in `layout`'s channel (f32; a colour channel through
+/// `enc`, the fixed code as its high byte, red: the code is monotonic in the value, so red
+/// spans the codes of the range's ends). `None`: a colour channel without its encoding.
+pub fn stored_range(
+    layout: &PackLayout,
+    (lo, hi): (f64, f64),
+    enc: Option<Encoding>,
+) -> Option<(f64, f64)> {
+    let f = |x: f64| f64::from(x as f32);
+    match layout.encoding {
+        ValueEncoding::Float => Some((f(lo), f(hi))),
+        ValueEncoding::ColorChannel => {
+            let e = enc?;
+            let c = |h: f64| f(((h - e.offset) / e.scale).clamp(0.0, 1.0));
+            Some((c(lo), c(hi)))
+        }
+        ValueEncoding::FixedCode => {
+            let high = |k: f64| f64::from((sf_encode(k) >> 8) as f32 / 255.0);
+            Some((high(lo), high(hi)))
+        }
     }
 }
 
@@ -282,6 +401,45 @@ mod tests {
             }
             assert!((exact - k).abs() <= sf_bound(k));
         }
+    }
+
+    #[test]
+    fn every_layout_stores_what_its_record_range_predicts() {
+        // The writer's data (`encode`) and the record's check (`stored_range`) read one
+        // description: for each mode, the channel's stored min/max must equal the prediction
+        // from the values' range, and the component count must be one the record accepts.
+        let values: Vec<f64> = (0..200).map(|i| (i as f64 - 70.0) * 0.173).collect();
+        let (lo, hi) = (values[0], values[199]);
+        let modes = [
+            Pack::Custom,
+            Pack::TexCoord(1),
+            Pack::Color(0),
+            Pack::Color(3),
+            Pack::Color1,
+            Pack::Portable,
+        ];
+        for p in modes {
+            let layout = p.layout();
+            let enc = (layout.encoding == ValueEncoding::ColorChannel)
+                .then(|| color_encoding(lo.abs().max(hi.abs())));
+            for base in [None, Some(vec![0.25; 3 * values.len()])] {
+                let base = base.as_deref().map(|b| (b, 3));
+                let (data, comps) = encode(&layout, &values, base, enc);
+                assert!(layout.components.contains(&comps), "{p}: {comps}");
+                assert_eq!(data.len(), comps * values.len(), "{p}");
+                let channel = data.iter().skip(layout.channel).step_by(comps);
+                let got = channel.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+                    (a.min(f64::from(x)), b.max(f64::from(x)))
+                });
+                assert_eq!(Some(got), stored_range(&layout, (lo, hi), enc), "{p}");
+            }
+        }
+        assert_eq!(
+            stored_range(&Pack::Color(1).layout(), (0.0, 1.0), None),
+            None
+        );
+        assert!(Pack::Portable.layout().companion.is_some() && Pack::Portable.scale_free());
+        assert!(Pack::TexCoord(0).layout().morph_deltas() && !Pack::Color1.layout().morph_deltas());
     }
 
     #[test]
