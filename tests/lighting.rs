@@ -13,7 +13,7 @@ use curvbake::lighting::{curvature_options, model_curvature, RayOptions, Surface
 use curvbake::mesh::shapes::{icosphere, uv_sphere};
 use curvbake::mesh::TriMesh;
 use curvbake::preview::{self, EffectsSource, PreviewOptions};
-use curvbake::shading::effects::Effects;
+use curvbake::shading::effects::{Effect, EffectSet, Effects};
 use serde_json::{json, Value};
 
 fn rays(n: usize, ao_distance: f64) -> RayOptions {
@@ -297,17 +297,9 @@ fn calibration_turns_on_only_the_effects_that_bring_the_image_closer() {
         );
         let m = &out.materials[0];
         let c = m.check.expect("the gain was requested: a shading check");
-        let on = (
-            m.effects.ambient_attenuation.is_some(),
-            m.effects.diffuse_gain.is_some(),
-        );
-        assert_eq!(on, c.choose((true, true)), "{mesh}: {c:?}");
-        let chosen = match on {
-            (true, true) => c.both,
-            (true, false) => c.ambient,
-            (false, true) => c.gain,
-            (false, false) => c.standard,
-        };
+        let on = m.effects.set();
+        assert_eq!(on, c.choose(EffectSet::ALL), "{mesh}: {c:?}");
+        let chosen = c.rms(on);
         assert!(chosen <= c.standard, "{mesh}: {c:?}");
         assert!(
             [c.ambient, c.gain, c.both].iter().all(|&x| chosen <= x),
@@ -318,7 +310,8 @@ fn calibration_turns_on_only_the_effects_that_bring_the_image_closer() {
         assert!(m.fitted.ambient_attenuation.is_some() && m.fitted.diffuse_gain.is_some());
         let j = m.to_json();
         let check = &j["calibration"]["shading_check"];
-        for (key, is_on) in [("ambient_attenuation", on.0), ("diffuse_gain", on.1)] {
+        for effect in [Effect::AmbientAttenuation, Effect::DiffuseGain] {
+            let (key, is_on) = (effect.key(), on.contains(effect));
             assert_eq!(j.get(key).is_some(), is_on, "{mesh} {key}");
             assert!(j["calibration"][key]["rms"].as_f64().is_some());
             let off = &check[format!("{key}_off")];
@@ -331,7 +324,8 @@ fn calibration_turns_on_only_the_effects_that_bring_the_image_closer() {
                 }
             }
         }
-        assert_eq!(j["calibration"].get("ambient_scale").is_some(), on.0);
+        let ambient_on = on.contains(Effect::AmbientAttenuation);
+        assert_eq!(j["calibration"].get("ambient_scale").is_some(), ambient_on);
         // What is written keeps the ambient fit's guarantee against AO (k is the AO fit's).
         let a = &j["calibration"]["ambient_attenuation"];
         if let Some(w) = a["rms_as_written"].as_f64() {
@@ -424,8 +418,7 @@ fn preview_traces_only_the_vertices_in_view_and_renders_the_same_pixels() {
     let m = [MaterialShading {
         base: [0.8, 0.8, 0.8],
         effects: e,
-        reference_ao: true,
-        reference_bounce: true,
+        reference: EffectSet::ALL,
         k: 1.0,
         field: 0,
         scale: 1.0,

@@ -24,7 +24,7 @@ use super::{RIG_AMBIENT, RIG_LIGHT};
 use crate::curvature::{Normalize, Options};
 use crate::gltf::Document;
 use crate::mesh::cross;
-use crate::shading::effects::{AmbientAttenuation, DiffuseGain, Effects};
+use crate::shading::effects::{AmbientAttenuation, DiffuseGain, Effect, EffectSet, Effects};
 use crate::shading::model::{ambient_attenuation, diffuse_gain};
 use crate::{bail, Context, Result};
 use rayon::prelude::*;
@@ -287,9 +287,18 @@ fn material_result(
     let (a, g) = f[best];
     let checked = g.map(|g| check_material(p, a, g, best));
     let check = checked.map(|c| c.0);
-    let (use_a, use_g) = check.map_or((a.is_some(), g.is_some()), |c| {
-        c.choose((a.is_some(), g.is_some()))
-    });
+    let mut fitted_set = EffectSet::NONE;
+    if a.is_some() {
+        fitted_set |= EffectSet::AMBIENT_ATTENUATION;
+    }
+    if g.is_some() {
+        fitted_set |= EffectSet::DIFFUSE_GAIN;
+    }
+    let on = check.map_or(fitted_set, |c| c.choose(fitted_set));
+    let (use_a, use_g) = (
+        on.contains(Effect::AmbientAttenuation),
+        on.contains(Effect::DiffuseGain),
+    );
     // The gain's amplitude of the combination turned on is fitted to the image (the
     // check's rig); everything else, `k` included, is the per-term fits'.
     let alpha_img = checked.map_or(g.map_or(0.0, |g| g.alpha), |(_, al)| {
@@ -441,17 +450,17 @@ fn pool_mesh(
     }
     let clock = Instant::now();
     let surface = Surface::new(mesh.clone())?;
-    let mask = |want: fn(&Effects) -> bool| -> Vec<bool> {
+    let mask = |want: Effect| -> Vec<bool> {
         let mut m = vec![false; nv];
         for (r, w) in requests.iter().zip(&weights) {
-            if let (true, Some(w)) = (want(&r.effects), w) {
+            if let (true, Some(w)) = (r.effects.set().contains(want), w) {
                 m.iter_mut().zip(w).for_each(|(m, &w)| *m |= w > 0.0);
             }
         }
         m
     };
-    let m_ao = mask(|e| e.ambient_attenuation.is_some());
-    let m_g = mask(|e| e.diffuse_gain.is_some());
+    let m_ao = mask(Effect::AmbientAttenuation);
+    let m_g = mask(Effect::DiffuseGain);
     let (any_ao, any_g) = (m_ao.iter().any(|&x| x), m_g.iter().any(|&x| x));
     let count = |m: &[bool]| m.iter().filter(|&&x| x).count() as u64;
     let rays = o.rays.rays as u64;
@@ -605,14 +614,10 @@ impl MaterialCalibration {
         });
         let fitted = self.fitted.to_json();
         let mut on = Vec::new();
-        for (key, rms, enabled) in [
-            (
-                "ambient_attenuation",
-                c.ambient,
-                self.effects.ambient_attenuation.is_some(),
-            ),
-            ("diffuse_gain", c.gain, self.effects.diffuse_gain.is_some()),
-        ] {
+        // Ambient attenuation first: the record's key order.
+        for effect in [Effect::AmbientAttenuation, Effect::DiffuseGain] {
+            let (key, rms) = (effect.key(), c.rms(EffectSet::of(effect)));
+            let enabled = self.effects.set().contains(effect);
             let Some(mut params) = fitted.get(key).cloned() else {
                 continue;
             };

@@ -21,6 +21,7 @@
 
 use super::inscatter::LightMoments;
 use super::{RIG_AMBIENT, RIG_LIGHT};
+use crate::shading::effects::{Effect, EffectSet};
 
 /// One vertex's shading factors and references.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -52,17 +53,31 @@ pub struct ShadingCheck {
 }
 
 impl ShadingCheck {
-    /// Which effects to turn on among those `allowed` (ambient, gain): the combination with
-    /// the lowest error; an effect is kept only when it lowers it (ties go to fewer effects).
-    pub fn choose(&self, allowed: (bool, bool)) -> (bool, bool) {
-        let mut best = ((false, false), self.standard);
-        for (on, rms) in [
-            ((true, false), self.ambient),
-            ((false, true), self.gain),
-            ((true, true), self.both),
-        ] {
-            if (!on.0 || allowed.0) && (!on.1 || allowed.1) && rms < best.1 {
-                best = (on, rms);
+    /// The image RMS with the effects of `set` on.
+    pub fn rms(&self, set: EffectSet) -> f64 {
+        match (
+            set.contains(Effect::AmbientAttenuation),
+            set.contains(Effect::DiffuseGain),
+        ) {
+            (false, false) => self.standard,
+            (true, false) => self.ambient,
+            (false, true) => self.gain,
+            (true, true) => self.both,
+        }
+    }
+
+    /// Which effects to turn on among those `allowed`: the subset with the lowest error; an
+    /// effect is kept only when it lowers it (ties go to fewer effects, then to ambient
+    /// attenuation alone before the gain alone).
+    pub fn choose(&self, allowed: EffectSet) -> EffectSet {
+        let mut candidates: Vec<EffectSet> = EffectSet::all_subsets()
+            .filter(|s| s.is_subset(allowed))
+            .collect();
+        candidates.sort_by_key(|s| (s.iter().count(), !s.contains(Effect::AmbientAttenuation)));
+        let mut best = (EffectSet::NONE, self.standard);
+        for set in candidates {
+            if self.rms(set) < best.1 {
+                best = (set, self.rms(set));
             }
         }
         best.0
@@ -202,11 +217,20 @@ mod tests {
             gain: 0.9,
             both: 0.6,
         };
-        assert_eq!(c.choose((true, true)), (true, false));
-        assert_eq!(c.choose((false, true)), (false, true));
-        assert_eq!(c.choose((false, false)), (false, false));
+        let (a, g) = (EffectSet::AMBIENT_ATTENUATION, EffectSet::DIFFUSE_GAIN);
+        assert_eq!(c.choose(EffectSet::ALL), a);
+        assert_eq!(c.choose(g), g);
+        assert_eq!(c.choose(EffectSet::NONE), EffectSet::NONE);
         let worse = ShadingCheck { standard: 0.4, ..c };
-        assert_eq!(worse.choose((true, true)), (false, false));
+        assert_eq!(worse.choose(EffectSet::ALL), EffectSet::NONE);
+        // Ties go to fewer effects, then to ambient attenuation alone.
+        let tie = ShadingCheck {
+            ambient: 0.5,
+            gain: 0.5,
+            both: 0.5,
+            ..c
+        };
+        assert_eq!(tie.choose(EffectSet::ALL), a);
         assert_eq!(shading_check(&[]).0.standard, 0.0);
     }
 
@@ -234,7 +258,7 @@ mod tests {
         assert!((a[1] - alpha).abs() < 1e-9, "{a:?}");
         assert!(c.both < 1e-9 && c.standard > 0.01, "{c:?}");
         assert!(c.both <= c.ambient && c.both <= c.gain);
-        assert_eq!(c.choose((true, true)), (true, true));
+        assert_eq!(c.choose(EffectSet::ALL), EffectSet::ALL);
         // Without the ambient factor the missing occlusion (AO < 1) is what alpha must
         // balance: a smaller amplitude, and a larger error than with both.
         assert!(a[0] < alpha && c.gain > c.both, "{a:?} {c:?}");

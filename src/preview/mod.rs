@@ -18,7 +18,7 @@ use crate::lighting::calibrate::{self, calibrated_radius, CalibrateOptions, Requ
 use crate::lighting::inscatter::{direct_light, inscattering};
 use crate::lighting::source::{base_color, mesh_sources};
 use crate::lighting::{ao::ambient_occlusion, curvature_options, RayOptions, Surface};
-use crate::shading::effects::{lighting_scale, Effects, EXTRAS_KEY};
+use crate::shading::effects::{lighting_scale, Effect, EffectSet, Effects, EXTRAS_KEY};
 use crate::{bail, Context, Result};
 use camera::Camera;
 use render::{Figure, Inputs, MaterialShading};
@@ -153,15 +153,17 @@ pub fn preview(doc: &mut Document, o: &PreviewOptions) -> Result<(Figure, Timing
             .unwrap_or(1.0);
         // The reference simulates what the material calls for, and what its calibration
         // measured (an effect the shading check left off is still shown against it).
-        let measured = |key: &str| {
-            lj.as_ref()
-                .and_then(|v| v.get("calibration")?.get(key))
-                .is_some()
-        };
+        let measured: EffectSet = Effect::ALL
+            .into_iter()
+            .filter(|e| {
+                lj.as_ref()
+                    .and_then(|v| v.get("calibration")?.get(e.key()))
+                    .is_some()
+            })
+            .collect();
         shading.push(MaterialShading {
             base: base_color(&doc.json, *m),
-            reference_ao: effects.ambient_attenuation.is_some() || measured("ambient_attenuation"),
-            reference_bounce: effects.diffuse_gain.is_some() || measured("diffuse_gain"),
+            reference: effects.set() | measured,
             effects,
             k,
             field,
@@ -182,8 +184,12 @@ pub fn preview(doc: &mut Document, o: &PreviewOptions) -> Result<(Figure, Timing
         None => cam.view_to_world(DEFAULT_LIGHT_VIEW),
     };
     let clock = Instant::now();
-    let any_ao = shading.iter().any(|m| m.reference_ao);
-    let any_g = shading.iter().any(|m| m.reference_bounce);
+    let any_ao = shading
+        .iter()
+        .any(|m| m.reference.contains(Effect::AmbientAttenuation));
+    let any_g = shading
+        .iter()
+        .any(|m| m.reference.contains(Effect::DiffuseGain));
     // Only the vertices of triangles in view are read (same pixels as tracing them all).
     let seen = if any_g || any_ao {
         render::visible_vertices(&surface, &cam, o.size)

@@ -14,7 +14,7 @@ use super::camera::Camera;
 use super::image::{byte, false_colour, srgb, Image};
 use crate::lighting::bvh::Hit;
 use crate::lighting::Surface;
-use crate::shading::effects::Effects;
+use crate::shading::effects::{Effect, EffectSet, Effects};
 use crate::shading::model::{curv_from_baked, diffuse_gain, shade, standard};
 use rayon::prelude::*;
 
@@ -34,10 +34,9 @@ pub struct MaterialShading {
     pub base: [f64; 3],
     /// The effects the material's curvature lighting applies.
     pub effects: Effects,
-    /// Whether the reference simulates occlusion (AO) and the bounce for this material.
-    pub reference_ao: bool,
-    /// See `reference_ao`.
-    pub reference_bounce: bool,
+    /// The effects whose physics the reference simulates for this material: occlusion (AO)
+    /// for ambient attenuation, the bounce for the diffuse gain.
+    pub reference: EffectSet,
     /// Ambient scale `k` (1 without a calibration).
     pub k: f64,
     /// Which curvature field (`Inputs::fields`) and the `scale` of `C = -H * scale`.
@@ -136,12 +135,12 @@ fn pixel(inp: &Inputs, cam: &Camera, x: usize, y: usize, size: usize) -> Px {
     let dif = m.base.map(|v| v * DIFFUSE);
     let std = standard(n, l, amb, dif, [0.0; 3]);
     let modu = shade(c, n, l, amb.map(|v| v * m.k), dif, [0.0; 3], &m.effects);
-    let ao = if m.reference_ao {
+    let ao = if m.reference.contains(Effect::AmbientAttenuation) {
         interp(inp.ao, t, b)
     } else {
         1.0
     };
-    let bounce = if m.reference_bounce {
+    let bounce = if m.reference.contains(Effect::DiffuseGain) {
         interp(inp.indirect, t, b)
     } else {
         0.0

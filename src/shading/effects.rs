@@ -27,6 +27,106 @@ pub struct AmbientAttenuation {
     pub gamma: f64,
 }
 
+/// One lighting effect of the model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Effect {
+    /// [`DiffuseGain`] (the inscattering term).
+    DiffuseGain,
+    /// [`AmbientAttenuation`] (the occlusion term).
+    AmbientAttenuation,
+}
+
+impl Effect {
+    /// Every effect, in the order of [`EffectSet`]'s bits.
+    pub const ALL: [Effect; 2] = [Effect::DiffuseGain, Effect::AmbientAttenuation];
+
+    /// The key in `curvature_lighting` and in calibration records (`diffuse_gain`).
+    pub fn key(self) -> &'static str {
+        match self {
+            Effect::DiffuseGain => "diffuse_gain",
+            Effect::AmbientAttenuation => "ambient_attenuation",
+        }
+    }
+
+    /// The name in `--effects` lists (`diffuse-gain`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Effect::DiffuseGain => "diffuse-gain",
+            Effect::AmbientAttenuation => "ambient-attenuation",
+        }
+    }
+
+    /// The effect named `name` in an `--effects` list.
+    pub fn from_name(name: &str) -> Option<Effect> {
+        Effect::ALL.into_iter().find(|e| e.name() == name)
+    }
+}
+
+/// A set of effects: which ones, not their parameters (see [`Effects`] for those).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub struct EffectSet(u8);
+
+impl EffectSet {
+    /// No effect: the standard model.
+    pub const NONE: EffectSet = EffectSet(0);
+    pub const DIFFUSE_GAIN: EffectSet = EffectSet(1);
+    pub const AMBIENT_ATTENUATION: EffectSet = EffectSet(2);
+    /// Every effect.
+    pub const ALL: EffectSet = EffectSet(3);
+
+    /// The set holding `e` alone.
+    pub const fn of(e: Effect) -> EffectSet {
+        match e {
+            Effect::DiffuseGain => EffectSet::DIFFUSE_GAIN,
+            Effect::AmbientAttenuation => EffectSet::AMBIENT_ATTENUATION,
+        }
+    }
+
+    pub fn contains(self, e: Effect) -> bool {
+        self.0 & EffectSet::of(e).0 != 0
+    }
+
+    pub fn is_empty(self) -> bool {
+        self.0 == 0
+    }
+
+    /// True when every effect of `self` is in `other`.
+    pub fn is_subset(self, other: EffectSet) -> bool {
+        self.0 & !other.0 == 0
+    }
+
+    /// The effects of the set, in [`Effect::ALL`] order.
+    pub fn iter(self) -> impl Iterator<Item = Effect> {
+        Effect::ALL.into_iter().filter(move |&e| self.contains(e))
+    }
+
+    /// Every subset of [`EffectSet::ALL`], by increasing bits: none, diffuse gain, ambient
+    /// attenuation, both.
+    pub fn all_subsets() -> impl Iterator<Item = EffectSet> {
+        (0..=EffectSet::ALL.0).map(EffectSet)
+    }
+}
+
+impl std::ops::BitOr for EffectSet {
+    type Output = EffectSet;
+    fn bitor(self, other: EffectSet) -> EffectSet {
+        EffectSet(self.0 | other.0)
+    }
+}
+
+impl std::ops::BitOrAssign for EffectSet {
+    fn bitor_assign(&mut self, other: EffectSet) {
+        self.0 |= other.0;
+    }
+}
+
+impl FromIterator<Effect> for EffectSet {
+    fn from_iter<I: IntoIterator<Item = Effect>>(it: I) -> EffectSet {
+        it.into_iter()
+            .fold(EffectSet::NONE, |s, e| s | EffectSet::of(e))
+    }
+}
+
 /// The effects one material (or a whole scene, as a union) calls for.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Effects {
@@ -71,31 +171,66 @@ pub fn lighting_scale(v: &Value) -> Result<f64> {
 impl Effects {
     /// True when no effect is called for (the material shades as the standard model).
     pub fn is_empty(&self) -> bool {
-        self.diffuse_gain.is_none() && self.ambient_attenuation.is_none()
+        self.set().is_empty()
+    }
+
+    /// Which effects are called for.
+    pub fn set(&self) -> EffectSet {
+        let mut s = EffectSet::NONE;
+        if self.diffuse_gain.is_some() {
+            s |= EffectSet::DIFFUSE_GAIN;
+        }
+        if self.ambient_attenuation.is_some() {
+            s |= EffectSet::AMBIENT_ATTENUATION;
+        }
+        s
+    }
+
+    /// The effects of `set` with default parameters.
+    pub fn defaults(set: EffectSet) -> Effects {
+        Effects {
+            diffuse_gain: set
+                .contains(Effect::DiffuseGain)
+                .then_some(DiffuseGain::DEFAULT),
+            ambient_attenuation: set
+                .contains(Effect::AmbientAttenuation)
+                .then_some(AmbientAttenuation::DEFAULT),
+        }
+    }
+
+    /// These effects restricted to `set` (parameters kept).
+    pub fn only(&self, set: EffectSet) -> Effects {
+        Effects {
+            diffuse_gain: self
+                .diffuse_gain
+                .filter(|_| set.contains(Effect::DiffuseGain)),
+            ambient_attenuation: self
+                .ambient_attenuation
+                .filter(|_| set.contains(Effect::AmbientAttenuation)),
+        }
     }
 
     /// Effects named in a comma list (`diffuse-gain,ambient-attenuation`), with default
     /// parameters. `none` (alone) or an empty list means no effect. Names are case-sensitive.
     pub fn from_list(list: &str) -> Result<Effects> {
-        let mut e = Effects::default();
+        let mut set = EffectSet::NONE;
         let names: Vec<&str> = list
             .split(',')
             .map(str::trim)
             .filter(|s| !s.is_empty())
             .collect();
         if names == ["none"] {
-            return Ok(e);
+            return Ok(Effects::default());
         }
         for name in names {
-            match name {
-                "diffuse-gain" => e.diffuse_gain = Some(DiffuseGain::DEFAULT),
-                "ambient-attenuation" => e.ambient_attenuation = Some(AmbientAttenuation::DEFAULT),
-                other => {
-                    bail!("unknown effect '{other}' (expected diffuse-gain, ambient-attenuation or none alone)")
+            match Effect::from_name(name) {
+                Some(e) => set |= EffectSet::of(e),
+                None => {
+                    bail!("unknown effect '{name}' (expected diffuse-gain, ambient-attenuation or none alone)")
                 }
             }
         }
-        Ok(e)
+        Ok(Effects::defaults(set))
     }
 
     /// Reads `extras.curvature_lighting` of a glTF material object; no key means no effects.
@@ -192,24 +327,8 @@ impl Effects {
 
     /// Every subset of the effects with default parameters: none, diffuse gain only, ambient
     /// attenuation only, both (in that order). For emitting or checking every snippet variant.
-    pub fn all_subsets() -> [Effects; 4] {
-        let g = Some(DiffuseGain::DEFAULT);
-        let a = Some(AmbientAttenuation::DEFAULT);
-        [
-            Effects::default(),
-            Effects {
-                diffuse_gain: g,
-                ambient_attenuation: None,
-            },
-            Effects {
-                diffuse_gain: None,
-                ambient_attenuation: a,
-            },
-            Effects {
-                diffuse_gain: g,
-                ambient_attenuation: a,
-            },
-        ]
+    pub fn all_subsets() -> Vec<Effects> {
+        EffectSet::all_subsets().map(Effects::defaults).collect()
     }
 
     /// Union of two effect sets (which effects any of them calls for); `self` wins on parameters.
@@ -254,5 +373,30 @@ mod tests {
         assert!(Effects::from_json(&json!({"glow": {}})).is_err());
         let m = json!({"name": "snow", "extras": {"other": 1}});
         assert!(Effects::from_material(&m).unwrap().is_empty());
+    }
+
+    #[test]
+    fn effect_sets_cover_every_subset_once_and_agree_with_effects() {
+        let subsets: Vec<EffectSet> = EffectSet::all_subsets().collect();
+        assert_eq!(subsets.len(), 1 << Effect::ALL.len());
+        for (i, a) in subsets.iter().enumerate() {
+            assert!(subsets[i + 1..].iter().all(|b| b != a), "{a:?} twice");
+            assert!(a.is_subset(EffectSet::ALL) && EffectSet::NONE.is_subset(*a));
+            assert_eq!(Effects::defaults(*a).set(), *a);
+            assert_eq!(a.iter().collect::<EffectSet>(), *a);
+            assert_eq!(Effects::defaults(EffectSet::ALL).only(*a).set(), *a);
+            for b in &subsets {
+                assert_eq!((*a | *b).is_subset(*b), a.is_subset(*b));
+            }
+        }
+        for e in Effect::ALL {
+            assert_eq!(Effect::from_name(e.name()), Some(e));
+            assert_eq!(
+                Effects::from_list(e.name()).unwrap().set(),
+                EffectSet::of(e)
+            );
+        }
+        let all: Vec<Effect> = EffectSet::ALL.iter().collect();
+        assert_eq!(all, Effect::ALL);
     }
 }
