@@ -1,7 +1,8 @@
 //! The bake record: what a bake leaves in `primitive.extras.curvbake`, as one typed schema
 //! ([`BakeRecord`]) that the bake writes, the re-bake reads back, and `inspect` shows; plus
 //! the re-bake bookkeeping built on it (which slots are curvbake's to overwrite, which stale
-//! entries to remove). README "Output format" shows an example.
+//! entries to remove). README "Output format" shows an example. The schema types live here,
+//! the verification against the data in `verify`, the re-bake bookkeeping in `rebake`.
 //!
 //! **Reading a record.** Tools that rewrite a glTF (glTF-Transform, gltfpack, exporters)
 //! renumber, reorder, deduplicate and prune accessors but keep extras, so a recorded accessor
@@ -46,16 +47,19 @@
 //! | `morph_targets` | `[{target, accessor}]` | with `--morph-targets`: per target, the delta attribute's accessor |
 //! | `auto` | object ([`AutoRecord`]) | with `--preset auto`: the noise it measured and what it chose |
 //! | `warnings` | `[string]` | where the estimate is known to be unreliable (cotan on an irregular triangulation) |
-
 use crate::curvature::auto::AutoChoice;
 use crate::curvature::{Degree, Estimator, Neighborhood, Normalize, Options, Smoothing};
-use crate::gltf::accessor::{self, FLOAT};
-use crate::gltf::pack::{self, stored_range, Encoding, Pack, ValueEncoding};
-use crate::gltf::refs::AccessorRef;
+use crate::gltf::pack::{self, Encoding, Pack, ValueEncoding};
 use crate::gltf::Document;
-use crate::{bail, Result};
+use crate::Result;
 use serde::{Deserialize, Serialize};
-use serde_json::{json, Map, Value};
+use serde_json::{Map, Value};
+
+mod rebake;
+mod verify;
+
+pub(in crate::bake) use rebake::{check_slot_free, remove_stale, reusable};
+pub use verify::{DecodeCache, RecordEntry, RecordStatus};
 
 /// The key under a primitive's `extras` where the bake records what it did.
 pub const RECORD_KEY: &str = "curvbake";
@@ -327,245 +331,6 @@ impl BakeRecord {
     }
 }
 
-/// One attribute entry a record names, found through its name (never through the recorded
-/// index alone) and verified against the data.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct RecordEntry {
-    /// `None`: `attributes`; `Some(t)`: `targets[t]`.
-    pub target: Option<usize>,
-    pub name: String,
-    pub accessor: usize,
-    /// Float components per element (1 SCALAR, 2 VEC2, 3/4 colour).
-    pub components: usize,
-}
-
-/// A primitive's record checked against its data.
-#[derive(Debug, Clone, PartialEq)]
-pub enum RecordStatus {
-    /// No record.
-    Absent,
-    /// A record that no longer describes the data (why): ignored, and reported.
-    Stale(String),
-    /// The record and the entries of it that the data confirms (the main attribute first).
-    Verified(Box<BakeRecord>, Vec<RecordEntry>),
-}
-
-impl BakeRecord {
-    /// Checks primitive `pj`'s record against the document's data. The bake is identified by
-    /// its attribute name: `attributes[record.attribute]` must be a float accessor of the pack
-    /// mode's type with POSITION's count, whose values (decoded, in the packed channel) span
-    /// exactly the recorded range; the principal and morph-delta entries are found by name too
-    /// and kept when their type and count match. The recorded accessor indices are never used:
-    /// tools that rewrite a glTF renumber accessors. Cost: one decode per entry.
-    pub fn check(doc: &Document, pj: &Value) -> RecordStatus {
-        BakeRecord::check_cached(doc, pj, &mut DecodeCache::new())
-    }
-
-    /// [`BakeRecord::check`] reusing the decodes of earlier checks (`cache`).
-    pub fn check_cached(doc: &Document, pj: &Value, cache: &mut DecodeCache) -> RecordStatus {
-        let rec = match BakeRecord::read(pj) {
-            RecordState::Absent => return RecordStatus::Absent,
-            RecordState::Invalid(why) => {
-                return RecordStatus::Stale(format!("not a curvbake record ({why})"))
-            }
-            RecordState::Present(r) => *r,
-        };
-        match rec.verify(doc, pj, cache) {
-            Ok(entries) => RecordStatus::Verified(Box::new(rec), entries),
-            Err(why) => RecordStatus::Stale(why),
-        }
-    }
-
-    fn verify(
-        &self,
-        doc: &Document,
-        pj: &Value,
-        cache: &mut DecodeCache,
-    ) -> Result<Vec<RecordEntry>, String> {
-        let pack: Pack = self
-            .pack
-            .parse()
-            .map_err(|_| format!("unknown pack '{}'", self.pack))?;
-        if pack.semantic(&self.attribute) != self.attribute
-            || (pack == Pack::Custom
-                && crate::gltf::pack::check_custom_name(&self.attribute).is_err())
-        {
-            return Err(format!(
-                "pack {} cannot write {}",
-                self.pack, self.attribute
-            ));
-        }
-        let n = attribute_index(pj, None, "POSITION")
-            .and_then(|a| accessor::layout(doc, a).ok())
-            .map(|l| l.count)
-            .ok_or("POSITION is missing or unreadable")?;
-        let main = attribute_index(pj, None, &self.attribute)
-            .ok_or_else(|| format!("{} is missing", self.attribute))?;
-        // What the packed channel must span, as stored.
-        let layout = pack.layout();
-        let (comps, channel) = (layout.components, layout.channel);
-        let enc = self.encoding.as_ref().map(|e| Encoding {
-            scale: e.scale,
-            offset: e.offset,
-        });
-        let expect = stored_range(&layout, (self.range.min, self.range.max), enc)
-            .ok_or("a colour record without its encoding")?;
-        let (components, lo, hi) = float_data(doc, cache, (main, n), comps, channel)
-            .map_err(|why| format!("{} (accessor {main}) {why}", self.attribute))?;
-        if (lo, hi) != expect {
-            return Err(format!(
-                "{} (accessor {main}) holds [{lo}, {hi}] where the record says [{}, {}]",
-                self.attribute, expect.0, expect.1
-            ));
-        }
-        let mut out = vec![RecordEntry {
-            target: None,
-            name: self.attribute.clone(),
-            accessor: main,
-            components,
-        }];
-        let mut extra = |target: Option<usize>, name: &str, comps: &[usize]| {
-            if let Some(a) = attribute_index(pj, target, name) {
-                if let Ok((components, _, _)) = float_data(doc, cache, (a, n), comps, 0) {
-                    out.push(RecordEntry {
-                        target,
-                        name: name.to_string(),
-                        accessor: a,
-                        components,
-                    });
-                }
-            }
-        };
-        // The principal attribute is always `<custom name>_PRINCIPAL`: never a standard one.
-        if let Some(p) = self.principal.as_ref().filter(|p| {
-            p.attribute.ends_with("_PRINCIPAL")
-                && crate::gltf::pack::check_custom_name(&p.attribute).is_ok()
-        }) {
-            extra(None, &p.attribute, &[2]);
-        }
-        // `portable`'s COLOR_1 beside the float values.
-        if let Some(c) = self
-            .companion
-            .as_ref()
-            .filter(|c| Some(c.attribute.as_str()) == layout.companion)
-        {
-            extra(None, &c.attribute, &[3]);
-        }
-        for m in self.morph_targets.iter().flatten() {
-            extra(Some(m.target), &self.attribute, &comps[..1]);
-        }
-        Ok(out)
-    }
-}
-
-/// `attributes[name]` (or `targets[t][name]`) of primitive `pj` as an index.
-fn attribute_index(pj: &Value, target: Option<usize>, name: &str) -> Option<usize> {
-    let obj = match target {
-        None => pj.get("attributes"),
-        Some(t) => pj.get("targets").and_then(|ts| ts.get(t)),
-    };
-    obj?.get(name)?.as_u64().map(|a| a as usize)
-}
-
-/// Per accessor: (components, (min, max) of each component) once decoded, or why it is not
-/// a float accessor curvbake could have written. Primitives sharing an accessor decode it once.
-pub type DecodeCache = std::collections::HashMap<usize, Result<(usize, Vec<(f64, f64)>), String>>;
-
-/// Checks accessor `a` is what curvbake writes (float, not normalized, not sparse, `n`
-/// elements of one of `comps` components) and returns (components, min, max of `channel`).
-/// The layout is checked before anything is decoded, so the decode is bounded by `n`.
-fn float_data(
-    doc: &Document,
-    cache: &mut DecodeCache,
-    (a, n): (usize, usize),
-    comps: &[usize],
-    channel: usize,
-) -> Result<(usize, f64, f64), String> {
-    let j = doc.array("accessors").get(a).ok_or("does not exist")?;
-    if j.get("sparse").is_some() {
-        return Err("is sparse".into());
-    }
-    let l = accessor::layout(doc, a).map_err(|e| format!("cannot be read: {e}"))?;
-    if l.component_type != FLOAT || l.normalized {
-        return Err(format!(
-            "is {}{}, not float",
-            accessor::component_name(l.component_type),
-            if l.normalized { " normalized" } else { "" }
-        ));
-    }
-    if !comps.contains(&l.components) || l.count != n {
-        let kinds: Vec<&str> = comps
-            .iter()
-            .map(|&c| ["", "SCALAR", "VEC2", "VEC3", "VEC4"][c.min(4)])
-            .collect();
-        return Err(format!(
-            "is {} x {}, not {} x {n} (POSITION's count)",
-            l.kind,
-            l.count,
-            kinds.join(" or ")
-        ));
-    }
-    let ranges = cache
-        .entry(a)
-        .or_insert_with(|| {
-            let d = accessor::decode(doc, a).map_err(|e| format!("cannot be decoded: {e}"))?;
-            let c = d.layout.components;
-            let mut r = vec![(f64::INFINITY, f64::NEG_INFINITY); c];
-            for e in d.values.chunks_exact(c) {
-                for (k, &v) in e.iter().enumerate() {
-                    r[k] = (r[k].0.min(v), r[k].1.max(v));
-                }
-            }
-            Ok((c, r))
-        })
-        .clone()?;
-    let (lo, hi) = ranges
-        .1
-        .get(channel)
-        .copied()
-        .ok_or("has no such channel")?;
-    Ok((ranges.0, lo, hi))
-}
-
-/// True when curvbake may overwrite `entry`'s accessor in place: its bufferView is the tight,
-/// unstrided float block in buffer 0 that curvbake writes, and every reference to it in the
-/// document (`refs`, from [`crate::gltf::refs::accessor_refs`] before the bake) is this same
-/// entry in one of `owners` (the primitives baked together with this one, sharing its
-/// POSITION). Anything else (another attribute, indices, a morph target, a skin, an
-/// animation, an extension) means the accessor is not curvbake's alone: a fresh one is written.
-pub(super) fn reusable(
-    doc: &Document,
-    refs: &[Vec<AccessorRef>],
-    entry: &RecordEntry,
-    owners: &[(usize, usize)],
-) -> bool {
-    let Some(acc) = doc.array("accessors").get(entry.accessor) else {
-        return false;
-    };
-    let count = acc.get("count").and_then(Value::as_u64).unwrap_or(0);
-    let view = acc
-        .get("bufferView")
-        .and_then(Value::as_u64)
-        .and_then(|v| doc.array("bufferViews").get(v as usize));
-    let tight = view.is_some_and(|v| {
-        let elem = entry.components as u64 * 4;
-        v.get("buffer").and_then(Value::as_u64) == Some(0)
-            && v.get("byteStride").is_none_or(|s| s.as_u64() == Some(elem))
-            && v.get("byteLength").and_then(Value::as_u64) == Some(count * elem)
-            && acc.get("byteOffset").is_none_or(|o| o.as_u64() == Some(0))
-    });
-    let mine = |r: &AccessorRef| match r {
-        AccessorRef::Attribute {
-            mesh,
-            prim,
-            target,
-            name,
-        } => *target == entry.target && *name == entry.name && owners.contains(&(*mesh, *prim)),
-        AccessorRef::Other(_) => false,
-    };
-    tight && refs.get(entry.accessor).is_some_and(|r| r.iter().all(mine))
-}
-
 /// What one primitive's record says (see [`build_record`]).
 pub(super) struct RecordInputs<'a> {
     pub pack: Pack,
@@ -652,99 +417,6 @@ pub(super) fn build_record(r: &RecordInputs, pj: &Value) -> BakeRecord {
         auto: r.auto.map(AutoRecord::new),
         warnings: r.warnings.to_vec(),
     }
-}
-
-/// Refuses to replace an attribute that holds the user's data (TEXCOORD_N, COLOR_1, or a
-/// COLOR_0 channel unless `replace_colors`: `--replace-vertex-colors`); a custom attribute of
-/// the same name from another tool is replaced (it is what was asked for).
-pub(super) fn check_slot_free(
-    pj: &Value,
-    semantic: &str,
-    previous: Option<usize>,
-    pack: Pack,
-    replace_colors: bool,
-) -> Result<()> {
-    if let Pack::TexCoord(n) = pack {
-        // glTF requires TEXCOORD_0..TEXCOORD_N-1 to exist before TEXCOORD_N.
-        if let Some(k) = (0..n).find(|k| {
-            pj.get("attributes")
-                .and_then(|a| a.get(format!("TEXCOORD_{k}")))
-                .is_none()
-        }) {
-            bail!("has no TEXCOORD_{k}, so {semantic} would break the continuity glTF requires of TEXCOORD sets; use --pack texcoord:{k}");
-        }
-    }
-    let exists = pj.get("attributes").and_then(|a| a.get(semantic)).is_some();
-    if !exists || previous.is_some() {
-        return Ok(());
-    }
-    if let Pack::Color(_) = pack {
-        if replace_colors {
-            return Ok(());
-        }
-        bail!("has its own vertex colours (COLOR_0); --pack {pack} would overwrite a channel of them and tint the asset: \
-               use --pack color1 (COLOR_1, which viewers do not multiply into the base colour) or pass --replace-vertex-colors");
-    }
-    if semantic == "COLOR_1" {
-        bail!("COLOR_1 already holds data that curvbake did not write; --pack {pack} needs COLOR_1 (use custom or texcoord:N)");
-    }
-    if let Pack::TexCoord(_) = pack {
-        bail!("{semantic} already holds data that curvbake did not write; choose another --pack texcoord:N");
-    }
-    // A custom attribute of the same name from another tool: replace it, it is what was asked.
-    Ok(())
-}
-
-/// After a re-bake, removes attribute entries the previous bake wrote (`old`: its verified
-/// entries) and this one did not rewrite (`now`: (target, name) pairs), so no stale curvature
-/// is left behind: e.g. `_CURVATURE_PRINCIPAL` after a re-bake without --principal, or
-/// `_CURVATURE` after a switch to texcoord packing. A COLOR_0 that curvbake replaced gets the
-/// user's original back when that is still a colour accessor of the primitive's vertex count
-/// that nothing references (else it is removed, as when curvbake created it). Entries that no longer point at the
-/// verified accessor were changed by someone else and are left alone.
-pub(super) fn remove_stale(
-    doc: &mut Document,
-    refs: &[Vec<AccessorRef>],
-    (mesh, prim): (usize, usize),
-    old: (&BakeRecord, &[RecordEntry]),
-    now: &[(Option<usize>, String)],
-) -> Result<()> {
-    let (rec, entries) = old;
-    let pj = &doc.json["meshes"][mesh]["primitives"][prim];
-    let vertices = attribute_index(pj, None, "POSITION")
-        .and_then(|a| accessor::layout(doc, a).ok())
-        .map(|l| l.count);
-    let restore = rec.replaced.and_then(|r| r.color_0).filter(|&c| {
-        let colour = accessor::layout(doc, c)
-            .is_ok_and(|l| (l.kind == "VEC3" || l.kind == "VEC4") && Some(l.count) == vertices);
-        // the user's colour is referenced by nothing since curvbake replaced it
-        colour && refs.get(c).is_some_and(Vec::is_empty)
-    });
-    let pj = &mut doc.json["meshes"][mesh]["primitives"][prim];
-    for e in entries {
-        if now.iter().any(|(t, m)| *t == e.target && *m == e.name) {
-            continue;
-        }
-        let obj = match e.target {
-            None => pj.get_mut("attributes"),
-            Some(t) => pj.get_mut("targets").and_then(|ts| ts.get_mut(t)),
-        };
-        let Some(obj) = obj.and_then(Value::as_object_mut) else {
-            continue;
-        };
-        if obj.get(&e.name).and_then(Value::as_u64) != Some(e.accessor as u64) {
-            continue;
-        }
-        match (e.target, e.name.as_str(), restore) {
-            (None, "COLOR_0", Some(orig)) => {
-                obj.insert(e.name.clone(), json!(orig));
-            }
-            _ => {
-                obj.shift_remove(&e.name);
-            }
-        }
-    }
-    Ok(())
 }
 
 /// Puts the record in the primitive's extras (created if absent). glTF allows `extras` of any
