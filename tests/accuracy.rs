@@ -274,7 +274,7 @@ fn principal_curvatures_and_directions_on_the_cylinder_and_ellipsoid() {
 // (bench/results/auto-10k.md); auto must stay within 1.5x of it or under 0.2 % absolute.
 
 /// The curvature and auto's choice from the one entry point.
-fn estimate_reported(
+fn curvature_and_choice(
     mesh: &TriMesh,
     opts: &Options,
 ) -> curvbake::Result<(Curvature, Option<curvbake::curvature::auto::AutoChoice>)> {
@@ -340,7 +340,7 @@ fn auto_error(surface: Surface, noise: f64) -> (f64, curvbake::curvature::auto::
     if noise > 0.0 {
         add_normal_noise(&mut s, noise, 1);
     }
-    let (c, choice) = estimate_reported(&s.mesh, &Preset::Auto.options()).unwrap();
+    let (c, choice) = curvature_and_choice(&s.mesh, &Preset::Auto.options()).unwrap();
     assert!(c.mean.iter().all(|h| h.is_finite()));
     (
         relative_error(&c.mean, &s),
@@ -494,8 +494,8 @@ fn auto_on_noisy_real_meshes_correlates_with_auto_on_the_originals() {
             let d = sigma * rng.normal();
             *p = [p[0] + d * n[0], p[1] + d * n[1], p[2] + d * n[2]];
         }
-        let (a, ca) = estimate_reported(&m, &Preset::Auto.options()).unwrap();
-        let (b, cb) = estimate_reported(&noisy, &Preset::Auto.options()).unwrap();
+        let (a, ca) = curvature_and_choice(&m, &Preset::Auto.options()).unwrap();
+        let (b, cb) = curvature_and_choice(&noisy, &Preset::Auto.options()).unwrap();
         eprintln!("{name}: original {ca:?}\n  noisy {cb:?}");
         // Real meshes have detail at their sampling scale: smoothing stays capped so features
         // survive (suzanne was smoothed 128 steps before the coarse share counted as detail).
@@ -530,7 +530,7 @@ fn auto_on_coarse_meshes_does_not_read_their_shape_as_noise() {
         (48, 24, false, 0.001),
     ] {
         let s = uv_sphere(lon, lat, 1.0);
-        let (c, choice) = estimate_reported(&s.mesh, &Preset::Auto.options()).unwrap();
+        let (c, choice) = curvature_and_choice(&s.mesh, &Preset::Auto.options()).unwrap();
         let choice = choice.unwrap();
         let e = relative_error(&c.mean, &s);
         assert_eq!(choice.coarse, coarse, "{lon} x {lat}: {choice:?}");
@@ -556,7 +556,7 @@ fn auto_on_coarse_meshes_does_not_read_their_shape_as_noise() {
         for p in &mut big.positions {
             *p = [p[0] * 1e3, p[1] * 1e3, p[2] * 1e3];
         }
-        let (cb, cbig) = estimate_reported(&big, &Preset::Auto.options()).unwrap();
+        let (cb, cbig) = curvature_and_choice(&big, &Preset::Auto.options()).unwrap();
         assert_eq!(cbig.unwrap().coarse, coarse);
         for (a, b) in c.mean.iter().zip(&cb.mean) {
             assert!(
@@ -577,7 +577,7 @@ fn auto_on_finer_noisy_anisotropic_meshes_switches_to_the_quadratic() {
     for (noise, bound) in [(0.05, 0.08), (0.2, 0.13)] {
         let mut s = torus(1.0, 0.4, 1024, 32);
         add_normal_noise(&mut s, noise, 1);
-        let (c, choice) = estimate_reported(&s.mesh, &Preset::Auto.options()).unwrap();
+        let (c, choice) = curvature_and_choice(&s.mesh, &Preset::Auto.options()).unwrap();
         let choice = choice.unwrap();
         let e = relative_error(&c.mean, &s);
         assert!(e <= bound, "noise {noise}: {e} > {bound} ({choice:?})");
@@ -587,7 +587,7 @@ fn auto_on_finer_noisy_anisotropic_meshes_switches_to_the_quadratic() {
     // At 10k the quartic stays (its roughness is below the threshold).
     let mut s = torus(1.0, 0.4, 576, 18);
     add_normal_noise(&mut s, 0.2, 1);
-    let (_, choice) = estimate_reported(&s.mesh, &Preset::Auto.options()).unwrap();
+    let (_, choice) = curvature_and_choice(&s.mesh, &Preset::Auto.options()).unwrap();
     let choice = choice.unwrap();
     assert_eq!(choice.degree.get(), 4, "{choice:?}");
     assert!(
@@ -606,7 +606,7 @@ fn auto_on_clean_f32_meshes_keeps_the_quartic_only_where_it_wins() {
         for p in &mut s.mesh.positions {
             *p = [p[0] as f32 as f64, p[1] as f32 as f64, p[2] as f32 as f64];
         }
-        let (c, choice) = estimate_reported(&s.mesh, &Preset::Auto.options()).unwrap();
+        let (c, choice) = curvature_and_choice(&s.mesh, &Preset::Auto.options()).unwrap();
         let choice = choice.unwrap();
         let fast = curvature_of(&s.mesh, &Preset::Fast.options()).unwrap();
         let (ea, ef) = (relative_error(&c.mean, &s), relative_error(&fast.mean, &s));
