@@ -241,9 +241,10 @@ fn write_member(
             .map(|t| (Some(t), semantic.clone())),
     );
     let ours = prev.ours(None, &semantic);
-    let color_src = match colour {
-        true => opt_index(&pj["attributes"], "COLOR_0").with_context(c)?,
-        false => None,
+    let color_src = if colour {
+        opt_index(&pj["attributes"], "COLOR_0").with_context(c)?
+    } else {
+        None
     };
     record::check_slot_free(&pj, &semantic, ours, opts.pack, opts.replace_colors)
         .with_context(c)?;
