@@ -501,3 +501,72 @@ fn portable_and_color1_records_verify_after_renumbering() {
         assert_eq!(unreferenced(&oj), (vec![], vec![]), "{pack}");
     }
 }
+
+#[test]
+fn recorded_options_keep_the_schema_layout_for_every_method_and_read_back() {
+    // The `options` object is written from the typed options through the curvature types'
+    // own serde forms; its bytes are the schema's (key order, number forms) for every method,
+    // and records of that form read back (a degree or ring count the types cannot hold is
+    // refused, so the record is reported stale).
+    use curvbake::bake::record::RecordedOptions;
+    use curvbake::curvature::{CotanOptions, Degree, Method, Neighborhood, Options, Preset};
+    let cotan = |p: Preset| {
+        let m = p.options().method.summary();
+        Options {
+            method: Method::Cotan(CotanOptions {
+                fallback: m.fit,
+                smoothing: m.smoothing,
+            }),
+            ..p.options()
+        }
+    };
+    let auto_fixed = Options {
+        method: Preset::Auto.options().method.with_fixed(
+            Some(Neighborhood::RadiusEdges(2.5)),
+            Some(Degree::Three),
+            Some(4),
+        ),
+        clamp_percentile: Some(1.0),
+        ..Options::default()
+    };
+    let rest = r#""gaussian_weights":false,"refit":false,"smoothing":{"iterations":0,"step":0.5,"robust":false},"clamp_percentile":null,"offset":false,"weld_tolerance":0.0}"#;
+    let cases = [
+        (
+            Options::default(),
+            0.0,
+            format!(r#"{{"method":"quadric","degree":2,"neighborhood":{{"rings":2}},{rest}"#),
+        ),
+        (
+            Preset::Accurate.options(),
+            0.0,
+            r#"{"method":"quadric","degree":4,"neighborhood":{"rings":3},"gaussian_weights":true,"refit":false,"smoothing":{"iterations":0,"step":0.5,"robust":false},"clamp_percentile":null,"offset":false,"weld_tolerance":0.0}"#.to_string(),
+        ),
+        (
+            auto_fixed,
+            1e-4,
+            r#"{"method":"quadric","degree":3,"neighborhood":{"radius_edges":2.5},"gaussian_weights":false,"refit":false,"smoothing":{"iterations":4,"step":0.5,"robust":false},"clamp_percentile":1.0,"offset":false,"weld_tolerance":0.0001}"#.to_string(),
+        ),
+        (
+            cotan(Preset::Balanced),
+            0.0,
+            r#"{"method":"cotan","degree":2,"neighborhood":{"rings":2},"gaussian_weights":false,"refit":false,"smoothing":{"iterations":15,"step":0.5,"robust":false},"clamp_percentile":null,"offset":false,"weld_tolerance":0.0}"#.to_string(),
+        ),
+    ];
+    for (opts, tol, want) in cases {
+        let j = curvbake::bake::options_json(&opts, tol);
+        assert_eq!(serde_json::to_string(&j).unwrap(), want, "{opts:?}");
+        let back: RecordedOptions = serde_json::from_str(&want).unwrap();
+        assert_eq!(back, RecordedOptions::new(&opts, tol));
+    }
+    let base = format!(r#"{{"method":"quadric","degree":2,"neighborhood":{{"rings":2}},{rest}"#);
+    for bad in [
+        base.replace(r#""degree":2"#, r#""degree":5"#),
+        base.replace(r#"{"rings":2}"#, r#"{"rings":0}"#),
+        base.replace(r#""quadric""#, r#""jet""#),
+    ] {
+        assert!(
+            serde_json::from_str::<RecordedOptions>(&bad).is_err(),
+            "{bad}"
+        );
+    }
+}
