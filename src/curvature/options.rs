@@ -250,6 +250,23 @@ impl Method {
         }
     }
 
+    /// This method run by estimator `e`: `Cotan` takes the fit of this method's flat form
+    /// for its fallback vertices (and its smoothing), `Quadric` keeps `Auto` and `Quadric`
+    /// as they are and turns `Cotan` into its fallback fit.
+    pub fn with_estimator(self, e: Estimator) -> Method {
+        let MethodSummary { fit, smoothing, .. } = self.summary();
+        match (e, self) {
+            (Estimator::Quadric, Method::Cotan(_)) => {
+                Method::Quadric(QuadricOptions { fit, smoothing })
+            }
+            (Estimator::Quadric, m) => m,
+            (Estimator::Cotan, _) => Method::Cotan(CotanOptions {
+                fallback: fit,
+                smoothing,
+            }),
+        }
+    }
+
     /// The same aspects fixed as this method's: `Quadric` and `Cotan` replace their fit's
     /// neighbourhood and degree and their smoothing iterations, `Auto` records them as
     /// overrides (auto chooses the rest). The CLI flags and the calibrated bake use it.
