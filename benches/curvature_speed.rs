@@ -11,7 +11,7 @@
 //! it includes copying the input, which the wall times leave out). Run:
 //! `cargo bench --bench curvature_speed [-- --quick] [--only cotan,topology]`.
 
-use curvbake::curvature::{estimate, Method, Options, Preset};
+use curvbake::curvature::{estimate, Inputs, Options, Preset};
 use curvbake::mesh::shapes::geodesic_sphere;
 use curvbake::mesh::topology::Topology;
 use curvbake::mesh::weld::weld_owned;
@@ -106,7 +106,11 @@ fn split(mesh: &TriMesh) -> Arrays {
 /// vertex count it produced (a check that it ran).
 fn run(job: &Job, mesh: &TriMesh, input: Option<Arrays>) -> usize {
     match (job, input) {
-        (Job::Estimate(opts), _) => estimate(mesh, opts).expect("valid mesh").mean.len(),
+        (Job::Estimate(opts), _) => estimate(mesh, opts, Inputs::default())
+            .expect("valid mesh")
+            .curvature
+            .mean
+            .len(),
         (Job::Topology, _) => Topology::build(mesh).expect("valid mesh").vertex_count(),
         (Job::Weld(_), Some((p, t))) => weld_owned(p, t, 0.0)
             .expect("valid mesh")
@@ -132,10 +136,7 @@ fn main() {
         "vertices", "setting", "median_s", "min_s", "cpu_s", "us/vertex", "B/vertex"
     );
     let freqs: &[u32] = if quick { &[32, 100] } else { &[32, 100, 316] };
-    let cotan = Options {
-        method: Method::Cotan,
-        ..Preset::Fast.options()
-    };
+    let cotan = Options::cotan();
     let mut settings: Vec<(&str, Job)> = vec![
         ("fast", Job::Estimate(Preset::Fast.options())),
         ("cotan", Job::Estimate(cotan)),
