@@ -1,13 +1,12 @@
 //! The `curvbake` command: argument parsing plus one library call per subcommand.
 
-mod bench;
 mod cli;
 
 use clap::{Parser, Subcommand};
-// The binary's modules (`cli`, `bench`) name library items as `crate::...`: these imports make
+// The binary's module `cli` names library items as `crate::...`: these imports make
 // those paths resolve here, so the modules read the same as library code.
 use curvbake::{
-    bail, bake, curvature, error, files, gltf, inspect, lighting, load, memory, mesh, obj, preview,
+    bail, bake, curvature, error, files, gltf, inspect, lighting, load, memory, obj, preview,
     shading, Context, Error, Result,
 };
 
@@ -32,8 +31,6 @@ enum Command {
     Inspect(cli::inspect::InspectArgs),
     /// Print a WGSL or GLSL snippet of the curvature lighting model.
     Shader(cli::shader::ShaderArgs),
-    /// Accuracy-vs-time sweep of the estimator settings over analytic surfaces.
-    Bench(cli::bench::BenchArgs),
     /// Fit the lighting parameters per material against ray-traced AO and inscattering.
     Calibrate(cli::calibrate::CalibrateArgs),
     /// Render the paper's Figure 3 and a ray-traced reference to a PNG on the CPU.
@@ -46,7 +43,6 @@ fn main() {
         Command::Bake(args) => cli::bake::run(args),
         Command::Inspect(args) => cli::inspect::run(args),
         Command::Shader(args) => cli::shader::run(args),
-        Command::Bench(args) => cli::bench::run(args),
         Command::Calibrate(args) => cli::calibrate::run(args),
         Command::Preview(args) => cli::preview::run(args),
     };

@@ -5,7 +5,6 @@
 
 pub mod bake;
 pub mod batch;
-pub mod bench;
 pub mod calibrate;
 pub mod preview;
 pub mod shader;

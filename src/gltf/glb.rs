@@ -3,17 +3,25 @@
 //! Layout: 12-byte header (`glTF`, version 2, total length), a JSON chunk padded with spaces to
 //! 4 bytes, then an optional BIN chunk padded with zeros to 4 bytes. Each chunk: u32 length,
 //! u32 type, data. All integers little-endian.
+//!
+//! The one GLB reader and writer of the project: [`crate::gltf::read`] and
+//! [`crate::gltf::write`] use it, and so do the tests and the bench to make their inputs.
 
 use crate::{bail, Result};
 
-pub const MAGIC: u32 = 0x4654_6C67; // "glTF"
-pub const CHUNK_JSON: u32 = 0x4E4F_534A; // "JSON"
-pub const CHUNK_BIN: u32 = 0x004E_4942; // "BIN\0"
+/// The header's magic, `glTF` read as a little-endian u32.
+pub const MAGIC: u32 = 0x4654_6C67;
+/// Chunk type of the JSON chunk (`JSON`).
+pub const CHUNK_JSON: u32 = 0x4E4F_534A;
+/// Chunk type of the BIN chunk (`BIN\0`).
+pub const CHUNK_BIN: u32 = 0x004E_4942;
 
 /// The two chunks of a GLB, borrowed from the file bytes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Glb<'a> {
+    /// The JSON chunk, padding included (trailing spaces are valid JSON whitespace).
     pub json: &'a [u8],
+    /// The BIN chunk, padding included, when there is one.
     pub bin: Option<&'a [u8]>,
     /// Chunks after BIN with unknown types (ignored, as the spec allows; counted for reports).
     pub unknown_chunks: usize,
@@ -100,15 +108,15 @@ pub fn parse(bytes: &[u8]) -> Result<Glb<'_>> {
 /// Writes a GLB: JSON padded with spaces, BIN (if any) padded with zeros, lengths exact.
 ///
 /// The BIN chunk's length is `bin.len()` rounded up to 4; the caller's buffer 0 `byteLength`
-/// must be `bin.len()` (the spec allows up to 3 bytes of padding after it).
-#[cfg(test)]
+/// must be `bin.len()` (the spec allows up to 3 bytes of padding after it). Fails when the
+/// result would exceed the format's 4 GiB. Cost: one copy of `json` and `bin`.
 pub fn write(json: &[u8], bin: Option<&[u8]>) -> Result<Vec<u8>> {
     let mut out = Vec::new();
     write_to(&mut out, json, bin)?;
     Ok(out)
 }
 
-/// [`write`] streamed into `w` (no copy of the BIN data is made).
+/// [`write()`] streamed into `w` (no copy of the BIN data is made).
 pub fn write_to(w: &mut dyn std::io::Write, json: &[u8], bin: Option<&[u8]>) -> Result<()> {
     let pad = |n: usize| (4 - n % 4) % 4;
     let json_len = json.len() + pad(json.len());

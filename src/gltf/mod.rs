@@ -19,7 +19,7 @@
 //!
 //! Module map: `safety` (URI policy, refused extensions, size limits), [`meshopt`]
 //! (EXT/KHR_meshopt_compression decoded into plain bufferViews), [`datauri`] (base64
-//! data URIs), `glb` (the binary container), [`read`] (file -> Document), [`accessor`]
+//! data URIs), [`glb`] (the binary container: parse and write), [`read`] (file -> Document), [`accessor`]
 //! (bounds-checked accessor decoding, sparse, normalized, quantized), `geometry` (primitive
 //! modes -> triangle lists), [`nodes`] (node transforms, instance scales), `append`
 //! (new accessors/bufferViews into buffer 0), [`pack`] (attribute packing modes),
@@ -30,7 +30,7 @@ pub(crate) mod append;
 pub mod datauri;
 pub mod fields;
 pub(crate) mod geometry;
-pub(crate) mod glb;
+pub mod glb;
 pub mod materials;
 pub mod meshopt;
 pub mod nodes;

@@ -3,7 +3,7 @@
 //! inscattering share ([`hemisphere_pass`]), and the fixed light set of the inscattering gain.
 
 use super::{RayOptions, Surface};
-use crate::mesh::shapes::Rng;
+use crate::mesh::rng::Rng;
 use crate::mesh::CHUNK;
 use rayon::prelude::*;
 use std::f64::consts::PI;

@@ -6,7 +6,11 @@ pub(crate) mod buffer;
 pub mod neighborhood;
 pub mod normals;
 pub mod order;
+pub(crate) mod rng;
+/// Analytic test surfaces for the tests and the bench (feature `test-support`).
+#[cfg(any(test, feature = "test-support"))]
 pub mod shapes;
+#[cfg(any(test, feature = "test-support"))]
 pub mod sphere_hull;
 pub mod topology;
 pub mod weld;

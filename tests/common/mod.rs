@@ -2,8 +2,9 @@
 //! buffer, written as .glb or .gltf with a data URI), shapes with and without seams, the
 //! generated fixtures of fixtures/generated/, and CLI helpers.
 //!
-//! The builder writes containers by hand (not with curvbake's writer), so tests that read
-//! curvbake's output check it against an independent encoder.
+//! The builder writes its JSON and buffer by hand and the GLB container with the library's one
+//! writer (`gltf::glb::write`); tests that read curvbake's output parse it with the independent
+//! `gltf` crate.
 #![allow(dead_code)]
 
 use serde_json::{json, Map, Value};
@@ -151,28 +152,10 @@ impl Builder {
         json!({"attributes": {"POSITION": pos}, "indices": ind})
     }
 
-    /// The asset as GLB bytes (JSON padded with spaces, BIN with zeros).
+    /// The asset as GLB bytes, by the library's container writer.
     pub fn glb(&self) -> Vec<u8> {
-        let mut j = serde_json::to_vec(&self.json).unwrap();
-        while j.len() % 4 != 0 {
-            j.push(b' ');
-        }
-        let mut b = self.bin.clone();
-        while b.len() % 4 != 0 {
-            b.push(0);
-        }
-        let total = 12 + 8 + j.len() + 8 + b.len();
-        let mut out = Vec::new();
-        out.extend_from_slice(b"glTF");
-        out.extend_from_slice(&2u32.to_le_bytes());
-        out.extend_from_slice(&(total as u32).to_le_bytes());
-        out.extend_from_slice(&(j.len() as u32).to_le_bytes());
-        out.extend_from_slice(b"JSON");
-        out.extend_from_slice(&j);
-        out.extend_from_slice(&(b.len() as u32).to_le_bytes());
-        out.extend_from_slice(b"BIN\0");
-        out.extend_from_slice(&b);
-        out
+        let json = serde_json::to_vec(&self.json).unwrap();
+        curvbake::gltf::glb::write(&json, Some(&self.bin)).unwrap()
     }
 
     /// The asset as .gltf text with buffer 0 embedded as a base64 data URI.

@@ -1,8 +1,8 @@
-//! Writes a benchmark [`Report`](super::Report) as Markdown, CSV, JSON and SVG plots.
+//! Writes a benchmark [`Report`] as Markdown, CSV, JSON and SVG plots.
 
 use super::plot::{render_svg, Plot, PlotPoint, Series};
 use super::{Record, Report, SummaryRow};
-use crate::{Context, Result};
+use curvbake::{Context, Result};
 use std::collections::BTreeSet;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
@@ -112,19 +112,11 @@ pub fn csv(records: &[Record]) -> String {
 pub fn markdown(report: &Report) -> String {
     let m = &report.machine;
     let mut s = String::new();
-    let _ = writeln!(s, "# curvbake bench: accuracy against time\n");
+    let _ = writeln!(s, "# Accuracy against time\n");
     let _ = writeln!(
         s,
-        "Measured with `{}` (curvbake {}) on {} ({} logical cores, {} rayon threads, {}; \
-         load average {} at the start, {} at the end).",
-        report.command.join(" "),
-        m.curvbake_version,
-        m.cpu,
-        m.logical_cores,
-        m.threads,
-        m.os,
-        m.load_average_start,
-        m.load_average_end
+        "{}",
+        super::readme::provenance(&m.describe(), &m.date, &report.command.join(" "))
     );
     let _ = writeln!(
         s,

@@ -1,4 +1,4 @@
-//! `curvbake bench --speed`: where the time of a whole `.glb` bake goes, against this machine's
+//! `curvbake-bench --speed`: where the time of a whole `.glb` bake goes, against this machine's
 //! limits and against libigl.
 //!
 //! For each analytic surface (geodesic sphere, torus) at each size it writes a plain indexed
@@ -12,7 +12,7 @@
 //!    whole-process wall time (min / median / max) and its peak RSS (`peak_rss_bytes` from
 //!    `--report`: VmHWM), and `curvbake --version` for the bare process start;
 //! 3. runs libigl `principal_curvature` radius 2 in-process on the same mesh through the Python
-//!    peer script (`tests/python/speed_peer.py`), when `--python` finds it.
+//!    peer script (`tests/python/speed_peer.py`), when a Python with libigl is given or found.
 //!
 //! Limit model (measured on this machine at the start of the run): a memory-bound stage's limit
 //! is the bytes it must read and write at the measured copy bandwidth of all threads; the fit's
@@ -24,16 +24,16 @@
 
 use super::cases::{self, Surface};
 use super::timing::median;
-use crate::bake::{self, BakeOptions};
-use crate::curvature::{estimate_with, quadric, Options, Preset};
-use crate::gltf::accessor;
-use crate::gltf::read::{self, ReadOptions};
-use crate::gltf::write::{self, WriteOptions};
-use crate::mesh::shapes::relative_error;
-use crate::mesh::topology::Topology;
-use crate::mesh::weld::weld_owned;
-use crate::mesh::TriMesh;
-use crate::{bail, Context, Result};
+use curvbake::bake::{self, BakeOptions};
+use curvbake::curvature::{estimate_with, quadric, Options, Preset};
+use curvbake::gltf::accessor;
+use curvbake::gltf::read::{self, ReadOptions};
+use curvbake::gltf::write::{self, WriteOptions};
+use curvbake::mesh::shapes::relative_error;
+use curvbake::mesh::topology::Topology;
+use curvbake::mesh::weld::weld_owned;
+use curvbake::mesh::TriMesh;
+use curvbake::{bail, Context, Result};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -50,8 +50,12 @@ pub struct SpeedConfig {
     pub work: PathBuf,
     /// Python interpreter for the libigl peer (None: not run).
     pub python: Option<PathBuf>,
-    /// The peer script (tests/python/speed_peer.py).
+    /// The peer script (`tests/python/speed_peer.py` of the workspace by default).
     pub peer_script: PathBuf,
+    /// The `curvbake` binary whose whole-process time is measured.
+    pub curvbake: PathBuf,
+    /// The command line of this run, for the report.
+    pub command: Vec<String>,
     /// Leave each generated GLB in `work` instead of removing it after its measurements.
     pub keep_inputs: bool,
     /// Also measure each mesh with its vertex buffer shuffled (`<surface>-shuffled-<size>`):
@@ -123,6 +127,7 @@ pub struct SpeedRecord {
 #[derive(Debug, Clone, Serialize)]
 pub struct SpeedReport {
     pub machine: super::Machine,
+    pub command: Vec<String>,
     pub limits: Limits,
     pub records: Vec<SpeedRecord>,
     pub notes: Vec<String>,
@@ -222,7 +227,7 @@ pub fn mesh_glb(mesh: &TriMesh) -> Result<Vec<u8>> {
         }
     }
     let json = serde_json::json!({
-        "asset": {"version": "2.0", "generator": "curvbake bench --speed"},
+        "asset": {"version": "2.0", "generator": "curvbake-bench --speed"},
         "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
         "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1, "mode": 4}]}],
         "buffers": [{"byteLength": bin.len()}],
@@ -236,22 +241,7 @@ pub fn mesh_glb(mesh: &TriMesh) -> Result<Vec<u8>> {
             {"bufferView": 1, "componentType": 5125, "count": mesh.triangles.len() * 3, "type": "SCALAR"}
         ]
     });
-    let mut text = serde_json::to_vec(&json)?;
-    while text.len() % 4 != 0 {
-        text.push(b' ');
-    }
-    let total = 12 + 8 + text.len() + 8 + bin.len();
-    let mut out = Vec::with_capacity(total);
-    out.extend_from_slice(b"glTF");
-    out.extend_from_slice(&2u32.to_le_bytes());
-    out.extend_from_slice(&(total as u32).to_le_bytes());
-    out.extend_from_slice(&(text.len() as u32).to_le_bytes());
-    out.extend_from_slice(b"JSON");
-    out.extend_from_slice(&text);
-    out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
-    out.extend_from_slice(b"BIN\0");
-    out.extend_from_slice(&bin);
-    Ok(out)
+    curvbake::gltf::glb::write(&serde_json::to_vec(&json)?, Some(&bin))
 }
 
 /// Runs `f` `repeats` times; (median, min) seconds and the last result.
@@ -273,13 +263,16 @@ pub fn run(config: &SpeedConfig, progress: &mut dyn FnMut(&str)) -> Result<Speed
         .with_context(|| format!("cannot create {}", config.work.display()))?;
     let mut machine = super::machine();
     let limits = measure_limits();
-    let exe = std::env::current_exe().context("cannot find the curvbake binary")?;
+    let exe = config.curvbake.clone();
     let mut notes = Vec::new();
     let process_start_s = {
         let mut t = Vec::new();
         for _ in 0..config.repeats.max(3) {
             let s = Instant::now();
-            let o = Command::new(&exe).arg("--version").output()?;
+            let o = Command::new(&exe)
+                .arg("--version")
+                .output()
+                .with_context(|| format!("cannot run {}", exe.display()))?;
             t.push(s.elapsed().as_secs_f64());
             if !o.status.success() {
                 bail!("{} --version failed", exe.display());
@@ -333,6 +326,7 @@ pub fn run(config: &SpeedConfig, progress: &mut dyn FnMut(&str)) -> Result<Speed
     machine.load_average_end = super::load_average();
     Ok(SpeedReport {
         machine,
+        command: config.command.clone(),
         limits,
         records,
         notes,
@@ -340,10 +334,10 @@ pub fn run(config: &SpeedConfig, progress: &mut dyn FnMut(&str)) -> Result<Speed
 }
 
 /// `case` with its vertices renumbered by a fixed random permutation
-/// ([`crate::mesh::shapes::shuffled`]): the same surface, analytic values moved with their
+/// ([`curvbake::mesh::shapes::shuffled`]): the same surface, analytic values moved with their
 /// vertices.
 fn shuffled(mut case: cases::Case) -> cases::Case {
-    let (mesh, perm) = crate::mesh::shapes::shuffled(&case.mesh, 0x5eed);
+    let (mesh, perm) = curvbake::mesh::shapes::shuffled(&case.mesh, 0x5eed);
     fn moved<T: Copy>(v: &[T], perm: &[u32]) -> Vec<T> {
         let mut out = v.to_vec();
         for (old, &new) in perm.iter().enumerate() {
@@ -577,7 +571,7 @@ fn time_weld(
     repeats: u32,
     positions: &[[f64; 3]],
     triangles: &[[u32; 3]],
-) -> Result<(f64, f64, crate::mesh::weld::Welded)> {
+) -> Result<(f64, f64, curvbake::mesh::weld::Welded)> {
     let mut times = Vec::new();
     let mut welded = None;
     for _ in 0..repeats.max(1) {
@@ -586,7 +580,7 @@ fn time_weld(
         let clock = Instant::now();
         let mut w = weld_owned(p, t, 0.0)?;
         // As the bake does: a scattered numbering is renumbered spatially.
-        crate::mesh::order::localize(&mut w);
+        curvbake::mesh::order::localize(&mut w);
         welded = Some(w);
         times.push(clock.elapsed().as_secs_f64());
     }
@@ -635,14 +629,13 @@ fn time_process(
 /// The report as Markdown: one table per record group, stages against limits.
 pub fn markdown(r: &SpeedReport) -> String {
     let mut s = format!(
-        "# curvbake bench --speed\n\n{} ({} logical cores, {} threads); load average {} at the \
-         start, {} at the end. Limits measured now: copy {:.1} GB/s, multiply-add {:.1} GFLOP/s \
-         (AVX2, no FMA, all threads).\n\n",
-        r.machine.cpu,
-        r.machine.logical_cores,
-        r.limits.threads,
-        r.machine.load_average_start,
-        r.machine.load_average_end,
+        "# Speed: whole bakes against the machine's limits and libigl\n\n{}\nLimits measured \
+         at the start: copy {:.1} GB/s, multiply-add {:.1} GFLOP/s (AVX2, no FMA, all threads).\n\n",
+        super::readme::provenance(
+            &r.machine.describe(),
+            &r.machine.date,
+            &r.command.join(" ")
+        ),
         r.limits.copy_bytes_per_s / 1e9,
         r.limits.flops_per_s / 1e9
     );

@@ -2,7 +2,7 @@
 //!
 //! Only what the export needs: little-endian `f64` and `u32` arrays, 1-D or `(n, 3)`, C order.
 
-use crate::{Context, Result};
+use curvbake::{Context, Result};
 use std::io::Write;
 use std::path::Path;
 

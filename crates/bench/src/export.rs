@@ -5,7 +5,7 @@
 
 use super::cases::Case;
 use super::npy;
-use crate::{Context, Result};
+use curvbake::{Context, Result};
 use serde::Serialize;
 use std::path::Path;
 

@@ -1457,8 +1457,9 @@ fn shipped(lang: Language) -> Program {
         Language::Wgsl => "curvature_lighting.wgsl",
         Language::Glsl => "curvature_lighting.glsl",
     };
+    // The snippets curvbake ships, at the workspace root (this crate is `crates/shader-eval`).
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("shader_snippets")
+        .join("../../shader_snippets")
         .join(file);
     let src = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     Program::from_source(lang, &src).unwrap_or_else(|e| panic!("{}: {e}", path.display()))

@@ -1,15 +1,53 @@
-//! `curvbake bench`: argument parsing for the accuracy-vs-time sweep ([`crate::bench`]).
+//! `curvbake-bench`: the developer benchmarks of curvbake (accuracy against time, `--speed`) and
+//! the `bench/README.md` generator (`readme`). Not shipped: its defaults name paths of this
+//! workspace.
 
-use crate::bench::{self, cases::Surface, settings::Scope, Config};
-use crate::{Context, Result};
+use clap::{Parser, Subcommand};
+use curvbake::{Context, Result};
+use curvbake_bench::{self as bench, cases::Surface, settings::Scope, Config};
 use std::path::PathBuf;
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "curvbake-bench",
+    version,
+    about = "Sweep curvbake's estimator settings over analytic surfaces (accuracy against time), \
+             or time whole bakes (--speed); `readme` writes bench/README.md from bench/results",
+    args_conflicts_with_subcommands = true
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+    #[command(flatten)]
+    bench: BenchArgs,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Write bench/README.md from the sections in bench/results (or check it is up to date).
+    Readme(ReadmeArgs),
+}
+
+#[derive(clap::Args, Debug)]
+struct ReadmeArgs {
+    /// The results folder whose `*.md` sections are included (default: the workspace's).
+    #[arg(long)]
+    results: Option<PathBuf>,
+    /// The README written (default: the workspace's bench/README.md).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Write nothing; fail when the README differs from what would be written.
+    #[arg(long)]
+    check: bool,
+}
 
 /// Sweep estimator settings over analytic surfaces; write Markdown, CSV, JSON and SVG plots.
 #[derive(clap::Args, Debug)]
 pub struct BenchArgs {
-    /// Output directory for bench.md, bench.csv, bench.json and bench-<size>.svg.
-    #[arg(long, default_value = "bench/results")]
-    pub out: PathBuf,
+    /// Output directory for bench.md, bench.csv, bench.json and bench-<size>.svg (default: the
+    /// workspace's bench/results).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
     /// Target vertex counts, comma separated (10k, 100k, 1M, 2500).
     /// Default 10k,100k,1M; with --quick 2k.
     #[arg(long, value_delimiter = ',')]
@@ -61,10 +99,16 @@ pub struct BenchArgs {
     /// sphere,torus.
     #[arg(long)]
     pub speed: bool,
-    /// Python with libigl for --speed's peer (default: .venv/bin/python when it exists; `none`
-    /// skips the peer).
+    /// Python with libigl for --speed's peer (default: the workspace's .venv/bin/python when it
+    /// exists; `none` skips the peer).
     #[arg(long)]
     pub python: Option<PathBuf>,
+    /// --speed's peer script (default: the workspace's tests/python/speed_peer.py).
+    #[arg(long)]
+    pub peer_script: Option<PathBuf>,
+    /// The `curvbake` binary --speed times (default: `curvbake` beside this binary).
+    #[arg(long)]
+    pub curvbake: Option<PathBuf>,
     /// Work folder for --speed's generated GLBs (default: a folder in the system temp dir).
     #[arg(long)]
     pub work: Option<PathBuf>,
@@ -78,7 +122,20 @@ pub struct BenchArgs {
     pub shuffled: bool,
 }
 
-/// `curvbake bench --speed`.
+/// The `curvbake` binary beside this one (`target/<profile>/curvbake`).
+fn sibling_curvbake() -> Result<PathBuf> {
+    let exe = std::env::current_exe().context("cannot find the curvbake-bench binary")?;
+    let path = exe.with_file_name(format!("curvbake{}", std::env::consts::EXE_SUFFIX));
+    if !path.is_file() {
+        curvbake::bail!(
+            "{} not found: build it (cargo build --release --bin curvbake) or pass --curvbake",
+            path.display()
+        );
+    }
+    Ok(path)
+}
+
+/// `curvbake-bench --speed`.
 fn run_speed(args: &BenchArgs) -> Result<()> {
     let sizes = args
         .sizes
@@ -94,11 +151,14 @@ fn run_speed(args: &BenchArgs) -> Result<()> {
             .collect::<Result<Vec<_>>>()?,
         None => vec![Surface::Sphere, Surface::Torus],
     };
-    let script = PathBuf::from("tests/python/speed_peer.py");
+    let script = args
+        .peer_script
+        .clone()
+        .unwrap_or_else(|| bench::workspace().join("tests/python/speed_peer.py"));
     let python = match &args.python {
         Some(p) if p.as_os_str() == "none" => None,
         Some(p) => Some(p.clone()),
-        None => Some(PathBuf::from(".venv/bin/python")).filter(|p| p.exists()),
+        None => Some(bench::workspace().join(".venv/bin/python")).filter(|p| p.exists()),
     };
     let python = python.filter(|_| script.exists());
     let work = args.work.clone().unwrap_or_else(|| {
@@ -111,8 +171,13 @@ fn run_speed(args: &BenchArgs) -> Result<()> {
         work: work.clone(),
         python,
         peer_script: script,
+        curvbake: match &args.curvbake {
+            Some(p) => p.clone(),
+            None => sibling_curvbake()?,
+        },
         keep_inputs: args.keep_inputs,
         shuffled: args.shuffled,
+        command: command_line(),
     };
     let report = with_threads(args.threads, args.quiet, |progress| {
         bench::speed::run(&config, progress)
@@ -120,7 +185,7 @@ fn run_speed(args: &BenchArgs) -> Result<()> {
     if args.work.is_none() {
         let _ = std::fs::remove_dir_all(&work);
     }
-    for path in bench::speed::write_all(&report?, &args.out)? {
+    for path in bench::speed::write_all(&report?, &out_dir(args))? {
         println!("{}", path.display());
     }
     Ok(())
@@ -139,17 +204,71 @@ fn with_threads<T: Send>(
         }
     };
     match threads {
-        Some(0) => crate::bail!("--threads must be at least 1"),
+        Some(0) => curvbake::bail!("--threads must be at least 1"),
         Some(n) => Ok(rayon::ThreadPoolBuilder::new()
             .num_threads(n)
             .build()
-            .map_err(|e| crate::Error::new(format!("cannot start {n} threads: {e}")))?
+            .map_err(|e| curvbake::Error::new(format!("cannot start {n} threads: {e}")))?
             .install(|| f(&mut progress))),
         None => Ok(f(&mut progress)),
     }
 }
 
-pub fn run(args: BenchArgs) -> Result<()> {
+/// This process's arguments, the program named `curvbake-bench`.
+fn command_line() -> Vec<String> {
+    std::env::args()
+        .enumerate()
+        .map(|(i, a)| if i == 0 { "curvbake-bench".into() } else { a })
+        .collect()
+}
+
+/// `--out`, or the workspace's bench/results.
+fn out_dir(args: &BenchArgs) -> PathBuf {
+    args.out
+        .clone()
+        .unwrap_or_else(|| bench::workspace().join("bench/results"))
+}
+
+/// `curvbake-bench readme`.
+fn run_readme(a: &ReadmeArgs) -> Result<()> {
+    let results = a
+        .results
+        .clone()
+        .unwrap_or_else(|| bench::workspace().join("bench/results"));
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| bench::workspace().join("bench/README.md"));
+    let text = bench::readme::generate(&results)?;
+    if a.check {
+        let now = std::fs::read_to_string(&out).with_context(|| out.display())?;
+        if now != text {
+            curvbake::bail!(
+                "{} is not what `curvbake-bench readme` writes from {}: regenerate it",
+                out.display(),
+                results.display()
+            );
+        }
+        return Ok(());
+    }
+    bench::readme::write(&out, &text)?;
+    println!("{}", out.display());
+    Ok(())
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Some(Command::Readme(a)) => run_readme(a),
+        None => run(cli.bench),
+    };
+    if let Err(e) = result {
+        eprintln!("curvbake-bench: error: {e}");
+        std::process::exit(1);
+    }
+}
+
+fn run(args: BenchArgs) -> Result<()> {
     if args.speed {
         return run_speed(&args);
     }
@@ -170,10 +289,10 @@ pub fn run(args: BenchArgs) -> Result<()> {
         None => Surface::ALL.to_vec(),
     };
     if let Some(bad) = args.noise.iter().find(|n| !n.is_finite() || **n < 0.0) {
-        crate::bail!("invalid --noise {bad}: sigmas must be finite and >= 0");
+        curvbake::bail!("invalid --noise {bad}: sigmas must be finite and >= 0");
     }
     if !(args.time_budget.is_finite() && args.time_budget >= 0.0) {
-        crate::bail!(
+        curvbake::bail!(
             "invalid --time-budget {}: seconds must be finite and >= 0",
             args.time_budget
         );
@@ -198,14 +317,11 @@ pub fn run(args: BenchArgs) -> Result<()> {
         export_settings: args.export_settings.clone(),
         only: args.only.clone(),
     };
-    let command: Vec<String> = std::env::args()
-        .enumerate()
-        .map(|(i, a)| if i == 0 { "curvbake".into() } else { a })
-        .collect();
+    let command = command_line();
     let report = with_threads(args.threads, args.quiet, |progress| {
         bench::run(&config, command, progress)
     })??;
-    for path in bench::report::write_all(&report, &args.out)? {
+    for path in bench::report::write_all(&report, &out_dir(&args))? {
         println!("{}", path.display());
     }
     Ok(())

@@ -1,8 +1,8 @@
 //! The benchmark's meshes: the core's analytic surfaces at a requested vertex count.
 
-use crate::mesh::shapes::{self, AnalyticSurface, Sampling};
-use crate::mesh::TriMesh;
-use crate::Result;
+use curvbake::mesh::shapes::{self, AnalyticSurface, Sampling};
+use curvbake::mesh::TriMesh;
+use curvbake::Result;
 
 /// An analytic surface family of the curvature core.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -64,7 +64,7 @@ impl Surface {
         let t = text.trim().to_ascii_lowercase();
         match Surface::ALL.into_iter().find(|s| s.name() == t) {
             Some(s) => Ok(s),
-            None => crate::bail!(
+            None => curvbake::bail!(
                 "unknown surface {text:?}: expected one of {}",
                 Surface::ALL.map(Surface::name).join(", ")
             ),
@@ -110,7 +110,7 @@ pub fn icosphere_level(target: usize) -> u32 {
 /// `target >= 100`.
 pub fn build(surface: Surface, target: usize) -> Result<Case> {
     if target < 100 {
-        crate::bail!("bench size {target} is too small: use at least 100 vertices");
+        curvbake::bail!("bench size {target} is too small: use at least 100 vertices");
     }
     let t = target as f64;
     let analytic = match surface {
@@ -167,7 +167,7 @@ impl Case {
     /// true normal (the core's `add_normal_noise`, seeded). Ground truth stays the clean H.
     pub fn with_noise(&self, sigma_edges: f64, seed: u64) -> Result<Case> {
         if self.noise != 0.0 {
-            crate::bail!("noise is added to clean cases only");
+            curvbake::bail!("noise is added to clean cases only");
         }
         let mut analytic = self.analytic.clone();
         if sigma_edges > 0.0 {

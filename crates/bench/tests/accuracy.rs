@@ -409,7 +409,9 @@ fn auto_meets_the_noise_targets() {
 
 /// Positions and triangles of an OBJ fixture, polygons fan-triangulated by tobj.
 fn obj_mesh(name: &str) -> curvbake::mesh::TriMesh {
-    let path = format!("{}/fixtures/real-meshes/{name}", env!("CARGO_MANIFEST_DIR"));
+    let path = curvbake_bench::workspace()
+        .join("fixtures/real-meshes")
+        .join(name);
     let (models, _) = tobj::load_obj(
         &path,
         &tobj::LoadOptions {

@@ -1,7 +1,7 @@
 //! Accuracy against time: sweeps estimator settings over the core's analytic surfaces.
 //!
 //! [`run`] builds each analytic surface near each requested size (clean and with noise along
-//! the true normal), runs every [`settings::Setting`] through [`crate::curvature::estimate`]
+//! the true normal), runs every [`settings::Setting`] through [`curvbake::curvature::estimate`]
 //! a few times, and records the core's error metric against the analytic mean curvature
 //! with the median wall time per vertex. [`report`] writes the result as Markdown, CSV, JSON
 //! and SVG plots; [`export`] writes the exact meshes (and selected estimates) as `.npy` so
@@ -15,17 +15,24 @@ pub mod export;
 pub mod npy;
 pub mod pareto;
 pub mod plot;
+pub mod readme;
 pub mod report;
 pub mod settings;
 pub mod speed;
 pub mod timing;
 
-use crate::curvature::{estimate, Fallback, Options};
-use crate::Result;
 use cases::{Case, Surface};
+use curvbake::curvature::{estimate, Fallback, Options};
+use curvbake::Result;
 use serde::Serialize;
 use settings::{Scope, Setting};
 use std::path::PathBuf;
+
+/// The workspace root (this crate is `crates/bench`): where the results, fixtures, Python
+/// peers and venv of the defaults are. A developer tool's path, never a shipped binary's.
+pub fn workspace() -> PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
 
 /// What to sweep.
 #[derive(Debug, Clone)]
@@ -61,10 +68,54 @@ pub struct Machine {
     pub threads: usize,
     pub os: String,
     pub curvbake_version: String,
+    /// When the run started, UTC (`YYYY-MM-DD HH:MM UTC`).
+    pub date: String,
     /// /proc/loadavg (1, 5, 15 min) when the run started and when it ended: other processes
     /// competing for the cores inflate the times, and this says how much there were.
     pub load_average_start: String,
     pub load_average_end: String,
+}
+
+impl Machine {
+    /// One line for a report: CPU, cores, threads, OS, curvbake version and load averages.
+    pub fn describe(&self) -> String {
+        format!(
+            "{} ({} logical cores, {} threads, {}), curvbake {}; load average {} at the start, {} \
+             at the end",
+            self.cpu,
+            self.logical_cores,
+            self.threads,
+            self.os,
+            self.curvbake_version,
+            self.load_average_start,
+            self.load_average_end
+        )
+    }
+}
+
+/// The current time, UTC, as `YYYY-MM-DD HH:MM UTC` (civil date from days since the epoch,
+/// Hinnant's algorithm; no time-zone database needed).
+pub fn utc_now() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    utc_date(secs)
+}
+
+/// [`utc_now`] for `secs` seconds after 1970-01-01 00:00 UTC.
+pub fn utc_date(secs: u64) -> String {
+    let days = (secs / 86_400) as i64;
+    let (hh, mm) = ((secs % 86_400) / 3600, (secs % 3600) / 60);
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!("{y:04}-{m:02}-{d:02} {hh:02}:{mm:02} UTC")
 }
 
 /// The first three fields of /proc/loadavg, or `unknown`.
@@ -172,7 +223,7 @@ pub fn parse_size(text: &str) -> Result<usize> {
     };
     match digits.parse::<usize>() {
         Ok(n) if n > 0 => Ok(n * factor),
-        _ => crate::bail!(
+        _ => curvbake::bail!(
             "invalid size {text:?}: expected a vertex count like 10k, 100k, 1M or 2500"
         ),
     }
@@ -197,6 +248,7 @@ pub fn machine() -> Machine {
         threads: rayon::current_num_threads(),
         os: format!("{} {}", std::env::consts::OS, std::env::consts::ARCH),
         curvbake_version: env!("CARGO_PKG_VERSION").into(),
+        date: utc_now(),
         load_average_start: load_average(),
         load_average_end: String::new(),
     }
@@ -212,7 +264,7 @@ pub fn run(
     progress: &mut dyn FnMut(&str),
 ) -> Result<Report> {
     if config.sizes.is_empty() || config.surfaces.is_empty() || config.noise_levels.is_empty() {
-        crate::bail!("bench needs at least one size, surface and noise level");
+        curvbake::bail!("bench needs at least one size, surface and noise level");
     }
     let mut machine = machine();
     let mut records = Vec::new();
@@ -235,7 +287,9 @@ pub fn run(
             .iter()
             .find(|id| !list.iter().any(|s| &s.id == *id))
         {
-            crate::bail!("unknown setting id {missing:?} in --only (see `settings` in bench.json)");
+            curvbake::bail!(
+                "unknown setting id {missing:?} in --only (see `settings` in bench.json)"
+            );
         }
         for s in &list {
             if !all_settings.iter().any(|a| a.id == s.id) {
@@ -472,5 +526,12 @@ mod tests {
         assert!((geometric_mean([0.01, 1.0].into_iter()) - 0.1).abs() < 1e-15);
         assert_eq!(geometric_mean([0.0, 5.0].into_iter()), 0.0);
         assert!(geometric_mean(std::iter::empty()).is_nan());
+    }
+
+    #[test]
+    fn utc_dates_are_civil_dates() {
+        assert_eq!(utc_date(0), "1970-01-01 00:00 UTC");
+        assert_eq!(utc_date(951_782_400 + 3600 + 120), "2000-02-29 01:02 UTC");
+        assert_eq!(utc_date(1_798_761_540), "2026-12-31 23:59 UTC");
     }
 }

@@ -1,6 +1,6 @@
 //! The estimator settings the benchmark sweeps, built from the curvature core's options.
 
-use crate::curvature::{Method, Neighborhood, Normalize, Options, Preset, Smoothing};
+use curvbake::curvature::{Method, Neighborhood, Normalize, Options, Preset, Smoothing};
 
 /// One named combination of estimator options.
 #[derive(Debug, Clone)]

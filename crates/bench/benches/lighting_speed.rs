@@ -94,14 +94,15 @@ fn main() {
         out.hemisphere_rays,
         out.shadow_rays
     );
+    let fixtures = curvbake_bench::workspace().join("fixtures/real-meshes");
     for horse in [
-        "/work/shared/real-meshes/horse.obj",
-        "fixtures/real-meshes/horse.obj",
+        Path::new("/work/shared/real-meshes/horse.obj").to_path_buf(),
+        fixtures.join("horse.obj"),
     ] {
-        if !Path::new(horse).exists() {
+        if !horse.exists() {
             continue;
         }
-        let doc = curvbake::load::load_input(Path::new(horse), false).unwrap();
+        let doc = curvbake::load::load_input(&horse, false).unwrap();
         let rq = calibrate::requests(&doc.json, &[], both).unwrap();
         let t = Instant::now();
         let cpu0 = cpu_seconds();
@@ -118,8 +119,8 @@ fn main() {
         break;
     }
     for mesh in ["spot", "cow", "fandisk"] {
-        let path = format!("fixtures/real-meshes/{mesh}.obj");
-        let doc = curvbake::load::load_input(Path::new(&path), false).unwrap();
+        let path = fixtures.join(format!("{mesh}.obj"));
+        let doc = curvbake::load::load_input(&path, false).unwrap();
         let rq = calibrate::requests(&doc.json, &[], both).unwrap();
         let t = Instant::now();
         let out = calibrate::calibrate(&doc, &rq, &o).unwrap();

@@ -1,0 +1,175 @@
+//! `bench/README.md` from `bench/results`: a fixed introduction, then every `*.md` file of the
+//! results folder as one section, verbatim apart from its headings moved one level down.
+//!
+//! A section states where, when and how it was measured exactly once, as the list
+//! [`provenance`] writes (`- Machine: `, `- Date: `, `- Command: ` lines); a file without them,
+//! or with two of one, is an error naming it. The bench's own writers emit that list, and a
+//! measurement made elsewhere becomes a hand-written `bench/results/<name>.md` with it.
+
+use curvbake::{bail, Context, Result};
+use std::path::Path;
+
+/// What the README says before the sections: what the folder holds, how each part is made.
+const INTRO: &str = include_str!("readme_intro.md");
+
+/// Sections shown first, in this order; every other `*.md` follows by file name.
+const FIRST: [&str; 3] = ["bench.md", "peers.md", "speed.md"];
+
+/// The three labels a section states once each.
+const LABELS: [&str; 3] = ["- Machine: ", "- Date: ", "- Command: "];
+
+/// The provenance list every section carries: machine, UTC date, the command (in backticks).
+pub fn provenance(machine: &str, date: &str, command: &str) -> String {
+    format!("- Machine: {machine}\n- Date: {date}\n- Command: `{command}`\n")
+}
+
+/// The README text for the results folder `results`: the introduction, then each section.
+///
+/// Fails when the folder cannot be listed, a section cannot be read or lacks (or repeats) a
+/// provenance line. Deterministic: the same folder gives the same bytes.
+pub fn generate(results: &Path) -> Result<String> {
+    let mut names = Vec::new();
+    let entries =
+        std::fs::read_dir(results).with_context(|| format!("cannot list {}", results.display()))?;
+    for entry in entries {
+        let entry = entry.with_context(|| format!("cannot list {}", results.display()))?;
+        let name = entry.file_name().to_string_lossy().into_owned();
+        if name.ends_with(".md") && !name.starts_with('.') {
+            names.push(name);
+        }
+    }
+    names.sort_by_key(|n| {
+        (
+            FIRST.iter().position(|f| f == n).unwrap_or(FIRST.len()),
+            n.clone(),
+        )
+    });
+    let mut out = String::from(INTRO);
+    for name in &names {
+        let path = results.join(name);
+        let text = std::fs::read_to_string(&path)
+            .with_context(|| format!("cannot read {}", path.display()))?;
+        check_provenance(&text).with_context(|| path.display())?;
+        out.push('\n');
+        out += &format!("<!-- from results/{name} -->\n");
+        out += &demote_headings(text.trim_end());
+        out.push('\n');
+        if name == "bench.md" {
+            out += &plots(results)?;
+        }
+    }
+    Ok(out)
+}
+
+/// Writes `text` to `path` through a temporary file in the same folder, renamed into place.
+pub fn write(path: &Path, text: &str) -> Result<()> {
+    let name = path
+        .file_name()
+        .map_or("README.md".into(), |n| n.to_string_lossy());
+    let tmp = path.with_file_name(format!(".{name}.tmp"));
+    std::fs::write(&tmp, text).with_context(|| format!("cannot write {}", tmp.display()))?;
+    std::fs::rename(&tmp, path)
+        .with_context(|| format!("cannot rename {} to {}", tmp.display(), path.display()))
+}
+
+/// Each of [`LABELS`] starts exactly one line of `text`.
+fn check_provenance(text: &str) -> Result<()> {
+    for label in LABELS {
+        match text.lines().filter(|l| l.starts_with(label)).count() {
+            1 => {}
+            0 => bail!(
+                "no `{}` line: a section states its machine, date and command once",
+                label.trim()
+            ),
+            n => bail!(
+                "{n} `{}` lines: a section states its machine, date and command once",
+                label.trim()
+            ),
+        }
+    }
+    Ok(())
+}
+
+/// `text` with every ATX heading outside code fences one level deeper (`#` -> `##`).
+fn demote_headings(text: &str) -> String {
+    let mut fenced = false;
+    let mut out = String::with_capacity(text.len() + 64);
+    for line in text.lines() {
+        if line.starts_with("```") {
+            fenced = !fenced;
+        }
+        if !fenced && line.starts_with('#') {
+            out.push('#');
+        }
+        out += line;
+        out.push('\n');
+    }
+    out
+}
+
+/// Image links to the sweep's `bench-<size>.svg` plots, by name.
+fn plots(results: &Path) -> Result<String> {
+    let mut svgs: Vec<String> = std::fs::read_dir(results)
+        .with_context(|| format!("cannot list {}", results.display()))?
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with("bench-") && n.ends_with(".svg"))
+        .collect();
+    svgs.sort();
+    Ok(svgs
+        .iter()
+        .map(|n| format!("\n![{n}](results/{n})\n"))
+        .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn provenance_must_be_stated_exactly_once() {
+        let ok = format!(
+            "# t\n\n{}\n| a |\n",
+            provenance("cpu", "2026-01-01", "x --y")
+        );
+        assert!(check_provenance(&ok).is_ok());
+        let missing = ok.replace("- Date: 2026-01-01\n", "");
+        assert!(check_provenance(&missing)
+            .unwrap_err()
+            .to_string()
+            .contains("Date"));
+        let twice = format!("{ok}{}", provenance("cpu", "2026-01-02", "z"));
+        assert!(check_provenance(&twice)
+            .unwrap_err()
+            .to_string()
+            .contains("2 `- Machine:`"));
+    }
+
+    #[test]
+    fn headings_move_down_outside_code_fences_only() {
+        let t = demote_headings("# A\ntext # not\n```sh\n# comment\n```\n## B");
+        assert_eq!(t, "## A\ntext # not\n```sh\n# comment\n```\n### B\n");
+    }
+
+    #[test]
+    fn sections_follow_the_intro_in_order_and_unstated_ones_are_refused() {
+        let dir = std::env::temp_dir().join(format!("curvbake-readme-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = provenance("cpu", "2026-01-01", "c");
+        std::fs::write(dir.join("a-notes.md"), format!("# Notes\n\n{p}")).unwrap();
+        std::fs::write(dir.join("speed.md"), format!("# Speed\n\n{p}")).unwrap();
+        std::fs::write(dir.join("bench.md"), format!("# Sweep\n\n{p}")).unwrap();
+        std::fs::write(dir.join("bench-10k.svg"), "<svg/>").unwrap();
+        std::fs::write(dir.join("bench.csv"), "x").unwrap();
+        let text = generate(&dir).unwrap();
+        assert!(text.starts_with(INTRO));
+        let at = |s: &str| text.find(s).unwrap_or_else(|| panic!("{s} missing"));
+        assert!(at("## Sweep") < at("results/bench-10k.svg"));
+        assert!(at("results/bench-10k.svg") < at("## Speed"));
+        assert!(at("## Speed") < at("## Notes"));
+        std::fs::write(dir.join("b.md"), "# No provenance\n").unwrap();
+        let err = generate(&dir).unwrap_err().to_string();
+        assert!(err.contains("b.md") && err.contains("Machine"), "{err}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
