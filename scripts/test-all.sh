@@ -20,12 +20,13 @@ cargo clippy --locked --workspace --all-targets -- -D warnings
 echo "== gate: cargo doc -D warnings" >&2
 RUSTDOCFLAGS=-Dwarnings cargo doc --locked --workspace --no-deps
 
-echo "== cargo test" >&2
+echo "== cargo test (every workspace crate: the library, crates/bench, crates/shader-eval)" >&2
 cargo test --locked --release --workspace --lib --bins --tests
 
-echo "== release binary for the external-tool tests" >&2
-cargo build --locked --release --bin curvbake
+echo "== release binaries for the external-tool tests (the product and the developer bench)" >&2
+cargo build --locked --release --bin curvbake --bin curvbake-bench
 export CURVBAKE_BIN="$PWD/target/release/curvbake"
+export CURVBAKE_BENCH_BIN="$PWD/target/release/curvbake-bench"
 
 if compgen -G "tests/node/*.test.mjs" >/dev/null; then
   echo "== node tests" >&2

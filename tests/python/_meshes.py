@@ -6,7 +6,7 @@
   estimates on), without any library re-indexing.
 - ``relative_error`` / ``relative_error_p95``: the curvature core's error metric on |H|.
 - ``meshlab_curvatures``: MeshLab filters run in a child process (see _meshlab_worker.py).
-- ``load_export``: the analytic meshes written by ``curvbake bench --export-meshes DIR``.
+- ``load_export``: the analytic meshes written by ``curvbake-bench --export-meshes DIR``.
 - ``match_by_position``: maps split vertices (glTF seams) to welded ones.
 """
 
@@ -36,6 +36,23 @@ def curvbake_bin() -> str:
     if not Path(path).is_file():
         raise FileNotFoundError(f"curvbake binary not found at {path}; run `cargo build --release`")
     return path
+
+
+def bench_bin() -> str:
+    """The developer bench binary (crates/bench): $CURVBAKE_BENCH_BIN or the release build."""
+    path = os.environ.get("CURVBAKE_BENCH_BIN") or str(REPO / "target" / "release" / "curvbake-bench")
+    if not Path(path).is_file():
+        raise FileNotFoundError(f"curvbake-bench not found at {path}; run `cargo build --release --bin curvbake-bench`")
+    return path
+
+
+def run_bench(*args, exe=None, timeout: float = 600) -> subprocess.CompletedProcess:
+    """Runs `curvbake-bench` (`exe`, default `bench_bin()`); raises with its stderr when it exits
+    non-zero."""
+    proc = subprocess.run([str(exe or bench_bin()), *map(str, args)], capture_output=True, text=True, timeout=timeout)
+    if proc.returncode != 0:
+        raise RuntimeError(f"curvbake-bench {' '.join(map(str, args))} failed ({proc.returncode}): {proc.stderr.strip()}")
+    return proc
 
 
 def run_curvbake(*args, exe=None, timeout: float = 600) -> subprocess.CompletedProcess:
@@ -208,7 +225,7 @@ def meshlab_mean_curvature(V: np.ndarray, F: np.ndarray, method: str) -> tuple[n
 
 
 def load_export(directory) -> dict:
-    """The manifest written by `curvbake bench --export-meshes DIR`, with array loaders.
+    """The manifest written by `curvbake-bench --export-meshes DIR`, with array loaders.
 
     Each case in manifest["cases"] gains `load()` -> dict of numpy arrays (positions, triangles,
     analytic, mask and one `h:<setting>` entry per exported curvbake result)."""

@@ -2,6 +2,8 @@
 
 - `curvbake_exe`: path to the curvbake binary ($CURVBAKE_BIN, else target/release/curvbake);
   missing binary -> the test fails (it never silently skips).
+- `bench_exe`: the developer bench binary ($CURVBAKE_BENCH_BIN, else target/release/curvbake-bench),
+  the same way.
 - `out_dir`: a fresh temporary folder for a test's outputs.
 - `require(module)`: imports a module; when it is missing the test FAILS under
   CURVBAKE_REQUIRE_ALL=1 (what CI sets) and is skipped otherwise (a developer machine).
@@ -40,6 +42,16 @@ def curvbake_exe() -> Path:
     path = Path(os.environ.get("CURVBAKE_BIN") or REPO / "target" / "release" / "curvbake")
     if not path.is_file():
         pytest.fail(f"curvbake binary not found at {path} (cargo build --release or set CURVBAKE_BIN)", pytrace=False)
+    return path
+
+
+@pytest.fixture(scope="session")
+def bench_exe() -> Path:
+    """The curvbake-bench binary (crates/bench); fails the test when it does not exist."""
+    path = Path(os.environ.get("CURVBAKE_BENCH_BIN") or REPO / "target" / "release" / "curvbake-bench")
+    if not path.is_file():
+        pytest.fail(f"curvbake-bench not found at {path} (cargo build --release --bin curvbake-bench or set "
+                    "CURVBAKE_BENCH_BIN)", pytrace=False)
     return path
 
 

@@ -3,7 +3,8 @@
 
     .venv/bin/python tests/python/peers.py [--sizes 10k,100k,1M] [--out bench/results]
 
-1. Runs `curvbake bench --export-meshes WORK` (the full accuracy-vs-time sweep, which also
+1. Runs `curvbake-bench --export-meshes WORK` (crates/bench; $CURVBAKE_BENCH_BIN or
+   target/release/curvbake-bench) (the full accuracy-vs-time sweep, which also
    writes bench/results/bench.{md,csv,json} and the plots) so curvbake's figures and the exact
    meshes it measured come from this run.
 2. On those meshes, times and scores libigl `principal_curvature` (radius 2 and 5; H = (k1+k2)/2)
@@ -103,7 +104,7 @@ def main() -> int:
     ap.add_argument("--out", default="bench/results", type=Path)
     ap.add_argument("--all-peers-up-to", default="300k", help="above this size peers run only on --large-surfaces")
     ap.add_argument("--large-surfaces", default="sphere")
-    ap.add_argument("--bench-args", default="", help="extra arguments for curvbake bench (e.g. --quick)")
+    ap.add_argument("--bench-args", default="", help="extra arguments for curvbake-bench (e.g. --quick)")
     ap.add_argument("--work", type=Path, help="keep the exported meshes here (default: a temp dir, removed)")
     ap.add_argument("--peer-repeats", type=int, default=3, help="runs per peer below 50k vertices (1 above)")
     ap.add_argument("--bake-repeats", type=int, default=3)
@@ -124,13 +125,13 @@ def main() -> int:
 def run(args, work: Path, export: Path) -> int:
     started = time.time()
     bench_cmd = [
-        "bench", "--sizes", args.sizes, "--out", str(args.out), "--export-meshes", str(export),
+        "--sizes", args.sizes, "--out", str(args.out), "--export-meshes", str(export),
         *args.bench_args.split(),
     ]
-    print("peers: curvbake " + " ".join(bench_cmd), file=sys.stderr, flush=True)
-    proc = subprocess.run([M.curvbake_bin(), *bench_cmd], text=True, stdout=subprocess.PIPE)
+    print("peers: curvbake-bench " + " ".join(bench_cmd), file=sys.stderr, flush=True)
+    proc = subprocess.run([M.bench_bin(), *bench_cmd], text=True, stdout=subprocess.PIPE)
     if proc.returncode != 0:
-        raise SystemExit(f"curvbake bench failed with exit code {proc.returncode}")
+        raise SystemExit(f"curvbake-bench failed with exit code {proc.returncode}")
     bench = json.loads((args.out / "bench.json").read_text())
     threads = bench["machine"]["threads"]
     manifest = M.load_export(export)
@@ -197,8 +198,8 @@ def run(args, work: Path, export: Path) -> int:
     # Per-core view: the 2-ring on one thread, clean spheres, against single-threaded libigl.
     single = []
     one_dir = work / "one-thread"
-    M.run_curvbake("bench", "--sizes", args.sizes, "--surfaces", "sphere", "--noise", "0", "--threads", "1",
-                   "--only", TWO_RING, "--out", str(one_dir), "-q", timeout=3600)
+    M.run_bench("--sizes", args.sizes, "--surfaces", "sphere", "--noise", "0", "--threads", "1",
+                "--only", TWO_RING, "--out", str(one_dir), "-q", timeout=3600)
     for r in json.loads((one_dir / "bench.json").read_text())["records"]:
         c = next((c for c in cases if (c["size"], c["surface"], c["noise"]) == (r["size"], "sphere", 0.0)), None)
         if c is not None:
@@ -221,7 +222,7 @@ def mean(xs):
 
 
 def gmean(xs):
-    """Geometric mean, as curvbake bench summarises errors over surfaces (relative errors
+    """Geometric mean, as curvbake-bench summarises errors over surfaces (relative errors
     span orders of magnitude between surfaces; an arithmetic mean is the saddle's alone)."""
     xs = list(xs)
     return float(np.exp(np.mean(np.log(xs)))) if xs else float("nan")
@@ -274,7 +275,7 @@ def build_report(bench, cases, bake, threads, seconds) -> dict:
 
     # Target 3: per noise level, the best curvbake setting no slower than libigl r2 (on every
     # surface) has at most half the error of libigl's and MeshLab's best (geometric means over
-    # the surfaces, as in curvbake bench's summary).
+    # the surfaces, as in curvbake-bench's summary).
     best_rows = []
     for (size, noise), cs in sorted(groups.items(), key=lambda kv: (parse_size(kv[0][0]), kv[0][1])):
         settings = set.intersection(*(set(c["curvbake"]) for c in cs))
@@ -302,7 +303,7 @@ def build_report(bench, cases, bake, threads, seconds) -> dict:
         best_rows.append(row)
 
     return {
-        "machine": bench["machine"], "bench_command": bench["command"], "curvbake_threads": threads,
+        "machine": bench["machine"], "bench_command": bench["command"], "command": " ".join(sys.argv), "curvbake_threads": threads,
         "peer_threads": 1, "seconds": seconds, "cases": cases, "bake": bake, "targets": targets,
         "note": "errors: sqrt(mean((|h|-|H|)^2))/mean(|H|) over interior vertices; times: median wall time "
                 "(peers: the library call only, MeshLab's filter timed inside its child process; curvbake: "
@@ -313,8 +314,14 @@ def build_report(bench, cases, bake, threads, seconds) -> dict:
 def markdown(rep) -> str:
     m = rep["machine"]
     out = ["# curvbake against libigl and MeshLab\n"]
+    # The provenance lines bench/README.md's generator requires (crates/bench/src/readme.rs).
+    out.append(f"- Machine: {m['cpu']} ({m['logical_cores']} logical cores, {m['threads']} threads, {m['os']}), "
+               f"curvbake {m['curvbake_version']}; load average {m['load_average_start']} at the start, "
+               f"{m['load_average_end']} at the end of the sweep")
+    out.append(f"- Date: {m['date']}")
+    out.append(f"- Command: `.venv/bin/python {rep['command']}`\n")
     out.append(
-        f"Same meshes, same run, on {m['cpu']} ({m['logical_cores']} logical cores). curvbake on "
+        f"Same meshes, same run. curvbake on "
         f"{rep['curvbake_threads']} threads; libigl 2.6.3 and pymeshlab 2025.7 single-threaded (no thread option). "
         f"Errors: core metric on |H|, interior vertices. Ratios are peer / curvbake: a time ratio of 30 means "
         f"the peer takes 30x longer; an error ratio of 2 means twice curvbake's error. "

@@ -1,6 +1,6 @@
-"""`curvbake bench --quick`: its outputs are complete, consistent and describe what was measured.
+"""`curvbake-bench --quick`: its outputs are complete, consistent and describe what was measured.
 
-Runs the real CLI once (module fixture, a few seconds) and checks properties of what it wrote:
+Runs the real bench binary (crates/bench) once (module fixture, a few seconds) and checks properties of what it wrote:
 row counts, finiteness, Pareto flags against the definition, the SVG's structure, the exported
 meshes (noise really is sigma x mean edge length along the normal) and that an independent
 Python implementation of the error metric reproduces curvbake's numbers from the exported values.
@@ -24,10 +24,10 @@ SVG = "{http://www.w3.org/2000/svg}"
 
 
 @pytest.fixture(scope="module")
-def quick(tmp_path_factory, curvbake_exe):
+def quick(tmp_path_factory, bench_exe):
     out = tmp_path_factory.mktemp("bench")
     export = tmp_path_factory.mktemp("export")
-    proc = M.run_curvbake("bench", "--quick", "--out", out, "--export-meshes", export, "--quiet", exe=curvbake_exe, timeout=300)
+    proc = M.run_bench("--quick", "--out", out, "--export-meshes", export, "--quiet", exe=bench_exe, timeout=300)
     return {
         "out": out,
         "export": export,
@@ -154,7 +154,14 @@ def test_svg_is_xml_with_a_point_per_summary_row(quick):
 def test_markdown_lists_every_setting(quick):
     for s in quick["json"]["settings"]:
         assert f"| `{s['id']}` |" in quick["md"]
-    assert f"{quick['json']['machine']['threads']} rayon threads" in quick["md"]
+    # Machine, date and command stated once each, as bench/README.md's generator requires.
+    machine = quick["json"]["machine"]
+    provenance = {label: [ln for ln in quick["md"].splitlines() if ln.startswith(f"- {label}: ")]
+                  for label in ("Machine", "Date", "Command")}
+    assert all(len(v) == 1 for v in provenance.values()), provenance
+    assert f"{machine['threads']} threads" in provenance["Machine"][0] and machine["cpu"] in provenance["Machine"][0]
+    assert provenance["Date"][0] == f"- Date: {machine['date']}"
+    assert provenance["Command"][0] == f"- Command: `{' '.join(quick['json']['command'])}`"
 
 
 def test_export_reproduces_the_metric_and_the_noise(quick):
@@ -194,12 +201,12 @@ def test_export_reproduces_the_metric_and_the_noise(quick):
         (["--sizes", "50"], "bench size 50 is too small"),
     ],
 )
-def test_bad_arguments_fail_with_one_line_and_write_nothing(tmp_path, curvbake_exe, args, message):
+def test_bad_arguments_fail_with_one_line_and_write_nothing(tmp_path, bench_exe, args, message):
     import subprocess
 
     out = tmp_path / "results"
-    proc = subprocess.run([str(curvbake_exe), "bench", "--quick", "--out", str(out), *args], capture_output=True, text=True)
+    proc = subprocess.run([str(bench_exe), "--quick", "--out", str(out), *args], capture_output=True, text=True)
     assert proc.returncode != 0
     lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("curvbake: error:") and message in lines[0], proc.stderr
+    assert len(lines) == 1 and lines[0].startswith("curvbake-bench: error:") and message in lines[0], proc.stderr
     assert not out.exists()

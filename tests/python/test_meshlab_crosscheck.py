@@ -17,7 +17,7 @@ What is compared, exactly:
   values are not comparable; there the raw all-vertex Pearson is 0.74 on cow (0.996 on spot),
   driven by ~15 vertices where MeshLab returns 30-70 and curvbake ~0.5. We also require the rank
   correlation over all vertices >= 0.95, and Pearson over all vertices >= 0.98 on spot.
-- Analytic surfaces (the core's, exported with their analytic H by `curvbake bench
+- Analytic surfaces (the core's, exported with their analytic H by `curvbake-bench
   --export-meshes`, values computed by the real CLI): curvbake's quadric 2-ring error equals
   MeshLab's up to rounding (<= 1.001x, MeshLab solves normal equations in single precision) on
   every surface and noise level, and on the noisy ones the better of the balanced and accurate
@@ -91,11 +91,11 @@ def curvbake_on_obj(name, tmp_path, exe):
     return V, F, h
 
 
-def test_meshlab_sign_and_scale_match_on_a_sphere(tmp_path, curvbake_exe):
+def test_meshlab_sign_and_scale_match_on_a_sphere(tmp_path, bench_exe):
     """MeshLab's Quadric Fitting gives +1/r on an outward unit sphere, like curvbake."""
     out = tmp_path / "export"
-    M.run_curvbake("bench", "--sizes", "10k", "--surfaces", "sphere", "--noise", "0", "--repeats", "1",
-                   "--only", TWO_RING, "--export-meshes", out, "--out", tmp_path / "bench", "-q", exe=curvbake_exe)
+    M.run_bench("--sizes", "10k", "--surfaces", "sphere", "--noise", "0", "--repeats", "1",
+                "--only", TWO_RING, "--export-meshes", out, "--out", tmp_path / "bench", "-q", exe=bench_exe)
     case = M.load_export(out)["cases"][0]
     a = case["load"]()
     q, _ = M.meshlab_mean_curvature(a["positions"], a["triangles"], "quadric")
@@ -123,13 +123,13 @@ def test_quadric_2ring_correlates_with_meshlab_on_real_meshes(name, tmp_path, cu
 
 
 @pytest.fixture(scope="module")
-def analytic_export(tmp_path_factory, curvbake_exe):
+def analytic_export(tmp_path_factory, bench_exe):
     out = tmp_path_factory.mktemp("meshlab-export")
     # The five regular surfaces (the peer comparison the README reports).
-    M.run_curvbake("bench", "--sizes", "10k", "--noise", "0,0.05,0.2", "--repeats", "1",
-                   "--surfaces", "sphere,ellipsoid,torus,cylinder,saddle",
-                   "--only", ",".join(PRESETS + [TWO_RING]), "--export-settings", ",".join(PRESETS + [TWO_RING]),
-                   "--export-meshes", out, "--out", tmp_path_factory.mktemp("meshlab-bench"), "-q", exe=curvbake_exe)
+    M.run_bench("--sizes", "10k", "--noise", "0,0.05,0.2", "--repeats", "1",
+                "--surfaces", "sphere,ellipsoid,torus,cylinder,saddle",
+                "--only", ",".join(PRESETS + [TWO_RING]), "--export-settings", ",".join(PRESETS + [TWO_RING]),
+                "--export-meshes", out, "--out", tmp_path_factory.mktemp("meshlab-bench"), "-q", exe=bench_exe)
     return M.load_export(out)
 
 

@@ -31,7 +31,8 @@ use std::path::PathBuf;
 /// The workspace root (this crate is `crates/bench`): where the results, fixtures, Python
 /// peers and venv of the defaults are. A developer tool's path, never a shipped binary's.
 pub fn workspace() -> PathBuf {
-    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+    let manifest = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    manifest.ancestors().nth(2).unwrap_or(manifest).to_path_buf()
 }
 
 /// What to sweep.
