@@ -24,7 +24,9 @@ echo "== cargo test (every workspace crate: the library, crates/bench, crates/sh
 cargo test --locked --release --workspace --lib --bins --tests
 
 echo "== release binaries for the external-tool tests (the product and the developer bench)" >&2
-cargo build --locked --release --bin curvbake --bin curvbake-bench
+# Two builds: the product binary without the library's test-support feature, then the bench.
+cargo build --locked --release --bin curvbake
+cargo build --locked --release -p curvbake-bench
 export CURVBAKE_BIN="$PWD/target/release/curvbake"
 export CURVBAKE_BENCH_BIN="$PWD/target/release/curvbake-bench"
 

@@ -12,6 +12,7 @@
 
 pub mod cases;
 pub mod export;
+pub mod library;
 pub mod npy;
 pub mod pareto;
 pub mod plot;
@@ -32,7 +33,11 @@ use std::path::PathBuf;
 /// peers and venv of the defaults are. A developer tool's path, never a shipped binary's.
 pub fn workspace() -> PathBuf {
     let manifest = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    manifest.ancestors().nth(2).unwrap_or(manifest).to_path_buf()
+    manifest
+        .ancestors()
+        .nth(2)
+        .unwrap_or(manifest)
+        .to_path_buf()
 }
 
 /// What to sweep.

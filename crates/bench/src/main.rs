@@ -116,6 +116,13 @@ pub struct BenchArgs {
     /// profile one bake by hand; requires --work.
     #[arg(long, requires = "work")]
     pub keep_inputs: bool,
+    /// --speed: files of the small-file batch rows (5k-20k vertices each, as OBJ and as GLB,
+    /// one `curvbake bake DIR --out-dir` process); 0 skips them.
+    #[arg(long, default_value_t = 108)]
+    pub batch_files: usize,
+    /// --speed: an OBJ scan for the import rows (repeatable), after the generated one.
+    #[arg(long = "obj", value_name = "FILE.obj")]
+    pub obj_files: Vec<PathBuf>,
     /// --speed: also measure each mesh with its vertex buffer shuffled (`<surface>-shuffled`),
     /// the cost of a numbering without locality and what the bake's renumbering recovers.
     #[arg(long, requires = "speed")]
@@ -178,6 +185,8 @@ fn run_speed(args: &BenchArgs) -> Result<()> {
         keep_inputs: args.keep_inputs,
         shuffled: args.shuffled,
         command: command_line(),
+        batch_files: args.batch_files,
+        obj_files: args.obj_files.clone(),
     };
     let report = with_threads(args.threads, args.quiet, |progress| {
         bench::speed::run(&config, progress)

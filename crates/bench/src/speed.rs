@@ -23,6 +23,7 @@
 //! The one part of `bench` that touches glTF: it measures the whole pipeline.
 
 use super::cases::{self, Surface};
+use super::library::{self, BatchRecord, ObjImportRecord};
 use super::timing::median;
 use curvbake::bake::{self, BakeOptions};
 use curvbake::curvature::{estimate_with, quadric, Options, Preset};
@@ -56,6 +57,10 @@ pub struct SpeedConfig {
     pub curvbake: PathBuf,
     /// The command line of this run, for the report.
     pub command: Vec<String>,
+    /// Files of the small-file batch rows (0: no batch rows).
+    pub batch_files: usize,
+    /// OBJ scans measured by the import rows, after the generated one.
+    pub obj_files: Vec<PathBuf>,
     /// Leave each generated GLB in `work` instead of removing it after its measurements.
     pub keep_inputs: bool,
     /// Also measure each mesh with its vertex buffer shuffled (`<surface>-shuffled-<size>`):
@@ -130,6 +135,10 @@ pub struct SpeedReport {
     pub command: Vec<String>,
     pub limits: Limits,
     pub records: Vec<SpeedRecord>,
+    /// Many small files in one batch process ([`super::library`]).
+    pub batch: Vec<BatchRecord>,
+    /// The import of OBJ scans ([`super::library`]).
+    pub obj_import: Vec<ObjImportRecord>,
     pub notes: Vec<String>,
 }
 
@@ -323,12 +332,20 @@ pub fn run(config: &SpeedConfig, progress: &mut dyn FnMut(&str)) -> Result<Speed
             }
         }
     }
+    let batch = if config.batch_files > 0 {
+        library::batch_rows(config, progress, &mut notes)?
+    } else {
+        Vec::new()
+    };
+    let obj_import = library::obj_rows(config, progress, &mut notes)?;
     machine.load_average_end = super::load_average();
     Ok(SpeedReport {
         machine,
         command: config.command.clone(),
         limits,
         records,
+        batch,
+        obj_import,
         notes,
     })
 }
@@ -685,6 +702,7 @@ pub fn markdown(r: &SpeedReport) -> String {
         s += &models.join("; ");
     }
     s += ".\n";
+    s += &library::markdown(&r.batch, &r.obj_import);
     for n in &r.notes {
         s += &format!("\nNote: {n}\n");
     }
