@@ -4,7 +4,7 @@
 //! [`load`] (glTF/GLB via [`gltf`], OBJ via [`obj`]) -> [`mesh`] (weld, topology) ->
 //! [`curvature`] (estimate, smooth, normalise) -> [`bake`] (write attributes) -> [`gltf::write`];
 //! [`shading`] (model, snippets) beside it; [`inspect`] summarises a document. The `curvbake`
-//! binary (its `cli` and `bench` modules) is thin on top; the reference shader evaluator is
+//! binary (its `cli` module) is thin on top; the benchmarks are the `curvbake-bench` crate and the reference shader evaluator is
 //! the separate `shader-eval` crate (tests only).
 //!
 //! A library user's bake, end to end:

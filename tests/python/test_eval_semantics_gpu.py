@@ -1,8 +1,8 @@
 """The reference shader evaluator's GPU-semantics table on real driver compilers, on the CPU.
 
-tests/eval_semantics.json holds edge cases (pow of a negative base, clamp with lo > hi,
+crates/shader-eval/tests/eval_semantics.json holds edge cases (pow of a negative base, clamp with lo > hi,
 normalize of zero, min/max with NaN, sign of zero, integer division by zero, denormals, ...) as
-WGSL/GLSL expressions with the evaluator's result; tests/evaluator.rs checks the evaluator
+WGSL/GLSL expressions with the evaluator's result; crates/shader-eval/tests/evaluator.rs checks the evaluator
 against it. Here the same expressions run on Mesa's lavapipe (WGSL through wgpu, Vulkan) and
 llvmpipe (GLSL 330 core through moderngl, EGL, transform feedback), and each result must equal
 the table: the evaluator's value, or the driver's recorded value where the table says the
@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 REPO = Path(__file__).resolve().parent.parent.parent
-CASES = json.loads((REPO / "tests" / "eval_semantics.json").read_text())["cases"]
+CASES = json.loads((REPO / "crates" / "shader-eval" / "tests" / "eval_semantics.json").read_text())["cases"]
 
 
 def table_value(v) -> np.float32:
@@ -56,7 +56,7 @@ def check(results: np.ndarray, cases: list[dict], driver: str, lang: str) -> int
         checked += 1
         if not same(got, want):
             failures.append(f"{case['name']}: {case[lang]} at {case['args']} gave {got!r}, table says {want!r}")
-    assert not failures, f"{driver}: {len(failures)} case(s) differ from tests/eval_semantics.json:\n" + "\n".join(failures)
+    assert not failures, f"{driver}: {len(failures)} case(s) differ from crates/shader-eval/tests/eval_semantics.json:\n" + "\n".join(failures)
     return checked
 
 

@@ -1,6 +1,6 @@
 //! Accuracy of the curvature estimators on analytic surfaces (library level).
 //!
-//! Surfaces as in the curvature-core issue: icosphere subdivision 5 (r = 1), the same
+//! Surfaces: icosphere subdivision 5 (r = 1), the same
 //! scaled to an ellipsoid (1, 0.7, 0.4), torus R = 1, r = 0.4 on 256 x 128, an open
 //! cylinder and a saddle patch; noise is Gaussian along the true normal with sigma in mean
 //! edge lengths (seed 42). Metric: `relative_error` = sqrt(mean((|h| - |H|)^2)) / mean|H|
@@ -260,71 +260,27 @@ fn principal_curvatures_and_directions_on_the_cylinder_and_ellipsoid() {
     assert!(c.dir1[pole][1].abs() > 0.99, "{:?}", c.dir1[pole]);
 }
 
-// ---- `--preset auto` (issue 9) ------------------------------------------------------------
+// ---- `--preset auto` -------------------------------------------------------------------
 //
-// The suite of the bench (`curvbake::bench::cases`) at ~10k vertices: the five regular
+// The suite of the bench (`curvbake_bench::cases`) at ~10k vertices: the five regular
 // surfaces plus irregular (random hull spheres, graded 10:1, the graded ellipsoid),
 // anisotropic (13:1 torus) and far-offset f32 meshes, clean and noisy (seed 1, as the bench).
 // Oracle figures are the best setting of the bench grid on the same mesh
 // (bench/results/auto-10k.md); auto must stay within 1.5x of it or under 0.2 % absolute.
 
 use curvbake::curvature::estimate_reported;
-use curvbake::mesh::shapes::{
-    geodesic_sphere, offset_to_f32, random_ellipsoid, random_sphere, Sampling,
-};
+use curvbake::mesh::shapes::geodesic_sphere;
+use curvbake_bench::cases::{self, Surface};
 
-/// The bench's cases (src/bench/cases.rs) at 10k vertices, by name.
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum Surface {
-    Sphere,
-    Ellipsoid,
-    Torus,
-    Cylinder,
-    Saddle,
-    SphereRandom,
-    SphereGraded,
-    EllipsoidRandom,
-    TorusAniso,
-    SphereFar,
-}
-
-impl Surface {
-    const ALL: [Surface; 10] = [
-        Surface::Sphere,
-        Surface::Ellipsoid,
-        Surface::Torus,
-        Surface::Cylinder,
-        Surface::Saddle,
-        Surface::SphereRandom,
-        Surface::SphereGraded,
-        Surface::EllipsoidRandom,
-        Surface::TorusAniso,
-        Surface::SphereFar,
-    ];
-    fn name(self) -> String {
-        format!("{self:?}")
-    }
-    fn build(self) -> AnalyticSurface {
-        let d = 1e4 / 3f64.sqrt();
-        match self {
-            Surface::Sphere => geodesic_sphere(32, 1.0),
-            Surface::Ellipsoid => ellipsoid(5, [1.0, 0.7, 0.4]),
-            Surface::Torus => torus(1.0, 0.4, 142, 71),
-            Surface::Cylinder => cylinder(1.0, 4.0, 125, 80),
-            Surface::Saddle => saddle(1.0, 99),
-            Surface::SphereRandom => random_sphere(10_000, 1.0, Sampling::Uniform, 2024).unwrap(),
-            Surface::SphereGraded => random_sphere(10_000, 1.0, Sampling::Graded, 2024).unwrap(),
-            Surface::EllipsoidRandom => {
-                random_ellipsoid(10_000, [1.0, 0.7, 0.4], Sampling::Graded, 2024).unwrap()
-            }
-            Surface::TorusAniso => torus(1.0, 0.4, 576, 18),
-            Surface::SphereFar => offset_to_f32(&geodesic_sphere(32, 1.0), [d, d, d]),
-        }
-    }
+/// The bench's case of `surface` at 10k vertices (the size of bench/results/auto-10k.md).
+fn build(surface: Surface) -> AnalyticSurface {
+    cases::build(surface, 10_000)
+        .expect("bench sizes are valid")
+        .analytic
 }
 
 fn auto_error(surface: Surface, noise: f64) -> (f64, curvbake::curvature::auto::AutoChoice) {
-    let mut s = surface.build();
+    let mut s = build(surface);
     if noise > 0.0 {
         add_normal_noise(&mut s, noise, 1);
     }

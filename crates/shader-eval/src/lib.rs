@@ -34,7 +34,7 @@
 //! every failure is an `Err`.
 //!
 //! # GPU semantics (where Rust's differ; each op is computed and rounded in f32)
-//! Edge cases marked "measured" are in `tests/eval_semantics.json`, checked here
+//! Edge cases marked "measured" are in `tests/eval_semantics.json` (of this crate), checked here
 //! (tests/evaluator.rs) and on Mesa's lavapipe (WGSL via wgpu) and llvmpipe (GLSL 330 via
 //! moderngl) by tests/python/test_eval_semantics_gpu.py. Where the specs leave a result
 //! undefined, the evaluator keeps the non-finite value a plain implementation gives, so a snippet
