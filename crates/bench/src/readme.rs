@@ -1,10 +1,11 @@
 //! `bench/README.md` from `bench/results`: a fixed introduction, then every `*.md` file of the
 //! results folder as one section, verbatim apart from its headings moved one level down.
 //!
-//! A section states where, when and how it was measured exactly once, as the list
-//! [`provenance`] writes (`- Machine: `, `- Date: `, `- Command: ` lines); a file without them,
-//! or with two of one, is an error naming it. The bench's own writers emit that list, and a
-//! measurement made elsewhere becomes a hand-written `bench/results/<name>.md` with it.
+//! A section states where, when and how it was measured: exactly one line starting with
+//! `Machine:` (or `- Machine:`), a date (`YYYY-MM-DD`) and the command (in a code span or block);
+//! a file without them is an error naming it. The bench's own writers emit the list
+//! [`provenance`] writes; a measurement made elsewhere becomes a hand-written
+//! `bench/results/<name>.md` that states the same.
 
 use curvbake::{bail, Context, Result};
 use std::path::Path;
@@ -14,9 +15,6 @@ const INTRO: &str = include_str!("readme_intro.md");
 
 /// Sections shown first, in this order; every other `*.md` follows by file name.
 const FIRST: [&str; 3] = ["bench.md", "peers.md", "speed.md"];
-
-/// The three labels a section states once each.
-const LABELS: [&str; 3] = ["- Machine: ", "- Date: ", "- Command: "];
 
 /// The provenance list every section carries: machine, UTC date, the command (in backticks).
 pub fn provenance(machine: &str, date: &str, command: &str) -> String {
@@ -72,22 +70,38 @@ pub fn write(path: &Path, text: &str) -> Result<()> {
         .with_context(|| format!("cannot rename {} to {}", tmp.display(), path.display()))
 }
 
-/// Each of [`LABELS`] starts exactly one line of `text`.
+/// `text` names its machine on exactly one line, and has a date and a command.
 fn check_provenance(text: &str) -> Result<()> {
-    for label in LABELS {
-        match text.lines().filter(|l| l.starts_with(label)).count() {
-            1 => {}
-            0 => bail!(
-                "no `{}` line: a section states its machine, date and command once",
-                label.trim()
-            ),
-            n => bail!(
-                "{n} `{}` lines: a section states its machine, date and command once",
-                label.trim()
-            ),
-        }
+    let rule = "a section states its machine once, its date (YYYY-MM-DD) and its command";
+    let machines = text
+        .lines()
+        .filter(|l| l.starts_with("Machine:") || l.starts_with("- Machine:"))
+        .count();
+    if machines != 1 {
+        bail!("{machines} `Machine:` lines: {rule}");
+    }
+    if !has_date(text) {
+        bail!("no date: {rule}");
+    }
+    if !text.contains('`') {
+        bail!("no command in backticks: {rule}");
     }
     Ok(())
+}
+
+/// True when `text` holds `YYYY-MM-DD` (digits and dashes in that pattern).
+fn has_date(text: &str) -> bool {
+    let b = text.as_bytes();
+    let pattern = b"dddd-dd-dd";
+    b.windows(pattern.len()).any(|w| {
+        w.iter().zip(pattern).all(|(&c, &p)| {
+            if p == b'd' {
+                c.is_ascii_digit()
+            } else {
+                c == p
+            }
+        })
+    })
 }
 
 /// `text` with every ATX heading outside code fences one level deeper (`#` -> `##`).
@@ -169,7 +183,10 @@ mod tests {
         assert!(at("## Speed") < at("## Notes"));
         std::fs::write(dir.join("b.md"), "# No provenance\n").unwrap();
         let err = generate(&dir).unwrap_err().to_string();
-        assert!(err.contains("b.md") && err.contains("Machine"), "{err}");
+        assert!(
+            err.contains("b.md") && err.contains("0 `Machine:`"),
+            "{err}"
+        );
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
