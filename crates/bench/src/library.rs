@@ -78,7 +78,7 @@ pub struct ObjImportRecord {
     pub speedup_vs_libigl: Option<f64>,
 }
 
-/// The batch's meshes: `n` files, sizes log-spaced over [`BATCH_SIZES`], the regular
+/// The batch's meshes: `n` files, sizes log-spaced over 5k-20k vertices, the regular
 /// surfaces in turn.
 pub fn batch_meshes(n: usize) -> Result<Vec<(String, TriMesh)>> {
     let surfaces = [
