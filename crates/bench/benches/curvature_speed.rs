@@ -9,7 +9,7 @@
 //! heap bytes during `estimate` minus the live bytes before it (mesh excluded), divided by
 //! the vertex count. `cpu_s` is the mean process CPU time per run (all threads; for the weld rows
 //! it includes copying the input, which the wall times leave out). Run:
-//! `cargo bench --bench curvature_speed [-- --quick] [--only cotan,topology]`.
+//! `cargo bench -p curvbake-bench --bench curvature_speed [-- --quick] [--only cotan,topology]`.
 
 use curvbake::curvature::{estimate, Method, Options, Preset};
 use curvbake::mesh::shapes::geodesic_sphere;

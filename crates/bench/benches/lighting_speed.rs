@@ -3,7 +3,7 @@
 //! fixtures hold it), and the preview at 1024 x 1024 pixels per panel on bundled meshes
 //! with effects from a profile (so the preview time excludes the calibration, reported on
 //! its own). Median of `--repeats` runs (default 3); the rayon thread count is printed.
-//! Run: `cargo bench --bench lighting_speed [-- --repeats N]`.
+//! Run: `cargo bench -p curvbake-bench --bench lighting_speed [-- --repeats N]`.
 
 use curvbake::lighting::calibrate::{self, CalibrateOptions};
 use curvbake::lighting::source::MeshSource;
