@@ -1,5 +1,6 @@
 //! `bench/README.md` from `bench/results`: a fixed introduction, then every `*.md` file of the
-//! results folder as one section, verbatim apart from its headings moved one level down.
+//! results folder as one section, verbatim apart from its headings moved one level down and its
+//! relative links pointed into `results/`.
 //!
 //! A section states where, when and how it was measured: exactly one line starting with
 //! `Machine:` (or `- Machine:`), a date (`YYYY-MM-DD`) and the command (in a code span or block);
@@ -50,11 +51,8 @@ pub fn generate(results: &Path) -> Result<String> {
         check_provenance(&text).with_context(|| path.display())?;
         out.push('\n');
         out += &format!("<!-- from results/{name} -->\n");
-        out += &demote_headings(text.trim_end());
+        out += &as_section(text.trim_end());
         out.push('\n');
-        if name == "bench.md" {
-            out += &plots(results)?;
-        }
     }
     Ok(out)
 }
@@ -104,36 +102,44 @@ fn has_date(text: &str) -> bool {
     })
 }
 
-/// `text` with every ATX heading outside code fences one level deeper (`#` -> `##`).
-fn demote_headings(text: &str) -> String {
+/// `text` as a section of the README one folder up: outside code fences, every ATX heading one
+/// level deeper (`#` -> `##`) and every relative link target (`](x.md)`, `](x.svg)`) prefixed
+/// with `results/`.
+fn as_section(text: &str) -> String {
     let mut fenced = false;
     let mut out = String::with_capacity(text.len() + 64);
     for line in text.lines() {
         if line.starts_with("```") {
             fenced = !fenced;
         }
-        if !fenced && line.starts_with('#') {
-            out.push('#');
+        if fenced {
+            out += line;
+        } else {
+            if line.starts_with('#') {
+                out.push('#');
+            }
+            out += &relink(line);
         }
-        out += line;
         out.push('\n');
     }
     out
 }
 
-/// Image links to the sweep's `bench-<size>.svg` plots, by name.
-fn plots(results: &Path) -> Result<String> {
-    let mut svgs: Vec<String> = std::fs::read_dir(results)
-        .with_context(|| format!("cannot list {}", results.display()))?
-        .filter_map(|e| e.ok())
-        .map(|e| e.file_name().to_string_lossy().into_owned())
-        .filter(|n| n.starts_with("bench-") && n.ends_with(".svg"))
-        .collect();
-    svgs.sort();
-    Ok(svgs
-        .iter()
-        .map(|n| format!("\n![{n}](results/{n})\n"))
-        .collect())
+/// `line` with each relative Markdown link target moved into `results/`.
+fn relink(line: &str) -> String {
+    let mut out = String::with_capacity(line.len());
+    let mut rest = line;
+    while let Some(at) = rest.find("](") {
+        out += &rest[..at + 2];
+        rest = &rest[at + 2..];
+        let target = &rest[..rest.find(')').unwrap_or(rest.len())];
+        let absolute = target.starts_with('#') || target.starts_with('/') || target.contains("://");
+        if !target.is_empty() && !absolute {
+            out += "results/";
+        }
+    }
+    out += rest;
+    out
 }
 
 #[cfg(test)]
@@ -141,28 +147,32 @@ mod tests {
     use super::*;
 
     #[test]
-    fn provenance_must_be_stated_exactly_once() {
+    fn machine_date_and_command_must_be_stated() {
         let ok = format!(
             "# t\n\n{}\n| a |\n",
             provenance("cpu", "2026-01-01", "x --y")
         );
         assert!(check_provenance(&ok).is_ok());
-        let missing = ok.replace("- Date: 2026-01-01\n", "");
-        assert!(check_provenance(&missing)
-            .unwrap_err()
-            .to_string()
-            .contains("Date"));
+        let err = |t: &str| check_provenance(t).unwrap_err().to_string();
+        assert!(err(&ok.replace("- Date: 2026-01-01\n", "")).contains("no date"));
         let twice = format!("{ok}{}", provenance("cpu", "2026-01-02", "z"));
-        assert!(check_provenance(&twice)
-            .unwrap_err()
-            .to_string()
-            .contains("2 `- Machine:`"));
+        assert!(err(&twice).contains("2 `Machine:` lines"));
+        assert!(err("# t\n\nMachine: cpu. Measured 2026-01-01 by hand.\n").contains("no command"));
+        assert!(check_provenance("# t\n\nMachine: cpu. Measured 2026-01-01 with `x`.\n").is_ok());
     }
 
     #[test]
-    fn headings_move_down_outside_code_fences_only() {
-        let t = demote_headings("# A\ntext # not\n```sh\n# comment\n```\n## B");
-        assert_eq!(t, "## A\ntext # not\n```sh\n# comment\n```\n### B\n");
+    fn headings_move_down_and_links_into_results_outside_code_fences_only() {
+        let t = as_section("# A\ntext # not\n```sh\n# comment ![x](y.svg)\n```\n## B");
+        assert_eq!(
+            t,
+            "## A\ntext # not\n```sh\n# comment ![x](y.svg)\n```\n### B\n"
+        );
+        let t = as_section("see [a](a.md), ![p](p.svg), [w](https://x.org/a), [h](#top)");
+        assert_eq!(
+            t,
+            "see [a](results/a.md), ![p](results/p.svg), [w](https://x.org/a), [h](#top)\n"
+        );
     }
 
     #[test]
@@ -172,14 +182,17 @@ mod tests {
         let p = provenance("cpu", "2026-01-01", "c");
         std::fs::write(dir.join("a-notes.md"), format!("# Notes\n\n{p}")).unwrap();
         std::fs::write(dir.join("speed.md"), format!("# Speed\n\n{p}")).unwrap();
-        std::fs::write(dir.join("bench.md"), format!("# Sweep\n\n{p}")).unwrap();
-        std::fs::write(dir.join("bench-10k.svg"), "<svg/>").unwrap();
+        std::fs::write(
+            dir.join("bench.md"),
+            format!("# Sweep\n\n{p}![plot](bench-10k.svg)\n"),
+        )
+        .unwrap();
         std::fs::write(dir.join("bench.csv"), "x").unwrap();
         let text = generate(&dir).unwrap();
         assert!(text.starts_with(INTRO));
         let at = |s: &str| text.find(s).unwrap_or_else(|| panic!("{s} missing"));
-        assert!(at("## Sweep") < at("results/bench-10k.svg"));
-        assert!(at("results/bench-10k.svg") < at("## Speed"));
+        assert!(at("## Sweep") < at("](results/bench-10k.svg)"));
+        assert!(at("](results/bench-10k.svg)") < at("## Speed"));
         assert!(at("## Speed") < at("## Notes"));
         std::fs::write(dir.join("b.md"), "# No provenance\n").unwrap();
         let err = generate(&dir).unwrap_err().to_string();
