@@ -1,6 +1,6 @@
 //! The estimator settings the benchmark sweeps, built from the curvature core's options.
 
-use crate::curvature::{
+use curvbake::curvature::{
     CotanOptions, Degree, Estimator, Method, Neighborhood, Normalize, Options, Preset, QuadricFit,
     QuadricOptions, Smoothing,
 };
