@@ -619,7 +619,7 @@ mod tests {
                     // Half of them in the plane itself: they cross every leaf on their way.
                     let h = if rng.uniform() < 0.5 { 0.0 } else { 1e-3 };
                     let o = [rng.uniform() as f32, -0.1, h * rng.uniform() as f32];
-                    (o, unit([(rng.uniform() - 0.5) as f32, 1.0, -h as f32]))
+                    (o, unit([(rng.uniform() - 0.5) as f32, 1.0, -h]))
                 } else {
                     let o: [f32; 3] = std::array::from_fn(|_| (rng.uniform() * 4.0 - 2.0) as f32);
                     (o, unit(std::array::from_fn(|_| rng.normal() as f32)))
