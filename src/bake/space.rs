@@ -110,10 +110,10 @@ pub fn apply(positions: &mut [[f64; 3]], scale: f64) {
 const ESTIMATE_EXTENT: (f64, f64) = (f32::MIN_POSITIVE as f64, f32::MAX as f64);
 
 /// The scale the estimate's positions get (mesh units -> estimate units): the bake's own
-/// (`space.scale`) when the mesh is then [`ESTIMATE_EXTENT`] across; beyond, mesh units (1)
-/// when the values are scale-free (`--normalize bbox` with a relative neighbourhood: the same
-/// in any units), else an error naming the extent, so an extreme node scale never gives
-/// silent fallback zeros. Cost: O(n).
+/// (`space.scale`) when the mesh is then between 1.2e-38 and 3.4e38 across (the range of
+/// 32-bit positions); beyond, mesh units (1) when the values are scale-free (`--normalize
+/// bbox` with a relative neighbourhood: the same in any units), else an error naming the
+/// extent, so an extreme node scale never gives silent fallback zeros. Cost: O(n).
 pub fn estimate_scale(
     positions: &[[f64; 3]],
     space: &Space,
