@@ -185,14 +185,20 @@ fn concurrent_gltf_bakes_into_one_path_leave_a_consistent_pair() {
     let out = out_dir.join("o.gltf");
     let rounds = 12;
     let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
-    // A reader checks every .gltf it can see while the bakes run.
+    // A reader checks every .gltf it can see while the bakes run. A bin may go once a newer
+    // .gltf has replaced the one naming it (re-bakes remove superseded bins): a failure then
+    // counts only if the .gltf the reader saw is still the one in place.
     let reader = {
         let (out, stop) = (out.clone(), stop.clone());
         std::thread::spawn(move || {
             let mut seen = 0;
             while !stop.load(std::sync::atomic::Ordering::Relaxed) {
-                if out.exists() {
-                    check_pair(&out).unwrap();
+                if let Ok(text) = std::fs::read(&out) {
+                    if let Err(e) = check_pair(&out) {
+                        let superseded = std::fs::read(&out).map_or(true, |now| now != text);
+                        assert!(superseded, "{e}");
+                        continue;
+                    }
                     seen += 1;
                 }
                 std::thread::sleep(Duration::from_millis(2));
