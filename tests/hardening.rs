@@ -195,7 +195,7 @@ fn concurrent_gltf_bakes_into_one_path_leave_a_consistent_pair() {
             while !stop.load(std::sync::atomic::Ordering::Relaxed) {
                 if let Ok(text) = std::fs::read(&out) {
                     if let Err(e) = check_pair(&out) {
-                        let superseded = std::fs::read(&out).map_or(true, |now| now != text);
+                        let superseded = std::fs::read(&out).ok().as_ref() != Some(&text);
                         assert!(superseded, "{e}");
                         continue;
                     }
