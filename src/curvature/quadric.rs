@@ -4,10 +4,10 @@
 //! centred on the vertex and scaled by the neighbourhood extent (so conditioning does not
 //! depend on mesh units or offset), a weighted least-squares fit of the height
 //! `z = a u^2 + b uv + c v^2 + d u + e v (+ cubic, quartic terms) (+ f)` by Householder QR in
-//! f64 (never the normal equations; [`super::householder`]), optionally a second fit in the
+//! f64 (never the normal equations; `curvature/householder.rs`), optionally a second fit in the
 //! frame of the fitted normal, then mean and principal curvatures from the fitted surface's
-//! shape operator at the vertex, linear terms included ([`super::jet`]). Sign: H > 0 where
-//! convex w.r.t. the normal. The loop over all vertices is [`super::per_vertex`].
+//! shape operator at the vertex, linear terms included (`curvature/jet.rs`). Sign: H > 0 where
+//! convex w.r.t. the normal. The loop over all vertices is [`estimate_all`] (`curvature/per_vertex.rs`).
 //!
 //! Fallback chain per vertex (recorded in [`Quality`]): requested degree -> degree 2 ->
 //! isotropic paraboloid `z = a (u^2 + v^2)` -> H = 0. A model is skipped when it has fewer
