@@ -158,3 +158,102 @@ fn batch_summary_goes_to_stdout_and_clashes_and_misuse_are_errors() {
         assert!(stderr(&o).contains(msg), "{args:?}: {}", stderr(&o));
     }
 }
+
+/// Every file (name -> bytes) directly in `dir`.
+fn files_in(dir: &std::path::Path) -> std::collections::BTreeMap<String, Vec<u8>> {
+    std::fs::read_dir(dir)
+        .map(|rd| {
+            rd.map(|e| e.unwrap().path())
+                .map(|p| {
+                    let name = p.file_name().unwrap().to_string_lossy().into_owned();
+                    (name, std::fs::read(&p).unwrap())
+                })
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+#[test]
+fn shards_are_disjoint_and_together_bake_exactly_the_whole_batch() {
+    let dir = temp_dir("batch-shards");
+    let src = dir.join("src");
+    std::fs::create_dir_all(&src).unwrap();
+    std::fs::write(src.join("a.glb"), seam_split_sphere(true).glb()).unwrap();
+    std::fs::write(src.join("b.glb"), multi_primitive().glb()).unwrap();
+    std::fs::write(src.join("c.gltf"), quantized_sphere(false).gltf_embedded()).unwrap();
+    std::fs::write(src.join("d.glb"), strided_sphere().glb()).unwrap();
+    std::fs::write(src.join("e.glb"), ellipsoid().glb()).unwrap();
+    for name in ["cow.obj", "spot.obj"] {
+        std::fs::copy(
+            root(&format!("fixtures/real-meshes/{name}")),
+            src.join(name),
+        )
+        .unwrap();
+    }
+    let bake = |out: &std::path::Path, shard: Option<&str>| {
+        let mut args = vec![
+            "bake",
+            src.to_str().unwrap(),
+            "--out-dir",
+            out.to_str().unwrap(),
+            "--preset",
+            "fast",
+            "-q",
+        ];
+        if let Some(s) = shard {
+            args.extend(["--shard", s]);
+        }
+        let o = curvbake(&args, &[]);
+        assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+        let s: Value = serde_json::from_slice(&o.stdout).unwrap();
+        s["inputs"].as_u64().unwrap()
+    };
+    let whole = dir.join("whole");
+    assert_eq!(bake(&whole, None), 7);
+    let whole = files_in(&whole);
+    assert!(
+        whole.len() >= 8,
+        "7 outputs and c's .bin: {:?}",
+        whole.keys()
+    );
+    let mut union = std::collections::BTreeMap::new();
+    let mut inputs = 0;
+    for i in 0..3 {
+        let out = dir.join(format!("shard{i}"));
+        inputs += bake(&out, Some(&format!("{i}/3")));
+        for (name, bytes) in files_in(&out) {
+            assert!(
+                union.insert(name.clone(), bytes).is_none(),
+                "{name} in two shards"
+            );
+        }
+    }
+    assert_eq!(inputs, 7, "every input in exactly one shard");
+    assert_eq!(
+        union, whole,
+        "the shards' outputs are the batch's, byte for byte"
+    );
+    // Sorted a.glb b.glb c.gltf cow.obj d.glb e.glb spot.obj: shard 1/3 has b and d.
+    let one: Vec<String> = files_in(&dir.join("shard1")).into_keys().collect();
+    assert_eq!(one, ["b.glb", "d.glb"]);
+    for bad in ["3/3", "1", "x/2"] {
+        let o = curvbake(
+            &[
+                "bake",
+                src.to_str().unwrap(),
+                "--out-dir",
+                "o",
+                "--shard",
+                bad,
+            ],
+            &[],
+        );
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{bad}: {e}");
+        assert!(
+            e.starts_with("curvbake: error: --shard") && e.contains(bad),
+            "{e}"
+        );
+        assert_eq!(e.lines().count(), 1, "{e}");
+    }
+}

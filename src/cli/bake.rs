@@ -8,6 +8,7 @@ use curvbake::curvature::flags::CurvatureFlags;
 use curvbake::curvature::{Method, Neighborhood, Normalize, Preset};
 use curvbake::error::escape_controls;
 use curvbake::gltf::pack::Pack;
+use curvbake::job::batch::Shard;
 use curvbake::job::{self, BakeJob, BakeSettings, EffectsChoice, Profile};
 use curvbake::memory::{self, Limit};
 use curvbake::obj::ObjNormals;
@@ -43,6 +44,10 @@ pub struct BakeArgs {
     /// parallel; a failed file is reported and the others go on; exit 1 if any failed.
     #[arg(long, value_name = "DIR")]
     pub out_dir: Option<PathBuf>,
+    /// Batch: bake only part I of N (I counted from 0): the inputs sorted by path, every
+    /// Nth from the Ith, so N runs (a job array) split a library without overlap.
+    #[arg(long, value_name = "I/N", requires = "out_dir")]
+    pub shard: Option<Shard>,
     /// Batch: write the JSON summary (per file: status, output, error, counts) here instead of
     /// printing it on stdout.
     #[arg(long, value_name = "FILE.json", requires = "out_dir")]

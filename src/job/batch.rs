@@ -1,7 +1,8 @@
 //! Many bakes at once: expand files, folders and globs into inputs, bake each into an output
 //! folder with [`super::bake_file`] (one file per task, in parallel), collect per-file
 //! results without stopping at a failure, and summarise them. Each output is written
-//! atomically, exactly as a single bake writes it.
+//! atomically, exactly as a single bake writes it. A [`Shard`] bakes one of N disjoint parts,
+//! so independent processes (a job array) can split a library.
 
 use super::{bake_file, BakeJob, BakeSettings};
 use crate::bake::Report;
@@ -9,6 +10,7 @@ use crate::{bail, Context, Error, Result};
 use rayon::prelude::*;
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
+use std::str::FromStr;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
@@ -111,6 +113,75 @@ pub fn output_for(input: &Path, out_dir: &Path) -> PathBuf {
     out_dir.join(format!("{stem}.{ext}"))
 }
 
+/// Part `index` of `count` disjoint parts of a batch (`--shard I/N`, `index` from 0).
+///
+/// The rule: the expanded inputs are sorted by path (component by component, as [`Path`]
+/// compares, so `a/./b` is `a/b`), and the input at position k of that order belongs to shard
+/// `k mod count`. So the N shards of one command line are disjoint, their union is the whole
+/// batch, and which shard a file lands in does not depend on the order the inputs were given.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    index: usize,
+    count: usize,
+}
+
+impl Shard {
+    /// Shard `index` of `count`; needs `count >= 1` and `index < count`
+    /// ([`crate::ErrorKind::Usage`] otherwise).
+    pub fn new(index: usize, count: usize) -> Result<Shard> {
+        if count == 0 || index >= count {
+            crate::bail_usage!(
+                "--shard I/N needs N >= 1 and I in 0..N (counted from 0), got {index}/{count}"
+            );
+        }
+        Ok(Shard { index, count })
+    }
+
+    /// This shard's number, from 0.
+    pub fn index(&self) -> usize {
+        self.index
+    }
+
+    /// How many shards the batch is split into.
+    pub fn count(&self) -> usize {
+        self.count
+    }
+
+    /// Which of `inputs` (indices into it, ascending) belong to this shard (see [`Shard`]).
+    pub fn select(&self, inputs: &[PathBuf]) -> Vec<usize> {
+        let mut order: Vec<usize> = (0..inputs.len()).collect();
+        order.sort_by(|&a, &b| inputs[a].as_path().cmp(inputs[b].as_path()));
+        let mut mine: Vec<usize> = order
+            .into_iter()
+            .enumerate()
+            .filter(|(rank, _)| rank % self.count == self.index)
+            .map(|(_, k)| k)
+            .collect();
+        mine.sort_unstable();
+        mine
+    }
+}
+
+/// `I/N`, e.g. `0/4` .. `3/4`.
+impl FromStr for Shard {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Shard> {
+        let parsed = s
+            .split_once('/')
+            .and_then(|(i, n)| Some((i.trim().parse().ok()?, n.trim().parse().ok()?)));
+        match parsed {
+            Some((i, n)) => Shard::new(i, n),
+            None => crate::bail_usage!("--shard must be I/N (e.g. 0/4, counted from 0), got '{s}'"),
+        }
+    }
+}
+
+impl std::fmt::Display for Shard {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.index, self.count)
+    }
+}
+
 /// A batch: every input (files, folders, globs; see [`expand_inputs`]) baked into
 /// `out_dir` (see [`output_for`]) with the same settings.
 #[derive(Debug, Clone, PartialEq)]
@@ -121,6 +192,8 @@ pub struct BatchJob {
     pub out_dir: PathBuf,
     /// How to bake every file.
     pub settings: BakeSettings,
+    /// Bake only this part of the inputs (`None`: all of them).
+    pub shard: Option<Shard>,
 }
 
 /// One input's result.
@@ -143,6 +216,8 @@ pub struct BatchSummary {
     pub files: Vec<FileOutcome>,
     /// Wall time of the whole batch, seconds.
     pub seconds_total: f64,
+    /// The part of the batch this was, if any.
+    pub shard: Option<Shard>,
 }
 
 impl BatchSummary {
@@ -151,9 +226,9 @@ impl BatchSummary {
         self.files.iter().filter(|f| f.result.is_err()).count()
     }
 
-    /// The summary as JSON: `inputs`, `ok`, `failed`, `seconds_total`, and per file `input`,
-    /// `output` (if it succeeded), `seconds`, `status` (`ok`/`failed`), then `baked`,
-    /// `skipped`, `warnings` or `error`.
+    /// The summary as JSON: `inputs`, `ok`, `failed`, `seconds_total`, `shard` (`"I/N"`, only
+    /// for a shard), and per file `input`, `output` (if it succeeded), `seconds`, `status`
+    /// (`ok`/`failed`), then `baked`, `skipped`, `warnings` or `error`.
     pub fn to_json(&self) -> Value {
         let files: Vec<Value> = self
             .files
@@ -180,13 +255,17 @@ impl BatchSummary {
             })
             .collect();
         let failed = self.failed();
-        json!({
+        let mut j = json!({
             "inputs": self.files.len(),
             "ok": self.files.len() - failed,
             "failed": failed,
             "seconds_total": self.seconds_total,
-            "files": files,
-        })
+        });
+        if let Some(shard) = self.shard {
+            j["shard"] = json!(shard.to_string());
+        }
+        j["files"] = json!(files);
+        j
     }
 
     /// [`BatchSummary::to_json`] pretty-printed, with a final newline.
@@ -206,7 +285,8 @@ impl BatchSummary {
 /// Runs a batch: settings checked once and the inputs expanded before any file is baked (an
 /// error there is the batch's `Err`), then every input baked in parallel; a file's failure
 /// is its [`FileOutcome::result`], never stopping the others. Two inputs with one output
-/// (`a.obj`, `a.glb`) both fail. `progress(done, total)` is called per finished file.
+/// (`a.obj`, `a.glb`) both fail, also when they fall in different shards. With a shard, only
+/// its inputs are baked and summarised. `progress(done, total)` is called per finished file.
 pub fn run_batch(job: &BatchJob, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<BatchSummary> {
     let start = Instant::now();
     job.settings.options()?; // setting errors once, before any file
@@ -216,9 +296,14 @@ pub fn run_batch(job: &BatchJob, progress: &(dyn Fn(usize, usize) + Sync)) -> Re
         .map_err(|e| Error::io(format!("--out-dir {}: {e}", out_dir.display())))?;
     let outputs: Vec<PathBuf> = inputs.iter().map(|i| output_for(i, out_dir)).collect();
     let clash = |k: usize| (0..outputs.len()).find(|&j| j != k && outputs[j] == outputs[k]);
+    let selected: Vec<usize> = match job.shard {
+        Some(shard) => shard.select(&inputs),
+        None => (0..inputs.len()).collect(),
+    };
     let done = AtomicUsize::new(0);
-    progress(0, inputs.len());
-    let files: Vec<FileOutcome> = (0..inputs.len())
+    let selected_len = selected.len();
+    progress(0, selected_len);
+    let files: Vec<FileOutcome> = selected
         .into_par_iter()
         .map(|k| {
             let t = Instant::now();
@@ -239,7 +324,7 @@ pub fn run_batch(job: &BatchJob, progress: &(dyn Fn(usize, usize) + Sync)) -> Re
                     bake_file(&single, &mut |_, _| {})
                 }
             };
-            progress(done.fetch_add(1, Ordering::Relaxed) + 1, inputs.len());
+            progress(done.fetch_add(1, Ordering::Relaxed) + 1, selected_len);
             FileOutcome {
                 input: inputs[k].clone(),
                 output: outputs[k].clone(),
@@ -251,6 +336,7 @@ pub fn run_batch(job: &BatchJob, progress: &(dyn Fn(usize, usize) + Sync)) -> Re
     Ok(BatchSummary {
         files,
         seconds_total: start.elapsed().as_secs_f64(),
+        shard: job.shard,
     })
 }
 
@@ -273,5 +359,31 @@ mod tests {
             output_for(Path::new("a.gltf"), Path::new("o")),
             PathBuf::from("o/a.gltf")
         );
+    }
+
+    #[test]
+    fn shards_split_the_sorted_inputs_round_robin_whatever_their_order() {
+        let inputs: Vec<PathBuf> = ["d/c.glb", "a.obj", "d/./a.glb", "b.glb", "d/b.obj"]
+            .iter()
+            .map(PathBuf::from)
+            .collect();
+        // Sorted: a.obj, b.glb, d/a.glb, d/b.obj, d/c.glb -> shards 0, 1, 0, 1, 0.
+        let zero = Shard::new(0, 2).unwrap().select(&inputs);
+        let one = Shard::new(1, 2).unwrap().select(&inputs);
+        assert_eq!((zero, one), (vec![0, 1, 2], vec![3, 4]));
+        let mut reversed = inputs.clone();
+        reversed.reverse();
+        let names = |s: &Shard, v: &[PathBuf]| {
+            let mut n: Vec<PathBuf> = s.select(v).into_iter().map(|k| v[k].clone()).collect();
+            n.sort();
+            n
+        };
+        let s = Shard::new(1, 3).unwrap();
+        assert_eq!(names(&s, &inputs), names(&s, &reversed));
+        assert_eq!("2/3".parse::<Shard>().unwrap(), Shard::new(2, 3).unwrap());
+        for bad in ["3/3", "0/0", "1", "a/2", "-1/2"] {
+            let e = bad.parse::<Shard>().unwrap_err();
+            assert_eq!(e.kind(), crate::ErrorKind::Usage, "{bad}");
+        }
     }
 }
