@@ -7,8 +7,8 @@
 use super::{bake_file, BakeJob, BakeSettings};
 use crate::bake::Report;
 use crate::{bail, Context, Error, Result};
-use rayon::prelude::*;
 use serde_json::{json, Value};
+use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -53,6 +53,7 @@ pub fn wildcard_match(pattern: &str, name: &str) -> bool {
 /// (a typo should not give an empty, successful batch); so is a missing file.
 pub fn expand_inputs(args: &[PathBuf]) -> Result<Vec<PathBuf>> {
     let mut out: Vec<PathBuf> = Vec::new();
+    let mut seen: HashSet<PathBuf> = HashSet::new();
     for a in args {
         let name = a.file_name().and_then(|n| n.to_str()).unwrap_or("");
         let mut found: Vec<PathBuf> = if name.contains(['*', '?']) {
@@ -84,7 +85,7 @@ pub fn expand_inputs(args: &[PathBuf]) -> Result<Vec<PathBuf>> {
         if found.is_empty() {
             bail!("{}: matches no .gltf, .glb or .obj file", a.display());
         }
-        found.retain(|p| !out.contains(p));
+        found.retain(|p| seen.insert(p.clone()));
         out.extend(found);
     }
     Ok(out)
@@ -295,7 +296,20 @@ pub fn run_batch(job: &BatchJob, progress: &(dyn Fn(usize, usize) + Sync)) -> Re
     std::fs::create_dir_all(out_dir)
         .map_err(|e| Error::io(format!("--out-dir {}: {e}", out_dir.display())))?;
     let outputs: Vec<PathBuf> = inputs.iter().map(|i| output_for(i, out_dir)).collect();
-    let clash = |k: usize| (0..outputs.len()).find(|&j| j != k && outputs[j] == outputs[k]);
+    // Per output, the first two inputs mapping to it: a clash is the other one of them.
+    let mut owners: HashMap<&Path, (usize, Option<usize>)> = HashMap::new();
+    for (k, o) in outputs.iter().enumerate() {
+        owners
+            .entry(o.as_path())
+            .and_modify(|e| {
+                e.1.get_or_insert(k);
+            })
+            .or_insert((k, None));
+    }
+    let clash = |k: usize| {
+        let (first, second) = owners[outputs[k].as_path()];
+        Some(if first == k { second? } else { first })
+    };
     let selected: Vec<usize> = match job.shard {
         Some(shard) => shard.select(&inputs),
         None => (0..inputs.len()).collect(),
@@ -303,41 +317,68 @@ pub fn run_batch(job: &BatchJob, progress: &(dyn Fn(usize, usize) + Sync)) -> Re
     let done = AtomicUsize::new(0);
     let selected_len = selected.len();
     progress(0, selected_len);
-    let files: Vec<FileOutcome> = selected
-        .into_par_iter()
-        .map(|k| {
-            let t = Instant::now();
-            let result = match clash(k) {
-                Some(j) => Err(Error::usage(format!(
-                    "{}: its output {} is also the output of {}; bake them into different folders",
-                    inputs[k].display(),
-                    outputs[k].display(),
-                    inputs[j].display()
-                ))),
-                None => {
-                    let single = BakeJob {
-                        input: inputs[k].clone(),
-                        output: outputs[k].clone(),
-                        report: None,
-                        settings: job.settings.clone(),
-                    };
-                    bake_file(&single, &mut |_, _| {})
-                }
-            };
-            progress(done.fetch_add(1, Ordering::Relaxed) + 1, selected_len);
-            FileOutcome {
-                input: inputs[k].clone(),
-                output: outputs[k].clone(),
-                seconds: t.elapsed().as_secs_f64(),
-                result,
+    let files = largest_first(&inputs, &selected, &|k| {
+        let t = Instant::now();
+        let result = match clash(k) {
+            Some(j) => Err(Error::usage(format!(
+                "{}: its output {} is also the output of {}; bake them into different folders",
+                inputs[k].display(),
+                outputs[k].display(),
+                inputs[j].display()
+            ))),
+            None => {
+                let single = BakeJob {
+                    input: inputs[k].clone(),
+                    output: outputs[k].clone(),
+                    report: None,
+                    settings: job.settings.clone(),
+                };
+                bake_file(&single, &mut |_, _| {})
             }
-        })
-        .collect();
+        };
+        progress(done.fetch_add(1, Ordering::Relaxed) + 1, selected_len);
+        FileOutcome {
+            input: inputs[k].clone(),
+            output: outputs[k].clone(),
+            seconds: t.elapsed().as_secs_f64(),
+            result,
+        }
+    });
     Ok(BatchSummary {
         files,
         seconds_total: start.elapsed().as_secs_f64(),
         shard: job.shard,
     })
+}
+
+/// Runs `bake(k)` for every index of `selected` and returns the outcomes in `selected`'s
+/// order. Scheduling only (outputs do not depend on it): every thread of the pool takes the
+/// largest input not yet started (by file size) whenever it finishes one, so the long files
+/// start first and the small ones fill in beside them, and no thread idles at the end while
+/// another still has a large file ahead of it. A file's own parallel loops run on the same
+/// pool, so a thread waiting inside one helps the others.
+fn largest_first(
+    inputs: &[PathBuf],
+    selected: &[usize],
+    bake: &(dyn Fn(usize) -> FileOutcome + Sync),
+) -> Vec<FileOutcome> {
+    let size = |k: usize| std::fs::metadata(&inputs[k]).map_or(0, |m| m.len());
+    let mut order: Vec<(u64, usize)> = selected.iter().map(|&k| (size(k), k)).collect();
+    order.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
+    let next = AtomicUsize::new(0);
+    let per_thread: Vec<Vec<(usize, FileOutcome)>> = rayon::broadcast(|_| {
+        let mut mine = Vec::new();
+        loop {
+            let i = next.fetch_add(1, Ordering::Relaxed);
+            let Some(&(_, k)) = order.get(i) else {
+                return mine;
+            };
+            mine.push((k, bake(k)));
+        }
+    });
+    let mut all: Vec<(usize, FileOutcome)> = per_thread.into_iter().flatten().collect();
+    all.sort_by_key(|(k, _)| *k);
+    all.into_iter().map(|(_, f)| f).collect()
 }
 
 #[cfg(test)]
