@@ -65,8 +65,10 @@ fn a_library_bake_with_a_calibrated_profile_bakes_the_calibrated_curvature() {
     )
     .unwrap();
     let opts = curvbake::lighting::curvature_options(RADIUS);
-    let expect = curvbake::curvature::estimate(&src[0].welded.mesh, &opts)
+    let inputs = curvbake::curvature::Inputs::default();
+    let expect = curvbake::curvature::estimate(&src[0].welded.mesh, &opts, inputs)
         .unwrap()
+        .curvature
         .mean;
     assert_eq!(values.len(), src[0].welded.remap.len());
     for (i, &w) in src[0].welded.remap.iter().enumerate() {
@@ -81,7 +83,7 @@ fn a_library_bake_with_a_calibrated_profile_bakes_the_calibrated_curvature() {
     // A flag that would change that curvature is refused, as a usage error, nothing written.
     let rings = BakeSettings {
         curvature: CurvatureFlags {
-            neighborhood: Some(Neighborhood::Rings(3)),
+            neighborhood: Neighborhood::rings(3),
             ..CurvatureFlags::default()
         },
         ..settings

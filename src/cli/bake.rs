@@ -5,7 +5,7 @@
 use curvbake::bake::space::SpaceMode;
 use curvbake::bake::Report;
 use curvbake::curvature::flags::CurvatureFlags;
-use curvbake::curvature::{Method, Neighborhood, Normalize, Preset};
+use curvbake::curvature::{Estimator, Neighborhood, Normalize, Preset};
 use curvbake::error::escape_controls;
 use curvbake::gltf::pack::Pack;
 use curvbake::job::batch::Shard;
@@ -15,6 +15,7 @@ use curvbake::obj::ObjNormals;
 use curvbake::shading::effects::Effects;
 use curvbake::{bail_usage, Context, Result};
 use std::io::{IsTerminal, Write};
+use std::num::NonZeroU32;
 use std::path::Path;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -32,7 +33,7 @@ pub struct BakeArgs {
     /// .gltf/.glb/.obj files) or globs (`*`, `?` in the file name).
     #[arg(required = true, value_name = "INPUT")]
     pub inputs: Vec<PathBuf>,
-    /// Output .glb or .gltf (format by extension; .gltf writes <stem>.bin beside it).
+    /// Output .glb or .gltf (format by extension; .gltf writes <stem>.<hash8>.bin beside it).
     #[arg(
         short,
         long,
@@ -58,10 +59,10 @@ pub struct BakeArgs {
     pub preset: Preset,
     /// Estimator: quadric (height-function fit) or cotan (cotangent Laplacian).
     #[arg(long)]
-    pub method: Option<Method>,
-    /// Neighbourhood of K edge rings for the fit.
-    #[arg(long, conflicts_with_all = ["radius", "radius_edges"])]
-    pub rings: Option<u32>,
+    pub method: Option<Estimator>,
+    /// Neighbourhood of K edge rings for the fit (K >= 1).
+    #[arg(long, value_parser = parse_rings, conflicts_with_all = ["radius", "radius_edges"])]
+    pub rings: Option<NonZeroU32>,
     /// Neighbourhood ball of radius R in mesh units.
     #[arg(long, conflicts_with = "radius_edges")]
     pub radius: Option<f64>,
@@ -136,6 +137,12 @@ pub struct BakeArgs {
     /// Print per-primitive details.
     #[arg(short, long, action = clap::ArgAction::Count)]
     pub verbose: u8,
+}
+
+/// `--rings K`: at least one ring.
+fn parse_rings(s: &str) -> std::result::Result<NonZeroU32, String> {
+    s.parse()
+        .map_err(|_| format!("neighbourhood rings must be an integer >= 1, got '{s}'"))
 }
 
 /// `--effects`: `auto`, or a non-empty comma list of effects.

@@ -24,7 +24,7 @@ use super::{RIG_AMBIENT, RIG_LIGHT};
 use crate::curvature::{Normalize, Options};
 use crate::gltf::Document;
 use crate::mesh::cross;
-use crate::shading::effects::{AmbientAttenuation, DiffuseGain, Effects};
+use crate::shading::effects::{AmbientAttenuation, DiffuseGain, Effect, EffectSet, Effects};
 use crate::shading::model::{ambient_attenuation, diffuse_gain};
 use crate::{bail, Context, Result};
 use rayon::prelude::*;
@@ -34,13 +34,16 @@ use std::time::Instant;
 /// A material to calibrate and the effects to fit for it (their parameters are ignored).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Request {
+    /// Index in `materials`.
     pub material: usize,
+    /// The effects to fit.
     pub effects: Effects,
 }
 
 /// Calibration settings.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CalibrateOptions {
+    /// How the references are traced.
     pub rays: RayOptions,
     /// Candidate curvature radii, fractions of the diagonal (non-empty, each in (0, 1]).
     pub radii: Vec<f64>,
@@ -62,68 +65,91 @@ impl Default for CalibrateOptions {
 /// constant), and of the default parameters on the default bake's curvature.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EffectFit {
+    /// Weighted RMS of the fitted parameters against the reference.
     pub rms: f64,
     /// RMS of the parameters as written (the image-fitted `k` or `alpha`, see
     /// [`super::check`]) against the same reference; equal to `rms` for an ambient-only
     /// calibration; `None` when the effect is not turned on.
     pub written_rms: Option<f64>,
+    /// Weighted RMS of the best constant (no curvature dependence).
     pub constant_rms: f64,
+    /// That best constant.
     pub constant: f64,
+    /// Weighted RMS of the default parameters on the default bake's curvature.
     pub default_rms: f64,
 }
 
 /// Fit RMS of each effect at one candidate radius.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RadiusScore {
+    /// Curvature radius, a fraction of the diagonal.
     pub radius: f64,
+    /// Ambient fit RMS at this radius (when fitted).
     pub ambient_rms: Option<f64>,
+    /// Gain fit RMS at this radius (when fitted).
     pub gain_rms: Option<f64>,
 }
 
 /// One material's calibrated effects and how they were obtained.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MaterialCalibration {
+    /// Index in `materials`.
     pub material: usize,
+    /// The material's `name`, if it has one.
     pub name: Option<String>,
     /// The effects turned on (those of `fitted` that pass the shading check), for
     /// `C = -H * scale` with `H` baked by [`curvature_options`]`(curvature_radius)`.
     pub effects: Effects,
     /// The fitted parameters of every effect requested, and the ambient fit's `k`.
     pub fitted: Effects,
+    /// The ambient fit's scale `k` (with ambient attenuation requested).
     pub ambient_k: Option<f64>,
+    /// The curvature radius the parameters apply to (fraction of the diagonal).
     pub curvature_radius: f64,
     /// The ambient scale `k` (only with ambient attenuation).
     pub ambient_scale: Option<f64>,
+    /// How well the ambient attenuation fits the AO reference.
     pub ambient: Option<EffectFit>,
+    /// How well the diffuse gain fits the inscattering reference.
     pub gain: Option<EffectFit>,
     /// The shading check (with the diffuse gain requested): which of the fitted effects
     /// bring the image closer to the reference; `effects` holds only those.
     pub check: Option<ShadingCheck>,
+    /// The score of every candidate radius.
     pub radii: Vec<RadiusScore>,
     /// Welded vertices (with positive weight) the fit used.
     pub vertices: usize,
     /// `C = -H * scale` for the baked `H`: 1, or -1 for a mesh wound inside out.
     pub scale: f64,
+    /// How the references were traced.
     pub rays: RayOptions,
 }
 
 /// Wall time of each stage, seconds.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Timings {
+    /// Decoding and welding the meshes.
     pub decode: f64,
+    /// Tracing the AO and inscattering references.
     pub trace: f64,
+    /// Estimating the curvature at every candidate radius.
     pub curvature: f64,
+    /// The fits and the shading check.
     pub fit: f64,
 }
 
 /// Everything a calibration produced.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Outcome {
+    /// One entry per calibrated material.
     pub materials: Vec<MaterialCalibration>,
+    /// The radius chosen for the asset (fraction of the diagonal).
     pub curvature_radius: f64,
+    /// Wall time per stage.
     pub timings: Timings,
     /// Rays traced: AO / inscattering hemisphere rays, and shadow rays of the direct light.
     pub hemisphere_rays: u64,
+    /// Shadow rays of the direct light.
     pub shadow_rays: u64,
 }
 
@@ -261,9 +287,18 @@ fn material_result(
     let (a, g) = f[best];
     let checked = g.map(|g| check_material(p, a, g, best));
     let check = checked.map(|c| c.0);
-    let (use_a, use_g) = check.map_or((a.is_some(), g.is_some()), |c| {
-        c.choose((a.is_some(), g.is_some()))
-    });
+    let mut fitted_set = EffectSet::NONE;
+    if a.is_some() {
+        fitted_set |= EffectSet::AMBIENT_ATTENUATION;
+    }
+    if g.is_some() {
+        fitted_set |= EffectSet::DIFFUSE_GAIN;
+    }
+    let on = check.map_or(fitted_set, |c| c.choose(fitted_set));
+    let (use_a, use_g) = (
+        on.contains(Effect::AmbientAttenuation),
+        on.contains(Effect::DiffuseGain),
+    );
     // The gain's amplitude of the combination turned on is fitted to the image (the
     // check's rig); everything else, `k` included, is the per-term fits'.
     let alpha_img = checked.map_or(g.map_or(0.0, |g| g.alpha), |(_, al)| {
@@ -415,17 +450,17 @@ fn pool_mesh(
     }
     let clock = Instant::now();
     let surface = Surface::new(mesh.clone())?;
-    let mask = |want: fn(&Effects) -> bool| -> Vec<bool> {
+    let mask = |want: Effect| -> Vec<bool> {
         let mut m = vec![false; nv];
         for (r, w) in requests.iter().zip(&weights) {
-            if let (true, Some(w)) = (want(&r.effects), w) {
+            if let (true, Some(w)) = (r.effects.set().contains(want), w) {
                 m.iter_mut().zip(w).for_each(|(m, &w)| *m |= w > 0.0);
             }
         }
         m
     };
-    let m_ao = mask(|e| e.ambient_attenuation.is_some());
-    let m_g = mask(|e| e.diffuse_gain.is_some());
+    let m_ao = mask(Effect::AmbientAttenuation);
+    let m_g = mask(Effect::DiffuseGain);
     let (any_ao, any_g) = (m_ao.iter().any(|&x| x), m_g.iter().any(|&x| x));
     let count = |m: &[bool]| m.iter().filter(|&&x| x).count() as u64;
     let rays = o.rays.rays as u64;
@@ -579,14 +614,10 @@ impl MaterialCalibration {
         });
         let fitted = self.fitted.to_json();
         let mut on = Vec::new();
-        for (key, rms, enabled) in [
-            (
-                "ambient_attenuation",
-                c.ambient,
-                self.effects.ambient_attenuation.is_some(),
-            ),
-            ("diffuse_gain", c.gain, self.effects.diffuse_gain.is_some()),
-        ] {
+        // Ambient attenuation first: the record's key order.
+        for effect in [Effect::AmbientAttenuation, Effect::DiffuseGain] {
+            let (key, rms) = (effect.key(), c.rms(EffectSet::of(effect)));
+            let enabled = self.effects.set().contains(effect);
             let Some(mut params) = fitted.get(key).cloned() else {
                 continue;
             };

@@ -6,7 +6,11 @@ pub(crate) mod buffer;
 pub mod neighborhood;
 pub mod normals;
 pub mod order;
+pub(crate) mod rng;
+/// Analytic test surfaces for the tests and the bench (feature `test-support`).
+#[cfg(any(test, feature = "test-support"))]
 pub mod shapes;
+#[cfg(any(test, feature = "test-support"))]
 pub mod sphere_hull;
 pub mod topology;
 pub mod weld;
@@ -20,17 +24,21 @@ use crate::{bail, Result};
 /// topology filters those out and counts them rather than failing.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct TriMesh {
+    /// Vertex positions.
     pub positions: Vec<[f64; 3]>,
+    /// Vertex indices, counter-clockwise seen from outside.
     pub triangles: Vec<[u32; 3]>,
 }
 
 impl TriMesh {
+    /// A mesh of these positions and triangles (not validated here: the stages check).
     pub fn new(positions: Vec<[f64; 3]>, triangles: Vec<[u32; 3]>) -> Self {
         TriMesh {
             positions,
             triangles,
         }
     }
+    /// Number of vertices.
     pub fn vertex_count(&self) -> usize {
         self.positions.len()
     }

@@ -18,7 +18,7 @@ use crate::lighting::calibrate::{self, calibrated_radius, CalibrateOptions, Requ
 use crate::lighting::inscatter::{direct_light, inscattering};
 use crate::lighting::source::{base_color, mesh_sources};
 use crate::lighting::{ao::ambient_occlusion, curvature_options, RayOptions, Surface};
-use crate::shading::effects::{lighting_scale, Effects, EXTRAS_KEY};
+use crate::shading::effects::{lighting_scale, Effect, EffectSet, Effects, EXTRAS_KEY};
 use crate::{bail, Context, Result};
 use camera::Camera;
 use render::{Figure, Inputs, MaterialShading};
@@ -47,11 +47,15 @@ pub struct PreviewOptions {
     pub size: usize,
     /// View direction (degrees): azimuth about +Y from +Z, elevation.
     pub azimuth: f64,
+    /// View elevation above the horizontal plane (degrees).
     pub elevation: f64,
     /// Direction towards the light, world space; `None`: upper left of the view.
     pub light: Option<[f64; 3]>,
+    /// Where the effects come from (the file, a list, a profile, or a calibration now).
     pub effects: EffectsSource,
+    /// How the reference is traced.
     pub rays: RayOptions,
+    /// The bake's weld tolerance (mesh units).
     pub weld_tolerance: f64,
 }
 
@@ -61,9 +65,13 @@ pub const DEFAULT_LIGHT_VIEW: [f64; 3] = [-0.45, 0.6, 0.65];
 /// Stage times, seconds.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Timings {
+    /// Calibrating the effects (when asked to).
     pub calibrate: f64,
+    /// Estimating the curvature.
     pub curvature: f64,
+    /// Tracing the reference at the visible vertices.
     pub trace: f64,
+    /// Rendering the panels.
     pub render: f64,
 }
 
@@ -129,8 +137,9 @@ pub fn preview(doc: &mut Document, o: &PreviewOptions) -> Result<(Figure, Timing
                     },
                 };
                 fields.push(
-                    curvature::estimate(&surface.mesh, &opts)
+                    curvature::estimate(&surface.mesh, &opts, curvature::Inputs::default())
                         .with_context(|| ctx.clone())?
+                        .curvature
                         .mean,
                 );
                 keys.push(radius);
@@ -144,15 +153,17 @@ pub fn preview(doc: &mut Document, o: &PreviewOptions) -> Result<(Figure, Timing
             .unwrap_or(1.0);
         // The reference simulates what the material calls for, and what its calibration
         // measured (an effect the shading check left off is still shown against it).
-        let measured = |key: &str| {
-            lj.as_ref()
-                .and_then(|v| v.get("calibration")?.get(key))
-                .is_some()
-        };
+        let measured: EffectSet = Effect::ALL
+            .into_iter()
+            .filter(|e| {
+                lj.as_ref()
+                    .and_then(|v| v.get("calibration")?.get(e.key()))
+                    .is_some()
+            })
+            .collect();
         shading.push(MaterialShading {
             base: base_color(&doc.json, *m),
-            reference_ao: effects.ambient_attenuation.is_some() || measured("ambient_attenuation"),
-            reference_bounce: effects.diffuse_gain.is_some() || measured("diffuse_gain"),
+            reference: effects.set() | measured,
             effects,
             k,
             field,
@@ -173,8 +184,12 @@ pub fn preview(doc: &mut Document, o: &PreviewOptions) -> Result<(Figure, Timing
         None => cam.view_to_world(DEFAULT_LIGHT_VIEW),
     };
     let clock = Instant::now();
-    let any_ao = shading.iter().any(|m| m.reference_ao);
-    let any_g = shading.iter().any(|m| m.reference_bounce);
+    let any_ao = shading
+        .iter()
+        .any(|m| m.reference.contains(Effect::AmbientAttenuation));
+    let any_g = shading
+        .iter()
+        .any(|m| m.reference.contains(Effect::DiffuseGain));
     // Only the vertices of triangles in view are read (same pixels as tracing them all).
     let seen = if any_g || any_ao {
         render::visible_vertices(&surface, &cam, o.size)

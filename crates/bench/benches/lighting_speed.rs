@@ -3,7 +3,7 @@
 //! fixtures hold it), and the preview at 1024 x 1024 pixels per panel on bundled meshes
 //! with effects from a profile (so the preview time excludes the calibration, reported on
 //! its own). Median of `--repeats` runs (default 3); the rayon thread count is printed.
-//! Run: `cargo bench --bench lighting_speed [-- --repeats N]`.
+//! Run: `cargo bench -p curvbake-bench --bench lighting_speed [-- --repeats N]`.
 
 use curvbake::lighting::calibrate::{self, CalibrateOptions};
 use curvbake::lighting::source::MeshSource;
@@ -94,14 +94,15 @@ fn main() {
         out.hemisphere_rays,
         out.shadow_rays
     );
+    let fixtures = curvbake_bench::workspace().join("fixtures/real-meshes");
     for horse in [
-        "/work/shared/real-meshes/horse.obj",
-        "fixtures/real-meshes/horse.obj",
+        Path::new("/work/shared/real-meshes/horse.obj").to_path_buf(),
+        fixtures.join("horse.obj"),
     ] {
-        if !Path::new(horse).exists() {
+        if !horse.exists() {
             continue;
         }
-        let doc = curvbake::load::load_input(Path::new(horse), false).unwrap();
+        let doc = curvbake::load::load_input(&horse, false).unwrap();
         let rq = calibrate::requests(&doc.json, &[], both).unwrap();
         let t = Instant::now();
         let cpu0 = cpu_seconds();
@@ -118,8 +119,8 @@ fn main() {
         break;
     }
     for mesh in ["spot", "cow", "fandisk"] {
-        let path = format!("fixtures/real-meshes/{mesh}.obj");
-        let doc = curvbake::load::load_input(Path::new(&path), false).unwrap();
+        let path = fixtures.join(format!("{mesh}.obj"));
+        let doc = curvbake::load::load_input(&path, false).unwrap();
         let rq = calibrate::requests(&doc.json, &[], both).unwrap();
         let t = Instant::now();
         let out = calibrate::calibrate(&doc, &rq, &o).unwrap();
