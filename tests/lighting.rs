@@ -1,4 +1,4 @@
-//! Ray-traced references, calibration and the preview (issue 10): AO against closed forms,
+//! Ray-traced references, calibration and the preview: AO against closed forms,
 //! calibration targets on bundled meshes, the baked values agreeing with the parameters,
 //! only the called-for effects computed, neutral parameters giving the standard image, and
 //! byte-identical outputs across runs and thread counts.

@@ -1,4 +1,4 @@
-//! Cost and correctness at high valence (issue 8, item 8): a vertex shared by 100k-1M
+//! Cost and correctness at high valence: a vertex shared by 100k-1M
 //! triangles (a CAD fan, a TRIANGLE_FAN primitive, the pole of a UV sphere, an OBJ n-gon that
 //! falls back to a fan) must not make the estimate quadratic, and the values must stay right.
 //!

@@ -142,7 +142,7 @@ impl Report {
             .count()
     }
 
-    /// The report as JSON (schema in README: "Bake report").
+    /// The report as JSON (schema: `docs/output-format.md`, "Report").
     pub fn to_json(&self) -> Value {
         let prims: Vec<Value> = self
             .primitives

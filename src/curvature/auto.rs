@@ -7,7 +7,7 @@
 //!    `sqrt(RSS / (m - 15))` over the local mean edge is that vertex's noise, and the mesh's
 //!    noise `nu` the median (robust to creases and boundaries). A quartic leaves only
 //!    6th-order terms of a smooth surface in the residual, so clean meshes read ~1e-5 and
-//!    normal noise of sigma mean edges reads ~sigma (measured: 0.049 for 0.05, 0.19 for 0.2).
+//!    normal noise of sigma mean edges reads ~sigma.
 //!    The same samples give the H noise a quartic fit would have (`sigma |w|`, w the fit's
 //!    linear weights of H, the centre's noise included) over the median |H|: `rho4`.
 //!    **Resolution:** a quadratic fit in the same ball gives each sample's mean edge x largest
@@ -17,15 +17,12 @@
 //! 3. **Degree.** `rho4 <= RHO4_CLEAN` or `nu <= NU_CLEAN`: clean, no smoothing (it only adds
 //!    bias), and a degree-4 jet (the least bias) unless [`QUARTIC_MARGIN`] x `rho4` exceeds the
 //!    quadratic's relative bias measured on the same samples (median |H2 - H4| / median |H|):
-//!    then degree 2. A 1M-vertex unit sphere stored in f32 reads `nu` 4e-6 but `rho4` above its
-//!    quadratic bias, and the quartic's error there is 0.25 % against the quadratic's 0.074 %. Otherwise degree 2 (a quartic
-//!    amplifies noise: f32 positions 1e4 from the origin read `nu` = 0.004 but give a quartic
-//!    22 % error at 10k vertices), except on anisotropic meshes ([`ANISOTROPIC_MAX_STEPS`]).
+//!    then degree 2 (f32 rounding of dense meshes is such a case). Otherwise degree 2 (a
+//!    quartic amplifies noise), except on anisotropic meshes ([`ANISOTROPIC_MAX_STEPS`]).
 //! 4. **Neighbourhood.** Isotropic meshes: k-rings (topological, so unbiased under normal
-//!    noise; metric balls measured 5-10x the 2-ring's error on a noisy sphere after
-//!    smoothing). Anisotropic meshes: balls in the tangent plane sized from the local mean and
-//!    longest edge, so a fit spans several rows across long edges (a k-ring spans 13x more
-//!    along the short edges: 198 % error on the 13:1 torus); slivers and hubs ([`SLIVER`]) keep
+//!    noise, where metric balls are not). Anisotropic meshes: balls in the tangent plane sized
+//!    from the local mean and longest edge, so a fit spans several rows across long edges (a
+//!    k-ring spans far more along the short edges); slivers and hubs ([`SLIVER`]) keep
 //!    their 2-ring, so a fan's fits stay bounded. Size: 2 rings (2.5 mean edges)
 //!    on clean meshes; on noisy ones `3 (nu / 0.05)^(1/5)` clamped to 2..4, since a fit's H
 //!    noise falls as radius^-3 while its bias grows as radius^2 (minimum-MSE radius
@@ -34,7 +31,8 @@
 //!    doublings of Laplacian smoothing (`select_smoothing`), at most 16 steps where the
 //!    residuals are mostly surface detail ([`DETAIL_RATIO`]).
 //!
-//! Explicit options override single aspects (see [`AutoOverrides`]); auto still measures and
+//! The measurements behind each threshold are in `bench/results/auto.md`. Explicit options
+//! override single aspects (see [`AutoOverrides`]); auto still measures and
 //! chooses the rest. Deterministic for any thread count (fixed chunks, order-independent
 //! medians); every value finite.
 
@@ -60,78 +58,50 @@ pub const BALL_MEAN_EDGES: f64 = 2.5;
 /// ...and at least this many longest incident edges on anisotropic meshes (a quartic needs
 /// five rows of points across long edges).
 pub const BALL_LONGEST_EDGES: f64 = 2.0;
-/// Median longest/shortest incident edge above which a mesh counts as anisotropic (measured
-/// medians: regular grids and geodesic spheres 1.2-1.7, random hull triangulations ~3-4, the
-/// 13:1 torus 13).
+/// Median longest/shortest incident edge above which a mesh counts as anisotropic (well above
+/// regular and random triangulations).
 pub const ANISOTROPIC: f64 = 6.0;
-/// Roughness (`rms(h - S^2 h) / median |h|`, S one smoothing step) of the quartic's field on a noisy anisotropic mesh above which
-/// auto fits degree 2 instead and lets the discrepancy choose up to
-/// [`ANISOTROPIC_QUADRATIC_MAX_STEPS`]. A finer mesh makes the same noise in edge units
-/// rougher: on the noisy 13:1 torus (noise 0.05-0.2) the quartic reads 0.31-0.54 at 10k
-/// vertices, where it wins (11-21 % against degree 2's best 13-36 %), 0.57-0.79 at 32k and
-/// 0.85-0.97 at 100k, where degree 2 with the chosen 8-32 steps wins (6.6-11 % against the
-/// quartic's 19-65 % with at most 8 steps).
+/// Roughness of the quartic's field (`rms(h - S^2 h) / median |h|`, S one smoothing step) on a
+/// noisy anisotropic mesh above which auto fits degree 2 instead, with up to
+/// [`ANISOTROPIC_QUADRATIC_MAX_STEPS`] steps: finer meshes make the same edge-unit noise rougher.
 pub const ANISOTROPIC_ROUGH: f64 = 0.55;
 /// See [`ANISOTROPIC_ROUGH`].
 pub const ANISOTROPIC_QUADRATIC_MAX_STEPS: u32 = 64;
-/// Longest / shortest incident edge above which a vertex of an anisotropic mesh is a sliver
-/// (a fan's rim, a degenerate strip), not a grid point: its ball of two longest edges would
-/// span the mesh (a 100k-triangle fan's rim vertices reach every other: 19 s), so it is
-/// fitted on its 2-ring instead. Grids of 13:1 triangles read 13-20. So is a hub of valence
+/// Longest/shortest incident edge above which a vertex of an anisotropic mesh is a sliver (a
+/// fan's rim), fitted on its 2-ring so its ball does not span the mesh; so is a hub of valence
 /// above [`MAX_EXPAND`] (a fan's centre), whose neighbourhood is sampled.
 pub const SLIVER: f64 = 64.0;
-/// Most smoothing steps on anisotropic meshes: the one-ring step diffuses as far across a
-/// long edge as along a short one, so it blurs across the long edges 10x faster, and the
-/// discrepancy of `select_smoothing` does not see that bias (measured on the noisy 13:1
-/// torus, degree 4: 8 steps 10 % / 16 %, the discrepancy's choice of 128 steps 36 % / 33 %
-/// at noise 0.05 / 0.2). On these meshes the quartic's dense rows along the short edges keep
-/// its noise low, so it is used under noise too (degree 2 with 8 steps: 15 % / 37 %).
+/// Most smoothing steps on anisotropic meshes: the one-ring step blurs across long edges
+/// faster than along short ones, a bias the discrepancy of `select_smoothing` does not see.
 pub const ANISOTROPIC_MAX_STEPS: u32 = 8;
-/// Residuals whose 90th percentile exceeds this many medians are mostly unresolved surface
-/// detail, not noise (noise is homogeneous: measured p90 / median 1.2-1.7 on every noisy
-/// analytic case; the real fixtures 1.9-46); smoothing is then capped at [`DETAIL_MAX_STEPS`],
-/// so features survive (uncapped, the discrepancy rule smoothed spot's concave parts away).
+/// Residual p90/median above which residuals are unresolved surface detail, not noise (noise
+/// is homogeneous); smoothing is then capped at [`DETAIL_MAX_STEPS`] so features survive.
 pub const DETAIL_RATIO: f64 = 3.0;
-/// A share of under-resolved samples ([`RES_COARSE`]) above which a mesh has surface detail
-/// at its sampling scale, so smoothing is capped as for [`DETAIL_RATIO`]. Analytic meshes at
-/// any noise read 0 (the 13:1 torus 0.35, capped lower anyway); the real fixtures 0.26-0.69.
-/// Without it suzanne (0.66; residual p90 / median 2.2) was smoothed 128 steps on 4 rings.
+/// Share of under-resolved samples ([`RES_COARSE`]) above which a mesh has detail at its
+/// sampling scale; smoothing is capped as for [`DETAIL_RATIO`].
 pub const DETAIL_SHARE: f64 = 0.2;
 /// See [`DETAIL_RATIO`]: the balanced preset's amount.
 pub const DETAIL_MAX_STEPS: u32 = 16;
 /// A mesh counts as clean when a quartic fit's predicted H noise is at most this fraction of
 /// the median |H|...
 pub const RHO4_CLEAN: f64 = 0.002;
-/// ...or its measured noise is at most this (mean edges): such residuals are the surface's
-/// own 6th-order terms, not noise, and the quartic does not amplify them (a clean 64 x 16
-/// cone reads 1e-4 with `rho4` 0.0022; f32 rounding 1e4 from the origin reads 0.004).
+/// ...or its measured noise is at most this (mean edges): such residuals are the surface's own
+/// higher-order terms, which the quartic does not amplify.
 pub const NU_CLEAN: f64 = 0.001;
 /// Margin of the clean degree choice (module comment, step 3): degree 4 needs `rho4` at most
-/// 1/4 of the quadratic's measured bias. Measured on unit spheres stored in f32: the quartic's
-/// error is ~2.6x the `rho4` it predicts (f32 rounding is not white noise along the normal),
-/// the 2-ring quadratic's ~0.4x the bias measured in the 2.5-edge noise ball; at 100k vertices
-/// `rho4` 9.7e-5 and bias 3.7e-4 give the quartic 2.5e-4 and the quadratic 1.5e-4, at 1M 9.7e-4
-/// and 3.6e-4 give 2.5e-3 and 7.4e-4; at 10k (f64 or f32) the quartic wins by 50x.
+/// 1/4 of the quadratic's measured bias (f32 rounding makes the quartic's error exceed its
+/// prediction).
 pub const QUARTIC_MARGIN: f64 = 4.0;
 /// Smoothing scales (cumulative Laplacian steps of step 0.5) `select_smoothing` compares.
 pub const SCALES: [u32; 9] = [0, 2, 4, 8, 16, 32, 64, 128, 256];
 /// Step of the smoothing scales.
 pub const STEP: f64 = 0.5;
 /// Resolution (local mean edge x largest |principal curvature| of a quadratic fit in the
-/// noise ball) above which a sample is under-resolved: its ball of 2.5 mean edges spans
-/// more than ~0.9 curvature radii, so a quartic's residual there is the surface's own
-/// higher-order terms, not noise (for a sphere it is ~15 res^5 mean edges: 0.08 at 0.5).
-/// Measured: UV spheres of 12 x 24 read 0.28 and are estimated best by the clean choice
-/// (degree 4: 0.7 % error), 6 x 12 read 0.96 (degree 4: 50 %, degree 2 2-ring: 26 %, the
-/// old noise reading 0.12 chose 4 rings and 128 steps: 109 %); noise of 0.2 mean edges moves
-/// the quadratic's curvature by ~0.03 / mean edge.
+/// noise ball) above which a sample's ball spans most of a curvature radius, so its residual
+/// is the surface's own higher-order terms, not noise.
 pub const RES_COARSE: f64 = 0.35;
 /// Meshes with more than this share of under-resolved samples are coarse: degree 2 on the
-/// 2-ring, no smoothing (the least-blurring fit; noise cannot be told from shape there).
-/// Measured shares: UV spheres of 12 x 6 1.0, 24 x 12 0; analytic meshes at any noise 0
-/// (the 13:1 torus 0.35); the real fixtures 0.26 (fandisk) to 0.69 (suzanne), which keep
-/// the noise path: at 0.5 the cow (0.53) went unsmoothed and its noisy copy's estimate
-/// correlated 0.87 with it, against 0.97 on the noise path.
+/// 2-ring, no smoothing (noise cannot be told from shape there).
 pub const COARSE_SHARE: f64 = 0.75;
 /// Subsample size of the noise measurement: `min(V, SAMPLES_BASE + V / SAMPLES_PER, SAMPLES_MAX)`.
 const SAMPLES_BASE: usize = 256;
@@ -412,9 +382,8 @@ fn measure_noise(positions: &[[f64; 3]], topo: &Topology, edges: &[[f64; 3]]) ->
 /// The fit at `v` on the points within tangent-plane distance `radius` of it (centre first),
 /// topped up with the nearest others to the fit's minimum. Tangent-plane distance, not 3-D
 /// distance: under noise along the normal a 3-D ball keeps rim points displaced towards the
-/// centre more often than those displaced away, which biases H (measured: 0.5 % on a noisy
-/// sphere after smoothing, against 0.18 % for the topological 2-ring); the tangent distance
-/// barely depends on the normal displacement.
+/// centre more often than those displaced away, which biases H; the tangent distance barely
+/// depends on the normal displacement.
 #[allow(clippy::too_many_arguments)]
 fn tangent_ball_fit(
     positions: &[[f64; 3]],

@@ -382,7 +382,7 @@ impl Options {
     ///   subdivided) meshes; it amplifies noise.
     ///
     /// All presets: no clamping, `Normalize::None`, no principal output. The measurements
-    /// behind the choice (and the candidates left out) are in `bench/README.md`.
+    /// behind the choice (and the candidates left out) are in `bench/results/presets.md`.
     pub fn from_preset(preset: Preset) -> Options {
         let quadric = |fit, smoothing| Method::Quadric(QuadricOptions { fit, smoothing });
         let method = match preset {

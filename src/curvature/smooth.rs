@@ -43,7 +43,7 @@ const ROBUST_SIGMAS: f64 = 3.0;
 /// vertex's clamped area and the sum over its neighbours, so repeated steps (the auto preset's
 /// scale sweep) allocate nothing. Per-vertex areas, not per-edge copies: a step reads 8 B per
 /// vertex instead of 8 B per CSR entry, gathered at the same indices as the values (the
-/// step is memory-bound: see README, *auto* cost). Results are
+/// step is memory-bound: see `bench/results/auto.md`). Results are
 /// bit-identical to [`laplacian_smooth`]'s plain variant (same operations in the same order).
 #[derive(Debug, Clone)]
 pub struct Smoother {

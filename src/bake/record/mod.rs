@@ -1,7 +1,7 @@
 //! The bake record: what a bake leaves in `primitive.extras.curvbake`, as one typed schema
 //! ([`BakeRecord`]) that the bake writes, the re-bake reads back, and `inspect` shows; plus
 //! the re-bake bookkeeping built on it (which slots are curvbake's to overwrite, which stale
-//! entries to remove). README "Output format" shows an example. The schema types live here,
+//! entries to remove). `docs/output-format.md` shows an example. The schema types live here,
 //! the verification against the data in `verify`, the re-bake bookkeeping in `rebake`.
 //!
 //! **Reading a record.** Tools that rewrite a glTF (glTF-Transform, gltfpack, exporters)
@@ -134,7 +134,7 @@ pub struct AutoRecord {
     pub neighborhood: Option<Neighborhood>,
     pub smoothing: u32,
     /// Noisy anisotropic meshes: roughness of the quartic's field (`rms(h - S^2 h) / median
-    /// |h|`); above 0.7 auto fitted degree 2 instead. 0 where not measured.
+    /// |h|`); above `ANISOTROPIC_ROUGH` (0.55) auto fitted degree 2 instead. 0 where not measured.
     #[serde(default)]
     pub roughness: f64,
     /// Aspects fixed by flags (`neighborhood`, `degree`, `smoothing`) instead of chosen.
