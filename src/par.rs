@@ -8,8 +8,7 @@ const SCAN_CHUNK: usize = 1 << 14;
 /// Index of the first element satisfying `bad`, or `None`: fixed chunks are scanned in
 /// parallel and the first chunk holding a match is searched again from its start, so the
 /// answer is the first match, as a sequential scan finds it. (rayon's per-element
-/// `position_first` pays for its coordination on every element: measured 5-10x slower on
-/// 1M-element arrays.) Cost: O(n), parallel, no allocation.
+/// `position_first` pays for its coordination on every element.) Cost: O(n), parallel, no allocation.
 pub(crate) fn first_where<T: Sync>(items: &[T], bad: impl Fn(&T) -> bool + Sync) -> Option<usize> {
     let c = items
         .par_chunks(SCAN_CHUNK)

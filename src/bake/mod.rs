@@ -405,7 +405,7 @@ fn bake_group(doc: &mut Document, ctx: &GroupCtx, state: &mut BakeState) -> Resu
     gg.scale = space::estimate_scale(&welded.mesh.positions, ctx.space, &opts.curvature)?;
     space::apply(&mut welded.mesh.positions, gg.scale);
     // A large mesh whose vertex numbering has no locality is renumbered spatially (the weld's
-    // remap follows), which makes its estimate about 3x faster at 1M vertices; surface-ordered
+    // remap follows), which makes its estimate much faster; surface-ordered
     // meshes are left as they are (mesh/order.rs says what renumbering can change).
     let reordered = crate::mesh::order::localize(&mut welded);
     t.weld = clock.elapsed().as_secs_f64();

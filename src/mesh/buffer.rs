@@ -2,7 +2,7 @@
 //! the kernel offers them.
 //!
 //! A fresh multi-megabyte allocation is mapped lazily: its first touch faults once per 4 KiB
-//! page (measured ~2 us each with cgroup accounting, ~75k faults in a 1M-vertex bake). Asking
+//! page. Asking
 //! for huge pages (`madvise(MADV_HUGEPAGE)`, honoured when the system's THP mode is `always`
 //! or `madvise`) before the first touch makes that one fault per 2 MiB. Nothing else changes:
 //! same bytes, same allocator, an ordinary `Vec` the caller owns and frees.

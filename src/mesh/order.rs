@@ -5,10 +5,8 @@
 //! their incident triangles). When the numbering follows the surface, as exporters, scanners
 //! and meshopt's vertex-fetch optimisation leave it, neighbours are near in memory. When it
 //! is scattered (a shuffled or hashed vertex buffer), nearly every such read misses the
-//! cache: on a 1M-vertex sphere whose vertex buffer was shuffled, `--preset fast`'s estimate
-//! took 3.0 s against 0.74 s in order (and 1.7x at 100k; no difference at 48k, which fits in
-//! cache). Renumbering costs a few passes over the vertices and triangles (about 10-20 ms per
-//! 1M vertices).
+//! cache, which makes large shuffled meshes several times slower (small ones fit in cache).
+//! Renumbering costs a few passes over the vertices and triangles.
 //!
 //! What it changes: a renumbered mesh is the same surface with other vertex numbers, so
 //! every welded vertex's neighbourhood holds the same points in another order. For a given
@@ -35,8 +33,8 @@ const BITS: u32 = 6;
 
 /// Whether the numbering of `vertex_count` vertices has no locality: the mesh is at least
 /// [`MIN_VERTICES`] and over a quarter of an even sample of its triangles span more than
-/// [`SPAN`] numbers. Surface-ordered meshes measured 0.1-6 % (bench spheres and tori,
-/// horse, fandisk); shuffled ones 98-100 %. Cost: O(min(T, 4096)).
+/// [`SPAN`] numbers (surface-ordered meshes have few such triangles, shuffled ones nearly all).
+/// Cost: O(min(T, 4096)).
 pub fn is_scattered(vertex_count: usize, triangles: &[[u32; 3]]) -> bool {
     if vertex_count < MIN_VERTICES || triangles.is_empty() {
         return false;

@@ -247,8 +247,7 @@ fn concat(parts: &[&[u32]], total: usize) -> Vec<u32> {
 /// Appends the sorted neighbours of `v` to `out` and returns its flags, from its incident
 /// triangles (`buf`: scratch). Each occurrence of w among the triangles' other corners is one
 /// triangle on edge (v, w): once is a boundary edge, three times or more non-manifold.
-/// Cost: O(m log m) for m incident triangles. (Measured: a scan of a stack array of distinct
-/// neighbours instead of the sort runs 20 % more instructions.)
+/// Cost: O(m log m) for m incident triangles (a sort beats a scan of distinct neighbours).
 #[inline]
 fn ring(
     v: usize,
