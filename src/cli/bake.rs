@@ -63,7 +63,7 @@ pub struct BakeArgs {
     /// Neighbourhood of K edge rings for the fit (K >= 1).
     #[arg(long, value_parser = parse_rings, conflicts_with_all = ["radius", "radius_edges"])]
     pub rings: Option<NonZeroU32>,
-    /// Neighbourhood ball of radius R in mesh units.
+    /// Neighbourhood ball of radius R in the units of --space (world by default).
     #[arg(long, conflicts_with = "radius_edges")]
     pub radius: Option<f64>,
     /// Neighbourhood ball of radius X times the mean edge length.
@@ -75,7 +75,7 @@ pub struct BakeArgs {
     /// Iterations of area-weighted Laplacian smoothing of the curvature field.
     #[arg(long)]
     pub smooth: Option<u32>,
-    /// none (1/mesh units), bbox (times the bounding-box diagonal) or length=L.
+    /// none (1/units of --space), bbox (times the bounding-box diagonal) or length=L.
     #[arg(long)]
     pub normalize: Option<Normalize>,
     /// Custom attribute name (must start with '_').
