@@ -26,7 +26,12 @@ pub fn load_input_with(
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase);
     match ext.as_deref() {
-        Some("obj") => crate::obj::load_obj_with(path, obj_normals).map(|(d, _)| d),
+        Some("obj") => {
+            let options = crate::obj::ObjOptions {
+                normals: obj_normals,
+            };
+            crate::obj::load(path, &options).map(|(d, _)| d)
+        }
         Some("gltf") | Some("glb") => read::load(
             path,
             ReadOptions {

@@ -5,7 +5,7 @@
 //! the produced glTF is decoded here from its JSON and buffer bytes (not through curvbake).
 
 use curvbake::gltf::Document;
-use curvbake::obj::{load_obj, load_obj_with, load_obj_with_stats, ObjNormals};
+use curvbake::obj::{load, ObjNormals, ObjOptions, ObjStats};
 use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 
@@ -29,6 +29,16 @@ fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     let p = dir.join(name);
     std::fs::write(&p, text).unwrap();
     p
+}
+
+/// The OBJ loader with default options, without its stats.
+fn load_doc(path: &Path) -> curvbake::Result<Document> {
+    load(path, &ObjOptions::default()).map(|(doc, _)| doc)
+}
+
+/// The OBJ loader with the normal generation chosen.
+fn load_with_normals(path: &Path, normals: ObjNormals) -> curvbake::Result<(Document, ObjStats)> {
+    load(path, &ObjOptions { normals })
 }
 
 // ---------------------------------------------------------------- helpers: independent glTF decoding
@@ -266,7 +276,7 @@ fn triangulate_via_obj(test: &str, outline: &[[f64; 2]]) -> Vec<[[f64; 2]; 3]> {
     }
     text += "\n";
     let path = write(&dir, "ngon.obj", &text);
-    let (doc, stats) = load_obj_with_stats(&path).unwrap();
+    let (doc, stats) = load(&path, &ObjOptions::default()).unwrap();
     assert_well_formed(&doc);
     assert_eq!(stats.polygons_cdt, 1);
     assert_eq!(stats.polygons_fan, 0);
@@ -384,7 +394,7 @@ fn self_intersecting_polygon_falls_back_and_is_reported() {
         "bowtie.obj",
         "o Tie\nv 0 0 0\nv 2 2 0\nv 2 0 0\nv 0 2 0\nf 1 2 3 4\nv 5 5 5\nv 5 5 5\nv 5 5 5\nv 5 5 5\nf 5 6 7 8\n",
     );
-    let (doc, stats) = load_obj_with_stats(&path).unwrap();
+    let (doc, stats) = load(&path, &ObjOptions::default()).unwrap();
     assert_eq!(stats.polygons, 2);
     assert_eq!(stats.polygons_fan, 1);
     assert_eq!(stats.polygons_degenerate, 1);
@@ -418,7 +428,7 @@ fn self_intersecting_polygon_falls_back_and_is_reported() {
 fn suzanne_quads_are_split_along_a_diagonal_with_exact_counts() {
     let path = fixture("suzanne.obj");
     let obj = read_obj_text(&path);
-    let (doc, stats) = load_obj_with_stats(&path).unwrap();
+    let (doc, stats) = load(&path, &ObjOptions::default()).unwrap();
     assert_well_formed(&doc);
     let quads = obj.faces.iter().filter(|f| f.len() == 4).count();
     let tris = obj.faces.iter().filter(|f| f.len() == 3).count();
@@ -516,7 +526,7 @@ fn spot_uv_seams_split_vertices_with_identical_positions() {
     let path = fixture("spot.obj");
     let obj = read_obj_text(&path);
     // (--obj-normals none: the vertices exactly as the OBJ's triplets make them.)
-    let doc = load_obj_with(&path, ObjNormals::None).unwrap().0;
+    let doc = load_with_normals(&path, ObjNormals::None).unwrap().0;
     assert_well_formed(&doc);
     let prim = primitive(&doc, 0, 0);
     let uvs = prim.uvs.as_ref().expect("spot has texcoords");
@@ -586,7 +596,7 @@ fn every_real_mesh_converts_with_exact_counts() {
         let path = fixture(name);
         let obj = read_obj_text(&path);
         // Exact counts of the import itself (generated normals would split at creases).
-        let (doc, stats) = load_obj_with(&path, ObjNormals::None).unwrap();
+        let (doc, stats) = load_with_normals(&path, ObjNormals::None).unwrap();
         assert_well_formed(&doc);
         let triplets: HashSet<_> = obj.faces.iter().flatten().collect();
         let triangles: usize = obj.faces.iter().map(|f| f.len() - 2).sum();
@@ -616,7 +626,7 @@ fn objects_groups_and_materials_become_meshes_nodes_and_primitives() {
         o Box\nusemtl red\nf 1//1 2//1 3//1\nusemtl glass\nf 1//1 3//1 4//1\n\
         g Lid\nf 5//2 6//2 3//2 4//2\nl 1 2\nl 1 2 3 4 5\nf 1 2 1\n";
     let path = write(&dir, "scene.obj", text);
-    let (doc, stats) = load_obj_with(&path, ObjNormals::None).unwrap();
+    let (doc, stats) = load_with_normals(&path, ObjNormals::None).unwrap();
     assert_well_formed(&doc);
     assert!(stats.warnings.is_empty(), "{:?}", stats.warnings);
     let meshes = doc.json["meshes"].as_array().unwrap();
@@ -678,7 +688,7 @@ fn faces_without_texcoords_or_normals_get_none_instead_of_borrowed_ones() {
         "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvt 0.25 0.75\nvn 0 0 1\n\
          f 1/1/1 2/1/1 3/1/1\nf 2 4 3\nf 2//1 4//1 3//1\n",
     );
-    let doc = load_obj_with(&path, ObjNormals::None).unwrap().0;
+    let doc = load_with_normals(&path, ObjNormals::None).unwrap().0;
     assert_well_formed(&doc);
     let prims = doc.json["meshes"][0]["primitives"].as_array().unwrap();
     assert_eq!(prims.len(), 3);
@@ -699,15 +709,15 @@ fn faces_without_texcoords_or_normals_get_none_instead_of_borrowed_ones() {
 fn crlf_relative_indices_and_w_coordinates_are_read_like_lf() {
     let dir = temp_dir("crlf");
     let lf = "o Quad\nv 0 0 0\nv 2 0 0 2\nv 1 1 0\nv 0 1 0\nvt 0 0\nf -4/1 -3/1 -2/1 -1/1\n";
-    let a = load_obj(&write(&dir, "lf.obj", lf)).unwrap();
-    let b = load_obj(&write(&dir, "crlf.obj", &lf.replace('\n', "\r\n"))).unwrap();
+    let a = load_doc(&write(&dir, "lf.obj", lf)).unwrap();
+    let b = load_doc(&write(&dir, "crlf.obj", &lf.replace('\n', "\r\n"))).unwrap();
     assert_eq!(a.json["meshes"], b.json["meshes"]);
     assert_eq!(a.buffers, b.buffers);
     assert_eq!(
         a.json["meshes"][0]["name"], "Quad",
         "no trailing CR in names"
     );
-    let bom = load_obj(&write(&dir, "bom.obj", &format!("\u{feff}{}", &lf[7..]))).unwrap();
+    let bom = load_doc(&write(&dir, "bom.obj", &format!("\u{feff}{}", &lf[7..]))).unwrap();
     assert_eq!(bom.buffers, a.buffers, "a UTF-8 BOM before 'v' is ignored");
     let prim = primitive(&a, 0, 0);
     assert_eq!(prim.triangles.len(), 2);
@@ -725,7 +735,7 @@ fn vertex_colours_become_color_0_only_when_every_vertex_has_one() {
         "c.obj",
         "v 0 0 0 1 0 0\nv 1 0 0 0 0.5 0\nv 1 1 0 0 0 2\nv 0 1 0 -1 1 1\nf 1 2 3 4\n",
     );
-    let doc = load_obj(&path).unwrap();
+    let doc = load_doc(&path).unwrap();
     assert_well_formed(&doc);
     let p = &doc.json["meshes"][0]["primitives"][0];
     let (c, width) = accessor(&doc, p["attributes"]["COLOR_0"].as_u64().unwrap() as usize);
@@ -749,7 +759,7 @@ fn vertex_colours_become_color_0_only_when_every_vertex_has_one() {
         "partial.obj",
         "v 0 0 0 1 0 0\nv 1 0 0 0 1 0\nv 0 1 0 0 0 1\nv 5 5 5\nf 1 2 3\n",
     );
-    let (doc, stats) = load_obj_with_stats(&path).unwrap();
+    let (doc, stats) = load(&path, &ObjOptions::default()).unwrap();
     assert!(doc.json["meshes"][0]["primitives"][0]["attributes"]
         .get("COLOR_0")
         .is_none());
@@ -763,7 +773,7 @@ fn vertex_colours_become_color_0_only_when_every_vertex_has_one() {
         "short.obj",
         "v 0 0 0\nv 1 0 0\nv 0 1 0 0 1 0\nf 1 2 3\n",
     );
-    let e = load_obj(&path).unwrap_err().to_string();
+    let e = load_doc(&path).unwrap_err().to_string();
     assert!(
         e.contains("short.obj") && e.contains("vertex colours"),
         "{e}"
@@ -778,7 +788,7 @@ fn material_library_outside_the_folder_is_not_read() {
         "a.obj",
         "mtllib ../../etc/passwd\nusemtl x\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
     );
-    let (doc, stats) = load_obj_with_stats(&path).unwrap();
+    let (doc, stats) = load(&path, &ObjOptions::default()).unwrap();
     assert_eq!(stats.warnings.len(), 1);
     assert!(
         stats.warnings[0].contains("outside the OBJ's folder"),
@@ -795,7 +805,7 @@ fn material_library_outside_the_folder_is_not_read() {
 fn load_err(test: &str, text: &str) -> String {
     let dir = temp_dir(test);
     let path = write(&dir, "bad.obj", text);
-    let e = load_obj(&path).expect_err("must fail").to_string();
+    let e = load_doc(&path).expect_err("must fail").to_string();
     assert!(e.contains("bad.obj"), "error names the file: {e}");
     e
 }
@@ -842,10 +852,10 @@ fn errors_name_file_and_line() {
     let dir = temp_dir("utf8");
     let path = dir.join("latin1.obj");
     std::fs::write(&path, b"v 0 0 0\n# caf\xe9\nv 1 0 0\n").unwrap();
-    let e = load_obj(&path).unwrap_err().to_string();
+    let e = load_doc(&path).unwrap_err().to_string();
     assert!(e.contains("latin1.obj") && e.contains("line 2"), "{e}");
     let missing = std::env::temp_dir().join("curvbake-obj-missing-file.obj");
-    let e = load_obj(&missing).unwrap_err().to_string();
+    let e = load_doc(&missing).unwrap_err().to_string();
     assert!(
         e.contains("curvbake-obj-missing-file.obj") && e.contains("cannot read"),
         "{e}"
@@ -886,7 +896,7 @@ fn garbage_never_panics() {
             text += "\n";
         }
         let path = write(&dir, &format!("case{case}.obj"), &text);
-        match load_obj(&path) {
+        match load_doc(&path) {
             Ok(doc) => {
                 assert_well_formed(&doc);
                 ok += 1;
@@ -963,7 +973,7 @@ fn obj_without_normals_gets_smooth_normals_of_the_analytic_sphere() {
     let mut errors = Vec::new();
     for (nlat, nlon) in [(24, 48), (48, 96)] {
         let path = write(&dir, &format!("sphere{nlat}.obj"), &sphere_obj(nlat, nlon));
-        let (doc, stats) = load_obj_with_stats(&path).unwrap();
+        let (doc, stats) = load(&path, &ObjOptions::default()).unwrap();
         assert_well_formed(&doc);
         let prim = primitive(&doc, 0, 0);
         let n = prim.normals.as_ref().expect("NORMAL generated");
@@ -980,7 +990,7 @@ fn obj_without_normals_gets_smooth_normals_of_the_analytic_sphere() {
         angles.sort_by(f64::total_cmp);
         errors.push((angles[angles.len() / 2], angles[angles.len() - 1]));
         // Smooth across the UV seam: no vertex added beyond the v/vt split.
-        let raw = primitive(&load_obj_with(&path, ObjNormals::None).unwrap().0, 0, 0);
+        let raw = primitive(&load_with_normals(&path, ObjNormals::None).unwrap().0, 0, 0);
         assert!(raw.normals.is_none());
         assert_eq!(prim.positions.len(), raw.positions.len());
         assert_eq!(stats.normals_generated, prim.positions.len());
@@ -1012,7 +1022,7 @@ const CUBE: &str = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nv 0 0 1\nv 1 0 1\nv 0 1 
 fn cube_keeps_hard_edges_and_smoothing_groups_decide_when_present() {
     let dir = temp_dir("gen_normals_cube");
     let path = write(&dir, "cube.obj", CUBE);
-    let doc = load_obj(&path).unwrap();
+    let doc = load_doc(&path).unwrap();
     assert_well_formed(&doc);
     let prim = primitive(&doc, 0, 0);
     let n = prim.normals.as_ref().unwrap();
@@ -1035,7 +1045,7 @@ fn cube_keeps_hard_edges_and_smoothing_groups_decide_when_present() {
     }
     // `s 1`: one smoothing group -> 8 smooth vertices pointing out of the corners.
     let path = write(&dir, "cube_s1.obj", &format!("s 1\n{CUBE}"));
-    let prim = primitive(&load_obj(&path).unwrap(), 0, 0);
+    let prim = primitive(&load_doc(&path).unwrap(), 0, 0);
     assert_eq!(prim.positions.len(), 8);
     for (p, n) in prim.positions.iter().zip(prim.normals.as_ref().unwrap()) {
         for k in 0..3 {
@@ -1044,7 +1054,7 @@ fn cube_keeps_hard_edges_and_smoothing_groups_decide_when_present() {
     }
     // `s off` -> flat, whatever the angle (a 179° crease angle would smooth the cube).
     let path = write(&dir, "cube_soff.obj", &format!("s off\n{CUBE}"));
-    let (doc, stats) = load_obj_with(
+    let (doc, stats) = load_with_normals(
         &path,
         ObjNormals::Auto {
             crease_degrees: 179.0,
@@ -1054,7 +1064,7 @@ fn cube_keeps_hard_edges_and_smoothing_groups_decide_when_present() {
     assert_eq!(primitive(&doc, 0, 0).positions.len(), 24);
     assert_eq!(stats.normals_smoothing, "smoothing groups");
     let prim = primitive(
-        &load_obj_with(
+        &load_with_normals(
             &write(&dir, "c.obj", CUBE),
             ObjNormals::Auto {
                 crease_degrees: 179.0,
@@ -1071,8 +1081,8 @@ fn cube_keeps_hard_edges_and_smoothing_groups_decide_when_present() {
 #[test]
 fn spot_gets_normals_without_inflating_its_vertices() {
     let path = fixture("spot.obj");
-    let raw = primitive(&load_obj_with(&path, ObjNormals::None).unwrap().0, 0, 0);
-    let (doc, stats) = load_obj_with_stats(&path).unwrap();
+    let raw = primitive(&load_with_normals(&path, ObjNormals::None).unwrap().0, 0, 0);
+    let (doc, stats) = load(&path, &ObjOptions::default()).unwrap();
     assert_well_formed(&doc);
     let prim = primitive(&doc, 0, 0);
     assert!(prim.normals.is_some());

@@ -1,0 +1,515 @@
+//! OBJ text -> statements, in parallel over line ranges.
+//!
+//! The byte buffer is cut at newlines into one range per task; each range is parsed on its
+//! own (numbers, face corners, and the structural statements `o`/`g`/`usemtl`/`mtllib`/`s` as
+//! events carrying the element counts at their line), and [`parse`] concatenates the ranges in
+//! file order, so the result is the same for any thread count. Relative (negative) face indices
+//! are resolved against the counts at their line once the ranges before are known.
+//!
+//! The grammar and its quirks are tobj 4's (which this replaces, being single-threaded and
+//! allocating per line; today's outputs depend on its reading): whitespace is Unicode white
+//! space, `#` starts a comment only as a word of its own, `v x y z w` divides by `w`, a
+//! face corner is `v`, `v/vt`, `v//vn` or `v/vt/vn` with 1-based or negative indices (0 and one
+//! past the start mean "none"), `p` lines are ignored. Unlike tobj, bytes that are not UTF-8
+//! are read lossily (comments and names are bytes), and a line ending in `\` continues on the
+//! next.
+
+use rayon::prelude::*;
+use std::borrow::Cow;
+
+/// A face corner's index naming no element (empty, `0`, or one before the first).
+pub(super) const MISSING: u32 = u32::MAX;
+/// A face corner's index that is out of range whatever the counts (before the first, or huge).
+pub(super) const BAD: u32 = u32::MAX - 1;
+
+/// What went wrong on a line (the wording of tobj's errors, which users have seen).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum LineError {
+    Position,
+    ScalingByZero,
+    Color,
+    Normal,
+    Texcoord,
+    Face,
+    Material,
+}
+
+impl std::fmt::Display for LineError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            LineError::Position => "position parse error",
+            LineError::ScalingByZero => "scaling (w) by zero",
+            LineError::Color => "color parse error (too many or too few components)",
+            LineError::Normal => "normal parse error",
+            LineError::Texcoord => "texcoord parse error",
+            LineError::Face => "face parse error",
+            LineError::Material => "material parse error",
+        })
+    }
+}
+
+/// One `f` or `l` statement.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) struct Face {
+    /// Corners (consecutive in [`Parsed::corners`]).
+    pub arity: u32,
+    /// The `s` smoothing group in force (0 = off, also before any `s`).
+    pub group: u32,
+    /// Every corner names a texcoord (`v/vt`, `v/vt/vn`).
+    pub uv: bool,
+    /// Every corner names a normal (`v//vn`, `v/vt/vn`).
+    pub normal: bool,
+    /// An `l` statement: a polyline, never a face.
+    pub line: bool,
+}
+
+/// A structural statement.
+#[derive(Debug, Clone, PartialEq)]
+pub(super) enum EventKind {
+    /// `o` or `g` with its name ("unnamed_object" when empty).
+    Name(String),
+    /// `usemtl` with its (non-empty) material name.
+    Usemtl(String),
+    /// `mtllib` with its path as written.
+    Mtllib(String),
+    /// `s` with its group (0 for `off` and anything unparsable).
+    Smooth(u32),
+}
+
+/// A structural statement where it happened.
+#[derive(Debug, Clone, PartialEq)]
+pub(super) struct Event {
+    pub kind: EventKind,
+    /// Faces before it.
+    pub face: usize,
+    /// 1-based line.
+    pub line: usize,
+    /// Positions, texcoords, normals and colour floats defined before it.
+    pub counts: Counts,
+}
+
+/// Element counts at some line: positions, texcoords, normals, colour floats.
+pub(super) type Counts = [usize; 4];
+
+/// The whole file's statements, in file order.
+#[derive(Debug, Default)]
+pub(super) struct Parsed {
+    /// x y z per `v` (divided by w).
+    pub positions: Vec<f32>,
+    /// r g b per coloured `v` (tobj's one list: a `v` with unreadable colours adds fewer).
+    pub colors: Vec<f32>,
+    /// u v per `vt`.
+    pub texcoords: Vec<f32>,
+    /// x y z per `vn`.
+    pub normals: Vec<f32>,
+    /// (v, vt, vn) 0-based per face corner; [`MISSING`] or [`BAD`] otherwise.
+    pub corners: Vec<[u32; 3]>,
+    pub faces: Vec<Face>,
+    pub events: Vec<Event>,
+    /// `v` lines, and those with six numbers (x y z r g b).
+    pub v_lines: usize,
+    pub v_colored: usize,
+    /// Any `s` statement.
+    pub has_groups: bool,
+    /// The first bad line, where parsing stopped (1-based).
+    pub error: Option<(usize, LineError)>,
+    /// The line an object ends on at the end of the file (tobj's count, for messages).
+    pub last_line: usize,
+}
+
+impl Parsed {
+    pub fn counts(&self) -> Counts {
+        [
+            self.positions.len() / 3,
+            self.texcoords.len() / 2,
+            self.normals.len() / 3,
+            self.colors.len(),
+        ]
+    }
+}
+
+/// Bytes per parallel range below which a file is not split.
+const MIN_RANGE: usize = 256 << 10;
+
+/// Parses OBJ bytes (without a byte order mark). Never fails: the first bad line is recorded
+/// in [`Parsed::error`] and parsing stops there.
+pub(super) fn parse(bytes: &[u8]) -> Parsed {
+    let tasks = (rayon::current_num_threads() * 4).clamp(1, 256);
+    let n = (bytes.len() / MIN_RANGE).clamp(1, tasks);
+    let mut cuts = vec![0usize];
+    for k in 1..n {
+        let at = cut_after(bytes, (bytes.len() * k / n).max(*cuts.last().unwrap()));
+        if at < bytes.len() && at > *cuts.last().unwrap() {
+            cuts.push(at);
+        }
+    }
+    cuts.push(bytes.len());
+    let ranges: Vec<Range> = cuts
+        .par_windows(2)
+        .map(|w| parse_range(&bytes[w[0]..w[1]]))
+        .collect();
+    merge(ranges, bytes)
+}
+
+/// The start of the first line at or after `at` that does not continue a previous one.
+fn cut_after(bytes: &[u8], mut at: usize) -> usize {
+    while at < bytes.len() {
+        match memchr(b'\n', &bytes[at..]) {
+            None => return bytes.len(),
+            Some(i) => {
+                let nl = at + i;
+                at = nl + 1;
+                if !continues(&bytes[..nl]) {
+                    return at;
+                }
+            }
+        }
+    }
+    bytes.len()
+}
+
+fn memchr(b: u8, s: &[u8]) -> Option<usize> {
+    s.iter().position(|&c| c == b)
+}
+
+/// Whether a line (without its `\n`) ends in a continuation backslash.
+fn continues(line: &[u8]) -> bool {
+    let line = line.strip_suffix(b"\r").unwrap_or(line);
+    line.last() == Some(&b'\\')
+}
+
+/// One range's statements, with counts and indices local to the range.
+#[derive(Default)]
+struct Range {
+    out: Parsed,
+    /// Negative face indices: (corner, slot, range-local count at the line + index).
+    relative: Vec<(usize, u8, i64)>,
+    /// Faces before the range's first `s` (their group is the one in force before the range).
+    faces_before_s: Option<usize>,
+    /// Lines in the range.
+    lines: usize,
+    /// The group of the range's last `s`.
+    group: u32,
+}
+
+/// Unicode white space among bytes (what `str::split_whitespace` splits ASCII text at).
+fn is_ws(b: u8) -> bool {
+    b == b' ' || (b'\t'..=b'\r').contains(&b)
+}
+
+fn words(line: &[u8]) -> impl Iterator<Item = &[u8]> {
+    line.split(|&b| is_ws(b)).filter(|w| !w.is_empty())
+}
+
+fn parse_range(bytes: &[u8]) -> Range {
+    let mut r = Range::default();
+    let mut pos = 0;
+    let mut joined = Vec::new();
+    while pos < bytes.len() {
+        let first_line = r.lines + 1;
+        // A logical line: physical lines joined while they end in `\`.
+        let mut end = memchr(b'\n', &bytes[pos..]).map_or(bytes.len(), |i| pos + i);
+        r.lines += 1;
+        let mut line: &[u8] = &bytes[pos..end];
+        if continues(line) {
+            joined.clear();
+            loop {
+                let piece = &bytes[pos..end];
+                let piece = piece.strip_suffix(b"\r").unwrap_or(piece);
+                if !continues(&bytes[pos..end]) || end >= bytes.len() {
+                    joined.extend_from_slice(piece);
+                    break;
+                }
+                joined.extend_from_slice(&piece[..piece.len() - 1]);
+                joined.push(b' ');
+                pos = end + 1;
+                end = memchr(b'\n', &bytes[pos..]).map_or(bytes.len(), |i| pos + i);
+                r.lines += 1;
+            }
+            line = &joined;
+        }
+        pos = end + 1;
+        let result = if line.is_ascii() {
+            r.statement(line, line_str(line), first_line)
+        } else {
+            // Lossy UTF-8, with Unicode white space made ASCII so the byte tokenizer splits
+            // where tobj did; names are taken from the lossy text itself.
+            let text = String::from_utf8_lossy(line);
+            let spaced: String = text
+                .chars()
+                .map(|c| if c.is_whitespace() { ' ' } else { c })
+                .collect();
+            r.statement(spaced.as_bytes(), &text, first_line)
+        };
+        if let Err(e) = result {
+            r.out.error = Some((first_line, e));
+            break;
+        }
+    }
+    r
+}
+
+/// ASCII bytes as text.
+fn line_str(line: &[u8]) -> &str {
+    std::str::from_utf8(line).unwrap_or_default()
+}
+
+fn parse_f32(w: &[u8]) -> Option<f32> {
+    line_str(w).parse().ok()
+}
+
+/// tobj's `isize::from_str` of an index.
+fn parse_index(w: &[u8]) -> Option<i64> {
+    let (neg, digits) = match w.first() {
+        Some(b'-') => (true, &w[1..]),
+        Some(b'+') => (false, &w[1..]),
+        _ => (false, w),
+    };
+    if digits.is_empty() || digits.len() > 18 || !digits.iter().all(u8::is_ascii_digit) {
+        return line_str(w).parse::<isize>().ok().map(|x| x as i64);
+    }
+    let x = digits
+        .iter()
+        .fold(0i64, |acc, &d| acc * 10 + i64::from(d - b'0'));
+    Some(if neg { -x } else { x })
+}
+
+/// A resolved 0-based index (tobj's `(x - 1)` or `(count + x)` as usize) as stored.
+fn encode(r: i64) -> u32 {
+    match r {
+        -1 => MISSING,
+        r if r < 0 || r >= i64::from(BAD) => BAD,
+        r => r as u32,
+    }
+}
+
+/// The name after a keyword: tobj drops the line's first character, then trims.
+fn name_after_first_char(text: &str) -> String {
+    let size = text.chars().next().map_or(0, char::len_utf8);
+    let name = text[size..].trim();
+    if name.is_empty() {
+        "unnamed_object".to_owned()
+    } else {
+        name.to_owned()
+    }
+}
+
+/// The text after the line's first space, trimmed (tobj's `mtllib`/`usemtl` argument).
+fn after_first_space(text: &str) -> String {
+    text.split_once(' ').unwrap_or_default().1.trim().to_owned()
+}
+
+impl Range {
+    fn counts(&self) -> Counts {
+        self.out.counts()
+    }
+
+    fn event(&mut self, kind: EventKind, line: usize) {
+        let counts = self.counts();
+        self.out.events.push(Event {
+            kind,
+            face: self.out.faces.len(),
+            line,
+            counts,
+        });
+    }
+
+    /// Reads one logical line: `line` as bytes to tokenize, `text` for names.
+    fn statement(&mut self, line: &[u8], text: &str, line_no: usize) -> Result<(), LineError> {
+        let mut w = words(line);
+        match w.next() {
+            None | Some(b"#") => {}
+            Some(b"v") => self.vertex(w)?,
+            Some(b"vt") => read_floats(&mut w, &mut self.out.texcoords, 2, LineError::Texcoord)?,
+            Some(b"vn") => read_floats(&mut w, &mut self.out.normals, 3, LineError::Normal)?,
+            Some(b"f") => self.face(w, false)?,
+            Some(b"l") => self.face(w, true)?,
+            Some(b"o") | Some(b"g") => self.event(EventKind::Name(name_after_first_char(text)), line_no),
+            Some(b"mtllib") => self.event(EventKind::Mtllib(after_first_space(text)), line_no),
+            Some(b"usemtl") => {
+                let name = after_first_space(text);
+                if name.is_empty() {
+                    return Err(LineError::Material);
+                }
+                self.event(EventKind::Usemtl(name), line_no);
+            }
+            Some(b"s") => {
+                // `s off`, `s 0` and anything unparsable are "off".
+                let group = w.next().and_then(|g| line_str(g).parse().ok()).unwrap_or(0);
+                self.out.has_groups = true;
+                self.group = group;
+                self.faces_before_s.get_or_insert(self.out.faces.len());
+                self.event(EventKind::Smooth(group), line_no);
+            }
+            Some(_) => {}
+        }
+        Ok(())
+    }
+
+    /// `v x y z`, `v x y z w` or `v x y z r g b`.
+    fn vertex<'a>(&mut self, mut w: impl Iterator<Item = &'a [u8]>) -> Result<(), LineError> {
+        let out = &mut self.out;
+        read_floats(&mut w, &mut out.positions, 3, LineError::Position)?;
+        out.v_lines += 1;
+        let Some(first) = w.next() else {
+            return Ok(());
+        };
+        match (w.next(), w.next()) {
+            (None, _) => {
+                let w = parse_f32(first).ok_or(LineError::Position)?;
+                if w == 0.0 {
+                    return Err(LineError::ScalingByZero);
+                }
+                for c in out.positions.iter_mut().rev().take(3) {
+                    *c /= w;
+                }
+            }
+            (Some(_), None) => return Err(LineError::Color),
+            (Some(second), Some(third)) => {
+                if w.next().is_some() {
+                    return Err(LineError::Color);
+                }
+                out.v_colored += 1;
+                for c in [first, second, third] {
+                    match parse_f32(c) {
+                        Some(x) => out.colors.push(x),
+                        None => break,
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn face<'a>(
+        &mut self,
+        w: impl Iterator<Item = &'a [u8]>,
+        line: bool,
+    ) -> Result<(), LineError> {
+        let counts = self.counts();
+        let mut face = Face {
+            arity: 0,
+            group: 0,
+            uv: true,
+            normal: true,
+            line,
+        };
+        if self.faces_before_s.is_some() {
+            face.group = self.group;
+        }
+        for corner in w {
+            let mut idx = [MISSING; 3];
+            let mut parts = corner.split(|&b| b == b'/');
+            for (slot, part) in (&mut parts).enumerate() {
+                if part.is_empty() {
+                    continue;
+                }
+                if slot >= 3 {
+                    return Err(LineError::Face);
+                }
+                let x = parse_index(part).ok_or(LineError::Face)?;
+                if x < 0 {
+                    let at = self.out.corners.len();
+                    self.relative.push((at, slot as u8, counts[slot] as i64 + x));
+                } else {
+                    idx[slot] = encode(x - 1);
+                }
+            }
+            let mut parts = corner.split(|&b| b == b'/').skip(1);
+            face.uv &= parts.next().is_some_and(|t| !t.is_empty());
+            face.normal &= parts.next().is_some_and(|t| !t.is_empty());
+            self.out.corners.push(idx);
+            face.arity += 1;
+        }
+        self.out.faces.push(face);
+        Ok(())
+    }
+}
+
+/// tobj's `parse_floatn`: the next `n` words must be numbers (further words are ignored).
+fn read_floats<'a>(
+    w: &mut impl Iterator<Item = &'a [u8]>,
+    out: &mut Vec<f32>,
+    n: usize,
+    err: LineError,
+) -> Result<(), LineError> {
+    for _ in 0..n {
+        let x = w.next().and_then(parse_f32).ok_or(err)?;
+        out.push(x);
+    }
+    Ok(())
+}
+
+/// Concatenates the ranges in file order: offsets for counts, lines and faces; relative indices
+/// resolved; the group in force carried into each range. Stops after the first range with an
+/// error (nothing after it was read).
+fn merge(ranges: Vec<Range>, bytes: &[u8]) -> Parsed {
+    let stop = ranges
+        .iter()
+        .position(|r| r.out.error.is_some())
+        .map_or(ranges.len(), |i| i + 1);
+    let sum = |f: fn(&Parsed) -> usize| ranges[..stop].iter().map(|r| f(&r.out)).sum::<usize>();
+    let mut all = Parsed {
+        positions: Vec::with_capacity(sum(|p| p.positions.len())),
+        colors: Vec::with_capacity(sum(|p| p.colors.len())),
+        texcoords: Vec::with_capacity(sum(|p| p.texcoords.len())),
+        normals: Vec::with_capacity(sum(|p| p.normals.len())),
+        corners: Vec::with_capacity(sum(|p| p.corners.len())),
+        faces: Vec::with_capacity(sum(|p| p.faces.len())),
+        ..Parsed::default()
+    };
+    let (mut lines, mut group) = (0usize, 0u32);
+    for r in ranges.into_iter().take(stop) {
+        let counts = all.counts();
+        let (corner0, face0) = (all.corners.len(), all.faces.len());
+        let Range {
+            out,
+            relative,
+            faces_before_s,
+            lines: range_lines,
+            ..
+        } = r;
+        all.positions.extend_from_slice(&out.positions);
+        all.colors.extend_from_slice(&out.colors);
+        all.texcoords.extend_from_slice(&out.texcoords);
+        all.normals.extend_from_slice(&out.normals);
+        all.corners.extend_from_slice(&out.corners);
+        all.faces.extend_from_slice(&out.faces);
+        drop(out.corners);
+        for (c, slot, local) in relative {
+            all.corners[corner0 + c][slot as usize] = encode(counts[slot as usize] as i64 + local);
+        }
+        let carried = faces_before_s.unwrap_or(out.faces.len());
+        for f in &mut all.faces[face0..face0 + carried] {
+            f.group = group;
+        }
+        for mut e in out.events {
+            e.face += face0;
+            e.line += lines;
+            for k in 0..4 {
+                e.counts[k] += counts[k];
+            }
+            if let EventKind::Smooth(g) = e.kind {
+                group = g;
+            }
+            all.events.push(e);
+        }
+        all.v_lines += out.v_lines;
+        all.v_colored += out.v_colored;
+        all.has_groups |= out.has_groups;
+        if let Some((line, e)) = out.error {
+            all.error = Some((line + lines, e));
+        }
+        lines += range_lines;
+    }
+    // tobj's line count at the end: the newlines read, plus an unterminated last line.
+    let newlines = bytes.iter().filter(|&&b| b == b'\n').count();
+    all.last_line = newlines + usize::from(!bytes.ends_with(b"\n") || newlines == 0);
+    all
+}
+
+/// A line's text for messages (lossy), without its line break.
+pub(super) fn text_of_line(bytes: &[u8], line: usize) -> Cow<'_, str> {
+    let raw = bytes.split(|&b| b == b'\n').nth(line.saturating_sub(1));
+    String::from_utf8_lossy(raw.unwrap_or_default())
+}
