@@ -800,6 +800,160 @@ fn material_library_outside_the_folder_is_not_read() {
     assert_eq!(record["warnings"].as_array().unwrap().len(), 1);
 }
 
+#[test]
+fn short_colour_lines_in_a_material_library_are_skipped_with_a_warning() {
+    // `Kd 1` made tobj's MTL reader panic; the line is skipped, the rest of the library read.
+    let dir = temp_dir("mtl-short");
+    write(
+        &dir,
+        "m.mtl",
+        "newmtl red\nKd 1\nKa 0 0\nKs\nKe 1 1\nd 0.5\nnewmtl blue\nKd 0 0 1\n",
+    );
+    let path = write(
+        &dir,
+        "a.obj",
+        "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nusemtl red\nf 1 2 3\nusemtl blue\nf 2 4 3\n",
+    );
+    let (doc, stats) = load(&path, &ObjOptions::default()).unwrap();
+    assert_well_formed(&doc);
+    let lines: Vec<&String> = stats.warnings.iter().collect();
+    assert_eq!(lines.len(), 4, "{lines:?}");
+    for (w, line) in lines.iter().zip(["line 2", "line 3", "line 4", "line 5"]) {
+        assert!(w.contains("'m.mtl'") && w.contains(line), "{w}");
+        assert!(!w.contains('\n'), "one line: {w}");
+    }
+    assert!(
+        lines[0].contains("'Kd' needs 3 numbers, has 1"),
+        "{}",
+        lines[0]
+    );
+    let materials = doc.json["materials"].as_array().unwrap();
+    assert_eq!(materials[0]["name"], "red");
+    assert_eq!(
+        materials[0]["pbrMetallicRoughness"]["baseColorFactor"],
+        serde_json::json!([1.0, 1.0, 1.0, 0.5])
+    );
+    assert_eq!(materials[1]["name"], "blue");
+    assert_eq!(
+        materials[1]["pbrMetallicRoughness"]["baseColorFactor"],
+        serde_json::json!([0.0, 0.0, 1.0, 1.0])
+    );
+}
+
+#[test]
+fn latin1_bytes_in_comments_and_names_are_read() {
+    // Comments are bytes; names are read lossily (one invalid byte, one replacement character).
+    let dir = temp_dir("latin1");
+    let path = dir.join("latin1.obj");
+    let text = b"# caf\xe9 cr\xe8me\nv 0 0 0\nv 1 0 0\nv 0 1 0\no caf\xe9\nf 1 2 3\n";
+    std::fs::write(&path, text).unwrap();
+    let doc = load_doc(&path).unwrap();
+    assert_well_formed(&doc);
+    assert_eq!(doc.json["meshes"][0]["name"], "caf\u{fffd}");
+    assert_eq!(primitive(&doc, 0, 0).triangles.len(), 1);
+    // A number that is not ASCII is still an error naming its line.
+    std::fs::write(&path, b"v 0 0 0\nv 1 0\xe9 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    let e = load_doc(&path).unwrap_err().to_string();
+    assert!(
+        e.contains("line 2") && e.contains("position parse error"),
+        "{e}"
+    );
+}
+
+#[test]
+fn one_object_switching_back_to_a_material_keeps_every_face() {
+    // usemtl a, b, a in one object: the second run of `a` must not reuse the first's vertices.
+    let dir = temp_dir("mtl-abab");
+    write(&dir, "m.mtl", "newmtl a\nKd 1 0 0\nnewmtl b\nKd 0 1 0\n");
+    let mut text = String::from("mtllib m.mtl\n");
+    for k in 0..3 {
+        text += &format!("v {k} 0 0\nv {k}.5 0 0\nv {k} 1 0\n");
+    }
+    text += "usemtl a\nf 1 2 3\nusemtl b\nf 4 5 6\nusemtl a\nf 7 8 9\n";
+    let doc = load_with_normals(&write(&dir, "a.obj", &text), ObjNormals::None)
+        .unwrap()
+        .0;
+    let a = primitive(&doc, 0, 0);
+    assert_eq!(a.positions.len(), 6);
+    let xs: Vec<f64> = a.triangles.iter().map(|t| a.positions[t[0]][0]).collect();
+    assert_eq!(xs, [0.0, 2.0]);
+}
+
+#[test]
+fn import_agrees_with_tobj_on_what_loads() {
+    // The import reads tobj's grammar: on random OBJ-like text (no material libraries, ASCII),
+    // tobj failing means the import fails; tobj succeeding means the import succeeds unless the
+    // file has no polygon or a non-finite number a face uses. Splitting into parallel ranges
+    // must not matter: each file is also read padded to more than one range.
+    let keywords = ["v", "vt", "vn", "l", "o", "g", "s", "#", "f", "p", "usemtl"];
+    let numbers = [
+        "0", "1", "0.5", "-2", "+3e2", "nan", "1e39", "x", ".5", "-0",
+    ];
+    let corners = [
+        "1", "2", "3", "4", "-1", "-2", "1/1", "2//1", "3/1/1", "1/1/1/", "-7", "0", "9", "4/1",
+        "1/2", "1/1/1/1", "+2", "//1",
+    ];
+    let mut s = 0x2545_F491_4F6C_DD1Du64;
+    let mut next = |n: usize| {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s % n as u64) as usize
+    };
+    let dir = temp_dir("tobj-agree");
+    let (mut both_ok, mut both_err) = (0, 0);
+    for case in 0..400 {
+        let mut text = String::from("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0.5\nvt 0 0\nvn 0 0 1\n");
+        for _ in 0..8 {
+            let (keyword, args): (&str, &[&str]) = match next(5) {
+                0 => (keywords[next(keywords.len())], &numbers),
+                // Mostly valid corners, sometimes any (bad syntax, out of range).
+                _ if next(10) == 0 => ("f", &corners),
+                _ => ("f", &corners[..9]),
+            };
+            text += keyword;
+            for _ in 0..next(7) {
+                text += " ";
+                text += args[next(args.len())];
+            }
+            text += "\n";
+        }
+        let options = tobj::LoadOptions {
+            single_index: false,
+            triangulate: false,
+            ignore_points: false,
+            ignore_lines: false,
+        };
+        let reference = tobj::load_obj_buf(&mut text.as_bytes(), &options, |_| {
+            Err(tobj::LoadError::OpenFileFailed)
+        });
+        // A comment of 600 KB in front splits the file into ranges read in parallel.
+        let padded = format!("# {}\n{text}", "x".repeat(600 << 10));
+        for (name, body) in [("plain", &text), ("padded", &padded)] {
+            let path = write(&dir, &format!("case{case}-{name}.obj"), body);
+            let ours = load_doc(&path);
+            match (&reference, &ours) {
+                (Err(e), Ok(_)) => {
+                    panic!("case {case} ({name}): tobj failed ({e}), import loaded:\n{text}")
+                }
+                (Ok(_), Err(e)) => {
+                    let e = e.to_string();
+                    assert!(
+                        e.contains("no polygons") || e.contains("non-finite"),
+                        "case {case} ({name}): tobj loaded, import failed: {e}\n{text}"
+                    );
+                }
+                (Ok(_), Ok(_)) => both_ok += 1,
+                (Err(_), Err(_)) => both_err += 1,
+            }
+        }
+    }
+    assert!(
+        both_ok > 100 && both_err > 100,
+        "{both_ok} loaded, {both_err} failed"
+    );
+}
+
 // ---------------------------------------------------------------- tests: errors
 
 fn load_err(test: &str, text: &str) -> String {
@@ -849,11 +1003,6 @@ fn errors_name_file_and_line() {
     assert!(e.contains("vertex colours"), "{e}");
     let e = load_err("empty", "# nothing\nv 0 0 0\n");
     assert!(e.contains("no polygons"), "{e}");
-    let dir = temp_dir("utf8");
-    let path = dir.join("latin1.obj");
-    std::fs::write(&path, b"v 0 0 0\n# caf\xe9\nv 1 0 0\n").unwrap();
-    let e = load_doc(&path).unwrap_err().to_string();
-    assert!(e.contains("latin1.obj") && e.contains("line 2"), "{e}");
     let missing = std::env::temp_dir().join("curvbake-obj-missing-file.obj");
     let e = load_doc(&missing).unwrap_err().to_string();
     assert!(

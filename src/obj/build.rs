@@ -395,7 +395,7 @@ impl<'a> Builder<'a> {
             });
             // Vertices only for corners that a kept triangle uses, so no vertex is left unused.
             let layout = (mat, has_uv, has_normal);
-            let slot = match prims.iter().position(|(l, _)| *l == layout) {
+            let slot = match prims.iter().rposition(|(l, _)| *l == layout) {
                 Some(s) => s,
                 None => {
                     prims.push((layout, PrimitiveData::default()));

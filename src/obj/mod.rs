@@ -143,7 +143,11 @@ fn to_document(bytes: &[u8], path: &Path, options: &ObjOptions) -> Result<(Docum
     // Consecutive models with one name are one object/group split by `usemtl`: one mesh.
     for group in models.chunk_by(|a, b| a.name == b.name) {
         let name = &group[0].name;
-        let mesh_name = if name == "unnamed_object" { &stem } else { name };
+        let mesh_name = if name == "unnamed_object" {
+            &stem
+        } else {
+            name
+        };
         builder.add_mesh(mesh_name, group, &mut stats);
     }
     if builder.meshes.is_empty() {

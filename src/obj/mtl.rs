@@ -58,8 +58,9 @@ impl Libraries {
         };
         let (materials, skipped) = parse_mtl(&bytes);
         for (line, what) in skipped {
-            self.warnings
-                .push(format!("material library '{mtl}' line {line}: {what}: line skipped"));
+            self.warnings.push(format!(
+                "material library '{mtl}' line {line}: {what}: line skipped"
+            ));
         }
         let offset = self.materials.len();
         // Within one library the last material of a name wins, as across libraries.
@@ -121,9 +122,10 @@ pub(super) fn parse_mtl(bytes: &[u8]) -> (Vec<Material>, Vec<(usize, String)>) {
                 _ => Some("'illum' needs a model number (0-255)".to_owned()),
             },
             "map_Ka" | "map_Kd" | "map_Ks" | "map_Bump" | "map_bump" | "map_Ns" | "map_ns"
-            | "map_NS" | "bump" | "map_d" => {
-                words.next().is_none().then(|| format!("'{keyword}' needs a file name"))
-            }
+            | "map_NS" | "bump" | "map_d" => words
+                .next()
+                .is_none()
+                .then(|| format!("'{keyword}' needs a file name")),
             _ => None,
         };
         if let Some(what) = problem {
@@ -162,7 +164,10 @@ mod tests {
         assert_eq!(m[1].diffuse, Some([0.0, 0.0, 1.0]));
         let lines: Vec<usize> = skipped.iter().map(|s| s.0).collect();
         assert_eq!(lines, [2, 6, 7], "{skipped:?}");
-        assert!(skipped[0].1.contains("needs 3 numbers, has 1"), "{skipped:?}");
+        assert!(
+            skipped[0].1.contains("needs 3 numbers, has 1"),
+            "{skipped:?}"
+        );
     }
 
     #[test]

@@ -7,6 +7,8 @@
 //! by vertices split at a UV seam, so the seam does not become a crease), triangles, and
 //! optionally a smoothing group per triangle. Knows nothing of glTF.
 
+use rayon::prelude::*;
+
 /// How a corner's normal is smoothed.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Smoothing {
@@ -42,9 +44,10 @@ fn unit(v: [f64; 3]) -> Option<[f64; 3]> {
 /// triangle) is read only for [`Smoothing::Groups`]. Ids must be < `id_count`.
 ///
 /// Cost: O(T log T) time for smoothing groups; for a crease angle, O(T log T + sum over
-/// positions of d^2), d the number of distinct face normals around a position (1 on a flat
-/// fan, the valence on a cone's apex); above `MAX_CLASSES` distinct normals a corner compares
-/// against an even sample of them, weighted by the stride. O(T) memory.
+/// positions of d * min(d, MAX_CLASSES)), d the number of distinct face normals around a
+/// position (1 on a flat fan, the valence on a cone's apex): above `MAX_CLASSES` distinct
+/// normals a corner compares against an even sample of them, weighted by the stride. Positions
+/// are solved in parallel; the result does not depend on the thread count. O(T) memory.
 pub fn corner_normals(
     positions: &[[f64; 3]],
     position_id: &[u32],
@@ -53,13 +56,26 @@ pub fn corner_normals(
     groups: &[u32],
     smoothing: Smoothing,
 ) -> Vec<[f32; 3]> {
+    let mesh = (positions, position_id, id_count);
+    corner_normals_counted(mesh, triangles, groups, smoothing).0
+}
+
+/// [`corner_normals`] (positions, position ids, id count), also returning how many pairs of
+/// classes were compared (the crease test), which bounds its cost.
+fn corner_normals_counted(
+    (positions, position_id, id_count): (&[[f64; 3]], &[u32], usize),
+    triangles: &[[u32; 3]],
+    groups: &[u32],
+    smoothing: Smoothing,
+) -> (Vec<[f32; 3]>, usize) {
     let normals: Vec<[f64; 3]> = triangles
-        .iter()
+        .par_iter()
         .map(|&t| face_normal(positions, t))
         .collect();
-    let units: Vec<Option<[f64; 3]>> = normals.iter().map(|&n| unit(n)).collect();
+    let units: Vec<Option<[f64; 3]>> = normals.par_iter().map(|&n| unit(n)).collect();
     // CSR: distinct triangles around each position id (a triangle touching P twice, which is
-    // degenerate, is listed once: its corners are pushed consecutively).
+    // degenerate, is listed once: its corners are pushed consecutively), and the slot of each
+    // corner in it.
     let mut start = vec![0usize; id_count + 1];
     let mut last = vec![u32::MAX; id_count];
     for (ti, t) in triangles.iter().enumerate() {
@@ -76,94 +92,153 @@ pub fn corner_normals(
     }
     let mut fill = start.clone();
     let mut around = vec![0u32; start[id_count]];
+    let mut slot_of = vec![0u32; triangles.len() * 3];
     last.iter_mut().for_each(|l| *l = u32::MAX);
     for (ti, t) in triangles.iter().enumerate() {
-        for &v in t {
+        for (k, &v) in t.iter().enumerate() {
             let id = position_id[v as usize] as usize;
             if last[id] != ti as u32 {
                 last[id] = ti as u32;
                 around[fill[id]] = ti as u32;
                 fill[id] += 1;
             }
+            slot_of[3 * ti + k] = (fill[id] - 1) as u32;
         }
     }
-    // A triangle's class at a position: triangles of one class get the same corner normal.
-    // Groups: the group (0 = flat: the triangle alone); crease: the exact unit normal (a
-    // zero-area triangle alone). `None` = a class of its own.
-    let class_key = |t: usize| -> Option<[u64; 3]> {
-        match smoothing {
-            Smoothing::Groups => (groups[t] != 0).then(|| [groups[t] as u64, 0, 0]),
-            Smoothing::Crease { .. } => units[t].map(|u| u.map(|x| (x + 0.0).to_bits())),
-        }
-    };
-    let mut out = vec![[0.0f32, 0.0, 1.0]; triangles.len() * 3];
-    let mut items: Vec<(Option<[u64; 3]>, u32)> = Vec::new();
-    let mut classes: Vec<Class> = Vec::new();
+    drop(fill);
+    // Blocks of ids with about BLOCK slots each, solved in parallel; each yields the normal of
+    // its slots in order.
+    let mut cuts = vec![0usize];
     for id in 0..id_count {
-        let list = &around[start[id]..start[id + 1]];
-        items.clear();
-        items.extend(list.iter().map(|&o| (class_key(o as usize), o)));
-        items.sort_unstable();
-        // Classes: (sum of normals, representative unit, first item, end item).
-        classes.clear();
-        let mut i = 0;
-        while i < items.len() {
-            let mut j = i + 1;
-            if items[i].0.is_some() {
-                while j < items.len() && items[j].0 == items[i].0 {
-                    j += 1;
-                }
-            }
-            let mut sum = [0.0; 3];
-            for it in &items[i..j] {
-                let n = normals[it.1 as usize];
-                for k in 0..3 {
-                    sum[k] += n[k];
-                }
-            }
-            classes.push((sum, units[items[i].1 as usize], i, j));
-            i = j;
+        if start[id + 1] - start[*cuts.last().unwrap()] >= BLOCK {
+            cuts.push(id + 1);
         }
-        let d = classes.len();
-        let stride = d.div_ceil(MAX_CLASSES).max(1);
-        for c in 0..d {
-            let (own, u, lo, hi) = classes[c];
-            let mut sum = own;
-            if let (Smoothing::Crease { cos_angle }, Some(x), true) =
-                (smoothing, u, items[lo].0.is_some())
-            {
-                // Summed in class order (not own class first), so classes that are smooth
-                // with the same set get bit-identical normals (seam twins, one-region fans).
-                sum = [0.0; 3];
-                if c % stride != 0 {
-                    sum = own;
+    }
+    if *cuts.last().unwrap() != id_count {
+        cuts.push(id_count);
+    }
+    let ctx = Around {
+        normals: &normals,
+        units: &units,
+        groups,
+        start: &start,
+        around: &around,
+        smoothing,
+    };
+    let solved: Vec<(Vec<[f32; 3]>, usize)> =
+        cuts.par_windows(2).map(|w| ctx.solve(w[0]..w[1])).collect();
+    let comparisons = solved.iter().map(|s| s.1).sum();
+    let slot_normal: Vec<[f32; 3]> = solved.into_iter().flat_map(|s| s.0).collect();
+    let out = slot_of
+        .par_iter()
+        .map(|&s| slot_normal[s as usize])
+        .collect();
+    (out, comparisons)
+}
+
+/// Slots per parallel block of [`corner_normals`].
+const BLOCK: usize = 1 << 14;
+
+/// What [`corner_normals`] knows about the triangles around each position id.
+struct Around<'a> {
+    normals: &'a [[f64; 3]],
+    units: &'a [Option<[f64; 3]>],
+    groups: &'a [u32],
+    start: &'a [usize],
+    around: &'a [u32],
+    smoothing: Smoothing,
+}
+
+impl Around<'_> {
+    /// The corner normal of every slot of the ids in `ids`, in slot order, and the number of
+    /// class pairs compared.
+    fn solve(&self, ids: std::ops::Range<usize>) -> (Vec<[f32; 3]>, usize) {
+        let (normals, units, groups, smoothing) =
+            (self.normals, self.units, self.groups, self.smoothing);
+        // A triangle's class at a position: triangles of one class get the same corner normal.
+        // Groups: the group (0 = flat: the triangle alone); crease: the exact unit normal (a
+        // zero-area triangle alone). `None` = a class of its own.
+        let class_key = |t: usize| -> Option<[u64; 3]> {
+            match smoothing {
+                Smoothing::Groups => (groups[t] != 0).then(|| [groups[t] as u64, 0, 0]),
+                Smoothing::Crease { .. } => units[t].map(|u| u.map(|x| (x + 0.0).to_bits())),
+            }
+        };
+        let base = self.start[ids.start];
+        let mut out = vec![[0.0f32, 0.0, 1.0]; self.start[ids.end] - base];
+        let mut items: Vec<(Option<[u64; 3]>, u32, u32)> = Vec::new();
+        let mut classes: Vec<Class> = Vec::new();
+        let mut comparisons = 0;
+        for id in ids {
+            let (s0, s1) = (self.start[id], self.start[id + 1]);
+            items.clear();
+            items.extend(
+                self.around[s0..s1]
+                    .iter()
+                    .zip(s0 as u32..)
+                    .map(|(&o, slot)| (class_key(o as usize), o, slot)),
+            );
+            // Triangles are distinct per id, so the slot never decides the order.
+            items.sort_unstable();
+            // Classes: (sum of normals, representative unit, first item, end item).
+            classes.clear();
+            let mut i = 0;
+            while i < items.len() {
+                let mut j = i + 1;
+                if items[i].0.is_some() {
+                    while j < items.len() && items[j].0 == items[i].0 {
+                        j += 1;
+                    }
                 }
-                for (j, &(sj, uj, lj, _)) in classes.iter().enumerate().step_by(stride) {
-                    let w = if j == c { 1.0 } else { stride as f64 };
-                    let smooth = j == c
-                        || items[lj].0.is_some() && {
-                            let y = uj.expect("a keyed crease class has a unit normal");
-                            x[0] * y[0] + x[1] * y[1] + x[2] * y[2] >= cos_angle
-                        };
-                    if smooth {
-                        for k in 0..3 {
-                            sum[k] += sj[k] * w;
+                let mut sum = [0.0; 3];
+                for it in &items[i..j] {
+                    let n = normals[it.1 as usize];
+                    for k in 0..3 {
+                        sum[k] += n[k];
+                    }
+                }
+                classes.push((sum, units[items[i].1 as usize], i, j));
+                i = j;
+            }
+            let d = classes.len();
+            let stride = d.div_ceil(MAX_CLASSES).max(1);
+            for c in 0..d {
+                let (own, u, lo, hi) = classes[c];
+                let mut sum = own;
+                if let (Smoothing::Crease { cos_angle }, Some(x), true) =
+                    (smoothing, u, items[lo].0.is_some())
+                {
+                    // Summed in class order (not own class first), so classes that are smooth
+                    // with the same set get bit-identical normals (seam twins, one-region fans).
+                    sum = [0.0; 3];
+                    if c % stride != 0 {
+                        sum = own;
+                    }
+                    comparisons += d.div_ceil(stride);
+                    for (j, &(sj, uj, lj, _)) in classes.iter().enumerate().step_by(stride) {
+                        let w = if j == c { 1.0 } else { stride as f64 };
+                        let smooth = j == c
+                            || items[lj].0.is_some() && {
+                                let y = uj.expect("a keyed crease class has a unit normal");
+                                x[0] * y[0] + x[1] * y[1] + x[2] * y[2] >= cos_angle
+                            };
+                        if smooth {
+                            for k in 0..3 {
+                                sum[k] += sj[k] * w;
+                            }
                         }
                     }
                 }
-            }
-            for it in &items[lo..hi] {
-                let t = it.1 as usize;
-                let n = unit(sum).or(units[t]).unwrap_or([0.0, 0.0, 1.0]);
-                for (k, &v) in triangles[t].iter().enumerate() {
-                    if position_id[v as usize] as usize == id {
-                        out[3 * t + k] = n.map(|x| x as f32);
-                    }
+                for it in &items[lo..hi] {
+                    let n = unit(sum)
+                        .or(units[it.1 as usize])
+                        .unwrap_or([0.0, 0.0, 1.0]);
+                    out[it.2 as usize - base] = n.map(|x| x as f32);
                 }
             }
         }
+        (out, comparisons)
     }
-    out
 }
 
 /// Triangles of one class around a position: (sum of their normals, representative unit
@@ -171,8 +246,9 @@ pub fn corner_normals(
 type Class = ([f64; 3], Option<[f64; 3]>, usize, usize);
 
 /// Distinct face normals around one position compared pairwise before sampling (see
-/// [`corner_normals`]).
-const MAX_CLASSES: usize = 2048;
+/// [`corner_normals`]): at most `3 T * MAX_CLASSES` comparisons for T triangles, whatever the
+/// valences (a 300k-corner n-gon's triangulation has positions with thousands of faces).
+const MAX_CLASSES: usize = 512;
 
 #[cfg(test)]
 mod tests {
@@ -234,6 +310,46 @@ mod tests {
             corner_normals(&p, &ids, 8, &t, &g1, Smoothing::Crease { cos_angle: -1.0 })
         );
         assert_eq!(corner_normals(&p, &ids, 8, &t, &g, Smoothing::Groups), hard);
+    }
+
+    /// A cone: apex 0 and `n` rim positions at random heights, so every face normal differs.
+    fn cone(n: usize) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
+        let mut s = 0x1234_5678u64;
+        let mut p = vec![[0.0, 0.0, 1.0]];
+        for k in 0..n {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            let a = k as f64 / n as f64 * std::f64::consts::TAU;
+            p.push([a.cos(), a.sin(), (s % 1000) as f64 * 1e-4]);
+        }
+        let t = (0..n as u32)
+            .map(|k| [0, 1 + k, 1 + (k + 1) % n as u32])
+            .collect();
+        (p, t)
+    }
+
+    #[test]
+    fn crease_comparisons_grow_linearly_with_the_apex_valence() {
+        let count = |n: usize| {
+            let (p, t) = cone(n);
+            let ids: Vec<u32> = (0..p.len() as u32).collect();
+            let g = vec![0; t.len()];
+            let mesh = (&p[..], &ids[..], p.len());
+            let (normals, c) =
+                corner_normals_counted(mesh, &t, &g, Smoothing::Crease { cos_angle: 0.5 });
+            assert!(normals.iter().flatten().all(|x| x.is_finite()));
+            c
+        };
+        let (small, large) = (count(20_000), count(40_000));
+        // Pairwise over the apex's n classes would be n^2 (4e8 and 1.6e9).
+        assert!(large <= 3 * 40_000 * MAX_CLASSES, "{large}");
+        assert!(
+            (large as f64) < 2.2 * small as f64,
+            "{small} -> {large}: not linear"
+        );
+        // Below the sampling threshold the apex compares every pair.
+        assert_eq!(count(100), 100 * 100 + 100 * 2 * 2);
     }
 
     #[test]

@@ -14,6 +14,7 @@
 //! are read lossily (comments and names are bytes), and a line ending in `\` continues on the
 //! next.
 
+use memchr::memchr;
 use rayon::prelude::*;
 use std::borrow::Cow;
 
@@ -144,11 +145,11 @@ pub(super) fn parse(bytes: &[u8]) -> Parsed {
         }
     }
     cuts.push(bytes.len());
-    let ranges: Vec<Range> = cuts
+    let parts: Vec<Part> = cuts
         .par_windows(2)
-        .map(|w| parse_range(&bytes[w[0]..w[1]]))
+        .map(|w| parse_part(&bytes[w[0]..w[1]]))
         .collect();
-    merge(ranges, bytes)
+    merge(parts, bytes)
 }
 
 /// The start of the first line at or after `at` that does not continue a previous one.
@@ -168,10 +169,6 @@ fn cut_after(bytes: &[u8], mut at: usize) -> usize {
     bytes.len()
 }
 
-fn memchr(b: u8, s: &[u8]) -> Option<usize> {
-    s.iter().position(|&c| c == b)
-}
-
 /// Whether a line (without its `\n`) ends in a continuation backslash.
 fn continues(line: &[u8]) -> bool {
     let line = line.strip_suffix(b"\r").unwrap_or(line);
@@ -180,7 +177,7 @@ fn continues(line: &[u8]) -> bool {
 
 /// One range's statements, with counts and indices local to the range.
 #[derive(Default)]
-struct Range {
+struct Part {
     out: Parsed,
     /// Negative face indices: (corner, slot, range-local count at the line + index).
     relative: Vec<(usize, u8, i64)>,
@@ -201,8 +198,8 @@ fn words(line: &[u8]) -> impl Iterator<Item = &[u8]> {
     line.split(|&b| is_ws(b)).filter(|w| !w.is_empty())
 }
 
-fn parse_range(bytes: &[u8]) -> Range {
-    let mut r = Range::default();
+fn parse_part(bytes: &[u8]) -> Part {
+    let mut r = Part::default();
     let mut pos = 0;
     let mut joined = Vec::new();
     while pos < bytes.len() {
@@ -299,7 +296,7 @@ fn after_first_space(text: &str) -> String {
     text.split_once(' ').unwrap_or_default().1.trim().to_owned()
 }
 
-impl Range {
+impl Part {
     fn counts(&self) -> Counts {
         self.out.counts()
     }
@@ -324,7 +321,9 @@ impl Range {
             Some(b"vn") => read_floats(&mut w, &mut self.out.normals, 3, LineError::Normal)?,
             Some(b"f") => self.face(w, false)?,
             Some(b"l") => self.face(w, true)?,
-            Some(b"o") | Some(b"g") => self.event(EventKind::Name(name_after_first_char(text)), line_no),
+            Some(b"o") | Some(b"g") => {
+                self.event(EventKind::Name(name_after_first_char(text)), line_no)
+            }
             Some(b"mtllib") => self.event(EventKind::Mtllib(after_first_space(text)), line_no),
             Some(b"usemtl") => {
                 let name = after_first_space(text);
@@ -381,11 +380,7 @@ impl Range {
         Ok(())
     }
 
-    fn face<'a>(
-        &mut self,
-        w: impl Iterator<Item = &'a [u8]>,
-        line: bool,
-    ) -> Result<(), LineError> {
+    fn face<'a>(&mut self, w: impl Iterator<Item = &'a [u8]>, line: bool) -> Result<(), LineError> {
         let counts = self.counts();
         let mut face = Face {
             arity: 0,
@@ -399,25 +394,26 @@ impl Range {
         }
         for corner in w {
             let mut idx = [MISSING; 3];
-            let mut parts = corner.split(|&b| b == b'/');
-            for (slot, part) in (&mut parts).enumerate() {
+            let mut named = [false; 3];
+            for (slot, part) in corner.split(|&b| b == b'/').enumerate() {
                 if part.is_empty() {
                     continue;
                 }
                 if slot >= 3 {
                     return Err(LineError::Face);
                 }
+                named[slot] = true;
                 let x = parse_index(part).ok_or(LineError::Face)?;
                 if x < 0 {
                     let at = self.out.corners.len();
-                    self.relative.push((at, slot as u8, counts[slot] as i64 + x));
+                    self.relative
+                        .push((at, slot as u8, counts[slot] as i64 + x));
                 } else {
                     idx[slot] = encode(x - 1);
                 }
             }
-            let mut parts = corner.split(|&b| b == b'/').skip(1);
-            face.uv &= parts.next().is_some_and(|t| !t.is_empty());
-            face.normal &= parts.next().is_some_and(|t| !t.is_empty());
+            face.uv &= named[1];
+            face.normal &= named[2];
             self.out.corners.push(idx);
             face.arity += 1;
         }
@@ -443,12 +439,12 @@ fn read_floats<'a>(
 /// Concatenates the ranges in file order: offsets for counts, lines and faces; relative indices
 /// resolved; the group in force carried into each range. Stops after the first range with an
 /// error (nothing after it was read).
-fn merge(ranges: Vec<Range>, bytes: &[u8]) -> Parsed {
-    let stop = ranges
+fn merge(parts: Vec<Part>, bytes: &[u8]) -> Parsed {
+    let stop = parts
         .iter()
         .position(|r| r.out.error.is_some())
-        .map_or(ranges.len(), |i| i + 1);
-    let sum = |f: fn(&Parsed) -> usize| ranges[..stop].iter().map(|r| f(&r.out)).sum::<usize>();
+        .map_or(parts.len(), |i| i + 1);
+    let sum = |f: fn(&Parsed) -> usize| parts[..stop].iter().map(|r| f(&r.out)).sum::<usize>();
     let mut all = Parsed {
         positions: Vec::with_capacity(sum(|p| p.positions.len())),
         colors: Vec::with_capacity(sum(|p| p.colors.len())),
@@ -459,10 +455,10 @@ fn merge(ranges: Vec<Range>, bytes: &[u8]) -> Parsed {
         ..Parsed::default()
     };
     let (mut lines, mut group) = (0usize, 0u32);
-    for r in ranges.into_iter().take(stop) {
+    for r in parts.into_iter().take(stop) {
         let counts = all.counts();
         let (corner0, face0) = (all.corners.len(), all.faces.len());
-        let Range {
+        let Part {
             out,
             relative,
             faces_before_s,
@@ -486,8 +482,8 @@ fn merge(ranges: Vec<Range>, bytes: &[u8]) -> Parsed {
         for mut e in out.events {
             e.face += face0;
             e.line += lines;
-            for k in 0..4 {
-                e.counts[k] += counts[k];
+            for (c, offset) in e.counts.iter_mut().zip(counts) {
+                *c += offset;
             }
             if let EventKind::Smooth(g) = e.kind {
                 group = g;
@@ -503,7 +499,7 @@ fn merge(ranges: Vec<Range>, bytes: &[u8]) -> Parsed {
         lines += range_lines;
     }
     // tobj's line count at the end: the newlines read, plus an unterminated last line.
-    let newlines = bytes.iter().filter(|&&b| b == b'\n').count();
+    let newlines = memchr::memchr_iter(b'\n', bytes).count();
     all.last_line = newlines + usize::from(!bytes.ends_with(b"\n") || newlines == 0);
     all
 }
