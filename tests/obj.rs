@@ -861,6 +861,24 @@ fn latin1_bytes_in_comments_and_names_are_read() {
 }
 
 #[test]
+fn a_backslash_continues_a_line() {
+    let dir = temp_dir("continuation");
+    let text = "v 0 0 0\nv 1 0 \\\r\n 0\nv 0 1 0\nv 1 1 0\nf 1 2 \\\n 3\nf 2 4 3\nv 1 x\n";
+    let e = load_doc(&write(&dir, "c.obj", text))
+        .unwrap_err()
+        .to_string();
+    // Line numbers stay physical: the bad `v` is line 9.
+    assert!(
+        e.contains("line 9") && e.contains("position parse error"),
+        "{e}"
+    );
+    let doc = load_doc(&write(&dir, "c.obj", text.trim_end_matches("v 1 x\n"))).unwrap();
+    let prim = primitive(&doc, 0, 0);
+    assert_eq!(prim.triangles.len(), 2);
+    assert!(prim.positions.contains(&[1.0, 0.0, 0.0]));
+}
+
+#[test]
 fn one_object_switching_back_to_a_material_keeps_every_face() {
     // usemtl a, b, a in one object: the second run of `a` must not reuse the first's vertices.
     let dir = temp_dir("mtl-abab");

@@ -92,7 +92,7 @@ pub const DEFAULT_CREASE_DEGREES: f64 = 60.0;
 /// How [`load`] reads an OBJ.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ObjOptions {
-    /// NORMAL for faces that name no `vn` (`--obj-normals`, `--crease-angle`).
+    /// NORMAL for faces that name no `vn` (`--obj-normals`, `--obj-crease-angle`).
     pub normals: ObjNormals,
 }
 
