@@ -31,53 +31,25 @@ struct PrimitiveData {
     groups: Vec<u32>,
 }
 
-/// The vertex of each (primitive, v, vt, vn) of one mesh: a chain per OBJ position (index `v`
-/// into `head`), so a lookup compares the few triplets sharing a position and hashes nothing.
-/// `head` spans every position of the file and is reset after each mesh through `touched`.
+/// The vertex of each (primitive, v, vt, vn) of one mesh. foldhash, not SipHash: one lookup per
+/// corner is the import's hottest map; only lookups are made, so no output depends on its order.
 #[derive(Default)]
 struct VertexIndex {
-    head: Vec<u32>,
-    /// (primitive, vt, vn, vertex, next in chain).
-    nodes: Vec<[u32; 5]>,
-    touched: Vec<u32>,
+    map: foldhash::HashMap<(u32, [u32; 3]), u32>,
 }
 
 impl VertexIndex {
-    fn new(positions: usize) -> Self {
-        VertexIndex {
-            head: vec![u32::MAX; positions],
-            ..Self::default()
-        }
-    }
-
     /// The vertex of `(prim, v, vt, vn)` if it was inserted.
-    fn get(&self, prim: u32, [v, t, n]: [u32; 3]) -> Option<u32> {
-        let mut at = self.head[v as usize];
-        while at != u32::MAX {
-            let [p, nt, nn, vertex, next] = self.nodes[at as usize];
-            if p == prim && nt == t && nn == n {
-                return Some(vertex);
-            }
-            at = next;
-        }
-        None
+    fn get(&self, prim: u32, key: [u32; 3]) -> Option<u32> {
+        self.map.get(&(prim, key)).copied()
     }
 
-    fn insert(&mut self, prim: u32, [v, t, n]: [u32; 3], vertex: u32) {
-        let head = &mut self.head[v as usize];
-        if *head == u32::MAX {
-            self.touched.push(v);
-        }
-        self.nodes.push([prim, t, n, vertex, *head]);
-        *head = self.nodes.len() as u32 - 1;
+    fn insert(&mut self, prim: u32, key: [u32; 3], vertex: u32) {
+        self.map.insert((prim, key), vertex);
     }
 
     fn clear(&mut self) {
-        for &v in &self.touched {
-            self.head[v as usize] = u32::MAX;
-        }
-        self.touched.clear();
-        self.nodes.clear();
+        self.map.clear();
     }
 }
 
@@ -139,7 +111,7 @@ impl<'a> Builder<'a> {
         Builder {
             parsed,
             materials_in: materials,
-            vertex_index: VertexIndex::new(parsed.positions.len() / 3),
+            vertex_index: VertexIndex::default(),
             position_ids: None,
             bin: Vec::new(),
             buffer_views: Vec::new(),
@@ -528,23 +500,16 @@ impl PrimitiveData {
     /// Sets NORMAL from one normal per corner, duplicating a vertex (position, texcoord,
     /// colour) for every distinct normal its corners get. Vertex order: first use.
     fn split_by_corner_normals(&mut self, corner: &[[f32; 3]]) {
-        // The new vertex of each (old vertex, normal bits): a chain per old vertex.
-        let mut head = vec![u32::MAX; self.positions.len()];
-        let mut nodes: Vec<([u32; 3], u32, u32)> = Vec::new();
+        // The new vertex of each (old vertex, normal bits).
+        let mut new_of: foldhash::HashMap<(u32, [u32; 3]), u32> = Default::default();
         let (mut pos, mut uv, mut col, mut nrm, mut src) =
             (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
         for (c, v) in self.triangles.iter_mut().flatten().enumerate() {
             let n = corner[c];
-            let bits = n.map(f32::to_bits);
-            let i = *v as usize;
-            let mut at = head[i];
-            while at != u32::MAX && nodes[at as usize].0 != bits {
-                at = nodes[at as usize].2;
-            }
-            *v = if at != u32::MAX {
-                nodes[at as usize].1
-            } else {
-                let next = pos.len() as u32;
+            let next = pos.len() as u32;
+            let nv = *new_of.entry((*v, n.map(f32::to_bits))).or_insert(next);
+            if nv == next {
+                let i = *v as usize;
                 pos.push(self.positions[i]);
                 src.push(self.source[i]);
                 if !self.texcoords.is_empty() {
@@ -554,10 +519,8 @@ impl PrimitiveData {
                     col.push(self.colors[i]);
                 }
                 nrm.push(n);
-                nodes.push((bits, next, head[i]));
-                head[i] = nodes.len() as u32 - 1;
-                next
-            };
+            }
+            *v = nv;
         }
         self.positions = pos;
         self.texcoords = uv;
