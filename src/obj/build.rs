@@ -31,25 +31,53 @@ struct PrimitiveData {
     groups: Vec<u32>,
 }
 
-/// The vertex of each (primitive, v, vt, vn) of one mesh. foldhash, not SipHash: one lookup per
-/// corner is the import's hottest map; only lookups are made, so no output depends on its order.
+/// The vertex of each (primitive, v, vt, vn) of one mesh: the first triplet seen at each OBJ
+/// position inline (most positions have one), further ones (seams, other primitives) in a
+/// foldhash map; only lookups are made, so no output depends on an order.
 #[derive(Default)]
 struct VertexIndex {
-    map: foldhash::HashMap<(u32, [u32; 3]), u32>,
+    /// (primitive, vt, vn, vertex) per position; vertex u32::MAX: none yet.
+    first: Vec<[u32; 4]>,
+    touched: Vec<u32>,
+    more: foldhash::HashMap<(u32, [u32; 3]), u32>,
 }
 
 impl VertexIndex {
+    fn new(positions: usize) -> Self {
+        VertexIndex {
+            first: vec![[0, 0, 0, u32::MAX]; positions],
+            ..Self::default()
+        }
+    }
+
     /// The vertex of `(prim, v, vt, vn)` if it was inserted.
     fn get(&self, prim: u32, key: [u32; 3]) -> Option<u32> {
-        self.map.get(&(prim, key)).copied()
+        let f = self.first[key[0] as usize];
+        if f[3] == u32::MAX {
+            None
+        } else if f[..3] == [prim, key[1], key[2]] {
+            Some(f[3])
+        } else {
+            self.more.get(&(prim, key)).copied()
+        }
     }
 
     fn insert(&mut self, prim: u32, key: [u32; 3], vertex: u32) {
-        self.map.insert((prim, key), vertex);
+        let f = &mut self.first[key[0] as usize];
+        if f[3] == u32::MAX {
+            *f = [prim, key[1], key[2], vertex];
+            self.touched.push(key[0]);
+        } else {
+            self.more.insert((prim, key), vertex);
+        }
     }
 
     fn clear(&mut self) {
-        self.map.clear();
+        for &v in &self.touched {
+            self.first[v as usize][3] = u32::MAX;
+        }
+        self.touched.clear();
+        self.more.clear();
     }
 }
 
@@ -111,7 +139,7 @@ impl<'a> Builder<'a> {
         Builder {
             parsed,
             materials_in: materials,
-            vertex_index: VertexIndex::default(),
+            vertex_index: VertexIndex::new(parsed.positions.len() / 3),
             position_ids: None,
             bin: Vec::new(),
             buffer_views: Vec::new(),
@@ -500,27 +528,44 @@ impl PrimitiveData {
     /// Sets NORMAL from one normal per corner, duplicating a vertex (position, texcoord,
     /// colour) for every distinct normal its corners get. Vertex order: first use.
     fn split_by_corner_normals(&mut self, corner: &[[f32; 3]]) {
-        // The new vertex of each (old vertex, normal bits).
-        let mut new_of: foldhash::HashMap<(u32, [u32; 3]), u32> = Default::default();
+        // The new vertex of each (old vertex, normal bits): the first inline, others in a map.
+        let mut first: Vec<([u32; 3], u32)> = vec![([0; 3], u32::MAX); self.positions.len()];
+        let mut more: foldhash::HashMap<(u32, [u32; 3]), u32> = Default::default();
         let (mut pos, mut uv, mut col, mut nrm, mut src) =
             (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
         for (c, v) in self.triangles.iter_mut().flatten().enumerate() {
             let n = corner[c];
-            let next = pos.len() as u32;
-            let nv = *new_of.entry((*v, n.map(f32::to_bits))).or_insert(next);
-            if nv == next {
-                let i = *v as usize;
-                pos.push(self.positions[i]);
-                src.push(self.source[i]);
-                if !self.texcoords.is_empty() {
-                    uv.push(self.texcoords[i]);
+            let bits = n.map(f32::to_bits);
+            let i = *v as usize;
+            let (fb, fv) = first[i];
+            let found = if fv == u32::MAX {
+                None
+            } else if fb == bits {
+                Some(fv)
+            } else {
+                more.get(&(i as u32, bits)).copied()
+            };
+            *v = match found {
+                Some(nv) => nv,
+                None => {
+                    let next = pos.len() as u32;
+                    pos.push(self.positions[i]);
+                    src.push(self.source[i]);
+                    if !self.texcoords.is_empty() {
+                        uv.push(self.texcoords[i]);
+                    }
+                    if !self.colors.is_empty() {
+                        col.push(self.colors[i]);
+                    }
+                    nrm.push(n);
+                    if fv == u32::MAX {
+                        first[i] = (bits, next);
+                    } else {
+                        more.insert((i as u32, bits), next);
+                    }
+                    next
                 }
-                if !self.colors.is_empty() {
-                    col.push(self.colors[i]);
-                }
-                nrm.push(n);
-            }
-            *v = nv;
+            };
         }
         self.positions = pos;
         self.texcoords = uv;
