@@ -3,7 +3,8 @@
 //! The crate reads as a pipeline (see ARCHITECTURE.md):
 //! [`load`] (glTF/GLB via [`gltf`], OBJ via [`obj`]) -> [`mesh`] (weld, topology) ->
 //! [`curvature`] (estimate, smooth, normalise) -> [`bake`] (write attributes) -> [`gltf::write`];
-//! [`shading`] (model, snippets) beside it; [`inspect`] summarises a document. The `curvbake`
+//! [`shading`] (model, snippets) beside it; [`inspect`] summarises a document; [`arrays`] is
+//! the bake's curvature of one mesh given as plain arrays (the Python package's entry). The `curvbake`
 //! binary (its `cli` and `bench` modules) is thin on top; the reference shader evaluator is
 //! the separate `shader-eval` crate (tests only).
 //!
@@ -22,6 +23,7 @@
 //! normals gives `H = +1/r`). The lighting model's `C` is positive in concave regions, so
 //! `C = -H * scale` (see [`shading`]).
 
+pub mod arrays;
 pub mod bake;
 pub mod curvature;
 pub mod error;

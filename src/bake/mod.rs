@@ -33,12 +33,14 @@ pub use report::{PrimitiveReport, Report, Stats, Timings};
 pub use space::{Space, SpaceMode};
 use write::{Estimated, Scattered};
 
-use crate::curvature::{self, Options};
+use crate::curvature::auto::AutoChoice;
+use crate::curvature::{self, Curvature, Options};
 use crate::gltf::fields::opt_index;
 use crate::gltf::pack::{self, Pack};
 use crate::gltf::{accessor, array, geometry, nodes, Document};
 use crate::mesh::topology::Topology;
-use crate::mesh::weld::{weld_by_position, weld_owned};
+use crate::mesh::weld::{weld_by_position, weld_owned, Welded};
+use crate::mesh::TriMesh;
 use crate::shading::effects::Effects;
 use crate::shading::scene;
 use crate::{bail, Context, Result};
@@ -353,6 +355,56 @@ fn cotan_warning(
     )]
 }
 
+/// The welded mesh in bake units (`scale`), renumbered spatially when its numbering has no
+/// locality (about 3x faster estimates at 1M vertices; surface-ordered meshes are left as they
+/// are, mesh/order.rs says what renumbering can change). Returns whether it renumbered.
+/// Shared with [`crate::arrays`], so arrays get exactly the bake's values.
+pub(crate) fn prepare_welded(welded: &mut Welded, scale: f64) -> bool {
+    space::apply(&mut welded.mesh.positions, scale);
+    crate::mesh::order::localize(welded)
+}
+
+/// The estimate of a prepared welded mesh as the bake writes it: options checked, one
+/// topology for the estimate and the cotan check, mean values finite and within f32's range.
+/// Returns the curvature, auto's choice and the cotan warning (if any); sets `t.estimate`.
+pub(crate) fn estimate_welded(
+    mesh: &TriMesh,
+    opts: &BakeOptions,
+    group: usize,
+    t: &mut Timings,
+) -> Result<(Curvature, Option<AutoChoice>, Vec<String>)> {
+    let clock = Instant::now();
+    opts.curvature.validate().context("estimating curvature")?;
+    let topo = Topology::build(mesh).context("estimating curvature")?;
+    let (curv, auto) = curvature::estimate_with_reported(mesh, &topo, &[], &opts.curvature)
+        .context("estimating curvature")?;
+    t.estimate = clock.elapsed().as_secs_f64();
+    let warnings = cotan_warning(mesh, &topo, opts, group);
+    check_finite(&curv.mean, "mean curvature")?;
+    fits_f32(&curv.mean, "mean curvature", &mesh.positions, opts)?;
+    Ok((curv, auto, warnings))
+}
+
+/// Whether `curv` carries principal curvatures to write (asked for and returned by the
+/// estimator), checked finite and within f32's range.
+pub(crate) fn checked_principal(
+    curv: &Curvature,
+    positions: &[[f64; 3]],
+    opts: &BakeOptions,
+) -> Result<bool> {
+    if !(opts.curvature.principal
+        && curv.k1.len() == curv.mean.len()
+        && curv.k2.len() == curv.mean.len())
+    {
+        return Ok(false);
+    }
+    check_finite(&curv.k1, "k1")?;
+    check_finite(&curv.k2, "k2")?;
+    fits_f32(&curv.k1, "k1", positions, opts)?;
+    fits_f32(&curv.k2, "k2", positions, opts)?;
+    Ok(true)
+}
+
 /// Bakes one group: decode -> weld -> estimate -> scatter to split vertices -> morph deltas
 /// -> write ([`write::write_group`]). Returns the normalisation factor used.
 fn bake_group(doc: &mut Document, ctx: &GroupCtx, state: &mut BakeState) -> Result<f64> {
@@ -379,39 +431,15 @@ fn bake_group(doc: &mut Document, ctx: &GroupCtx, state: &mut BakeState) -> Resu
         )
     }
     .context("welding")?;
-    space::apply(&mut welded.mesh.positions, gg.scale);
-    // A large mesh whose vertex numbering has no locality is renumbered spatially (the weld's
-    // remap follows), which makes its estimate about 3x faster at 1M vertices; surface-ordered
-    // meshes are left as they are (mesh/order.rs says what renumbering can change).
-    let reordered = crate::mesh::order::localize(&mut welded);
+    let reordered = prepare_welded(&mut welded, gg.scale);
     t.weld = clock.elapsed().as_secs_f64();
 
-    let clock = Instant::now();
-    // One topology for the estimate and the cotan check (it was built twice for cotan).
-    let (curv, auto, warnings) = {
-        opts.curvature.validate().context("estimating curvature")?;
-        let topo = Topology::build(&welded.mesh).context("estimating curvature")?;
-        let (curv, auto) =
-            curvature::estimate_with_reported(&welded.mesh, &topo, &[], &opts.curvature)
-                .context("estimating curvature")?;
-        t.estimate = clock.elapsed().as_secs_f64();
-        let warnings = cotan_warning(&welded.mesh, &topo, opts, ctx.index);
-        (curv, auto, warnings)
-    };
-    check_finite(&curv.mean, "mean curvature")?;
+    let (curv, auto, warnings) = estimate_welded(&welded.mesh, opts, ctx.index, &mut t)?;
     state.notes.extend(warnings.iter().cloned());
-    fits_f32(&curv.mean, "mean curvature", &welded.mesh.positions, opts)?;
     let factor = curv.normalization_factor;
     let scatter = |v: &[f64]| -> Vec<f64> { welded.remap.iter().map(|&w| v[w as usize]).collect() };
     let mean = scatter(&curv.mean);
-    let principal = if opts.curvature.principal
-        && curv.k1.len() == curv.mean.len()
-        && curv.k2.len() == curv.mean.len()
-    {
-        check_finite(&curv.k1, "k1")?;
-        check_finite(&curv.k2, "k2")?;
-        fits_f32(&curv.k1, "k1", &welded.mesh.positions, opts)?;
-        fits_f32(&curv.k2, "k2", &welded.mesh.positions, opts)?;
+    let principal = if checked_principal(&curv, &welded.mesh.positions, opts)? {
         Some((scatter(&curv.k1), scatter(&curv.k2)))
     } else {
         if opts.curvature.principal {
