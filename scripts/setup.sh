@@ -3,7 +3,8 @@
 #   Debian packages (glslang, Mesa lavapipe/llvmpipe, libusb for open3d, chromium for the
 #   browser test), the Rust crates (cargo fetch, locked), the Python venv (.venv, pinned in
 #   tests/python/requirements.lock), Blender's bpy venv (.venv-bpy, pinned in
-#   tests/python/requirements-bpy.lock) and the npm packages (tests/node, pinned in
+#   tests/python/requirements-bpy.lock), the Python package's venv (.venv-py, pinned in
+#   crates/python/requirements.lock) and the npm packages (tests/node, pinned in
 #   package-lock.json; playwright-core drives Debian's chromium and downloads no browser).
 # Usage: scripts/setup.sh [--rust-only]
 # Idempotent: steps whose result is already present are skipped. Fails loudly on any error.
@@ -64,6 +65,17 @@ if ! cmp -s tests/python/requirements-bpy.lock .venv-bpy/.installed-lock 2>/dev/
   cp tests/python/requirements-bpy.lock .venv-bpy/.installed-lock
 fi
 .venv-bpy/bin/python -c "import bpy" || { echo "setup: bpy does not import in .venv-bpy" >&2; exit 1; }
+
+log "Python package venv (.venv-py)"
+# The curvbake Python package's own venv (crates/python): maturin, numpy, ray, trimesh, pytest,
+# pinned in crates/python/requirements.lock (ray's pins differ from .venv's, so it is separate).
+if [[ ! -x .venv-py/bin/python ]]; then
+  python3 -m venv .venv-py
+fi
+if ! cmp -s crates/python/requirements.lock .venv-py/.installed-lock 2>/dev/null; then
+  .venv-py/bin/pip install -q --disable-pip-version-check -r crates/python/requirements.lock
+  cp crates/python/requirements.lock .venv-py/.installed-lock
+fi
 
 log "npm packages (tests/node)"
 if ! cmp -s tests/node/package-lock.json tests/node/node_modules/.installed-lock 2>/dev/null; then

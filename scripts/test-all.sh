@@ -2,7 +2,8 @@
 # Runs every curvbake test on a fresh machine: installs what is needed (scripts/setup.sh),
 # then the Rust unit/integration tests, the Node tests (glTF-Validator, three.js, Babylon.js,
 # glTF-Transform, gltfpack, the three.js example in Debian's chromium) and the Python tests
-# (trimesh, Blender's bpy in .venv-bpy, pymeshlab, open3d, libigl, wgpu/lavapipe, moderngl/llvmpipe).
+# (trimesh, Blender's bpy in .venv-bpy, pymeshlab, open3d, libigl, wgpu/lavapipe, moderngl/llvmpipe),
+# and the curvbake Python package (.venv-py: pip install and wheel; NumPy, trimesh, a local Ray cluster).
 # Nothing is skipped: a missing tool is a failure.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -36,4 +37,15 @@ if compgen -G "tests/python/test_*.py" >/dev/null; then
   echo "== python tests" >&2
   .venv/bin/python -m pytest -q tests/python
 fi
+# The Python package, installed the two ways users install it: `pip install crates/python`
+# (maturin from PyPI builds it) and a wheel from `maturin build`. No test collected (pytest's
+# exit code 5) fails the run like any other failure.
+echo "== python package: pip install crates/python, pytest crates/python/tests" >&2
+.venv-py/bin/pip install -q --disable-pip-version-check --force-reinstall --no-deps ./crates/python
+.venv-py/bin/python -m pytest -q crates/python/tests
+echo "== python package: maturin build (wheel), installed and tested" >&2
+rm -rf target/wheels
+.venv-py/bin/maturin build --release --locked -q -m crates/python/Cargo.toml -o target/wheels
+.venv-py/bin/pip install -q --disable-pip-version-check --force-reinstall --no-deps target/wheels/curvbake-*.whl
+.venv-py/bin/python -m pytest -q crates/python/tests/test_curvature.py crates/python/tests/test_trimesh.py
 echo "== all tests passed" >&2

@@ -228,15 +228,17 @@ pub fn bake_file(input: &Path, output: &Path, f: &Flags) -> JobResult<Value> {
         let obj = input
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("obj"));
-        curvbake::memory::check(curvbake::memory::load_need(m.len(), obj), &limit, "loading it")
-            .with_context(|| input_file.clone())
-            .map_err(kind(Kind::Resource))?;
-    } else if !input.exists() {
-        return Err((Kind::Io, Error::new(format!("{input_file}: no such file"))));
+        curvbake::memory::check(
+            curvbake::memory::load_need(m.len(), obj),
+            &limit,
+            "loading it",
+        )
+        .with_context(|| input_file.clone())
+        .map_err(kind(Kind::Resource))?;
     }
     let normals = obj_normals(f)?;
     let mut doc = curvbake::load::load_input_with(input, f.allow_external_uris, normals)
-        .map_err(kind(Kind::Input))?;
+        .map_err(kind(load_kind(input)))?;
     let held: usize = doc.buffers.iter().map(Vec::len).sum();
     let need = curvbake::memory::bake_need(&doc, opts.curvature.principal, opts.morph_targets)
         .saturating_add(held as u64);
@@ -275,6 +277,15 @@ pub fn bake_file(input: &Path, output: &Path, f: &Flags) -> JobResult<Value> {
     Ok(j)
 }
 
+/// A load failure is an input error, or an I/O one when the file is not there to read.
+fn load_kind(input: &Path) -> Kind {
+    if input.is_file() {
+        Kind::Input
+    } else {
+        Kind::Io
+    }
+}
+
 fn has_input_extension(p: &Path) -> bool {
     p.extension()
         .and_then(|e| e.to_str())
@@ -306,7 +317,12 @@ pub fn expand_inputs(args: &[PathBuf]) -> JobResult<Vec<PathBuf>> {
                 Error::new(format!("{}: no such file or folder", a.display())),
             ));
         };
-        out.extend(found.into_iter().filter(|p| !out.contains(p)).collect::<Vec<_>>());
+        out.extend(
+            found
+                .into_iter()
+                .filter(|p| !out.contains(p))
+                .collect::<Vec<_>>(),
+        );
     }
     Ok(out)
 }
@@ -357,7 +373,9 @@ pub fn bake_many(
     if f.report.is_some() {
         return Err((
             Kind::Usage,
-            Error::new("--report is per file; with --out-dir the --summary JSON has every file's result"),
+            Error::new(
+                "--report is per file; with --out-dir the --summary JSON has every file's result",
+            ),
         ));
     }
     bake_options(f)?;
@@ -378,15 +396,23 @@ pub fn bake_many(
             }
             let t = Instant::now();
             let r = match clash(k) {
-                Some(j) => Err((Kind::Usage, Error::new(format!(
+                Some(j) => Err((
+                    Kind::Usage,
+                    Error::new(format!(
                     "{}: its output {} is also the output of {}; bake them into different folders",
                     inputs[k].display(),
                     outputs[k].display(),
                     inputs[j].display()
-                )))),
+                )),
+                )),
                 None => bake_file(&inputs[k], &outputs[k], f),
             };
-            Some(summary_entry(&inputs[k], &outputs[k], &r, t.elapsed().as_secs_f64()))
+            Some(summary_entry(
+                &inputs[k],
+                &outputs[k],
+                &r,
+                t.elapsed().as_secs_f64(),
+            ))
         })
         .collect();
     Ok(entries.into_iter().flatten().collect())
@@ -394,10 +420,8 @@ pub fn bake_many(
 
 /// `curvbake inspect FILE`'s text.
 pub fn inspect(path: &Path, allow_external_uris: bool) -> JobResult<String> {
-    if !path.exists() {
-        return Err((Kind::Io, Error::new(format!("{}: no such file", path.display()))));
-    }
-    let doc = curvbake::load::load_input(path, allow_external_uris).map_err(kind(Kind::Input))?;
+    let doc =
+        curvbake::load::load_input(path, allow_external_uris).map_err(kind(load_kind(path)))?;
     curvbake::inspect::render(&doc)
         .with_context(|| path.display())
         .map_err(kind(Kind::Input))
@@ -458,11 +482,8 @@ pub fn calibrate(input: &Path, output: Option<&Path>, c: &CalibrateFlags) -> Job
         o.radii = c.radii.clone();
     }
     let name = input.display().to_string();
-    if !input.exists() {
-        return Err((Kind::Io, Error::new(format!("{name}: no such file"))));
-    }
-    let doc = curvbake::load::load_input(input, c.allow_external_uris)
-        .map_err(kind(Kind::Input))?;
+    let doc =
+        curvbake::load::load_input(input, c.allow_external_uris).map_err(kind(load_kind(input)))?;
     let req = calibrate::requests(&doc.json, &c.materials, effects)
         .with_context(|| name.clone())
         .map_err(kind(Kind::Usage))?;

@@ -95,7 +95,6 @@ fn curvature<'py>(
     info.set_item("reordered", c.reordered)?;
     info.set_item("normalization_factor", c.normalization_factor)?;
     info.set_item("warnings", c.warnings.clone())?;
-    info.set_item("auto", c.auto.as_ref().map(|a| format!("{a:?}")))?;
     info.set_item("positions_address", address)?;
     let mean = c.mean.into_pyarray(py);
     let none = || py.None().into_bound(py);
@@ -137,7 +136,10 @@ fn opt_list(v: &Bound<'_, PyAny>) -> PyResult<Vec<String>> {
 }
 
 /// The keyword options of `bake`/`bake_many` as the CLI's flags (underscores for dashes).
-fn flags_from(py: Python<'_>, options: Option<&Bound<'_, PyDict>>) -> PyResult<(Flags, Option<usize>)> {
+fn flags_from(
+    py: Python<'_>,
+    options: Option<&Bound<'_, PyDict>>,
+) -> PyResult<(Flags, Option<usize>)> {
     let mut f = Flags::default();
     let mut threads = None;
     let Some(options) = options else {
@@ -283,6 +285,12 @@ fn calibrate<'py>(
     json_to_py(py, &r.map_err(|e| to_pyerr(py, e))?)
 }
 
+/// The input files `bake_many` bakes for `inputs` (files, folders' .gltf/.glb/.obj files).
+#[pyfunction]
+fn expand_inputs(py: Python<'_>, inputs: Vec<PathBuf>) -> PyResult<Vec<PathBuf>> {
+    job::expand_inputs(&inputs).map_err(|e| to_pyerr(py, e))
+}
+
 /// The output path `bake_many` gives `input` in `out_dir`.
 #[pyfunction]
 fn output_for(input: PathBuf, out_dir: PathBuf) -> PathBuf {
@@ -298,6 +306,7 @@ fn _curvbake(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(shader, m)?)?;
     m.add_function(wrap_pyfunction!(calibrate, m)?)?;
     m.add_function(wrap_pyfunction!(output_for, m)?)?;
+    m.add_function(wrap_pyfunction!(expand_inputs, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }
