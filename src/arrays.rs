@@ -46,6 +46,8 @@ pub struct ArrayCurvature {
     pub welded_vertices: usize,
     /// Whether the vertex-order pass renumbered the welded mesh.
     pub reordered: bool,
+    /// Seconds spent in the estimate itself (topology and estimator), for overhead measurements.
+    pub estimate_seconds: f64,
 }
 
 /// What [`curvature`] refuses as input, for front ends that report bad arrays apart from
@@ -118,6 +120,7 @@ pub fn curvature(
         warnings,
         welded_vertices: welded.mesh.positions.len(),
         reordered,
+        estimate_seconds: t.estimate,
     })
 }
 

@@ -25,7 +25,13 @@ impl<T: numpy::Element + Copy> Source<'_, T, [T; 3]> {
     /// through numpy's view (any strides) into a buffer handed over to the library.
     pub fn rows(&mut self) -> Cow<'_, [[T; 3]]> {
         match self {
-            Source::Array(a) => match a.as_slice().ok().map(<[T]>::as_chunks::<3>) {
+            // `as_slice` also accepts F-ordered memory: only C order is rows of 3.
+            Source::Array(a) => match a
+                .is_c_contiguous()
+                .then(|| a.as_slice().ok())
+                .flatten()
+                .map(<[T]>::as_chunks::<3>)
+            {
                 Some((rows, [])) => Cow::Borrowed(rows),
                 _ => Cow::Owned(
                     a.as_array()

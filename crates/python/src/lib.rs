@@ -93,6 +93,7 @@ fn curvature<'py>(
     let info = PyDict::new(py);
     info.set_item("welded_vertices", c.welded_vertices)?;
     info.set_item("reordered", c.reordered)?;
+    info.set_item("estimate_seconds", c.estimate_seconds)?;
     info.set_item("normalization_factor", c.normalization_factor)?;
     info.set_item("warnings", c.warnings.clone())?;
     info.set_item("positions_address", address)?;

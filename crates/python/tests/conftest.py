@@ -38,8 +38,8 @@ def cli_error_line(r: subprocess.CompletedProcess) -> str:
     return lines[-1][len("curvbake: error: "):]
 
 
-def write_glb(path, vertices, faces) -> None:
-    """One mesh, one node, one primitive: POSITION float32 + uint32 indices."""
+def write_glb(path, vertices, faces, material=False) -> None:
+    """One mesh, one node, one primitive: POSITION float32 + uint32 indices (and one material)."""
     v = np.ascontiguousarray(vertices, dtype=np.float32)
     f = np.ascontiguousarray(faces, dtype=np.uint32)
     vb, ib = v.tobytes(), f.tobytes()
@@ -61,6 +61,9 @@ def write_glb(path, vertices, faces) -> None:
             {"bufferView": 1, "componentType": 5125, "count": f.size, "type": "SCALAR"},
         ],
     }
+    if material:
+        doc["materials"] = [{"name": "M"}]
+        doc["meshes"][0]["primitives"][0]["material"] = 0
     js = pad(json.dumps(doc).encode(), b" ")
     bin_ = pad(vb) + ib
     out = struct.pack("<III", 0x46546C67, 2, 12 + 8 + len(js) + 8 + len(bin_))

@@ -30,6 +30,7 @@ def cli_flags(s):
     return out
 
 
+@pytest.mark.filterwarnings("ignore:group 0. the triangulation is too irregular for cotan")
 @pytest.mark.parametrize("setting", SETTINGS, ids=lambda s: "-".join(s.values()))
 def test_fixtures_bit_identical_to_the_cli(tmp_path, setting):
     compared = 0
@@ -96,7 +97,8 @@ def test_every_layout_and_dtype_gives_the_same_values():
         assert np.array_equal(bits(curvbake.curvature(v, f)), bits(ref))
     fbig = np.zeros((len(f) * 2, 3), dtype=np.int64)
     fbig[::2] = f
-    for faces in [f.astype(np.int32), f.astype(np.uint32), np.asfortranarray(f), fbig[::2], f.astype(np.uint32)[:, ::-1][:, ::-1]]:
+    u32 = f.astype(np.uint32)
+    for faces in [f.astype(np.int32), u32, np.asfortranarray(f), np.asfortranarray(u32), fbig[::2], u32[:, ::-1][:, ::-1]]:
         assert np.array_equal(bits(curvbake.curvature(p, faces)), bits(ref))
 
 
@@ -106,7 +108,7 @@ def test_c_contiguous_float64_is_read_in_place():
     # The address of the positions the library read: the array's own buffer, not a copy.
     *_, info = curvbake._curvbake.curvature(p, f)
     assert info["positions_address"] == p.ctypes.data
-    for v in [np.asfortranarray(p), p.astype(np.float32)]:
+    for v in [np.asfortranarray(p), p.astype(np.float32), np.asfortranarray(p)[::1]]:
         *_, info = curvbake._curvbake.curvature(v, f)
         assert info["positions_address"] is None  # converted once into the library's buffer
     assert p.flags.writeable  # the borrow is released

@@ -115,7 +115,7 @@ def test_inspect_and_shader_are_the_cli_output(tmp_path):
 def test_calibrate_is_the_cli_profile(tmp_path):
     src = tmp_path / "s.glb"
     p, f = uv_sphere(1.0, 24, 12)
-    write_glb(src, p, f)
+    write_glb(src, p, f, material=True)
     cli = tmp_path / "cli.json"
     run_cli("calibrate", src, "-o", cli, "--rays", "16", "--effects", "ambient-attenuation", "-q")
     py = tmp_path / "py.json"

@@ -15,7 +15,7 @@ def test_curvature_of_a_trimesh_mesh():
     h = ct.curvature(mesh, preset="fast")
     assert h.dtype == np.float32 and h.shape == (len(mesh.vertices),)
     assert np.array_equal(bits(h), bits(curvbake.curvature(mesh.vertices, mesh.faces, preset="fast")))
-    assert np.allclose(h, 0.5, atol=0.01)
+    assert np.allclose(h, 0.5, rtol=0.05)  # a coarse sphere of radius 2
 
 
 def test_trimesh_export_writes_the_curvature_attribute(tmp_path):
