@@ -88,8 +88,9 @@ def bake(input: PathLike, output: PathLike, **options: Any) -> dict:
     ``pack=`` (``"custom"``, ``"texcoord:1"``, ``"color:r"``, ``"color1"``, ``"portable"``),
     ``principal=True``, ``morph_targets=True``, ``weld_tolerance=``, ``space=``, ``obj_normals=``,
     ``obj_crease_angle=``, ``effects=`` (a list or comma-separated string), ``material=`` (a name or
-    index, or a list), ``max_memory=`` (``"8G"`` or bytes), ``report=`` (a path for the JSON
-    report), ``allow_external_uris=True``, ``overwrite_input=True``; and ``threads=``.
+    index, or a list), ``profile=`` (a profile file, or the dict :func:`calibrate` returns),
+    ``max_memory=`` (``"8G"`` or bytes), ``report=`` (a path for the JSON report),
+    ``allow_external_uris=True``, ``overwrite_input=True``; and ``threads=``.
 
     The output is written atomically (nothing is written on error). Returns the report (the JSON
     ``--report`` writes: per primitive counts, fallbacks, value statistics, timings; plus
@@ -109,7 +110,7 @@ def bake_many(inputs: Iterable[PathLike], out_dir: PathLike, **options: Any) -> 
     Returns one entry per input, the entries of the CLI's ``--summary`` JSON: ``input``,
     ``output``, ``status`` (``"ok"`` or ``"failed"``), ``baked``/``skipped`` primitive counts and
     ``warnings``, or ``error`` (the CLI's message) and ``kind`` (``"input"``, ``"resource"``,
-    ``"usage"``, ``"io"``); ``seconds``. Raises only for a problem with the call itself (bad
+    ``"usage"``, ``"io"``, ``"resource_limit"``); ``seconds``. Raises only for a problem with the call itself (bad
     options, a missing input, an unwritable ``out_dir``); Ctrl-C stops before the next file.
     """
     return _curvbake.bake_many([os.fspath(p) for p in inputs], os.fspath(out_dir), **options)
@@ -123,7 +124,7 @@ def inspect(path: PathLike, *, allow_external_uris: bool = False) -> str:
 
 def calibrate(
     input: PathLike,
-    output: Optional[PathLike] = None,
+    output: PathLike,
     *,
     effects: Union[str, Iterable[str]] = "diffuse-gain,ambient-attenuation",
     material: Union[None, str, Iterable[str]] = None,
@@ -137,15 +138,17 @@ def calibrate(
     threads: Optional[int] = None,
 ) -> dict:
     """Fits the lighting model per material against ray-traced references, as ``curvbake
-    calibrate INPUT -o OUTPUT``; returns the profile (and writes it to ``output`` when given), which
-    ``bake(..., profile=...)`` with the CLI accepts."""
+    calibrate INPUT -o OUTPUT``: writes the profile to ``output`` and returns it (a dict), which
+    ``bake(..., profile=output)`` (or ``profile=`` the dict) accepts. Options as the CLI's flags:
+    ``material=`` names or indices, ``radius=`` candidate radii (fractions of the diagonal),
+    ``rays=``, ``ao_distance=``, ``albedo=``, ``seed=``."""
     if not isinstance(effects, str):
         effects = ",".join(effects)
     mats = [material] if isinstance(material, str) else [str(m) for m in (material or [])]
     radii = [radius] if isinstance(radius, (int, float)) else list(radius or [])
     return _curvbake.calibrate(
         os.fspath(input),
-        None if output is None else os.fspath(output),
+        os.fspath(output),
         effects,
         mats,
         [float(r) for r in radii],

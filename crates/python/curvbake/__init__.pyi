@@ -51,7 +51,7 @@ def bake_many(inputs: Iterable[PathLike], out_dir: PathLike, **options: Any) -> 
 def inspect(path: PathLike, *, allow_external_uris: bool = ...) -> str: ...
 def calibrate(
     input: PathLike,
-    output: Optional[PathLike] = ...,
+    output: PathLike,
     *,
     effects: Union[str, Iterable[str]] = ...,
     material: Union[None, str, Iterable[str]] = ...,

@@ -1,44 +1,22 @@
-//! The file-level calls the package makes (bake one file, bake many, inspect, calibrate,
-//! shader), in one place. The options are the `curvbake bake` flags, parsed with the
-//! library's own parsers (`FromStr` of `Method`, `Normalize`, `Pack`, `SpaceMode`, ...) so
-//! errors read as the CLI's. Until the library's whole-job API (`curvbake::job`) is on main
-//! these compose the library's stages as `curvbake bake` does (load, memory checks, effects,
-//! bake, atomic write); then they become calls to it.
+//! The file-level calls the package makes, one library call each ([`curvbake::job`]): the
+//! keyword options (the `curvbake bake` flags, `_` for `-`) become the library's typed
+//! [`BakeSettings`], parsed by the library's own `FromStr`s so errors read as the CLI's.
 
 use crate::run::Cancel;
-use curvbake::bake::{self, BakeOptions, Report};
-use curvbake::curvature::{Method, Neighborhood, Normalize, Preset};
-use curvbake::gltf::materials;
+use curvbake::curvature::flags::{self, CurvatureFlags};
+use curvbake::curvature::{Neighborhood, Options, Preset};
 use curvbake::gltf::pack::Pack;
-use curvbake::gltf::write::{self, WriteOptions};
-use curvbake::lighting::calibrate::{self, CalibrateOptions};
+use curvbake::job::batch::{self, BatchSummary, FileOutcome};
+use curvbake::job::{self, BakeJob, BakeSettings, CalibrateJob, EffectsChoice, Profile, ShaderJob};
+use curvbake::lighting::calibrate::CalibrateOptions;
+use curvbake::memory::Limit;
 use curvbake::obj::ObjNormals;
-use curvbake::shading::{effects::Effects, snippet, Language};
-use curvbake::{Context, Error};
+use curvbake::shading::effects::Effects;
+use curvbake::{Context, Error, ErrorKind, Result};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
+use std::str::FromStr;
 use std::time::Instant;
-
-/// What kind of failure an error is (the package's exception classes).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Kind {
-    /// The input file is invalid or unsupported.
-    Input,
-    /// The bake would need more memory than allowed.
-    Resource,
-    /// An option or argument is wrong.
-    Usage,
-    /// Reading or writing a file failed.
-    Io,
-}
-
-/// An error with its kind; the message is the CLI's one line.
-pub type Failure = (Kind, Error);
-pub type JobResult<T> = std::result::Result<T, Failure>;
-
-fn kind(k: Kind) -> impl FnOnce(Error) -> Failure {
-    move |e| (k, e)
-}
 
 /// The `bake` flags a call gave, as the CLI spells them (`None`/empty: the CLI's default).
 #[derive(Debug, Clone, Default)]
@@ -64,379 +42,201 @@ pub struct Flags {
     pub overwrite_input: bool,
     pub effects: Option<String>,
     pub materials: Vec<String>,
+    /// A profile file (`--profile`) or its JSON.
+    pub profile: Option<Profile>,
     pub max_memory: Option<String>,
-    pub report: Option<PathBuf>,
 }
 
-/// The curvature options of `preset` with `method`, `normalize` and `principal` applied, as
-/// the CLI's flags apply them (the arrays entry's options).
-pub fn curvature_options(
-    preset: &str,
-    method: Option<&str>,
-    normalize: Option<&str>,
-    principal: bool,
-) -> JobResult<curvbake::curvature::Options> {
-    let flags = Flags {
-        preset: Some(preset.into()),
-        method: method.map(Into::into),
-        normalize: normalize.map(Into::into),
-        principal,
-        ..Flags::default()
-    };
-    Ok(bake_options(&flags)?.curvature)
+/// `s` parsed by `T`'s `FromStr`; a failure is a usage error (a bad option value).
+fn parse<T: FromStr<Err = Error>>(s: Option<&str>) -> Result<Option<T>> {
+    s.map(|s| s.parse::<T>().map_err(|e| e.into_kind(ErrorKind::Usage)))
+        .transpose()
 }
 
-/// The bake options the flags stand for (preset first, then each given flag).
-pub fn bake_options(f: &Flags) -> JobResult<BakeOptions> {
-    let usage = kind(Kind::Usage);
-    let name = f.preset.as_deref().unwrap_or("auto");
-    let preset = Preset::parse(name).ok_or_else(|| {
-        usage(Error::new(format!(
-            "--preset must be auto, fast, balanced or accurate, got '{name}'"
-        )))
-    })?;
-    let mut o = preset.options();
-    if let Some(m) = &f.method {
-        o.method = m.parse::<Method>().map_err(kind(Kind::Usage))?;
-    }
-    let hood = match (f.rings, f.radius, f.radius_edges) {
+/// The curvature aspects and preset the flags fix.
+fn curvature_flags(f: &Flags) -> Result<(Preset, CurvatureFlags)> {
+    let preset = parse::<Preset>(f.preset.as_deref())?.unwrap_or_default();
+    let neighborhood = match (f.rings, f.radius, f.radius_edges) {
         (Some(k), _, _) => Some(Neighborhood::Rings(k)),
         (_, Some(r), _) => Some(Neighborhood::Radius(r)),
         (_, _, Some(x)) => Some(Neighborhood::RadiusEdges(x)),
         _ => None,
     };
-    if let Some(d) = f.degree.filter(|d| !(2..=4).contains(d)) {
-        return Err(kind(Kind::Usage)(Error::new(format!(
-            "--degree must be 2 (quadric), 3 (cubic jet) or 4 (quartic jet), got {d}"
-        ))));
+    let c = CurvatureFlags {
+        method: parse(f.method.as_deref())?,
+        neighborhood,
+        degree: f.degree,
+        smooth: f.smooth,
+        normalize: parse(f.normalize.as_deref())?,
+        principal: f.principal,
+    };
+    Ok((preset, c))
+}
+
+/// The curvature options of `curvbake.curvature(...)`: preset, method, normalisation and
+/// principal resolved as the bake resolves its flags (a custom-attribute bake).
+pub fn curvature_options(f: &Flags) -> Result<Options> {
+    let (preset, c) = curvature_flags(f)?;
+    flags::resolve(preset, &c, &Pack::Custom)
+}
+
+/// `--effects`: `auto`, or a non-empty comma list.
+fn effects_choice(list: &str) -> Result<EffectsChoice> {
+    if list.trim() == "auto" {
+        return Ok(EffectsChoice::Auto);
     }
-    match o.auto.as_mut() {
-        Some(auto) => {
-            auto.neighborhood = hood.or(auto.neighborhood);
-            auto.degree = f.degree.or(auto.degree);
-            auto.smoothing = f.smooth.or(auto.smoothing);
-        }
-        None => {
-            o.neighborhood = hood.unwrap_or(o.neighborhood);
-            o.degree = f.degree.unwrap_or(o.degree);
-            o.smoothing.iterations = f.smooth.unwrap_or(o.smoothing.iterations);
-        }
+    let e = Effects::from_list(list)
+        .context("--effects")
+        .map_err(|e| e.into_kind(ErrorKind::Usage))?;
+    if e.is_empty() {
+        return Err(Error::usage(format!("--effects '{list}' names no effect")));
     }
-    if let Some(auto) = o.auto {
-        o.neighborhood = auto.neighborhood.unwrap_or(o.neighborhood);
-        o.degree = auto.degree.unwrap_or(o.degree);
-        o.smoothing.iterations = auto.smoothing.unwrap_or(o.smoothing.iterations);
-    }
-    if let Some(n) = &f.normalize {
-        o.normalize = n.parse::<Normalize>().map_err(kind(Kind::Usage))?;
-    }
-    o.principal = f.principal;
-    let pack = f
-        .pack
-        .as_deref()
-        .unwrap_or("custom")
-        .parse::<Pack>()
-        .map_err(kind(Kind::Usage))?;
-    if pack.scale_free() && f.normalize.is_none() {
-        o.normalize = Normalize::BBox;
-    }
-    o.validate().map_err(kind(Kind::Usage))?;
-    let weld_tolerance = f.weld_tolerance.unwrap_or(0.0);
-    if !(weld_tolerance.is_finite() && weld_tolerance >= 0.0) {
-        return Err((
-            Kind::Usage,
-            Error::new("--weld-tolerance must be finite and >= 0"),
-        ));
-    }
-    Ok(BakeOptions {
-        curvature: o,
-        preset_name: preset.name().to_string(),
-        attribute: f.attribute.clone().unwrap_or_else(|| "_CURVATURE".into()),
-        pack,
+    Ok(EffectsChoice::Set(e))
+}
+
+/// The library's bake settings the flags stand for (the job checks them when it starts).
+pub fn settings(f: &Flags) -> Result<BakeSettings> {
+    let (preset, curvature) = curvature_flags(f)?;
+    let d = BakeSettings::default();
+    let obj_normals = match parse::<ObjNormals>(f.obj_normals.as_deref())?.unwrap_or_default() {
+        ObjNormals::Auto { crease_degrees } => ObjNormals::Auto {
+            crease_degrees: f.obj_crease_angle.unwrap_or(crease_degrees),
+        },
+        ObjNormals::None => ObjNormals::None,
+    };
+    let max_memory = match &f.max_memory {
+        Some(s) => Some(Limit {
+            bytes: curvbake::memory::parse_size(s).map_err(|e| e.context("--max-memory"))?,
+            source: "--max-memory".into(),
+        }),
+        None => None,
+    };
+    Ok(BakeSettings {
+        preset,
+        curvature,
+        attribute: f.attribute.clone().unwrap_or(d.attribute),
+        pack: parse(f.pack.as_deref())?.unwrap_or(d.pack),
+        replace_vertex_colors: f.replace_vertex_colors,
         morph_targets: f.morph_targets,
-        weld_tolerance,
-        space: f
-            .space
-            .as_deref()
-            .unwrap_or("world")
-            .parse()
-            .map_err(kind(Kind::Usage))?,
-        replace_colors: f.replace_vertex_colors,
+        weld_tolerance: f.weld_tolerance.unwrap_or(d.weld_tolerance),
+        space: parse(f.space.as_deref())?.unwrap_or(d.space),
+        obj_normals,
+        allow_external_uris: f.allow_external_uris,
+        overwrite_input: f.overwrite_input,
+        effects: f.effects.as_deref().map(effects_choice).transpose()?,
+        materials: f.materials.clone(),
+        profile: f.profile.clone(),
+        max_memory,
     })
 }
 
-fn obj_normals(f: &Flags) -> JobResult<ObjNormals> {
-    let crease = f
-        .obj_crease_angle
-        .unwrap_or(curvbake::obj::DEFAULT_CREASE_DEGREES);
-    if !(crease.is_finite() && (0.0..=180.0).contains(&crease)) {
-        return Err((
-            Kind::Usage,
-            Error::new(format!(
-                "--obj-crease-angle must be in [0, 180] degrees, got {crease}"
-            )),
-        ));
-    }
-    match f.obj_normals.as_deref().unwrap_or("auto") {
-        "none" => Ok(ObjNormals::None),
-        "auto" => Ok(ObjNormals::Auto {
-            crease_degrees: crease,
-        }),
-        o => Err((
-            Kind::Usage,
-            Error::new(format!("--obj-normals must be auto or none, got '{o}'")),
-        )),
-    }
-}
-
-/// Writes `--effects` (a list; `auto` is calibrated, see `calibrate`) on the selected materials.
-fn apply_effects(doc: &mut curvbake::gltf::Document, f: &Flags) -> curvbake::Result<Vec<usize>> {
-    let mut changed = Vec::new();
-    match &f.effects {
-        Some(list) if list.trim() == "auto" => {
-            return Err(Error::new(
-                "effects='auto' (calibrated effects) is not available from Python yet: run calibrate() and pass its profile to the CLI",
-            ))
-        }
-        Some(list) => {
-            let e = Effects::from_list(list).context("--effects")?;
-            if e.is_empty() {
-                return Err(Error::new(format!("--effects '{list}' names no effect")));
-            }
-            for i in materials::select(&doc.json, &f.materials)? {
-                materials::set_effects(&mut doc.json, i, &e)?;
-                changed.push(i);
-            }
-        }
-        None if !f.materials.is_empty() => {
-            return Err(Error::new("--material needs --effects or --profile"))
-        }
-        None => {}
-    }
-    Ok(changed)
-}
-
-/// Bakes `input` into `output` (atomic write; nothing written on error) as `curvbake bake
-/// INPUT -o OUTPUT` with the flags does; returns the report JSON (the `--report` content).
-pub fn bake_file(input: &Path, output: &Path, f: &Flags) -> JobResult<Value> {
-    let start = Instant::now();
-    let opts = bake_options(f)?;
-    write::Format::from_path(output).map_err(kind(Kind::Usage))?;
-    let input_file = input.display().to_string();
-    let limit = curvbake::memory::limit(f.max_memory.as_deref()).map_err(kind(Kind::Usage))?;
-    if let Ok(m) = std::fs::metadata(input) {
-        let obj = input
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("obj"));
-        curvbake::memory::check(
-            curvbake::memory::load_need(m.len(), obj),
-            &limit,
-            "loading it",
-        )
-        .with_context(|| input_file.clone())
-        .map_err(kind(Kind::Resource))?;
-    }
-    let normals = obj_normals(f)?;
-    let mut doc = curvbake::load::load_input_with(input, f.allow_external_uris, normals)
-        .map_err(kind(load_kind(input)))?;
-    let held: usize = doc.buffers.iter().map(Vec::len).sum();
-    let need = curvbake::memory::bake_need(&doc, opts.curvature.principal, opts.morph_targets)
-        .saturating_add(held as u64);
-    curvbake::memory::check(need, &limit, "the bake")
-        .with_context(|| input_file.clone())
-        .map_err(kind(Kind::Resource))?;
-    let changed = apply_effects(&mut doc, f)
-        .with_context(|| input_file.clone())
-        .map_err(kind(Kind::Usage))?;
-    let mut report: Report = bake::bake(&mut doc, &opts, &mut |_, _| {})
-        .with_context(|| input_file.clone())
-        .map_err(kind(Kind::Input))?;
-    let mut protected = vec![input.to_path_buf()];
-    protected.extend(write::referenced_files(&doc));
-    let wo = WriteOptions {
-        overwrite_input: f.overwrite_input,
-        protected,
-    };
-    let mut plan = write::prepare(&doc, output, &wo).map_err(kind(Kind::Io))?;
-    report.notes.extend(plan.notes.clone());
-    let mut j = report.to_json();
-    j["input"] = json!(input_file);
+/// A bake's report as the package returns it: the `--report` JSON's per-primitive content,
+/// with `input`, `output` and the `baked`/`skipped` counts.
+fn report_json(r: &curvbake::bake::Report, input: &Path, output: &Path) -> Value {
+    let mut j = r.to_json();
+    j["input"] = json!(input.display().to_string());
     j["output"] = json!(output.display().to_string());
-    j["materials_set"] = json!(changed);
-    j["seconds_total"] = json!(start.elapsed().as_secs_f64());
-    if let Some(rp) = &f.report {
-        let mut text = serde_json::to_vec_pretty(&j).map_err(|e| (Kind::Io, e.into()))?;
-        text.push(b'\n');
-        plan.add_file(rp, "--report", text)
-            .with_context(|| format!("--report {}", rp.display()))
-            .map_err(kind(Kind::Io))?;
-    }
-    plan.commit().map_err(kind(Kind::Io))?;
-    j["baked"] = json!(report.baked());
-    j["skipped"] = json!(report.primitives.len() - report.baked());
-    Ok(j)
+    j["baked"] = json!(r.baked());
+    j["skipped"] = json!(r.primitives.len() - r.baked());
+    j
 }
 
-/// A load failure is an input error, or an I/O one when the file is not there to read.
-fn load_kind(input: &Path) -> Kind {
-    if input.is_file() {
-        Kind::Input
-    } else {
-        Kind::Io
-    }
-}
-
-fn has_input_extension(p: &Path) -> bool {
-    p.extension()
-        .and_then(|e| e.to_str())
-        .is_some_and(|e| ["gltf", "glb", "obj"].contains(&e.to_ascii_lowercase().as_str()))
-}
-
-/// Files and folders (their .gltf/.glb/.obj files, sorted) -> input files, each once.
-pub fn expand_inputs(args: &[PathBuf]) -> JobResult<Vec<PathBuf>> {
-    let mut out: Vec<PathBuf> = Vec::new();
-    for a in args {
-        let found: Vec<PathBuf> = if a.is_dir() {
-            let rd = std::fs::read_dir(a).map_err(|e| {
-                (
-                    Kind::Io,
-                    Error::new(format!("{}: cannot list: {e}", a.display())),
-                )
-            })?;
-            let mut v: Vec<PathBuf> = rd
-                .filter_map(|e| e.ok().map(|e| e.path()))
-                .filter(|p| p.is_file() && has_input_extension(p))
-                .collect();
-            v.sort();
-            v
-        } else if a.is_file() {
-            vec![a.clone()]
-        } else {
-            return Err((
-                Kind::Io,
-                Error::new(format!("{}: no such file or folder", a.display())),
-            ));
-        };
-        out.extend(
-            found
-                .into_iter()
-                .filter(|p| !out.contains(p))
-                .collect::<Vec<_>>(),
-        );
-    }
-    Ok(out)
-}
-
-/// Output path of `input` in `out_dir`: `<stem>.gltf` for a .gltf input, `<stem>.glb` otherwise.
-pub fn output_for(input: &Path, out_dir: &Path) -> PathBuf {
-    let stem = input.file_stem().unwrap_or_default().to_string_lossy();
-    let ext = match input.extension().and_then(|e| e.to_str()) {
-        Some(e) if e.eq_ignore_ascii_case("gltf") => "gltf",
-        _ => "glb",
+/// `curvbake bake INPUT -o OUTPUT [--report R]` ([`job::bake_file`]).
+pub fn bake_file(input: &Path, output: &Path, report: Option<PathBuf>, f: &Flags) -> Result<Value> {
+    let job = BakeJob {
+        input: input.to_path_buf(),
+        output: output.to_path_buf(),
+        report,
+        settings: settings(f)?,
     };
-    out_dir.join(format!("{stem}.{ext}"))
+    let r = job::bake_file(&job, &mut |_, _| {})?;
+    Ok(report_json(&r, input, output))
 }
 
-/// One file of a batch: the summary entry `curvbake bake --out-dir --summary` writes.
-pub fn summary_entry(input: &Path, output: &Path, r: &JobResult<Value>, secs: f64) -> Value {
-    let mut e = json!({
-        "input": input.display().to_string(),
-        "output": output.display().to_string(),
-        "seconds": secs,
-    });
-    match r {
-        Ok(rep) => {
-            e["status"] = json!("ok");
-            e["baked"] = rep["baked"].clone();
-            e["skipped"] = rep["skipped"].clone();
-            e["warnings"] = rep["warnings"].clone();
-        }
-        Err((k, err)) => {
-            e["status"] = json!("failed");
-            e["error"] = json!(err.to_string());
-            e["kind"] = json!(format!("{k:?}").to_lowercase());
-            e.as_object_mut().map(|o| o.shift_remove("output"));
-        }
-    }
-    e
-}
-
-/// Bakes every input into `out_dir` in parallel (the current rayon pool), each file alone (a
-/// failure is its entry, the others go on); files not started when `cancel` is set are left.
+/// `curvbake bake INPUT... --out-dir DIR`: the summary's entries (with each failure's `kind`).
+///
+/// The files are baked as [`batch::run_batch`] bakes them (settings checked and inputs
+/// expanded first, one [`job::bake_file`] per file in parallel, outputs named by
+/// [`batch::output_for`], two inputs with one output both failing), in this loop so that a
+/// file not yet started when `cancel` is set is left out.
 pub fn bake_many(
     inputs: &[PathBuf],
     out_dir: &Path,
     f: &Flags,
     cancel: &Cancel,
-) -> JobResult<Vec<Value>> {
+) -> Result<Vec<Value>> {
     use rayon::prelude::*;
-    if f.report.is_some() {
-        return Err((
-            Kind::Usage,
-            Error::new(
-                "--report is per file; with --out-dir the --summary JSON has every file's result",
-            ),
-        ));
-    }
-    bake_options(f)?;
-    let inputs = expand_inputs(inputs)?;
-    std::fs::create_dir_all(out_dir).map_err(|e| {
-        (
-            Kind::Io,
-            Error::new(format!("--out-dir {}: {e}", out_dir.display())),
-        )
-    })?;
-    let outputs: Vec<PathBuf> = inputs.iter().map(|i| output_for(i, out_dir)).collect();
+    let start = Instant::now();
+    let settings = settings(f)?;
+    settings.options()?;
+    let inputs = batch::expand_inputs(inputs)?;
+    std::fs::create_dir_all(out_dir)
+        .map_err(|e| Error::io(format!("--out-dir {}: {e}", out_dir.display())))?;
+    let outputs: Vec<PathBuf> = inputs
+        .iter()
+        .map(|i| batch::output_for(i, out_dir))
+        .collect();
     let clash = |k: usize| (0..outputs.len()).find(|&j| j != k && outputs[j] == outputs[k]);
-    let entries: Vec<Option<Value>> = (0..inputs.len())
+    let files: Vec<FileOutcome> = (0..inputs.len())
         .into_par_iter()
+        .filter(|_| !cancel.requested())
         .map(|k| {
-            if cancel.requested() {
-                return None;
-            }
             let t = Instant::now();
-            let r = match clash(k) {
-                Some(j) => Err((
-                    Kind::Usage,
-                    Error::new(format!(
+            let result = match clash(k) {
+                Some(j) => Err(Error::usage(format!(
                     "{}: its output {} is also the output of {}; bake them into different folders",
                     inputs[k].display(),
                     outputs[k].display(),
                     inputs[j].display()
-                )),
-                )),
-                None => bake_file(&inputs[k], &outputs[k], f),
+                ))),
+                None => job::bake_file(
+                    &BakeJob {
+                        input: inputs[k].clone(),
+                        output: outputs[k].clone(),
+                        report: None,
+                        settings: settings.clone(),
+                    },
+                    &mut |_, _| {},
+                ),
             };
-            Some(summary_entry(
-                &inputs[k],
-                &outputs[k],
-                &r,
-                t.elapsed().as_secs_f64(),
-            ))
+            FileOutcome {
+                input: inputs[k].clone(),
+                output: outputs[k].clone(),
+                seconds: t.elapsed().as_secs_f64(),
+                result,
+            }
         })
         .collect();
-    Ok(entries.into_iter().flatten().collect())
+    let summary = BatchSummary {
+        files,
+        seconds_total: start.elapsed().as_secs_f64(),
+    };
+    let json = summary.to_json();
+    let mut entries = json["files"].as_array().cloned().unwrap_or_default();
+    for (e, f) in entries.iter_mut().zip(&summary.files) {
+        if let Err(err) = &f.result {
+            e["kind"] = json!(err.kind().name());
+        }
+    }
+    Ok(entries)
 }
 
 /// `curvbake inspect FILE`'s text.
-pub fn inspect(path: &Path, allow_external_uris: bool) -> JobResult<String> {
-    let doc =
-        curvbake::load::load_input(path, allow_external_uris).map_err(kind(load_kind(path)))?;
-    curvbake::inspect::render(&doc)
-        .with_context(|| path.display())
-        .map_err(kind(Kind::Input))
+pub fn inspect(path: &Path, allow_external_uris: bool) -> Result<String> {
+    job::inspect_file(path, allow_external_uris)
 }
 
 /// `curvbake shader --lang LANG --effects LIST`'s snippet.
-pub fn shader(lang: &str, effects: &str) -> JobResult<String> {
-    let lang = Language::parse(lang).map_err(kind(Kind::Usage))?;
-    let e = Effects::from_list(effects)
+pub fn shader(lang: &str, effects: &str) -> Result<String> {
+    let lang =
+        curvbake::shading::Language::parse(lang).map_err(|e| e.into_kind(ErrorKind::Usage))?;
+    let effects = Effects::from_list(effects)
         .context("--effects")
-        .map_err(kind(Kind::Usage))?;
-    Ok(snippet::emit(lang, &e))
+        .map_err(|e| e.into_kind(ErrorKind::Usage))?;
+    job::shader_text(&ShaderJob::Snippet { lang, effects })
 }
 
-/// What `calibrate` takes besides the input (the CLI's flags).
+/// What `calibrate` takes besides the files (the CLI's flags).
 #[derive(Debug, Clone, Default)]
 pub struct CalibrateFlags {
     pub effects: Option<String>,
@@ -450,53 +250,40 @@ pub struct CalibrateFlags {
     pub allow_external_uris: bool,
 }
 
-/// `curvbake calibrate INPUT -o OUTPUT`: the profile JSON, written to `output` when given.
-pub fn calibrate(input: &Path, output: Option<&Path>, c: &CalibrateFlags) -> JobResult<Value> {
+/// `curvbake calibrate INPUT -o OUTPUT` ([`job::calibrate_file`]); returns the profile written.
+pub fn calibrate(input: &Path, output: &Path, c: &CalibrateFlags) -> Result<Value> {
     let list = c
         .effects
         .as_deref()
         .unwrap_or("diffuse-gain,ambient-attenuation");
     let effects = Effects::from_list(list)
         .context("--effects")
-        .map_err(kind(Kind::Usage))?;
-    if effects.is_empty() {
-        return Err((
-            Kind::Usage,
-            Error::new(format!("--effects '{list}' names no effect")),
-        ));
-    }
-    let d = curvbake::lighting::RayOptions::default();
+        .map_err(|e| e.into_kind(ErrorKind::Usage))?;
+    let d = CalibrateOptions::default();
     let rays = curvbake::lighting::RayOptions {
-        rays: c.rays.unwrap_or(d.rays),
-        ao_distance: c.ao_distance.unwrap_or(d.ao_distance),
-        albedo: c.albedo.unwrap_or(d.albedo),
-        seed: c.seed.unwrap_or(d.seed),
+        rays: c.rays.unwrap_or(d.rays.rays),
+        ao_distance: c.ao_distance.unwrap_or(d.rays.ao_distance),
+        albedo: c.albedo.unwrap_or(d.rays.albedo),
+        seed: c.seed.unwrap_or(d.rays.seed),
     };
-    rays.validate().map_err(kind(Kind::Usage))?;
-    let mut o = CalibrateOptions {
-        rays,
-        weld_tolerance: c.weld_tolerance.unwrap_or(0.0),
-        ..CalibrateOptions::default()
+    rays.validate().map_err(|e| e.into_kind(ErrorKind::Usage))?;
+    let job = CalibrateJob {
+        input: input.to_path_buf(),
+        output: output.to_path_buf(),
+        effects,
+        materials: c.materials.clone(),
+        options: CalibrateOptions {
+            rays,
+            radii: if c.radii.is_empty() {
+                d.radii
+            } else {
+                c.radii.clone()
+            },
+            weld_tolerance: c.weld_tolerance.unwrap_or(d.weld_tolerance),
+        },
+        allow_external_uris: c.allow_external_uris,
     };
-    if !c.radii.is_empty() {
-        o.radii = c.radii.clone();
-    }
-    let name = input.display().to_string();
-    let doc =
-        curvbake::load::load_input(input, c.allow_external_uris).map_err(kind(load_kind(input)))?;
-    let req = calibrate::requests(&doc.json, &c.materials, effects)
-        .with_context(|| name.clone())
-        .map_err(kind(Kind::Usage))?;
-    let out = calibrate::calibrate(&doc, &req, &o)
-        .with_context(|| name.clone())
-        .map_err(kind(Kind::Input))?;
-    let profile = calibrate::profile_json(&out, &doc.json);
-    if let Some(p) = output {
-        let mut text = serde_json::to_vec_pretty(&profile).map_err(|e| (Kind::Io, e.into()))?;
-        text.push(b'\n');
-        write::atomic_write(p, text)
-            .with_context(|| format!("-o {}", p.display()))
-            .map_err(kind(Kind::Io))?;
-    }
-    Ok(profile)
+    job::calibrate_file(&job)?;
+    let text = curvbake::files::read_regular(output, 64 << 20)?;
+    Ok(serde_json::from_slice(&text)?)
 }

@@ -9,26 +9,27 @@ mod input;
 mod job;
 mod run;
 
-use job::{Failure, Flags, Kind};
+use curvbake::{Error, ErrorKind};
+use job::Flags;
 use numpy::{IntoPyArray, PyArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use std::path::PathBuf;
 
-/// The package's exception for a failure of `kind` (classes in `curvbake/errors.py`).
-fn to_pyerr(py: Python<'_>, (kind, err): Failure) -> PyErr {
-    let name = match kind {
-        Kind::Input => "InputError",
-        Kind::Resource => "ResourceError",
-        Kind::Usage => "UsageError",
-        Kind::Io => "IoError",
+/// The package's exception for a library error, by its kind (classes in
+/// `curvbake/errors.py`); the message is the CLI's one line.
+fn to_pyerr(py: Python<'_>, err: Error) -> PyErr {
+    let name = match err.kind() {
+        ErrorKind::Input => "InputError",
+        ErrorKind::ResourceLimit => "ResourceError",
+        ErrorKind::Usage => "UsageError",
+        ErrorKind::Io => "IoError",
     };
-    let msg = err.to_string();
     match py
         .import("curvbake.errors")
         .and_then(|m| m.getattr(name))
-        .and_then(|c| c.call1((msg.clone(),)))
+        .and_then(|c| c.call1((err.to_string(),)))
     {
         Ok(exc) => PyErr::from_value(exc),
         Err(e) => e,
@@ -59,16 +60,19 @@ fn curvature<'py>(
     if scale.is_some() {
         return Err(to_pyerr(
             py,
-            (
-                Kind::Usage,
-                curvbake::Error::new(
-                    "scale= (the estimate's length scale) is not supported by this curvbake library yet",
-                ),
+            Error::usage(
+                "scale= (the estimate's length scale) is not supported by this curvbake library yet",
             ),
         ));
     }
-    let opts = job::curvature_options(preset, method, normalize, principal)
-        .map_err(|f| to_pyerr(py, f))?;
+    let flags = Flags {
+        preset: Some(preset.into()),
+        method: method.map(Into::into),
+        normalize: normalize.map(Into::into),
+        principal,
+        ..Flags::default()
+    };
+    let opts = job::curvature_options(&flags).map_err(|e| to_pyerr(py, e))?;
     let mut pos = input::positions(vertices)?;
     let mut tri = input::triangles(faces)?;
     let (p, t) = (pos.rows(), tri.rows());
@@ -88,7 +92,7 @@ fn curvature<'py>(
     let c = match out {
         Ok(c) => c,
         Err(None) => return Err(run::interrupted()),
-        Err(Some(e)) => return Err(to_pyerr(py, (Kind::Input, e))),
+        Err(Some(e)) => return Err(to_pyerr(py, e)),
     };
     let info = PyDict::new(py);
     info.set_item("welded_vertices", c.welded_vertices)?;
@@ -137,24 +141,17 @@ fn opt_list(v: &Bound<'_, PyAny>) -> PyResult<Vec<String>> {
 }
 
 /// The keyword options of `bake`/`bake_many` as the CLI's flags (underscores for dashes).
-fn flags_from(
-    py: Python<'_>,
-    options: Option<&Bound<'_, PyDict>>,
-) -> PyResult<(Flags, Option<usize>)> {
-    let mut f = Flags::default();
-    let mut threads = None;
+fn flags_from(py: Python<'_>, options: Option<&Bound<'_, PyDict>>) -> PyResult<Call> {
+    let (mut f, mut report, mut threads) = (Flags::default(), None, None);
     let Some(options) = options else {
-        return Ok((f, threads));
+        return Ok(Call::default());
     };
     for (k, v) in options.iter() {
         let key: String = k.extract()?;
         let bad = |e: PyErr| {
             to_pyerr(
                 py,
-                (
-                    Kind::Usage,
-                    curvbake::Error::new(format!("--{}: {e}", key.replace('_', "-"))),
-                ),
+                Error::usage(format!("--{}: {e}", key.replace('_', "-"))),
             )
         };
         if v.is_none() {
@@ -183,22 +180,44 @@ fn flags_from(
             "effects" => f.effects = Some(opt_list(&v).map_err(bad)?.join(",")),
             "material" | "materials" => f.materials = opt_list(&v).map_err(bad)?,
             "max_memory" => f.max_memory = Some(opt_str(&v).map_err(bad)?),
-            "report" => f.report = Some(v.extract::<PathBuf>().map_err(bad)?),
+            "profile" => f.profile = Some(profile(py, &v).map_err(bad)?),
+            "report" => report = Some(v.extract::<PathBuf>().map_err(bad)?),
             "threads" => threads = Some(v.extract::<usize>().map_err(bad)?),
             _ => {
                 return Err(to_pyerr(
                     py,
-                    (
-                        Kind::Usage,
-                        curvbake::Error::new(format!(
-                            "unknown option '{key}' (options are the `curvbake bake` flags with '_' for '-')"
-                        )),
-                    ),
+                    Error::usage(format!(
+                        "unknown option '{key}' (options are the `curvbake bake` flags with '_' for '-')"
+                    )),
                 ))
             }
         }
     }
-    Ok((f, threads))
+    Ok(Call {
+        flags: f,
+        report,
+        threads,
+    })
+}
+
+/// `profile=`: a path, or the profile itself (a dict, as `calibrate` returns it).
+fn profile(py: Python<'_>, v: &Bound<'_, PyAny>) -> PyResult<curvbake::job::Profile> {
+    if v.is_instance_of::<PyDict>() {
+        let text: String = py.import("json")?.call_method1("dumps", (v,))?.extract()?;
+        let json = serde_json::from_str(&text).map_err(|e| PyValueError::new_err(e.to_string()))?;
+        return Ok(curvbake::job::Profile::Json(json));
+    }
+    Ok(curvbake::job::Profile::File(v.extract::<PathBuf>()?))
+}
+
+/// The keyword options of one call: the bake's flags, and what is not a flag of every bake.
+#[derive(Default)]
+struct Call {
+    flags: Flags,
+    /// `report=` (one bake only).
+    report: Option<PathBuf>,
+    /// `threads=`: the call's rayon pool size.
+    threads: Option<usize>,
 }
 
 /// Bakes one file (see `curvbake.bake`); returns the report.
@@ -210,8 +229,10 @@ fn bake<'py>(
     output: PathBuf,
     options: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let (f, threads) = flags_from(py, options)?;
-    let r = run::detached(py, threads, |_| job::bake_file(&input, &output, &f))?;
+    let c = flags_from(py, options)?;
+    let r = run::detached(py, c.threads, |_| {
+        job::bake_file(&input, &output, c.report.clone(), &c.flags)
+    })?;
     json_to_py(py, &r.map_err(|e| to_pyerr(py, e))?)
 }
 
@@ -224,9 +245,13 @@ fn bake_many<'py>(
     out_dir: PathBuf,
     options: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyList>> {
-    let (f, threads) = flags_from(py, options)?;
-    let r = run::detached(py, threads, |cancel| {
-        job::bake_many(&inputs, &out_dir, &f, cancel)
+    let c = flags_from(py, options)?;
+    if c.report.is_some() {
+        let msg = "--report is per file; with --out-dir the --summary JSON has every file's result";
+        return Err(to_pyerr(py, Error::usage(msg)));
+    }
+    let r = run::detached(py, c.threads, |cancel| {
+        job::bake_many(&inputs, &out_dir, &c.flags, cancel)
     })?;
     let entries = r.map_err(|e| to_pyerr(py, e))?;
     let list = PyList::empty(py);
@@ -250,14 +275,14 @@ fn shader(py: Python<'_>, lang: &str, effects: &str) -> PyResult<String> {
     job::shader(lang, effects).map_err(|e| to_pyerr(py, e))
 }
 
-/// `curvbake calibrate`'s profile (written to `output` when given).
+/// `curvbake calibrate`'s profile, written to `output` and returned.
 #[pyfunction]
-#[pyo3(signature = (input, output=None, effects=None, materials=Vec::new(), radii=Vec::new(), rays=None, ao_distance=None, albedo=None, seed=None, weld_tolerance=None, allow_external_uris=false, threads=None))]
+#[pyo3(signature = (input, output, effects=None, materials=Vec::new(), radii=Vec::new(), rays=None, ao_distance=None, albedo=None, seed=None, weld_tolerance=None, allow_external_uris=false, threads=None))]
 #[allow(clippy::too_many_arguments)]
 fn calibrate<'py>(
     py: Python<'py>,
     input: PathBuf,
-    output: Option<PathBuf>,
+    output: PathBuf,
     effects: Option<String>,
     materials: Vec<String>,
     radii: Vec<f64>,
@@ -280,22 +305,20 @@ fn calibrate<'py>(
         weld_tolerance,
         allow_external_uris,
     };
-    let r = run::detached(py, threads, |_| {
-        job::calibrate(&input, output.as_deref(), &c)
-    })?;
+    let r = run::detached(py, threads, |_| job::calibrate(&input, &output, &c))?;
     json_to_py(py, &r.map_err(|e| to_pyerr(py, e))?)
 }
 
 /// The input files `bake_many` bakes for `inputs` (files, folders' .gltf/.glb/.obj files).
 #[pyfunction]
 fn expand_inputs(py: Python<'_>, inputs: Vec<PathBuf>) -> PyResult<Vec<PathBuf>> {
-    job::expand_inputs(&inputs).map_err(|e| to_pyerr(py, e))
+    curvbake::job::batch::expand_inputs(&inputs).map_err(|e| to_pyerr(py, e))
 }
 
 /// The output path `bake_many` gives `input` in `out_dir`.
 #[pyfunction]
 fn output_for(input: PathBuf, out_dir: PathBuf) -> PathBuf {
-    job::output_for(&input, &out_dir)
+    curvbake::job::batch::output_for(&input, &out_dir)
 }
 
 #[pymodule]
