@@ -47,15 +47,27 @@ pub struct Flags {
     pub max_memory: Option<String>,
 }
 
-/// `s` parsed by `T`'s `FromStr`; a failure is a usage error (a bad option value).
-fn parse<T: FromStr<Err = Error>>(s: Option<&str>) -> Result<Option<T>> {
-    s.map(|s| s.parse::<T>().map_err(|e| e.into_kind(ErrorKind::Usage)))
-        .transpose()
+/// `s` parsed by `T`'s `FromStr` for `flag`; a failure is a usage error whose line is the
+/// CLI's for the same flag value (the flag named unless the library's message starts with it).
+fn parse<T: FromStr<Err = Error>>(flag: &str, s: Option<&str>) -> Result<Option<T>> {
+    let Some(s) = s else {
+        return Ok(None);
+    };
+    s.parse::<T>().map(Some).map_err(|e| {
+        let msg = e.to_string();
+        Error::usage(if msg.starts_with(flag) {
+            msg
+        } else if msg.contains(&format!("'{s}'")) {
+            format!("{flag}: {msg}")
+        } else {
+            format!("{flag} '{s}': {msg}")
+        })
+    })
 }
 
 /// The curvature aspects and preset the flags fix.
 fn curvature_flags(f: &Flags) -> Result<(Preset, CurvatureFlags)> {
-    let preset = parse::<Preset>(f.preset.as_deref())?.unwrap_or_default();
+    let preset = parse::<Preset>("--preset", f.preset.as_deref())?.unwrap_or_default();
     let neighborhood = match (f.rings, f.radius, f.radius_edges) {
         (Some(k), _, _) => Some(Neighborhood::Rings(k)),
         (_, Some(r), _) => Some(Neighborhood::Radius(r)),
@@ -63,11 +75,11 @@ fn curvature_flags(f: &Flags) -> Result<(Preset, CurvatureFlags)> {
         _ => None,
     };
     let c = CurvatureFlags {
-        method: parse(f.method.as_deref())?,
+        method: parse("--method", f.method.as_deref())?,
         neighborhood,
         degree: f.degree,
         smooth: f.smooth,
-        normalize: parse(f.normalize.as_deref())?,
+        normalize: parse("--normalize", f.normalize.as_deref())?,
         principal: f.principal,
     };
     Ok((preset, c))
@@ -98,12 +110,13 @@ fn effects_choice(list: &str) -> Result<EffectsChoice> {
 pub fn settings(f: &Flags) -> Result<BakeSettings> {
     let (preset, curvature) = curvature_flags(f)?;
     let d = BakeSettings::default();
-    let obj_normals = match parse::<ObjNormals>(f.obj_normals.as_deref())?.unwrap_or_default() {
-        ObjNormals::Auto { crease_degrees } => ObjNormals::Auto {
-            crease_degrees: f.obj_crease_angle.unwrap_or(crease_degrees),
-        },
-        ObjNormals::None => ObjNormals::None,
-    };
+    let obj_normals =
+        match parse::<ObjNormals>("--obj-normals", f.obj_normals.as_deref())?.unwrap_or_default() {
+            ObjNormals::Auto { crease_degrees } => ObjNormals::Auto {
+                crease_degrees: f.obj_crease_angle.unwrap_or(crease_degrees),
+            },
+            ObjNormals::None => ObjNormals::None,
+        };
     let max_memory = match &f.max_memory {
         Some(s) => Some(Limit {
             bytes: curvbake::memory::parse_size(s).map_err(|e| e.context("--max-memory"))?,
@@ -115,11 +128,11 @@ pub fn settings(f: &Flags) -> Result<BakeSettings> {
         preset,
         curvature,
         attribute: f.attribute.clone().unwrap_or(d.attribute),
-        pack: parse(f.pack.as_deref())?.unwrap_or(d.pack),
+        pack: parse("--pack", f.pack.as_deref())?.unwrap_or(d.pack),
         replace_vertex_colors: f.replace_vertex_colors,
         morph_targets: f.morph_targets,
         weld_tolerance: f.weld_tolerance.unwrap_or(d.weld_tolerance),
-        space: parse(f.space.as_deref())?.unwrap_or(d.space),
+        space: parse("--space", f.space.as_deref())?.unwrap_or(d.space),
         obj_normals,
         allow_external_uris: f.allow_external_uris,
         overwrite_input: f.overwrite_input,

@@ -35,7 +35,7 @@ def broken_assets(folder: Path):
         "broken00_truncated.glb": data[: len(data) // 2],
         "broken01_noise.glb": bytes(range(256)) * 4,
         "broken02_empty.obj": b"",
-        "broken03_badjson.glb": data[:20] + b"{" + data[21:],
+        "broken03_badjson.glb": data[:20] + b"x" + data[21:],
         "broken04_wrongversion.glb": data[:4] + b"\x01" + data[5:],
         "broken05_index.obj": b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n",
         "broken06_text.gltf": b"this is not json",
@@ -44,10 +44,12 @@ def broken_assets(folder: Path):
                                               "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3"}],
                                               "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}]}).encode(),
         "broken08_nan.obj": b"v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n",
-        "broken09_chunk.glb": data[:12] + b"\xff\xff\xff\x7f" + data[16:],
     }
+    write_glb(folder / "broken09_index.glb", p, np.where(f == 3, len(p) + 5, f))
+    bad["broken09_index.glb"] = None
     for name, b in bad.items():
-        (folder / name).write_bytes(b)
+        if b is not None:
+            (folder / name).write_bytes(b)
     return sorted(bad)
 
 
