@@ -1,7 +1,9 @@
 """Benchmarks of the curvbake Python package (results: bench/results/python.md).
 
-1. Calling overhead of curvbake.curvature() at ~100k vertices: wall time of the Python call minus
-   the time the library spent in the estimate (reported by the call), relative to the estimate.
+1. Calling overhead of curvbake.curvature() at ~100k vertices, relative to the library's estimate
+   (topology + estimator, timed inside the call): the binding's own (the Python call's wall time
+   minus the library call `curvbake::arrays::curvature`, timed around it), and the whole call's
+   (wall minus the estimate: the binding plus the bake's weld, vertex-order check and scatter).
 2. bake_many files/s on 100 small files vs the CLI's `curvbake bake DIR --out-dir`, paired runs
    (alternating, so machine load hits both alike), the ratio per pair.
 
@@ -33,7 +35,7 @@ def overhead(reps: int):
     rows = []
     for preset in ("fast", "auto", "accurate"):
         curvbake._curvbake.curvature(p, f, preset)  # warm-up
-        ratios, walls, ests = [], [], []
+        binding, whole, walls, ests = [], [], [], []
         for _ in range(reps):
             t = time.perf_counter()
             *_, info = curvbake._curvbake.curvature(p, f, preset)
@@ -41,8 +43,10 @@ def overhead(reps: int):
             est = info["estimate_seconds"]
             walls.append(wall)
             ests.append(est)
-            ratios.append((wall - est) / est)
-        rows.append((preset, len(p), statistics.median(walls), statistics.median(ests), statistics.median(ratios)))
+            binding.append((wall - info["library_seconds"]) / est)
+            whole.append((wall - est) / est)
+        rows.append((preset, len(p), statistics.median(walls), statistics.median(ests),
+                     statistics.median(binding), statistics.median(whole)))
     return rows
 
 
@@ -80,10 +84,11 @@ def main():
     print(f"date: {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}")
     print("command: python crates/python/bench/bench_python.py " + " ".join(sys.argv[1:]))
     print()
-    print("| preset | vertices | curvature() wall (median) | library estimate (median) | overhead (median of per-run ratios) |")
-    print("| --- | --- | --- | --- | --- |")
-    for preset, n, wall, est, r in overhead(a.reps):
-        print(f"| {preset} | {n} | {wall * 1e3:.1f} ms | {est * 1e3:.1f} ms | {r * 100:.1f} % |")
+    print("| preset | vertices | curvature() wall | library estimate | binding overhead / estimate | (wall - estimate) / estimate |")
+    print("| --- | --- | --- | --- | --- | --- |")
+    for preset, n, wall, est, b, w in overhead(a.reps):
+        print(f"| {preset} | {n} | {wall * 1e3:.1f} ms | {est * 1e3:.1f} ms | {b * 100:.2f} % | {w * 100:.1f} % |")
+    print("(medians over the runs; overheads are medians of per-run ratios)")
     print()
     cli, py, ratio = files_per_second(a.bin, a.reps)
     print("| 100 small GLBs (300-1000 vertices) | files/s (median) |")

@@ -1,8 +1,8 @@
 //! `curvbake._curvbake`, the extension module of the `curvbake` Python package: type
-//! conversion (NumPy arrays via [`input`], keyword options -> the CLI's flags), the GIL
-//! released around every library call ([`run`]), and library errors mapped to the package's
+//! conversion (NumPy arrays via `input`, keyword options -> the CLI's flags), the GIL
+//! released around every library call (`run`), and library errors mapped to the package's
 //! exception classes. Every behaviour is the library's: [`curvbake::arrays`] for arrays, the
-//! file-level calls in [`job`]. The Python side (`curvbake/__init__.py`) holds the documented
+//! file-level calls in `job`. The Python side (`curvbake/__init__.py`) holds the documented
 //! signatures.
 
 mod input;
@@ -87,9 +87,11 @@ fn curvature<'py>(
         if cancel.requested() {
             return Err(None);
         }
-        curvbake::arrays::curvature(p, t, &opts).map_err(Some)
+        let clock = std::time::Instant::now();
+        let c = curvbake::arrays::curvature(p, t, &opts).map_err(Some);
+        c.map(|c| (c, clock.elapsed().as_secs_f64()))
     })?;
-    let c = match out {
+    let (c, library_seconds) = match out {
         Ok(c) => c,
         Err(None) => return Err(run::interrupted()),
         Err(Some(e)) => return Err(to_pyerr(py, e)),
@@ -98,6 +100,7 @@ fn curvature<'py>(
     info.set_item("welded_vertices", c.welded_vertices)?;
     info.set_item("reordered", c.reordered)?;
     info.set_item("estimate_seconds", c.estimate_seconds)?;
+    info.set_item("library_seconds", library_seconds)?;
     info.set_item("normalization_factor", c.normalization_factor)?;
     info.set_item("warnings", c.warnings.clone())?;
     info.set_item("positions_address", address)?;

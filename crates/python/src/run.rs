@@ -43,22 +43,25 @@ where
         None => None,
     };
     let cancel = Cancel(AtomicBool::new(false));
+    let done = AtomicBool::new(false);
     let (out, interrupt) = py.detach(|| {
         let caller = std::thread::current();
         std::thread::scope(|s| {
-            let cancel = &cancel;
+            let (cancel, done) = (&cancel, &done);
             let handle = s.spawn(move || {
                 let out = match &pool {
                     Some(p) => p.install(|| work(cancel)),
                     None => work(cancel),
                 };
+                // Set before the wake-up, so the waiting thread never parks again after it.
+                done.store(true, Ordering::Release);
                 caller.unpark();
                 out
             });
             let mut interrupt = None;
-            while !handle.is_finished() {
+            while !done.load(Ordering::Acquire) {
                 std::thread::park_timeout(POLL);
-                if interrupt.is_none() && !handle.is_finished() {
+                if interrupt.is_none() && !done.load(Ordering::Acquire) {
                     if let Err(e) = Python::attach(|py| py.check_signals()) {
                         cancel.0.store(true, Ordering::Relaxed);
                         interrupt = Some(e);
