@@ -83,19 +83,13 @@ fn curvature<'py>(
     if let Err(e) = curvbake::arrays::check(&p, &t) {
         return Err(PyValueError::new_err(e.to_string()));
     }
-    let out = run::detached(py, threads, |cancel| {
-        if cancel.requested() {
-            return Err(None);
-        }
+    let out = run::detached_stage(py, threads, || {
         let clock = std::time::Instant::now();
-        let c = curvbake::arrays::curvature(p, t, &opts).map_err(Some);
+        let c = curvbake::arrays::curvature(p, t, &opts);
         c.map(|c| (c, clock.elapsed().as_secs_f64()))
     })?;
-    let (c, library_seconds) = match out {
-        Ok(c) => c,
-        Err(None) => return Err(run::interrupted()),
-        Err(Some(e)) => return Err(to_pyerr(py, e)),
-    };
+    let (c, library_seconds) = out.map_err(|e| to_pyerr(py, e))?;
+    py.check_signals()?;
     let info = PyDict::new(py);
     info.set_item("welded_vertices", c.welded_vertices)?;
     info.set_item("reordered", c.reordered)?;

@@ -4,7 +4,7 @@
 //! KeyboardInterrupt sets the cancel flag, which the work checks between stages (files, steps),
 //! and is raised once the work has stopped.
 
-use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyValueError};
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
@@ -21,9 +21,6 @@ impl Cancel {
     }
 }
 
-/// The message work returns when it stopped at a stage boundary because of [`Cancel`].
-pub const INTERRUPTED: &str = "interrupted";
-
 /// Runs `work` without the GIL on a pool of `threads` rayon threads (`None`: the global pool,
 /// one thread per core), returning its result; raises KeyboardInterrupt if Ctrl-C came while
 /// it ran (after `work` returned at its next stage boundary).
@@ -32,16 +29,7 @@ where
     T: Send,
     F: FnOnce(&Cancel) -> T + Send,
 {
-    let pool = match threads {
-        Some(0) => return Err(PyValueError::new_err("threads must be >= 1 (or None)")),
-        Some(n) => Some(
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(n)
-                .build()
-                .map_err(|e| PyRuntimeError::new_err(format!("cannot start {n} threads: {e}")))?,
-        ),
-        None => None,
-    };
+    let pool = pool(threads)?;
     let cancel = Cancel(AtomicBool::new(false));
     let done = AtomicBool::new(false);
     let (out, interrupt) = py.detach(|| {
@@ -77,7 +65,31 @@ where
     out.map_err(|_| PyRuntimeError::new_err("curvbake: internal error (a worker panicked)"))
 }
 
-/// KeyboardInterrupt, for work that noticed [`Cancel`] itself.
-pub fn interrupted() -> PyErr {
-    PyKeyboardInterrupt::new_err(INTERRUPTED)
+/// [`detached`] for work of one stage (a single library call, nothing to stop between):
+/// signals are checked before it starts and it runs on the calling thread, so no thread is
+/// started or woken for it (the calling overhead of `curvature()`).
+pub fn detached_stage<T, F>(py: Python<'_>, threads: Option<usize>, work: F) -> PyResult<T>
+where
+    T: Send,
+    F: FnOnce() -> T + Send,
+{
+    py.check_signals()?;
+    let pool = pool(threads)?;
+    Ok(py.detach(|| match &pool {
+        Some(p) => p.install(work),
+        None => work(),
+    }))
+}
+
+/// A rayon pool of `threads` threads (`None`: use the global pool).
+fn pool(threads: Option<usize>) -> PyResult<Option<rayon::ThreadPool>> {
+    match threads {
+        Some(0) => Err(PyValueError::new_err("threads must be >= 1 (or None)")),
+        Some(n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .map(Some)
+            .map_err(|e| PyRuntimeError::new_err(format!("cannot start {n} threads: {e}"))),
+        None => Ok(None),
+    }
 }
