@@ -107,7 +107,7 @@ pub fn curvature(
     } else if opts.principal {
         bail!(
             "the {} estimator returned no principal curvatures",
-            opts.method
+            opts.method.estimator()
         );
     } else {
         None

@@ -1,12 +1,8 @@
 //! The `curvbake` command: argument parsing plus one library call per subcommand.
 
-mod bench;
 mod cli;
 
 use clap::{Parser, Subcommand};
-// Only for `bench` and `cli/bench.rs` (developer tooling on its way to its own crate), which
-// still name library items as `crate::...`; `cli` names them `curvbake::...`.
-use curvbake::{bail, bake, curvature, gltf, mesh, Context, Error, Result};
 
 #[derive(Parser)]
 #[command(
@@ -29,8 +25,6 @@ enum Command {
     Inspect(cli::inspect::InspectArgs),
     /// Print a WGSL or GLSL snippet of the curvature lighting model.
     Shader(cli::shader::ShaderArgs),
-    /// Accuracy-vs-time sweep of the estimator settings over analytic surfaces.
-    Bench(cli::bench::BenchArgs),
     /// Fit the lighting parameters per material against ray-traced AO and inscattering.
     Calibrate(cli::calibrate::CalibrateArgs),
     /// Render the paper's Figure 3 and a ray-traced reference to a PNG on the CPU.
@@ -51,7 +45,6 @@ fn main() {
         Command::Bake(args) => cli::bake::run(args),
         Command::Inspect(args) => cli::inspect::run(args),
         Command::Shader(args) => cli::shader::run(args),
-        Command::Bench(args) => cli::bench::run(args),
         Command::Calibrate(args) => cli::calibrate::run(args),
         Command::Preview(args) => cli::preview::run(args),
     };

@@ -123,7 +123,7 @@ pub fn bake(
     if opts.pack == Pack::Custom {
         pack::check_custom_name(&opts.attribute)?;
     }
-    if opts.morph_targets && matches!(opts.pack, Pack::Color(_) | Pack::Color1 | Pack::Portable) {
+    if opts.morph_targets && !opts.pack.layout().morph_deltas() {
         bail!("--morph-targets cannot be combined with --pack {} (encoded colour deltas would not blend to the right value); use custom or texcoord:N", opts.pack);
     }
     if opts.pack.scale_free() && matches!(opts.curvature.normalize, curvature::Normalize::None) {
@@ -362,7 +362,7 @@ fn cotan_warning(
     group: usize,
 ) -> Vec<String> {
     use crate::curvature::cotan::{tangential_ratio, TANGENTIAL_WARN};
-    if opts.curvature.method != curvature::Method::Cotan {
+    if !matches!(opts.curvature.method, curvature::Method::Cotan(_)) {
         return Vec::new();
     }
     let r = tangential_ratio(&mesh.positions, topo);
@@ -396,8 +396,14 @@ pub(crate) fn estimate_welded(
     let clock = Instant::now();
     opts.curvature.validate().context("estimating curvature")?;
     let topo = Topology::build(mesh).context("estimating curvature")?;
-    let (curv, auto) = curvature::estimate_with_reported(mesh, &topo, &[], &opts.curvature)
-        .context("estimating curvature")?;
+    let inputs = curvature::Inputs {
+        topology: Some(&topo),
+        normals: &[],
+    };
+    let curvature::Estimate {
+        curvature: curv,
+        auto,
+    } = curvature::estimate(mesh, &opts.curvature, inputs).context("estimating curvature")?;
     t.estimate = clock.elapsed().as_secs_f64();
     let warnings = cotan_warning(mesh, &topo, opts, group);
     check_finite(&curv.mean, "mean curvature")?;

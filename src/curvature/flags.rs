@@ -2,7 +2,7 @@
 //! the [`Options`] they stand for. The one place this resolution lives: the CLI's flags, a
 //! library job and a Python call all go through [`resolve`].
 
-use super::{Method, Neighborhood, Normalize, Options, Preset};
+use super::{Degree, Estimator, Neighborhood, Normalize, Options, Preset};
 use crate::gltf::pack::Pack;
 use crate::{bail_usage, ErrorKind, Result};
 
@@ -11,7 +11,7 @@ use crate::{bail_usage, ErrorKind, Result};
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct CurvatureFlags {
     /// `--method`: the estimator.
-    pub method: Option<Method>,
+    pub method: Option<Estimator>,
     /// `--rings`, `--radius` or `--radius-edges`: the fit's neighbourhood.
     pub neighborhood: Option<Neighborhood>,
     /// `--degree`: the fit's polynomial degree, 2, 3 or 4.
@@ -45,33 +45,20 @@ impl CurvatureFlags {
 /// options [`Options::validate`] refuses.
 pub fn resolve(preset: Preset, flags: &CurvatureFlags, pack: &Pack) -> Result<Options> {
     let mut o = preset.options();
-    if let Some(m) = flags.method {
-        o.method = m;
+    if let Some(e) = flags.method {
+        o.method = o.method.with_estimator(e);
     }
-    if let Some(d) = flags.degree {
-        if !(2..=4).contains(&d) {
-            bail_usage!("--degree must be 2 (quadric), 3 (cubic jet) or 4 (quartic jet), got {d}");
-        }
-    }
-    let hood = flags.neighborhood;
-    match o.auto.as_mut() {
-        Some(auto) => {
-            auto.neighborhood = hood.or(auto.neighborhood);
-            auto.degree = flags.degree.or(auto.degree);
-            auto.smoothing = flags.smooth.or(auto.smoothing);
-        }
-        None => {
-            o.neighborhood = hood.unwrap_or(o.neighborhood);
-            o.degree = flags.degree.unwrap_or(o.degree);
-            o.smoothing.iterations = flags.smooth.unwrap_or(o.smoothing.iterations);
-        }
-    }
-    // Auto's overridden aspects are also the options' own fields, so the record shows them.
-    if let Some(auto) = o.auto {
-        o.neighborhood = auto.neighborhood.unwrap_or(o.neighborhood);
-        o.degree = auto.degree.unwrap_or(o.degree);
-        o.smoothing.iterations = auto.smoothing.unwrap_or(o.smoothing.iterations);
-    }
+    let degree = match flags.degree.map(Degree::try_from) {
+        None => None,
+        Some(Ok(d)) => Some(d),
+        Some(Err(_)) => bail_usage!(
+            "--degree must be 2 (quadric), 3 (cubic jet) or 4 (quartic jet), got {}",
+            flags.degree.unwrap_or_default()
+        ),
+    };
+    o.method = o
+        .method
+        .with_fixed(flags.neighborhood, degree, flags.smooth);
     if let Some(n) = flags.normalize {
         o.normalize = n;
     }
@@ -86,22 +73,49 @@ pub fn resolve(preset: Preset, flags: &CurvatureFlags, pack: &Pack) -> Result<Op
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::curvature::Method;
 
     #[test]
     fn flags_override_the_preset_and_auto_keeps_choosing_the_rest() {
+        let three = Neighborhood::rings(3).unwrap();
         let flags = CurvatureFlags {
-            neighborhood: Some(Neighborhood::Rings(3)),
+            neighborhood: Some(three),
             ..CurvatureFlags::default()
         };
         let o = resolve(Preset::Auto, &flags, &Pack::Custom).unwrap();
-        let auto = o.auto.unwrap();
-        assert_eq!(auto.neighborhood, Some(Neighborhood::Rings(3)));
+        let Method::Auto(auto) = o.method else {
+            panic!("auto stays auto: {o:?}")
+        };
+        assert_eq!(auto.neighborhood, Some(three));
         assert_eq!((auto.degree, auto.smoothing), (None, None));
-        assert_eq!(o.neighborhood, Neighborhood::Rings(3));
+        assert_eq!(o.method.summary().fit.neighborhood, three);
         let o = resolve(Preset::Balanced, &flags, &Pack::Color1).unwrap();
-        assert_eq!(o.neighborhood, Neighborhood::Rings(3));
-        assert_eq!(o.smoothing.iterations, 15);
+        let m = o.method.summary();
+        assert_eq!((m.fit.neighborhood, m.smoothing.iterations), (three, 15));
         assert_eq!(o.normalize, Normalize::BBox);
+        // `--method cotan` keeps the preset's fit for the fallback vertices, and the flags.
+        let cotan = CurvatureFlags {
+            method: Some(Estimator::Cotan),
+            degree: Some(3),
+            ..flags
+        };
+        let o = resolve(Preset::Auto, &cotan, &Pack::Custom).unwrap();
+        let Method::Cotan(c) = o.method else {
+            panic!("cotan: {o:?}")
+        };
+        assert_eq!(
+            (c.fallback.neighborhood, c.fallback.degree),
+            (three, Degree::Three)
+        );
+        let quadric = CurvatureFlags {
+            method: Some(Estimator::Quadric),
+            ..CurvatureFlags::default()
+        };
+        let o = resolve(Preset::Auto, &quadric, &Pack::Custom).unwrap();
+        assert!(
+            matches!(o.method, Method::Auto(_)),
+            "quadric under auto stays auto"
+        );
         let none = CurvatureFlags {
             normalize: Some(Normalize::None),
             ..flags
@@ -120,10 +134,14 @@ mod tests {
         assert_eq!(e.kind(), ErrorKind::Usage);
         assert!(e.to_string().starts_with("--degree") && e.to_string().contains('5'));
         let flags = CurvatureFlags {
-            neighborhood: Some(Neighborhood::Rings(0)),
+            neighborhood: Some(Neighborhood::Radius(-1.0)),
             ..CurvatureFlags::default()
         };
         let e = resolve(Preset::Fast, &flags, &Pack::Custom).unwrap_err();
         assert_eq!(e.kind(), ErrorKind::Usage);
+        assert!(
+            Neighborhood::rings(0).is_none(),
+            "a 0-ring cannot be stated"
+        );
     }
 }

@@ -68,7 +68,17 @@ fn parse<T: FromStr<Err = Error>>(flag: &str, s: Option<&str>) -> Result<Option<
 /// The curvature aspects and preset the flags fix.
 fn curvature_flags(f: &Flags) -> Result<(Preset, CurvatureFlags)> {
     let preset = parse::<Preset>("--preset", f.preset.as_deref())?.unwrap_or_default();
-    let neighborhood = match (f.rings, f.radius, f.radius_edges) {
+    let rings = f
+        .rings
+        .map(|k| {
+            std::num::NonZeroU32::new(k).ok_or_else(|| {
+                Error::usage(format!(
+                    "--rings: neighbourhood rings must be an integer >= 1, got '{k}'"
+                ))
+            })
+        })
+        .transpose()?;
+    let neighborhood = match (rings, f.radius, f.radius_edges) {
         (Some(k), _, _) => Some(Neighborhood::Rings(k)),
         (_, Some(r), _) => Some(Neighborhood::Radius(r)),
         (_, _, Some(x)) => Some(Neighborhood::RadiusEdges(x)),
