@@ -40,6 +40,7 @@ if compgen -G "tests/python/test_*.py" >/dev/null; then
   echo "== python tests" >&2
   .venv/bin/python -m pytest -q tests/python
 fi
+
 # The Python package, installed the two ways users install it: `pip install crates/python`
 # (maturin from PyPI builds it) and a wheel from `maturin build`. No test collected (pytest's
 # exit code 5) fails the run like any other failure.
