@@ -249,6 +249,9 @@ fn drop_replaced(doc: &mut Document, state: &mut BakeState) -> Result<()> {
             if let Some(c) = rec.companion.as_mut() {
                 c.accessor = at(c.accessor);
             }
+            if let Some(c) = rec.neutral_color_0.as_mut() {
+                *c = at(*c);
+            }
             for m in rec.morph_targets.iter_mut().flatten() {
                 m.accessor = at(m.accessor);
             }
@@ -375,7 +378,7 @@ fn cotan_warning(
     )]
 }
 
-/// The welded mesh in bake units (`scale`), renumbered spatially when its numbering has no
+/// The welded mesh in estimate units (`scale`, from [`space::estimate_scale`]), renumbered spatially when its numbering has no
 /// locality (about 3x faster estimates at 1M vertices; surface-ordered meshes are left as they
 /// are, mesh/order.rs says what renumbering can change). Returns whether it renumbered.
 /// Shared with [`crate::arrays`], so arrays get exactly the bake's values.
@@ -457,12 +460,21 @@ fn bake_group(doc: &mut Document, ctx: &GroupCtx, state: &mut BakeState) -> Resu
         )
     }
     .context("welding")?;
+    gg.scale = space::estimate_scale(&welded.mesh.positions, ctx.space, &opts.curvature)?;
     let reordered = prepare_welded(&mut welded, gg.scale);
     t.weld = clock.elapsed().as_secs_f64();
 
     let (curv, auto, warnings) = estimate_welded(&welded.mesh, opts, ctx.index, &mut t)?;
     state.notes.extend(warnings.iter().cloned());
-    let factor = curv.normalization_factor;
+    // Estimated in mesh units (an extreme world scale): the scale-free values hold as they are,
+    // and the normalisation length is the world one.
+    let mut factor = curv.normalization_factor;
+    if gg.scale != ctx.space.scale {
+        factor *= ctx.space.scale;
+        if !(factor.is_finite() && factor > 0.0) {
+            bail!("the mesh's bounding-box diagonal in world units ({factor:e}) is beyond the range of 64-bit floats");
+        }
+    }
     let scatter = |v: &[f64]| -> Vec<f64> { welded.remap.iter().map(|&w| v[w as usize]).collect() };
     let mean = scatter(&curv.mean);
     let principal = if checked_principal(&curv, &welded.mesh.positions, opts)? {

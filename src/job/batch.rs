@@ -1,14 +1,16 @@
 //! Many bakes at once: expand files, folders and globs into inputs, bake each into an output
 //! folder with [`super::bake_file`] (one file per task, in parallel), collect per-file
 //! results without stopping at a failure, and summarise them. Each output is written
-//! atomically, exactly as a single bake writes it.
+//! atomically, exactly as a single bake writes it. A [`Shard`] bakes one of N disjoint parts,
+//! so independent processes (a job array) can split a library.
 
 use super::{bake_file, BakeJob, BakeSettings};
 use crate::bake::Report;
 use crate::{bail, Context, Error, Result};
-use rayon::prelude::*;
 use serde_json::{json, Value};
+use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
+use std::str::FromStr;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
@@ -51,6 +53,7 @@ pub fn wildcard_match(pattern: &str, name: &str) -> bool {
 /// (a typo should not give an empty, successful batch); so is a missing file.
 pub fn expand_inputs(args: &[PathBuf]) -> Result<Vec<PathBuf>> {
     let mut out: Vec<PathBuf> = Vec::new();
+    let mut seen: HashSet<PathBuf> = HashSet::new();
     for a in args {
         let name = a.file_name().and_then(|n| n.to_str()).unwrap_or("");
         let mut found: Vec<PathBuf> = if name.contains(['*', '?']) {
@@ -82,7 +85,7 @@ pub fn expand_inputs(args: &[PathBuf]) -> Result<Vec<PathBuf>> {
         if found.is_empty() {
             bail!("{}: matches no .gltf, .glb or .obj file", a.display());
         }
-        found.retain(|p| !out.contains(p));
+        found.retain(|p| seen.insert(p.clone()));
         out.extend(found);
     }
     Ok(out)
@@ -111,6 +114,75 @@ pub fn output_for(input: &Path, out_dir: &Path) -> PathBuf {
     out_dir.join(format!("{stem}.{ext}"))
 }
 
+/// Part `index` of `count` disjoint parts of a batch (`--shard I/N`, `index` from 0).
+///
+/// The rule: the expanded inputs are sorted by path (component by component, as [`Path`]
+/// compares, so `a/./b` is `a/b`), and the input at position k of that order belongs to shard
+/// `k mod count`. So the N shards of one command line are disjoint, their union is the whole
+/// batch, and which shard a file lands in does not depend on the order the inputs were given.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    index: usize,
+    count: usize,
+}
+
+impl Shard {
+    /// Shard `index` of `count`; needs `count >= 1` and `index < count`
+    /// ([`crate::ErrorKind::Usage`] otherwise).
+    pub fn new(index: usize, count: usize) -> Result<Shard> {
+        if count == 0 || index >= count {
+            crate::bail_usage!(
+                "--shard I/N needs N >= 1 and I in 0..N (counted from 0), got {index}/{count}"
+            );
+        }
+        Ok(Shard { index, count })
+    }
+
+    /// This shard's number, from 0.
+    pub fn index(&self) -> usize {
+        self.index
+    }
+
+    /// How many shards the batch is split into.
+    pub fn count(&self) -> usize {
+        self.count
+    }
+
+    /// Which of `inputs` (indices into it, ascending) belong to this shard (see [`Shard`]).
+    pub fn select(&self, inputs: &[PathBuf]) -> Vec<usize> {
+        let mut order: Vec<usize> = (0..inputs.len()).collect();
+        order.sort_by(|&a, &b| inputs[a].as_path().cmp(inputs[b].as_path()));
+        let mut mine: Vec<usize> = order
+            .into_iter()
+            .enumerate()
+            .filter(|(rank, _)| rank % self.count == self.index)
+            .map(|(_, k)| k)
+            .collect();
+        mine.sort_unstable();
+        mine
+    }
+}
+
+/// `I/N`, e.g. `0/4` .. `3/4`.
+impl FromStr for Shard {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Shard> {
+        let parsed = s
+            .split_once('/')
+            .and_then(|(i, n)| Some((i.trim().parse().ok()?, n.trim().parse().ok()?)));
+        match parsed {
+            Some((i, n)) => Shard::new(i, n),
+            None => crate::bail_usage!("--shard must be I/N (e.g. 0/4, counted from 0), got '{s}'"),
+        }
+    }
+}
+
+impl std::fmt::Display for Shard {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.index, self.count)
+    }
+}
+
 /// A batch: every input (files, folders, globs; see [`expand_inputs`]) baked into
 /// `out_dir` (see [`output_for`]) with the same settings.
 #[derive(Debug, Clone, PartialEq)]
@@ -121,6 +193,8 @@ pub struct BatchJob {
     pub out_dir: PathBuf,
     /// How to bake every file.
     pub settings: BakeSettings,
+    /// Bake only this part of the inputs (`None`: all of them).
+    pub shard: Option<Shard>,
 }
 
 /// One input's result.
@@ -143,6 +217,8 @@ pub struct BatchSummary {
     pub files: Vec<FileOutcome>,
     /// Wall time of the whole batch, seconds.
     pub seconds_total: f64,
+    /// The part of the batch this was, if any.
+    pub shard: Option<Shard>,
 }
 
 impl BatchSummary {
@@ -151,9 +227,9 @@ impl BatchSummary {
         self.files.iter().filter(|f| f.result.is_err()).count()
     }
 
-    /// The summary as JSON: `inputs`, `ok`, `failed`, `seconds_total`, and per file `input`,
-    /// `output` (if it succeeded), `seconds`, `status` (`ok`/`failed`), then `baked`,
-    /// `skipped`, `warnings` or `error`.
+    /// The summary as JSON: `inputs`, `ok`, `failed`, `seconds_total`, `shard` (`"I/N"`, only
+    /// for a shard), and per file `input`, `output` (if it succeeded), `seconds`, `status`
+    /// (`ok`/`failed`), then `baked`, `skipped`, `warnings` or `error`.
     pub fn to_json(&self) -> Value {
         let files: Vec<Value> = self
             .files
@@ -180,13 +256,17 @@ impl BatchSummary {
             })
             .collect();
         let failed = self.failed();
-        json!({
+        let mut j = json!({
             "inputs": self.files.len(),
             "ok": self.files.len() - failed,
             "failed": failed,
             "seconds_total": self.seconds_total,
-            "files": files,
-        })
+        });
+        if let Some(shard) = self.shard {
+            j["shard"] = json!(shard.to_string());
+        }
+        j["files"] = json!(files);
+        j
     }
 
     /// [`BatchSummary::to_json`] pretty-printed, with a final newline.
@@ -206,7 +286,8 @@ impl BatchSummary {
 /// Runs a batch: settings checked once and the inputs expanded before any file is baked (an
 /// error there is the batch's `Err`), then every input baked in parallel; a file's failure
 /// is its [`FileOutcome::result`], never stopping the others. Two inputs with one output
-/// (`a.obj`, `a.glb`) both fail. `progress(done, total)` is called per finished file.
+/// (`a.obj`, `a.glb`) both fail, also when they fall in different shards. With a shard, only
+/// its inputs are baked and summarised. `progress(done, total)` is called per finished file.
 pub fn run_batch(job: &BatchJob, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<BatchSummary> {
     let start = Instant::now();
     job.settings.options()?; // setting errors once, before any file
@@ -215,43 +296,89 @@ pub fn run_batch(job: &BatchJob, progress: &(dyn Fn(usize, usize) + Sync)) -> Re
     std::fs::create_dir_all(out_dir)
         .map_err(|e| Error::io(format!("--out-dir {}: {e}", out_dir.display())))?;
     let outputs: Vec<PathBuf> = inputs.iter().map(|i| output_for(i, out_dir)).collect();
-    let clash = |k: usize| (0..outputs.len()).find(|&j| j != k && outputs[j] == outputs[k]);
+    // Per output, the first two inputs mapping to it: a clash is the other one of them.
+    let mut owners: HashMap<&Path, (usize, Option<usize>)> = HashMap::new();
+    for (k, o) in outputs.iter().enumerate() {
+        owners
+            .entry(o.as_path())
+            .and_modify(|e| {
+                e.1.get_or_insert(k);
+            })
+            .or_insert((k, None));
+    }
+    let clash = |k: usize| {
+        let (first, second) = owners[outputs[k].as_path()];
+        Some(if first == k { second? } else { first })
+    };
+    let selected: Vec<usize> = match job.shard {
+        Some(shard) => shard.select(&inputs),
+        None => (0..inputs.len()).collect(),
+    };
     let done = AtomicUsize::new(0);
-    progress(0, inputs.len());
-    let files: Vec<FileOutcome> = (0..inputs.len())
-        .into_par_iter()
-        .map(|k| {
-            let t = Instant::now();
-            let result = match clash(k) {
-                Some(j) => Err(Error::usage(format!(
-                    "{}: its output {} is also the output of {}; bake them into different folders",
-                    inputs[k].display(),
-                    outputs[k].display(),
-                    inputs[j].display()
-                ))),
-                None => {
-                    let single = BakeJob {
-                        input: inputs[k].clone(),
-                        output: outputs[k].clone(),
-                        report: None,
-                        settings: job.settings.clone(),
-                    };
-                    bake_file(&single, &mut |_, _| {})
-                }
-            };
-            progress(done.fetch_add(1, Ordering::Relaxed) + 1, inputs.len());
-            FileOutcome {
-                input: inputs[k].clone(),
-                output: outputs[k].clone(),
-                seconds: t.elapsed().as_secs_f64(),
-                result,
+    let selected_len = selected.len();
+    progress(0, selected_len);
+    let files = largest_first(&inputs, &selected, &|k| {
+        let t = Instant::now();
+        let result = match clash(k) {
+            Some(j) => Err(Error::usage(format!(
+                "{}: its output {} is also the output of {}; bake them into different folders",
+                inputs[k].display(),
+                outputs[k].display(),
+                inputs[j].display()
+            ))),
+            None => {
+                let single = BakeJob {
+                    input: inputs[k].clone(),
+                    output: outputs[k].clone(),
+                    report: None,
+                    settings: job.settings.clone(),
+                };
+                bake_file(&single, &mut |_, _| {})
             }
-        })
-        .collect();
+        };
+        progress(done.fetch_add(1, Ordering::Relaxed) + 1, selected_len);
+        FileOutcome {
+            input: inputs[k].clone(),
+            output: outputs[k].clone(),
+            seconds: t.elapsed().as_secs_f64(),
+            result,
+        }
+    });
     Ok(BatchSummary {
         files,
         seconds_total: start.elapsed().as_secs_f64(),
+        shard: job.shard,
     })
+}
+
+/// Runs `bake(k)` for every index of `selected` and returns the outcomes in `selected`'s
+/// order. Scheduling only (outputs do not depend on it): every thread of the pool takes the
+/// largest input not yet started (by file size) whenever it finishes one, so the long files
+/// start first and the small ones fill in beside them, and no thread idles at the end while
+/// another still has a large file ahead of it. A file's own parallel loops run on the same
+/// pool, so a thread waiting inside one helps the others.
+fn largest_first(
+    inputs: &[PathBuf],
+    selected: &[usize],
+    bake: &(dyn Fn(usize) -> FileOutcome + Sync),
+) -> Vec<FileOutcome> {
+    let size = |k: usize| std::fs::metadata(&inputs[k]).map_or(0, |m| m.len());
+    let mut order: Vec<(u64, usize)> = selected.iter().map(|&k| (size(k), k)).collect();
+    order.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
+    let next = AtomicUsize::new(0);
+    let per_thread: Vec<Vec<(usize, FileOutcome)>> = rayon::broadcast(|_| {
+        let mut mine = Vec::new();
+        loop {
+            let i = next.fetch_add(1, Ordering::Relaxed);
+            let Some(&(_, k)) = order.get(i) else {
+                return mine;
+            };
+            mine.push((k, bake(k)));
+        }
+    });
+    let mut all: Vec<(usize, FileOutcome)> = per_thread.into_iter().flatten().collect();
+    all.sort_by_key(|(k, _)| *k);
+    all.into_iter().map(|(_, f)| f).collect()
 }
 
 #[cfg(test)]
@@ -273,5 +400,31 @@ mod tests {
             output_for(Path::new("a.gltf"), Path::new("o")),
             PathBuf::from("o/a.gltf")
         );
+    }
+
+    #[test]
+    fn shards_split_the_sorted_inputs_round_robin_whatever_their_order() {
+        let inputs: Vec<PathBuf> = ["d/c.glb", "a.obj", "d/./a.glb", "b.glb", "d/b.obj"]
+            .iter()
+            .map(PathBuf::from)
+            .collect();
+        // Sorted: a.obj, b.glb, d/a.glb, d/b.obj, d/c.glb -> shards 0, 1, 0, 1, 0.
+        let zero = Shard::new(0, 2).unwrap().select(&inputs);
+        let one = Shard::new(1, 2).unwrap().select(&inputs);
+        assert_eq!((zero, one), (vec![0, 1, 2], vec![3, 4]));
+        let mut reversed = inputs.clone();
+        reversed.reverse();
+        let names = |s: &Shard, v: &[PathBuf]| {
+            let mut n: Vec<PathBuf> = s.select(v).into_iter().map(|k| v[k].clone()).collect();
+            n.sort();
+            n
+        };
+        let s = Shard::new(1, 3).unwrap();
+        assert_eq!(names(&s, &inputs), names(&s, &reversed));
+        assert_eq!("2/3".parse::<Shard>().unwrap(), Shard::new(2, 3).unwrap());
+        for bad in ["3/3", "0/0", "1", "a/2", "-1/2"] {
+            let e = bad.parse::<Shard>().unwrap_err();
+            assert_eq!(e.kind(), crate::ErrorKind::Usage, "{bad}");
+        }
     }
 }

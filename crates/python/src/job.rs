@@ -231,6 +231,7 @@ pub fn bake_many(
         })
         .collect();
     let summary = BatchSummary {
+        shard: None,
         files,
         seconds_total: start.elapsed().as_secs_f64(),
     };

@@ -37,6 +37,7 @@
 //! | `replaced` | `{COLOR_0: integer or null}` | colour packing: the user's COLOR_0 accessor before curvbake (null: curvbake created COLOR_0) |
 //! | `code` | `{code, decode, value}` | `color1`: the fixed COLOR_1 code (decoding never needs it) |
 //! | `companion` | `{attribute, accessor, code}` | `portable`: the COLOR_1 written beside `_CURVATURE_SF` |
+//! | `neutral_color_0` | integer | `color1`/`portable` on a primitive without vertex colours: the white COLOR_0 accessor written so that COLOR_1 does not stand alone (glTF requires COLOR_0 before COLOR_1; white leaves the base colour as it is) |
 //! | `normalization` | `{mode, factor, units}` | `none`/`bbox`/`length=L`; raw values (1/`space` units) were multiplied by `factor` |
 //! | `space` | `{mode, scale, instances, reason?}` | `world`: positions were multiplied by `scale` (the instances' uniform world scale) before estimating; `mesh`: not (why, when world was asked for) |
 //! | `method` | string | `quadric` or `cotan` |
@@ -82,6 +83,8 @@ pub struct BakeRecord {
     pub code: Option<FixedCode>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub companion: Option<CompanionRecord>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub neutral_color_0: Option<usize>,
     pub normalization: Normalization,
     /// Absent in records written before `--space` existed (then: mesh units).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -344,6 +347,8 @@ pub(super) struct RecordInputs<'a> {
     pub encoding: Option<Encoding>,
     /// Colour packing only: the user's COLOR_0 accessor before curvbake (None: created).
     pub color_original: Option<usize>,
+    /// `color1`/`portable`: the white COLOR_0 written beside COLOR_1, if any.
+    pub neutral_color_0: Option<usize>,
     pub factor: f64,
     /// The units the group was baked in.
     pub space: &'a super::Space,
@@ -386,6 +391,7 @@ pub(super) fn build_record(r: &RecordInputs, pj: &Value) -> BakeRecord {
             accessor: index(&pj["attributes"][c]),
             code: FixedCode::color1(),
         }),
+        neutral_color_0: r.neutral_color_0,
         normalization: Normalization {
             mode: n.to_string(),
             factor: r.factor,

@@ -134,6 +134,20 @@ impl BakeRecord {
         for m in self.morph_targets.iter().flatten() {
             extra(Some(m.target), &self.attribute, &comps[..1]);
         }
+        // The white COLOR_0 beside COLOR_1: ours only while it is the recorded, all-white one.
+        if let Some(c) = self.neutral_color_0.filter(|_| layout.scale_free) {
+            let white = attribute_index(pj, None, "COLOR_0") == Some(c)
+                && float_data(doc, cache, (c, n), &[3], 0)
+                    .is_ok_and(|(_, lo, hi)| (lo, hi) == (1.0, 1.0));
+            if white {
+                out.push(RecordEntry {
+                    target: None,
+                    name: "COLOR_0".into(),
+                    accessor: c,
+                    components: 3,
+                });
+            }
+        }
         Ok(out)
     }
 }
