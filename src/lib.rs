@@ -3,8 +3,10 @@
 //! The crate reads as a pipeline (see ARCHITECTURE.md):
 //! [`load`] (glTF/GLB via [`gltf`], OBJ via [`obj`]) -> [`mesh`] (weld, topology) ->
 //! [`curvature`] (estimate, smooth, normalise) -> [`bake`] (write attributes) -> [`gltf::write`];
-//! [`shading`] (model, snippets) beside it; [`inspect`] summarises a document. The `curvbake`
-//! binary (its `cli` module) is thin on top; the benchmarks are the `curvbake-bench` crate and the reference shader evaluator is
+//! [`shading`] (model, snippets) beside it; [`inspect`] summarises a document; [`arrays`] is
+//! the bake's curvature of one mesh given as plain arrays (the Python package's entry). The
+//! `curvbake` binary (its `cli` module) is thin on top; the benchmarks are the `curvbake-bench`
+//! crate and the reference shader evaluator is
 //! the separate `shader-eval` crate (tests only).
 //!
 //! A library user's bake, end to end:
@@ -22,6 +24,7 @@
 //! normals gives `H = +1/r`). The lighting model's `C` is positive in concave regions, so
 //! `C = -H * scale` (see [`shading`]).
 
+pub mod arrays;
 pub mod bake;
 pub mod curvature;
 pub mod error;
