@@ -22,6 +22,8 @@
 //! normals gives `H = +1/r`). The lighting model's `C` is positive in concave regions, so
 //! `C = -H * scale` (see [`shading`]).
 
+#![warn(missing_docs)]
+
 pub mod bake;
 pub mod curvature;
 pub mod error;
