@@ -51,12 +51,14 @@ pub const MIN_DECODE_BUDGET: usize = crate::gltf::safety::MIN_DECODE_BUDGET;
 /// Everything the bake needs besides the document.
 #[derive(Debug, Clone)]
 pub struct BakeOptions {
+    /// The curvature estimator's options.
     pub curvature: Options,
     /// Where the curvature options came from (recorded as `preset`).
     pub provenance: Provenance,
     /// Custom attribute name (`_CURVATURE` by default); the principal attribute is
     /// `<attribute>_PRINCIPAL`.
     pub attribute: String,
+    /// Where the values are written (`--pack`).
     pub pack: Pack,
     /// Also bake a curvature delta per morph target.
     pub morph_targets: bool,

@@ -111,7 +111,9 @@ const SAMPLES_MAX: usize = 4096;
 /// Aspects of auto's choice the caller fixed explicitly (`None`: auto chooses).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct AutoOverrides {
+    /// Fixed neighbourhood instead of the chosen one.
     pub neighborhood: Option<Neighborhood>,
+    /// Fixed fit degree instead of the chosen one.
     pub degree: Option<Degree>,
     /// Fixed smoothing iterations (step 0.5) instead of the chosen scale.
     pub smoothing: Option<u32>,
@@ -156,6 +158,7 @@ pub struct AutoChoice {
     pub clean: bool,
     /// Median longest / shortest incident edge.
     pub anisotropy: f64,
+    /// The fit degree used.
     pub degree: Degree,
     /// The neighbourhood used: `Rings(k)`, or `RadiusEdges(x)` for tangent-plane balls of x
     /// local mean edges (at least [`BALL_LONGEST_EDGES`] longest edges), or the override.

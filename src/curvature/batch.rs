@@ -108,6 +108,7 @@ pub fn supports(params: &FitParams) -> bool {
 }
 
 impl Batch {
+    /// Empty buffers (they grow on first use).
     pub fn new() -> Self {
         Batch::default()
     }

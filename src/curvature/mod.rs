@@ -47,6 +47,7 @@ pub struct Quality {
     pub points: u32,
     /// Condition number of the fit's design matrix (0 when no fit was made).
     pub condition: f64,
+    /// Which fallback, if any, replaced the fit at this vertex.
     pub fallback: Fallback,
 }
 
@@ -66,10 +67,13 @@ pub struct Curvature {
     pub mean: Vec<f64>,
     /// Principal curvatures k1 >= k2 (times the factor); empty unless requested/available.
     pub k1: Vec<f64>,
+    /// Smaller principal curvature (times the factor), same length as `k1`.
     pub k2: Vec<f64>,
     /// Principal directions (unit, tangent); empty unless requested/available.
     pub dir1: Vec<[f64; 3]>,
+    /// Unit tangent principal direction of `k2`; empty unless requested/available.
     pub dir2: Vec<[f64; 3]>,
+    /// How each vertex's fit went.
     pub quality: Vec<Quality>,
     /// The factor the raw 1/mesh-unit values were multiplied by (1.0 for Normalize::None).
     pub normalization_factor: f64,
@@ -88,6 +92,7 @@ pub struct Inputs<'a> {
 /// The result of [`estimate`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Estimate {
+    /// The per-vertex curvature.
     pub curvature: Curvature,
     /// What [`Method::Auto`] measured and chose (`None` for the other methods).
     pub auto: Option<auto::AutoChoice>,

@@ -126,7 +126,9 @@ pub enum Normalize {
 /// A weighted least-squares height-function fit (see [`quadric`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct QuadricFit {
+    /// Polynomial degree of the height function.
     pub degree: Degree,
+    /// The vertices each fit uses.
     pub neighborhood: Neighborhood,
     /// Gaussian distance weights in the fit.
     pub gaussian_weights: bool,
@@ -177,7 +179,9 @@ impl QuadricFit {
 /// [`Method::Quadric`]: the fit at every vertex, then smoothing.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct QuadricOptions {
+    /// The fit run at every vertex.
     pub fit: QuadricFit,
+    /// Smoothing of the estimated field.
     pub smoothing: Smoothing,
 }
 
@@ -185,7 +189,9 @@ pub struct QuadricOptions {
 /// one-ring for (boundary, non-manifold, zero-area), then smoothing.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CotanOptions {
+    /// The fit at vertices without a valid one-ring.
     pub fallback: QuadricFit,
+    /// Smoothing of the estimated field.
     pub smoothing: Smoothing,
 }
 
@@ -206,7 +212,9 @@ pub enum Method {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Estimator {
+    /// Height-function fits ([`Method::Quadric`], and what [`Method::Auto`] chooses).
     Quadric,
+    /// The cotangent Laplace-Beltrami formula ([`Method::Cotan`]).
     Cotan,
 }
 
@@ -214,8 +222,11 @@ pub enum Estimator {
 /// auto's overrides over the `fast` fit (the fit auto starts from), cotan's fallback fit.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MethodSummary {
+    /// The estimator family.
     pub estimator: Estimator,
+    /// The quadric fit it runs (cotan: at its fallback vertices).
     pub fit: QuadricFit,
+    /// Smoothing of the estimated field.
     pub smoothing: Smoothing,
 }
 
@@ -313,9 +324,11 @@ impl Method {
 /// All estimator options. Build from a [`Preset`] and override fields.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Options {
+    /// The estimator and its settings.
     pub method: Method,
     /// Clamp values to [p, 100 - p] robust percentiles (e.g. Some(1.0)).
     pub clamp_percentile: Option<f64>,
+    /// How the stored values are scaled.
     pub normalize: Normalize,
     /// Also return principal curvatures k1 >= k2 (every method) and directions (quadric
     /// fits, and cotan's fallback vertices). The quadric fit computes them anyway; this
@@ -329,8 +342,11 @@ pub enum Preset {
     /// Measures the mesh and chooses (see [`super::auto`]).
     #[default]
     Auto,
+    /// The seed paper's fit ([`QuadricFit::FAST`]) without smoothing.
     Fast,
+    /// The `Fast` fit followed by Laplacian smoothing, for noisy or coarse meshes.
     Balanced,
+    /// A Gaussian-weighted quartic jet on the 3-ring, for clean meshes.
     Accurate,
 }
 

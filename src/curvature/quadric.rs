@@ -37,7 +37,9 @@ pub use crate::mesh::neighborhood::MAX_POINTS;
 /// Neighbourhood rule resolved to mesh units.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Hood {
+    /// All vertices within this many edge hops.
     Rings(u32),
+    /// Metric ball grown over mesh edges, radius in mesh units.
     Ball(f64),
 }
 
@@ -46,9 +48,11 @@ pub enum Hood {
 pub struct FitParams {
     /// 2, 3 or 4.
     pub degree: u8,
+    /// The neighbourhood each fit gathers.
     pub hood: Hood,
     /// Gaussian weights exp(-d^2 / (2 sigma^2)), sigma = `GAUSS_SIGMA` x neighbourhood extent.
     pub gaussian_weights: bool,
+    /// Re-fit in the frame of the first fit's normal.
     pub refit: bool,
     /// Fit a constant term too (approximating instead of interpolating the vertex).
     pub offset: bool,
@@ -63,11 +67,17 @@ pub const GAUSS_SIGMA: f64 = 0.6;
 /// Curvature at one vertex.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct VertexCurvature {
+    /// Mean curvature H = (k1 + k2) / 2, positive where convex (1/units of the positions).
     pub mean: f64,
+    /// Larger principal curvature (1/units of the positions).
     pub k1: f64,
+    /// Smaller principal curvature, k2 <= k1 (1/units of the positions).
     pub k2: f64,
+    /// Unit principal direction of `k1` (zero unless directions were asked for).
     pub dir1: [f64; 3],
+    /// Unit principal direction of `k2` (zero unless directions were asked for).
     pub dir2: [f64; 3],
+    /// How the fit went: point count, conditioning, fallback.
     pub quality: Quality,
 }
 
@@ -108,7 +118,9 @@ pub fn min_points(p: &FitParams) -> usize {
 /// any seen before.
 #[derive(Debug, Default)]
 pub struct FitScratch {
+    /// The neighbourhood search's visited-set buffers.
     pub hood: Scratch,
+    /// The gathered neighbourhood's vertex indices, centre first.
     pub points: Vec<u32>,
     local: Vec<[f64; 4]>,
     rows6: Vec<[f64; 6]>,
@@ -119,6 +131,7 @@ pub struct FitScratch {
 }
 
 impl FitScratch {
+    /// Empty buffers (they grow on first use).
     pub fn new() -> Self {
         FitScratch::default()
     }

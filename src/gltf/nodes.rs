@@ -13,7 +13,9 @@ use serde_json::Value;
 /// A node that draws a mesh with a non-uniform world scale.
 #[derive(Debug, Clone, PartialEq)]
 pub struct NonUniformInstance {
+    /// The node's index.
     pub node: usize,
+    /// The mesh it draws.
     pub mesh: usize,
     /// World-space scale along the mesh's x, y, z axes (column norms of the world matrix).
     pub scale: [f64; 3],

@@ -20,8 +20,10 @@ use std::str::FromStr;
 /// A packing mode (parsed from `--pack`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Pack {
+    /// The named underscore attribute, float SCALAR (`_CURVATURE` by default).
     #[default]
     Custom,
+    /// Float VEC2 `TEXCOORD_N` = (H, 0).
     TexCoord(u32),
     /// Channel 0..=3 (r, g, b, a) of COLOR_0.
     Color(usize),
@@ -161,6 +163,7 @@ pub struct PackLayout {
     pub components: &'static [usize],
     /// The component holding the value.
     pub channel: usize,
+    /// How the value is stored in that component.
     pub encoding: ValueEncoding,
     /// A second attribute written beside the main one: the same values as VEC3
     /// [`ValueEncoding::FixedCode`] (`portable`: COLOR_1).
@@ -241,7 +244,9 @@ pub fn check_custom_name(name: &str) -> Result<()> {
 /// Affine map from stored value `s` to curvature: `H = s * scale + offset`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Encoding {
+    /// Multiplier from stored value to H (in the units of H).
     pub scale: f64,
+    /// Added after scaling: the H a stored 0 stands for.
     pub offset: f64,
 }
 

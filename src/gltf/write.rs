@@ -25,7 +25,9 @@ use std::path::{Path, PathBuf};
 /// Output container, chosen by the output path's extension.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Format {
+    /// Binary glTF (`.glb`): JSON and buffer 0 in one file.
     Glb,
+    /// JSON glTF (`.gltf`) with buffer 0 in a separate `.bin`.
     Gltf,
 }
 

@@ -30,9 +30,13 @@ struct Node {
 /// barycentric coordinates `(u, v)` of corners 1 and 2 (corner 0 has `1 - u - v`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Hit {
+    /// Distance along the unit ray direction, in the units of the positions.
     pub t: f32,
+    /// The hit triangle's index in the input.
     pub triangle: u32,
+    /// Barycentric weight of corner 1.
     pub u: f32,
+    /// Barycentric weight of corner 2.
     pub v: f32,
 }
 

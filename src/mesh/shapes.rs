@@ -12,6 +12,7 @@ use std::f64::consts::PI;
 /// A triangulated analytic surface with per-vertex ground truth.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AnalyticSurface {
+    /// The triangulated surface.
     pub mesh: TriMesh,
     /// True unit outward normals.
     pub normals: Vec<[f64; 3]>,

@@ -14,8 +14,11 @@ pub const EXTRAS_KEY: &str = "curvature_lighting";
 /// `C = -mu`, bell width `sigma > 0` (see `shading::model` for the safe form).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DiffuseGain {
+    /// Amplitude: the gain at its peak is `1 + alpha`.
     pub alpha: f64,
+    /// Peak position: the gain is largest at `C = -mu`.
     pub mu: f64,
+    /// Bell width, `sigma > 0`, in units of C squared.
     pub sigma: f64,
 }
 
@@ -23,7 +26,9 @@ pub struct DiffuseGain {
 /// `C = 1 / lambda` on, exponent `2 * gamma` with `gamma > 0`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AmbientAttenuation {
+    /// Attenuation slope: full attenuation from `C = 1 / lambda` on.
     pub lambda: f64,
+    /// Falloff parameter, `gamma > 0`: attenuation grows as `(lambda * C)^(2 * gamma)`.
     pub gamma: f64,
 }
 
@@ -69,7 +74,9 @@ pub struct EffectSet(u8);
 impl EffectSet {
     /// No effect: the standard model.
     pub const NONE: EffectSet = EffectSet(0);
+    /// Diffuse gain alone.
     pub const DIFFUSE_GAIN: EffectSet = EffectSet(1);
+    /// Ambient attenuation alone.
     pub const AMBIENT_ATTENUATION: EffectSet = EffectSet(2);
     /// Every effect.
     pub const ALL: EffectSet = EffectSet(3);
@@ -82,10 +89,12 @@ impl EffectSet {
         }
     }
 
+    /// True when `e` is in the set.
     pub fn contains(self, e: Effect) -> bool {
         self.0 & EffectSet::of(e).0 != 0
     }
 
+    /// True when the set holds no effect (the standard model).
     pub fn is_empty(self) -> bool {
         self.0 == 0
     }
@@ -130,7 +139,9 @@ impl FromIterator<Effect> for EffectSet {
 /// The effects one material (or a whole scene, as a union) calls for.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Effects {
+    /// The diffuse gain's parameters, when the material calls for it.
     pub diffuse_gain: Option<DiffuseGain>,
+    /// The ambient attenuation's parameters, when the material calls for it.
     pub ambient_attenuation: Option<AmbientAttenuation>,
 }
 

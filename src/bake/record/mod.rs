@@ -68,37 +68,65 @@ pub const RECORD_KEY: &str = "curvbake";
 /// The `extras.curvbake` record of one baked primitive (schema in the module docs).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BakeRecord {
+    /// The tool that wrote the record: `curvbake <version>`.
     pub generator: String,
+    /// The quantity baked: always `mean_curvature`.
     pub quantity: String,
+    /// The sign convention in words ([`BakeRecord::SIGN`]).
     pub sign: String,
+    /// The attribute written: `_CURVATURE` (or the `--attribute` name), `TEXCOORD_n`, `COLOR_0`,
+    /// `COLOR_1` or `_CURVATURE_SF`.
     pub attribute: String,
+    /// The pack mode as spelled by `--pack`: `custom`, `texcoord:N`, `color:r|g|b|a`, `color1` or
+    /// `portable`.
     pub pack: String,
+    /// The accessor `attribute` pointed at when written; informational, since readers find the data
+    /// by `attribute`.
     pub accessor: usize,
+    /// Exact min and max of the baked values H, before any colour encoding.
     pub range: Range,
+    /// Colour packing only: how to decode the stored channel back into H.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub encoding: Option<ColorEncoding>,
+    /// Colour packing only: the user's COLOR_0 before curvbake, restored when a re-bake packs
+    /// elsewhere.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub replaced: Option<Replaced>,
+    /// `color1` only: the fixed, scale-free COLOR_1 code (decoding never needs the record).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub code: Option<FixedCode>,
+    /// `portable` only: the COLOR_1 written beside `_CURVATURE_SF`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub companion: Option<CompanionRecord>,
+    /// `color1`/`portable` on a primitive without vertex colours: the white COLOR_0 accessor
+    /// written so that COLOR_1 does not stand alone.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub neutral_color_0: Option<usize>,
+    /// How the raw values were scaled (`--normalize`).
     pub normalization: Normalization,
     /// Absent in records written before `--space` existed (then: mesh units).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub space: Option<SpaceRecord>,
+    /// The estimator family that ran: `quadric` or `cotan`.
     pub method: String,
+    /// The preset the options started from (`auto`, `fast`, `balanced`, `accurate`, or
+    /// `calibrated`).
     pub preset: String,
+    /// Every estimator option in flat form, and the weld tolerance.
     pub options: RecordedOptions,
+    /// Vertex count of the welded group the estimate ran on.
     pub welded_vertices: usize,
+    /// With `--principal`: the VEC2 (k1, k2) attribute.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub principal: Option<PrincipalRecord>,
+    /// With `--morph-targets`: per target, the accessor of its curvature delta.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub morph_targets: Option<Vec<MorphRecord>>,
+    /// With `--preset auto`: the noise it measured and what it chose.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub auto: Option<AutoRecord>,
+    /// Where the estimate is known to be unreliable (cotan on an irregular triangulation); empty
+    /// otherwise.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub warnings: Vec<String>,
 }
@@ -109,17 +137,21 @@ pub struct BakeRecord {
 pub struct AutoRecord {
     /// Measured normal noise in local mean edge lengths (median over `noise_samples`).
     pub noise: f64,
+    /// 90th percentile of the measured normal noise, in local mean edge lengths.
     pub noise_p90: f64,
+    /// Vertices the noise was sampled at.
     pub noise_samples: usize,
     /// Predicted relative H noise of a quartic fit; `clean` when at most 0.002 or when
     /// `noise` is at most 0.001.
     pub quartic_noise: f64,
+    /// Whether auto counted the mesh as clean (see `quartic_noise`).
     pub clean: bool,
     /// Share of the noise samples too coarse to measure noise at (mean edge x largest
     /// |principal curvature| above 0.35); above 0.75 the mesh is `coarse` and gets degree 2
     /// on the 2-ring without smoothing.
     #[serde(default)]
     pub coarse_share: f64,
+    /// Whether the mesh counted as coarse (see `coarse_share`).
     #[serde(default)]
     pub coarse: bool,
     /// Relative bias of a quadratic fit on the samples; a clean mesh gets degree 4 only where
@@ -131,7 +163,9 @@ pub struct AutoRecord {
     /// Chosen fit degree, neighbourhood (`rings` or tangent-plane `radius_edges` in local
     /// mean edges) and smoothing steps (step 0.5).
     pub degree: Degree,
+    /// The neighbourhood used (see `degree`).
     pub neighborhood: Option<Neighborhood>,
+    /// Chosen number of smoothing steps (step 0.5; 0 = none).
     pub smoothing: u32,
     /// Noisy anisotropic meshes: roughness of the quartic's field (`rms(h - S^2 h) / median
     /// |h|`); above `ANISOTROPIC_ROUGH` (0.55) auto fitted degree 2 instead. 0 where not measured.
@@ -142,6 +176,7 @@ pub struct AutoRecord {
 }
 
 impl AutoRecord {
+    /// The record of auto's choice `c`.
     pub fn new(c: &AutoChoice) -> AutoRecord {
         AutoRecord {
             noise: c.noise,
@@ -165,7 +200,9 @@ impl AutoRecord {
 /// Range of the baked values.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Range {
+    /// Smallest baked value.
     pub min: f64,
+    /// Largest baked value.
     pub max: f64,
 }
 
@@ -174,8 +211,11 @@ pub struct Range {
 pub struct ColorEncoding {
     /// `r`, `g`, `b` or `a`.
     pub channel: String,
+    /// The decode rule in words: `H = stored * scale + offset`.
     pub decode: String,
+    /// Decode scale: `2m`, with `m` the largest |H| of the welded group.
     pub scale: f64,
+    /// Decode offset: `-m`, so H = 0 is stored as 0.5.
     pub offset: f64,
 }
 
@@ -190,8 +230,11 @@ pub struct Replaced {
 /// The fixed, scale-free COLOR_1 code of `color1`/`portable` (see [`crate::gltf::pack`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FixedCode {
+    /// The encode rule in words (normalised value k to the r, g, b channels).
     pub code: String,
+    /// The decode rule in words (r, g back to k), usable without the record.
     pub decode: String,
+    /// What the coded value k is: H times `normalization.factor` (scale-free).
     pub value: String,
 }
 
@@ -209,8 +252,11 @@ impl FixedCode {
 /// `portable`: the second attribute it writes.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CompanionRecord {
+    /// The companion attribute's name (`COLOR_1`).
     pub attribute: String,
+    /// The companion's accessor when written (informational, like [`BakeRecord::accessor`]).
     pub accessor: usize,
+    /// The fixed code the companion holds.
     pub code: FixedCode,
 }
 
@@ -235,6 +281,7 @@ pub struct Normalization {
     pub mode: String,
     /// What raw 1/mesh-unit values were multiplied by.
     pub factor: f64,
+    /// The units of the stored values in words: `1/world units`, `1/mesh units`, or scale-free.
     pub units: String,
 }
 
@@ -244,21 +291,32 @@ pub struct Normalization {
 /// Normalisation and principal output are recorded under `normalization` and `principal`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct RecordedOptions {
+    /// The estimator family (`quadric` or `cotan`).
     pub method: Estimator,
+    /// Fit degree (2, 3 or 4); cotan's is its fallback fit's.
     pub degree: Degree,
+    /// Fit neighbourhood (`rings`, `radius`, `radius_edges` or `radius_diagonal`).
     pub neighborhood: Neighborhood,
+    /// Whether the fit used Gaussian distance weights.
     pub gaussian_weights: bool,
+    /// Whether the fit was redone in the frame of the first fit's normal.
     pub refit: bool,
+    /// Field smoothing after estimation (`iterations`, `step`, `robust`).
     pub smoothing: Smoothing,
+    /// Clamp percentile p (values clamped to [p, 100 - p] percentiles); `None` = no clamping.
     pub clamp_percentile: Option<f64>,
+    /// Whether the fit had a constant term (approximating rather than interpolating the vertex).
     pub offset: bool,
+    /// Weld tolerance in mesh units (0 = positions must be bitwise equal).
     pub weld_tolerance: f64,
 }
 
 /// The principal-curvature attribute (`--principal`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PrincipalRecord {
+    /// The attribute's name (`<attribute>_PRINCIPAL`).
     pub attribute: String,
+    /// Its accessor when written (informational: readers find it by name).
     pub accessor: usize,
     /// `["k1", "k2"]`.
     pub components: Vec<String>,
@@ -267,7 +325,9 @@ pub struct PrincipalRecord {
 /// One morph target's curvature delta.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct MorphRecord {
+    /// The morph target's index in the primitive's `targets`.
     pub target: usize,
+    /// The accessor of that target's curvature delta when written.
     pub accessor: usize,
 }
 
@@ -301,6 +361,7 @@ pub enum RecordState {
     Absent,
     /// A record that does not follow the schema (why); treated as absent.
     Invalid(String),
+    /// A record that follows the schema.
     Present(Box<BakeRecord>),
 }
 

@@ -13,7 +13,9 @@ use serde_json::Value;
 pub struct RecordEntry {
     /// `None`: `attributes`; `Some(t)`: `targets[t]`.
     pub target: Option<usize>,
+    /// The attribute's name in `attributes` or the target.
     pub name: String,
+    /// The accessor the name points at now (not the recorded index).
     pub accessor: usize,
     /// Float components per element (1 SCALAR, 2 VEC2, 3/4 colour).
     pub components: usize,
