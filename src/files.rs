@@ -153,7 +153,9 @@ pub fn contained(base: &Path, rel: &Path, allow_external: bool) -> Result<PathBu
 /// path of its folder plus its name for a file that does not exist yet.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum FileId {
+    /// An existing file: its device and inode numbers.
     Inode(u64, u64),
+    /// A file not yet created: its folder's real path joined with its name.
     Path(PathBuf),
 }
 
@@ -270,6 +272,7 @@ enum Undo {
 }
 
 impl Transaction {
+    /// An empty transaction: nothing staged.
     pub fn new() -> Transaction {
         Transaction::default()
     }
