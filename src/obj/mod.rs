@@ -76,7 +76,10 @@ pub enum ObjNormals {
     None,
     /// Faces without `vn` get generated normals: by `s` smoothing groups when the file has
     /// any `s` statement, else smooth where faces meet at less than `crease_degrees`.
-    Auto { crease_degrees: f64 },
+    Auto {
+        /// Crease angle in degrees: faces meeting at more than this keep a hard edge.
+        crease_degrees: f64,
+    },
 }
 
 impl Default for ObjNormals {

@@ -13,7 +13,10 @@ pub enum Smoothing {
     /// OBJ `s` groups: faces of one non-zero group share normals; group 0 (`s off`) is flat.
     Groups,
     /// Faces whose normals differ by at most this angle (cosine given) share normals.
-    Crease { cos_angle: f64 },
+    Crease {
+        /// Cosine of the crease angle: faces whose normals' cosine is at least this share normals.
+        cos_angle: f64,
+    },
 }
 
 /// Area-weighted (unnormalised) normal of a triangle: half the cross product, times 2.
