@@ -9,15 +9,26 @@
 //! crate and the reference shader evaluator is
 //! the separate `shader-eval` crate (tests only).
 //!
-//! A library user's bake, end to end:
+//! A library user's bake, end to end, as `curvbake bake in.glb -o out.glb` runs it (memory
+//! checks, effects and profiles, the calibrated-curvature rule, the atomic write):
 //!
 //! ```no_run
 //! # fn main() -> curvbake::Result<()> {
-//! let mut doc = curvbake::load::load_input("in.glb".as_ref(), false)?;
-//! let report = curvbake::bake::bake(&mut doc, &Default::default(), &mut |_, _| {})?;
-//! curvbake::gltf::write::write(&doc, "out.glb".as_ref(), &Default::default())?;
-//! # let _ = report; Ok(()) }
+//! use curvbake::job::{bake_file, BakeJob, BakeSettings};
+//! let job = BakeJob {
+//!     input: "in.glb".into(),
+//!     output: "out.glb".into(),
+//!     report: None,
+//!     settings: BakeSettings::default(),
+//! };
+//! let report = bake_file(&job, &mut |_done, _total| {})?;
+//! println!("baked {} primitive(s)", report.baked());
+//! # Ok(()) }
 //! ```
+//!
+//! [`bake::bake`] is the in-memory stage under it (a loaded [`gltf::Document`] in, the same
+//! document with the attribute out); [`arrays::curvature`] gives the values for plain arrays.
+//! Errors carry an [`ErrorKind`] (input, I/O, resource limit, usage).
 //!
 //! Sign convention, used everywhere: mean curvature `H = (k1 + k2) / 2` is positive where the
 //! surface is convex with respect to its outward normal (a sphere of radius r with outward
