@@ -4,8 +4,8 @@
 with bash from the repository root, failing on the first command that exits non-zero. The install
 command runs as written with `CARGO_INSTALL_ROOT` pointing at a temporary folder (it reuses the
 release build in the workspace's target directory), and the tour then runs the binary it installed,
-first on PATH. `scripts/test-all.sh` is the one command not run: this test is part of it, so running
-it here would recurse.
+first on PATH. Not run: `scripts/test-all.sh` (this test is part of it, so running it here would
+recurse) and the Python package's `pip install` (test-all.sh runs that install and its tests).
 
 `test_document_links_resolve` checks every relative link and image of README.md, CHANGELOG.md,
 ARCHITECTURE.md and docs/*.md: the file exists, and a `#fragment` names a heading of that file.
@@ -26,6 +26,8 @@ README = REPO / "README.md"
 # Commands that are not run, with the reason.
 NOT_RUN = {
     "scripts/test-all.sh": "runs every test, this one included: it would recurse",
+    "pip": "scripts/test-all.sh runs this install itself (pip install ./crates/python into .venv-py, "
+           "then the package's tests); here it would rebuild the extension into the test's own venv",
 }
 
 
