@@ -13,6 +13,7 @@ pub mod batch;
 pub mod cotan;
 mod names;
 pub mod quadric;
+pub mod scale;
 pub mod smooth;
 
 /// Which estimator computes the raw per-vertex curvature.

@@ -220,7 +220,7 @@ impl Model {
 /// Fills `row` with the basis values at (u, v); returns the count. Order: u, v, u^2, uv,
 /// v^2, cubic, quartic. The constant (if any) is appended by the caller.
 #[inline(always)]
-fn basis(model: Model, u: f64, v: f64, row: &mut [f64]) -> usize {
+pub(super) fn basis(model: Model, u: f64, v: f64, row: &mut [f64]) -> usize {
     match model {
         Model::Isotropic => {
             row[0] = u * u + v * v;
@@ -267,7 +267,7 @@ enum FitError {
 /// W-wide multiply-adds the compiler vectorises; entries below the diagonal are left as
 /// garbage that is never read again.
 #[inline(always)]
-fn householder_solve<const W: usize>(
+pub(super) fn householder_solve<const W: usize>(
     rows: &mut [[f64; W]],
     p: usize,
     h: &mut Vec<f64>,

@@ -289,6 +289,53 @@ pub fn metric_ball(
     }
 }
 
+/// Most in-ball vertices [`metric_ball_sampled`] walks: bounds the cost of a ball that covers
+/// most of a large mesh (the walk would make the estimate quadratic in the vertex count).
+pub const MAX_WALK: usize = 64 * MAX_POINTS;
+
+/// The vertices of [`metric_ball`]'s ball (reached over edges without leaving the Euclidean
+/// ball of `radius`) for which `keep(vertex)` holds, centre first and always included: the
+/// whole ball is walked breadth-first (at most [`MAX_WALK`] vertices), only kept vertices are
+/// written to `out` (at most [`MAX_POINTS`]). With a keep rule that depends on the vertex
+/// alone (a hash), neighbouring centres see the same subsample of a ball too large to fit
+/// whole. `walked` is scratch (the in-ball vertices, cleared first). No top-up: callers use
+/// it for balls known to hold many points. Cost: O(walked * min(valence, [`MAX_EXPAND`])).
+#[allow(clippy::too_many_arguments)]
+pub fn metric_ball_sampled(
+    topo: &Topology,
+    positions: &[[f64; 3]],
+    center: usize,
+    radius: f64,
+    keep: impl Fn(u32) -> bool,
+    scratch: &mut Scratch,
+    walked: &mut Vec<u32>,
+    out: &mut Vec<u32>,
+) {
+    start_at(center, scratch, walked);
+    out.clear();
+    out.push(center as u32);
+    let c = positions[center];
+    let r2 = radius * radius;
+    let mut i = 0;
+    while i < walked.len() && walked.len() < MAX_WALK && out.len() < MAX_POINTS {
+        let u = walked[i] as usize;
+        scratch.reserve(expanded_len(topo, u), walked);
+        for_each_expanded(topo, u, |w| {
+            if scratch.insert(w) {
+                let d = sub(positions[w as usize], c);
+                if dot(d, d) <= r2 && walked.len() < MAX_WALK {
+                    walked.push(w);
+                    if keep(w) && out.len() < MAX_POINTS {
+                        out.push(w);
+                    }
+                }
+            }
+            true
+        });
+        i += 1;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
