@@ -368,7 +368,16 @@ fn record_row(m: usize, p: usize, r: &BakeRecord) -> Vec<String> {
         p.to_string(),
         r.attribute.clone(),
         r.pack.clone(),
-        r.method.clone(),
+        match &r.scale {
+            // The scale method with its length: `scale 0.0123 (0.01d)`.
+            Some(s) => format!(
+                "{} {} ({}d)",
+                r.method,
+                fmt_num(s.length),
+                fmt_num(s.diagonal_fraction)
+            ),
+            None => r.method.clone(),
+        },
         r.preset.clone(),
         r.normalization.mode.clone(),
         // As JSON writes it (`1.0`, not `1`).

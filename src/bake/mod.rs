@@ -269,6 +269,7 @@ fn select(
                     timings: Timings::default(),
                     accessor: None,
                     auto: None,
+                    scale: None,
                     reordered: false,
                 }))
             };
@@ -449,11 +450,13 @@ fn bake_group(doc: &mut Document, ctx: &GroupCtx, state: &mut BakeState) -> Resu
     };
     t.morph = clock.elapsed().as_secs_f64();
 
+    let scale = record::ScaleRecord::new(&opts.curvature, &welded.mesh, ctx.space.units());
     let est = Estimated {
         gg: &gg,
         welded: &welded,
         quality: &curv.quality,
         auto: auto.as_ref(),
+        scale: scale.as_ref(),
         warnings: &warnings,
         reordered,
         values: Scattered {

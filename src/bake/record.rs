@@ -38,9 +38,10 @@
 //! | `companion` | `{attribute, accessor, code}` | `portable`: the COLOR_1 written beside `_CURVATURE_SF` |
 //! | `normalization` | `{mode, factor, units}` | `none`/`bbox`/`length=L`; raw values (1/`space` units) were multiplied by `factor` |
 //! | `space` | `{mode, scale, instances, reason?}` | `world`: positions were multiplied by `scale` (the instances' uniform world scale) before estimating; `mesh`: not (why, when world was asked for) |
-//! | `method` | string | `quadric` or `cotan` |
+//! | `method` | string | `quadric`, `cotan` or `scale` |
 //! | `preset` | string | the preset the options started from |
 //! | `options` | object | every estimator option ([`RecordedOptions`]) and the weld tolerance |
+//! | `scale` | `{length, diagonal_fraction, units}` | the `scale` method (`--scale`): its length scale in the baked units and as a fraction of the welded group's bounding-box diagonal |
 //! | `welded_vertices` | integer | vertices of the welded group the estimate ran on |
 //! | `principal` | `{attribute, accessor, components}` | with `--principal`: the VEC2 (k1, k2) attribute |
 //! | `morph_targets` | `[{target, accessor}]` | with `--morph-targets`: per target, the delta attribute's accessor |
@@ -85,6 +86,8 @@ pub struct BakeRecord {
     pub method: String,
     pub preset: String,
     pub options: RecordedOptions,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scale: Option<ScaleRecord>,
     pub welded_vertices: usize,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub principal: Option<PrincipalRecord>,
@@ -232,6 +235,37 @@ pub struct SpaceRecord {
     pub reason: Option<String>,
 }
 
+/// The length scale of the `scale` method (`--scale`), so an LOD can be baked at the same one.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ScaleRecord {
+    /// In `units` (the units of `space`).
+    pub length: f64,
+    /// `length` over the welded group's bounding-box diagonal.
+    pub diagonal_fraction: f64,
+    pub units: String,
+}
+
+impl ScaleRecord {
+    /// The record of `o`'s scale on the welded `mesh` (None unless `o` is the scale method).
+    pub fn new(o: &Options, mesh: &crate::mesh::TriMesh, space: &str) -> Option<ScaleRecord> {
+        let diagonal = mesh.bbox_diagonal();
+        let edge = match o.neighborhood {
+            Neighborhood::RadiusEdges(_) => crate::mesh::shapes::mean_edge_length(mesh),
+            _ => 0.0,
+        };
+        let length = o.scale_length(edge, diagonal)?;
+        Some(ScaleRecord {
+            length,
+            diagonal_fraction: if diagonal > 0.0 {
+                length / diagonal
+            } else {
+                0.0
+            },
+            units: space.trim_start_matches("1/").to_string(),
+        })
+    }
+}
+
 /// How the values were scaled.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Normalization {
@@ -256,12 +290,13 @@ pub struct RecordedOptions {
     pub weld_tolerance: f64,
 }
 
-/// `quadric` or `cotan`.
+/// `quadric`, `cotan` or `scale`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum RecordedMethod {
     Quadric,
     Cotan,
+    Scale,
 }
 
 /// `{"rings": k}`, `{"radius": r}`, `{"radius_edges": x}` or `{"radius_diagonal": x}`.
@@ -305,6 +340,7 @@ impl RecordedOptions {
             method: match o.method {
                 crate::curvature::Method::Quadric => RecordedMethod::Quadric,
                 crate::curvature::Method::Cotan => RecordedMethod::Cotan,
+                crate::curvature::Method::Scale => RecordedMethod::Scale,
             },
             degree: o.degree,
             neighborhood: RecordedNeighborhood::new(o.neighborhood),
@@ -641,6 +677,7 @@ pub(super) struct RecordInputs<'a> {
     pub morph_targets: &'a [usize],
     pub has_morphs: bool,
     pub auto: Option<&'a AutoChoice>,
+    pub scale: Option<&'a ScaleRecord>,
     pub warnings: &'a [String],
 }
 
@@ -685,6 +722,7 @@ pub(super) fn build_record(r: &RecordInputs, pj: &Value) -> BakeRecord {
         method: r.options.method.to_string(),
         preset: r.preset.into(),
         options: RecordedOptions::new(r.options, r.weld_tolerance),
+        scale: r.scale.cloned(),
         welded_vertices: r.welded_vertices,
         principal: r.principal.map(|name| PrincipalRecord {
             attribute: name.into(),

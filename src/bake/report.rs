@@ -91,6 +91,8 @@ pub struct PrimitiveReport {
     pub accessor: Option<usize>,
     /// `--preset auto`: what it measured and chose (the record's `auto`).
     pub auto: Option<super::record::AutoRecord>,
+    /// The scale method's length scale (the record's `scale`).
+    pub scale: Option<super::record::ScaleRecord>,
     /// The group's welded vertices were renumbered in a spatial order for the estimate
     /// (`mesh::order`): `"vertex_order": "spatial"` in the JSON, else `"input"`.
     pub reordered: bool,
@@ -148,6 +150,9 @@ impl Report {
                         m.insert("values".into(), p.stats.to_json());
                         if let Some(a) = &p.auto {
                             m.insert("auto".into(), serde_json::to_value(a).expect("finite"));
+                        }
+                        if let Some(s) = &p.scale {
+                            m.insert("scale".into(), serde_json::to_value(s).expect("finite"));
                         }
                         let t = p.timings;
                         m.insert(

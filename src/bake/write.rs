@@ -37,6 +37,8 @@ pub(super) struct Estimated<'a> {
     pub quality: &'a [Quality],
     /// What the auto preset measured and chose (None for the other presets).
     pub auto: Option<&'a AutoChoice>,
+    /// The scale method's length scale (None for the other methods).
+    pub scale: Option<&'a super::record::ScaleRecord>,
     /// Warnings about the estimate (recorded and printed).
     pub warnings: &'a [String],
     /// The welded mesh was renumbered in a spatial order (`mesh::order::localize`).
@@ -421,6 +423,7 @@ fn write_record(
             morph_targets: &targets,
             has_morphs: !est.values.morphs.is_empty(),
             auto: est.auto,
+            scale: est.scale,
             warnings: est.warnings,
         },
         super::prim_json(doc, p.mesh, p.prim),
@@ -448,6 +451,7 @@ fn write_record(
         timings: t,
         accessor: Some(w.accessor),
         auto: est.auto.map(AutoRecord::new),
+        scale: est.scale.cloned(),
         reordered: est.reordered,
     });
     Ok(())

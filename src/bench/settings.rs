@@ -171,6 +171,7 @@ pub fn options_id(o: &Options) -> String {
     let mut id = match o.method {
         Method::Cotan => o.method.to_string(),
         Method::Quadric => format!("{}-d{}-{}", o.method, o.degree, o.neighborhood),
+        Method::Scale => format!("{}-{}", o.method, o.neighborhood),
     };
     if o.method == Method::Quadric && o.gaussian_weights {
         id.push_str("-gauss");

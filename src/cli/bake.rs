@@ -50,6 +50,11 @@ pub struct BakeArgs {
     /// Estimator: quadric (height-function fit) or cotan (cotangent Laplacian).
     #[arg(long)]
     pub method: Option<String>,
+    /// Curvature of the surface at one length scale: LEN in the units of --space, or a
+    /// fraction of the bounding-box diagonal with a `d` suffix (`0.01d`). The same scale gives
+    /// the same values on every tessellation (LODs, re-exports, noisy scans).
+    #[arg(long, value_name = "LEN", conflicts_with_all = ["method", "rings", "radius", "radius_edges", "degree", "smooth"])]
+    pub scale: Option<String>,
     /// Neighbourhood of K edge rings for the fit.
     #[arg(long, conflicts_with_all = ["radius", "radius_edges"])]
     pub rings: Option<u32>,
@@ -172,6 +177,12 @@ pub fn options_from_args(a: &BakeArgs) -> Result<BakeOptions> {
         o.degree = auto.degree.unwrap_or(o.degree);
         o.smoothing.iterations = auto.smoothing.unwrap_or(o.smoothing.iterations);
     }
+    if let Some(len) = &a.scale {
+        o.method = Method::Scale;
+        o.neighborhood = parse_scale(len)?;
+        o.auto = None;
+        o.smoothing.iterations = 0;
+    }
     if let Some(n) = &a.normalize {
         o.normalize = n.parse::<Normalize>()?;
     }
@@ -194,6 +205,23 @@ pub fn options_from_args(a: &BakeArgs) -> Result<BakeOptions> {
         space: a.space.parse()?,
         replace_colors: a.replace_vertex_colors,
     })
+}
+
+/// `--scale LEN`: world (or mesh, with `--space mesh`) units, or a diagonal fraction `Xd`.
+fn parse_scale(text: &str) -> Result<Neighborhood> {
+    let t = text.trim();
+    let (num, diagonal) = match t.strip_suffix('d') {
+        Some(n) => (n, true),
+        None => (t, false),
+    };
+    match num.trim().parse::<f64>() {
+        Ok(x) if x.is_finite() && x > 0.0 => Ok(if diagonal {
+            Neighborhood::RadiusDiagonal(x)
+        } else {
+            Neighborhood::Radius(x)
+        }),
+        _ => bail!("--scale must be a length > 0 (e.g. 0.02) or a fraction of the bounding-box diagonal (e.g. 0.01d), got '{text}'"),
+    }
 }
 
 /// The OBJ normal generation the flags stand for.
@@ -288,6 +316,7 @@ pub fn apply_calibrated_curvature(
     }
     let set = [
         ("--method", a.method.is_some()),
+        ("--scale", a.scale.is_some()),
         ("--rings", a.rings.is_some()),
         ("--radius", a.radius.is_some()),
         ("--radius-edges", a.radius_edges.is_some()),

@@ -23,6 +23,10 @@ pub enum Method {
     Quadric,
     /// Mixed-Voronoi cotangent Laplace-Beltrami (Meyer et al. 2003).
     Cotan,
+    /// Gaussian- and area-weighted quadric fit at one length scale ([`scale`]): the
+    /// neighbourhood's radius (`Radius`, `RadiusDiagonal` or `RadiusEdges`) is the scale `s`;
+    /// degree, weights, refit, offset and smoothing are the estimator's own.
+    Scale,
 }
 
 /// The neighbourhood a quadric fit uses around each vertex.
@@ -257,6 +261,9 @@ impl Options {
             }
             _ => {}
         }
+        if self.method == Method::Scale && matches!(self.neighborhood, Neighborhood::Rings(_)) {
+            bail!("the scale method needs a length (a radius), not rings");
+        }
         let s = self.smoothing;
         if s.iterations > 0 && !(s.step > 0.0 && s.step <= 1.0) {
             bail!("smoothing step must be in (0, 1], got {}", s.step);
@@ -272,6 +279,18 @@ impl Options {
             }
         }
         Ok(())
+    }
+
+    /// The length scale of [`Method::Scale`] in mesh units, resolved with the mesh's mean edge
+    /// length and bounding-box diagonal (None for the other methods).
+    pub fn scale_length(&self, mean_edge_length: f64, diagonal: f64) -> Option<f64> {
+        if self.method != Method::Scale {
+            return None;
+        }
+        match self.fit_params(mean_edge_length, diagonal).hood {
+            quadric::Hood::Ball(r) => Some(r),
+            quadric::Hood::Rings(_) => None,
+        }
     }
 
     /// The per-vertex fit parameters, with ball radii resolved to mesh units (`RadiusEdges`
@@ -378,6 +397,17 @@ pub fn estimate_with_reported(
             quadric::estimate_all(pos, topo, normals, &params, opts.principal)
         }
         (Method::Cotan, _) => cotan::estimate_all(pos, topo, normals, &params, opts.principal),
+        (Method::Scale, _) => {
+            let scale = match params.hood {
+                quadric::Hood::Ball(r) => r,
+                quadric::Hood::Rings(_) => bail!("the scale method needs a length, not rings"),
+            };
+            let p = scale::ScaleParams {
+                scale,
+                directions: opts.principal,
+            };
+            scale::estimate_all(pos, topo, &p, opts.principal)
+        }
     };
     let s = opts.smoothing;
     if s.iterations > 0 && choice.is_none() {

@@ -15,7 +15,8 @@ impl FromStr for Method {
         match s {
             "quadric" => Ok(Method::Quadric),
             "cotan" => Ok(Method::Cotan),
-            _ => bail!("--method must be quadric or cotan, got '{s}'"),
+            "scale" => Ok(Method::Scale),
+            _ => bail!("--method must be quadric, cotan or scale, got '{s}'"),
         }
     }
 }
@@ -25,6 +26,7 @@ impl fmt::Display for Method {
         f.write_str(match self {
             Method::Quadric => "quadric",
             Method::Cotan => "cotan",
+            Method::Scale => "scale",
         })
     }
 }
@@ -95,7 +97,7 @@ mod tests {
 
     #[test]
     fn every_spelling_round_trips() {
-        for m in [Method::Quadric, Method::Cotan] {
+        for m in [Method::Quadric, Method::Cotan, Method::Scale] {
             assert_eq!(m.to_string().parse::<Method>().unwrap(), m);
         }
         for n in [Normalize::None, Normalize::BBox, Normalize::Length(2.5)] {
@@ -116,7 +118,7 @@ mod tests {
     #[test]
     fn bad_spellings_name_the_flag_and_value() {
         let e = "foo".parse::<Method>().unwrap_err().to_string();
-        assert_eq!(e, "--method must be quadric or cotan, got 'foo'");
+        assert_eq!(e, "--method must be quadric, cotan or scale, got 'foo'");
         for bad in ["length=0", "length=-1", "length=inf", "length=", "box"] {
             let e = bad.parse::<Normalize>().unwrap_err().to_string();
             assert!(e.starts_with("--normalize") && e.contains(bad), "{e}");

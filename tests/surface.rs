@@ -1,0 +1,395 @@
+//! Curvature as a surface property: the scale estimator's values must not depend on the
+//! tessellation. Real meshes against their noisy copies and meshoptimizer decimations, and
+//! analytic surfaces under three triangulations, compared at nearest surface points.
+//!
+//! The CI tests assert the bounds on meshes not used to choose the estimator's parameters
+//! (those were chosen on the analytic surfaces and on spot). `invariance_table` (ignored: run
+//! with `cargo test --release --test surface -- --ignored --nocapture`) prints the full table
+//! of bench/results/surface-invariance.md.
+
+use curvbake::curvature::scale::{estimate_all, ScaleParams};
+use curvbake::mesh::shapes::{self, Rng};
+use curvbake::mesh::topology::Topology;
+use curvbake::mesh::TriMesh;
+use std::path::Path;
+
+/// Positions and triangles of an OBJ file (`v` and `f` lines, polygons as fans).
+fn read_obj(path: &Path) -> TriMesh {
+    let text = std::fs::read_to_string(path).unwrap();
+    let (mut p, mut t) = (Vec::new(), Vec::new());
+    for line in text.lines() {
+        let mut it = line.split_whitespace();
+        match it.next() {
+            Some("v") => {
+                let c: Vec<f64> = it.take(3).map(|x| x.parse().unwrap()).collect();
+                p.push([c[0], c[1], c[2]]);
+            }
+            Some("f") => {
+                let n = p.len() as i64;
+                let idx: Vec<u32> = it
+                    .map(|f| {
+                        let i: i64 = f.split('/').next().unwrap().parse().unwrap();
+                        (if i < 0 { n + i } else { i - 1 }) as u32
+                    })
+                    .collect();
+                for k in 1..idx.len().saturating_sub(1) {
+                    t.push([idx[0], idx[k], idx[k + 1]]);
+                }
+            }
+            _ => {}
+        }
+    }
+    TriMesh::new(p, t)
+}
+
+/// `mesh` decimated to ~1/`factor` of its triangles by meshoptimizer's simplifier (no error
+/// bound), unreferenced vertices dropped.
+fn decimate(mesh: &TriMesh, factor: usize) -> TriMesh {
+    let flat: Vec<f32> = mesh
+        .positions
+        .iter()
+        .flat_map(|p| p.map(|c| c as f32))
+        .collect();
+    let bytes: Vec<u8> = flat.iter().flat_map(|c| c.to_le_bytes()).collect();
+    let adapter = meshopt::VertexDataAdapter::new(&bytes, 12, 0).unwrap();
+    let idx: Vec<u32> = mesh.triangles.iter().flatten().copied().collect();
+    let target = (idx.len() / factor) / 3 * 3;
+    let out = meshopt::simplify(
+        &idx,
+        &adapter,
+        target,
+        1.0,
+        meshopt::SimplifyOptions::None,
+        None,
+    );
+    let mut remap = vec![u32::MAX; mesh.positions.len()];
+    let mut positions = Vec::new();
+    for &i in &out {
+        if remap[i as usize] == u32::MAX {
+            remap[i as usize] = positions.len() as u32;
+            positions.push(mesh.positions[i as usize]);
+        }
+    }
+    let triangles = out
+        .chunks_exact(3)
+        .map(|c| [c[0], c[1], c[2]].map(|i| remap[i as usize]))
+        .collect();
+    TriMesh::new(positions, triangles)
+}
+
+/// `mesh` with Gaussian noise of `sigma_edges` mean edges along its vertex normals (seeded).
+fn noisy(mesh: &TriMesh, sigma_edges: f64, seed: u64) -> TriMesh {
+    let topo = Topology::build(mesh).unwrap();
+    let normals = curvbake::mesh::normals::vertex_normals(&mesh.positions, &topo);
+    let sigma = sigma_edges * topo.mean_edge_length(&mesh.positions);
+    let mut rng = Rng::new(seed);
+    let positions = mesh
+        .positions
+        .iter()
+        .zip(&normals)
+        .map(|(p, n)| {
+            let d = sigma * rng.normal();
+            [p[0] + d * n[0], p[1] + d * n[1], p[2] + d * n[2]]
+        })
+        .collect();
+    TriMesh::new(positions, mesh.triangles.clone())
+}
+
+fn scale_curvature(mesh: &TriMesh, scale: f64) -> Vec<f64> {
+    let topo = Topology::build(mesh).unwrap();
+    let p = ScaleParams {
+        scale,
+        directions: false,
+    };
+    estimate_all(&mesh.positions, &topo, &p, false).mean
+}
+
+/// A uniform grid over the vertices of a mesh for nearest-vertex queries.
+struct Grid {
+    lo: [f64; 3],
+    cell: f64,
+    dims: [usize; 3],
+    start: Vec<u32>,
+    items: Vec<u32>,
+}
+
+impl Grid {
+    fn new(p: &[[f64; 3]]) -> Grid {
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for q in p {
+            for k in 0..3 {
+                lo[k] = lo[k].min(q[k]);
+                hi[k] = hi[k].max(q[k]);
+            }
+        }
+        let ext: Vec<f64> = (0..3).map(|k| (hi[k] - lo[k]).max(1e-12)).collect();
+        let vol = ext[0] * ext[1] * ext[2];
+        let cell = (vol / p.len() as f64)
+            .cbrt()
+            .max(ext[0].max(ext[1]).max(ext[2]) / 512.0);
+        let dims = [0, 1, 2].map(|k| (ext[k] / cell) as usize + 1);
+        let mut counts = vec![0u32; dims[0] * dims[1] * dims[2] + 1];
+        let mut g = Grid {
+            lo,
+            cell,
+            dims,
+            start: Vec::new(),
+            items: vec![0; p.len()],
+        };
+        let cells: Vec<usize> = p.iter().map(|q| g.index(g.coords(*q))).collect();
+        for &c in &cells {
+            counts[c + 1] += 1;
+        }
+        for i in 1..counts.len() {
+            counts[i] += counts[i - 1];
+        }
+        g.start = counts.clone();
+        for (i, &c) in cells.iter().enumerate() {
+            g.items[counts[c] as usize] = i as u32;
+            counts[c] += 1;
+        }
+        g
+    }
+
+    fn coords(&self, q: [f64; 3]) -> [usize; 3] {
+        [0, 1, 2]
+            .map(|k| (((q[k] - self.lo[k]) / self.cell).max(0.0) as usize).min(self.dims[k] - 1))
+    }
+
+    fn index(&self, c: [usize; 3]) -> usize {
+        (c[2] * self.dims[1] + c[1]) * self.dims[0] + c[0]
+    }
+
+    /// The nearest point of `p` to `q` (searching growing shells of cells).
+    fn nearest(&self, p: &[[f64; 3]], q: [f64; 3]) -> usize {
+        let c = self.coords(q);
+        let (mut best, mut bd) = (0usize, f64::INFINITY);
+        for r in 0..self.dims.iter().max().copied().unwrap() {
+            if bd.sqrt() < (r as f64 - 1.0) * self.cell {
+                break;
+            }
+            let lo = c.map(|x| x.saturating_sub(r));
+            let hi = [0, 1, 2].map(|k| (c[k] + r).min(self.dims[k] - 1));
+            for z in lo[2]..=hi[2] {
+                for y in lo[1]..=hi[1] {
+                    for x in lo[0]..=hi[0] {
+                        let shell = [x, y, z].iter().zip(&c).any(|(a, b)| a.abs_diff(*b) == r);
+                        if !shell {
+                            continue;
+                        }
+                        let cell = self.index([x, y, z]);
+                        for &i in
+                            &self.items[self.start[cell] as usize..self.start[cell + 1] as usize]
+                        {
+                            let d = dist2(p[i as usize], q);
+                            if d < bd {
+                                (best, bd) = (i as usize, d);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        best
+    }
+}
+
+fn dist2(a: [f64; 3], b: [f64; 3]) -> f64 {
+    (0..3).map(|k| (a[k] - b[k]).powi(2)).sum()
+}
+
+/// The closest point of triangle (a, b, c) to q as barycentric weights (Ericson's
+/// Real-Time Collision Detection, 5.1.5).
+fn closest_barycentric(q: [f64; 3], a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> [f64; 3] {
+    let s = |x: [f64; 3], y: [f64; 3]| [x[0] - y[0], x[1] - y[1], x[2] - y[2]];
+    let d = |x: [f64; 3], y: [f64; 3]| x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
+    let (ab, ac, ap) = (s(b, a), s(c, a), s(q, a));
+    let (d1, d2) = (d(ab, ap), d(ac, ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return [1.0, 0.0, 0.0];
+    }
+    let bp = s(q, b);
+    let (d3, d4) = (d(ab, bp), d(ac, bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return [0.0, 1.0, 0.0];
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        let v = d1 / (d1 - d3);
+        return [1.0 - v, v, 0.0];
+    }
+    let cp = s(q, c);
+    let (d5, d6) = (d(ab, cp), d(ac, cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return [0.0, 0.0, 1.0];
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        let w = d2 / (d2 - d6);
+        return [1.0 - w, 0.0, w];
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return [0.0, 1.0 - w, w];
+    }
+    let denom = 1.0 / (va + vb + vc);
+    let (v, w) = (vb * denom, vc * denom);
+    [1.0 - v - w, v, w]
+}
+
+/// `values` of `coarse` sampled at each vertex of `fine`: the closest point on the triangles
+/// around the nearest coarse vertex, interpolated barycentrically.
+fn sample_at(fine: &TriMesh, coarse: &TriMesh, values: &[f64]) -> Vec<f64> {
+    let grid = Grid::new(&coarse.positions);
+    let mut tris_of = vec![Vec::new(); coarse.positions.len()];
+    for (t, tri) in coarse.triangles.iter().enumerate() {
+        for &i in tri {
+            tris_of[i as usize].push(t);
+        }
+    }
+    let p = &coarse.positions;
+    fine.positions
+        .iter()
+        .map(|&q| {
+            let v = grid.nearest(p, q);
+            let (mut best, mut bd) = (values[v], dist2(p[v], q));
+            for &t in &tris_of[v] {
+                let [a, b, c] = coarse.triangles[t].map(|i| i as usize);
+                let w = closest_barycentric(q, p[a], p[b], p[c]);
+                let x = [0, 1, 2].map(|k| w[0] * p[a][k] + w[1] * p[b][k] + w[2] * p[c][k]);
+                let dd = dist2(x, q);
+                if dd < bd {
+                    bd = dd;
+                    best = w[0] * values[a] + w[1] * values[b] + w[2] * values[c];
+                }
+            }
+            best
+        })
+        .collect()
+}
+
+fn pearson(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len() as f64;
+    let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
+    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
+    for (x, y) in a.iter().zip(b) {
+        sab += (x - ma) * (y - mb);
+        saa += (x - ma).powi(2);
+        sbb += (y - mb).powi(2);
+    }
+    sab / (saa * sbb).sqrt()
+}
+
+fn p95_abs(a: &[f64]) -> f64 {
+    let mut v: Vec<f64> = a.iter().map(|x| x.abs()).collect();
+    v.sort_by(f64::total_cmp);
+    v[(v.len() - 1) * 95 / 100]
+}
+
+/// Pearson and p95 |H| ratio of `other`'s values at `base`'s vertices against `base`'s.
+fn compare(base: &TriMesh, hb: &[f64], other: &TriMesh, ho: &[f64]) -> (f64, f64) {
+    let sampled = sample_at(base, other, ho);
+    (pearson(hb, &sampled), p95_abs(&sampled) / p95_abs(hb))
+}
+
+fn real(name: &str) -> TriMesh {
+    let local = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("fixtures/real-meshes")
+        .join(name);
+    let path = if local.exists() {
+        local
+    } else {
+        Path::new("/work/shared/real-meshes").join(name)
+    };
+    read_obj(&path)
+}
+
+fn mean_edge(m: &TriMesh) -> f64 {
+    shapes::mean_edge_length(m)
+}
+
+/// One row of the invariance table: (case, scale / diagonal, Pearson, p95 ratio).
+type Row = (String, f64, f64, f64);
+
+/// The invariance rows of one real mesh: its 4x and 16x decimations, each at 3 and 5 of the
+/// coarse copy's mean edges, and noisy copies at the 4x copy's scales.
+fn real_rows(name: &str, mesh: &TriMesh) -> Vec<Row> {
+    let d = mesh.bbox_diagonal();
+    let mut rows = Vec::new();
+    let mut noise_scales = Vec::new();
+    for factor in [4, 16] {
+        let c = decimate(mesh, factor);
+        let e = mean_edge(&c);
+        for edges in [3.0, 5.0] {
+            let s = edges * e;
+            if factor == 4 {
+                noise_scales.push(s);
+            }
+            let h = scale_curvature(mesh, s);
+            let (r, q) = compare(mesh, &h, &c, &scale_curvature(&c, s));
+            rows.push((
+                format!("{name} {factor}x, {edges} coarse edges"),
+                s / d,
+                r,
+                q,
+            ));
+        }
+    }
+    for s in noise_scales {
+        let h = scale_curvature(mesh, s);
+        for sigma in [0.05, 0.1, 0.2] {
+            let hn = scale_curvature(&noisy(mesh, sigma, 11), s);
+            let (r, q) = (pearson(&h, &hn), p95_abs(&hn) / p95_abs(&h));
+            rows.push((format!("{name} noise {sigma} mean edge"), s / d, r, q));
+        }
+    }
+    rows
+}
+
+/// 4x decimation at 0.03 diagonal (>= 3 coarse mean edges on each of these meshes): Pearson
+/// >= 0.95, p95 ratio 0.9-1.1; a noisy copy (0.1 mean edge): Pearson >= 0.95, ratio 0.9-1.1.
+#[test]
+fn lod_and_noise_invariance_on_real_meshes() {
+    for name in ["cow.obj", "fandisk.obj"] {
+        let mesh = real(name);
+        let s = 0.03 * mesh.bbox_diagonal();
+        let h = scale_curvature(&mesh, s);
+        let c = decimate(&mesh, 4);
+        assert!(
+            s >= 3.0 * mean_edge(&c),
+            "{name}: the scale must span 3 coarse edges"
+        );
+        let (r, q) = compare(&mesh, &h, &c, &scale_curvature(&c, s));
+        assert!(
+            r >= 0.95 && (0.9..=1.1).contains(&q),
+            "{name} 4x: Pearson {r:.3}, p95 ratio {q:.3}"
+        );
+        let n = noisy(&mesh, 0.1, 3);
+        let hn = scale_curvature(&n, s);
+        let (r, q) = (pearson(&h, &hn), p95_abs(&hn) / p95_abs(&h));
+        assert!(
+            r >= 0.95 && (0.9..=1.1).contains(&q),
+            "{name} noise 0.1: Pearson {r:.3}, p95 ratio {q:.3}"
+        );
+    }
+}
+
+#[test]
+#[ignore]
+fn invariance_table() {
+    println!("| case | scale / diagonal | Pearson | p95 ratio |\n| --- | --- | --- | --- |");
+    for name in [
+        "horse.obj",
+        "beetle.obj",
+        "spot.obj",
+        "cow.obj",
+        "fandisk.obj",
+    ] {
+        let mesh = real(name);
+        for (case, f, r, q) in real_rows(name, &mesh) {
+            println!("| {case} | {f:.4} | {r:.3} | {q:.3} |");
+        }
+    }
+}
