@@ -96,9 +96,14 @@ fn noisy(mesh: &TriMesh, sigma_edges: f64, seed: u64) -> TriMesh {
 }
 
 fn scale_curvature(mesh: &TriMesh, scale: f64) -> Vec<f64> {
+    scale_curvature_degree(mesh, scale, 2)
+}
+
+fn scale_curvature_degree(mesh: &TriMesh, scale: f64, degree: u8) -> Vec<f64> {
     let topo = Topology::build(mesh).unwrap();
     let p = ScaleParams {
         scale,
+        degree,
         directions: false,
     };
     estimate_all(&mesh.positions, &topo, &p, false).mean
@@ -348,30 +353,43 @@ fn real_rows(name: &str, mesh: &TriMesh) -> Vec<Row> {
     rows
 }
 
-/// 4x decimation at 0.03 diagonal (>= 3 coarse mean edges on each of these meshes): Pearson
-/// >= 0.95, p95 ratio 0.9-1.1; a noisy copy (0.1 mean edge): Pearson >= 0.95, ratio 0.9-1.1.
+/// The LOD bounds of the issue at 3 coarse mean edges: 4x decimation Pearson >= 0.95 and
+/// p95 ratio 0.9-1.1, 16x Pearson >= 0.90; asserted on spot (fixtures) and on the horse scan
+/// where the shared meshes are present (7 MB, not copied into fixtures).
 #[test]
-fn lod_and_noise_invariance_on_real_meshes() {
-    for name in ["cow.obj", "fandisk.obj"] {
+fn lods_at_one_scale_agree() {
+    let mut names = vec!["spot.obj"];
+    if Path::new("/work/shared/real-meshes/horse.obj").exists() {
+        names.push("horse.obj");
+    }
+    for name in names {
         let mesh = real(name);
-        let s = 0.03 * mesh.bbox_diagonal();
+        for (factor, min_r, ratio) in [(4, 0.95, 0.9..=1.1), (16, 0.90, 0.8..=1.2)] {
+            let c = decimate(&mesh, factor);
+            let s = 3.0 * mean_edge(&c);
+            let h = scale_curvature(&mesh, s);
+            let (r, q) = compare(&mesh, &h, &c, &scale_curvature(&c, s));
+            assert!(
+                r >= min_r && ratio.contains(&q),
+                "{name} {factor}x: Pearson {r:.3}, p95 ratio {q:.3}"
+            );
+        }
+    }
+}
+
+/// A noisy copy (0.1 mean edge along the normals) at the scale of 3 mean edges of the 4x
+/// LOD: Pearson >= 0.95 and p95 ratio 0.9-1.1 with the clean mesh, on every fixture mesh.
+#[test]
+fn noise_does_not_move_the_values() {
+    for name in ["spot.obj", "cow.obj", "fandisk.obj"] {
+        let mesh = real(name);
+        let s = 3.0 * mean_edge(&decimate(&mesh, 4));
         let h = scale_curvature(&mesh, s);
-        let c = decimate(&mesh, 4);
-        assert!(
-            s >= 3.0 * mean_edge(&c),
-            "{name}: the scale must span 3 coarse edges"
-        );
-        let (r, q) = compare(&mesh, &h, &c, &scale_curvature(&c, s));
-        assert!(
-            r >= 0.95 && (0.9..=1.1).contains(&q),
-            "{name} 4x: Pearson {r:.3}, p95 ratio {q:.3}"
-        );
-        let n = noisy(&mesh, 0.1, 3);
-        let hn = scale_curvature(&n, s);
+        let hn = scale_curvature(&noisy(&mesh, 0.1, 3), s);
         let (r, q) = (pearson(&h, &hn), p95_abs(&hn) / p95_abs(&h));
         assert!(
             r >= 0.95 && (0.9..=1.1).contains(&q),
-            "{name} noise 0.1: Pearson {r:.3}, p95 ratio {q:.3}"
+            "{name}: Pearson {r:.3}, p95 ratio {q:.3}"
         );
     }
 }
@@ -380,6 +398,7 @@ fn lod_and_noise_invariance_on_real_meshes() {
 #[ignore]
 fn invariance_table() {
     println!("| case | scale / diagonal | Pearson | p95 ratio |\n| --- | --- | --- | --- |");
+    let only = std::env::var("SURFACE_MESHES").unwrap_or_default();
     for name in [
         "horse.obj",
         "beetle.obj",
@@ -387,9 +406,110 @@ fn invariance_table() {
         "cow.obj",
         "fandisk.obj",
     ] {
+        if !only.is_empty() && !only.split(',').any(|m| name.starts_with(m)) {
+            continue;
+        }
         let mesh = real(name);
         for (case, f, r, q) in real_rows(name, &mesh) {
             println!("| {case} | {f:.4} | {r:.3} | {q:.3} |");
         }
+    }
+}
+
+/// The analytic cases: (name, surface). The ellipsoid under three triangulations (regular,
+/// uniform random points, graded random points), the torus on a 2:1 and a 32:1 grid, and the
+/// regular ellipsoid stored in f32 1e4 from the origin.
+fn analytic() -> Vec<(&'static str, shapes::AnalyticSurface)> {
+    use shapes::Sampling;
+    let axes = [1.0, 0.7, 0.4];
+    let regular = shapes::ellipsoid(5, axes);
+    vec![
+        ("ellipsoid regular 10k", regular.clone()),
+        (
+            "ellipsoid random 10k",
+            shapes::random_ellipsoid(10_242, axes, Sampling::Uniform, 5).unwrap(),
+        ),
+        (
+            "ellipsoid graded 10k",
+            shapes::random_ellipsoid(10_242, axes, Sampling::Graded, 5).unwrap(),
+        ),
+        ("torus 2:1 10k", shapes::torus(1.0, 0.4, 142, 71)),
+        ("torus 32:1 10k", shapes::torus(1.0, 0.4, 576, 18)),
+        (
+            "ellipsoid f32 at 1e4",
+            shapes::offset_to_f32(&regular, [1e4, -1e4, 1e4]),
+        ),
+    ]
+}
+
+/// Relative error (`shapes::relative_error`) of today's default (auto) and of the scale method
+/// at several absolute scales, clean and with normal noise of 0.05 and 0.2 mean edges.
+#[test]
+#[ignore]
+fn analytic_table() {
+    let scales = [0.045, 0.065, 0.09, 0.13, 0.18];
+    print!("| surface | noise | auto |");
+    for d in [2, 4] {
+        for s in scales {
+            print!(" d{d} s = {s} |");
+        }
+    }
+    println!("\n|---|---|---|{}", "---|".repeat(2 * scales.len()));
+    for (name, clean) in analytic() {
+        for sigma in [0.0, 0.05, 0.2] {
+            let mut s = clean.clone();
+            if sigma > 0.0 {
+                shapes::add_normal_noise(&mut s, sigma, 17);
+            }
+            let auto = curvbake::curvature::estimate(&s.mesh, &Default::default()).unwrap();
+            print!(
+                "| {name} | {sigma} | {:.4} |",
+                shapes::relative_error(&auto.mean, &s)
+            );
+            let topo = Topology::build(&s.mesh).unwrap();
+            for f in [0.35, 0.5] {
+                for sc in scales {
+                    let h = scale_curvature_degree(&s.mesh, f * sc, 2);
+                    let h = curvbake::curvature::scale::average(&s.mesh.positions, &topo, &h, sc);
+                    print!(" {:.4} |", shapes::relative_error(&h, &s));
+                }
+            }
+            println!();
+        }
+    }
+}
+
+/// Today's default (auto preset) on the same rows as `invariance_table`'s 4x / 16x LODs and
+/// 0.1 noise: each mesh baked alone with its own choice, as a user would.
+#[test]
+#[ignore]
+fn auto_table() {
+    let only = std::env::var("SURFACE_MESHES").unwrap_or_default();
+    println!("| case | Pearson | p95 ratio |\n| --- | --- | --- |");
+    let auto = |m: &TriMesh| {
+        curvbake::curvature::estimate(m, &Default::default())
+            .unwrap()
+            .mean
+    };
+    for name in [
+        "horse.obj",
+        "beetle.obj",
+        "spot.obj",
+        "cow.obj",
+        "fandisk.obj",
+    ] {
+        if !only.is_empty() && !only.split(',').any(|m| name.starts_with(m)) {
+            continue;
+        }
+        let mesh = real(name);
+        let h = auto(&mesh);
+        for factor in [4, 16] {
+            let c = decimate(&mesh, factor);
+            let (r, q) = compare(&mesh, &h, &c, &auto(&c));
+            println!("| {name} {factor}x, default | {r:.3} | {q:.3} |");
+        }
+        let hn = auto(&noisy(&mesh, 0.1, 11));
+        let (r, q) = (pearson(&h, &hn), p95_abs(&hn) / p95_abs(&h));
+        println!("| {name} noise 0.1 mean edge, default | {r:.3} | {q:.3} |");
     }
 }

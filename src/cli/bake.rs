@@ -52,8 +52,9 @@ pub struct BakeArgs {
     pub method: Option<String>,
     /// Curvature of the surface at one length scale: LEN in the units of --space, or a
     /// fraction of the bounding-box diagonal with a `d` suffix (`0.01d`). The same scale gives
-    /// the same values on every tessellation (LODs, re-exports, noisy scans).
-    #[arg(long, value_name = "LEN", conflicts_with_all = ["method", "rings", "radius", "radius_edges", "degree", "smooth"])]
+    /// the same values on every tessellation (LODs, re-exports, noisy scans). --degree 4 fits
+    /// a quartic jet (less bias on clean meshes, more noise).
+    #[arg(long, value_name = "LEN", conflicts_with_all = ["method", "rings", "radius", "radius_edges", "smooth"])]
     pub scale: Option<String>,
     /// Neighbourhood of K edge rings for the fit.
     #[arg(long, conflicts_with_all = ["radius", "radius_edges"])]

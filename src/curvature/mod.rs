@@ -404,6 +404,7 @@ pub fn estimate_with_reported(
             };
             let p = scale::ScaleParams {
                 scale,
+                degree: opts.degree,
                 directions: opts.principal,
             };
             scale::estimate_all(pos, topo, &p, opts.principal)

@@ -24,7 +24,8 @@
 //! that neighbouring vertices share; every kept point stands for the same `k` vertex areas,
 //! which leaves the weighted fit unchanged.
 //!
-//! Fallbacks per vertex (in [`Quality`]): quadric -> isotropic paraboloid with offset -> H = 0
+//! Fallbacks per vertex (in [`Quality`]): the requested degree -> quadric -> isotropic
+//! paraboloid, each with offset -> H = 0
 //! ([`Fallback::TooFewPoints`] below the model's unknowns, [`Fallback::Degenerate`] above
 //! [`super::quadric::MAX_CONDITION`] or without a normal). Every value is finite.
 
@@ -58,6 +59,9 @@ pub const MIN_POINTS: usize = 10;
 pub struct ScaleParams {
     /// The length scale in mesh units (finite, > 0).
     pub scale: f64,
+    /// Height-function degree 2, 3 or 4 (with offset); a quartic jet has bias O(s^4) instead
+    /// of O(s^2) but several times the noise at the same scale.
+    pub degree: u8,
     /// Compute principal directions (otherwise they are left zero).
     pub directions: bool,
 }
@@ -115,6 +119,7 @@ pub struct ScaleScratch {
     /// Per point: offset from the centre and weight.
     local: Vec<([f64; 3], f64)>,
     rows: Vec<[f64; 8]>,
+    rows16: Vec<[f64; 16]>,
     h: Vec<f64>,
 }
 
@@ -187,6 +192,33 @@ fn gather(
     nsum
 }
 
+/// The weighted, scaled design rows of `model` with offset (width W >= unknowns + 1) over
+/// `local` in `frame`, solved by [`householder_solve`]; returns its condition estimate.
+fn solve<const W: usize>(
+    model: Model,
+    local: &[([f64; 3], f64)],
+    (t1, t2, n): ([f64; 3], [f64; 3], [f64; 3]),
+    inv: f64,
+    rows: &mut Vec<[f64; W]>,
+    h: &mut Vec<f64>,
+    x: &mut [f64; 16],
+) -> f64 {
+    rows.clear();
+    rows.resize(local.len(), [0.0; W]);
+    for (r, &(q, w)) in rows.iter_mut().zip(local) {
+        let (u, v, z) = (dot(q, t1) * inv, dot(q, t2) * inv, dot(q, n) * inv);
+        let k = basis(model, u, v, &mut r[..]);
+        r[k] = 1.0;
+        r[k + 1] = z;
+        let sw = w.sqrt();
+        for e in r[..=k + 1].iter_mut() {
+            *e *= sw;
+        }
+    }
+    let p = basis(model, 0.0, 0.0, &mut [0.0; 16]) + 1;
+    householder_solve::<W>(rows, p, h, x)
+}
+
 /// One weighted fit of `model` (with offset) over `s.local` in frame (t1, t2, n): the jet's
 /// shape-operator values, or the fallback it hit.
 fn fit_model(
@@ -197,8 +229,7 @@ fn fit_model(
     directions: bool,
     s: &mut ScaleScratch,
 ) -> Result<(VertexCurvature, f64), Fallback> {
-    let mut probe = [0.0f64; 8];
-    let p = basis(model, 0.0, 0.0, &mut probe) + 1;
+    let p = basis(model, 0.0, 0.0, &mut [0.0; 16]) + 1;
     if s.local.len() < p {
         return Err(Fallback::TooFewPoints);
     }
@@ -211,20 +242,13 @@ fn fit_model(
         return Err(Fallback::Degenerate);
     }
     let inv = 1.0 / extent2.sqrt();
-    s.rows.clear();
-    s.rows.resize(s.local.len(), [0.0; 8]);
-    for (r, &(q, w)) in s.rows.iter_mut().zip(&s.local) {
-        let (u, v, z) = (dot(q, t1) * inv, dot(q, t2) * inv, dot(q, n) * inv);
-        let k = basis(model, u, v, &mut r[..]);
-        r[k] = 1.0;
-        r[k + 1] = z;
-        let sw = w.sqrt();
-        for e in r[..=k + 1].iter_mut() {
-            *e *= sw;
-        }
-    }
     let mut x = [0.0f64; 16];
-    let cond = householder_solve::<8>(&mut s.rows, p, &mut s.h, &mut x);
+    let frame = (t1, t2, n);
+    let cond = if p < 8 {
+        solve::<8>(model, &s.local, frame, inv, &mut s.rows, &mut s.h, &mut x)
+    } else {
+        solve::<16>(model, &s.local, frame, inv, &mut s.rows16, &mut s.h, &mut x)
+    };
     if !cond.is_finite() {
         return Err(Fallback::Degenerate);
     }
@@ -268,7 +292,7 @@ pub fn curvature_at(
     };
     let (t1, t2) = frame(n);
     let mut fallback = Fallback::None;
-    for model in [Model::Poly(2), Model::Isotropic] {
+    for &model in Model::chain(params.degree) {
         match fit_model(model, t1, t2, n, params.directions, s) {
             Ok((mut r, _)) => {
                 r.quality.fallback = fallback;
@@ -282,6 +306,36 @@ pub fn curvature_at(
         }
     }
     VertexCurvature::zero(count, fallback)
+}
+
+/// The Gaussian- and area-weighted average of `values` over the ball of each vertex at
+/// `scale` (the same ball and weights as the fit): the field seen at that length, whatever the
+/// tessellation. Deterministic for any thread count. Cost: O(V m), like the fit without the
+/// solve.
+pub fn average(positions: &[[f64; 3]], topo: &Topology, values: &[f64], scale: f64) -> Vec<f64> {
+    use rayon::prelude::*;
+    let pre = Prepared::new(positions, topo, scale);
+    let n = topo.vertex_count();
+    let chunk = (n / 32).clamp(256, CHUNK);
+    let mut out = vec![0.0; n];
+    out.par_chunks_mut(chunk).enumerate().for_each(|(c, o)| {
+        let mut s = ScaleScratch::default();
+        for (k, slot) in o.iter_mut().enumerate() {
+            let v = c * chunk + k;
+            if topo.is_isolated(v) {
+                *slot = values[v];
+                continue;
+            }
+            gather(positions, topo, &pre, v, scale, &mut s);
+            let (mut sw, mut sv) = (0.0, 0.0);
+            for (&i, &(_, w)) in s.points.iter().zip(&s.local) {
+                sw += w;
+                sv += w * values[i as usize];
+            }
+            *slot = if sw > 0.0 { sv / sw } else { values[v] };
+        }
+    });
+    out
 }
 
 /// Per-vertex mean curvature at one length scale for all vertices (principal curvatures and
@@ -322,6 +376,7 @@ mod tests {
         let topo = Topology::build(mesh).unwrap();
         let p = ScaleParams {
             scale,
+            degree: 2,
             directions: false,
         };
         estimate_all(&mesh.positions, &topo, &p, false)
