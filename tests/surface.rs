@@ -466,11 +466,9 @@ fn analytic_table() {
                 "| {name} | {sigma} | {:.4} |",
                 shapes::relative_error(&auto.mean, &s)
             );
-            let topo = Topology::build(&s.mesh).unwrap();
-            for f in [0.35, 0.5] {
+            for degree in [2, 4] {
                 for sc in scales {
-                    let h = scale_curvature_degree(&s.mesh, f * sc, 2);
-                    let h = curvbake::curvature::scale::average(&s.mesh.positions, &topo, &h, sc);
+                    let h = scale_curvature_degree(&s.mesh, sc, degree);
                     print!(" {:.4} |", shapes::relative_error(&h, &s));
                 }
             }

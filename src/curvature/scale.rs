@@ -308,36 +308,6 @@ pub fn curvature_at(
     VertexCurvature::zero(count, fallback)
 }
 
-/// The Gaussian- and area-weighted average of `values` over the ball of each vertex at
-/// `scale` (the same ball and weights as the fit): the field seen at that length, whatever the
-/// tessellation. Deterministic for any thread count. Cost: O(V m), like the fit without the
-/// solve.
-pub fn average(positions: &[[f64; 3]], topo: &Topology, values: &[f64], scale: f64) -> Vec<f64> {
-    use rayon::prelude::*;
-    let pre = Prepared::new(positions, topo, scale);
-    let n = topo.vertex_count();
-    let chunk = (n / 32).clamp(256, CHUNK);
-    let mut out = vec![0.0; n];
-    out.par_chunks_mut(chunk).enumerate().for_each(|(c, o)| {
-        let mut s = ScaleScratch::default();
-        for (k, slot) in o.iter_mut().enumerate() {
-            let v = c * chunk + k;
-            if topo.is_isolated(v) {
-                *slot = values[v];
-                continue;
-            }
-            gather(positions, topo, &pre, v, scale, &mut s);
-            let (mut sw, mut sv) = (0.0, 0.0);
-            for (&i, &(_, w)) in s.points.iter().zip(&s.local) {
-                sw += w;
-                sv += w * values[i as usize];
-            }
-            *slot = if sw > 0.0 { sv / sw } else { values[v] };
-        }
-    });
-    out
-}
-
 /// Per-vertex mean curvature at one length scale for all vertices (principal curvatures and
 /// directions too when `principal`).
 ///
