@@ -369,12 +369,13 @@ fn record_row(m: usize, p: usize, r: &BakeRecord) -> Vec<String> {
         r.attribute.clone(),
         r.pack.clone(),
         match &r.scale {
-            // The scale method with its length: `scale 0.0123 (0.01d)`.
+            // The scale method with its length: `scale 0.0123 (0.01d)`, the fraction as the
+            // record writes it.
             Some(s) => format!(
                 "{} {} ({}d)",
                 r.method,
                 fmt_num(s.length),
-                fmt_num(s.diagonal_fraction)
+                Value::from(s.diagonal_fraction)
             ),
             None => r.method.clone(),
         },

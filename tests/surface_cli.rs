@@ -75,8 +75,7 @@ fn bad_scales_are_refused_with_one_line() {
                 root("fixtures/real-meshes/spot.obj").to_str().unwrap(),
                 "-o",
                 out.to_str().unwrap(),
-                "--scale",
-                bad,
+                &format!("--scale={bad}"),
             ],
             &[],
         );

@@ -254,13 +254,14 @@ impl ScaleRecord {
             _ => 0.0,
         };
         let length = o.scale_length(edge, diagonal)?;
+        let diagonal_fraction = match o.neighborhood {
+            Neighborhood::RadiusDiagonal(x) => x, // as asked, not rounded through the length
+            _ if diagonal > 0.0 => length / diagonal,
+            _ => 0.0,
+        };
         Some(ScaleRecord {
             length,
-            diagonal_fraction: if diagonal > 0.0 {
-                length / diagonal
-            } else {
-                0.0
-            },
+            diagonal_fraction,
             units: space.trim_start_matches("1/").to_string(),
         })
     }
