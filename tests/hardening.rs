@@ -1,5 +1,5 @@
-//! Issue 8: each numbered attack on the Safety promises, reproduced through the real binary.
-//! Every case here failed (or hung) on the code before the fix.
+//! Each attack on the Safety promises, reproduced through the real binary. Every case here
+//! failed (or hung) on the code before its fix.
 //!
 //! `CURVBAKE_TEST_BIN=/path/to/other/curvbake` runs the cases against another build (e.g. the
 //! base of a change, to see them fail).
@@ -185,14 +185,20 @@ fn concurrent_gltf_bakes_into_one_path_leave_a_consistent_pair() {
     let out = out_dir.join("o.gltf");
     let rounds = 12;
     let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
-    // A reader checks every .gltf it can see while the bakes run.
+    // A reader checks every .gltf it can see while the bakes run. A bin may go once a newer
+    // .gltf has replaced the one naming it (re-bakes remove superseded bins): a failure then
+    // counts only if the .gltf the reader saw is still the one in place.
     let reader = {
         let (out, stop) = (out.clone(), stop.clone());
         std::thread::spawn(move || {
             let mut seen = 0;
             while !stop.load(std::sync::atomic::Ordering::Relaxed) {
-                if out.exists() {
-                    check_pair(&out).unwrap();
+                if let Ok(text) = std::fs::read(&out) {
+                    if let Err(e) = check_pair(&out) {
+                        let superseded = std::fs::read(&out).ok().as_ref() != Some(&text);
+                        assert!(superseded, "{e}");
+                        continue;
+                    }
                     seen += 1;
                 }
                 std::thread::sleep(Duration::from_millis(2));
@@ -785,4 +791,442 @@ fn a_bake_that_needs_more_memory_than_allowed_fails_early_and_clearly() {
         &run(&["bake", s(&input), "-o", s(&out), "--max-memory", "lots"]),
         &["--max-memory"],
     );
+}
+
+// ---- calibration records -------------------------------------------------------------------------
+
+/// A sphere whose one material carries `lighting` as its `extras.curvature_lighting`.
+fn sphere_with_lighting(lighting: Option<Value>) -> Builder {
+    let mut b = sphere();
+    let m = b.material("mat", lighting.map(|l| json!({ "curvature_lighting": l })));
+    b.json["meshes"][0]["primitives"][0]["material"] = json!(m);
+    b
+}
+
+#[test]
+fn a_calibration_radius_outside_its_range_is_refused_wherever_it_is_read() {
+    let dir = temp_dir("h3-radius");
+    let input = dir.join("in.glb");
+    std::fs::write(&input, sphere_with_lighting(None).glb()).unwrap();
+    let out = dir.join("o.glb");
+    let lighting = |r: Value| {
+        json!({"diffuse_gain": {"alpha": 0.5, "mu": 0.0, "sigma": 1.0},
+               "calibration": {"curvature_radius": r}})
+    };
+    for bad in [
+        json!(-1.0),
+        json!("x"),
+        json!(1e300),
+        json!(0.0),
+        json!(null),
+    ] {
+        // In a profile, keyed by material and bare.
+        let prof = dir.join("p.json");
+        for profile in [
+            json!({"materials": {"mat": lighting(bad.clone())}}),
+            lighting(bad.clone()),
+        ] {
+            std::fs::write(&prof, profile.to_string()).unwrap();
+            let o = run(&["bake", s(&input), "-o", s(&out), "--profile", s(&prof)]);
+            fails(&o, &["p.json", "calibration.curvature_radius", "(0, 1]"]);
+            assert!(!out.exists(), "{bad}");
+        }
+        // In the input's material: bake and preview refuse it too.
+        let marked = dir.join("marked.glb");
+        std::fs::write(
+            &marked,
+            sphere_with_lighting(Some(lighting(bad.clone()))).glb(),
+        )
+        .unwrap();
+        let o = run(&["bake", s(&marked), "-o", s(&out)]);
+        fails(
+            &o,
+            &["marked.glb", "material 0", "calibration.curvature_radius"],
+        );
+        assert!(!out.exists(), "{bad}");
+        let png = dir.join("p.png");
+        let o = run(&["preview", s(&marked), "-o", s(&png)]);
+        fails(&o, &["marked.glb", "calibration.curvature_radius"]);
+        assert!(!png.exists(), "{bad}");
+    }
+    // A radius in range is taken: the bake uses the curvature it was calibrated on.
+    let prof = dir.join("good.json");
+    std::fs::write(
+        &prof,
+        json!({"materials": {"mat": lighting(json!(0.02))}}).to_string(),
+    )
+    .unwrap();
+    let o = run(&[
+        "bake",
+        s(&input),
+        "-o",
+        s(&out),
+        "--profile",
+        s(&prof),
+        "-q",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+#[test]
+fn preview_of_a_surface_the_standard_model_already_matches_prints_a_sane_figure() {
+    // A flat square: nothing occludes or scatters, so the standard image is the reference
+    // (the ratio of the errors once printed with 300 digits).
+    let dir = temp_dir("h3-preview-ratio");
+    let p = [
+        [-1.0, -1.0, 0.0],
+        [1.0, -1.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [-1.0, 1.0, 0.0],
+    ];
+    let mut b = Builder::new();
+    let mut prim = b.tri_primitive(&p, &[[0, 1, 2], [0, 2, 3]]);
+    prim["material"] = json!(b.material("flat", None));
+    b.mesh("square", vec![prim]);
+    let input = dir.join("square.glb");
+    std::fs::write(&input, b.glb()).unwrap();
+    // A diffuse gain the square does not need: the modulated image errs, the standard not.
+    let prof = dir.join("gain.json");
+    std::fs::write(
+        &prof,
+        r#"{"diffuse_gain": {"alpha": 0.5, "mu": 0.0, "sigma": 1.0}}"#,
+    )
+    .unwrap();
+    let png = dir.join("square.png");
+    let o = run(&[
+        "preview",
+        s(&input),
+        "-o",
+        s(&png),
+        "--size",
+        "64",
+        "--profile",
+        s(&prof),
+    ]);
+    let e = stderr(&o);
+    assert!(o.status.success(), "{e}");
+    // No figure in the summary runs to more than a dozen digits.
+    let longest = e
+        .split(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .map(str::len)
+        .max()
+        .unwrap_or(0);
+    assert!(longest <= 12, "a {longest}-character number in: {e}");
+    assert!(e.contains("within one 8-bit step"), "{e}");
+}
+
+// ---- node scales ------------------------------------------------------------------------------------
+
+/// The unit sphere drawn through a chain of nodes with these uniform scales (root first).
+fn sphere_under(scales: &[f64]) -> Vec<u8> {
+    let mut b = sphere();
+    let n = scales.len();
+    let nodes: Vec<Value> = scales
+        .iter()
+        .enumerate()
+        .map(|(k, &s)| {
+            let mut node = json!({ "scale": [s, s, s] });
+            if k + 1 < n {
+                node["children"] = json!([k + 1]);
+            } else {
+                node["mesh"] = json!(0);
+            }
+            node
+        })
+        .collect();
+    b.json["nodes"] = json!(nodes);
+    b.json["scenes"][0]["nodes"] = json!([0]);
+    b.glb()
+}
+
+#[test]
+fn extreme_node_scales_bake_scale_free_values_or_are_refused_never_zeros() {
+    let dir = temp_dir("h3-node-scale");
+    let out = dir.join("o.glb");
+    let bake_values = |input: &Path, extra: &[&str]| -> Result<(Vec<f32>, Value), String> {
+        let mut args = vec!["bake", s(input), "-o", s(&out), "-q"];
+        args.extend_from_slice(extra);
+        let o = run(&args);
+        if !o.status.success() {
+            let e = fails(&o, &[]);
+            assert!(!out.exists());
+            return Err(e);
+        }
+        let j = read_json_any(&out);
+        let acc = j["meshes"][0]["primitives"][0]["attributes"]["_CURVATURE"]
+            .as_u64()
+            .unwrap() as usize;
+        let v = read_f32_accessor(&j, &glb_bin(&out).unwrap(), acc);
+        let rec = j["meshes"][0]["primitives"][0]["extras"]["curvbake"].clone();
+        let _ = std::fs::remove_file(&out);
+        Ok((v, rec))
+    };
+    let plain = dir.join("plain.glb");
+    std::fs::write(&plain, sphere_under(&[1.0])).unwrap();
+    let (reference, _) = bake_values(&plain, &["--normalize", "bbox"]).unwrap();
+    assert!(
+        reference.iter().all(|&x| x > 1.0),
+        "the unit sphere's H x diagonal"
+    );
+    for scales in [
+        vec![1e-100],
+        vec![1e-80],
+        vec![1e80],
+        vec![1e100],
+        vec![1e-30, 1e-30, 1e-30],
+        vec![1e30, 1e30, 1e30],
+    ] {
+        let input = dir.join("scaled.glb");
+        std::fs::write(&input, sphere_under(&scales)).unwrap();
+        let s: f64 = scales.iter().product();
+        // Values per world unit would be ~1/s: refused, with what to do.
+        let e = bake_values(&input, &[]).unwrap_err();
+        assert!(
+            e.contains("scaled.glb") && e.contains("world units across"),
+            "{s:e}: {e}"
+        );
+        assert!(e.contains("--normalize bbox"), "{e}");
+        // Scale-free values are the unscaled sphere's, and the record's length is in world units.
+        let (v, rec) =
+            bake_values(&input, &["--normalize", "bbox"]).unwrap_or_else(|e| panic!("{s:e}: {e}"));
+        assert_eq!(v, reference, "{s:e}");
+        let factor = rec["normalization"]["factor"].as_f64().unwrap();
+        let diag = 2.0 * 3f64.sqrt();
+        assert!(
+            (factor / (diag * s) - 1.0).abs() < 0.05,
+            "{s:e}: factor {factor:e}"
+        );
+    }
+    // Moderate scales still bake in world units: H of the unit sphere drawn at s is 1/s.
+    for s in [1e-20, 1e20] {
+        let input = dir.join("moderate.glb");
+        std::fs::write(&input, sphere_under(&[s])).unwrap();
+        let (v, _) = bake_values(&input, &[]).unwrap();
+        let mean = v.iter().map(|&x| x as f64).sum::<f64>() / v.len() as f64;
+        assert!((mean * s - 1.0).abs() < 0.05, "{s:e}: mean H {mean:e}");
+    }
+}
+
+// ---- superseded .bin files ---------------------------------------------------------------------------
+
+fn bins(dir: &Path) -> Vec<String> {
+    names(dir)
+        .into_iter()
+        .filter(|n| n.ends_with(".bin"))
+        .collect()
+}
+
+#[test]
+fn rebaking_a_gltf_leaves_one_pair_and_keeps_a_bin_something_else_references() {
+    let dir = temp_dir("h3-bins");
+    let input = dir.join("in.glb");
+    std::fs::write(&input, seam_split_sphere(true).glb()).unwrap();
+    let out_dir = dir.join("out");
+    std::fs::create_dir(&out_dir).unwrap();
+    let out = out_dir.join("o.gltf");
+    // A user's file that only looks like one of ours, referenced by nothing: never touched.
+    std::fs::write(out_dir.join("o.0badf00d.bin"), b"mine").unwrap();
+    let mine = 1;
+    for smooth in ["0", "1", "2", "3", "3", "4"] {
+        let o = run(&["bake", s(&input), "-o", s(&out), "-q", "--smooth", smooth]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let uri = check_pair(&out).unwrap();
+        assert_eq!(
+            bins(&out_dir).len(),
+            1 + mine,
+            "--smooth {smooth}: {:?}",
+            names(&out_dir)
+        );
+        assert!(bins(&out_dir).contains(&uri));
+    }
+    // In place: the replaced .gltf was the input, its bin goes with it.
+    let o = run(&[
+        "bake",
+        s(&out),
+        "-o",
+        s(&out),
+        "-q",
+        "--overwrite-input",
+        "--smooth",
+        "6",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let uri = check_pair(&out).unwrap();
+    assert_eq!(bins(&out_dir).len(), 1 + mine, "{:?}", names(&out_dir));
+    // A copy of the .gltf references the current bin: a re-bake keeps it for the copy.
+    std::fs::copy(&out, out_dir.join("copy.gltf")).unwrap();
+    let o = run(&["bake", s(&input), "-o", s(&out), "-q", "--smooth", "7"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(check_pair(&out_dir.join("copy.gltf")).unwrap(), uri);
+    assert_ne!(check_pair(&out).unwrap(), uri);
+    assert_eq!(bins(&out_dir).len(), 2 + mine, "{:?}", names(&out_dir));
+    assert_eq!(
+        std::fs::read(out_dir.join("o.0badf00d.bin")).unwrap(),
+        b"mine"
+    );
+    // Concurrent bakes into one .gltf leave one pair once they are done.
+    std::fs::remove_file(out_dir.join("copy.gltf")).unwrap();
+    let procs: Vec<_> = (0..8)
+        .map(|k| {
+            Command::new(bin())
+                .args([
+                    "bake",
+                    s(&input),
+                    "-o",
+                    s(&out),
+                    "-q",
+                    "--smooth",
+                    &(k % 5).to_string(),
+                ])
+                .stderr(Stdio::piped())
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    for p in procs {
+        let o = p.wait_with_output().unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    let o = run(&["bake", s(&input), "-o", s(&out), "-q", "--smooth", "9"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let current = check_pair(&out).unwrap();
+    let mut left: Vec<String> = bins(&out_dir)
+        .into_iter()
+        .filter(|b| *b != current)
+        .collect();
+    left.sort();
+    // Besides the pair: the user's file, and the bin the copy kept (no bake replaced a .gltf
+    // that referenced it since).
+    let mut expected = vec!["o.0badf00d.bin".to_string(), uri];
+    expected.sort();
+    assert_eq!(left, expected);
+}
+
+// ---- COLOR_1 continuity ------------------------------------------------------------------------------
+
+#[test]
+fn color1_and_portable_never_write_color_1_without_color_0() {
+    let dir = temp_dir("h3-color1");
+    let input = dir.join("in.glb");
+    std::fs::write(&input, sphere().glb()).unwrap();
+    let out = dir.join("o.glb");
+    let attrs = |j: &Value| j["meshes"][0]["primitives"][0]["attributes"].clone();
+    let bake = |input: &Path, extra: &[&str]| -> Value {
+        let mut args = vec!["bake", s(input), "-o", s(&out), "-q"];
+        args.extend_from_slice(extra);
+        let o = run(&args);
+        assert!(o.status.success(), "{extra:?}: {}", stderr(&o));
+        read_json_any(&out)
+    };
+    for pack in ["color1", "portable"] {
+        let j = bake(&input, &["--pack", pack]);
+        let a = attrs(&j);
+        let c0 = a["COLOR_0"]
+            .as_u64()
+            .unwrap_or_else(|| panic!("{pack}: no COLOR_0 beside COLOR_1: {a}"))
+            as usize;
+        assert!(a["COLOR_1"].is_u64());
+        // White: the base colour is left as it is.
+        let white = read_f32_accessor(&j, &glb_bin(&out).unwrap(), c0);
+        let vertices = j["accessors"][a["POSITION"].as_u64().unwrap() as usize]["count"]
+            .as_u64()
+            .unwrap();
+        assert_eq!(white.len() as u64, 3 * vertices);
+        assert!(white.iter().all(|&x| x == 1.0), "{pack}");
+        assert_eq!(j["accessors"][c0]["type"], "VEC3");
+        let rec = &j["meshes"][0]["primitives"][0]["extras"]["curvbake"];
+        assert_eq!(rec["neutral_color_0"].as_u64(), Some(c0 as u64), "{pack}");
+        // Re-baking the output in place keeps one white COLOR_0; a switch to another pack
+        // removes it with COLOR_1, and so does a switch to color:r (which creates its own).
+        let again = dir.join("again.glb");
+        std::fs::copy(&out, &again).unwrap();
+        let j2 = bake(&again, &["--pack", pack]);
+        assert_eq!(
+            j2["accessors"].as_array().unwrap().len(),
+            j["accessors"].as_array().unwrap().len()
+        );
+        assert!(attrs(&j2)["COLOR_0"].is_u64());
+        let j3 = bake(&again, &["--pack", "custom"]);
+        let a3 = attrs(&j3);
+        assert!(
+            a3.get("COLOR_0").is_none() && a3.get("COLOR_1").is_none(),
+            "{pack} -> custom: {a3}"
+        );
+        let j4 = bake(&again, &["--pack", "color:r"]);
+        let rec4 = &j4["meshes"][0]["primitives"][0]["extras"]["curvbake"];
+        assert_eq!(
+            rec4["replaced"]["COLOR_0"],
+            Value::Null,
+            "curvbake's white is not the user's colour"
+        );
+        assert!(attrs(&j4).get("COLOR_1").is_none());
+    }
+    // A primitive with its own vertex colours keeps them, untouched, beside COLOR_1.
+    let mut b = sphere();
+    let n = b.json["accessors"][0]["count"].as_u64().unwrap() as usize;
+    let colours: Vec<[f64; 3]> = (0..n).map(|i| [0.2, (i % 7) as f64 / 7.0, 0.9]).collect();
+    let ca = b.vec3(&colours);
+    b.json["meshes"][0]["primitives"][0]["attributes"]["COLOR_0"] = json!(ca);
+    let coloured = dir.join("coloured.glb");
+    std::fs::write(&coloured, b.glb()).unwrap();
+    let j = bake(&coloured, &["--pack", "color1"]);
+    assert_eq!(attrs(&j)["COLOR_0"].as_u64(), Some(ca as u64));
+    assert!(j["meshes"][0]["primitives"][0]["extras"]["curvbake"]
+        .get("neutral_color_0")
+        .is_none());
+}
+
+// ---- in-place re-bakes ---------------------------------------------------------------------------------
+
+/// `f.glb` baked in place with `args` (after `--overwrite-input`); the bytes written.
+fn bake_in_place(file: &Path, args: &[&str]) -> Vec<u8> {
+    let mut all = vec!["bake", s(file), "-o", s(file), "-q", "--overwrite-input"];
+    all.extend_from_slice(args);
+    let o = run(&all);
+    assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+    std::fs::read(file).unwrap()
+}
+
+#[test]
+fn rebakes_in_place_with_the_same_settings_give_the_bytes_of_one() {
+    let dir = temp_dir("h3-rebake");
+    let input = dir.join("in.glb");
+    std::fs::write(&input, seam_split_sphere(true).glb()).unwrap();
+    let file = dir.join("f.glb");
+    for settings in [
+        &[][..],
+        &["--principal"][..],
+        &["--pack", "portable"][..],
+        &["--pack", "color:r"][..],
+    ] {
+        std::fs::copy(&input, &file).unwrap();
+        let once = bake_in_place(&file, settings);
+        for _ in 0..3 {
+            assert_eq!(
+                bake_in_place(&file, settings),
+                once,
+                "{settings:?}: a re-bake changed the bytes"
+            );
+        }
+    }
+}
+
+#[test]
+#[ignore = "not yet: a layout that does not fit where its old bytes were is appended, and dead bytes behind live ones are not moved"]
+fn rebakes_in_place_with_alternating_settings_stay_bounded() {
+    let dir = temp_dir("h3-rebake-alternating");
+    let file = dir.join("f.glb");
+    std::fs::write(&file, seam_split_sphere(true).glb()).unwrap();
+    // Twenty re-bakes alternating pack, --principal and the estimator: the file stops growing
+    // once every layout has been written once.
+    let cycle: [&[&str]; 4] = [
+        &["--principal"],
+        &["--pack", "texcoord:1", "--smooth", "3"],
+        &["--pack", "portable"],
+        &["--preset", "fast"],
+    ];
+    let sizes: Vec<usize> = (0..20)
+        .map(|k| bake_in_place(&file, cycle[k % 4]).len())
+        .collect();
+    assert_eq!(sizes[8..12], sizes[16..20], "sizes per re-bake: {sizes:?}");
 }

@@ -461,7 +461,10 @@ fn analytic_table() {
             if sigma > 0.0 {
                 shapes::add_normal_noise(&mut s, sigma, 17);
             }
-            let auto = curvbake::curvature::estimate(&s.mesh, &Default::default()).unwrap();
+            let auto =
+                curvbake::curvature::estimate(&s.mesh, &Default::default(), Default::default())
+                    .unwrap()
+                    .curvature;
             print!(
                 "| {name} | {sigma} | {:.4} |",
                 shapes::relative_error(&auto.mean, &s)
@@ -485,8 +488,9 @@ fn auto_table() {
     let only = std::env::var("SURFACE_MESHES").unwrap_or_default();
     println!("| case | Pearson | p95 ratio |\n| --- | --- | --- |");
     let auto = |m: &TriMesh| {
-        curvbake::curvature::estimate(m, &Default::default())
+        curvbake::curvature::estimate(m, &Default::default(), Default::default())
             .unwrap()
+            .curvature
             .mean
     };
     for name in [

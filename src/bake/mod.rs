@@ -52,8 +52,8 @@ pub const MIN_DECODE_BUDGET: usize = crate::gltf::safety::MIN_DECODE_BUDGET;
 #[derive(Debug, Clone)]
 pub struct BakeOptions {
     pub curvature: Options,
-    /// Name of the preset the options started from (recorded; "custom" if none).
-    pub preset_name: String,
+    /// Where the curvature options came from (recorded as `preset`).
+    pub provenance: Provenance,
     /// Custom attribute name (`_CURVATURE` by default); the principal attribute is
     /// `<attribute>_PRINCIPAL`.
     pub attribute: String,
@@ -68,11 +68,31 @@ pub struct BakeOptions {
     pub replace_colors: bool,
 }
 
+/// Where a bake's curvature options came from, recorded as the `preset` string.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Provenance {
+    /// A preset, possibly with single aspects fixed by flags (recorded as its name).
+    Preset(curvature::Preset),
+    /// The curvature a material's lighting was calibrated on
+    /// ([`crate::lighting::curvature_options`]; recorded as `calibrated`).
+    Calibrated,
+}
+
+impl Provenance {
+    /// The recorded spelling: the preset's name, or `calibrated`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Provenance::Preset(p) => p.name(),
+            Provenance::Calibrated => "calibrated",
+        }
+    }
+}
+
 impl Default for BakeOptions {
     fn default() -> Self {
         BakeOptions {
             curvature: curvature::Preset::default().options(),
-            preset_name: curvature::Preset::default().name().into(),
+            provenance: Provenance::Preset(curvature::Preset::default()),
             attribute: "_CURVATURE".into(),
             pack: Pack::Custom,
             morph_targets: false,
@@ -101,7 +121,7 @@ pub fn bake(
     if opts.pack == Pack::Custom {
         pack::check_custom_name(&opts.attribute)?;
     }
-    if opts.morph_targets && matches!(opts.pack, Pack::Color(_) | Pack::Color1 | Pack::Portable) {
+    if opts.morph_targets && !opts.pack.layout().morph_deltas() {
         bail!("--morph-targets cannot be combined with --pack {} (encoded colour deltas would not blend to the right value); use custom or texcoord:N", opts.pack);
     }
     if opts.pack.scale_free() && matches!(opts.curvature.normalize, curvature::Normalize::None) {
@@ -227,6 +247,9 @@ fn drop_replaced(doc: &mut Document, state: &mut BakeState) -> Result<()> {
             if let Some(c) = rec.companion.as_mut() {
                 c.accessor = at(c.accessor);
             }
+            if let Some(c) = rec.neutral_color_0.as_mut() {
+                *c = at(*c);
+            }
             for m in rec.morph_targets.iter_mut().flatten() {
                 m.accessor = at(m.accessor);
             }
@@ -341,7 +364,7 @@ fn cotan_warning(
     group: usize,
 ) -> Vec<String> {
     use crate::curvature::cotan::{tangential_ratio, TANGENTIAL_WARN};
-    if opts.curvature.method != curvature::Method::Cotan {
+    if !matches!(opts.curvature.method, curvature::Method::Cotan(_)) {
         return Vec::new();
     }
     let r = tangential_ratio(&mesh.positions, topo);
@@ -380,6 +403,7 @@ fn bake_group(doc: &mut Document, ctx: &GroupCtx, state: &mut BakeState) -> Resu
         )
     }
     .context("welding")?;
+    gg.scale = space::estimate_scale(&welded.mesh.positions, ctx.space, &opts.curvature)?;
     space::apply(&mut welded.mesh.positions, gg.scale);
     // A large mesh whose vertex numbering has no locality is renumbered spatially (the weld's
     // remap follows), which makes its estimate about 3x faster at 1M vertices; surface-ordered
@@ -392,9 +416,15 @@ fn bake_group(doc: &mut Document, ctx: &GroupCtx, state: &mut BakeState) -> Resu
     let (curv, auto, warnings) = {
         opts.curvature.validate().context("estimating curvature")?;
         let topo = Topology::build(&welded.mesh).context("estimating curvature")?;
-        let (curv, auto) =
-            curvature::estimate_with_reported(&welded.mesh, &topo, &[], &opts.curvature)
-                .context("estimating curvature")?;
+        let inputs = curvature::Inputs {
+            topology: Some(&topo),
+            normals: &[],
+        };
+        let curvature::Estimate {
+            curvature: curv,
+            auto,
+        } = curvature::estimate(&welded.mesh, &opts.curvature, inputs)
+            .context("estimating curvature")?;
         t.estimate = clock.elapsed().as_secs_f64();
         let warnings = cotan_warning(&welded.mesh, &topo, opts, ctx.index);
         (curv, auto, warnings)
@@ -402,7 +432,15 @@ fn bake_group(doc: &mut Document, ctx: &GroupCtx, state: &mut BakeState) -> Resu
     check_finite(&curv.mean, "mean curvature")?;
     state.notes.extend(warnings.iter().cloned());
     fits_f32(&curv.mean, "mean curvature", &welded.mesh.positions, opts)?;
-    let factor = curv.normalization_factor;
+    // Estimated in mesh units (an extreme world scale): the scale-free values hold as they are,
+    // and the normalisation length is the world one.
+    let mut factor = curv.normalization_factor;
+    if gg.scale != ctx.space.scale {
+        factor *= ctx.space.scale;
+        if !(factor.is_finite() && factor > 0.0) {
+            bail!("the mesh's bounding-box diagonal in world units ({factor:e}) is beyond the range of 64-bit floats");
+        }
+    }
     let scatter = |v: &[f64]| -> Vec<f64> { welded.remap.iter().map(|&w| v[w as usize]).collect() };
     let mean = scatter(&curv.mean);
     let principal = if opts.curvature.principal

@@ -4,13 +4,13 @@
 //! morph-delta attributes; stale entries of an earlier bake removed; then the record and the
 //! per-primitive report.
 
-use super::group::{BakeState, GroupCtx, GroupGeometry};
+use super::group::{BakeState, GroupCtx, GroupGeometry, Prim};
 use super::record::{self, AutoRecord, BakeRecord, Range, RecordEntry, RecordInputs, RecordStatus};
 use super::report::{fallback_counts, PrimitiveReport, Stats, Timings};
 use crate::curvature::auto::AutoChoice;
 use crate::curvature::Quality;
 use crate::gltf::fields::opt_index;
-use crate::gltf::pack::{self, Encoding, Pack};
+use crate::gltf::pack::{self, Encoding, PackLayout, ValueEncoding};
 use crate::gltf::{accessor, append, Document};
 use crate::mesh::weld::Welded;
 use crate::{bail, Context, Result};
@@ -55,6 +55,8 @@ struct Written {
     fallbacks: Vec<(String, usize)>,
     /// Colour packing: the user's COLOR_0 before any curvbake bake.
     color_original: Option<usize>,
+    /// The white COLOR_0 written beside COLOR_1 ([`neutral_color_0`]).
+    neutral_color_0: Option<usize>,
 }
 
 /// Accessors written so far in this group, keyed so shared sources share one accessor.
@@ -66,6 +68,8 @@ struct Dedupe {
     principal: Vec<(usize, usize)>,
     /// POSITION accessor -> `portable`'s COLOR_1 accessor.
     companion: Vec<(usize, usize)>,
+    /// POSITION accessor -> white COLOR_0 accessor.
+    neutral: Vec<(usize, usize)>,
     /// (POSITION accessor, delta identity) -> delta accessor.
     morph: Vec<((usize, usize), usize)>,
 }
@@ -175,10 +179,9 @@ pub(super) fn write_group(
 ) -> Result<()> {
     let opts = ctx.opts;
     let max_abs = est.values.mean.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    let enc = match opts.pack {
-        Pack::Color(_) => Some(pack::color_encoding(max_abs)),
-        _ => None,
-    };
+    let layout = opts.pack.layout();
+    let enc =
+        (layout.encoding == ValueEncoding::ColorChannel).then(|| pack::color_encoding(max_abs));
     let mut dedupe = Dedupe::default();
     let mut written = Vec::with_capacity(ctx.members.len());
     let previous = previous_bakes(doc, ctx, state);
@@ -229,12 +232,20 @@ fn write_member(
     let principal_name = ctx.principal_name();
     let pj = super::prim_json(doc, p.mesh, p.prim).clone();
     let c = || format!("primitive {}", p.prim);
-    let companion = opts.pack.companion();
+    let layout = opts.pack.layout();
+    let colour = layout.encoding == ValueEncoding::ColorChannel;
+    let companion = layout.companion;
     // (target, name) of every entry this bake writes.
     let mut now: Vec<(Option<usize>, String)> = vec![(None, semantic.clone())];
     now.extend(companion.map(|cn| (None, cn.to_string())));
     if est.values.principal.is_some() {
         now.push((None, principal_name.clone()));
+    }
+    // COLOR_1 needs a COLOR_0 beside it: white when the primitive has none (or ours).
+    let needs_neutral = opts.pack.scale_free()
+        && (pj["attributes"].get("COLOR_0").is_none() || prev.ours(None, "COLOR_0").is_some());
+    if needs_neutral {
+        now.push((None, "COLOR_0".to_string()));
     }
     now.extend(
         baked_targets(&est.values.morphs)
@@ -242,9 +253,10 @@ fn write_member(
             .map(|t| (Some(t), semantic.clone())),
     );
     let ours = prev.ours(None, &semantic);
-    let color_src = match opts.pack {
-        Pack::Color(_) => opt_index(&pj["attributes"], "COLOR_0").with_context(c)?,
-        _ => None,
+    let color_src = if colour {
+        opt_index(&pj["attributes"], "COLOR_0").with_context(c)?
+    } else {
+        None
     };
     record::check_slot_free(&pj, &semantic, ours, opts.pack, opts.replace_colors)
         .with_context(c)?;
@@ -254,20 +266,20 @@ fn write_member(
     }
     // The user's own COLOR_0 before any curvbake colour bake (restored if a later bake packs
     // elsewhere): carried over from the previous record when COLOR_0 is ours.
-    let color_original = match (opts.pack, ours) {
-        (Pack::Color(_), Some(_)) => prev
+    let color_original = match (colour, ours) {
+        (true, Some(_)) => prev
             .record
             .as_ref()
             .and_then(|(r, _)| r.replaced)
             .and_then(|r| r.color_0),
-        (Pack::Color(_), None) => color_src,
-        _ => None,
+        (true, None) => color_src,
+        (false, _) => None,
     };
     let key = (p.position, color_src);
     let acc = match find(&dedupe.main, key) {
         Some(a) => a,
         None => {
-            let (data, comps) = main_values(doc, opts.pack, values, color_src, enc, p.prim)?;
+            let (data, comps) = main_values(doc, &layout, values, color_src, enc, p.prim)?;
             let kind = ["", "SCALAR", "VEC2", "VEC3", "VEC4"][comps];
             let slot = prev.slot(None, &semantic, &now);
             let a = append::push_f32(doc, &data, comps, kind, slot).with_context(c)?;
@@ -290,6 +302,11 @@ fn write_member(
         };
         set_attribute(doc, p.mesh, p.prim, None, cn, ca)?;
     }
+    let neutral = if needs_neutral {
+        Some(neutral_color_0(doc, p, hi - lo, (&mut prev, &now), dedupe).with_context(c)?)
+    } else {
+        None
+    };
     if let Some((k1, k2)) = &est.values.principal {
         let pa = match find(&dedupe.principal, p.position) {
             Some(a) => a,
@@ -311,7 +328,8 @@ fn write_member(
         let ma = match find(&dedupe.morph, key) {
             Some(a) => a,
             None => {
-                let (data, comps) = pack::plain_values(opts.pack, &delta[lo..hi]);
+                let comps = layout.components[0];
+                let data = pack::plain_values(comps, &delta[lo..hi]);
                 let slot = prev.slot(Some(ti), &semantic, &now);
                 let kind = ["", "SCALAR", "VEC2"][comps];
                 let a = append::push_f32(doc, &data, comps, kind, slot).with_context(c)?;
@@ -330,25 +348,44 @@ fn write_member(
         stats: Stats::default(),
         fallbacks: Vec::new(),
         color_original,
+        neutral_color_0: neutral,
     })
 }
 
-/// The main attribute's data and component count: plain (custom, texcoord) or COLOR_0 with
-/// one channel replaced (re-baking our own COLOR_0 keeps its other channels: they are copies).
+/// Writes (or reuses) the white COLOR_0 of a `color1`/`portable` primitive that has no vertex
+/// colours: glTF requires COLOR_0 before COLOR_1, and a white one leaves the base colour as it
+/// is (viewers multiply only COLOR_0 into it). One per POSITION accessor.
+fn neutral_color_0(
+    doc: &mut Document,
+    p: &Prim,
+    vertices: usize,
+    (prev, now): (&mut Previous, &[(Option<usize>, String)]),
+    dedupe: &mut Dedupe,
+) -> Result<usize> {
+    let a = match find(&dedupe.neutral, p.position) {
+        Some(a) => a,
+        None => {
+            let slot = prev.slot(None, "COLOR_0", now);
+            let a = append::push_f32(doc, &vec![1.0; 3 * vertices], 3, "VEC3", slot)?;
+            dedupe.neutral.push((p.position, a));
+            a
+        }
+    };
+    set_attribute(doc, p.mesh, p.prim, None, "COLOR_0", a)?;
+    Ok(a)
+}
+
+/// The main attribute's data and component count in `layout` (re-baking our own COLOR_0
+/// keeps its other channels: they are copies).
 fn main_values(
     doc: &Document,
-    pack: Pack,
+    layout: &PackLayout,
     values: &[f64],
     color_src: Option<usize>,
     enc: Option<Encoding>,
     prim: usize,
 ) -> Result<(Vec<f32>, usize)> {
-    let ch = match pack {
-        Pack::Color(ch) => ch,
-        Pack::Color1 => return Ok((pack::color1_values(values), 3)),
-        _ => return Ok(pack::plain_values(pack, values)),
-    };
-    let base = match color_src {
+    let base = match color_src.filter(|_| layout.encoding == ValueEncoding::ColorChannel) {
         Some(c) => {
             let d = accessor::decode(doc, c).with_context(|| format!("primitive {prim}"))?;
             if !(d.layout.kind == "VEC3" || d.layout.kind == "VEC4")
@@ -363,13 +400,10 @@ fn main_values(
         }
         None => None,
     };
-    Ok(pack::color_values(
-        values,
-        base.as_ref()
-            .map(|d| (d.values.as_slice(), d.layout.components)),
-        ch,
-        enc.expect("colour encoding"),
-    ))
+    let base = base
+        .as_ref()
+        .map(|d| (d.values.as_slice(), d.layout.components));
+    Ok(pack::encode(layout, values, base, enc))
 }
 
 /// Targets that received a delta.
@@ -402,7 +436,7 @@ fn write_record(
         &RecordInputs {
             pack: opts.pack,
             options: &opts.curvature,
-            preset: &opts.preset_name,
+            preset: opts.provenance.name(),
             weld_tolerance: opts.weld_tolerance,
             semantic: &semantic,
             accessor: w.accessor,
@@ -412,6 +446,7 @@ fn write_record(
             },
             encoding: enc,
             color_original: w.color_original,
+            neutral_color_0: w.neutral_color_0,
             factor: est.values.factor,
             space: ctx.space,
             welded_vertices: est.welded.mesh.positions.len(),

@@ -32,9 +32,10 @@
 // `!(x > 0.0)` is deliberate throughout: it is also true for NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-use super::quadric::{
-    basis, frame, householder_solve, per_vertex, shape_operator, Model, VertexCurvature,
-};
+use super::householder::householder_solve;
+use super::jet::{basis, frame, shape_operator, Model};
+use super::per_vertex::per_vertex;
+use super::quadric::VertexCurvature;
 use super::smooth::vertex_areas;
 use super::{Curvature, Fallback, Quality};
 use crate::mesh::neighborhood::{metric_ball, metric_ball_sampled, Scratch, MAX_POINTS};

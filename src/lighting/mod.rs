@@ -63,6 +63,7 @@ pub struct RayOptions {
     pub ao_distance: f64,
     /// Lambertian albedo of the bounce.
     pub albedo: f64,
+    /// Seed of the per-vertex sample streams (results are a function of it and the input).
     pub seed: u64,
 }
 
@@ -96,9 +97,13 @@ impl RayOptions {
 /// A mesh ready for ray tracing: positions, triangles, unit vertex normals (zero where
 /// undefined), the hierarchy and the bounding-box diagonal.
 pub struct Surface {
+    /// The welded mesh.
     pub mesh: TriMesh,
+    /// Unit vertex normals, pointing outwards; zero where undefined.
     pub normals: Vec<[f64; 3]>,
+    /// The ray-tracing hierarchy over `mesh`.
     pub bvh: bvh::Bvh,
+    /// Bounding-box diagonal (mesh units).
     pub diagonal: f64,
     /// +1, or -1 when a closed mesh is wound inside out ([`orientation`]); `normals` are then
     /// already flipped to point outwards, and the curvature the estimator returns (signed by
@@ -137,6 +142,7 @@ impl Surface {
         RAY_OFFSET * self.diagonal
     }
 
+    /// Number of vertices.
     pub fn vertex_count(&self) -> usize {
         self.positions_len
     }
@@ -176,16 +182,19 @@ pub fn orientation(mesh: &TriMesh) -> f64 {
 /// material with a calibration, so the baked values and the parameters agree as written.
 pub fn curvature_options(radius: f64) -> Options {
     // `fast` is the paper's unsmoothed degree-2 fit; only the neighbourhood and units differ.
+    let fast = Options::from_preset(Preset::Fast);
     Options {
-        neighborhood: Neighborhood::RadiusDiagonal(radius),
+        method: fast
+            .method
+            .with_fixed(Some(Neighborhood::RadiusDiagonal(radius)), None, None),
         normalize: Normalize::BBox,
-        ..Options::from_preset(Preset::Fast)
+        ..fast
     }
 }
 
 /// The model's `C` per vertex from [`curvature_options`]`(radius)` (or from `opts` when
 /// given): `C = curv_from_baked(H, 1)`. Every value finite.
 pub fn model_curvature(mesh: &TriMesh, opts: &Options) -> Result<Vec<f64>> {
-    let c = curvature::estimate(mesh, opts)?;
+    let c = curvature::estimate(mesh, opts, curvature::Inputs::default())?.curvature;
     Ok(c.mean.iter().map(|&h| curv_from_baked(h, 1.0)).collect())
 }

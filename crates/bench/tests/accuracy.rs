@@ -1,6 +1,6 @@
 //! Accuracy of the curvature estimators on analytic surfaces (library level).
 //!
-//! Surfaces as in the curvature-core issue: icosphere subdivision 5 (r = 1), the same
+//! Surfaces: icosphere subdivision 5 (r = 1), the same
 //! scaled to an ellipsoid (1, 0.7, 0.4), torus R = 1, r = 0.4 on 256 x 128, an open
 //! cylinder and a saddle patch; noise is Gaussian along the true normal with sigma in mean
 //! edge lengths (seed 42). Metric: `relative_error` = sqrt(mean((|h| - |H|)^2)) / mean|H|
@@ -10,11 +10,17 @@
 //! Bounds are our measured values (in comments) with a margin of roughly 1.5-3x, so a
 //! regression fails while rounding/platform differences do not.
 
-use curvbake::curvature::{estimate, Method, Options, Preset};
+use curvbake::curvature::{Curvature, Estimator, Inputs, Options, Preset};
 use curvbake::mesh::shapes::{
     add_normal_noise, cylinder, ellipsoid, icosphere, relative_error, relative_error_p95, saddle,
     torus, uv_sphere, AnalyticSurface,
 };
+use curvbake::mesh::TriMesh;
+
+/// The curvature of the one entry point, without precomputed inputs.
+fn curvature_of(mesh: &TriMesh, opts: &Options) -> curvbake::Result<Curvature> {
+    Ok(curvbake::curvature::estimate(mesh, opts, Inputs::default())?.curvature)
+}
 
 const LIBIGL: [(&str, f64); 3] = [
     ("sphere", 0.00126),
@@ -40,16 +46,13 @@ fn noisy(name: &str, sigma: f64) -> AnalyticSurface {
 }
 
 fn error(s: &AnalyticSurface, opts: &Options) -> f64 {
-    let c = estimate(&s.mesh, opts).expect("analytic surfaces are valid");
+    let c = curvature_of(&s.mesh, opts).expect("analytic surfaces are valid");
     assert!(c.mean.iter().all(|h| h.is_finite()));
     relative_error(&c.mean, s)
 }
 
 fn cotan() -> Options {
-    Options {
-        method: Method::Cotan,
-        ..Preset::Fast.options()
-    }
+    Options::cotan()
 }
 
 #[test]
@@ -128,7 +131,7 @@ fn balanced_stays_under_ten_percent_at_noise_sigma_0_05() {
         assert!(e < 0.10, "{name}: balanced {e} at sigma 0.05");
         assert!(e < 0.085, "{name}: balanced {e} regressed from ~0.03-0.063");
         if name == "torus" {
-            let c = estimate(&s.mesh, &Preset::Balanced.options()).unwrap();
+            let c = curvature_of(&s.mesh, &Preset::Balanced.options()).unwrap();
             assert!(relative_error_p95(&c.mean, &s) < 0.2);
             let two_ring = error(&s, &Preset::Fast.options());
             assert!(two_ring > 1.0, "2-ring fits exceed 100 % here: {two_ring}");
@@ -179,14 +182,14 @@ fn signs_follow_the_convention() {
             Preset::Accurate.options(),
             cotan(),
         ] {
-            let c = estimate(&s.mesh, &opts).unwrap();
+            let c = curvature_of(&s.mesh, &opts).unwrap();
             assert!(c.mean.iter().all(|&h| h > 0.0), "{:?}", opts.method);
         }
     }
     // Saddle: the sign follows the analytic H wherever |H| is not tiny.
     let s = saddle(1.0, 64);
     for opts in [Preset::Fast.options(), Preset::Accurate.options(), cotan()] {
-        let c = estimate(&s.mesh, &opts).unwrap();
+        let c = curvature_of(&s.mesh, &opts).unwrap();
         let mut checked = 0;
         for v in 0..s.mean.len() {
             if s.interior[v] && s.mean[v].abs() > 0.02 {
@@ -199,7 +202,7 @@ fn signs_follow_the_convention() {
     // Torus with R < 2r: H < 0 on the inner ring (and positive outside).
     let s = torus(1.0, 0.6, 128, 64);
     for opts in [Preset::Fast.options(), Preset::Balanced.options(), cotan()] {
-        let c = estimate(&s.mesh, &opts).unwrap();
+        let c = curvature_of(&s.mesh, &opts).unwrap();
         let mut negative = 0;
         for v in 0..s.mean.len() {
             if s.mean[v].abs() > 0.1 {
@@ -215,19 +218,21 @@ fn signs_follow_the_convention() {
 fn principal_curvatures_and_directions_on_the_cylinder_and_ellipsoid() {
     // Cylinder r = 1: k1 = 1 around, k2 = 0 along the axis (dir2 = +-z).
     let s = cylinder(1.0, 4.0, 64, 64);
-    for method in [Method::Quadric, Method::Cotan] {
+    for (method, opts) in [
+        (Estimator::Quadric, Preset::Fast.options()),
+        (Estimator::Cotan, Options::cotan()),
+    ] {
         let opts = Options {
-            method,
             principal: true,
-            ..Preset::Fast.options()
+            ..opts
         };
-        let c = estimate(&s.mesh, &opts).unwrap();
+        let c = curvature_of(&s.mesh, &opts).unwrap();
         for v in (0..s.mean.len()).filter(|&v| s.interior[v]) {
             assert!(c.k1[v] >= c.k2[v]);
             // Measured worst interior: quadric k1 0.987, |k2| 0.004; cotan exact.
             assert!((c.k1[v] - 1.0).abs() < 0.03, "{method:?} k1 {}", c.k1[v]);
             assert!(c.k2[v].abs() < 0.03, "{method:?} k2 {}", c.k2[v]);
-            if method == Method::Quadric {
+            if method == Estimator::Quadric {
                 assert!(
                     c.dir2[v][2].abs() > 0.999,
                     "dir2 along the axis: {:?}",
@@ -242,7 +247,7 @@ fn principal_curvatures_and_directions_on_the_cylinder_and_ellipsoid() {
     }
     // Ellipsoid pole (0, 0, 0.4): k = c / a^2 = 0.4 and c / b^2 = 0.816 (accurate preset).
     let s = ellipsoid(5, [1.0, 0.7, 0.4]);
-    let c = estimate(
+    let c = curvature_of(
         &s.mesh,
         &Options {
             principal: true,
@@ -260,75 +265,38 @@ fn principal_curvatures_and_directions_on_the_cylinder_and_ellipsoid() {
     assert!(c.dir1[pole][1].abs() > 0.99, "{:?}", c.dir1[pole]);
 }
 
-// ---- `--preset auto` (issue 9) ------------------------------------------------------------
+// ---- `--preset auto` -------------------------------------------------------------------
 //
-// The suite of the bench (`curvbake::bench::cases`) at ~10k vertices: the five regular
+// The suite of the bench (`curvbake_bench::cases`) at ~10k vertices: the five regular
 // surfaces plus irregular (random hull spheres, graded 10:1, the graded ellipsoid),
 // anisotropic (13:1 torus) and far-offset f32 meshes, clean and noisy (seed 1, as the bench).
 // Oracle figures are the best setting of the bench grid on the same mesh
 // (bench/results/auto-10k.md); auto must stay within 1.5x of it or under 0.2 % absolute.
 
-use curvbake::curvature::estimate_reported;
-use curvbake::mesh::shapes::{
-    geodesic_sphere, offset_to_f32, random_ellipsoid, random_sphere, Sampling,
-};
-
-/// The bench's cases (src/bench/cases.rs) at 10k vertices, by name.
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum Surface {
-    Sphere,
-    Ellipsoid,
-    Torus,
-    Cylinder,
-    Saddle,
-    SphereRandom,
-    SphereGraded,
-    EllipsoidRandom,
-    TorusAniso,
-    SphereFar,
+/// The curvature and auto's choice from the one entry point.
+fn curvature_and_choice(
+    mesh: &TriMesh,
+    opts: &Options,
+) -> curvbake::Result<(Curvature, Option<curvbake::curvature::auto::AutoChoice>)> {
+    let e = curvbake::curvature::estimate(mesh, opts, Inputs::default())?;
+    Ok((e.curvature, e.auto))
 }
+use curvbake::mesh::shapes::geodesic_sphere;
+use curvbake_bench::cases::{self, Surface};
 
-impl Surface {
-    const ALL: [Surface; 10] = [
-        Surface::Sphere,
-        Surface::Ellipsoid,
-        Surface::Torus,
-        Surface::Cylinder,
-        Surface::Saddle,
-        Surface::SphereRandom,
-        Surface::SphereGraded,
-        Surface::EllipsoidRandom,
-        Surface::TorusAniso,
-        Surface::SphereFar,
-    ];
-    fn name(self) -> String {
-        format!("{self:?}")
-    }
-    fn build(self) -> AnalyticSurface {
-        let d = 1e4 / 3f64.sqrt();
-        match self {
-            Surface::Sphere => geodesic_sphere(32, 1.0),
-            Surface::Ellipsoid => ellipsoid(5, [1.0, 0.7, 0.4]),
-            Surface::Torus => torus(1.0, 0.4, 142, 71),
-            Surface::Cylinder => cylinder(1.0, 4.0, 125, 80),
-            Surface::Saddle => saddle(1.0, 99),
-            Surface::SphereRandom => random_sphere(10_000, 1.0, Sampling::Uniform, 2024).unwrap(),
-            Surface::SphereGraded => random_sphere(10_000, 1.0, Sampling::Graded, 2024).unwrap(),
-            Surface::EllipsoidRandom => {
-                random_ellipsoid(10_000, [1.0, 0.7, 0.4], Sampling::Graded, 2024).unwrap()
-            }
-            Surface::TorusAniso => torus(1.0, 0.4, 576, 18),
-            Surface::SphereFar => offset_to_f32(&geodesic_sphere(32, 1.0), [d, d, d]),
-        }
-    }
+/// The bench's case of `surface` at 10k vertices (the size of bench/results/auto-10k.md).
+fn build(surface: Surface) -> AnalyticSurface {
+    cases::build(surface, 10_000)
+        .expect("bench sizes are valid")
+        .analytic
 }
 
 fn auto_error(surface: Surface, noise: f64) -> (f64, curvbake::curvature::auto::AutoChoice) {
-    let mut s = surface.build();
+    let mut s = build(surface);
     if noise > 0.0 {
         add_normal_noise(&mut s, noise, 1);
     }
-    let (c, choice) = estimate_reported(&s.mesh, &Preset::Auto.options()).unwrap();
+    let (c, choice) = curvature_and_choice(&s.mesh, &Preset::Auto.options()).unwrap();
     assert!(c.mean.iter().all(|h| h.is_finite()));
     (
         relative_error(&c.mean, &s),
@@ -351,7 +319,7 @@ fn auto_is_within_the_oracle_target_on_clean_meshes() {
         assert!(e <= bound, "{}: auto {e} > {bound} ({choice:?})", s.name());
         if s != Surface::SphereFar {
             assert!(
-                choice.clean && choice.degree == 4,
+                choice.clean && choice.degree.get() == 4,
                 "{}: {choice:?}",
                 s.name()
             );
@@ -409,7 +377,9 @@ fn auto_meets_the_noise_targets() {
 
 /// Positions and triangles of an OBJ fixture, polygons fan-triangulated by tobj.
 fn obj_mesh(name: &str) -> curvbake::mesh::TriMesh {
-    let path = format!("{}/fixtures/real-meshes/{name}", env!("CARGO_MANIFEST_DIR"));
+    let path = curvbake_bench::workspace()
+        .join("fixtures/real-meshes")
+        .join(name);
     let (models, _) = tobj::load_obj(
         &path,
         &tobj::LoadOptions {
@@ -482,8 +452,8 @@ fn auto_on_noisy_real_meshes_correlates_with_auto_on_the_originals() {
             let d = sigma * rng.normal();
             *p = [p[0] + d * n[0], p[1] + d * n[1], p[2] + d * n[2]];
         }
-        let (a, ca) = estimate_reported(&m, &Preset::Auto.options()).unwrap();
-        let (b, cb) = estimate_reported(&noisy, &Preset::Auto.options()).unwrap();
+        let (a, ca) = curvature_and_choice(&m, &Preset::Auto.options()).unwrap();
+        let (b, cb) = curvature_and_choice(&noisy, &Preset::Auto.options()).unwrap();
         eprintln!("{name}: original {ca:?}\n  noisy {cb:?}");
         // Real meshes have detail at their sampling scale: smoothing stays capped so features
         // survive (suzanne was smoothed 128 steps before the coarse share counted as detail).
@@ -518,7 +488,7 @@ fn auto_on_coarse_meshes_does_not_read_their_shape_as_noise() {
         (48, 24, false, 0.001),
     ] {
         let s = uv_sphere(lon, lat, 1.0);
-        let (c, choice) = estimate_reported(&s.mesh, &Preset::Auto.options()).unwrap();
+        let (c, choice) = curvature_and_choice(&s.mesh, &Preset::Auto.options()).unwrap();
         let choice = choice.unwrap();
         let e = relative_error(&c.mean, &s);
         assert_eq!(choice.coarse, coarse, "{lon} x {lat}: {choice:?}");
@@ -527,20 +497,24 @@ fn auto_on_coarse_meshes_does_not_read_their_shape_as_noise() {
             "{lon} x {lat}: error {e} > {bound} ({choice:?})"
         );
         if coarse {
-            assert_eq!((choice.degree, choice.smoothing), (2, 0), "{choice:?}");
+            assert_eq!(
+                (choice.degree.get(), choice.smoothing),
+                (2, 0),
+                "{choice:?}"
+            );
             assert_eq!(
                 choice.neighborhood,
-                Some(curvbake::curvature::Neighborhood::Rings(2))
+                Some(curvbake::curvature::Neighborhood::TWO_RINGS)
             );
         } else {
-            assert!(choice.clean && choice.degree == 4, "{choice:?}");
+            assert!(choice.clean && choice.degree.get() == 4, "{choice:?}");
         }
         // Scaling the mesh changes neither the choice nor the relative values.
         let mut big = s.mesh.clone();
         for p in &mut big.positions {
             *p = [p[0] * 1e3, p[1] * 1e3, p[2] * 1e3];
         }
-        let (cb, cbig) = estimate_reported(&big, &Preset::Auto.options()).unwrap();
+        let (cb, cbig) = curvature_and_choice(&big, &Preset::Auto.options()).unwrap();
         assert_eq!(cbig.unwrap().coarse, coarse);
         for (a, b) in c.mean.iter().zip(&cb.mean) {
             assert!(
@@ -561,19 +535,19 @@ fn auto_on_finer_noisy_anisotropic_meshes_switches_to_the_quadratic() {
     for (noise, bound) in [(0.05, 0.08), (0.2, 0.13)] {
         let mut s = torus(1.0, 0.4, 1024, 32);
         add_normal_noise(&mut s, noise, 1);
-        let (c, choice) = estimate_reported(&s.mesh, &Preset::Auto.options()).unwrap();
+        let (c, choice) = curvature_and_choice(&s.mesh, &Preset::Auto.options()).unwrap();
         let choice = choice.unwrap();
         let e = relative_error(&c.mean, &s);
         assert!(e <= bound, "noise {noise}: {e} > {bound} ({choice:?})");
-        assert_eq!(choice.degree, 2, "{choice:?}");
+        assert_eq!(choice.degree.get(), 2, "{choice:?}");
         assert!(choice.roughness > curvbake::curvature::auto::ANISOTROPIC_ROUGH);
     }
     // At 10k the quartic stays (its roughness is below the threshold).
     let mut s = torus(1.0, 0.4, 576, 18);
     add_normal_noise(&mut s, 0.2, 1);
-    let (_, choice) = estimate_reported(&s.mesh, &Preset::Auto.options()).unwrap();
+    let (_, choice) = curvature_and_choice(&s.mesh, &Preset::Auto.options()).unwrap();
     let choice = choice.unwrap();
-    assert_eq!(choice.degree, 4, "{choice:?}");
+    assert_eq!(choice.degree.get(), 4, "{choice:?}");
     assert!(
         choice.roughness > 0.0 && choice.roughness <= curvbake::curvature::auto::ANISOTROPIC_ROUGH
     );
@@ -590,12 +564,12 @@ fn auto_on_clean_f32_meshes_keeps_the_quartic_only_where_it_wins() {
         for p in &mut s.mesh.positions {
             *p = [p[0] as f32 as f64, p[1] as f32 as f64, p[2] as f32 as f64];
         }
-        let (c, choice) = estimate_reported(&s.mesh, &Preset::Auto.options()).unwrap();
+        let (c, choice) = curvature_and_choice(&s.mesh, &Preset::Auto.options()).unwrap();
         let choice = choice.unwrap();
-        let fast = estimate(&s.mesh, &Preset::Fast.options()).unwrap();
+        let fast = curvature_of(&s.mesh, &Preset::Fast.options()).unwrap();
         let (ea, ef) = (relative_error(&c.mean, &s), relative_error(&fast.mean, &s));
         assert!(
-            choice.clean && choice.degree == degree,
+            choice.clean && choice.degree.get() == degree,
             "{freq}: {choice:?}"
         );
         assert!(choice.quadratic_bias > 0.0);
