@@ -86,7 +86,7 @@ fn a_library_bake_with_a_calibrated_profile_bakes_the_calibrated_curvature() {
             neighborhood: Neighborhood::rings(3),
             ..CurvatureFlags::default()
         },
-        ..settings
+        ..settings.clone()
     };
     let refused = dir.join("refused.glb");
     let e = bake_file(&job(&spot, refused.clone(), rings), &mut |_, _| {}).unwrap_err();
@@ -94,6 +94,22 @@ fn a_library_bake_with_a_calibrated_profile_bakes_the_calibrated_curvature() {
     assert!(
         e.to_string()
             .contains("--rings conflicts with calibrated lighting"),
+        "{e}"
+    );
+    assert!(!refused.exists());
+    // So is the scale method (a different estimator, whatever its length).
+    let scale = BakeSettings {
+        curvature: CurvatureFlags {
+            scale: Some(curvbake::curvature::ScaleLength::Diagonal(RADIUS)),
+            ..CurvatureFlags::default()
+        },
+        ..settings
+    };
+    let e = bake_file(&job(&spot, refused.clone(), scale), &mut |_, _| {}).unwrap_err();
+    assert_eq!(e.kind(), ErrorKind::Usage, "{e}");
+    assert!(
+        e.to_string()
+            .contains("--scale conflicts with calibrated lighting"),
         "{e}"
     );
     assert!(!refused.exists());
