@@ -5,7 +5,7 @@
 use curvbake::bake::space::SpaceMode;
 use curvbake::bake::Report;
 use curvbake::curvature::flags::CurvatureFlags;
-use curvbake::curvature::{Estimator, Neighborhood, Normalize, Preset};
+use curvbake::curvature::{Estimator, Neighborhood, Normalize, Preset, ScaleLength};
 use curvbake::error::escape_controls;
 use curvbake::gltf::pack::Pack;
 use curvbake::job::batch::Shard;
@@ -60,6 +60,12 @@ pub struct BakeArgs {
     /// Estimator: quadric (height-function fit) or cotan (cotangent Laplacian).
     #[arg(long)]
     pub method: Option<Estimator>,
+    /// Curvature of the surface at one length scale: LEN in the units of --space, or a
+    /// fraction of the bounding-box diagonal with a `d` suffix (`0.01d`). The same scale gives
+    /// the same values on every tessellation (LODs, re-exports, noisy scans). --degree 4 fits
+    /// a quartic jet (less bias on clean meshes, more noise).
+    #[arg(long, value_name = "LEN", conflicts_with_all = ["method", "rings", "radius", "radius_edges", "smooth"])]
+    pub scale: Option<ScaleLength>,
     /// Neighbourhood of K edge rings for the fit (K >= 1).
     #[arg(long, value_parser = parse_rings, conflicts_with_all = ["radius", "radius_edges"])]
     pub rings: Option<NonZeroU32>,
@@ -176,6 +182,7 @@ impl BakeArgs {
             preset: self.preset,
             curvature: CurvatureFlags {
                 method: self.method,
+                scale: self.scale,
                 neighborhood,
                 degree: self.degree,
                 smooth: self.smooth,

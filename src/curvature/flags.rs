@@ -2,7 +2,9 @@
 //! the [`Options`] they stand for. The one place this resolution lives: the CLI's flags, a
 //! library job and a Python call all go through [`resolve`].
 
-use super::{Degree, Estimator, Neighborhood, Normalize, Options, Preset};
+use super::{
+    Degree, Estimator, Method, Neighborhood, Normalize, Options, Preset, ScaleLength, ScaleOptions,
+};
 use crate::gltf::pack::Pack;
 use crate::{bail_usage, ErrorKind, Result};
 
@@ -12,6 +14,9 @@ use crate::{bail_usage, ErrorKind, Result};
 pub struct CurvatureFlags {
     /// `--method`: the estimator.
     pub method: Option<Estimator>,
+    /// `--scale`: the scale method at this length (excludes `method`, `neighborhood` and
+    /// `smooth`; `degree` applies).
+    pub scale: Option<ScaleLength>,
     /// `--rings`, `--radius` or `--radius-edges`: the fit's neighbourhood.
     pub neighborhood: Option<Neighborhood>,
     /// `--degree`: the fit's polynomial degree, 2, 3 or 4.
@@ -41,8 +46,8 @@ impl CurvatureFlags {
 /// first, then each given flag (with `auto`, a flag fixes its aspect and auto chooses the
 /// rest), then the scale-free packs' default normalisation (`bbox`) when none was given.
 ///
-/// Errors ([`ErrorKind::Usage`]) name the flag and the value: a degree outside 2..=4, or
-/// options [`Options::validate`] refuses.
+/// Errors ([`ErrorKind::Usage`]) name the flag and the value: a degree outside 2..=4,
+/// `scale` with `method`, a neighbourhood or `smooth`, or options [`Options::validate`] refuses.
 pub fn resolve(preset: Preset, flags: &CurvatureFlags, pack: &Pack) -> Result<Options> {
     let mut o = preset.options();
     if let Some(e) = flags.method {
@@ -56,6 +61,23 @@ pub fn resolve(preset: Preset, flags: &CurvatureFlags, pack: &Pack) -> Result<Op
             flags.degree.unwrap_or_default()
         ),
     };
+    if let Some(length) = flags.scale {
+        let other = [
+            ("--method", flags.method.is_some()),
+            (
+                flags.neighborhood_flag().unwrap_or(""),
+                flags.neighborhood.is_some(),
+            ),
+            ("--smooth", flags.smooth.is_some()),
+        ];
+        if let Some((flag, _)) = other.iter().find(|(_, on)| *on) {
+            bail_usage!("--scale conflicts with {flag}: the scale sets the estimator, its ball and its weights");
+        }
+        o.method = Method::Scale(ScaleOptions {
+            length,
+            degree: degree.unwrap_or_default(),
+        });
+    }
     o.method = o
         .method
         .with_fixed(flags.neighborhood, degree, flags.smooth);
@@ -122,6 +144,65 @@ mod tests {
         };
         let o = resolve(Preset::Fast, &none, &Pack::Portable).unwrap();
         assert_eq!(o.normalize, Normalize::None);
+    }
+
+    #[test]
+    fn scale_sets_the_method_takes_the_degree_and_refuses_the_other_fit_flags() {
+        let flags = CurvatureFlags {
+            scale: Some(ScaleLength::Diagonal(0.02)),
+            degree: Some(4),
+            ..CurvatureFlags::default()
+        };
+        let o = resolve(Preset::Balanced, &flags, &Pack::Custom).unwrap();
+        let Method::Scale(s) = o.method else {
+            panic!("scale: {o:?}")
+        };
+        assert_eq!(
+            (s.length, s.degree),
+            (ScaleLength::Diagonal(0.02), Degree::Four)
+        );
+        let m = o.method.summary();
+        assert_eq!(m.estimator, Estimator::Scale);
+        assert_eq!(
+            m.smoothing.iterations, 0,
+            "the preset's smoothing does not apply"
+        );
+        assert_eq!(m.fit.neighborhood, Neighborhood::RadiusDiagonal(0.02));
+        for (bad, flag) in [
+            (
+                CurvatureFlags {
+                    method: Some(Estimator::Cotan),
+                    ..flags
+                },
+                "--method",
+            ),
+            (
+                CurvatureFlags {
+                    neighborhood: Neighborhood::rings(3),
+                    ..flags
+                },
+                "--rings",
+            ),
+            (
+                CurvatureFlags {
+                    smooth: Some(2),
+                    ..flags
+                },
+                "--smooth",
+            ),
+        ] {
+            let e = resolve(Preset::Auto, &bad, &Pack::Custom).unwrap_err();
+            assert_eq!(e.kind(), ErrorKind::Usage);
+            assert!(
+                e.to_string().contains("--scale") && e.to_string().contains(flag),
+                "{e}"
+            );
+        }
+        let tiny = CurvatureFlags {
+            scale: Some(ScaleLength::Units(f64::NAN)),
+            ..CurvatureFlags::default()
+        };
+        assert!(resolve(Preset::Auto, &tiny, &Pack::Custom).is_err());
     }
 
     #[test]

@@ -17,7 +17,7 @@ use super::quadric::{FitParams, GAUSS_SIGMA, MAX_CONDITION};
 /// W-wide multiply-adds the compiler vectorises; entries below the diagonal are left as
 /// garbage that is never read again.
 #[inline(always)]
-fn householder_solve<const W: usize>(
+pub(super) fn householder_solve<const W: usize>(
     rows: &mut [[f64; W]],
     p: usize,
     h: &mut Vec<f64>,

@@ -18,11 +18,12 @@ mod names;
 mod options;
 mod per_vertex;
 pub mod quadric;
+pub mod scale;
 pub mod smooth;
 
 pub use options::{
     CotanOptions, Degree, Estimator, Method, MethodSummary, Neighborhood, Normalize, Options,
-    Preset, QuadricFit, QuadricOptions, Smoothing,
+    Preset, QuadricFit, QuadricOptions, ScaleLength, ScaleOptions, Smoothing,
 };
 
 /// Why a vertex's value did not come from a normal fit.
@@ -149,6 +150,18 @@ pub fn estimate(mesh: &TriMesh, opts: &Options, inputs: Inputs) -> Result<Estima
             let fallback = params(&q.fallback);
             let c = cotan::estimate_all(pos, topo, normals, &fallback, opts.principal);
             (c, Some(q.smoothing), None)
+        }
+        Method::Scale(s) => {
+            let p = scale::ScaleParams {
+                scale: s.length.resolve(mesh.bbox_diagonal()),
+                degree: s.degree.get(),
+                directions: opts.principal,
+            };
+            (
+                scale::estimate_all(pos, topo, &p, opts.principal),
+                None,
+                None,
+            )
         }
     };
     if let Some(s) = smoothing.filter(|s| s.iterations > 0) {

@@ -4,7 +4,7 @@
 //! edge lengths: file-safe, as the bench uses them in file names) and [`Preset`] (`auto`,
 //! `fast`, `balanced`, `accurate`). `parse(x.to_string())` gives `x` back.
 
-use super::{Estimator, Neighborhood, Normalize, Preset};
+use super::{Estimator, Neighborhood, Normalize, Preset, ScaleLength};
 use crate::{bail, Error, Result};
 use std::fmt;
 use std::str::FromStr;
@@ -25,7 +25,27 @@ impl fmt::Display for Estimator {
         f.write_str(match self {
             Estimator::Quadric => "quadric",
             Estimator::Cotan => "cotan",
+            Estimator::Scale => "scale",
         })
+    }
+}
+
+impl FromStr for ScaleLength {
+    type Err = Error;
+    /// `--scale`: a length (`0.02`, mesh or world units) or a diagonal fraction (`0.01d`).
+    fn from_str(text: &str) -> Result<ScaleLength> {
+        let t = text.trim();
+        let (num, diagonal) = match t.strip_suffix('d') {
+            Some(n) => (n, true),
+            None => (t, false),
+        };
+        match num.trim().parse::<f64>() {
+            Ok(x) if x.is_finite() && x > 0.0 && diagonal => Ok(ScaleLength::Diagonal(x)),
+            Ok(x) if x.is_finite() && x > 0.0 => Ok(ScaleLength::Units(x)),
+            _ => crate::bail_usage!(
+                "--scale must be a length > 0 (e.g. 0.02) or a fraction of the bounding-box diagonal (e.g. 0.01d), got '{text}'"
+            ),
+        }
     }
 }
 
@@ -132,6 +152,25 @@ mod tests {
         }
         assert_eq!(Neighborhood::RadiusEdges(3.0).to_string(), "edges3");
         assert_eq!(Normalize::Length(2.0).to_string(), "length=2");
+    }
+
+    #[test]
+    fn scale_lengths_parse_in_units_or_diagonal_fractions() {
+        assert_eq!(
+            "0.02".parse::<ScaleLength>().unwrap(),
+            ScaleLength::Units(0.02)
+        );
+        assert_eq!(
+            " 0.01d".parse::<ScaleLength>().unwrap(),
+            ScaleLength::Diagonal(0.01)
+        );
+        for bad in ["0", "-1", "nan", "inf", "0.01dd", "d", "abc", ""] {
+            let e = bad.parse::<ScaleLength>().unwrap_err().to_string();
+            assert!(
+                e.starts_with("--scale") && e.contains(&format!("'{bad}'")),
+                "{e}"
+            );
+        }
     }
 
     #[test]

@@ -195,6 +195,41 @@ pub struct CotanOptions {
     pub smoothing: Smoothing,
 }
 
+/// The length scale of [`Method::Scale`] (`--scale LEN` or `--scale Xd`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ScaleLength {
+    /// In mesh units (world units after `--space world`'s scaling).
+    Units(f64),
+    /// A fraction of the mesh's bounding-box diagonal (the same relative size on any mesh).
+    Diagonal(f64),
+}
+
+impl ScaleLength {
+    /// The length in mesh units on a mesh of bounding-box diagonal `diagonal`.
+    pub fn resolve(self, diagonal: f64) -> f64 {
+        match self {
+            ScaleLength::Units(l) => l,
+            ScaleLength::Diagonal(x) => x * diagonal,
+        }
+    }
+
+    /// The neighbourhood of the same radius (the record's and bench ids' flat form).
+    pub fn neighborhood(self) -> Neighborhood {
+        match self {
+            ScaleLength::Units(l) => Neighborhood::Radius(l),
+            ScaleLength::Diagonal(x) => Neighborhood::RadiusDiagonal(x),
+        }
+    }
+}
+
+/// [`Method::Scale`]: the Gaussian- and area-weighted fit at one length scale
+/// ([`super::scale`]); weights, offset and the ball come from the scale, no smoothing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ScaleOptions {
+    pub length: ScaleLength,
+    pub degree: Degree,
+}
+
 /// Which estimator computes the raw per-vertex curvature, with its own settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Method {
@@ -205,10 +240,13 @@ pub enum Method {
     Quadric(QuadricOptions),
     /// Mixed-Voronoi cotangent Laplace-Beltrami (Meyer et al. 2003).
     Cotan(CotanOptions),
+    /// Curvature of the surface at one length scale, the same on every tessellation of it.
+    Scale(ScaleOptions),
 }
 
 /// The estimator family a [`Method`] runs, as spelled by `--method` and recorded
-/// (`quadric`, `cotan`): auto is a chooser of quadric fits.
+/// (`quadric`, `cotan`; `scale` is recorded, set by `--scale`): auto is a chooser of
+/// quadric fits.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Estimator {
@@ -216,6 +254,7 @@ pub enum Estimator {
     Quadric,
     /// The cotangent Laplace-Beltrami formula ([`Method::Cotan`]).
     Cotan,
+    Scale,
 }
 
 /// What a [`Method`] runs in flat form (the `extras.curvbake.options` record, bench ids):
@@ -236,6 +275,7 @@ impl Method {
         match self {
             Method::Auto(_) | Method::Quadric(_) => Estimator::Quadric,
             Method::Cotan(_) => Estimator::Cotan,
+            Method::Scale(_) => Estimator::Scale,
         }
     }
 
@@ -253,6 +293,16 @@ impl Method {
             ),
             Method::Quadric(q) => (q.fit, q.smoothing),
             Method::Cotan(c) => (c.fallback, c.smoothing),
+            Method::Scale(s) => (
+                QuadricFit {
+                    degree: s.degree,
+                    neighborhood: s.length.neighborhood(),
+                    gaussian_weights: true,
+                    refit: false,
+                    offset: true,
+                },
+                Smoothing::OFF,
+            ),
         };
         MethodSummary {
             estimator,
@@ -263,10 +313,12 @@ impl Method {
 
     /// This method run by estimator `e`: `Cotan` takes the fit of this method's flat form
     /// for its fallback vertices (and its smoothing), `Quadric` keeps `Auto` and `Quadric`
-    /// as they are and turns `Cotan` into its fallback fit.
+    /// as they are and turns `Cotan` into its fallback fit. `Scale` needs a length no other
+    /// method holds: this method is returned as it is (build [`Method::Scale`] directly).
     pub fn with_estimator(self, e: Estimator) -> Method {
         let MethodSummary { fit, smoothing, .. } = self.summary();
         match (e, self) {
+            (Estimator::Scale, m) => m,
             (Estimator::Quadric, Method::Cotan(_)) => {
                 Method::Quadric(QuadricOptions { fit, smoothing })
             }
@@ -280,7 +332,8 @@ impl Method {
 
     /// The same aspects fixed as this method's: `Quadric` and `Cotan` replace their fit's
     /// neighbourhood and degree and their smoothing iterations, `Auto` records them as
-    /// overrides (auto chooses the rest). The CLI flags and the calibrated bake use it.
+    /// overrides (auto chooses the rest); `Scale` takes the degree only (its ball and
+    /// weights come from its length). The CLI flags and the calibrated bake use it.
     pub fn with_fixed(
         self,
         neighborhood: Option<Neighborhood>,
@@ -317,6 +370,10 @@ impl Method {
                     smoothing,
                 })
             }
+            Method::Scale(s) => Method::Scale(ScaleOptions {
+                degree: degree.unwrap_or(s.degree),
+                ..s
+            }),
         }
     }
 }

@@ -334,6 +334,7 @@ fn apply_calibrated_curvature(
     }
     let set = [
         ("--method", flags.method.is_some()),
+        ("--scale", flags.scale.is_some()),
         (
             flags.neighborhood_flag().unwrap_or(""),
             flags.neighborhood.is_some(),

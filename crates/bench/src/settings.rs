@@ -157,7 +157,7 @@ fn smoothed(base: Options, iterations: u32, robust: bool) -> Options {
     let method = match base.method {
         Method::Quadric(q) => Method::Quadric(QuadricOptions { smoothing, ..q }),
         Method::Cotan(c) => Method::Cotan(CotanOptions { smoothing, ..c }),
-        auto @ Method::Auto(_) => auto,
+        other @ (Method::Auto(_) | Method::Scale(_)) => other, // auto chooses; scale has none
     };
     Options { method, ..base }
 }
@@ -181,7 +181,7 @@ fn setting(options: Options) -> Setting {
 pub fn options_id(o: &Options) -> String {
     let m = o.method.summary();
     let quadric = m.estimator == Estimator::Quadric;
-    let mut id = if quadric {
+    let mut id = if m.estimator != Estimator::Cotan {
         format!("{}-d{}-{}", m.estimator, m.fit.degree, m.fit.neighborhood)
     } else {
         m.estimator.to_string()

@@ -40,16 +40,19 @@
 //! | `neutral_color_0` | integer | `color1`/`portable` on a primitive without vertex colours: the white COLOR_0 accessor written so that COLOR_1 does not stand alone (glTF requires COLOR_0 before COLOR_1; white leaves the base colour as it is) |
 //! | `normalization` | `{mode, factor, units}` | `none`/`bbox`/`length=L`; raw values (1/`space` units) were multiplied by `factor` |
 //! | `space` | `{mode, scale, instances, reason?}` | `world`: positions were multiplied by `scale` (the instances' uniform world scale) before estimating; `mesh`: not (why, when world was asked for) |
-//! | `method` | string | `quadric` or `cotan` |
+//! | `method` | string | `quadric`, `cotan` or `scale` |
 //! | `preset` | string | the preset the options started from |
 //! | `options` | object | every estimator option ([`RecordedOptions`]) and the weld tolerance |
+//! | `scale` | `{length, diagonal_fraction, units}` | the `scale` method (`--scale`): its length scale in the baked units and as a fraction of the welded group's bounding-box diagonal |
 //! | `welded_vertices` | integer | vertices of the welded group the estimate ran on |
 //! | `principal` | `{attribute, accessor, components}` | with `--principal`: the VEC2 (k1, k2) attribute |
 //! | `morph_targets` | `[{target, accessor}]` | with `--morph-targets`: per target, the delta attribute's accessor |
 //! | `auto` | object ([`AutoRecord`]) | with `--preset auto`: the noise it measured and what it chose |
 //! | `warnings` | `[string]` | where the estimate is known to be unreliable (cotan on an irregular triangulation) |
 use crate::curvature::auto::AutoChoice;
-use crate::curvature::{Degree, Estimator, Neighborhood, Normalize, Options, Smoothing};
+use crate::curvature::{
+    Degree, Estimator, Neighborhood, Normalize, Options, ScaleLength, Smoothing,
+};
 use crate::gltf::pack::{self, Encoding, Pack, ValueEncoding};
 use crate::gltf::Document;
 use crate::Result;
@@ -107,13 +110,16 @@ pub struct BakeRecord {
     /// Absent in records written before `--space` existed (then: mesh units).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub space: Option<SpaceRecord>,
-    /// The estimator family that ran: `quadric` or `cotan`.
+    /// The estimator family that ran: `quadric`, `cotan` or `scale`.
     pub method: String,
     /// The preset the options started from (`auto`, `fast`, `balanced`, `accurate`, or
     /// `calibrated`).
     pub preset: String,
     /// Every estimator option in flat form, and the weld tolerance.
     pub options: RecordedOptions,
+    /// With `--scale`: the length scale the values were estimated at.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scale: Option<ScaleRecord>,
     /// Vertex count of the welded group the estimate ran on.
     pub welded_vertices: usize,
     /// With `--principal`: the VEC2 (k1, k2) attribute.
@@ -274,6 +280,38 @@ pub struct SpaceRecord {
     pub reason: Option<String>,
 }
 
+/// The length scale of the `scale` method (`--scale`), so an LOD can be baked at the same one.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ScaleRecord {
+    /// In `units` (the units of `space`).
+    pub length: f64,
+    /// `length` over the welded group's bounding-box diagonal.
+    pub diagonal_fraction: f64,
+    /// The units of `length`: those of `space` (`world` or `mesh`).
+    pub units: String,
+}
+
+impl ScaleRecord {
+    /// The record of `o`'s scale on the welded `mesh` (None unless `o` is the scale method).
+    pub fn new(o: &Options, mesh: &crate::mesh::TriMesh, space: &str) -> Option<ScaleRecord> {
+        let crate::curvature::Method::Scale(s) = o.method else {
+            return None;
+        };
+        let diagonal = mesh.bbox_diagonal();
+        let length = s.length.resolve(diagonal);
+        let diagonal_fraction = match s.length {
+            ScaleLength::Diagonal(x) => x, // as asked, not rounded through the length
+            ScaleLength::Units(_) if diagonal > 0.0 => length / diagonal,
+            ScaleLength::Units(_) => 0.0,
+        };
+        Some(ScaleRecord {
+            length,
+            diagonal_fraction,
+            units: space.trim_start_matches("1/").to_string(),
+        })
+    }
+}
+
 /// How the values were scaled.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Normalization {
@@ -420,6 +458,7 @@ pub(super) struct RecordInputs<'a> {
     pub morph_targets: &'a [usize],
     pub has_morphs: bool,
     pub auto: Option<&'a AutoChoice>,
+    pub scale: Option<&'a ScaleRecord>,
     pub warnings: &'a [String],
 }
 
@@ -466,6 +505,7 @@ pub(super) fn build_record(r: &RecordInputs, pj: &Value) -> BakeRecord {
         method: r.options.method.estimator().to_string(),
         preset: r.preset.into(),
         options: RecordedOptions::new(r.options, r.weld_tolerance),
+        scale: r.scale.cloned(),
         welded_vertices: r.welded_vertices,
         principal: r.principal.map(|name| PrincipalRecord {
             attribute: name.into(),
