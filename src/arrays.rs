@@ -19,7 +19,9 @@ use std::borrow::Cow;
 /// the same normalisation as the mean) and their unit tangent directions.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Principal {
+    /// The larger principal curvature per vertex.
     pub k1: Vec<f32>,
+    /// The smaller principal curvature per vertex.
     pub k2: Vec<f32>,
     /// Direction of `k1` per vertex; `[0, 0, 0]` where the estimator gives none (cotan's
     /// non-fallback vertices).

@@ -226,7 +226,9 @@ impl ScaleLength {
 /// ([`super::scale`]); weights, offset and the ball come from the scale, no smoothing.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ScaleOptions {
+    /// The length scale: in bake units, or a fraction of the bounding-box diagonal.
     pub length: ScaleLength,
+    /// Degree of the fitted height function (2 by default; 4 has less bias, more noise).
     pub degree: Degree,
 }
 
@@ -254,6 +256,7 @@ pub enum Estimator {
     Quadric,
     /// The cotangent Laplace-Beltrami formula ([`Method::Cotan`]).
     Cotan,
+    /// The fit at one length scale ([`Method::Scale`]).
     Scale,
 }
 

@@ -91,6 +91,8 @@ fn curvature_flags(f: &Flags) -> Result<(Preset, CurvatureFlags)> {
         smooth: f.smooth,
         normalize: parse("--normalize", f.normalize.as_deref())?,
         principal: f.principal,
+        // The length-scale method (`--scale`) is not exposed to Python yet.
+        scale: None,
     };
     Ok((preset, c))
 }
