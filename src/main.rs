@@ -2,6 +2,8 @@
 
 mod cli;
 
+use cli::out::eline;
+
 use clap::{Parser, Subcommand};
 
 #[derive(Parser)]
@@ -36,7 +38,7 @@ fn main() {
     // other command-line errors get clap's usage text.
     let cli = Cli::try_parse().unwrap_or_else(|e| match cli::value_error_line(&e) {
         Some(line) => {
-            eprintln!("curvbake: error: {line}");
+            eline!("curvbake: error: {line}");
             std::process::exit(1);
         }
         None => e.exit(),
@@ -49,7 +51,7 @@ fn main() {
         Command::Preview(args) => cli::preview::run(args),
     };
     if let Err(e) = result {
-        eprintln!("curvbake: error: {e}");
+        eline!("curvbake: error: {e}");
         std::process::exit(1);
     }
 }

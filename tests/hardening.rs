@@ -1230,3 +1230,80 @@ fn rebakes_in_place_with_alternating_settings_stay_bounded() {
         .collect();
     assert_eq!(sizes[8..12], sizes[16..20], "sizes per re-bake: {sizes:?}");
 }
+
+// ---- stdout and stderr ---------------------------------------------------------------------------
+
+/// The write end of a pipe whose reader is already gone: every write fails with `EPIPE`.
+fn closed_pipe() -> Stdio {
+    use std::os::fd::{FromRawFd, OwnedFd};
+    let mut fds = [0; 2];
+    // SAFETY: `pipe` fills both descriptors on success; each is closed or owned exactly once.
+    unsafe {
+        assert_eq!(libc::pipe(fds.as_mut_ptr()), 0);
+        libc::close(fds[0]);
+        Stdio::from(OwnedFd::from_raw_fd(fds[1]))
+    }
+}
+
+fn dev_full() -> Stdio {
+    Stdio::from(
+        std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .unwrap(),
+    )
+}
+
+/// Runs the binary with the given stdout and stderr; stdin is empty.
+fn run_with(args: &[&str], out: Stdio, err: Stdio) -> Output {
+    Command::new(bin())
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(out)
+        .stderr(err)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn a_closed_or_full_stdout_or_stderr_ends_with_exit_1_never_a_panic() {
+    let dir = temp_dir("h24-stdio");
+    let input = dir.join("in.glb");
+    std::fs::write(&input, sphere().glb()).unwrap();
+    let out = dir.join("out.glb");
+    let out_dir = dir.join("batch");
+    let inspect = ["inspect", s(&input)];
+    let shader = ["shader", "--lang", "wgsl"];
+    let batch = ["bake", s(&input), "--out-dir", s(&out_dir), "-q"];
+    // A reader that went away: quiet exit 1.
+    for args in [&inspect[..], &shader[..], &batch[..]] {
+        let o = run_with(args, closed_pipe(), Stdio::piped());
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {}", stderr(&o));
+        assert_eq!(
+            stderr(&o),
+            "",
+            "{args:?}: a closed pipe is not an error to print"
+        );
+    }
+    // A full stdout: exit 1 with the one-line reason.
+    for args in [&inspect[..], &shader[..], &batch[..]] {
+        let o = run_with(args, dev_full(), Stdio::piped());
+        let e = fails(&o, &["stdout"]);
+        assert!(!e.contains("panicked"), "{args:?}: {e}");
+    }
+    // A full stderr, on success (the bake's summary) and on failure (the error line).
+    let bake = ["bake", s(&input), "-o", s(&out)];
+    let missing = ["bake", "/nonexistent/in.glb", "-o", s(&out)];
+    for args in [&bake[..], &missing[..], &inspect[..]] {
+        let o = run_with(args, Stdio::null(), dev_full());
+        let code = o.status.code();
+        if args == &inspect[..] {
+            assert_eq!(code, Some(0), "inspect writes nothing to stderr");
+        } else {
+            assert_eq!(code, Some(1), "{args:?}: a full stderr ends with exit 1");
+        }
+    }
+    // Both closed or full at once.
+    let o = run_with(&missing, closed_pipe(), dev_full());
+    assert_eq!(o.status.code(), Some(1));
+}

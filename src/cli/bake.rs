@@ -2,6 +2,7 @@
 //! [`job::bake_file`] (or, with `--out-dir`, [`super::batch`]), the printed summary and the
 //! progress bar.
 
+use super::out::eline;
 use curvbake::bake::space::SpaceMode;
 use curvbake::bake::Report;
 use curvbake::curvature::flags::CurvatureFlags;
@@ -293,28 +294,28 @@ pub fn run(a: BakeArgs) -> Result<()> {
 /// Prints what a bake did (stderr): counts, notes, warnings, and with -v every primitive.
 pub fn print_summary(r: &Report, a: &BakeArgs, output: &Path, secs: f64) {
     let skipped = r.primitives.len() - r.baked();
-    eprintln!(
+    eline!(
         "curvbake: baked {} primitive(s), skipped {skipped}, wrote {} in {secs:.2}s",
         r.baked(),
         escape_controls(&output.display().to_string())
     );
     for n in &r.non_uniform_instances {
-        eprintln!(
+        eline!(
             "curvbake: note: node {} scales mesh {} non-uniformly ({:.4}, {:.4}, {:.4}); its curvature is baked in mesh units",
             n.node, n.mesh, n.scale[0], n.scale[1], n.scale[2]
         );
     }
     for n in &r.notes {
-        eprintln!("curvbake: note: {}", escape_controls(n));
+        eline!("curvbake: note: {}", escape_controls(n));
     }
     for w in &r.warnings {
-        eprintln!("curvbake: warning: {w}");
+        eline!("curvbake: warning: {w}");
     }
     if a.verbose > 0 {
         for p in &r.primitives {
             match &p.skipped {
-                Some(why) => eprintln!("  mesh {} primitive {}: skipped ({why})", p.mesh, p.primitive),
-                None => eprintln!(
+                Some(why) => eline!("  mesh {} primitive {}: skipped ({why})", p.mesh, p.primitive),
+                None => eline!(
                     "  mesh {} primitive {}: {} vertices ({} welded in group), H in [{:.4}, {:.4}], median {:.4}, fallbacks {:?}",
                     p.mesh, p.primitive, p.vertices, p.welded_vertices, p.stats.min, p.stats.max, p.stats.p50, p.fallbacks
                 ),

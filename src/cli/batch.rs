@@ -3,9 +3,9 @@
 //! the JSON summary, and exit 1 when any input failed.
 
 use super::bake::{print_summary, BakeArgs, Progress};
+use super::out::eline;
 use curvbake::job::batch::{self, BatchJob};
 use curvbake::{bail, bail_usage, Result};
-use std::io::Write;
 
 /// Runs the batch (see the module docs).
 pub fn run(a: &BakeArgs) -> Result<()> {
@@ -30,12 +30,12 @@ pub fn run(a: &BakeArgs) -> Result<()> {
         match &f.result {
             Ok(rep) if !a.quiet => print_summary(rep, a, &f.output, f.seconds),
             Ok(_) => {}
-            Err(e) => eprintln!("curvbake: error: {e}"),
+            Err(e) => eline!("curvbake: error: {e}"),
         }
     }
     match &a.summary {
         Some(p) => summary.write(p)?,
-        None => std::io::stdout().write_all(&summary.to_json_bytes()?)?,
+        None => super::out::stdout(&summary.to_json_bytes()?),
     }
     let failed = summary.failed();
     if failed > 0 {

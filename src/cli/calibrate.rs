@@ -2,6 +2,7 @@
 //! [`job::calibrate_file`] (which writes a profile that `curvbake bake --profile` accepts),
 //! the timings printed on stderr.
 
+use super::out::eline;
 use curvbake::job::{self, CalibrateJob};
 use curvbake::lighting::calibrate::{self, CalibrateOptions};
 use curvbake::lighting::RayOptions;
@@ -116,7 +117,7 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
 
 fn print_summary(out: &calibrate::Outcome, a: &CalibrateArgs, secs: f64) {
     let t = &out.timings;
-    eprintln!(
+    eline!(
         "curvbake: calibrated {} material(s) at curvature radius {} x diagonal, wrote {} in {secs:.2}s \
          (decode {:.2}s, trace {:.2}s, curvature {:.2}s, fit {:.2}s; {} hemisphere + {} shadow rays)",
         out.materials.len(),
@@ -137,13 +138,13 @@ fn print_summary(out: &calibrate::Outcome, a: &CalibrateArgs, secs: f64) {
                 format!("material {} '{n}'", m.material)
             });
         if let (Some(f), Some(p)) = (m.ambient, m.effects.ambient_attenuation) {
-            eprintln!(
+            eline!(
                 "  {label}: ambient k = {:.4}, lambda = {:.5}, gamma = {:.4}; RMS vs AO {:.4} (best constant {:.4}, {:.2}x; default parameters {:.4})",
                 m.ambient_scale.unwrap_or(1.0), p.lambda, p.gamma, f.rms, f.constant_rms, f.rms / f.constant_rms.max(1e-300), f.default_rms
             );
         }
         if let (Some(f), Some(p)) = (m.gain, m.effects.diffuse_gain) {
-            eprintln!(
+            eline!(
                 "  {label}: diffuse alpha = {:.4}, mu = {:.4}, sigma = {:.4}; RMS vs gain {:.4} (best constant {:.4}, {:.2}x; default parameters {:.4})",
                 p.alpha, p.mu, p.sigma, f.rms, f.constant_rms, f.rms / f.constant_rms.max(1e-300), f.default_rms
             );

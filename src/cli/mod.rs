@@ -4,6 +4,7 @@
 pub mod bake;
 pub mod batch;
 pub mod calibrate;
+pub mod out;
 pub mod preview;
 pub mod shader;
 
@@ -24,10 +25,8 @@ pub mod inspect {
 
     /// Prints the tables.
     pub fn run(a: InspectArgs) -> Result<()> {
-        print!(
-            "{}",
-            curvbake::job::inspect_file(&a.file, a.allow_external_uris)?
-        );
+        let text = curvbake::job::inspect_file(&a.file, a.allow_external_uris)?;
+        super::out::stdout(text.as_bytes());
         Ok(())
     }
 }

@@ -3,6 +3,7 @@
 //! strip, rendered on the CPU); prints how close the standard and the modulated images are to
 //! the reference.
 
+use super::out::eline;
 use curvbake::job::{self, PreviewJob};
 use curvbake::preview::{EffectsSource, PreviewOptions};
 use curvbake::{bail_usage, Result};
@@ -108,7 +109,7 @@ pub fn run(a: PreviewArgs) -> Result<()> {
         allow_external_uris: a.allow_external_uris,
     })?;
     if !a.quiet {
-        eprintln!(
+        eline!(
             "curvbake: wrote {} ({}x{}); RMS vs the ray-traced reference over {} lit pixels: standard {:.4}, modulated {:.4} ({}); calibrate {:.2}s, curvature {:.2}s, trace {:.2}s, render {:.2}s",
             a.output.display(), fig.image.width, fig.image.height, fig.lit_pixels, fig.rms_standard, fig.rms_modulated,
             fig.ratio_text(), t.calibrate, t.curvature, t.trace, t.render

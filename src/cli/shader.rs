@@ -5,7 +5,6 @@
 use curvbake::job::{self, ShaderJob};
 use curvbake::shading::{effects::Effects, Language};
 use curvbake::{Context, Result};
-use std::io::Write;
 use std::path::PathBuf;
 
 /// `--effects` of `shader`: a list, `none` for the standard model.
@@ -65,8 +64,6 @@ pub fn run(args: ShaderArgs) -> Result<()> {
         (None, None, _) => curvbake::bail_usage!("give --lang wgsl|glsl"),
     };
     let text = job::shader_text(&job)?;
-    let mut out = std::io::stdout().lock();
-    out.write_all(text.as_bytes())
-        .and_then(|_| out.flush())
-        .context("cannot write to stdout")
+    super::out::stdout(text.as_bytes());
+    Ok(())
 }
