@@ -151,7 +151,7 @@ pub fn contained(base: &Path, rel: &Path, allow_external: bool) -> Result<PathBu
 /// The identity of a file for "is this the same file?" checks: device and inode for an
 /// existing file (so hard links, symlinks and `./` spellings all compare equal), the real
 /// path of its folder plus its name for a file that does not exist yet.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
 pub enum FileId {
     Inode(u64, u64),
     Path(PathBuf),
@@ -482,5 +482,60 @@ fn place(s: Staged) -> Result<Undo> {
                 None => Undo::Remove(dst),
             })
         }
+    }
+}
+
+/// The one check of every path a command writes, made before any work: an output never lands
+/// on an input, a file an input references, or another output of the same run, and its
+/// folder must exist. Identities are [`FileId`]s, so other spellings and links compare equal.
+#[derive(Debug, Default)]
+pub struct OutputGuard {
+    protected: Vec<(FileId, String)>,
+    outputs: Vec<(FileId, String)>,
+}
+
+impl OutputGuard {
+    /// A guard protecting `inputs` (each described as `what`, e.g. "the input").
+    pub fn new<'a>(inputs: impl IntoIterator<Item = (&'a Path, &'a str)>) -> OutputGuard {
+        let mut g = OutputGuard::default();
+        for (p, what) in inputs {
+            g.protect(p, what);
+        }
+        g
+    }
+
+    /// Protects `path` (a file that does not resolve cannot be written over either).
+    pub fn protect(&mut self, path: &Path, what: &str) {
+        if let Ok(id) = FileId::of(path) {
+            self.protected
+                .push((id, format!("{what} '{}'", path.display())));
+        }
+    }
+
+    /// Whether `path` is a protected file.
+    pub fn is_protected(&self, path: &Path) -> bool {
+        FileId::of(path).is_ok_and(|id| self.protected.iter().any(|(p, _)| *p == id))
+    }
+
+    /// Records `path` as an output (`what`: the flag or role naming it in errors): its folder
+    /// exists, it is not a folder, not protected, and not an output claimed before.
+    pub fn claim(&mut self, path: &Path, what: &str) -> Result<()> {
+        let label = || format!("{what} {}", path.display());
+        let dir = parent_dir(path);
+        if !dir.is_dir() {
+            crate::bail_io!("{}: folder '{}' does not exist", label(), dir.display());
+        }
+        if path.is_dir() {
+            crate::bail_usage!("{}: is a folder", label());
+        }
+        let id = FileId::of(path).with_context(label)?;
+        if let Some((_, p)) = self.protected.iter().find(|(p, _)| *p == id) {
+            crate::bail_usage!("{}: is {p}; refusing to overwrite it", label());
+        }
+        if let Some((_, o)) = self.outputs.iter().find(|(o, _)| *o == id) {
+            crate::bail_usage!("{}: is the same file as {o}; refusing", label());
+        }
+        self.outputs.push((id, label()));
+        Ok(())
     }
 }

@@ -1307,3 +1307,94 @@ fn a_closed_or_full_stdout_or_stderr_ends_with_exit_1_never_a_panic() {
     let o = run_with(&missing, closed_pipe(), dev_full());
     assert_eq!(o.status.code(), Some(1));
 }
+
+// ---- every output path, checked before the work ------------------------------------------------
+
+#[test]
+fn summary_calibrate_and_preview_outputs_never_replace_an_input_and_are_checked_first() {
+    let dir = temp_dir("h24-guard");
+    let b = sphere_with_lighting(None);
+    let input = dir.join("in.glb");
+    std::fs::write(&input, b.glb()).unwrap();
+    let gltf = dir.join("a.gltf");
+    std::fs::write(&gltf, b.gltf_external("a.bin")).unwrap();
+    std::fs::write(dir.join("a.bin"), &b.bin).unwrap();
+    let out_dir = dir.join("out");
+    let intact = |what: &str| {
+        assert_eq!(
+            std::fs::read(&input).unwrap(),
+            b.glb(),
+            "{what}: input intact"
+        );
+        assert_eq!(std::fs::read(dir.join("a.bin")).unwrap(), b.bin, "{what}");
+        assert_eq!(
+            std::fs::read(&gltf).unwrap(),
+            b.gltf_external("a.bin"),
+            "{what}"
+        );
+        assert!(!out_dir.exists(), "{what}: nothing baked, no output folder");
+    };
+    let spelled = format!("{}/./in.glb", s(&dir));
+    let missing = dir.join("no/such/summary.json");
+    for (summary, what) in [
+        (s(&input), "the input"),
+        (spelled.as_str(), "the input spelled differently"),
+        (s(&dir.join("a.bin")), "a file an input references"),
+        (s(&out_dir.join("in.glb")), "an output of the batch"),
+        (s(&missing), "a missing folder"),
+    ] {
+        let args = ["bake", s(&input), s(&gltf), "--out-dir", s(&out_dir)];
+        let o = run(&[&args[..], &["-q", "--summary", summary]].concat());
+        fails(&o, &["--summary"]);
+        intact(what);
+    }
+    // calibrate's profile and preview's PNG: onto the input or into a missing folder.
+    for cmd in ["calibrate", "preview"] {
+        for (target, needle) in [
+            (s(&gltf), "the input"),
+            (s(&dir.join("a.bin")), "references"),
+            (s(&missing), "does not exist"),
+        ] {
+            let o = run(&[cmd, s(&gltf), "-o", target, "-q"]);
+            fails(&o, &["-o", needle]);
+            intact(cmd);
+        }
+    }
+}
+
+#[test]
+fn a_batch_output_never_overwrites_a_file_another_input_references() {
+    let dir = temp_dir("h24-batch-refs");
+    let b = sphere();
+    let (src, other) = (dir.join("src"), dir.join("other"));
+    std::fs::create_dir_all(&src).unwrap();
+    std::fs::create_dir_all(&other).unwrap();
+    // a.gltf's buffer is named b.glb, the output name of other/b.glb baked into src/.
+    std::fs::write(src.join("a.gltf"), b.gltf_external("b.glb")).unwrap();
+    std::fs::write(src.join("b.glb"), &b.bin).unwrap();
+    std::fs::write(other.join("b.glb"), b.glb()).unwrap();
+    let summary = dir.join("summary.json");
+    let o = run(&[
+        "bake",
+        s(&src.join("a.gltf")),
+        s(&other.join("b.glb")),
+        "--out-dir",
+        s(&src),
+        "--overwrite-input",
+        "-q",
+        "--summary",
+        s(&summary),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read(src.join("b.glb")).unwrap(),
+        b.bin,
+        "referenced buffer intact"
+    );
+    let j: Value = serde_json::from_slice(&std::fs::read(&summary).unwrap()).unwrap();
+    assert_eq!(j["files"][0]["status"], json!("ok"), "{j}");
+    assert_eq!(j["files"][1]["status"], json!("failed"), "{j}");
+    let e = j["files"][1]["error"].as_str().unwrap();
+    assert!(e.contains("b.glb") && e.contains("a.gltf"), "{e}");
+    assert_eq!(e.lines().count(), 1);
+}

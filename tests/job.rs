@@ -170,6 +170,7 @@ fn a_batch_returns_each_files_result_and_outputs_equal_single_bakes() {
             inputs: vec![src.clone()],
             out_dir: out.clone(),
             settings: settings.clone(),
+            summary: None,
         },
         &|done, total| {
             assert!(done <= total && total == 3);
@@ -220,6 +221,7 @@ fn a_batch_returns_each_files_result_and_outputs_equal_single_bakes() {
             weld_tolerance: -1.0,
             ..settings
         },
+        summary: None,
     };
     let e = run_batch(&bad, &|_, _| {}).unwrap_err();
     assert_eq!(e.kind(), ErrorKind::Usage, "{e}");

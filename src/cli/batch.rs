@@ -21,6 +21,7 @@ pub fn run(a: &BakeArgs) -> Result<()> {
         inputs: a.inputs.clone(),
         out_dir,
         settings: a.settings(),
+        summary: a.summary.clone(),
     };
     let mut progress = Progress::new(a.quiet, "files");
     let res = batch::run_batch(&job, &|d, t| progress.update(d, t));

@@ -57,12 +57,18 @@ pub struct WriteOptions {
 /// Files a document's URIs refer to (buffers and images), resolved against its folder.
 /// Data URIs and URIs that fail the containment policy are not listed.
 pub fn referenced_files(doc: &Document) -> Vec<PathBuf> {
+    referenced_paths(&doc.json, doc.base_dir())
+}
+
+/// [`referenced_files`] of a glTF JSON whose relative URIs resolve from `base`.
+pub fn referenced_paths(json: &Value, base: &Path) -> Vec<PathBuf> {
     let mut out = Vec::new();
     for key in ["buffers", "images"] {
-        for b in doc.array(key) {
+        let list = json.get(key).and_then(Value::as_array);
+        for b in list.into_iter().flatten() {
             if let Some(uri) = b.get("uri").and_then(Value::as_str) {
                 if let Ok(safety::UriKind::File(p)) = safety::classify_uri(uri, true) {
-                    out.push(safety::resolve(doc.base_dir(), &p));
+                    out.push(safety::resolve(base, &p));
                 }
             }
         }

@@ -5,9 +5,11 @@
 
 use super::{bake_file, BakeJob, BakeSettings};
 use crate::bake::Report;
+use crate::files::{FileId, OutputGuard};
 use crate::{bail, Context, Error, Result};
 use rayon::prelude::*;
 use serde_json::{json, Value};
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
@@ -121,6 +123,9 @@ pub struct BatchJob {
     pub out_dir: PathBuf,
     /// How to bake every file.
     pub settings: BakeSettings,
+    /// Where the caller will write the JSON summary ([`BatchSummary::write`]): checked with
+    /// the outputs before any file is baked.
+    pub summary: Option<PathBuf>,
 }
 
 /// One input's result.
@@ -203,6 +208,33 @@ impl BatchSummary {
     }
 }
 
+/// Every file the inputs use, by identity: each input, and for a .gltf input the buffers
+/// and images its JSON names (read up front; a JSON that does not parse is the bake's error
+/// to report). Values: (input index, (path, what it is)).
+type Used = HashMap<FileId, Vec<(usize, (PathBuf, String))>>;
+
+fn files_used(inputs: &[PathBuf]) -> Used {
+    let mut used = Used::new();
+    let mut add = |k: usize, p: PathBuf, what: String| {
+        if let Ok(id) = FileId::of(&p) {
+            used.entry(id).or_default().push((k, (p, what)));
+        }
+    };
+    for (k, input) in inputs.iter().enumerate() {
+        add(k, input.clone(), "the input".into());
+        let gltf = input
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("gltf"));
+        if let Some(json) = gltf.then(|| crate::gltf::read_json(input).ok()).flatten() {
+            let base = crate::files::parent_dir(input);
+            for p in crate::gltf::write::referenced_paths(&json, base) {
+                add(k, p, format!("a file {} references", input.display()));
+            }
+        }
+    }
+    used
+}
+
 /// Runs a batch: settings checked once and the inputs expanded before any file is baked (an
 /// error there is the batch's `Err`), then every input baked in parallel; a file's failure
 /// is its [`FileOutcome::result`], never stopping the others. Two inputs with one output
@@ -212,24 +244,54 @@ pub fn run_batch(job: &BatchJob, progress: &(dyn Fn(usize, usize) + Sync)) -> Re
     job.settings.options()?; // setting errors once, before any file
     let inputs = expand_inputs(&job.inputs)?;
     let out_dir = &job.out_dir;
-    std::fs::create_dir_all(out_dir)
-        .map_err(|e| Error::io(format!("--out-dir {}: {e}", out_dir.display())))?;
     let outputs: Vec<PathBuf> = inputs.iter().map(|i| output_for(i, out_dir)).collect();
     let clash = |k: usize| (0..outputs.len()).find(|&j| j != k && outputs[j] == outputs[k]);
+    let used = files_used(&inputs);
+    let created = !out_dir.exists();
+    std::fs::create_dir_all(out_dir)
+        .map_err(|e| Error::io(format!("--out-dir {}: {e}", out_dir.display())))?;
+    // The summary may go into the output folder, so it is checked once that exists; a
+    // refused summary leaves no folder behind.
+    if let Some(p) = &job.summary {
+        let mut guard = OutputGuard::default();
+        for (_, (path, what)) in used.values().flatten() {
+            guard.protect(path, what);
+        }
+        for o in &outputs {
+            guard.protect(o, "an output of this batch");
+        }
+        if let Err(e) = guard.claim(p, "--summary") {
+            if created {
+                let _ = std::fs::remove_dir(out_dir);
+            }
+            return Err(e);
+        }
+    }
+    // An output onto a file another input uses (its own input is `bake_file`'s to judge).
+    let taken = |k: usize| {
+        let id = FileId::of(&outputs[k]).ok()?;
+        used.get(&id)?.iter().find(|(j, _)| *j != k).map(|(_, u)| u)
+    };
     let done = AtomicUsize::new(0);
     progress(0, inputs.len());
     let files: Vec<FileOutcome> = (0..inputs.len())
         .into_par_iter()
         .map(|k| {
             let t = Instant::now();
-            let result = match clash(k) {
-                Some(j) => Err(Error::usage(format!(
+            let result = match (clash(k), taken(k)) {
+                (Some(j), _) => Err(Error::usage(format!(
                     "{}: its output {} is also the output of {}; bake them into different folders",
                     inputs[k].display(),
                     outputs[k].display(),
                     inputs[j].display()
                 ))),
-                None => {
+                (None, Some((path, what))) => Err(Error::usage(format!(
+                    "{}: its output {} is {what} '{}'; refusing to overwrite it",
+                    inputs[k].display(),
+                    outputs[k].display(),
+                    path.display()
+                ))),
+                (None, None) => {
                     let single = BakeJob {
                         input: inputs[k].clone(),
                         output: outputs[k].clone(),

@@ -23,6 +23,7 @@ use crate::bake::space::SpaceMode;
 use crate::bake::{self, BakeOptions, Provenance, Report};
 use crate::curvature::flags::{self, CurvatureFlags};
 use crate::curvature::{Normalize, Preset};
+use crate::files::OutputGuard;
 use crate::gltf::pack::Pack;
 use crate::gltf::write::{self, WriteOptions};
 use crate::gltf::{materials, Document};
@@ -228,6 +229,15 @@ pub fn bake_file(job: &BakeJob, progress: &mut dyn FnMut(usize, usize)) -> Resul
     let need = memory::bake_need(&doc, opts.curvature.principal, opts.morph_targets)
         .saturating_add(held as u64);
     memory::check(need, &limit, "the bake").with_context(|| input_file.clone())?;
+    // Every output path checked before the work (a calibration can take a while); the
+    // in-place case is the write plan's to allow or refuse.
+    let mut guard = guard_inputs(&doc, input);
+    if !guard.is_protected(output) {
+        guard.claim(output, "-o")?;
+    }
+    if let Some(rp) = &job.report {
+        guard.claim(rp, "--report")?;
+    }
     let changed = apply_effects(&mut doc, s).with_context(|| input_file.clone())?;
     apply_calibrated_curvature(&doc, &s.curvature, &mut opts)
         .with_context(|| input_file.clone())?;
@@ -261,6 +271,15 @@ pub fn bake_file(job: &BakeJob, progress: &mut dyn FnMut(usize, usize)) -> Resul
     }
     plan.commit()?;
     Ok(report)
+}
+
+/// An [`OutputGuard`] protecting `input` and every file its document references.
+fn guard_inputs(doc: &Document, input: &Path) -> OutputGuard {
+    let mut guard = OutputGuard::new([(input, "the input")]);
+    for p in write::referenced_files(doc) {
+        guard.protect(&p, "a file the input references");
+    }
+    guard
 }
 
 /// Writes `extras.curvature_lighting` into the selected materials (the profile first, then

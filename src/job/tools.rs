@@ -35,6 +35,7 @@ pub fn calibrate_file(job: &CalibrateJob) -> Result<Outcome> {
     }
     let input = job.input.display().to_string();
     let doc = crate::load::load_input(&job.input, job.allow_external_uris)?;
+    super::guard_inputs(&doc, &job.input).claim(&job.output, "-o")?;
     let req = calibrate::requests(&doc.json, &job.materials, job.effects)
         .with_context(|| input.clone())?;
     let out = calibrate::calibrate(&doc, &req, &job.options).with_context(|| input.clone())?;
@@ -64,6 +65,7 @@ pub struct PreviewJob {
 pub fn preview_file(job: &PreviewJob) -> Result<(Figure, Timings)> {
     let input = job.input.display().to_string();
     let mut doc = crate::load::load_input(&job.input, job.allow_external_uris)?;
+    super::guard_inputs(&doc, &job.input).claim(&job.output, "-o")?;
     let (fig, t) = preview::preview(&mut doc, &job.options).with_context(|| input.clone())?;
     write::atomic_write(&job.output, fig.image.png()?)
         .with_context(|| format!("-o {}", job.output.display()))?;
