@@ -125,9 +125,53 @@ pub fn load_need(file_bytes: u64, obj: bool) -> u64 {
 ///
 /// An estimate, deliberately on the high side; cost O(primitives).
 pub fn bake_need(doc: &Document, principal: bool, morph_targets: bool) -> u64 {
-    let held: usize = doc.buffers.iter().map(Vec::len).sum();
     let mut peak = 0u64;
     let mut growth = 0u64;
+    for (v, t, targets) in mesh_counts(doc, morph_targets) {
+        let extra = targets + u64::from(principal);
+        let mesh_peak =
+            v * (BYTES_PER_VERTEX + extra * BYTES_PER_VERTEX_PER_TARGET) + t * BYTES_PER_TRIANGLE;
+        peak = peak.max(mesh_peak);
+        growth += v * 4 * (1 + 2 * u64::from(principal) + targets);
+    }
+    peak.saturating_add(growth)
+}
+
+/// Bytes per triangle the ray tracer holds: the BVH's triangle copy, nodes and index.
+pub const RAY_BYTES_PER_TRIANGLE: u64 = 160;
+/// Bytes per vertex the ray tracer and the fit hold (sample points, AO, inscattering,
+/// weights), besides one f64 curvature per candidate radius.
+pub const RAY_BYTES_PER_VERTEX: u64 = 128;
+
+/// Bytes a calibration of `doc` at `radii` candidate curvature radii allocates beyond the
+/// document: every mesh at once (one BVH over the scene, per-vertex ray results and one
+/// curvature per radius), plus the curvature estimate's peak. Deliberately on the high side.
+pub fn calibrate_need(doc: &Document, radii: usize) -> u64 {
+    let (mut v, mut t) = (0u64, 0u64);
+    for (mv, mt, _) in mesh_counts(doc, false) {
+        v += mv;
+        t += mt;
+    }
+    let per_vertex = BYTES_PER_VERTEX + RAY_BYTES_PER_VERTEX + 8 * radii as u64;
+    let per_triangle = BYTES_PER_TRIANGLE + RAY_BYTES_PER_TRIANGLE;
+    v.saturating_mul(per_vertex)
+        .saturating_add(t.saturating_mul(per_triangle))
+}
+
+/// Bytes a preview of `doc` at `size` x `size` pixels allocates beyond the document: a
+/// calibration's needs (it traces the same references at one radius) plus the image and
+/// its per-pixel buffers (f64 colour and reference, depth, normal).
+pub fn preview_need(doc: &Document, size: usize) -> u64 {
+    let pixels = (size as u64).saturating_mul(size as u64);
+    calibrate_need(doc, 1).saturating_add(pixels.saturating_mul(128))
+}
+
+/// Per mesh (vertices, triangles, morph targets) as the accessors' counts claim them, as far
+/// as data backs them and within the decode budget; primitives sharing their triangles count
+/// once. Cost O(primitives).
+fn mesh_counts(doc: &Document, morph_targets: bool) -> Vec<(u64, u64, u64)> {
+    let held: usize = doc.buffers.iter().map(Vec::len).sum();
+    let mut out = Vec::new();
     for mesh in doc.array("meshes") {
         let (mut v, mut t, mut targets) = (0u64, 0u64, 0u64);
         let mut seen = Vec::new();
@@ -154,14 +198,9 @@ pub fn bake_need(doc: &Document, principal: bool, morph_targets: bool) -> u64 {
         }
         // The decode budget bounds what the bake will decode, whatever the counts claim.
         let cap = crate::gltf::safety::decode_budget(held) as u64;
-        let (v, t) = (v.min(cap / 24), t.min(cap / 12));
-        let extra = targets + u64::from(principal);
-        let mesh_peak =
-            v * (BYTES_PER_VERTEX + extra * BYTES_PER_VERTEX_PER_TARGET) + t * BYTES_PER_TRIANGLE;
-        peak = peak.max(mesh_peak);
-        growth += v * 4 * (1 + 2 * u64::from(principal) + targets);
+        out.push((v.min(cap / 24), t.min(cap / 12), targets));
     }
-    peak.saturating_add(growth)
+    out
 }
 
 /// An accessor's count as far as data backs it (a larger claim is an error at decode time,

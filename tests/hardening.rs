@@ -1398,3 +1398,49 @@ fn a_batch_output_never_overwrites_a_file_another_input_references() {
     assert!(e.contains("b.glb") && e.contains("a.gltf"), "{e}");
     assert_eq!(e.lines().count(), 1);
 }
+
+#[test]
+fn calibrate_preview_and_auto_effects_refuse_up_front_what_exceeds_the_memory_limit() {
+    let dir = temp_dir("h24-memory");
+    let input = dir.join("in.glb");
+    let (p, t) = uv_sphere(1.0, 60, 120, false);
+    let mut b = Builder::new();
+    let prim = b.tri_primitive(&p, &t);
+    b.mesh("m", vec![prim]);
+    let m = b.material("mat", None);
+    b.json["meshes"][0]["primitives"][0]["material"] = json!(m);
+    std::fs::write(&input, b.glb()).unwrap();
+    // A limit the plain bake fits in but the ray tracing does not.
+    let plain = run(&[
+        "bake",
+        s(&input),
+        "-o",
+        s(&dir.join("p.glb")),
+        "-q",
+        "--max-memory",
+        "4M",
+    ]);
+    assert!(plain.status.success(), "{}", stderr(&plain));
+    let (json_out, png, glb) = (dir.join("o.json"), dir.join("o.png"), dir.join("o.glb"));
+    let cases: [(&[&str], &Path); 3] = [
+        (&["calibrate", s(&input), "-o", s(&json_out)], &json_out),
+        (&["preview", s(&input), "-o", s(&png)], &png),
+        (
+            &["bake", s(&input), "-o", s(&glb), "--effects", "auto"],
+            &glb,
+        ),
+    ];
+    for (args, out) in cases {
+        let o = run(&[args, &["--max-memory", "4M"]].concat());
+        let e = fails(&o, &["in.glb", "memory", "MiB", "--max-memory"]);
+        assert!(e.contains("allowed"), "{e}");
+        assert!(!out.exists(), "{args:?}: no output");
+        let o = Command::new(bin())
+            .args(args)
+            .env("CURVBAKE_MAX_MEMORY", "4M")
+            .output()
+            .unwrap();
+        fails(&o, &["in.glb", "memory", "CURVBAKE_MAX_MEMORY"]);
+        assert!(!out.exists());
+    }
+}

@@ -6,6 +6,7 @@ use super::out::eline;
 use curvbake::job::{self, CalibrateJob};
 use curvbake::lighting::calibrate::{self, CalibrateOptions};
 use curvbake::lighting::RayOptions;
+use curvbake::memory::Limit;
 use curvbake::shading::effects::Effects;
 use curvbake::{bail_usage, Context, Result};
 use std::path::PathBuf;
@@ -85,6 +86,10 @@ pub struct CalibrateArgs {
     /// Read URIs outside the input's folder (absolute, `..`); network URIs are never fetched.
     #[arg(long)]
     pub allow_external_uris: bool,
+    /// Memory the calibration may use, e.g. 8G (default: the machine's available memory; also
+    /// CURVBAKE_MAX_MEMORY). A calibration estimated to need more is refused before it allocates.
+    #[arg(long, value_name = "SIZE", value_parser = curvbake::memory::parse_size)]
+    pub max_memory: Option<u64>,
     /// Print nothing but errors.
     #[arg(short, long)]
     pub quiet: bool,
@@ -108,6 +113,10 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
         materials: a.materials.clone(),
         options,
         allow_external_uris: a.allow_external_uris,
+        max_memory: a.max_memory.map(|bytes| Limit {
+            bytes,
+            source: "--max-memory".into(),
+        }),
     })?;
     if !a.quiet {
         print_summary(&out, &a, start.elapsed().as_secs_f64());

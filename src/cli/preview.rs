@@ -5,6 +5,7 @@
 
 use super::out::eline;
 use curvbake::job::{self, PreviewJob};
+use curvbake::memory::Limit;
 use curvbake::preview::{EffectsSource, PreviewOptions};
 use curvbake::{bail_usage, Result};
 use std::path::PathBuf;
@@ -55,6 +56,10 @@ pub struct PreviewArgs {
     /// Read URIs outside the input's folder (absolute, `..`); network URIs are never fetched.
     #[arg(long)]
     pub allow_external_uris: bool,
+    /// Memory the preview may use, e.g. 8G (default: the machine's available memory; also
+    /// CURVBAKE_MAX_MEMORY). A preview estimated to need more is refused before it allocates.
+    #[arg(long, value_name = "SIZE", value_parser = curvbake::memory::parse_size)]
+    pub max_memory: Option<u64>,
     /// Print nothing but errors.
     #[arg(short, long)]
     pub quiet: bool,
@@ -107,6 +112,10 @@ pub fn run(a: PreviewArgs) -> Result<()> {
         output: a.output.clone(),
         options,
         allow_external_uris: a.allow_external_uris,
+        max_memory: a.max_memory.map(|bytes| Limit {
+            bytes,
+            source: "--max-memory".into(),
+        }),
     })?;
     if !a.quiet {
         eline!(

@@ -177,10 +177,7 @@ impl BakeSettings {
 
     /// The memory limit in force (see [`memory::limit`]).
     fn limit(&self) -> Result<Option<Limit>> {
-        match &self.max_memory {
-            Some(l) => Ok(Some(l.clone())),
-            None => memory::limit(None),
-        }
+        limit_or_default(&self.max_memory)
     }
 }
 
@@ -217,17 +214,15 @@ pub fn bake_file(job: &BakeJob, progress: &mut dyn FnMut(usize, usize)) -> Resul
     let input_file = input.display().to_string();
     // Memory: the load, then the bake, each checked before it allocates.
     let limit = s.limit()?;
-    if let Ok(m) = std::fs::metadata(input) {
-        let obj = input
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("obj"));
-        memory::check(memory::load_need(m.len(), obj), &limit, "loading it")
-            .with_context(|| input_file.clone())?;
-    }
+    check_load(input, &limit)?;
     let mut doc = crate::load::load_input_with(input, s.allow_external_uris, s.obj_normals)?;
     let held: usize = doc.buffers.iter().map(Vec::len).sum();
-    let need = memory::bake_need(&doc, opts.curvature.principal, opts.morph_targets)
+    let mut need = memory::bake_need(&doc, opts.curvature.principal, opts.morph_targets)
         .saturating_add(held as u64);
+    if s.effects == Some(EffectsChoice::Auto) {
+        let radii = CalibrateOptions::default().radii.len();
+        need = need.saturating_add(memory::calibrate_need(&doc, radii));
+    }
     memory::check(need, &limit, "the bake").with_context(|| input_file.clone())?;
     // Every output path checked before the work (a calibration can take a while); the
     // in-place case is the write plan's to allow or refuse.
@@ -271,6 +266,27 @@ pub fn bake_file(job: &BakeJob, progress: &mut dyn FnMut(usize, usize)) -> Resul
     }
     plan.commit()?;
     Ok(report)
+}
+
+/// Refuses to load `input` when its file alone would exceed `limit` (see
+/// [`memory::load_need`]); errors name the file.
+fn check_load(input: &Path, limit: &Option<Limit>) -> Result<()> {
+    if let Ok(m) = std::fs::metadata(input) {
+        let obj = input
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("obj"));
+        memory::check(memory::load_need(m.len(), obj), limit, "loading it")
+            .with_context(|| input.display().to_string())?;
+    }
+    Ok(())
+}
+
+/// The limit in force: `given`, else [`memory::limit`]'s.
+fn limit_or_default(given: &Option<Limit>) -> Result<Option<Limit>> {
+    match given {
+        Some(l) => Ok(Some(l.clone())),
+        None => memory::limit(None),
+    }
 }
 
 /// An [`OutputGuard`] protecting `input` and every file its document references.

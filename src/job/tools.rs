@@ -3,6 +3,7 @@
 
 use crate::gltf::write;
 use crate::lighting::calibrate::{self, CalibrateOptions, Outcome};
+use crate::memory::{self, Limit};
 use crate::preview::{self, render::Figure, PreviewOptions, Timings};
 use crate::shading::effects::Effects;
 use crate::shading::{grid, scene, snippet, Language};
@@ -25,6 +26,8 @@ pub struct CalibrateJob {
     pub options: CalibrateOptions,
     /// Read URIs outside the input's folder (never network URIs).
     pub allow_external_uris: bool,
+    /// Memory it may use; `None`: `CURVBAKE_MAX_MEMORY`, else the available memory.
+    pub max_memory: Option<Limit>,
 }
 
 /// Runs a [`CalibrateJob`]: load, fit, write the profile atomically; returns what was fitted
@@ -34,8 +37,13 @@ pub fn calibrate_file(job: &CalibrateJob) -> Result<Outcome> {
         bail_usage!("--effects names no effect");
     }
     let input = job.input.display().to_string();
+    let limit = super::limit_or_default(&job.max_memory)?;
+    super::check_load(&job.input, &limit)?;
     let doc = crate::load::load_input(&job.input, job.allow_external_uris)?;
     super::guard_inputs(&doc, &job.input).claim(&job.output, "-o")?;
+    let held: usize = doc.buffers.iter().map(Vec::len).sum();
+    let need = memory::calibrate_need(&doc, job.options.radii.len()).saturating_add(held as u64);
+    memory::check(need, &limit, "the calibration").with_context(|| input.clone())?;
     let req = calibrate::requests(&doc.json, &job.materials, job.effects)
         .with_context(|| input.clone())?;
     let out = calibrate::calibrate(&doc, &req, &job.options).with_context(|| input.clone())?;
@@ -58,14 +66,21 @@ pub struct PreviewJob {
     pub options: PreviewOptions,
     /// Read URIs outside the input's folder (never network URIs).
     pub allow_external_uris: bool,
+    /// Memory it may use; `None`: `CURVBAKE_MAX_MEMORY`, else the available memory.
+    pub max_memory: Option<Limit>,
 }
 
 /// Runs a [`PreviewJob`]: load, render, write the PNG atomically; returns the figure (its
 /// image and errors against the reference) and the stage times.
 pub fn preview_file(job: &PreviewJob) -> Result<(Figure, Timings)> {
     let input = job.input.display().to_string();
+    let limit = super::limit_or_default(&job.max_memory)?;
+    super::check_load(&job.input, &limit)?;
     let mut doc = crate::load::load_input(&job.input, job.allow_external_uris)?;
     super::guard_inputs(&doc, &job.input).claim(&job.output, "-o")?;
+    let held: usize = doc.buffers.iter().map(Vec::len).sum();
+    let need = memory::preview_need(&doc, job.options.size).saturating_add(held as u64);
+    memory::check(need, &limit, "the preview").with_context(|| input.clone())?;
     let (fig, t) = preview::preview(&mut doc, &job.options).with_context(|| input.clone())?;
     write::atomic_write(&job.output, fig.image.png()?)
         .with_context(|| format!("-o {}", job.output.display()))?;
