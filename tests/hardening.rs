@@ -1444,3 +1444,82 @@ fn calibrate_preview_and_auto_effects_refuse_up_front_what_exceeds_the_memory_li
         assert!(!out.exists());
     }
 }
+
+/// The bytes a refusal's "needs about 1.23 MiB" states.
+fn stated_need(e: &str) -> f64 {
+    let rest = e.split("needs about ").nth(1).expect("a need");
+    let mut it = rest.split_whitespace();
+    let n: f64 = it.next().unwrap().parse().unwrap();
+    let unit = match it.next().unwrap() {
+        "bytes" => 1.0,
+        "KiB" => 1024.0,
+        "MiB" => 1024.0 * 1024.0,
+        u => panic!("unit {u}"),
+    };
+    n * unit
+}
+
+#[test]
+fn a_batch_shares_one_memory_limit_and_refuses_only_the_file_that_exceeds_it() {
+    let dir = temp_dir("h24-batch-memory");
+    let src = dir.join("src");
+    std::fs::create_dir_all(&src).unwrap();
+    let sphere_glb = |rings: usize| {
+        let (p, t) = uv_sphere(1.0, rings, 2 * rings, false);
+        let mut b = Builder::new();
+        let prim = b.tri_primitive(&p, &t);
+        b.mesh("m", vec![prim]);
+        b.glb()
+    };
+    for name in ["a", "b", "c", "d"] {
+        std::fs::write(src.join(format!("{name}.glb")), sphere_glb(60)).unwrap();
+    }
+    std::fs::write(src.join("big.glb"), sphere_glb(150)).unwrap();
+    // One small file's need, from its refusal under a tiny limit (past the load's own check).
+    let mut tiny = 1024u64;
+    let need = loop {
+        let o = run(&[
+            "bake",
+            s(&src.join("a.glb")),
+            "-o",
+            s(&dir.join("x.glb")),
+            "--max-memory",
+            &tiny.to_string(),
+        ]);
+        let e = fails(&o, &["memory"]);
+        if e.contains("the bake needs") {
+            break stated_need(&e);
+        }
+        tiny = (stated_need(&e) * 1.02) as u64;
+    };
+    // Each small file fits alone, no two fit together, the big one never fits.
+    let limit = format!("{}", (need * 1.5) as u64);
+    let summary = dir.join("summary.json");
+    let out = dir.join("out");
+    let o = run(&[
+        "bake",
+        s(&src),
+        "--out-dir",
+        s(&out),
+        "-q",
+        "--max-memory",
+        &limit,
+        "--summary",
+        s(&summary),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let j: Value = serde_json::from_slice(&std::fs::read(&summary).unwrap()).unwrap();
+    for f in j["files"].as_array().unwrap() {
+        let input = f["input"].as_str().unwrap();
+        if input.ends_with("big.glb") {
+            assert_eq!(f["status"], json!("failed"), "{f}");
+            let e = f["error"].as_str().unwrap();
+            assert!(e.contains("big.glb") && e.contains("--max-memory"), "{e}");
+            assert!(stated_need(e) > need * 1.5, "{e}");
+        } else {
+            assert_eq!(f["status"], json!("ok"), "{f}");
+        }
+    }
+    assert_eq!(j["ok"], json!(4));
+    assert!(!out.join("big.glb").exists());
+}

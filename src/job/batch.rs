@@ -3,15 +3,15 @@
 //! results without stopping at a failure, and summarise them. Each output is written
 //! atomically, exactly as a single bake writes it.
 
-use super::{bake_file, BakeJob, BakeSettings};
+use super::{bake_file_in, BakeJob, BakeSettings};
 use crate::bake::Report;
 use crate::files::{FileId, OutputGuard};
 use crate::{bail, Context, Error, Result};
-use rayon::prelude::*;
 use serde_json::{json, Value};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Condvar, Mutex};
 use std::time::Instant;
 
 /// Input extensions a folder or glob contributes (case-insensitive).
@@ -208,6 +208,84 @@ impl BatchSummary {
     }
 }
 
+/// The memory a batch's files share: each reserves its estimate and waits while the
+/// reservations would exceed the limit. A file needing more than the whole limit is refused
+/// before it reserves (see [`crate::memory::check`]), so a reservation is never larger than
+/// the limit and every wait ends once the others finish.
+pub(crate) struct Budget {
+    limit: u64,
+    used: Mutex<u64>,
+    freed: Condvar,
+}
+
+/// Bytes reserved from a [`Budget`], given back when dropped.
+pub(crate) struct Reservation<'a> {
+    budget: &'a Budget,
+    bytes: u64,
+}
+
+impl Budget {
+    fn new(limit: u64) -> Budget {
+        Budget {
+            limit,
+            used: Mutex::new(0),
+            freed: Condvar::new(),
+        }
+    }
+
+    /// Reserves `bytes` (at most the whole limit), waiting until they fit beside the others.
+    pub(crate) fn reserve(&self, bytes: u64) -> Reservation<'_> {
+        let bytes = bytes.min(self.limit);
+        let mut used = self.used.lock().unwrap_or_else(|e| e.into_inner());
+        while *used + bytes > self.limit {
+            used = self.freed.wait(used).unwrap_or_else(|e| e.into_inner());
+        }
+        *used += bytes;
+        Reservation {
+            budget: self,
+            bytes,
+        }
+    }
+}
+
+impl Drop for Reservation<'_> {
+    fn drop(&mut self) {
+        let mut used = self.budget.used.lock().unwrap_or_else(|e| e.into_inner());
+        *used -= self.bytes;
+        self.budget.freed.notify_all();
+    }
+}
+
+/// `f(0..n)` on as many threads of their own as rayon has workers, results in index order.
+/// Files wait on the memory [`Budget`] here, outside rayon's pool, so a worker waiting in
+/// a bake's own parallel loop never picks up another file and blocks on its budget.
+fn on_workers<T: Send>(n: usize, f: impl Fn(usize) -> T + Sync) -> Vec<T> {
+    let next = AtomicUsize::new(0);
+    let threads = rayon::current_num_threads().clamp(1, n.max(1));
+    let mut parts: Vec<(usize, T)> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..threads)
+            .map(|_| {
+                scope.spawn(|| {
+                    let mut mine = Vec::new();
+                    loop {
+                        let k = next.fetch_add(1, Ordering::Relaxed);
+                        if k >= n {
+                            break mine;
+                        }
+                        mine.push((k, f(k)));
+                    }
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+            .collect()
+    });
+    parts.sort_by_key(|(k, _)| *k);
+    parts.into_iter().map(|(_, t)| t).collect()
+}
+
 /// Every file the inputs use, by identity: each input, and for a .gltf input the buffers
 /// and images its JSON names (read up front; a JSON that does not parse is the bake's error
 /// to report). Values: (input index, (path, what it is)).
@@ -272,44 +350,44 @@ pub fn run_batch(job: &BatchJob, progress: &(dyn Fn(usize, usize) + Sync)) -> Re
         let id = FileId::of(&outputs[k]).ok()?;
         used.get(&id)?.iter().find(|(j, _)| *j != k).map(|(_, u)| u)
     };
+    // One memory limit for the whole process: files bake in parallel only as far as their
+    // estimates fit in it together.
+    let budget = job.settings.limit()?.map(|l| Budget::new(l.bytes));
     let done = AtomicUsize::new(0);
     progress(0, inputs.len());
-    let files: Vec<FileOutcome> = (0..inputs.len())
-        .into_par_iter()
-        .map(|k| {
-            let t = Instant::now();
-            let result = match (clash(k), taken(k)) {
-                (Some(j), _) => Err(Error::usage(format!(
-                    "{}: its output {} is also the output of {}; bake them into different folders",
-                    inputs[k].display(),
-                    outputs[k].display(),
-                    inputs[j].display()
-                ))),
-                (None, Some((path, what))) => Err(Error::usage(format!(
-                    "{}: its output {} is {what} '{}'; refusing to overwrite it",
-                    inputs[k].display(),
-                    outputs[k].display(),
-                    path.display()
-                ))),
-                (None, None) => {
-                    let single = BakeJob {
-                        input: inputs[k].clone(),
-                        output: outputs[k].clone(),
-                        report: None,
-                        settings: job.settings.clone(),
-                    };
-                    bake_file(&single, &mut |_, _| {})
-                }
-            };
-            progress(done.fetch_add(1, Ordering::Relaxed) + 1, inputs.len());
-            FileOutcome {
-                input: inputs[k].clone(),
-                output: outputs[k].clone(),
-                seconds: t.elapsed().as_secs_f64(),
-                result,
+    let files: Vec<FileOutcome> = on_workers(inputs.len(), |k| {
+        let t = Instant::now();
+        let result = match (clash(k), taken(k)) {
+            (Some(j), _) => Err(Error::usage(format!(
+                "{}: its output {} is also the output of {}; bake them into different folders",
+                inputs[k].display(),
+                outputs[k].display(),
+                inputs[j].display()
+            ))),
+            (None, Some((path, what))) => Err(Error::usage(format!(
+                "{}: its output {} is {what} '{}'; refusing to overwrite it",
+                inputs[k].display(),
+                outputs[k].display(),
+                path.display()
+            ))),
+            (None, None) => {
+                let single = BakeJob {
+                    input: inputs[k].clone(),
+                    output: outputs[k].clone(),
+                    report: None,
+                    settings: job.settings.clone(),
+                };
+                bake_file_in(&single, &mut |_, _| {}, budget.as_ref())
             }
-        })
-        .collect();
+        };
+        progress(done.fetch_add(1, Ordering::Relaxed) + 1, inputs.len());
+        FileOutcome {
+            input: inputs[k].clone(),
+            output: outputs[k].clone(),
+            seconds: t.elapsed().as_secs_f64(),
+            result,
+        }
+    });
     Ok(BatchSummary {
         files,
         seconds_total: start.elapsed().as_secs_f64(),

@@ -176,7 +176,7 @@ impl BakeSettings {
     }
 
     /// The memory limit in force (see [`memory::limit`]).
-    fn limit(&self) -> Result<Option<Limit>> {
+    pub(crate) fn limit(&self) -> Result<Option<Limit>> {
         limit_or_default(&self.max_memory)
     }
 }
@@ -206,6 +206,17 @@ pub struct BakeJob {
 /// (with the report) written all-or-nothing. Nothing is written on error; never onto the
 /// input or a file it references unless `overwrite_input`.
 pub fn bake_file(job: &BakeJob, progress: &mut dyn FnMut(usize, usize)) -> Result<Report> {
+    bake_file_in(job, progress, None)
+}
+
+/// [`bake_file`] drawing its memory from `budget`, shared with the other bakes of a batch:
+/// the load's and then the bake's estimate are reserved (waiting for other files to finish)
+/// and held until the output is written.
+fn bake_file_in(
+    job: &BakeJob,
+    progress: &mut dyn FnMut(usize, usize),
+    budget: Option<&batch::Budget>,
+) -> Result<Report> {
     let start = Instant::now();
     let s = &job.settings;
     let mut opts = s.options()?;
@@ -214,7 +225,8 @@ pub fn bake_file(job: &BakeJob, progress: &mut dyn FnMut(usize, usize)) -> Resul
     let input_file = input.display().to_string();
     // Memory: the load, then the bake, each checked before it allocates.
     let limit = s.limit()?;
-    check_load(input, &limit)?;
+    let load = check_load(input, &limit)?;
+    let reserved = budget.map(|b| b.reserve(load));
     let mut doc = crate::load::load_input_with(input, s.allow_external_uris, s.obj_normals)?;
     let held: usize = doc.buffers.iter().map(Vec::len).sum();
     let mut need = memory::bake_need(&doc, opts.curvature.principal, opts.morph_targets)
@@ -224,6 +236,9 @@ pub fn bake_file(job: &BakeJob, progress: &mut dyn FnMut(usize, usize)) -> Resul
         need = need.saturating_add(memory::calibrate_need(&doc, radii));
     }
     memory::check(need, &limit, "the bake").with_context(|| input_file.clone())?;
+    // Released before the larger reservation is made, so two files never wait on each other.
+    drop(reserved);
+    let _reserved = budget.map(|b| b.reserve(need));
     // Every output path checked before the work (a calibration can take a while); the
     // in-place case is the write plan's to allow or refuse.
     let mut guard = guard_inputs(&doc, input);
@@ -270,15 +285,17 @@ pub fn bake_file(job: &BakeJob, progress: &mut dyn FnMut(usize, usize)) -> Resul
 
 /// Refuses to load `input` when its file alone would exceed `limit` (see
 /// [`memory::load_need`]); errors name the file.
-fn check_load(input: &Path, limit: &Option<Limit>) -> Result<()> {
-    if let Ok(m) = std::fs::metadata(input) {
-        let obj = input
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("obj"));
-        memory::check(memory::load_need(m.len(), obj), limit, "loading it")
-            .with_context(|| input.display().to_string())?;
-    }
-    Ok(())
+/// Returns the load's estimate.
+fn check_load(input: &Path, limit: &Option<Limit>) -> Result<u64> {
+    let Ok(m) = std::fs::metadata(input) else {
+        return Ok(0);
+    };
+    let obj = input
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("obj"));
+    let need = memory::load_need(m.len(), obj);
+    memory::check(need, limit, "loading it").with_context(|| input.display().to_string())?;
+    Ok(need)
 }
 
 /// The limit in force: `given`, else [`memory::limit`]'s.
