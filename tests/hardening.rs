@@ -1523,3 +1523,60 @@ fn a_batch_shares_one_memory_limit_and_refuses_only_the_file_that_exceeds_it() {
     assert_eq!(j["ok"], json!(4));
     assert!(!out.join("big.glb").exists());
 }
+
+#[test]
+fn a_batch_names_what_it_skips_and_counts_one_file_under_two_spellings_once() {
+    let dir = temp_dir("h24-expand");
+    let src = dir.join("src");
+    std::fs::create_dir_all(src.join("d.obj")).unwrap();
+    std::fs::write(src.join("a.glb"), sphere().glb()).unwrap();
+    mkfifo(&src.join("f.glb"));
+    std::os::unix::fs::symlink(src.join("gone.glb"), src.join("x.gltf")).unwrap();
+    let spelled = format!("{}/./a.glb", s(&src));
+    let out = dir.join("out");
+    let summary = dir.join("summary.json");
+    let o = run(&[
+        "bake",
+        s(&src.join("a.glb")),
+        &spelled,
+        s(&src),
+        "--out-dir",
+        s(&out),
+        "--summary",
+        s(&summary),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let j: Value = serde_json::from_slice(&std::fs::read(&summary).unwrap()).unwrap();
+    assert_eq!(j["inputs"], json!(1), "{j}");
+    let skipped: Vec<(String, String)> = j["skipped"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|k| {
+            let p = k["path"].as_str().unwrap();
+            let name = Path::new(p)
+                .file_name()
+                .unwrap()
+                .to_string_lossy()
+                .into_owned();
+            (name, k["reason"].as_str().unwrap().to_string())
+        })
+        .collect();
+    assert_eq!(
+        skipped,
+        vec![
+            ("d.obj".to_string(), "a folder".to_string()),
+            ("f.glb".to_string(), "a FIFO, device or socket".to_string()),
+            ("x.gltf".to_string(), "a dangling link".to_string()),
+        ]
+    );
+    let e = stderr(&o);
+    for name in ["d.obj", "f.glb", "x.gltf"] {
+        assert!(
+            e.lines()
+                .any(|l| l.contains("note: skipped") && l.contains(name)),
+            "{e}"
+        );
+    }
+    assert_eq!(names(&out), vec!["a.glb"]);
+}

@@ -27,6 +27,13 @@ pub fn run(a: &BakeArgs) -> Result<()> {
     let res = batch::run_batch(&job, &|d, t| progress.update(d, t));
     progress.finish();
     let summary = res?;
+    for k in summary.skipped.iter().filter(|_| !a.quiet) {
+        eline!(
+            "curvbake: note: skipped {}: {}",
+            curvbake::error::escape_controls(&k.path.display().to_string()),
+            k.reason
+        );
+    }
     for f in &summary.files {
         match &f.result {
             Ok(rep) if !a.quiet => print_summary(rep, a, &f.output, f.seconds),

@@ -47,15 +47,24 @@ pub fn wildcard_match(pattern: &str, name: &str) -> bool {
     dp[n.len()]
 }
 
-/// The input files `args` stand for, in order, without duplicates: a file as given; a folder's
+/// The input files `args` stand for, in order, without duplicates (the same file under
+/// another spelling or through a link counts once): a file as given; a folder's
 /// .gltf/.glb/.obj files (not recursive, sorted); a glob (`*`/`?` in the last component)
 /// its matching .gltf/.glb/.obj files, sorted. A folder or glob with no match is an error
 /// (a typo should not give an empty, successful batch); so is a missing file.
 pub fn expand_inputs(args: &[PathBuf]) -> Result<Vec<PathBuf>> {
+    Ok(expand_inputs_noting(args)?.0)
+}
+
+/// [`expand_inputs`], and the entries of folders and globs with an input's name that are not
+/// regular files (FIFOs, folders, dangling links), each with why it was skipped.
+pub fn expand_inputs_noting(args: &[PathBuf]) -> Result<(Vec<PathBuf>, Vec<Skipped>)> {
     let mut out: Vec<PathBuf> = Vec::new();
+    let mut ids: Vec<crate::files::FileId> = Vec::new();
+    let mut skipped = Vec::new();
     for a in args {
         let name = a.file_name().and_then(|n| n.to_str()).unwrap_or("");
-        let mut found: Vec<PathBuf> = if name.contains(['*', '?']) {
+        let found: Vec<PathBuf> = if name.contains(['*', '?']) {
             let dir = a
                 .parent()
                 .filter(|d| !d.as_os_str().is_empty())
@@ -66,7 +75,7 @@ pub fn expand_inputs(args: &[PathBuf]) -> Result<Vec<PathBuf>> {
                     a.display()
                 );
             }
-            list_dir(dir)?
+            list_dir(dir, &mut skipped)?
                 .into_iter()
                 .filter(|p| {
                     p.file_name()
@@ -75,7 +84,7 @@ pub fn expand_inputs(args: &[PathBuf]) -> Result<Vec<PathBuf>> {
                 })
                 .collect()
         } else if a.is_dir() {
-            list_dir(a)?
+            list_dir(a, &mut skipped)?
         } else if a.is_file() {
             vec![a.clone()]
         } else {
@@ -84,21 +93,52 @@ pub fn expand_inputs(args: &[PathBuf]) -> Result<Vec<PathBuf>> {
         if found.is_empty() {
             bail!("{}: matches no .gltf, .glb or .obj file", a.display());
         }
-        found.retain(|p| !out.contains(p));
-        out.extend(found);
+        for p in found {
+            let id = FileId::of(&p)?;
+            if !ids.contains(&id) {
+                ids.push(id);
+                out.push(p);
+            }
+        }
     }
-    Ok(out)
+    Ok((out, skipped))
 }
 
-/// The .gltf/.glb/.obj files directly in `dir`, sorted.
-fn list_dir(dir: &Path) -> Result<Vec<PathBuf>> {
+/// A folder entry named like an input that is not a regular file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Skipped {
+    /// The entry.
+    pub path: PathBuf,
+    /// Why: "a folder", "a FIFO, device or socket", "a dangling link".
+    pub reason: String,
+}
+
+/// The .gltf/.glb/.obj files directly in `dir`, sorted; entries with those names that are
+/// not regular files go to `skipped`.
+fn list_dir(dir: &Path, skipped: &mut Vec<Skipped>) -> Result<Vec<PathBuf>> {
     let rd = std::fs::read_dir(dir)
         .map_err(|e| Error::io(format!("{}: cannot list: {e}", dir.display())))?;
-    let mut v: Vec<PathBuf> = rd
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.is_file() && has_input_extension(p))
-        .collect();
+    let mut v = Vec::new();
+    for p in rd.filter_map(|e| e.ok().map(|e| e.path())) {
+        if !has_input_extension(&p) {
+            continue;
+        }
+        let reason = match std::fs::metadata(&p) {
+            Ok(m) if m.is_file() => {
+                v.push(p);
+                continue;
+            }
+            Ok(m) if m.is_dir() => "a folder",
+            Ok(_) => "a FIFO, device or socket",
+            Err(_) => "a dangling link",
+        };
+        skipped.push(Skipped {
+            path: p,
+            reason: reason.into(),
+        });
+    }
     v.sort();
+    skipped.sort_by(|a, b| a.path.cmp(&b.path));
     Ok(v)
 }
 
@@ -148,6 +188,8 @@ pub struct BatchSummary {
     pub files: Vec<FileOutcome>,
     /// Wall time of the whole batch, seconds.
     pub seconds_total: f64,
+    /// Folder entries named like inputs that were not baked (not regular files).
+    pub skipped: Vec<Skipped>,
 }
 
 impl BatchSummary {
@@ -158,7 +200,8 @@ impl BatchSummary {
 
     /// The summary as JSON: `inputs`, `ok`, `failed`, `seconds_total`, and per file `input`,
     /// `output` (if it succeeded), `seconds`, `status` (`ok`/`failed`), then `baked`,
-    /// `skipped`, `warnings` or `error`.
+    /// `skipped`, `warnings` or `error`; and `skipped`: folder entries not baked (`path`,
+    /// `reason`).
     pub fn to_json(&self) -> Value {
         let files: Vec<Value> = self
             .files
@@ -191,6 +234,10 @@ impl BatchSummary {
             "failed": failed,
             "seconds_total": self.seconds_total,
             "files": files,
+            "skipped": self.skipped.iter().map(|k| json!({
+                "path": k.path.display().to_string(),
+                "reason": k.reason,
+            })).collect::<Vec<_>>(),
         })
     }
 
@@ -320,7 +367,7 @@ fn files_used(inputs: &[PathBuf]) -> Used {
 pub fn run_batch(job: &BatchJob, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<BatchSummary> {
     let start = Instant::now();
     job.settings.options()?; // setting errors once, before any file
-    let inputs = expand_inputs(&job.inputs)?;
+    let (inputs, skipped) = expand_inputs_noting(&job.inputs)?;
     let out_dir = &job.out_dir;
     let outputs: Vec<PathBuf> = inputs.iter().map(|i| output_for(i, out_dir)).collect();
     let clash = |k: usize| (0..outputs.len()).find(|&j| j != k && outputs[j] == outputs[k]);
@@ -391,6 +438,7 @@ pub fn run_batch(job: &BatchJob, progress: &(dyn Fn(usize, usize) + Sync)) -> Re
     Ok(BatchSummary {
         files,
         seconds_total: start.elapsed().as_secs_f64(),
+        skipped,
     })
 }
 
