@@ -1230,3 +1230,353 @@ fn rebakes_in_place_with_alternating_settings_stay_bounded() {
         .collect();
     assert_eq!(sizes[8..12], sizes[16..20], "sizes per re-bake: {sizes:?}");
 }
+
+// ---- stdout and stderr ---------------------------------------------------------------------------
+
+/// The write end of a pipe whose reader is already gone: every write fails with `EPIPE`.
+fn closed_pipe() -> Stdio {
+    use std::os::fd::{FromRawFd, OwnedFd};
+    let mut fds = [0; 2];
+    // SAFETY: `pipe` fills both descriptors on success; each is closed or owned exactly once.
+    unsafe {
+        assert_eq!(libc::pipe(fds.as_mut_ptr()), 0);
+        libc::close(fds[0]);
+        Stdio::from(OwnedFd::from_raw_fd(fds[1]))
+    }
+}
+
+fn dev_full() -> Stdio {
+    Stdio::from(
+        std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .unwrap(),
+    )
+}
+
+/// Runs the binary with the given stdout and stderr; stdin is empty.
+fn run_with(args: &[&str], out: Stdio, err: Stdio) -> Output {
+    Command::new(bin())
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(out)
+        .stderr(err)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn a_closed_or_full_stdout_or_stderr_ends_with_exit_1_never_a_panic() {
+    let dir = temp_dir("h24-stdio");
+    let input = dir.join("in.glb");
+    std::fs::write(&input, sphere().glb()).unwrap();
+    let out = dir.join("out.glb");
+    let out_dir = dir.join("batch");
+    let inspect = ["inspect", s(&input)];
+    let shader = ["shader", "--lang", "wgsl"];
+    let batch = ["bake", s(&input), "--out-dir", s(&out_dir), "-q"];
+    // A reader that went away: quiet exit 1.
+    for args in [&inspect[..], &shader[..], &batch[..]] {
+        let o = run_with(args, closed_pipe(), Stdio::piped());
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {}", stderr(&o));
+        assert_eq!(
+            stderr(&o),
+            "",
+            "{args:?}: a closed pipe is not an error to print"
+        );
+    }
+    // A full stdout: exit 1 with the one-line reason.
+    for args in [&inspect[..], &shader[..], &batch[..]] {
+        let o = run_with(args, dev_full(), Stdio::piped());
+        let e = fails(&o, &["stdout"]);
+        assert!(!e.contains("panicked"), "{args:?}: {e}");
+    }
+    // A full stderr, on success (the bake's summary) and on failure (the error line).
+    let bake = ["bake", s(&input), "-o", s(&out)];
+    let missing = ["bake", "/nonexistent/in.glb", "-o", s(&out)];
+    for args in [&bake[..], &missing[..], &inspect[..]] {
+        let o = run_with(args, Stdio::null(), dev_full());
+        let code = o.status.code();
+        if args == &inspect[..] {
+            assert_eq!(code, Some(0), "inspect writes nothing to stderr");
+        } else {
+            assert_eq!(code, Some(1), "{args:?}: a full stderr ends with exit 1");
+        }
+    }
+    // Both closed or full at once.
+    let o = run_with(&missing, closed_pipe(), dev_full());
+    assert_eq!(o.status.code(), Some(1));
+}
+
+// ---- every output path, checked before the work ------------------------------------------------
+
+#[test]
+fn summary_calibrate_and_preview_outputs_never_replace_an_input_and_are_checked_first() {
+    let dir = temp_dir("h24-guard");
+    let b = sphere_with_lighting(None);
+    let input = dir.join("in.glb");
+    std::fs::write(&input, b.glb()).unwrap();
+    let gltf = dir.join("a.gltf");
+    std::fs::write(&gltf, b.gltf_external("a.bin")).unwrap();
+    std::fs::write(dir.join("a.bin"), &b.bin).unwrap();
+    let out_dir = dir.join("out");
+    let intact = |what: &str| {
+        assert_eq!(
+            std::fs::read(&input).unwrap(),
+            b.glb(),
+            "{what}: input intact"
+        );
+        assert_eq!(std::fs::read(dir.join("a.bin")).unwrap(), b.bin, "{what}");
+        assert_eq!(
+            std::fs::read(&gltf).unwrap(),
+            b.gltf_external("a.bin"),
+            "{what}"
+        );
+        assert!(!out_dir.exists(), "{what}: nothing baked, no output folder");
+    };
+    let spelled = format!("{}/./in.glb", s(&dir));
+    let missing = dir.join("no/such/summary.json");
+    for (summary, what) in [
+        (s(&input), "the input"),
+        (spelled.as_str(), "the input spelled differently"),
+        (s(&dir.join("a.bin")), "a file an input references"),
+        (s(&out_dir.join("in.glb")), "an output of the batch"),
+        (s(&missing), "a missing folder"),
+    ] {
+        let args = ["bake", s(&input), s(&gltf), "--out-dir", s(&out_dir)];
+        let o = run(&[&args[..], &["-q", "--summary", summary]].concat());
+        fails(&o, &["--summary"]);
+        intact(what);
+    }
+    // calibrate's profile and preview's PNG: onto the input or into a missing folder.
+    for cmd in ["calibrate", "preview"] {
+        for (target, needle) in [
+            (s(&gltf), "the input"),
+            (s(&dir.join("a.bin")), "references"),
+            (s(&missing), "does not exist"),
+        ] {
+            let o = run(&[cmd, s(&gltf), "-o", target, "-q"]);
+            fails(&o, &["-o", needle]);
+            intact(cmd);
+        }
+    }
+}
+
+#[test]
+fn a_batch_output_never_overwrites_a_file_another_input_references() {
+    let dir = temp_dir("h24-batch-refs");
+    let b = sphere();
+    let (src, other) = (dir.join("src"), dir.join("other"));
+    std::fs::create_dir_all(&src).unwrap();
+    std::fs::create_dir_all(&other).unwrap();
+    // a.gltf's buffer is named b.glb, the output name of other/b.glb baked into src/.
+    std::fs::write(src.join("a.gltf"), b.gltf_external("b.glb")).unwrap();
+    std::fs::write(src.join("b.glb"), &b.bin).unwrap();
+    std::fs::write(other.join("b.glb"), b.glb()).unwrap();
+    let summary = dir.join("summary.json");
+    let o = run(&[
+        "bake",
+        s(&src.join("a.gltf")),
+        s(&other.join("b.glb")),
+        "--out-dir",
+        s(&src),
+        "--overwrite-input",
+        "-q",
+        "--summary",
+        s(&summary),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read(src.join("b.glb")).unwrap(),
+        b.bin,
+        "referenced buffer intact"
+    );
+    let j: Value = serde_json::from_slice(&std::fs::read(&summary).unwrap()).unwrap();
+    assert_eq!(j["files"][0]["status"], json!("ok"), "{j}");
+    assert_eq!(j["files"][1]["status"], json!("failed"), "{j}");
+    let e = j["files"][1]["error"].as_str().unwrap();
+    assert!(e.contains("b.glb") && e.contains("a.gltf"), "{e}");
+    assert_eq!(e.lines().count(), 1);
+}
+
+#[test]
+fn calibrate_preview_and_auto_effects_refuse_up_front_what_exceeds_the_memory_limit() {
+    let dir = temp_dir("h24-memory");
+    let input = dir.join("in.glb");
+    let (p, t) = uv_sphere(1.0, 60, 120, false);
+    let mut b = Builder::new();
+    let prim = b.tri_primitive(&p, &t);
+    b.mesh("m", vec![prim]);
+    let m = b.material("mat", None);
+    b.json["meshes"][0]["primitives"][0]["material"] = json!(m);
+    std::fs::write(&input, b.glb()).unwrap();
+    // A limit the plain bake fits in but the ray tracing does not.
+    let plain = run(&[
+        "bake",
+        s(&input),
+        "-o",
+        s(&dir.join("p.glb")),
+        "-q",
+        "--max-memory",
+        "4M",
+    ]);
+    assert!(plain.status.success(), "{}", stderr(&plain));
+    let (json_out, png, glb) = (dir.join("o.json"), dir.join("o.png"), dir.join("o.glb"));
+    let cases: [(&[&str], &Path); 3] = [
+        (&["calibrate", s(&input), "-o", s(&json_out)], &json_out),
+        (&["preview", s(&input), "-o", s(&png)], &png),
+        (
+            &["bake", s(&input), "-o", s(&glb), "--effects", "auto"],
+            &glb,
+        ),
+    ];
+    for (args, out) in cases {
+        let o = run(&[args, &["--max-memory", "4M"]].concat());
+        let e = fails(&o, &["in.glb", "memory", "MiB", "--max-memory"]);
+        assert!(e.contains("allowed"), "{e}");
+        assert!(!out.exists(), "{args:?}: no output");
+        let o = Command::new(bin())
+            .args(args)
+            .env("CURVBAKE_MAX_MEMORY", "4M")
+            .output()
+            .unwrap();
+        fails(&o, &["in.glb", "memory", "CURVBAKE_MAX_MEMORY"]);
+        assert!(!out.exists());
+    }
+}
+
+/// The bytes a refusal's "needs about 1.23 MiB" states.
+fn stated_need(e: &str) -> f64 {
+    let rest = e.split("needs about ").nth(1).expect("a need");
+    let mut it = rest.split_whitespace();
+    let n: f64 = it.next().unwrap().parse().unwrap();
+    let unit = match it.next().unwrap() {
+        "bytes" => 1.0,
+        "KiB" => 1024.0,
+        "MiB" => 1024.0 * 1024.0,
+        u => panic!("unit {u}"),
+    };
+    n * unit
+}
+
+#[test]
+fn a_batch_shares_one_memory_limit_and_refuses_only_the_file_that_exceeds_it() {
+    let dir = temp_dir("h24-batch-memory");
+    let src = dir.join("src");
+    std::fs::create_dir_all(&src).unwrap();
+    let sphere_glb = |rings: usize| {
+        let (p, t) = uv_sphere(1.0, rings, 2 * rings, false);
+        let mut b = Builder::new();
+        let prim = b.tri_primitive(&p, &t);
+        b.mesh("m", vec![prim]);
+        b.glb()
+    };
+    for name in ["a", "b", "c", "d"] {
+        std::fs::write(src.join(format!("{name}.glb")), sphere_glb(60)).unwrap();
+    }
+    std::fs::write(src.join("big.glb"), sphere_glb(150)).unwrap();
+    // One small file's need, from its refusal under a tiny limit (past the load's own check).
+    let mut tiny = 1024u64;
+    let need = loop {
+        let o = run(&[
+            "bake",
+            s(&src.join("a.glb")),
+            "-o",
+            s(&dir.join("x.glb")),
+            "--max-memory",
+            &tiny.to_string(),
+        ]);
+        let e = fails(&o, &["memory"]);
+        if e.contains("the bake needs") {
+            break stated_need(&e);
+        }
+        tiny = (stated_need(&e) * 1.02) as u64;
+    };
+    // Each small file fits alone, no two fit together, the big one never fits.
+    let limit = format!("{}", (need * 1.5) as u64);
+    let summary = dir.join("summary.json");
+    let out = dir.join("out");
+    let o = run(&[
+        "bake",
+        s(&src),
+        "--out-dir",
+        s(&out),
+        "-q",
+        "--max-memory",
+        &limit,
+        "--summary",
+        s(&summary),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let j: Value = serde_json::from_slice(&std::fs::read(&summary).unwrap()).unwrap();
+    for f in j["files"].as_array().unwrap() {
+        let input = f["input"].as_str().unwrap();
+        if input.ends_with("big.glb") {
+            assert_eq!(f["status"], json!("failed"), "{f}");
+            let e = f["error"].as_str().unwrap();
+            assert!(e.contains("big.glb") && e.contains("--max-memory"), "{e}");
+            assert!(stated_need(e) > need * 1.5, "{e}");
+        } else {
+            assert_eq!(f["status"], json!("ok"), "{f}");
+        }
+    }
+    assert_eq!(j["ok"], json!(4));
+    assert!(!out.join("big.glb").exists());
+}
+
+#[test]
+fn a_batch_names_what_it_skips_and_counts_one_file_under_two_spellings_once() {
+    let dir = temp_dir("h24-expand");
+    let src = dir.join("src");
+    std::fs::create_dir_all(src.join("d.obj")).unwrap();
+    std::fs::write(src.join("a.glb"), sphere().glb()).unwrap();
+    mkfifo(&src.join("f.glb"));
+    std::os::unix::fs::symlink(src.join("gone.glb"), src.join("x.gltf")).unwrap();
+    let spelled = format!("{}/./a.glb", s(&src));
+    let out = dir.join("out");
+    let summary = dir.join("summary.json");
+    let o = run(&[
+        "bake",
+        s(&src.join("a.glb")),
+        &spelled,
+        s(&src),
+        "--out-dir",
+        s(&out),
+        "--summary",
+        s(&summary),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let j: Value = serde_json::from_slice(&std::fs::read(&summary).unwrap()).unwrap();
+    assert_eq!(j["inputs"], json!(1), "{j}");
+    let skipped: Vec<(String, String)> = j["skipped"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|k| {
+            let p = k["path"].as_str().unwrap();
+            let name = Path::new(p)
+                .file_name()
+                .unwrap()
+                .to_string_lossy()
+                .into_owned();
+            (name, k["reason"].as_str().unwrap().to_string())
+        })
+        .collect();
+    assert_eq!(
+        skipped,
+        vec![
+            ("d.obj".to_string(), "a folder".to_string()),
+            ("f.glb".to_string(), "a FIFO, device or socket".to_string()),
+            ("x.gltf".to_string(), "a dangling link".to_string()),
+        ]
+    );
+    let e = stderr(&o);
+    for name in ["d.obj", "f.glb", "x.gltf"] {
+        assert!(
+            e.lines()
+                .any(|l| l.contains("note: skipped") && l.contains(name)),
+            "{e}"
+        );
+    }
+    assert_eq!(names(&out), vec!["a.glb"]);
+}

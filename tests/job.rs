@@ -187,6 +187,7 @@ fn a_batch_returns_each_files_result_and_outputs_equal_single_bakes() {
             out_dir: out.clone(),
             settings: settings.clone(),
             shard: None,
+            summary: None,
         },
         &|done, total| {
             assert!(done <= total && total == 3);
@@ -238,6 +239,7 @@ fn a_batch_returns_each_files_result_and_outputs_equal_single_bakes() {
             ..settings
         },
         shard: None,
+        summary: None,
     };
     let e = run_batch(&bad, &|_, _| {}).unwrap_err();
     assert_eq!(e.kind(), ErrorKind::Usage, "{e}");

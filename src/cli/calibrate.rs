@@ -2,9 +2,11 @@
 //! [`job::calibrate_file`] (which writes a profile that `curvbake bake --profile` accepts),
 //! the timings printed on stderr.
 
+use super::out::eline;
 use curvbake::job::{self, CalibrateJob};
 use curvbake::lighting::calibrate::{self, CalibrateOptions};
 use curvbake::lighting::RayOptions;
+use curvbake::memory::Limit;
 use curvbake::shading::effects::Effects;
 use curvbake::{bail_usage, Context, Result};
 use std::path::PathBuf;
@@ -84,6 +86,10 @@ pub struct CalibrateArgs {
     /// Read URIs outside the input's folder (absolute, `..`); network URIs are never fetched.
     #[arg(long)]
     pub allow_external_uris: bool,
+    /// Memory the calibration may use, e.g. 8G (default: the machine's available memory; also
+    /// CURVBAKE_MAX_MEMORY). A calibration estimated to need more is refused before it allocates.
+    #[arg(long, value_name = "SIZE", value_parser = curvbake::memory::parse_size)]
+    pub max_memory: Option<u64>,
     /// Print nothing but errors.
     #[arg(short, long)]
     pub quiet: bool,
@@ -107,6 +113,10 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
         materials: a.materials.clone(),
         options,
         allow_external_uris: a.allow_external_uris,
+        max_memory: a.max_memory.map(|bytes| Limit {
+            bytes,
+            source: "--max-memory".into(),
+        }),
     })?;
     if !a.quiet {
         print_summary(&out, &a, start.elapsed().as_secs_f64());
@@ -116,7 +126,7 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
 
 fn print_summary(out: &calibrate::Outcome, a: &CalibrateArgs, secs: f64) {
     let t = &out.timings;
-    eprintln!(
+    eline!(
         "curvbake: calibrated {} material(s) at curvature radius {} x diagonal, wrote {} in {secs:.2}s \
          (decode {:.2}s, trace {:.2}s, curvature {:.2}s, fit {:.2}s; {} hemisphere + {} shadow rays)",
         out.materials.len(),
@@ -137,13 +147,13 @@ fn print_summary(out: &calibrate::Outcome, a: &CalibrateArgs, secs: f64) {
                 format!("material {} '{n}'", m.material)
             });
         if let (Some(f), Some(p)) = (m.ambient, m.effects.ambient_attenuation) {
-            eprintln!(
+            eline!(
                 "  {label}: ambient k = {:.4}, lambda = {:.5}, gamma = {:.4}; RMS vs AO {:.4} (best constant {:.4}, {:.2}x; default parameters {:.4})",
                 m.ambient_scale.unwrap_or(1.0), p.lambda, p.gamma, f.rms, f.constant_rms, f.rms / f.constant_rms.max(1e-300), f.default_rms
             );
         }
         if let (Some(f), Some(p)) = (m.gain, m.effects.diffuse_gain) {
-            eprintln!(
+            eline!(
                 "  {label}: diffuse alpha = {:.4}, mu = {:.4}, sigma = {:.4}; RMS vs gain {:.4} (best constant {:.4}, {:.2}x; default parameters {:.4})",
                 p.alpha, p.mu, p.sigma, f.rms, f.constant_rms, f.rms / f.constant_rms.max(1e-300), f.default_rms
             );

@@ -4,14 +4,16 @@
 //! atomically, exactly as a single bake writes it. A [`Shard`] bakes one of N disjoint parts,
 //! so independent processes (a job array) can split a library.
 
-use super::{bake_file, BakeJob, BakeSettings};
+use super::{bake_file_in, BakeJob, BakeSettings};
 use crate::bake::Report;
+use crate::files::{FileId, OutputGuard};
 use crate::{bail, Context, Error, Result};
 use serde_json::{json, Value};
 use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
 use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Condvar, Mutex};
 use std::time::Instant;
 
 /// Input extensions a folder or glob contributes (case-insensitive).
@@ -47,16 +49,24 @@ pub fn wildcard_match(pattern: &str, name: &str) -> bool {
     dp[n.len()]
 }
 
-/// The input files `args` stand for, in order, without duplicates: a file as given; a folder's
+/// The input files `args` stand for, in order, without duplicates (the same file under
+/// another spelling or through a link counts once): a file as given; a folder's
 /// .gltf/.glb/.obj files (not recursive, sorted); a glob (`*`/`?` in the last component)
 /// its matching .gltf/.glb/.obj files, sorted. A folder or glob with no match is an error
 /// (a typo should not give an empty, successful batch); so is a missing file.
 pub fn expand_inputs(args: &[PathBuf]) -> Result<Vec<PathBuf>> {
+    Ok(expand_inputs_noting(args)?.0)
+}
+
+/// [`expand_inputs`], and the entries of folders and globs with an input's name that are not
+/// regular files (FIFOs, folders, dangling links), each with why it was skipped.
+pub fn expand_inputs_noting(args: &[PathBuf]) -> Result<(Vec<PathBuf>, Vec<Skipped>)> {
     let mut out: Vec<PathBuf> = Vec::new();
-    let mut seen: HashSet<PathBuf> = HashSet::new();
+    let mut ids: HashSet<crate::files::FileId> = HashSet::new();
+    let mut skipped = Vec::new();
     for a in args {
         let name = a.file_name().and_then(|n| n.to_str()).unwrap_or("");
-        let mut found: Vec<PathBuf> = if name.contains(['*', '?']) {
+        let found: Vec<PathBuf> = if name.contains(['*', '?']) {
             let dir = a
                 .parent()
                 .filter(|d| !d.as_os_str().is_empty())
@@ -67,7 +77,7 @@ pub fn expand_inputs(args: &[PathBuf]) -> Result<Vec<PathBuf>> {
                     a.display()
                 );
             }
-            list_dir(dir)?
+            list_dir(dir, &mut skipped)?
                 .into_iter()
                 .filter(|p| {
                     p.file_name()
@@ -76,7 +86,7 @@ pub fn expand_inputs(args: &[PathBuf]) -> Result<Vec<PathBuf>> {
                 })
                 .collect()
         } else if a.is_dir() {
-            list_dir(a)?
+            list_dir(a, &mut skipped)?
         } else if a.is_file() {
             vec![a.clone()]
         } else {
@@ -85,21 +95,51 @@ pub fn expand_inputs(args: &[PathBuf]) -> Result<Vec<PathBuf>> {
         if found.is_empty() {
             bail!("{}: matches no .gltf, .glb or .obj file", a.display());
         }
-        found.retain(|p| seen.insert(p.clone()));
-        out.extend(found);
+        for p in found {
+            let id = FileId::of(&p)?;
+            if ids.insert(id) {
+                out.push(p);
+            }
+        }
     }
-    Ok(out)
+    Ok((out, skipped))
 }
 
-/// The .gltf/.glb/.obj files directly in `dir`, sorted.
-fn list_dir(dir: &Path) -> Result<Vec<PathBuf>> {
+/// A folder entry named like an input that is not a regular file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Skipped {
+    /// The entry.
+    pub path: PathBuf,
+    /// Why: "a folder", "a FIFO, device or socket", "a dangling link".
+    pub reason: String,
+}
+
+/// The .gltf/.glb/.obj files directly in `dir`, sorted; entries with those names that are
+/// not regular files go to `skipped`.
+fn list_dir(dir: &Path, skipped: &mut Vec<Skipped>) -> Result<Vec<PathBuf>> {
     let rd = std::fs::read_dir(dir)
         .map_err(|e| Error::io(format!("{}: cannot list: {e}", dir.display())))?;
-    let mut v: Vec<PathBuf> = rd
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.is_file() && has_input_extension(p))
-        .collect();
+    let mut v = Vec::new();
+    for p in rd.filter_map(|e| e.ok().map(|e| e.path())) {
+        if !has_input_extension(&p) {
+            continue;
+        }
+        let reason = match std::fs::metadata(&p) {
+            Ok(m) if m.is_file() => {
+                v.push(p);
+                continue;
+            }
+            Ok(m) if m.is_dir() => "a folder",
+            Ok(_) => "a FIFO, device or socket",
+            Err(_) => "a dangling link",
+        };
+        skipped.push(Skipped {
+            path: p,
+            reason: reason.into(),
+        });
+    }
     v.sort();
+    skipped.sort_by(|a, b| a.path.cmp(&b.path));
     Ok(v)
 }
 
@@ -195,6 +235,9 @@ pub struct BatchJob {
     pub settings: BakeSettings,
     /// Bake only this part of the inputs (`None`: all of them).
     pub shard: Option<Shard>,
+    /// Where the caller will write the JSON summary ([`BatchSummary::write`]): checked with
+    /// the outputs before any file is baked.
+    pub summary: Option<PathBuf>,
 }
 
 /// One input's result.
@@ -219,6 +262,8 @@ pub struct BatchSummary {
     pub seconds_total: f64,
     /// The part of the batch this was, if any.
     pub shard: Option<Shard>,
+    /// Folder entries named like inputs that were not baked (not regular files).
+    pub skipped: Vec<Skipped>,
 }
 
 impl BatchSummary {
@@ -229,7 +274,8 @@ impl BatchSummary {
 
     /// The summary as JSON: `inputs`, `ok`, `failed`, `seconds_total`, `shard` (`"I/N"`, only
     /// for a shard), and per file `input`, `output` (if it succeeded), `seconds`, `status`
-    /// (`ok`/`failed`), then `baked`, `skipped`, `warnings` or `error`.
+    /// (`ok`/`failed`), then `baked`, `skipped`, `warnings` or `error`; and `skipped`: folder
+    /// entries not baked (`path`, `reason`).
     pub fn to_json(&self) -> Value {
         let files: Vec<Value> = self
             .files
@@ -266,6 +312,14 @@ impl BatchSummary {
             j["shard"] = json!(shard.to_string());
         }
         j["files"] = json!(files);
+        j["skipped"] = json!(self
+            .skipped
+            .iter()
+            .map(|k| json!({
+                "path": k.path.display().to_string(),
+                "reason": k.reason,
+            }))
+            .collect::<Vec<_>>());
         j
     }
 
@@ -283,6 +337,111 @@ impl BatchSummary {
     }
 }
 
+/// The memory a batch's files share: each reserves its estimate and waits while the
+/// reservations would exceed the limit. A file needing more than the whole limit is refused
+/// before it reserves (see [`crate::memory::check`]), so a reservation is never larger than
+/// the limit and every wait ends once the others finish.
+pub(crate) struct Budget {
+    limit: u64,
+    used: Mutex<u64>,
+    freed: Condvar,
+}
+
+/// Bytes reserved from a [`Budget`], given back when dropped.
+pub(crate) struct Reservation<'a> {
+    budget: &'a Budget,
+    bytes: u64,
+}
+
+impl Budget {
+    fn new(limit: u64) -> Budget {
+        Budget {
+            limit,
+            used: Mutex::new(0),
+            freed: Condvar::new(),
+        }
+    }
+
+    /// Reserves `bytes` (at most the whole limit), waiting until they fit beside the others.
+    pub(crate) fn reserve(&self, bytes: u64) -> Reservation<'_> {
+        let bytes = bytes.min(self.limit);
+        let mut used = self.used.lock().unwrap_or_else(|e| e.into_inner());
+        while *used + bytes > self.limit {
+            used = self.freed.wait(used).unwrap_or_else(|e| e.into_inner());
+        }
+        *used += bytes;
+        Reservation {
+            budget: self,
+            bytes,
+        }
+    }
+}
+
+impl Drop for Reservation<'_> {
+    fn drop(&mut self) {
+        let mut used = self.budget.used.lock().unwrap_or_else(|e| e.into_inner());
+        *used -= self.bytes;
+        self.budget.freed.notify_all();
+    }
+}
+
+/// `f(0..n)` on as many threads of their own as rayon has workers, results in index order.
+/// Files wait on the memory [`Budget`] here, outside rayon's pool, so a worker waiting in
+/// a bake's own parallel loop never picks up another file and blocks on its budget.
+fn on_workers<T: Send>(n: usize, f: impl Fn(usize) -> T + Sync) -> Vec<T> {
+    let next = AtomicUsize::new(0);
+    let threads = rayon::current_num_threads().clamp(1, n.max(1));
+    let mut parts: Vec<(usize, T)> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..threads)
+            .map(|_| {
+                scope.spawn(|| {
+                    let mut mine = Vec::new();
+                    loop {
+                        let k = next.fetch_add(1, Ordering::Relaxed);
+                        if k >= n {
+                            break mine;
+                        }
+                        mine.push((k, f(k)));
+                    }
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+            .collect()
+    });
+    parts.sort_by_key(|(k, _)| *k);
+    parts.into_iter().map(|(_, t)| t).collect()
+}
+
+/// Every file the inputs use, by identity: each input, and for a .gltf input the buffers
+/// and images its JSON names (read up front; a JSON that does not parse is the bake's error
+/// to report). Values: (input index, (path, what it is)).
+type Used = HashMap<FileId, Vec<(usize, (PathBuf, String))>>;
+
+fn files_used(inputs: &[PathBuf]) -> Used {
+    let mut used = Used::new();
+    let mut add = |k: usize, p: PathBuf, what: String| {
+        if let Ok(id) = FileId::of(&p) {
+            used.entry(id).or_default().push((k, (p, what)));
+        }
+    };
+    for (k, input) in inputs.iter().enumerate() {
+        add(k, input.clone(), "the input".into());
+        let gltf = input
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("gltf"));
+        if let Some(json) = gltf.then(|| crate::gltf::read_json(input).ok()).flatten() {
+            let base = crate::files::parent_dir(input);
+            for p in crate::gltf::write::referenced_paths(&json, base) {
+                add(k, p, format!("a file {} references", input.display()));
+            }
+        }
+    }
+    used
+}
+
 /// Runs a batch: settings checked once and the inputs expanded before any file is baked (an
 /// error there is the batch's `Err`), then every input baked in parallel; a file's failure
 /// is its [`FileOutcome::result`], never stopping the others. Two inputs with one output
@@ -291,10 +450,8 @@ impl BatchSummary {
 pub fn run_batch(job: &BatchJob, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<BatchSummary> {
     let start = Instant::now();
     job.settings.options()?; // setting errors once, before any file
-    let inputs = expand_inputs(&job.inputs)?;
+    let (inputs, skipped) = expand_inputs_noting(&job.inputs)?;
     let out_dir = &job.out_dir;
-    std::fs::create_dir_all(out_dir)
-        .map_err(|e| Error::io(format!("--out-dir {}: {e}", out_dir.display())))?;
     let outputs: Vec<PathBuf> = inputs.iter().map(|i| output_for(i, out_dir)).collect();
     // Per output, the first two inputs mapping to it: a clash is the other one of them.
     let mut owners: HashMap<&Path, (usize, Option<usize>)> = HashMap::new();
@@ -310,6 +467,35 @@ pub fn run_batch(job: &BatchJob, progress: &(dyn Fn(usize, usize) + Sync)) -> Re
         let (first, second) = owners[outputs[k].as_path()];
         Some(if first == k { second? } else { first })
     };
+    let used = files_used(&inputs);
+    let created = !out_dir.exists();
+    std::fs::create_dir_all(out_dir)
+        .map_err(|e| Error::io(format!("--out-dir {}: {e}", out_dir.display())))?;
+    // The summary may go into the output folder, so it is checked once that exists; a
+    // refused summary leaves no folder behind.
+    if let Some(p) = &job.summary {
+        let mut guard = OutputGuard::default();
+        for (_, (path, what)) in used.values().flatten() {
+            guard.protect(path, what);
+        }
+        for o in &outputs {
+            guard.protect(o, "an output of this batch");
+        }
+        if let Err(e) = guard.claim(p, "--summary") {
+            if created {
+                let _ = std::fs::remove_dir(out_dir);
+            }
+            return Err(e);
+        }
+    }
+    // An output onto a file another input uses (its own input is `bake_file`'s to judge).
+    let taken = |k: usize| {
+        let id = FileId::of(&outputs[k]).ok()?;
+        used.get(&id)?.iter().find(|(j, _)| *j != k).map(|(_, u)| u)
+    };
+    // One memory limit for the whole process: files bake in parallel only as far as their
+    // estimates fit in it together.
+    let budget = job.settings.limit()?.map(|l| Budget::new(l.bytes));
     let selected: Vec<usize> = match job.shard {
         Some(shard) => shard.select(&inputs),
         None => (0..inputs.len()).collect(),
@@ -319,21 +505,27 @@ pub fn run_batch(job: &BatchJob, progress: &(dyn Fn(usize, usize) + Sync)) -> Re
     progress(0, selected_len);
     let files = largest_first(&inputs, &selected, &|k| {
         let t = Instant::now();
-        let result = match clash(k) {
-            Some(j) => Err(Error::usage(format!(
+        let result = match (clash(k), taken(k)) {
+            (Some(j), _) => Err(Error::usage(format!(
                 "{}: its output {} is also the output of {}; bake them into different folders",
                 inputs[k].display(),
                 outputs[k].display(),
                 inputs[j].display()
             ))),
-            None => {
+            (None, Some((path, what))) => Err(Error::usage(format!(
+                "{}: its output {} is {what} '{}'; refusing to overwrite it",
+                inputs[k].display(),
+                outputs[k].display(),
+                path.display()
+            ))),
+            (None, None) => {
                 let single = BakeJob {
                     input: inputs[k].clone(),
                     output: outputs[k].clone(),
                     report: None,
                     settings: job.settings.clone(),
                 };
-                bake_file(&single, &mut |_, _| {})
+                bake_file_in(&single, &mut |_, _| {}, budget.as_ref())
             }
         };
         progress(done.fetch_add(1, Ordering::Relaxed) + 1, selected_len);
@@ -348,6 +540,7 @@ pub fn run_batch(job: &BatchJob, progress: &(dyn Fn(usize, usize) + Sync)) -> Re
         files,
         seconds_total: start.elapsed().as_secs_f64(),
         shard: job.shard,
+        skipped,
     })
 }
 
@@ -365,18 +558,8 @@ fn largest_first(
     let size = |k: usize| std::fs::metadata(&inputs[k]).map_or(0, |m| m.len());
     let mut order: Vec<(u64, usize)> = selected.iter().map(|&k| (size(k), k)).collect();
     order.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
-    let next = AtomicUsize::new(0);
-    let per_thread: Vec<Vec<(usize, FileOutcome)>> = rayon::broadcast(|_| {
-        let mut mine = Vec::new();
-        loop {
-            let i = next.fetch_add(1, Ordering::Relaxed);
-            let Some(&(_, k)) = order.get(i) else {
-                return mine;
-            };
-            mine.push((k, bake(k)));
-        }
-    });
-    let mut all: Vec<(usize, FileOutcome)> = per_thread.into_iter().flatten().collect();
+    let outcomes = on_workers(order.len(), |i| bake(order[i].1));
+    let mut all: Vec<(usize, FileOutcome)> = order.iter().map(|&(_, k)| k).zip(outcomes).collect();
     all.sort_by_key(|(k, _)| *k);
     all.into_iter().map(|(_, f)| f).collect()
 }

@@ -23,6 +23,7 @@ use crate::bake::space::SpaceMode;
 use crate::bake::{self, BakeOptions, Provenance, Report};
 use crate::curvature::flags::{self, CurvatureFlags};
 use crate::curvature::{Normalize, Preset};
+use crate::files::OutputGuard;
 use crate::gltf::pack::Pack;
 use crate::gltf::write::{self, WriteOptions};
 use crate::gltf::{materials, Document};
@@ -175,11 +176,8 @@ impl BakeSettings {
     }
 
     /// The memory limit in force (see [`memory::limit`]).
-    fn limit(&self) -> Result<Option<Limit>> {
-        match &self.max_memory {
-            Some(l) => Ok(Some(l.clone())),
-            None => memory::limit(None),
-        }
+    pub(crate) fn limit(&self) -> Result<Option<Limit>> {
+        limit_or_default(&self.max_memory)
     }
 }
 
@@ -208,6 +206,17 @@ pub struct BakeJob {
 /// (with the report) written all-or-nothing. Nothing is written on error; never onto the
 /// input or a file it references unless `overwrite_input`.
 pub fn bake_file(job: &BakeJob, progress: &mut dyn FnMut(usize, usize)) -> Result<Report> {
+    bake_file_in(job, progress, None)
+}
+
+/// [`bake_file`] drawing its memory from `budget`, shared with the other bakes of a batch:
+/// the load's and then the bake's estimate are reserved (waiting for other files to finish)
+/// and held until the output is written.
+fn bake_file_in(
+    job: &BakeJob,
+    progress: &mut dyn FnMut(usize, usize),
+    budget: Option<&batch::Budget>,
+) -> Result<Report> {
     let start = Instant::now();
     let s = &job.settings;
     let mut opts = s.options()?;
@@ -216,18 +225,29 @@ pub fn bake_file(job: &BakeJob, progress: &mut dyn FnMut(usize, usize)) -> Resul
     let input_file = input.display().to_string();
     // Memory: the load, then the bake, each checked before it allocates.
     let limit = s.limit()?;
-    if let Ok(m) = std::fs::metadata(input) {
-        let obj = input
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("obj"));
-        memory::check(memory::load_need(m.len(), obj), &limit, "loading it")
-            .with_context(|| input_file.clone())?;
-    }
+    let load = check_load(input, &limit)?;
+    let reserved = budget.map(|b| b.reserve(load));
     let mut doc = crate::load::load_input_with(input, s.allow_external_uris, s.obj_normals)?;
     let held: usize = doc.buffers.iter().map(Vec::len).sum();
-    let need = memory::bake_need(&doc, opts.curvature.principal, opts.morph_targets)
+    let mut need = memory::bake_need(&doc, opts.curvature.principal, opts.morph_targets)
         .saturating_add(held as u64);
+    if s.effects == Some(EffectsChoice::Auto) {
+        let radii = CalibrateOptions::default().radii.len();
+        need = need.saturating_add(memory::calibrate_need(&doc, radii));
+    }
     memory::check(need, &limit, "the bake").with_context(|| input_file.clone())?;
+    // Released before the larger reservation is made, so two files never wait on each other.
+    drop(reserved);
+    let _reserved = budget.map(|b| b.reserve(need));
+    // Every output path checked before the work (a calibration can take a while); the
+    // in-place case is the write plan's to allow or refuse.
+    let mut guard = guard_inputs(&doc, input);
+    if !guard.is_protected(output) {
+        guard.claim(output, "-o")?;
+    }
+    if let Some(rp) = &job.report {
+        guard.claim(rp, "--report")?;
+    }
     let changed = apply_effects(&mut doc, s).with_context(|| input_file.clone())?;
     apply_calibrated_curvature(&doc, &s.curvature, &mut opts)
         .with_context(|| input_file.clone())?;
@@ -261,6 +281,38 @@ pub fn bake_file(job: &BakeJob, progress: &mut dyn FnMut(usize, usize)) -> Resul
     }
     plan.commit()?;
     Ok(report)
+}
+
+/// Refuses to load `input` when its file alone would exceed `limit` (see
+/// [`memory::load_need`]); errors name the file.
+/// Returns the load's estimate.
+fn check_load(input: &Path, limit: &Option<Limit>) -> Result<u64> {
+    let Ok(m) = std::fs::metadata(input) else {
+        return Ok(0);
+    };
+    let obj = input
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("obj"));
+    let need = memory::load_need(m.len(), obj);
+    memory::check(need, limit, "loading it").with_context(|| input.display().to_string())?;
+    Ok(need)
+}
+
+/// The limit in force: `given`, else [`memory::limit`]'s.
+fn limit_or_default(given: &Option<Limit>) -> Result<Option<Limit>> {
+    match given {
+        Some(l) => Ok(Some(l.clone())),
+        None => memory::limit(None),
+    }
+}
+
+/// An [`OutputGuard`] protecting `input` and every file its document references.
+fn guard_inputs(doc: &Document, input: &Path) -> OutputGuard {
+    let mut guard = OutputGuard::new([(input, "the input")]);
+    for p in write::referenced_files(doc) {
+        guard.protect(&p, "a file the input references");
+    }
+    guard
 }
 
 /// Writes `extras.curvature_lighting` into the selected materials (the profile first, then

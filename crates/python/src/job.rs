@@ -234,6 +234,7 @@ pub fn bake_many(
         .collect();
     let summary = BatchSummary {
         shard: None,
+        skipped: Vec::new(),
         files,
         seconds_total: start.elapsed().as_secs_f64(),
     };
@@ -308,6 +309,7 @@ pub fn calibrate(input: &Path, output: &Path, c: &CalibrateFlags) -> Result<Valu
             weld_tolerance: c.weld_tolerance.unwrap_or(d.weld_tolerance),
         },
         allow_external_uris: c.allow_external_uris,
+        max_memory: None,
     };
     job::calibrate_file(&job)?;
     let text = curvbake::files::read_regular(output, 64 << 20)?;
