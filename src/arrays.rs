@@ -148,7 +148,12 @@ mod tests {
             &opts,
         )
         .unwrap();
-        assert_eq!(a, b);
+        // Everything but the wall time agrees.
+        let timeless = |c: &ArrayCurvature| ArrayCurvature {
+            estimate_seconds: 0.0,
+            ..c.clone()
+        };
+        assert_eq!(timeless(&a), timeless(&b));
         // A seam: vertex 0 duplicated and used by one triangle; both copies get one value.
         let mut pos = m.positions.clone();
         pos.push(pos[0]);
