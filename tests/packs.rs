@@ -1,6 +1,6 @@
 //! The optimiser-surviving pack modes: `color1` (COLOR_1, fixed scale-free 16-bit code) and
 //! `portable` (color1 + float `_CURVATURE_SF`). Their output decodes without the primitive
-//! record; COLOR_0 is never touched; a re-bake to another mode leaves nothing behind.
+//! record; an asset's own COLOR_0 is never touched (a white one is added where glTF needs it); a re-bake to another mode leaves nothing behind.
 //! (How they fare through glTF-Transform and gltfpack is measured by the Node tests.)
 
 mod common;
@@ -52,15 +52,22 @@ fn color1_and_portable_decode_without_the_record_to_the_bbox_normalised_bake() {
         bake(&input, &out, &["--pack", mode]).unwrap();
         let mut j = read_json_any(&out);
         let bin = glb_bin(&out).unwrap();
+        // glTF needs COLOR_0 before COLOR_1: the input has none, so a white one is written and
+        // recorded as curvbake's own.
+        let neutral =
+            j["meshes"][0]["primitives"][0]["extras"]["curvbake"]["neutral_color_0"].clone();
         // Decoding must not need the record: drop it first.
         j["meshes"][0]["primitives"][0]["extras"] = json!({});
         let c = attr(&j, &bin, "COLOR_1").expect("COLOR_1");
         assert_eq!(c.len(), 3 * k.len());
         let sem = &j["meshes"][0]["primitives"][0]["attributes"];
-        assert!(
-            sem.get("COLOR_0").is_none(),
-            "{mode} must not create COLOR_0"
+        assert_eq!(
+            sem["COLOR_0"], neutral,
+            "{mode}: the recorded neutral COLOR_0"
         );
+        let white = attr(&j, &bin, "COLOR_0").expect("COLOR_0");
+        assert_eq!(white.len(), 3 * k.len());
+        assert!(white.iter().all(|&x| x == 1.0), "{mode}: COLOR_0 is white");
         assert!(sem.get("_CURVATURE").is_none());
         for (d, &r) in decode_color1(&c).iter().zip(&k) {
             let r = r as f64;
