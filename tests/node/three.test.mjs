@@ -124,12 +124,25 @@ for (const entry of corpus.entries) {
       }
       // The curvature range recorded in extras, through the recorded decoding (color packing
       // stores H affinely remapped into [0, 1]: H = stored * scale + offset).
+      // The fixed scale-free code of color1/portable (record.code) decodes from r and g alone
+      // (docs/output-format.md), within its quantisation bound.
       const enc = record.encoding ?? { scale: 1, offset: 0 };
-      const curv = values.map((v) => v * enc.scale + enc.offset);
+      const fixed = record.code !== undefined;
+      const w = expected.width;
+      const curv = fixed
+        ? Array.from({ length: expected.count }, (_, i) => {
+            const q = Math.round(255 * expected.values[i * w]) * 256 + Math.round(255 * expected.values[i * w + 1]);
+            return Math.sinh(((2 * q) / 65535 - 1) * Math.asinh(1e4));
+          })
+        : values.map((v) => v * enc.scale + enc.offset);
       const lo = Math.min(...curv);
       const hi = Math.max(...curv);
-      // float32 storage: relative 2^-24 of the stored magnitude, times the scale.
-      const tol = 1e-6 * (Math.abs(enc.scale) + Math.abs(enc.offset) + Math.abs(record.range.min) + Math.abs(record.range.max));
+      const big = Math.max(Math.abs(record.range.min), Math.abs(record.range.max));
+      // float32 storage: relative 2^-24 of the stored magnitude, times the scale; the fixed
+      // code: its documented step bound.
+      const tol = fixed
+        ? (1.001 * Math.asinh(1e4)) / 65535 * Math.sqrt(1 + big * big)
+        : 1e-6 * (Math.abs(enc.scale) + Math.abs(enc.offset) + Math.abs(record.range.min) + Math.abs(record.range.max));
       assert.ok(Math.abs(lo - record.range.min) <= tol, `${key}: range.min ${record.range.min} vs decoded ${lo}`);
       assert.ok(Math.abs(hi - record.range.max) <= tol, `${key}: range.max ${record.range.max} vs decoded ${hi}`);
       // And the --report agrees with the file for this primitive.
