@@ -149,7 +149,9 @@ BLENDER = {
     "color:g": ("Color", "CORNER", "BYTE_COLOR", affine(1)),
     "color:b": ("Color", "CORNER", "BYTE_COLOR", affine(2)),
     "color:a": ("Color", "CORNER", "BYTE_COLOR", affine(3)),
-    "color1": None,  # the importer reads COLOR_0 only
+    # The importer reads COLOR_0 (here the white neutral one curvbake adds before COLOR_1) and
+    # COLOR_1 as colour layers 'Color' and 'Color.001'; the code is not decoded here.
+    "color1": None,
     "portable": ("_CURVATURE_SF", "POINT", "FLOAT", FIRST),  # its COLOR_1 is dropped as above
 }
 
@@ -162,7 +164,8 @@ def test_blender_import_per_pack(blender, pack):
     expect = BLENDER[pack]
     if expect is None:
         baked = {n for n in obj["attributes"] if n.upper().startswith("_CURV") or n.startswith("Color")}
-        assert not baked, f"{pack}: Blender was expected to drop it, has {sorted(baked)}"
+        layers = {"Color", "Color.001"} if rec.get("neutral_color_0") is not None else set()
+        assert baked == layers, f"{pack}: Blender was expected to keep {sorted(layers)}, has {sorted(baked)}"
         return
     name, domain, dtype, (decode, bound) = expect
     a = obj["attributes"].get(name)

@@ -256,6 +256,11 @@ def test_trimesh_pack_modes(tmp_path, curvbake_exe, pack):
     # trimesh's own TEXCOORD_0 (uv, v flipped) is the asset's, not the bake's.
     uv0 = decode_accessor(doc, read_glb(out)[1], doc["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_0"])
     assert np.array_equal(np.asarray(held.pop("visual.uv"))[:, 0], uv0[:, 0]), "visual.uv is TEXCOORD_0"
+    if record.get("neutral_color_0") is not None:
+        # The white COLOR_0 curvbake adds before COLOR_1 (glTF's continuity rule) reaches
+        # trimesh as its vertex colour; it carries no curvature.
+        white = np.asarray(held.pop("visual.color"))
+        assert np.all(white == 1.0), "the neutral COLOR_0 is white"
     if where is None:
         assert not held, f"trimesh was expected to drop --pack {pack}, holds {list(held)}"
         return
