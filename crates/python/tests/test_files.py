@@ -87,7 +87,7 @@ def test_exceptions_have_kinds_and_the_cli_message(tmp_path):
         (curvbake.UsageError, [SPOT, out], {"degree": 7}, ["--degree", "7"]),
         (curvbake.InputError, [SPOT, tmp_path / "o.png"], {}, []),  # the library files it under input
         (curvbake.ResourceError, [SPOT, out], {"max_memory": "1K"}, ["--max-memory", "1K"]),
-        (curvbake.InputError, [SPOT, tmp_path / "no" / "such" / "dir" / "o.glb"], {}, []),  # as the library files it
+        (curvbake.IoError, [SPOT, tmp_path / "no" / "such" / "dir" / "o.glb"], {}, []),  # checked before any work
     ]
     for cls, (i, o), kw, flags in cases:
         with pytest.raises(cls) as e:
