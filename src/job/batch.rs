@@ -545,11 +545,10 @@ pub fn run_batch(job: &BatchJob, progress: &(dyn Fn(usize, usize) + Sync)) -> Re
 }
 
 /// Runs `bake(k)` for every index of `selected` and returns the outcomes in `selected`'s
-/// order. Scheduling only (outputs do not depend on it): every thread of the pool takes the
+/// order. Scheduling only (outputs do not depend on it): each worker ([`on_workers`]) takes the
 /// largest input not yet started (by file size) whenever it finishes one, so the long files
-/// start first and the small ones fill in beside them, and no thread idles at the end while
-/// another still has a large file ahead of it. A file's own parallel loops run on the same
-/// pool, so a thread waiting inside one helps the others.
+/// start first and the small ones fill in beside them, and no worker idles at the end while
+/// another still has a large file ahead of it. A file's own parallel loops run on the pool.
 fn largest_first(
     inputs: &[PathBuf],
     selected: &[usize],
