@@ -187,7 +187,9 @@ def test_the_gil_is_released_while_it_runs():
     def work():
         started.set()
         t = time.perf_counter()
-        curvbake.curvature(p, f, preset="accurate", threads=1)
+        # At least 0.5 s of work, however fast the machine: calls back to back.
+        while time.perf_counter() - t < 0.5:
+            curvbake.curvature(p, f, preset="accurate", threads=1)
         took.append(time.perf_counter() - t)
         finished.set()
 
