@@ -150,7 +150,7 @@ fn sphere(dir: &Path) -> PathBuf {
 
 #[test]
 fn a_forged_record_naming_position_never_overwrites_position() {
-    // Issue 8 item 4: attributes._CURVATURE = extras.curvbake.accessor = POSITION's accessor.
+    // attributes._CURVATURE = extras.curvbake.accessor = POSITION's accessor.
     let dir = temp_dir("record-forged-position");
     let baked = dir.join("baked.glb");
     bake(&sphere(&dir), &baked, &[]);

@@ -329,7 +329,7 @@ fn auto_is_within_the_oracle_target_on_clean_meshes() {
 
 #[test]
 fn auto_meets_the_noise_targets() {
-    // Issue 9: noise 0.05 -> <= 3 %, noise 0.2 -> <= 8 % (10k). Measured auto at 0.05 / 0.2:
+    // Target: noise 0.05 -> <= 3 %, noise 0.2 -> <= 8 % (10k). Measured auto at 0.05 / 0.2:
     // sphere 0.27 / 0.59 %, ellipsoid 3.5 / 7.7 %, torus 3.4 / 6.1 %, cylinder 1.4 / 3.8 %,
     // sphere-random 0.80 / 2.1 %, sphere-graded 1.3 / 3.2 %, sphere-far-f32 0.27 / 0.59 %.
     // Missed (asserted against their measured values instead): the saddle (20.7 / 54 %: its
@@ -424,7 +424,7 @@ fn pearson(a: &[f64], b: &[f64]) -> f64 {
 fn auto_on_noisy_real_meshes_correlates_with_auto_on_the_originals() {
     use curvbake::mesh::normals::vertex_normals;
     use curvbake::mesh::topology::Topology;
-    // Issue 9 target: Pearson >= 0.95 between auto on a copy with noise 0.1 mean edge along
+    // Target: Pearson >= 0.95 between auto on a copy with noise 0.1 mean edge along
     // the vertex normals and auto on the original. Measured: spot 0.959, cow 0.968, fandisk
     // 0.973, suzanne 0.975 — met; teapot 0.724 — MISSED, asserted at its measured value:
     // the spout's rim (vertices ~1900-2080 of the welded mesh, an open tube of few segments)
