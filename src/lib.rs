@@ -4,7 +4,8 @@
 //! [`load`] (glTF/GLB via [`gltf`], OBJ via [`obj`]) -> [`mesh`] (weld, topology) ->
 //! [`curvature`] (estimate, smooth, normalise) -> [`bake`] (write attributes) -> [`gltf::write`];
 //! [`shading`] (model, snippets) beside it; [`inspect`] summarises a document; [`arrays`] is
-//! the bake's curvature of one mesh given as plain arrays (the Python package's entry). The
+//! the bake's curvature of one mesh given as plain arrays (the Python package's entry);
+//! [`transfer`] carries per-vertex values to other points through the closest surface point. The
 //! `curvbake` binary (its `cli` module) is thin on top; the benchmarks are the `curvbake-bench`
 //! crate and the reference shader evaluator is
 //! the separate `shader-eval` crate (tests only).
@@ -53,5 +54,6 @@ pub mod obj;
 mod par;
 pub mod preview;
 pub mod shading;
+pub mod transfer;
 
 pub use error::{Context, Error, ErrorKind, Result};

@@ -1,5 +1,6 @@
 //! A bounding-volume hierarchy over a triangle mesh, for the ray-traced references (ambient
-//! occlusion, one-bounce inscattering, the preview's camera and shadow rays).
+//! occlusion, one-bounce inscattering, the preview's camera and shadow rays), and its sibling
+//! [`NearestBvh`], the closest point on a triangle soup (values carried between meshes).
 //!
 //! Why hand-written and not a crate: the well-kept candidate, `bvh` 0.13 (svenstaro, on
 //! nalgebra 0.35), builds a good SAH tree but its queries test the *infinite* ray against
@@ -486,6 +487,230 @@ fn children(
     split(nodes, first + 1, items, mid, hi);
 }
 
+/// The closest point of a triangle soup to a query point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Nearest {
+    /// The triangle's index in the input.
+    pub triangle: u32,
+    /// Barycentric weights of the triangle's corners 0, 1, 2 (in the input's order; each in
+    /// `[0, 1]`, summing to 1 within rounding).
+    pub weights: [f64; 3],
+    /// The closest point, in the input's frame.
+    pub point: [f64; 3],
+    /// Distance from the query point to `point`.
+    pub distance: f64,
+}
+
+/// Closest-point queries over a triangle soup: the [`Bvh`]'s SAH tree over f64 corners
+/// (relative to the bounding-box centre) with f32 boxes rounded outwards, so a box's distance
+/// is a true lower bound and every answer is the exact minimum of [`closest_on_triangle`]
+/// over the stored triangles; ties go to the lowest triangle index, so the answer does not
+/// depend on the tree. Unlike [`Bvh`] it keeps zero-area triangles (a segment or a point is
+/// still surface a query can be nearest to); a triangle with a non-finite corner is left out,
+/// and a coincident copy (the same corners in any order) is left out for its lowest-numbered
+/// original. Cost: build O(T log T); a query O(log T) expected for a point near the surface.
+#[derive(Debug, Clone)]
+pub struct NearestBvh {
+    nodes: Vec<Node>,
+    /// Corners of each stored triangle, relative to `origin`, in leaf order.
+    tris: Vec<[[f64; 3]; 3]>,
+    /// Input triangle index of each stored triangle.
+    index: Vec<u32>,
+    origin: [f64; 3],
+}
+
+/// The largest f32 at or below `x` (an outward-rounded box bound): `x as f32` rounds to the
+/// nearest, so stepping one relative epsilon (plus the smallest normal, for zero) below it
+/// lands at or below `x`.
+fn f32_below(x: f64) -> f32 {
+    let f = x as f32;
+    f - (f.abs() * f32::EPSILON + f32::MIN_POSITIVE)
+}
+
+fn f32_above(x: f64) -> f32 {
+    -f32_below(-x)
+}
+
+fn sub64(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+fn dot64(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+fn cross64(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+impl NearestBvh {
+    /// Builds the tree over `triangles` of `positions` (indices must be in range).
+    pub fn build(positions: &[[f64; 3]], triangles: &[[u32; 3]]) -> NearestBvh {
+        let origin = centre(positions);
+        let mut items: Vec<(u32, Bounds, [f32; 3])> = Vec::with_capacity(triangles.len());
+        let mut seen = std::collections::HashSet::new();
+        for (i, t) in triangles.iter().enumerate() {
+            let c = t.map(|v| positions[v as usize]);
+            if !c.iter().flatten().all(|x| x.is_finite()) {
+                continue;
+            }
+            let mut key = c.map(|p| p.map(f64::to_bits));
+            key.sort_unstable();
+            if !seen.insert(key) {
+                continue;
+            }
+            let local = c.map(|p| sub64(p, origin));
+            let mut bb = Bounds::EMPTY;
+            for p in &local {
+                bb.join(&Bounds {
+                    lo: p.map(f32_below),
+                    hi: p.map(f32_above),
+                });
+            }
+            let cen = std::array::from_fn(|k| (bb.lo[k] + bb.hi[k]) * 0.5);
+            items.push((i as u32, bb, cen));
+        }
+        let mut nodes = vec![Node {
+            lo: [0.0; 3],
+            hi: [0.0; 3],
+            first: 0,
+            count: 0,
+        }];
+        if !items.is_empty() {
+            let n = items.len();
+            split(&mut nodes, 0, &mut items, 0, n);
+        }
+        let tris = items
+            .iter()
+            .map(|(i, _, _)| triangles[*i as usize].map(|v| sub64(positions[v as usize], origin)))
+            .collect();
+        let index = items.iter().map(|(i, _, _)| *i).collect();
+        NearestBvh {
+            nodes,
+            tris,
+            index,
+            origin,
+        }
+    }
+
+    /// Number of triangles stored (input triangles less the skipped ones).
+    pub fn triangle_count(&self) -> usize {
+        self.index.len()
+    }
+
+    /// The closest point on the stored triangles to `p`; `None` when nothing is stored or `p`
+    /// is not finite.
+    pub fn nearest(&self, p: [f64; 3]) -> Option<Nearest> {
+        if self.index.is_empty() || !p.iter().all(|x| x.is_finite()) {
+            return None;
+        }
+        let q = sub64(p, self.origin);
+        // (squared distance, stored position, weights): the least (distance, input index).
+        let mut best: Option<(f64, usize, [f64; 3])> = None;
+        let mut best_d2 = f64::INFINITY;
+        let mut stack: Vec<(u32, f64)> = Vec::with_capacity(64);
+        stack.push((0, box_distance2(&self.nodes[0], q)));
+        while let Some((node, bound)) = stack.pop() {
+            // Strictly farther only: a box at the best distance may hold a lower index.
+            if bound > best_d2 {
+                continue;
+            }
+            let n = &self.nodes[node as usize];
+            if n.count > 0 {
+                for i in n.first as usize..(n.first + n.count) as usize {
+                    let (d2, w) = closest_on_triangle(q, self.tris[i]);
+                    let better = match best {
+                        None => true,
+                        Some((b, j, _)) => d2 < b || (d2 == b && self.index[i] < self.index[j]),
+                    };
+                    if better {
+                        best = Some((d2, i, w));
+                        best_d2 = d2;
+                    }
+                }
+            } else {
+                let (a, b) = (n.first, n.first + 1);
+                let da = box_distance2(&self.nodes[a as usize], q);
+                let db = box_distance2(&self.nodes[b as usize], q);
+                // The nearer child is visited first (pushed last).
+                if da <= db {
+                    stack.extend([(b, db), (a, da)]);
+                } else {
+                    stack.extend([(a, da), (b, db)]);
+                }
+            }
+        }
+        best.map(|(d2, i, w)| {
+            let [a, b, c] = self.tris[i];
+            let point =
+                std::array::from_fn(|k| self.origin[k] + (w[0] * a[k] + w[1] * b[k] + w[2] * c[k]));
+            Nearest {
+                triangle: self.index[i],
+                weights: w,
+                point,
+                distance: d2.sqrt(),
+            }
+        })
+    }
+}
+
+/// Squared distance from `q` to a node's box (0 inside), in f64 (the f32 bounds are exact
+/// in f64).
+fn box_distance2(n: &Node, q: [f64; 3]) -> f64 {
+    let d: [f64; 3] =
+        std::array::from_fn(|k| (n.lo[k] as f64 - q[k]).max(q[k] - n.hi[k] as f64).max(0.0));
+    dot64(d, d)
+}
+
+/// Squared distance from `p` to the segment `a b` and the parameter of its closest point
+/// (0 for a zero-length segment).
+fn closest_on_segment(p: [f64; 3], a: [f64; 3], b: [f64; 3]) -> (f64, f64) {
+    let ab = sub64(b, a);
+    let ap = sub64(p, a);
+    let len2 = dot64(ab, ab);
+    let t = if len2 > 0.0 {
+        (dot64(ap, ab) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let d = std::array::from_fn(|k| ap[k] - t * ab[k]);
+    (dot64(d, d), t)
+}
+
+/// Squared distance from `p` to the triangle `[a, b, c]` and the barycentric weights of its
+/// closest point. The projection onto the plane when it falls inside, else the nearest of
+/// the three edges (the minimum over a triangle lies inside or on its boundary); a
+/// zero-area or needle triangle (its plane not defined to 1e-12 of its edges) is its edges
+/// alone, so every answer is finite.
+pub fn closest_on_triangle(p: [f64; 3], [a, b, c]: [[f64; 3]; 3]) -> (f64, [f64; 3]) {
+    let ab = sub64(b, a);
+    let ac = sub64(c, a);
+    let ap = sub64(p, a);
+    let n = cross64(ab, ac);
+    let nn = dot64(n, n);
+    if nn > 1e-12 * dot64(ab, ab) * dot64(ac, ac) && nn.is_finite() {
+        let v = dot64(cross64(ap, ac), n) / nn;
+        let w = dot64(cross64(ab, ap), n) / nn;
+        if v >= 0.0 && w >= 0.0 && v + w <= 1.0 {
+            let d = std::array::from_fn(|k| ap[k] - v * ab[k] - w * ac[k]);
+            return (dot64(d, d), [1.0 - v - w, v, w]);
+        }
+    }
+    let (dab, t_ab) = closest_on_segment(p, a, b);
+    let (dbc, t_bc) = closest_on_segment(p, b, c);
+    let (dca, t_ca) = closest_on_segment(p, c, a);
+    let mut best = (dab, [1.0 - t_ab, t_ab, 0.0]);
+    if dbc < best.0 {
+        best = (dbc, [0.0, 1.0 - t_bc, t_bc]);
+    }
+    if dca < best.0 {
+        best = (dca, [t_ca, 0.0, 1.0 - t_ca]);
+    }
+    best
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -645,5 +870,167 @@ mod tests {
         assert!(b.closest([0.0; 3], [0.0, 0.0, 1.0], 0.0, 1.0).is_none());
         let e = Bvh::build(&[], &[]);
         assert!(!e.occluded([0.0; 3], [1.0, 0.0, 0.0], 0.0, 1.0));
+    }
+    /// Brute force: the least (squared distance, input index) over every triangle with
+    /// finite corners.
+    fn nearest_brute(p: &[[f64; 3]], t: &[[u32; 3]], q: [f64; 3]) -> (u32, f64, [f64; 3]) {
+        let o = centre(p);
+        let ql = sub64(q, o);
+        let mut best = (u32::MAX, f64::INFINITY, [0.0; 3]);
+        for (i, tri) in t.iter().enumerate() {
+            let (d2, w) = closest_on_triangle(ql, tri.map(|v| sub64(p[v as usize], o)));
+            if d2 < best.1 {
+                best = (i as u32, d2, w);
+            }
+        }
+        best
+    }
+
+    fn random_point(rng: &mut Rng, half: f64, at: [f64; 3]) -> [f64; 3] {
+        std::array::from_fn(|k| at[k] + (rng.uniform() * 2.0 - 1.0) * half)
+    }
+
+    #[test]
+    fn nearest_matches_brute_force_exactly() {
+        // A sphere, a random noisy one and an offset copy 1e4 from the origin: the tree's
+        // answer is the brute-force minimum bit for bit (triangle, weights, distance).
+        let mut noisy = icosphere(3, 1.0);
+        crate::mesh::shapes::add_normal_noise(&mut noisy, 0.3, 3);
+        let mut far = icosphere(2, 1.0).mesh;
+        far.positions.iter_mut().for_each(|p| p[0] += 1e4);
+        let mut rng = Rng::new(11);
+        for (mesh, at) in [
+            (icosphere(3, 1.0).mesh, [0.0; 3]),
+            (noisy.mesh, [0.0; 3]),
+            (far, [1e4, 0.0, 0.0]),
+        ] {
+            let b = NearestBvh::build(&mesh.positions, &mesh.triangles);
+            assert_eq!(b.triangle_count(), mesh.triangles.len());
+            for i in 0..1500 {
+                // Near the surface, inside, and far outside.
+                let half = [1.2, 0.5, 6.0][i % 3];
+                let q = random_point(&mut rng, half, at);
+                let n = b.nearest(q).unwrap();
+                let (t, d2, w) = nearest_brute(&mesh.positions, &mesh.triangles, q);
+                assert_eq!((n.triangle, n.weights, n.distance), (t, w, d2.sqrt()));
+                let x: [f64; 3] = std::array::from_fn(|k| q[k] - n.point[k]);
+                assert!((dot64(x, x).sqrt() - n.distance).abs() <= 1e-9 * (1.0 + n.distance));
+            }
+        }
+    }
+
+    #[test]
+    fn closest_on_triangle_is_the_minimum_over_the_triangle() {
+        // Against a dense barycentric sampling of random triangles, from random points: never
+        // farther than the best sample, never nearer than the sampling's resolution allows.
+        let mut rng = Rng::new(4);
+        let k = 200;
+        for _ in 0..200 {
+            let c: [[f64; 3]; 3] = std::array::from_fn(|_| random_point(&mut rng, 1.0, [0.0; 3]));
+            let p = random_point(&mut rng, 2.0, [0.0; 3]);
+            let (d2, w) = closest_on_triangle(p, c);
+            assert!(w.iter().all(|x| (0.0..=1.0).contains(x)));
+            assert!((w.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+            let at = |w: [f64; 3]| -> f64 {
+                let x: [f64; 3] = std::array::from_fn(|j| {
+                    p[j] - (w[0] * c[0][j] + w[1] * c[1][j] + w[2] * c[2][j])
+                });
+                dot64(x, x)
+            };
+            assert!((at(w) - d2).abs() < 1e-12 * (1.0 + d2));
+            let mut sampled = f64::INFINITY;
+            for i in 0..=k {
+                for j in 0..=k - i {
+                    let (u, v) = (i as f64 / k as f64, j as f64 / k as f64);
+                    sampled = sampled.min(at([1.0 - u - v, u, v]));
+                }
+            }
+            let edge = (0..3)
+                .map(|e| dot64(sub64(c[e], c[(e + 1) % 3]), sub64(c[e], c[(e + 1) % 3])).sqrt())
+                .fold(0.0, f64::max);
+            assert!(d2 <= sampled + 1e-12, "{d2} > {sampled}");
+            assert!(
+                sampled.sqrt() - d2.sqrt() <= edge / k as f64,
+                "{d2} vs {sampled}"
+            );
+        }
+    }
+
+    #[test]
+    fn nearest_on_degenerate_triangles_is_finite_and_exact() {
+        // Segments (collinear corners, a repeated index), a point and a needle: each is the
+        // set of points it spans, and the weights reproduce the closest point.
+        let p = vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [2.0, 0.0, 0.0],
+            [5.0, 5.0, 5.0],
+            [0.0, 3.0, 0.0],
+            [1.0, 3.0, 1e-9],
+            [2.0, 3.0, 0.0],
+        ];
+        let t = [[0, 1, 2], [0, 0, 1], [3, 3, 3], [4, 5, 6]];
+        let b = NearestBvh::build(&p, &t);
+        assert_eq!(b.triangle_count(), 4);
+        let mut rng = Rng::new(2);
+        for _ in 0..3000 {
+            let q = random_point(&mut rng, 6.0, [1.0, 1.0, 1.0]);
+            let n = b.nearest(q).unwrap();
+            let (tri, d2, w) = nearest_brute(&p, &t, q);
+            assert_eq!((n.triangle, n.weights, n.distance), (tri, w, d2.sqrt()));
+            assert!(n.weights.iter().chain(&n.point).all(|x| x.is_finite()));
+            // The exact distance to the union of the three segments and the point.
+            let seg = |a: [f64; 3], c: [f64; 3]| closest_on_segment(q, a, c).0.sqrt();
+            let exact = [
+                seg(p[0], p[2]),
+                seg(p[3], p[3]),
+                seg(p[4], p[5]),
+                seg(p[5], p[6]),
+                seg(p[4], p[6]),
+            ]
+            .into_iter()
+            .fold(f64::INFINITY, f64::min);
+            assert!(
+                (n.distance - exact).abs() < 1e-9,
+                "{} vs {exact}",
+                n.distance
+            );
+        }
+        // Non-finite corners are left out; nothing stored, or a non-finite query, is `None`.
+        let bad = NearestBvh::build(&[[f64::NAN, 0.0, 0.0], [1.0, 0.0, 0.0]], &[[0, 1, 1]]);
+        assert_eq!(bad.triangle_count(), 0);
+        assert!(bad.nearest([0.0; 3]).is_none());
+        assert!(b.nearest([f64::NAN, 0.0, 0.0]).is_none());
+        assert!(NearestBvh::build(&[], &[]).nearest([0.0; 3]).is_none());
+    }
+
+    #[test]
+    fn nearest_ties_go_to_the_lowest_index() {
+        // A flat grid queried exactly above its vertices (up to six triangles tie) and a
+        // soup of coincident copies: the lowest-numbered triangle, as the brute force finds.
+        let k = 20usize;
+        let p: Vec<[f64; 3]> = (0..k * k)
+            .map(|i| [(i % k) as f64, (i / k) as f64, 0.0])
+            .collect();
+        let mut t = Vec::new();
+        for y in 0..k as u32 - 1 {
+            for x in 0..k as u32 - 1 {
+                let v = y * k as u32 + x;
+                t.push([v, v + 1, v + k as u32]);
+                t.push([v + 1, v + k as u32 + 1, v + k as u32]);
+            }
+        }
+        let b = NearestBvh::build(&p, &t);
+        for v in &p {
+            let q = [v[0], v[1], 0.5];
+            let n = b.nearest(q).unwrap();
+            assert_eq!(n.triangle, nearest_brute(&p, &t, q).0);
+            assert_eq!(n.distance, 0.5);
+        }
+        let tri = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+        let soup: Vec<[u32; 3]> = (0..5000).map(|i| [[1, 2, 0], [0, 1, 2]][i % 2]).collect();
+        let b = NearestBvh::build(&tri, &soup);
+        assert_eq!(b.triangle_count(), 1);
+        assert_eq!(b.nearest([0.25, 0.25, 1.0]).unwrap().triangle, 0);
     }
 }
