@@ -9,6 +9,7 @@ use common::*;
 use curvbake::lighting::ao::ambient_occlusion;
 use curvbake::lighting::calibrate::{self, CalibrateOptions};
 use curvbake::lighting::inscatter::{direct_light, gain, inscattering};
+use curvbake::lighting::rig::{LightSet, Rig};
 use curvbake::lighting::{curvature_options, model_curvature, RayOptions, Surface};
 use curvbake::mesh::shapes::{icosphere, uv_sphere};
 use curvbake::mesh::TriMesh;
@@ -74,7 +75,7 @@ fn ao_matches_closed_forms_sphere_bowl_and_distance() {
 
     // The inscattering pass gives the same AO from the same rays, and a gain > 1 in the bowl
     // (the bottom sees the lit walls) and exactly 1 on the convex sphere.
-    let lights = curvbake::lighting::sampling::light_directions();
+    let lights = LightSet::unit(curvbake::lighting::sampling::light_directions());
     let d = direct_light(&b, &lights);
     let ins = inscattering(&b, &rays(1024, 1.0), &mask, &d, true, true);
     assert_eq!(ins.ao[0], far[0]);
@@ -219,6 +220,7 @@ fn preview_options(effects: EffectsSource) -> PreviewOptions {
         effects,
         rays: rays(16, 0.05),
         weld_tolerance: 0.0,
+        rig: Rig::default(),
     }
 }
 
@@ -406,7 +408,8 @@ fn preview_traces_only_the_vertices_in_view_and_renders_the_same_pixels() {
     );
     let o = rays(16, 0.05);
     let light = cam.view_to_world(curvbake::preview::DEFAULT_LIGHT_VIEW);
-    let d = direct_light(&s, &[light]);
+    let lights = LightSet::unit(vec![light]);
+    let d = direct_light(&s, &lights);
     let all = inscattering(&s, &o, &[], &d, true, false);
     let part = inscattering(&s, &o, &seen, &d, true, false);
     let inputs = curvbake::curvature::Inputs::default();
@@ -434,7 +437,8 @@ fn preview_traces_only_the_vertices_in_view_and_renders_the_same_pixels() {
                 fields: &fields,
                 ao: &ins.ao,
                 indirect: &ins.indirect,
-                light,
+                rig: Rig::SunSky,
+                lights: &lights,
             },
             &cam,
             size,

@@ -128,6 +128,12 @@ pub struct BakeArgs {
     /// `auto`: both, calibrated against ray-traced AO and inscattering (see `calibrate`).
     #[arg(long, value_name = "LIST", value_parser = parse_effects)]
     pub effects: Option<EffectsChoice>,
+    /// With --effects auto: the light rig to calibrate under (sun-sky, overcast, studio).
+    #[arg(long, default_value = "sun-sky", value_name = "RIG")]
+    pub rig: curvbake::lighting::rig::Rig,
+    /// With --effects auto: albedo of the one-bounce reference (Lambertian).
+    #[arg(long, default_value_t = curvbake::lighting::DEFAULT_ALBEDO)]
+    pub albedo: f64,
     /// Material (index or exact name) that --effects/--profile apply to; repeatable. Default: all.
     #[arg(long = "material", value_name = "NAME_OR_INDEX")]
     pub materials: Vec<String>,
@@ -202,6 +208,8 @@ impl BakeArgs {
             effects: self.effects,
             materials: self.materials.clone(),
             profile: self.profile.clone().map(Profile::File),
+            rig: self.rig,
+            albedo: self.albedo,
             max_memory: self.max_memory.map(|bytes| Limit {
                 bytes,
                 source: "--max-memory".into(),

@@ -5,6 +5,7 @@
 use super::out::eline;
 use curvbake::job::{self, CalibrateJob};
 use curvbake::lighting::calibrate::{self, CalibrateOptions};
+use curvbake::lighting::rig::Rig;
 use curvbake::lighting::RayOptions;
 use curvbake::memory::Limit;
 use curvbake::shading::effects::Effects;
@@ -36,6 +37,11 @@ pub struct RayArgs {
     /// Seed of the per-vertex sample streams.
     #[arg(long, default_value_t = curvbake::lighting::DEFAULT_SEED)]
     pub seed: u64,
+    /// Light rig the references are traced under and the shading check judges: sun-sky
+    /// (ambient 0.25 x AO + one light 0.55), overcast (sky 0.8 x (visibility + its bounce)),
+    /// studio (key 0.6 + fill 0.25 over ambient 0.1).
+    #[arg(long, default_value = "sun-sky", value_name = "RIG")]
+    pub rig: Rig,
 }
 
 impl RayArgs {
@@ -63,14 +69,10 @@ pub struct CalibrateArgs {
     /// Output profile (JSON).
     #[arg(short, long)]
     pub output: PathBuf,
-    /// Effects to fit: diffuse-gain, ambient-attenuation (comma separated; default both).
-    #[arg(
-        long,
-        value_name = "LIST",
-        default_value = "diffuse-gain,ambient-attenuation",
-        value_parser = parse_effect_list
-    )]
-    pub effects: Effects,
+    /// Effects to fit: diffuse-gain, ambient-attenuation (comma separated; default both, or
+    /// ambient-attenuation alone under a rig without directional light).
+    #[arg(long, value_name = "LIST", value_parser = parse_effect_list)]
+    pub effects: Option<Effects>,
     /// Material (index or exact name) to calibrate; repeatable. Default: all.
     #[arg(long = "material", value_name = "NAME_OR_INDEX")]
     pub materials: Vec<String>,
@@ -101,6 +103,7 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
     let mut options = CalibrateOptions {
         rays: a.rays.options()?,
         weld_tolerance: a.weld_tolerance,
+        rig: a.rays.rig,
         ..CalibrateOptions::default()
     };
     if !a.radii.is_empty() {
@@ -109,7 +112,9 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
     let out = job::calibrate_file(&CalibrateJob {
         input: a.input.clone(),
         output: a.output.clone(),
-        effects: a.effects,
+        effects: a
+            .effects
+            .unwrap_or_else(|| calibrate::auto_effects(a.rays.rig)),
         materials: a.materials.clone(),
         options,
         allow_external_uris: a.allow_external_uris,
@@ -148,8 +153,9 @@ fn print_summary(out: &calibrate::Outcome, a: &CalibrateArgs, secs: f64) {
             });
         if let (Some(f), Some(p)) = (m.ambient, m.effects.ambient_attenuation) {
             eline!(
-                "  {label}: ambient k = {:.4}, lambda = {:.5}, gamma = {:.4}; RMS vs AO {:.4} (best constant {:.4}, {:.2}x; default parameters {:.4})",
-                m.ambient_scale.unwrap_or(1.0), p.lambda, p.gamma, f.rms, f.constant_rms, f.rms / f.constant_rms.max(1e-300), f.default_rms
+                "  {label}: ambient k = {:.4}, lambda = {:.5}, gamma = {:.4}; RMS vs {} {:.4} (best constant {:.4}, {:.2}x; default parameters {:.4})",
+                m.ambient_scale.unwrap_or(1.0), p.lambda, p.gamma,
+                if m.rig.spec().ambient.bounce { "sky visibility + bounce" } else { "AO" }, f.rms, f.constant_rms, f.rms / f.constant_rms.max(1e-300), f.default_rms
             );
         }
         if let (Some(f), Some(p)) = (m.gain, m.effects.diffuse_gain) {

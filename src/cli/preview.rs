@@ -106,6 +106,7 @@ pub fn run(a: PreviewArgs) -> Result<()> {
         effects,
         rays: a.rays.options()?,
         weld_tolerance: a.weld_tolerance,
+        rig: a.rays.rig,
     };
     let (fig, t) = job::preview_file(&PreviewJob {
         input: a.input.clone(),

@@ -11,7 +11,8 @@ use serde_json::{Map, Value};
 ///
 /// Every selector must match at least one material; a name matching several selects all of
 /// them. No selector selects every material (an asset without materials is then an error,
-/// since a primitive without a material cannot carry extras).
+/// since a primitive without a material cannot carry extras: [`add_default`] first gives
+/// those primitives one).
 pub fn select(json: &Value, selectors: &[String]) -> Result<Vec<usize>> {
     let mats = super::array(json, "materials");
     if selectors.is_empty() {
@@ -40,6 +41,59 @@ pub fn select(json: &Value, selectors: &[String]) -> Result<Vec<usize>> {
     out.sort_unstable();
     out.dedup();
     Ok(out)
+}
+
+/// Name of the material [`add_default`] adds.
+pub const ADDED_MATERIAL_NAME: &str = "curvbake default material";
+
+/// Gives every triangle primitive without a material one added material, the glTF default
+/// material made explicit (no properties: white, metallic 1, roughness 1; the look is
+/// unchanged), so effects have a material to live on, as the OBJ import's shared default.
+/// Returns its index, or `None` when every such primitive has a material (nothing is added).
+/// The material's `extras.curvbake_added` says why it is there.
+pub fn add_default(json: &mut Value) -> Result<Option<usize>> {
+    let unassigned = |p: &Value| {
+        p.get("material").is_none()
+            && p.get("mode").map_or(Some(true), |m| {
+                m.as_u64().map(super::geometry::is_triangle_mode)
+            }) == Some(true)
+    };
+    let any = super::array(json, "meshes")
+        .iter()
+        .any(|m| super::array(m, "primitives").iter().any(unassigned));
+    if !any {
+        return Ok(None);
+    }
+    let Some(root) = json.as_object_mut() else {
+        bail!("the glTF JSON is not an object");
+    };
+    let mats = root
+        .entry("materials")
+        .or_insert_with(|| Value::Array(Vec::new()));
+    let Some(mats) = mats.as_array_mut() else {
+        bail!("'materials' is not an array");
+    };
+    let index = mats.len();
+    mats.push(serde_json::json!({
+        "name": ADDED_MATERIAL_NAME,
+        "extras": {"curvbake_added": "added by curvbake for the primitives that had no material (the glTF default material, made explicit), so they can carry curvature_lighting"}
+    }));
+    for mesh in root
+        .get_mut("meshes")
+        .and_then(Value::as_array_mut)
+        .into_iter()
+        .flatten()
+    {
+        let prims = mesh.get_mut("primitives").and_then(Value::as_array_mut);
+        for p in prims.into_iter().flatten() {
+            if unassigned(p) {
+                if let Some(p) = p.as_object_mut() {
+                    p.insert("material".into(), Value::from(index));
+                }
+            }
+        }
+    }
+    Ok(Some(index))
 }
 
 /// Sets `extras.curvature_lighting` of material `index` to `effects` (replacing that key only).

@@ -114,6 +114,10 @@ pub struct BakeSettings {
     pub materials: Vec<String>,
     /// A profile of effects to apply first.
     pub profile: Option<Profile>,
+    /// The light rig `--effects auto` calibrates under.
+    pub rig: lighting::rig::Rig,
+    /// The albedo of the references `--effects auto` traces.
+    pub albedo: f64,
     /// Memory the bake may use; `None`: `CURVBAKE_MAX_MEMORY`, else the machine's
     /// available memory (see [`memory::limit`]).
     pub max_memory: Option<Limit>,
@@ -136,6 +140,8 @@ impl Default for BakeSettings {
             effects: None,
             materials: Vec::new(),
             profile: None,
+            rig: lighting::rig::Rig::default(),
+            albedo: lighting::DEFAULT_ALBEDO,
             max_memory: None,
         }
     }
@@ -319,6 +325,10 @@ fn guard_inputs(doc: &Document, input: &Path) -> OutputGuard {
 /// the effects); returns the materials changed, sorted.
 fn apply_effects(doc: &mut Document, s: &BakeSettings) -> Result<Vec<usize>> {
     let mut changed = Vec::new();
+    // Every material asked for: primitives without one get an added material to carry them.
+    if s.materials.is_empty() && (s.profile.is_some() || s.effects.is_some()) {
+        materials::add_default(&mut doc.json)?;
+    }
     if let Some(p) = &s.profile {
         let v = p.json()?;
         changed.extend(
@@ -327,13 +337,19 @@ fn apply_effects(doc: &mut Document, s: &BakeSettings) -> Result<Vec<usize>> {
     }
     match &s.effects {
         Some(EffectsChoice::Auto) => {
-            // Fit both effects per selected material against ray-traced references.
-            let both = Effects::from_list("diffuse-gain,ambient-attenuation")?;
-            let req = calibrate::requests(&doc.json, &s.materials, both)?;
+            // Fit the rig's effects per selected material against ray-traced references.
+            let req = calibrate::requests(&doc.json, &s.materials, calibrate::auto_effects(s.rig))?;
+            let d = CalibrateOptions::default();
             let o = CalibrateOptions {
                 weld_tolerance: s.weld_tolerance,
-                ..CalibrateOptions::default()
+                rig: s.rig,
+                rays: lighting::RayOptions {
+                    albedo: s.albedo,
+                    ..d.rays
+                },
+                ..d
             };
+            o.rays.validate()?;
             for m in calibrate::calibrate(doc, &req, &o)?.materials {
                 materials::set_lighting(&mut doc.json, m.material, m.to_json())?;
                 changed.push(m.material);

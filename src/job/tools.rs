@@ -39,8 +39,12 @@ pub fn calibrate_file(job: &CalibrateJob) -> Result<Outcome> {
     let input = job.input.display().to_string();
     let limit = super::limit_or_default(&job.max_memory)?;
     super::check_load(&job.input, &limit)?;
-    let doc = crate::load::load_input(&job.input, job.allow_external_uris)?;
+    let mut doc = crate::load::load_input(&job.input, job.allow_external_uris)?;
     super::guard_inputs(&doc, &job.input).claim(&job.output, "-o")?;
+    // As the bake does before it applies the profile: the same material indices and names.
+    if job.materials.is_empty() {
+        crate::gltf::materials::add_default(&mut doc.json).with_context(|| input.clone())?;
+    }
     let held: usize = doc.buffers.iter().map(Vec::len).sum();
     let need = memory::calibrate_need(&doc, job.options.radii.len()).saturating_add(held as u64);
     memory::check(need, &limit, "the calibration").with_context(|| input.clone())?;

@@ -16,11 +16,11 @@
 
 use super::check::{shading_check, CheckPoint, ShadingCheck};
 use super::fit::{fit_ambient, fit_gain, weighted_rms, AmbientFit, GainFit};
-use super::inscatter::{direct_light, gain, inscattering, LightMoments};
-use super::sampling::{light_directions, LIGHT_COUNT};
+use super::inscatter::{direct_light, gain, inscattering, sky_with_bounce, LightMoments};
+use super::rig::Rig;
+use super::sampling::LIGHT_COUNT;
 use super::source::{mesh_sources, MeshSource};
 use super::{ao::ambient_occlusion, curvature_options, model_curvature, RayOptions, Surface};
-use super::{RIG_AMBIENT, RIG_LIGHT};
 use crate::curvature::{Normalize, Options};
 use crate::gltf::Document;
 use crate::mesh::cross;
@@ -51,6 +51,8 @@ pub struct CalibrateOptions {
     pub radii: Vec<f64>,
     /// The bake's weld tolerance (mesh units).
     pub weld_tolerance: f64,
+    /// The light rig the references are traced under and the shading check judges.
+    pub rig: Rig,
 }
 
 impl Default for CalibrateOptions {
@@ -59,7 +61,17 @@ impl Default for CalibrateOptions {
             rays: RayOptions::default(),
             radii: super::CURVATURE_RADII.to_vec(),
             weld_tolerance: 0.0,
+            rig: Rig::default(),
         }
+    }
+}
+
+/// The effects `--effects auto` fits under `rig`: both, or ambient attenuation alone under a
+/// rig without directional lights (the diffuse gain multiplies a light that is not there).
+pub fn auto_effects(rig: Rig) -> Effects {
+    Effects {
+        ambient_attenuation: Some(AmbientAttenuation::DEFAULT),
+        diffuse_gain: rig.has_lights().then_some(DiffuseGain::DEFAULT),
     }
 }
 
@@ -125,6 +137,8 @@ pub struct MaterialCalibration {
     pub scale: f64,
     /// How the references were traced.
     pub rays: RayOptions,
+    /// The rig they were traced under.
+    pub rig: Rig,
 }
 
 /// Wall time of each stage, seconds.
@@ -153,6 +167,8 @@ pub struct Outcome {
     pub hemisphere_rays: u64,
     /// Shadow rays of the direct light.
     pub shadow_rays: u64,
+    /// The rig the references were traced under.
+    pub rig: Rig,
 }
 
 /// Per material, its data pooled over meshes.
@@ -199,6 +215,11 @@ pub fn calibrate_sources(
     o: &CalibrateOptions,
 ) -> Result<Outcome> {
     o.rays.validate()?;
+    if let Some(r) = requests.iter().find(|r| r.effects.diffuse_gain.is_some()) {
+        if !o.rig.has_lights() {
+            crate::bail_usage!("material {}: the {} rig has no directional light, so the diffuse gain has nothing to act on; calibrate ambient-attenuation alone (or --effects auto) under it", r.material, o.rig);
+        }
+    }
     if o.radii.is_empty()
         || o.radii
             .iter()
@@ -276,6 +297,7 @@ pub fn calibrate_sources(
         timings,
         hemisphere_rays,
         shadow_rays,
+        rig: o.rig,
     })
 }
 
@@ -287,7 +309,9 @@ fn material_result(
     o: &CalibrateOptions,
 ) -> MaterialCalibration {
     let (a, g) = f[best];
-    let checked = g.map(|g| check_material(p, a, g, best));
+    // Under a rig without lights the image is the ambient term alone: checked too.
+    let checked =
+        (g.is_some() || !o.rig.has_lights()).then(|| check_material(p, a, g, best, o.rig));
     let check = checked.map(|c| c.0);
     let mut fitted_set = EffectSet::NONE;
     if a.is_some() {
@@ -390,16 +414,18 @@ fn material_result(
         vertices: p.c_default.len(),
         scale: p.orientation,
         rays: o.rays,
+        rig: o.rig,
     }
 }
 
-/// The [`ShadingCheck`] of a material with a gain fit (and maybe an ambient fit) at radius
-/// index `best`, with the image-fitted alpha of the gain alone and of both.
+/// The [`ShadingCheck`] under `rig` of a material with a gain fit and/or an ambient fit at
+/// radius index `best`, with the image-fitted alpha of the gain alone and of both.
 fn check_material(
     p: &Pool,
     a: Option<AmbientFit>,
-    g: GainFit,
+    g: Option<GainFit>,
     best: usize,
+    rig: Rig,
 ) -> (ShadingCheck, [f64; 2]) {
     let points: Vec<CheckPoint> = (0..p.area.len())
         .map(|i| {
@@ -412,12 +438,16 @@ fn check_material(
                 weight: p.area[i],
                 ambient,
                 ao,
-                gain: diffuse_gain(c, 1.0, g.mu, g.sigma),
-                moments: p.moments[i],
+                gain: g.map_or(1.0, |g| diffuse_gain(c, 1.0, g.mu, g.sigma)),
+                // A rig without lights: each vertex is one pixel of the ambient term.
+                moments: p.moments.get(i).copied().unwrap_or(LightMoments {
+                    lights: 1.0,
+                    ..LightMoments::default()
+                }),
             }
         })
         .collect();
-    shading_check(&points)
+    shading_check(&points, rig)
 }
 
 /// Traces and estimates one mesh and appends each requested material's vertices to its pool.
@@ -469,9 +499,9 @@ fn pool_mesh(
     let (mut ao, mut g, mut wg, mut moments) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let (mut hemi, mut shadow) = (0, 0);
     if any_g {
-        let lights = light_directions();
+        let lights = o.rig.orbit();
         let direct = direct_light(&surface, &lights);
-        shadow = nv as u64 * LIGHT_COUNT as u64;
+        shadow = nv as u64 * lights.directions.len() as u64;
         let both: Vec<bool> = m_ao.iter().zip(&m_g).map(|(a, b)| *a || *b).collect();
         let ins = inscattering(
             &surface,
@@ -485,6 +515,11 @@ fn pool_mesh(
         (g, wg) = gain(&ins.moments);
         ao = ins.ao;
         moments = ins.moments;
+    } else if any_ao && o.rig.spec().ambient.bounce {
+        // The sky's bounce reads the AO at every hit point: all vertices, then the bounce.
+        let all = ambient_occlusion(&surface, &o.rays, &[]);
+        ao = sky_with_bounce(&surface, &o.rays, &m_ao, &all);
+        hemi = rays * (nv as u64 + count(&m_ao));
     } else if any_ao {
         ao = ambient_occlusion(&surface, &o.rays, &m_ao);
         hemi = rays * count(&m_ao);
@@ -566,8 +601,13 @@ impl MaterialCalibration {
         }
         cal["ao_distance"] = json!(self.rays.ao_distance);
         cal["rays_per_vertex"] = json!(self.rays.rays);
-        if self.gain.is_some() {
+        if self.rig != Rig::SunSky {
+            cal["rig"] = self.rig.to_json();
+        }
+        if self.gain.is_some() || self.rig.spec().ambient.bounce {
             cal["albedo"] = json!(self.rays.albedo);
+        }
+        if self.gain.is_some() {
             cal["light_directions"] = json!(LIGHT_COUNT);
         }
         cal["seed"] = json!(self.rays.seed);
@@ -606,12 +646,26 @@ impl MaterialCalibration {
 }
 
 impl MaterialCalibration {
+    /// The shading check's rig in words.
+    fn rig_text(&self) -> String {
+        let spec = self.rig.spec();
+        match self.rig {
+            Rig::SunSky => format!("ambient {} + one directional light {} at a time from each of the {LIGHT_COUNT} light directions (linear, times the base colour), as the preview shades", self.rig.ambient(), self.rig.key()),
+            Rig::Overcast => format!("{}: {} (linear, times the base colour), as the preview shades", spec.name, spec.summary),
+            Rig::Studio => format!("{}: {}, the key from each of the {LIGHT_COUNT} light directions in turn (linear, times the base colour), as the preview shades", spec.name, spec.summary),
+        }
+    }
+
     /// The `shading_check` object: the rig, the image RMS of each combination, and for each
     /// fitted effect whether it is on (with its parameters and the reason when it is not).
     fn check_json(&self, c: &ShadingCheck) -> Value {
         let mut j = json!({
-            "rig": format!("ambient {RIG_AMBIENT} + one directional light {RIG_LIGHT} at a time from each of the {LIGHT_COUNT} light directions (linear, times the base colour), as the preview shades"),
-            "pixels": "the (vertex, light) pairs the light reaches directly, weighted by vertex area: the preview's lit pixels",
+            "rig": self.rig_text(),
+            "pixels": if self.rig.has_lights() {
+                "the (vertex, light) pairs the light reaches directly, weighted by vertex area: the preview's lit pixels"
+            } else {
+                "every vertex once, weighted by vertex area: the preview's pixels of the mesh"
+            },
             "standard_rms": c.standard,
         });
         let fitted = self.fitted.to_json();
@@ -677,7 +731,8 @@ pub fn requests(json: &Value, selectors: &[String], effects: Effects) -> Result<
 
 /// The profile file `curvbake calibrate` writes and `--profile` reads:
 /// `{"generator", "curvature_radius", "materials": {NAME_OR_INDEX: curvature_lighting}}`, keyed
-/// by the material's name when it is unique (and not a number), else its index. No timings,
+/// by the material's name when it is unique (and not a number), else its index; `rig` after
+/// the radius when not the default. No timings,
 /// so the bytes depend on the input and options alone.
 pub fn profile_json(out: &Outcome, json: &Value) -> Value {
     let mats = crate::gltf::array(json, "materials");
@@ -696,9 +751,14 @@ pub fn profile_json(out: &Outcome, json: &Value) -> Value {
         };
         m.insert(key, c.to_json());
     }
-    json!({
+    let mut p = json!({
         "generator": concat!("curvbake ", env!("CARGO_PKG_VERSION")),
         "curvature_radius": out.curvature_radius,
-        "materials": Value::Object(m),
-    })
+    });
+    // The default rig is left unstated, so earlier profiles stay byte-identical.
+    if out.rig != Rig::SunSky {
+        p["rig"] = json!(out.rig.to_string());
+    }
+    p["materials"] = Value::Object(m);
+    p
 }

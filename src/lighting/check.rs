@@ -7,20 +7,23 @@
 //! cancel or add: the standard model is too bright in the ambient term (no occlusion) and
 //! too dark in the diffuse term (no bounce), and on a bright diffuse surface the bounce
 //! fills the very concavities that AO darkens, so an effect that fixes one term alone can
-//! make the image worse. The check measures the image error directly, per vertex and light,
-//! for the rig of [`super::RIG_AMBIENT`] + one directional light of [`super::RIG_LIGHT`] at
-//! a time from each of the fixed light directions, over the (vertex, light) pairs the light
-//! reaches (the preview's "lit pixels"), each vertex weighted by its area share:
+//! make the image worse. The check measures the image error directly, per vertex and image,
+//! under the [`Rig`] asked for: its ambient `a` and its lights, the key `l` turned over each
+//! of the fixed light directions ([`Rig::orbit`]), over the (vertex, image) pairs the lights
+//! reach (the preview's "lit pixels"; every vertex once for a rig without lights), each
+//! vertex weighted by its area share:
 //!
 //! `err_j = a (K - AO) + l ((G - 1) D_j - E_j)`, with `K = k A_A(C)` (or 1 without ambient
-//! attenuation), `G = G_D(C)` (or 1), `D_j`, `E_j` the direct and one-bounce light; summed
-//! over `j` through the [`LightMoments`] in closed form. Without a traced AO (ambient
-//! attenuation not requested) the ambient term is taken as exact (`AO = K = 1`). The gain's
+//! attenuation), `G = G_D(C)` (or 1), `D_j`, `E_j` the direct and one-bounce light of image
+//! `j` in units of the key light, `AO` the ambient reference (with the sky's bounce for a
+//! rig whose dome bounces); summed over `j` through the [`LightMoments`] in closed form.
+//! Without a traced AO (ambient attenuation not requested) the ambient term is taken as
+//! exact (`AO = K = 1`). The gain's
 //! amplitude `alpha` is fitted to this error ([`image_alpha`]); `k`, `lambda`, `gamma`,
 //! `mu`, `sigma` are the per-term fits'.
 
 use super::inscatter::LightMoments;
-use super::{RIG_AMBIENT, RIG_LIGHT};
+use super::rig::Rig;
 use crate::shading::effects::{Effect, EffectSet};
 
 /// One vertex's shading factors and references.
@@ -84,26 +87,28 @@ impl ShadingCheck {
     }
 }
 
-/// Sum over the lights of `err_j^2` for one vertex, with ambient factor `k_a` and gain `g`.
-fn squared_error(p: &CheckPoint, k_a: f64, g: f64) -> f64 {
+/// Sum over the images of `err_j^2` for one vertex, with ambient factor `k_a` and gain `g`.
+fn squared_error(p: &CheckPoint, k_a: f64, g: f64, rig: Rig) -> f64 {
+    let (ambient, light) = (rig.ambient(), rig.key());
     let m = &p.moments;
-    let a = RIG_AMBIENT * (k_a - p.ao);
+    let a = ambient * (k_a - p.ao);
     let b = g - 1.0;
     let diffuse = b * b * m.dd - 2.0 * b * m.de + m.ee;
-    m.lights * a * a + 2.0 * a * RIG_LIGHT * (b * m.d - m.e) + RIG_LIGHT * RIG_LIGHT * diffuse
+    m.lights * a * a + 2.0 * a * light * (b * m.d - m.e) + light * light * diffuse
 }
 
 /// Image RMS of `points` with ambient factor `ambient(p)` and gain `gain(p)`:
 /// `sqrt(sum_v w_v sum_j err_j^2 / sum_v w_v n_v)` (0 when no light reaches any point).
 fn rms(
     points: &[CheckPoint],
+    rig: Rig,
     ambient: impl Fn(&CheckPoint) -> f64,
     gain: impl Fn(&CheckPoint) -> f64,
 ) -> f64 {
     let (mut se, mut n) = (0.0, 0.0);
     for p in points {
         n += p.weight * p.moments.lights;
-        se += p.weight * squared_error(p, ambient(p), gain(p));
+        se += p.weight * squared_error(p, ambient(p), gain(p), rig);
     }
     if n > 0.0 {
         (se.max(0.0) / n).sqrt()
@@ -114,12 +119,17 @@ fn rms(
 
 /// The [`ShadingCheck`] of `points` (`ambient` = `k A_A(C)` as fitted to AO, `gain` =
 /// `G_D(C)` at alpha 1) with the gain's amplitude of each combination fitted to the image
-/// ([`image_alpha`]), and those amplitudes: `[gain alone, both]`. Cost: O(points).
-pub fn shading_check(points: &[CheckPoint]) -> (ShadingCheck, [f64; 2]) {
-    let alpha = [image_alpha(points, false), image_alpha(points, true)];
+/// ([`image_alpha`]), and those amplitudes: `[gain alone, both]`, under `rig`. Cost:
+/// O(points).
+pub fn shading_check(points: &[CheckPoint], rig: Rig) -> (ShadingCheck, [f64; 2]) {
+    let alpha = [
+        image_alpha(points, false, rig),
+        image_alpha(points, true, rig),
+    ];
     let with = |alpha: f64, ambient: bool| {
         rms(
             points,
+            rig,
             move |p| if ambient { p.ambient } else { 1.0 },
             move |p| 1.0 + alpha * (p.gain - 1.0),
         )
@@ -141,8 +151,8 @@ pub fn shading_check(points: &[CheckPoint]) -> (ShadingCheck, [f64; 2]) {
 /// Why alpha and not the gain's own fit: the image error adds the two terms' errors, so the
 /// best amplitude depends on what the ambient term leaves; `k`, `lambda`, `gamma` stay
 /// the AO fit's, so `k A_A` keeps its guarantee against AO.
-pub fn image_alpha(points: &[CheckPoint], with_ambient: bool) -> f64 {
-    let (a, l) = (RIG_AMBIENT, RIG_LIGHT);
+pub fn image_alpha(points: &[CheckPoint], with_ambient: bool, rig: Rig) -> f64 {
+    let (a, l) = (rig.ambient(), rig.key());
     let (mut mm, mut y) = (0.0, 0.0);
     for p in points {
         let (w, m) = (p.weight, &p.moments);
@@ -194,23 +204,26 @@ mod tests {
             .iter()
             .zip(&e)
             .map(|(&d, &e)| {
-                let err = RIG_AMBIENT * (0.93 - 0.9) + RIG_LIGHT * (0.07 * d - e);
+                let err = 0.25 * (0.93 - 0.9) + 0.55 * (0.07 * d - e);
                 err * err
             })
             .sum();
-        assert!((squared_error(&p, 0.93, 1.07) - direct).abs() < 1e-15);
-        assert!((rms(&[p], |p| p.ambient, |p| p.gain) - (direct / 3.0).sqrt()).abs() < 1e-15);
+        assert!((squared_error(&p, 0.93, 1.07, Rig::SunSky) - direct).abs() < 1e-15);
+        assert!(
+            (rms(&[p], Rig::SunSky, |p| p.ambient, |p| p.gain) - (direct / 3.0).sqrt()).abs()
+                < 1e-15
+        );
         // Errors of the two terms cancel in the standard model here (too bright ambient,
         // missing bounce): the image error sees it, the separate fits cannot.
         let cancel = CheckPoint {
             ambient: 0.9,
             ao: 0.9,
             gain: 1.0,
-            moments: point(&[0.5], &[0.1 * RIG_AMBIENT / RIG_LIGHT]),
+            moments: point(&[0.5], &[0.1 * 0.25 / 0.55]),
             weight: 1.0,
         };
-        assert!(rms(&[cancel], |_| 1.0, |_| 1.0) < 1e-15);
-        assert!(rms(&[cancel], |p| p.ambient, |_| 1.0) > 0.02);
+        assert!(rms(&[cancel], Rig::SunSky, |_| 1.0, |_| 1.0) < 1e-15);
+        assert!(rms(&[cancel], Rig::SunSky, |p| p.ambient, |_| 1.0) > 0.02);
         let c = ShadingCheck {
             standard: 1.0,
             ambient: 0.5,
@@ -231,7 +244,7 @@ mod tests {
             ..c
         };
         assert_eq!(tie.choose(EffectSet::ALL), a);
-        assert_eq!(shading_check(&[]).0.standard, 0.0);
+        assert_eq!(shading_check(&[], Rig::SunSky).0.standard, 0.0);
     }
 
     #[test]
@@ -254,7 +267,7 @@ mod tests {
                 }
             })
             .collect();
-        let (c, a) = shading_check(&points);
+        let (c, a) = shading_check(&points, Rig::SunSky);
         assert!((a[1] - alpha).abs() < 1e-9, "{a:?}");
         assert!(c.both < 1e-9 && c.standard > 0.01, "{c:?}");
         assert!(c.both <= c.ambient && c.both <= c.gain);

@@ -14,33 +14,60 @@
 //! ambient occlusion (open when the nearest hit is beyond the AO distance) when it is asked
 //! for too, with exactly the values [`super::ao::ambient_occlusion`] returns.
 
+use super::rig::LightSet;
 use super::sampling::hemisphere_pass;
 use super::{RayOptions, Surface};
 use crate::mesh::CHUNK;
 use rayon::prelude::*;
 
-/// Direct irradiance per vertex and light: `D_j(p) = max(n . L_j, 0) * V(p + eps n, L_j)`.
+/// Direct irradiance per vertex and light: `D_j(p) = max(n . L_j, 0) * V(p + eps n, L_j)`,
+/// for unit lights; the lights come in groups of `weights.len()` (one image each, see
+/// [`LightSet`]) and an image's direct light is `sum_k weights[k] D_k` ([`Self::image`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct DirectLight {
     /// Number of lights.
     pub lights: usize,
     /// `per_light[v * lights + j]`; 0 for a vertex without a normal.
     pub per_light: Vec<f32>,
+    /// Each light of a group's irradiance relative to the key.
+    pub weights: Vec<f64>,
 }
 
 impl DirectLight {
-    /// `sum_j D_j(v)`.
+    /// Lights per image.
+    fn group(&self) -> usize {
+        self.weights.len().max(1)
+    }
+
+    /// Number of images.
+    pub fn images(&self) -> usize {
+        self.lights / self.group()
+    }
+
+    /// Image `i`'s direct light from the row of one vertex (`lights` values).
+    fn image(&self, row: &[f32], i: usize) -> f64 {
+        let g = self.group();
+        let lights = &row[i * g..i * g + g];
+        lights
+            .iter()
+            .zip(&self.weights)
+            .map(|(&d, &w)| w * d as f64)
+            .sum()
+    }
+
+    /// `sum_i D_i(v)` over the images.
     pub fn total(&self) -> Vec<f64> {
         self.per_light
             .chunks(self.lights.max(1))
-            .map(|c| c.iter().map(|&x| x as f64).sum())
+            .map(|c| (0..self.images()).map(|i| self.image(c, i)).sum())
             .collect()
     }
 }
 
-/// [`DirectLight`] of every vertex for `lights` (unit vectors towards the lights).
+/// [`DirectLight`] of every vertex for the lights of `set`.
 /// Cost: one any-hit shadow ray per vertex and light facing it; `4 * lights` bytes per vertex.
-pub fn direct_light(s: &Surface, lights: &[[f64; 3]]) -> DirectLight {
+pub fn direct_light(s: &Surface, set: &LightSet) -> DirectLight {
+    let lights = &set.directions;
     let nl = lights.len();
     let mut out = vec![0.0f32; s.positions.len() * nl];
     let eps = s.ray_offset();
@@ -65,7 +92,41 @@ pub fn direct_light(s: &Surface, lights: &[[f64; 3]]) -> DirectLight {
     DirectLight {
         lights: nl,
         per_light: out,
+        weights: set.weights.clone(),
     }
+}
+
+/// The reference of a sky dome's ambient term per vertex in `mask` (all when empty), in
+/// units of the unoccluded dome: its visibility (the AO of `o`) plus the dome's light bounced
+/// once off the surface, `(1 / N) sum_k [open_k + rho [front hit_k] AO(q_k)]`: a direction
+/// open within the AO distance sees the sky, one blocked by a front face within it sees that
+/// point lit by its own open sky (`ao`: the AO of every vertex, interpolated). At most 1.
+/// Vertices outside the mask or without a normal get 1. Deterministic; the same directions
+/// as the AO of the same seed. Cost: `rays` closest-hit queries of length `d` per vertex.
+pub fn sky_with_bounce(s: &Surface, o: &RayOptions, mask: &[bool], ao: &[f64]) -> Vec<f64> {
+    let d_ao = (o.ao_distance * s.diagonal) as f32;
+    hemisphere_pass(s, o, mask, 1.0, |_, org, dirs| {
+        let (mut open, mut bounce) = (0usize, 0.0);
+        for dir in dirs {
+            let Some(h) = s.bvh.closest(org, *dir, 0.0, d_ao) else {
+                open += 1;
+                continue;
+            };
+            let t = s.triangles[h.triangle as usize];
+            let (u, w) = (h.u as f64, h.v as f64);
+            let bary = [1.0 - u - w, u, w];
+            let facing: f64 = (0..3)
+                .map(|a| {
+                    let n: f64 = (0..3).map(|i| bary[i] * s.normals[t[i] as usize][a]).sum();
+                    n * dir[a] as f64
+                })
+                .sum();
+            if facing < 0.0 {
+                bounce += (0..3).map(|i| bary[i] * ao[t[i] as usize]).sum::<f64>();
+            }
+        }
+        ((open as f64 + o.albedo * bounce) / o.rays as f64).min(1.0)
+    })
 }
 
 /// What [`inscattering`] returns, per vertex.
@@ -121,10 +182,13 @@ pub fn inscattering(
     let d_ao = (o.ao_distance * s.diagonal) as f32;
     let skip = (0.0, 1.0, LightMoments::default());
     let per_vertex = hemisphere_pass(s, o, mask, skip, |v, org, dirs| {
-        let on: Vec<usize> = (0..direct.lights)
-            .filter(|&j| !lit_only || dl[v * nl + j] > 0.0)
+        let own = &dl[v * nl..v * nl + direct.lights];
+        let on: Vec<usize> = (0..direct.images())
+            .filter(|&j| !lit_only || direct.image(own, j) > 0.0)
             .collect();
         let mut per_light = vec![0.0f64; on.len()];
+        // One hit corner's direct light per counted image.
+        let mut images = vec![0.0f64; on.len()];
         let (mut sum, mut open) = (0.0, 0usize);
         for dir in dirs {
             match s.bvh.closest(org, *dir, 0.0, f32::INFINITY) {
@@ -143,9 +207,12 @@ pub fn inscattering(
                     if facing < 0.0 {
                         for i in 0..3 {
                             let row = &dl[t[i] as usize * nl..t[i] as usize * nl + nl];
-                            sum += bary[i] * on.iter().map(|&j| row[j] as f64).sum::<f64>();
-                            for (e, &j) in per_light.iter_mut().zip(&on) {
-                                *e += bary[i] * row[j] as f64;
+                            for (x, &j) in images.iter_mut().zip(&on) {
+                                *x = direct.image(row, j);
+                            }
+                            sum += bary[i] * images.iter().sum::<f64>();
+                            for (e, d) in per_light.iter_mut().zip(&images) {
+                                *e += bary[i] * d;
                             }
                         }
                     }
@@ -159,7 +226,7 @@ pub fn inscattering(
             ..LightMoments::default()
         };
         for (&e, &j) in per_light.iter().zip(&on) {
-            let (d, e) = (dl[v * nl + j] as f64, o.albedo * e / o.rays as f64);
+            let (d, e) = (direct.image(own, j), o.albedo * e / o.rays as f64);
             m.d += d;
             m.dd += d * d;
             m.de += d * e;

@@ -8,6 +8,7 @@
 //! - [`fit`]: weighted least-squares fits of `k * A_A` to AO and of `G_D` to the gain.
 //! - [`source`]: a glTF document's meshes as welded surfaces with per-triangle materials
 //!   (the bake's weld).
+//! - [`rig`]: the light rigs references are traced under (`--rig`).
 //! - [`check`]: whether a fitted effect brings the shaded image closer to the reference.
 //! - [`calibrate`]: per material, the curvature scale and the model's parameters; the
 //!   `calibration` record.
@@ -24,6 +25,7 @@ pub mod calibrate;
 pub mod check;
 pub mod fit;
 pub mod inscatter;
+pub mod rig;
 pub mod sampling;
 pub mod source;
 
@@ -44,12 +46,6 @@ pub const DEFAULT_RAYS: usize = 128;
 pub const DEFAULT_ALBEDO: f64 = 0.8;
 /// Default seed of the per-vertex sample streams.
 pub const DEFAULT_SEED: u64 = 1;
-/// Ambient intensity of the light rig the shading check and the preview use (times the base
-/// colour, linear).
-pub const RIG_AMBIENT: f64 = 0.25;
-/// Directional light intensity of that rig (nothing clips: 0.25 + 0.55 x the largest gain
-/// stays below 1 for gains up to 1.36).
-pub const RIG_LIGHT: f64 = 0.55;
 /// Curvature radii the calibration tries, in units of the diagonal (the range where
 /// curvature measured best against AO on scanned, sculpted and CAD meshes).
 pub const CURVATURE_RADII: [f64; 4] = [0.005, 0.01, 0.02, 0.04];

@@ -15,7 +15,8 @@ pub mod render;
 use crate::curvature::{self, Normalize, Options};
 use crate::gltf::{materials, Document};
 use crate::lighting::calibrate::{self, calibrated_radius, CalibrateOptions, Request};
-use crate::lighting::inscatter::{direct_light, inscattering};
+use crate::lighting::inscatter::{direct_light, inscattering, sky_with_bounce};
+use crate::lighting::rig::{LightSet, Rig};
 use crate::lighting::source::{base_color, mesh_sources};
 use crate::lighting::{ao::ambient_occlusion, curvature_options, RayOptions, Surface};
 use crate::shading::effects::{lighting_scale, Effect, EffectSet, Effects, EXTRAS_KEY};
@@ -57,6 +58,8 @@ pub struct PreviewOptions {
     pub rays: RayOptions,
     /// The bake's weld tolerance (mesh units).
     pub weld_tolerance: f64,
+    /// The light rig the figure is lit by (and `auto` calibrates under).
+    pub rig: Rig,
 }
 
 /// The default light in view space (right, up, towards the camera).
@@ -86,6 +89,8 @@ pub fn preview(doc: &mut Document, o: &PreviewOptions) -> Result<(Figure, Timing
     }
     o.rays.validate()?;
     let mut tm = Timings::default();
+    // Primitives without a material get the bake's added one (the look is the same).
+    materials::add_default(&mut doc.json)?;
     let sources = mesh_sources(doc, o.weld_tolerance)?;
     let Some(src) = sources.into_iter().find(|s| s.mesh == o.mesh) else {
         bail!(
@@ -199,16 +204,8 @@ pub fn preview(doc: &mut Document, o: &PreviewOptions) -> Result<(Figure, Timing
     } else {
         Vec::new()
     };
-    let (ao, indirect) = if any_g {
-        // The bounce reads the direct light at every hit point: all vertices.
-        let direct = direct_light(&surface, &[light]);
-        let ins = inscattering(&surface, &o.rays, &seen, &direct, any_ao, false);
-        (ins.ao, ins.indirect)
-    } else if any_ao {
-        (ambient_occlusion(&surface, &o.rays, &seen), Vec::new())
-    } else {
-        (Vec::new(), Vec::new())
-    };
+    let lights = o.rig.around(light, cam.forward.map(|x| -x));
+    let (ao, indirect) = references(&surface, o, &seen, &lights, any_ao, any_g);
     tm.trace = clock.elapsed().as_secs_f64();
     let clock = Instant::now();
     let fig = render::render(
@@ -219,13 +216,43 @@ pub fn preview(doc: &mut Document, o: &PreviewOptions) -> Result<(Figure, Timing
             fields: &fields,
             ao: &ao,
             indirect: &indirect,
-            light,
+            rig: o.rig,
+            lights: &lights,
         },
         &cam,
         o.size,
     );
     tm.render = clock.elapsed().as_secs_f64();
     Ok((fig, tm))
+}
+
+/// The references at the vertices `seen`: the ambient one (AO, with the sky's bounce under a
+/// rig whose dome bounces) with `any_ao`, and the lights' bounce with `any_g` (zeros under a
+/// rig without lights).
+fn references(
+    surface: &Surface,
+    o: &PreviewOptions,
+    seen: &[bool],
+    lights: &LightSet,
+    any_ao: bool,
+    any_g: bool,
+) -> (Vec<f64>, Vec<f64>) {
+    let (mut ao, indirect) = if any_g && o.rig.has_lights() {
+        // The bounce reads the direct light at every hit point: all vertices.
+        let direct = direct_light(surface, lights);
+        let ins = inscattering(surface, &o.rays, seen, &direct, any_ao, false);
+        (ins.ao, ins.indirect)
+    } else if any_ao && !o.rig.spec().ambient.bounce {
+        (ambient_occlusion(surface, &o.rays, seen), Vec::new())
+    } else {
+        (Vec::new(), vec![0.0; surface.vertex_count()])
+    };
+    if any_ao && o.rig.spec().ambient.bounce {
+        // The sky's bounce reads the AO at every hit point: all vertices.
+        let all = ambient_occlusion(surface, &o.rays, &[]);
+        ao = sky_with_bounce(surface, &o.rays, seen, &all);
+    }
+    (ao, indirect)
 }
 
 /// Writes the effects `o.effects` asks for into the materials of `used`.
@@ -253,7 +280,7 @@ fn resolve_effects(
             if mats.is_empty() {
                 bail!("the mesh's primitives have no material to calibrate");
             }
-            let both = Effects::from_list("diffuse-gain,ambient-attenuation")?;
+            let both = calibrate::auto_effects(o.rig);
             let req: Vec<Request> = mats
                 .iter()
                 .map(|&material| Request {
@@ -264,6 +291,7 @@ fn resolve_effects(
             let co = CalibrateOptions {
                 rays: o.rays,
                 weld_tolerance: o.weld_tolerance,
+                rig: o.rig,
                 ..CalibrateOptions::default()
             };
             let out = calibrate::calibrate_sources(std::slice::from_ref(src), &req, &co)?;

@@ -7,21 +7,20 @@
 //! one bounce); bottom strip: the `G_D` colour scale, `|standard - reference| x 4`,
 //! `|modulated - reference| x 4`, `(modulated - standard) x 4` (signed: green = 0).
 //!
-//! Lighting: `ambient = AMBIENT * base`, `diffuse = DIFFUSE * base`, no specular; with the
-//! ambient scale `k` of a calibration folded into the ambient colour.
+//! Lighting: the [`Rig`]'s, `ambient = rig ambient * base`, each light's `diffuse = its
+//! intensity * base`, no specular; with the ambient scale `k` of a calibration folded into
+//! the ambient colour. The model's image sums `shade` over the lights (the ambient term
+//! once).
 
 use super::camera::Camera;
 use super::image::{byte, false_colour, srgb, Image};
 use crate::lighting::bvh::Hit;
+use crate::lighting::rig::{LightSet, Rig};
 use crate::lighting::Surface;
 use crate::shading::effects::{Effect, EffectSet, Effects};
 use crate::shading::model::{curv_from_baked, diffuse_gain, shade, standard};
 use rayon::prelude::*;
 
-/// Ambient intensity (times the base colour): the calibration's shading-check rig.
-pub const AMBIENT: f64 = crate::lighting::RIG_AMBIENT;
-/// Directional light intensity (times the base colour): the same rig.
-pub const DIFFUSE: f64 = crate::lighting::RIG_LIGHT;
 /// Background (display value).
 const BACKGROUND: [u8; 3] = [38, 38, 42];
 /// Rows per parallel work item (fixed: results do not depend on the thread count).
@@ -55,12 +54,16 @@ pub struct Inputs<'a> {
     pub materials: &'a [MaterialShading],
     /// Baked-style curvature `H` per vertex, one field per curvature option set.
     pub fields: &'a [Vec<f64>],
-    /// Reference AO per vertex (used for materials with ambient attenuation).
+    /// Reference ambient per vertex, in units of the unoccluded dome: AO, plus the sky's
+    /// bounce under a rig whose dome bounces (materials with ambient attenuation).
     pub ao: &'a [f64],
-    /// Reference one-bounce irradiance per vertex for `light` (materials with diffuse gain).
+    /// Reference one-bounce irradiance per vertex of all `lights`, in units of the key
+    /// (materials with diffuse gain).
     pub indirect: &'a [f64],
-    /// Unit direction towards the light.
-    pub light: [f64; 3],
+    /// The rig.
+    pub rig: Rig,
+    /// Its lights: unit directions (the key first) and intensities relative to the key.
+    pub lights: &'a LightSet,
 }
 
 /// The rendered figure and how close each model image is to the reference.
@@ -137,18 +140,44 @@ fn pixel(inp: &Inputs, cam: &Camera, x: usize, y: usize, size: usize) -> Px {
     }
     let m = &inp.materials[inp.triangle_material[h.triangle as usize]];
     let c = curv_from_baked(interp(&inp.fields[m.field], t, b), m.scale);
-    let l = inp.light;
-    let ndl = crate::mesh::dot(n, l).max(0.0);
     let p: [f64; 3] = std::array::from_fn(|k| cam.eye[k] + h.t as f64 * d[k]);
     let org: [f64; 3] = std::array::from_fn(|k| p[k] + s.ray_offset() * n[k]);
-    let visible = ndl > 0.0
-        && !s
-            .bvh
-            .occluded(s.bvh.local(org), l.map(|v| v as f32), 0.0, f32::INFINITY);
-    let amb = m.base.map(|v| v * AMBIENT);
-    let dif = m.base.map(|v| v * DIFFUSE);
-    let std = standard(n, l, amb, dif, [0.0; 3]);
-    let modu = shade(c, n, l, amb.map(|v| v * m.k), dif, [0.0; 3], &m.effects);
+    let amb = m.base.map(|v| v * inp.rig.ambient());
+    // The ambient term once (with the first light, or none), then each light's diffuse.
+    let (mut std, mut modu) = ([0.0; 3], [0.0; 3]);
+    let (mut direct, mut visible) = (0.0, !inp.rig.has_lights());
+    let add = |acc: &mut [f64; 3], x: [f64; 3]| (0..3).for_each(|k| acc[k] += x[k]);
+    // A rig without lights: the ambient term with a light of intensity 0.
+    let dark = [([0.0, 1.0, 0.0], 0.0)];
+    let lights: Vec<([f64; 3], f64)> = match inp.lights.directions.is_empty() {
+        true => dark.to_vec(),
+        false => inp
+            .lights
+            .directions
+            .iter()
+            .copied()
+            .zip(inp.lights.weights.iter().copied())
+            .collect(),
+    };
+    for (i, &(l, w)) in lights.iter().enumerate() {
+        let (a, k) = if i == 0 { (amb, m.k) } else { ([0.0; 3], 1.0) };
+        let dif = m.base.map(|v| v * inp.rig.key() * w);
+        add(&mut std, standard(n, l, a, dif, [0.0; 3]));
+        add(
+            &mut modu,
+            shade(c, n, l, a.map(|v| v * k), dif, [0.0; 3], &m.effects),
+        );
+        let ndl = crate::mesh::dot(n, l).max(0.0);
+        let lit = ndl > 0.0
+            && w > 0.0
+            && !s
+                .bvh
+                .occluded(s.bvh.local(org), l.map(|v| v as f32), 0.0, f32::INFINITY);
+        if lit {
+            visible = true;
+            direct += w * ndl;
+        }
+    }
     let ao = if m.reference.contains(Effect::AmbientAttenuation) {
         interp(inp.ao, t, b)
     } else {
@@ -159,8 +188,8 @@ fn pixel(inp: &Inputs, cam: &Camera, x: usize, y: usize, size: usize) -> Px {
     } else {
         0.0
     };
-    let direct = if visible { ndl } else { 0.0 };
-    let refr: [f64; 3] = std::array::from_fn(|k| amb[k] * ao + dif[k] * (direct + bounce));
+    let key = inp.rig.key();
+    let refr: [f64; 3] = std::array::from_fn(|k| amb[k] * ao + m.base[k] * key * (direct + bounce));
     let gd = m
         .effects
         .diffuse_gain

@@ -140,6 +140,7 @@ fn main() {
                 effects: EffectsSource::Profile(profile.clone()),
                 rays: o.rays,
                 weld_tolerance: 0.0,
+                rig: o.rig,
             };
             let t = Instant::now();
             let (fig, tm) = preview::preview(&mut d, &po).unwrap();

@@ -151,6 +151,8 @@ pub fn settings(f: &Flags) -> Result<BakeSettings> {
         effects: f.effects.as_deref().map(effects_choice).transpose()?,
         materials: f.materials.clone(),
         profile: f.profile.clone(),
+        rig: d.rig,
+        albedo: d.albedo,
         max_memory,
     })
 }
@@ -307,6 +309,7 @@ pub fn calibrate(input: &Path, output: &Path, c: &CalibrateFlags) -> Result<Valu
                 c.radii.clone()
             },
             weld_tolerance: c.weld_tolerance.unwrap_or(d.weld_tolerance),
+            rig: d.rig,
         },
         allow_external_uris: c.allow_external_uris,
         max_memory: None,
