@@ -451,3 +451,164 @@ fn preview_traces_only_the_vertices_in_view_and_renders_the_same_pixels() {
         .filter(|&v| !seen[v])
         .all(|v| part.ao[v] == 1.0 && part.indirect[v] == 0.0));
 }
+
+#[test]
+fn the_sky_reference_is_visibility_plus_its_bounce() {
+    use curvbake::lighting::inscatter::sky_with_bounce;
+    // Albedo 0: exactly the AO (the same directions; a hit within the AO distance blocks).
+    let b = Surface::new(bowl(48)).unwrap();
+    let o = rays(256, 1.0 / 3.0);
+    let ao = ambient_occlusion(&b, &o, &[]);
+    let black = RayOptions { albedo: 0.0, ..o };
+    assert_eq!(sky_with_bounce(&b, &black, &[], &ao), ao);
+    // The bowl's walls are lit by the sky and light its bottom: more than AO, never above 1.
+    // Bottom: AO 0.75 (closed form above); the walls it sees within the distance have AO of
+    // at least 0.5, so the bounce adds at least 0.8 * 0.5 * 0.25 = 0.1 (0.03 MC tolerance).
+    let sky = sky_with_bounce(&b, &o, &[], &ao);
+    assert!(sky.iter().zip(&ao).all(|(s, a)| s >= a && *s <= 1.0));
+    assert!(sky[0] - ao[0] > 0.1 - 0.03, "{} {}", sky[0], ao[0]);
+    // Convex: nothing to bounce off.
+    let s = Surface::new(icosphere(2, 1.0).mesh).unwrap();
+    let ao = ambient_occlusion(&s, &o, &[]);
+    assert!(sky_with_bounce(&s, &o, &[], &ao).iter().all(|&x| x == 1.0));
+}
+
+#[test]
+fn every_rig_calibrates_without_making_the_image_worse_and_says_so() {
+    let doc = curvbake::load::load_input(&root("fixtures/real-meshes/suzanne.obj"), false).unwrap();
+    for rig in Rig::ALL {
+        let o = CalibrateOptions {
+            rays: rays(32, 0.05),
+            rig,
+            ..CalibrateOptions::default()
+        };
+        let req = calibrate::requests(&doc.json, &[], calibrate::auto_effects(rig)).unwrap();
+        let out = calibrate::calibrate(&doc, &req, &o).unwrap();
+        let m = &out.materials[0];
+        let c = m.check.expect("auto is always checked");
+        assert!(c.rms(m.effects.set()) <= c.standard, "{rig}: {c:?}");
+        // The diffuse gain needs a light; the ambient reference differs by rig.
+        assert_eq!(m.fitted.diffuse_gain.is_some(), rig.has_lights(), "{rig}");
+        let j = m.to_json();
+        let cal = &j["calibration"];
+        assert_eq!(cal.get("rig").is_some(), rig != Rig::SunSky, "{rig}");
+        if rig != Rig::SunSky {
+            assert_eq!(cal["rig"]["name"], json!(rig.to_string()));
+        }
+        let p = calibrate::profile_json(&out, &doc.json);
+        assert_eq!(p.get("rig").is_some(), rig != Rig::SunSky, "{rig}");
+        assert!(cal["shading_check"]["rig"]
+            .as_str()
+            .unwrap()
+            .contains(&rig.ambient().to_string()));
+    }
+    // The gain under a rig without light is refused with the reason.
+    let req =
+        calibrate::requests(&doc.json, &[], Effects::from_list("diffuse-gain").unwrap()).unwrap();
+    let o = CalibrateOptions {
+        rig: Rig::Overcast,
+        ..CalibrateOptions::default()
+    };
+    let e = calibrate::calibrate(&doc, &req, &o)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("overcast rig has no directional light"), "{e}");
+}
+
+#[test]
+fn effects_on_an_asset_without_materials_go_on_an_added_material_that_validates() {
+    let dir = temp_dir("lighting-no-material");
+    let input = root("fixtures/generated/welded_sphere.glb");
+    let before = std::fs::read(&input).unwrap();
+    let out = dir.join("sphere.glb");
+    let prof = dir.join("sphere.json");
+    let run = |args: &[&str]| {
+        let o = curvbake(args, &[]);
+        assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+    };
+    let (i, o, p) = (
+        input.to_str().unwrap(),
+        out.to_str().unwrap(),
+        prof.to_str().unwrap(),
+    );
+    run(&["bake", i, "-o", o, "--effects", "auto", "-q"]);
+    run(&["calibrate", i, "-o", p, "-q"]);
+    assert_eq!(
+        std::fs::read(&input).unwrap(),
+        before,
+        "the input is unchanged"
+    );
+    let doc = curvbake::load::load_input(&out, false).unwrap();
+    let mats = doc.json["materials"].as_array().unwrap();
+    assert_eq!(mats.len(), 1);
+    assert_eq!(mats[0]["name"], json!("curvbake default material"));
+    assert!(mats[0]["extras"]["curvbake_added"].is_string());
+    assert_eq!(doc.json["meshes"][0]["primitives"][0]["material"], json!(0));
+    // The same material and parameters through the profile (keyed by the added name).
+    let profile: Value = serde_json::from_slice(&std::fs::read(&prof).unwrap()).unwrap();
+    assert_eq!(
+        profile["materials"]["curvbake default material"],
+        mats[0]["extras"]["curvature_lighting"]
+    );
+    let out2 = dir.join("sphere2.glb");
+    run(&[
+        "bake",
+        i,
+        "-o",
+        out2.to_str().unwrap(),
+        "--profile",
+        p,
+        "-q",
+    ]);
+    assert_eq!(std::fs::read(&out2).unwrap(), std::fs::read(&out).unwrap());
+    // Default parameters too, and the preview renders it.
+    let out3 = dir.join("sphere3.glb");
+    run(&[
+        "bake",
+        i,
+        "-o",
+        out3.to_str().unwrap(),
+        "--effects",
+        "diffuse-gain",
+        "-q",
+    ]);
+    run(&[
+        "preview",
+        i,
+        "-o",
+        dir.join("s.png").to_str().unwrap(),
+        "--size",
+        "32",
+        "--rays",
+        "8",
+        "-q",
+    ]);
+    // Khronos glTF-Validator finds no error in the outputs that the input does not have.
+    let node_dir = root("tests/node");
+    if !node_dir.join("node_modules/gltf-validator").exists() {
+        assert!(
+            std::env::var("CURVBAKE_REQUIRE_ALL").as_deref() != Ok("1"),
+            "tests/node/node_modules/gltf-validator is missing (CURVBAKE_REQUIRE_ALL=1)"
+        );
+        return;
+    }
+    let pairs: Vec<Value> = [&out, &out3]
+        .iter()
+        .map(|f| json!({"input": i, "output": f.to_str().unwrap()}))
+        .collect();
+    let list = dir.join("pairs.json");
+    std::fs::write(&list, serde_json::to_vec(&pairs).unwrap()).unwrap();
+    let v = std::process::Command::new("node")
+        .arg(node_dir.join("validate-pairs.mjs"))
+        .arg(&list)
+        .current_dir(&node_dir)
+        .output()
+        .unwrap();
+    assert!(v.status.success(), "{}", String::from_utf8_lossy(&v.stderr));
+    let lines = String::from_utf8_lossy(&v.stdout).to_string();
+    assert_eq!(lines.lines().count(), 2, "{lines}");
+    for line in lines.lines() {
+        let r: Value = serde_json::from_str(line).unwrap();
+        assert_eq!(r["fresh"], json!([]), "{line}");
+    }
+}
