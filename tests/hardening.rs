@@ -17,10 +17,15 @@ fn bin() -> String {
 }
 
 /// Runs the binary with a deadline (its output drained meanwhile); `None` when it had to be
-/// killed.
+/// killed. The duration returned is the child's work: the smaller of its wall time and its CPU
+/// time (user + system, every thread), so that neither other processes on a loaded machine
+/// (wall) nor the child's own threads (CPU) inflate it; a quadratic path inflates both.
 fn run_limited(args: &[&str], limit: Duration) -> (Option<Output>, Duration) {
     use std::io::Read;
+    use std::os::unix::process::ExitStatusExt;
     let start = Instant::now();
+    // Reaped by `wait4` below (which also gives the CPU time), not by `Child::wait`.
+    #[allow(clippy::zombie_processes)]
     let mut child = Command::new(bin())
         .args(args)
         .stdin(Stdio::null())
@@ -37,18 +42,34 @@ fn run_limited(args: &[&str], limit: Duration) -> (Option<Output>, Duration) {
     };
     let out = drain(Box::new(child.stdout.take().unwrap()));
     let err = drain(Box::new(child.stderr.take().unwrap()));
-    let status = loop {
-        if let Some(st) = child.try_wait().unwrap() {
-            break Some(st);
+    let pid = child.id() as libc::pid_t;
+    let reap = |flags: libc::c_int| {
+        let (mut raw, mut usage) = (0, unsafe { std::mem::zeroed::<libc::rusage>() });
+        // SAFETY: plain out-parameters; `pid` is our own unreaped child.
+        let r = unsafe { libc::wait4(pid, &mut raw, flags, &mut usage) };
+        assert!(r >= 0, "wait4 failed");
+        let tv = |t: libc::timeval| Duration::new(t.tv_sec as u64, t.tv_usec as u32 * 1000);
+        (r == pid).then(|| {
+            (
+                std::process::ExitStatus::from_raw(raw),
+                tv(usage.ru_utime) + tv(usage.ru_stime),
+            )
+        })
+    };
+    let reaped = loop {
+        if let Some(done) = reap(libc::WNOHANG) {
+            break Some(done);
         }
         if start.elapsed() > limit {
             let _ = child.kill();
-            let _ = child.wait();
+            reap(0);
             break None;
         }
         std::thread::sleep(Duration::from_millis(5));
     };
-    let t = start.elapsed();
+    let wall = start.elapsed();
+    let t = reaped.map_or(wall, |(_, cpu)| wall.min(cpu));
+    let status = reaped.map(|(st, _)| st);
     let (stdout, stderr) = (out.join().unwrap(), err.join().unwrap());
     (
         status.map(|status| Output {
