@@ -1212,7 +1212,6 @@ fn rebakes_in_place_with_the_same_settings_give_the_bytes_of_one() {
 }
 
 #[test]
-#[ignore = "not yet: a layout that does not fit where its old bytes were is appended, and dead bytes behind live ones are not moved"]
 fn rebakes_in_place_with_alternating_settings_stay_bounded() {
     let dir = temp_dir("h3-rebake-alternating");
     let file = dir.join("f.glb");

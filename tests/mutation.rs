@@ -810,7 +810,16 @@ fn validate_sample(work: &Path) -> Option<Vec<String>> {
     for line in String::from_utf8_lossy(&o.stdout).lines() {
         let v: Value = serde_json::from_str(line).unwrap();
         if v["fresh"].as_array().is_some_and(|f| !f.is_empty()) {
-            bad.push(format!("{}: {}", v["output"], v["fresh"]));
+            // Kept with its input for reproduction, like the other failures.
+            let out = PathBuf::from(v["output"].as_str().unwrap_or_default());
+            let case = out.parent().unwrap_or(Path::new("."));
+            let keep = failure_dir().join(format!(
+                "validator-{}",
+                case.file_name().unwrap_or_default().to_string_lossy()
+            ));
+            let _ = std::fs::remove_dir_all(&keep);
+            copy_dir(case, &keep);
+            bad.push(format!("{}: {}", keep.display(), v["fresh"]));
         }
     }
     eprintln!(
@@ -819,6 +828,11 @@ fn validate_sample(work: &Path) -> Option<Vec<String>> {
         bad.len()
     );
     Some(bad)
+}
+
+/// Where failing cases are kept for reproduction.
+fn failure_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("mutation-failures")
 }
 
 /// Outcome counters: [bake ok, bake refused, inspect ok, inspect refused].
@@ -908,6 +922,7 @@ fn one_case(i: usize, seed0: u64, seeds: &[Seed], work: &Path) -> Option<String>
                         // Kept (with its input) for the glTF-Validator pass at the end.
                         let keep = work.join("validate").join(format!("case-{i}"));
                         copy_dir(&dir, &keep);
+                        std::fs::write(keep.join("command.txt"), args.join(" ")).unwrap();
                         VALIDATE
                             .lock()
                             .unwrap()
@@ -942,9 +957,7 @@ fn one_case(i: usize, seed0: u64, seeds: &[Seed], work: &Path) -> Option<String>
         return None;
     }
     // Keep the case for reproduction.
-    let keep = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
-        .join("mutation-failures")
-        .join(format!("case-{i}"));
+    let keep = failure_dir().join(format!("case-{i}"));
     let _ = std::fs::remove_dir_all(&keep);
     std::fs::create_dir_all(&keep).unwrap();
     for (n, b) in &files {

@@ -55,6 +55,9 @@ pub(super) struct BakeState {
     pub budget: usize,
     /// Accessors an earlier bake wrote that this one may drop once nothing uses them.
     pub replaced: Vec<usize>,
+    /// Where in buffer 0 the bytes of those accessors started (the lowest offset), before
+    /// this bake rewrote any: the start of what the compaction may move.
+    pub replaced_from: Option<usize>,
 }
 
 /// Positions of every distinct POSITION accessor of a group, concatenated, with offsets.

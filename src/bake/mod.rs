@@ -156,6 +156,7 @@ pub fn bake(
         notes: Vec::new(),
         budget: crate::gltf::safety::decode_budget(buffer_bytes),
         replaced: Vec::new(),
+        replaced_from: None,
     };
     let refs = crate::gltf::refs::accessor_refs(&doc.json);
     let instances = nodes::mesh_instances(doc)?;
@@ -184,6 +185,7 @@ pub fn bake(
     }
     progress(total, total);
     drop_replaced(doc, &mut state)?;
+    compact_own_bytes(doc, &state);
 
     // Reports in selection order: skipped ones as selected, baked ones from their group.
     report.notes = state.notes;
@@ -261,6 +263,33 @@ fn drop_replaced(doc: &mut Document, state: &mut BakeState) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// Closes the gaps an earlier bake's superseded bytes leave in buffer 0 (a re-bake whose new
+/// layout did not fit where the old bytes were appends it), so re-baking again and again with
+/// changing settings keeps the file bounded. Only bytes from where the earlier bake's own
+/// accessors began are moved, and only views this bake's records name
+/// ([`crate::gltf::prune::compact_own_tail`]).
+fn compact_own_bytes(doc: &mut Document, state: &BakeState) {
+    let Some(from) = state.replaced_from else {
+        return;
+    };
+    let mut own: Vec<usize> = Vec::new();
+    for r in state.reports.iter().flatten() {
+        if let Some(rec) = BakeRecord::read_valid(prim_json(doc, r.mesh, r.primitive)) {
+            let views = rec.accessors().into_iter().filter_map(|a| {
+                doc.array("accessors")
+                    .get(a)?
+                    .get("bufferView")?
+                    .as_u64()
+                    .map(|v| v as usize)
+            });
+            own.extend(views);
+        }
+    }
+    own.sort_unstable();
+    own.dedup();
+    crate::gltf::prune::compact_own_tail(doc, from, &own);
 }
 
 /// A primitive in file order: skipped (with its report) or selected (index into the

@@ -154,6 +154,10 @@ fn previous_bakes(doc: &Document, ctx: &GroupCtx, state: &mut BakeState) -> Vec<
                     .collect()
             });
             state.replaced.extend(owned.iter().map(|e| e.accessor));
+            let starts = owned.iter().filter_map(|e| {
+                crate::gltf::prune::accessor_bytes_in_buffer0(doc, e.accessor).map(|r| r.0)
+            });
+            state.replaced_from = starts.chain(state.replaced_from).min();
             Previous {
                 record,
                 owned,

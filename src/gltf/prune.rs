@@ -3,7 +3,8 @@
 //! after a re-bake without --principal). Removal renumbers every accessor and bufferView
 //! reference, so it is done only where every reference is known: an asset using an extension
 //! outside [`RENUMBER_SAFE_EXTENSIONS`] keeps the unused objects (the caller notes it).
-//! The buffer bytes stay (buffer 0's original bytes are never moved).
+//! The buffer bytes stay (buffer 0's original bytes are never moved); [`compact_own_tail`]
+//! closes the gaps a re-bake leaves among curvbake's own bytes at the end of buffer 0.
 
 use super::fields::array;
 use super::refs::accessor_refs;
@@ -96,7 +97,7 @@ pub fn remove_unreferenced_accessors(
 }
 
 /// (start, end) of bufferView `v`'s bytes when it is a view of buffer 0.
-fn buffer0_range(doc: &Document, v: usize) -> Option<(usize, usize)> {
+pub fn buffer0_range(doc: &Document, v: usize) -> Option<(usize, usize)> {
     let w = doc.array("bufferViews").get(v)?;
     if w.get("buffer").and_then(Value::as_u64) != Some(0) {
         return None;
@@ -129,6 +130,74 @@ fn trim_dead_tail(doc: &mut Document, dead: &[(usize, usize)]) {
         doc.buffers[0].truncate(end);
         doc.json["buffers"][0]["byteLength"] = serde_json::json!(end);
     }
+}
+
+/// (start, end) in buffer 0 of accessor `a`'s bufferView, when it has one there.
+pub fn accessor_bytes_in_buffer0(doc: &Document, a: usize) -> Option<(usize, usize)> {
+    let v = doc.array("accessors").get(a)?.get("bufferView")?.as_u64()?;
+    buffer0_range(doc, v as usize)
+}
+
+/// Closes the gaps curvbake's own superseded bytes leave in buffer 0 from byte `from` on: the
+/// bufferViews there are moved down, in their order, to consecutive 4-byte-aligned offsets and
+/// the buffer ends after the last one. Done only when every view of buffer 0 that reaches past
+/// `from` starts at or after it, is one of `own` (curvbake's, from this bake's records), and
+/// overlaps no other, and no view carries an extension (which may address buffer bytes
+/// itself); otherwise nothing changes. Bytes before `from` are never moved. Returns whether
+/// anything moved. Cost: O(views log views + bytes from `from`).
+pub fn compact_own_tail(doc: &mut Document, from: usize, own: &[usize]) -> bool {
+    let Some(len) = doc.buffers.first().map(Vec::len) else {
+        return false;
+    };
+    if from % 4 != 0 || from > len {
+        return false;
+    }
+    let views = doc.array("bufferViews");
+    if views.iter().any(|v| v.get("extensions").is_some()) {
+        return false;
+    }
+    let mut moved: Vec<(usize, usize, usize)> = Vec::new(); // (start, end, view)
+    for (v, w) in views.iter().enumerate() {
+        if w.get("buffer").and_then(Value::as_u64) != Some(0) {
+            continue;
+        }
+        let Some((off, end)) = buffer0_range(doc, v) else {
+            return false; // a view of buffer 0 without a readable range: leave it all
+        };
+        if end > from {
+            if off < from || !own.contains(&v) || end > len {
+                return false;
+            }
+            moved.push((off, end, v));
+        }
+    }
+    moved.sort_unstable();
+    if moved.windows(2).any(|w| w[1].0 < w[0].1) {
+        return false;
+    }
+    let mut layout = Vec::with_capacity(moved.len());
+    let mut cursor = from;
+    for &(off, end, v) in &moved {
+        let to = (cursor + 3) & !3;
+        layout.push((off, end, v, to));
+        cursor = to + (end - off);
+    }
+    if cursor == len && layout.iter().all(|&(off, _, _, to)| off == to) {
+        return false;
+    }
+    let buf = &mut doc.buffers[0];
+    let mut tail = Vec::with_capacity(cursor - from);
+    for &(off, end, _, to) in &layout {
+        tail.resize(to - from, 0);
+        tail.extend_from_slice(&buf[off..end]);
+    }
+    buf.truncate(from);
+    buf.extend_from_slice(&tail);
+    for &(_, _, v, to) in &layout {
+        doc.json["bufferViews"][v]["byteOffset"] = json!(to);
+    }
+    doc.json["buffers"][0]["byteLength"] = json!(cursor);
+    true
 }
 
 /// `new[old]`: the index after removing `gone` (sorted), None for a removed one.

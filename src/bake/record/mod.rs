@@ -427,6 +427,17 @@ impl BakeRecord {
         }
     }
 
+    /// Every accessor this record says curvbake wrote (the values, principal, companion,
+    /// neutral COLOR_0 and morph deltas; not the user's replaced COLOR_0).
+    pub fn accessors(&self) -> Vec<usize> {
+        let mut out = vec![self.accessor];
+        out.extend(self.principal.as_ref().map(|p| p.accessor));
+        out.extend(self.companion.as_ref().map(|c| c.accessor));
+        out.extend(self.neutral_color_0);
+        out.extend(self.morph_targets.iter().flatten().map(|m| m.accessor));
+        out
+    }
+
     /// The record as JSON (keys in schema order).
     pub fn to_json(&self) -> Value {
         serde_json::to_value(self).expect("a record holds only finite numbers")
