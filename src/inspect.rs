@@ -380,7 +380,11 @@ fn record_row(m: usize, p: usize, r: &BakeRecord) -> Vec<String> {
             ),
             None => r.method.clone(),
         },
-        r.preset.clone(),
+        match &r.from {
+            // `--from`: the values (and their settings) are that file's.
+            Some(f) => format!("{} (from {} mesh {})", r.preset, f.file, f.mesh),
+            None => r.preset.clone(),
+        },
         r.normalization.mode.clone(),
         // As JSON writes it (`1.0`, not `1`).
         Value::from(r.normalization.factor).to_string(),

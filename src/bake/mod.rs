@@ -20,6 +20,7 @@
 //! `extras.curvbake` record and re-bake bookkeeping), `report` (what happened, `--report`
 //! JSON).
 
+pub mod from;
 mod group;
 mod morph;
 pub mod record;
@@ -70,6 +71,8 @@ pub struct BakeOptions {
     pub space: SpaceMode,
     /// Allow `--pack color:*` to overwrite a channel of the asset's own COLOR_0.
     pub replace_colors: bool,
+    /// `--from`: sample this source's baked values instead of estimating ([`from`]).
+    pub from: Option<std::sync::Arc<from::Source>>,
 }
 
 /// Where a bake's curvature options came from, recorded as the `preset` string.
@@ -103,6 +106,7 @@ impl Default for BakeOptions {
             weld_tolerance: 0.0,
             space: SpaceMode::World,
             replace_colors: false,
+            from: None,
         }
     }
 }
@@ -159,6 +163,14 @@ pub fn bake(
     };
     let refs = crate::gltf::refs::accessor_refs(&doc.json);
     let instances = nodes::mesh_instances(doc)?;
+    let shared;
+    let opts = match file_scale(doc, opts, &selected, &groups, &instances)? {
+        Some(o) => {
+            shared = o;
+            &shared
+        }
+        None => opts,
+    };
     let total = groups.len();
     for (g, members) in groups.iter().enumerate() {
         progress(g, total);
@@ -197,6 +209,56 @@ pub fn bake(
         })
         .collect();
     Ok(report)
+}
+
+/// `--scale Xd` on a file of several groups (meshes): the options with the length resolved
+/// once against the bounding-box diagonal of all of them together, in bake units, so every
+/// mesh of one asset is baked at one scale. `None` (the options as they are) otherwise.
+fn file_scale(
+    doc: &Document,
+    opts: &BakeOptions,
+    selected: &[Prim],
+    groups: &[Vec<usize>],
+    instances: &[Vec<nodes::Instance>],
+) -> Result<Option<BakeOptions>> {
+    let curvature::Method::Scale(sc) = opts.curvature.method else {
+        return Ok(None);
+    };
+    let curvature::ScaleLength::Diagonal(x) = sc.length else {
+        return Ok(None);
+    };
+    if groups.len() < 2 {
+        return Ok(None);
+    }
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    let mut seen = std::collections::HashSet::new();
+    for members in groups {
+        let scale = group_space(opts.space, selected, members, instances).scale;
+        for &i in members {
+            let p = &selected[i];
+            if !seen.insert(p.position) {
+                continue;
+            }
+            let ctx = || format!("mesh {} primitive {}", p.mesh, p.prim);
+            for q in accessor::decode_vec3(doc, p.position, "POSITION").with_context(ctx)? {
+                for k in 0..3 {
+                    lo[k] = lo[k].min(q[k] * scale);
+                    hi[k] = hi[k].max(q[k] * scale);
+                }
+            }
+        }
+    }
+    let diagonal = (0..3).map(|k| (hi[k] - lo[k]).powi(2)).sum::<f64>().sqrt();
+    if !(diagonal.is_finite() && diagonal > 0.0) {
+        return Ok(None);
+    }
+    let mut o = opts.clone();
+    o.curvature.method = curvature::Method::Scale(curvature::ScaleOptions {
+        length: curvature::ScaleLength::Units(x * diagonal),
+        ..sc
+    });
+    Ok(Some(o))
 }
 
 /// The space of a group: every instance of every mesh it holds (see [`space::choose`]).
@@ -468,12 +530,21 @@ fn bake_group(doc: &mut Document, ctx: &GroupCtx, state: &mut BakeState) -> Resu
     let reordered = prepare_welded(&mut welded, gg.scale);
     t.weld = clock.elapsed().as_secs_f64();
 
-    let (curv, auto, warnings) = estimate_welded(&welded.mesh, opts, ctx.index, &mut t)?;
+    let (curv, auto, warnings, from) = match &opts.from {
+        None => {
+            let (c, a, w) = estimate_welded(&welded.mesh, opts, ctx.index, &mut t)?;
+            (c, a, w, None)
+        }
+        Some(src) => {
+            let (c, f) = transferred(src, doc, ctx, &welded.mesh.positions, &mut t)?;
+            (c, None, Vec::new(), Some(f))
+        }
+    };
     state.notes.extend(warnings.iter().cloned());
     // Estimated in mesh units (an extreme world scale): the scale-free values hold as they are,
     // and the normalisation length is the world one.
     let mut factor = curv.normalization_factor;
-    if gg.scale != ctx.space.scale {
+    if gg.scale != ctx.space.scale && from.is_none() {
         factor *= ctx.space.scale;
         if !(factor.is_finite() && factor > 0.0) {
             bail!("the mesh's bounding-box diagonal in world units ({factor:e}) is beyond the range of 64-bit floats");
@@ -519,7 +590,10 @@ fn bake_group(doc: &mut Document, ctx: &GroupCtx, state: &mut BakeState) -> Resu
     };
     t.morph = clock.elapsed().as_secs_f64();
 
-    let scale = record::ScaleRecord::new(&opts.curvature, &welded.mesh, ctx.space.units());
+    let scale = match &from {
+        None => record::ScaleRecord::new(&opts.curvature, &welded.mesh, ctx.space.units()),
+        Some(f) => f.record.scale.clone(),
+    };
     let est = Estimated {
         gg: &gg,
         welded: &welded,
@@ -527,6 +601,7 @@ fn bake_group(doc: &mut Document, ctx: &GroupCtx, state: &mut BakeState) -> Resu
         auto: auto.as_ref(),
         scale: scale.as_ref(),
         warnings: &warnings,
+        from: from.as_ref().map(|f| (&f.record, &f.from)),
         reordered,
         values: Scattered {
             mean,
@@ -537,4 +612,32 @@ fn bake_group(doc: &mut Document, ctx: &GroupCtx, state: &mut BakeState) -> Resu
     };
     write::write_group(doc, ctx, &est, t, Instant::now(), state)?;
     Ok(factor)
+}
+
+/// `--from`: the source's values at the closest source point of every welded vertex, as a
+/// [`Curvature`] (no fits: every vertex's quality unset; the source's normalisation factor),
+/// and what the record says about the source. Sets `t.estimate` (the sampling's time).
+fn transferred(
+    src: &from::Source,
+    doc: &Document,
+    ctx: &GroupCtx,
+    positions: &[[f64; 3]],
+    t: &mut Timings,
+) -> Result<(Curvature, from::Sampled)> {
+    let clock = Instant::now();
+    let mesh = ctx.selected[ctx.members[0]].mesh;
+    let meshes = doc.array("meshes").len();
+    let mut s = src.sample(mesh, meshes, positions, ctx.opts.curvature.principal)?;
+    let (k1, k2) = s.principal.take().unwrap_or_default();
+    t.estimate = clock.elapsed().as_secs_f64();
+    let curv = Curvature {
+        mean: std::mem::take(&mut s.mean),
+        k1,
+        k2,
+        dir1: Vec::new(),
+        dir2: Vec::new(),
+        quality: vec![curvature::Quality::UNSET; positions.len()],
+        normalization_factor: s.record.normalization.factor,
+    };
+    Ok((curv, s))
 }

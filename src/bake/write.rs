@@ -41,6 +41,8 @@ pub(super) struct Estimated<'a> {
     pub scale: Option<&'a super::record::ScaleRecord>,
     /// Warnings about the estimate (recorded and printed).
     pub warnings: &'a [String],
+    /// `--from`: the source mesh's record and what the record says about the source.
+    pub from: Option<(&'a BakeRecord, &'a record::FromRecord)>,
     /// The welded mesh was renumbered in a spatial order (`mesh::order::localize`).
     pub reordered: bool,
     pub values: Scattered,
@@ -460,6 +462,7 @@ fn write_record(
             auto: est.auto,
             scale: est.scale,
             warnings: est.warnings,
+            from: est.from,
         },
         super::prim_json(doc, p.mesh, p.prim),
     );

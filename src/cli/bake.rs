@@ -67,6 +67,18 @@ pub struct BakeArgs {
     /// a quartic jet (less bias on clean meshes, more noise).
     #[arg(long, value_name = "LEN", conflicts_with_all = ["method", "rings", "radius", "radius_edges", "smooth"])]
     pub scale: Option<ScaleLength>,
+    /// Reuse the length scale recorded in FILE's bake (a baked LOD0, in the units of its
+    /// --space), so this mesh is baked at the same scale.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["scale", "method", "rings", "radius", "radius_edges", "smooth"])]
+    pub scale_from: Option<PathBuf>,
+    /// Batch: one scale for every input: the first input's (in path order) --scale (or, with
+    /// auto, its chosen scale), in world units.
+    #[arg(long, requires = "out_dir")]
+    pub same_scale: bool,
+    /// The values are FILE's baked curvature at the closest point of its surface (FILE baked
+    /// now, at these settings, when it has no bake record): LODs shade exactly like LOD0.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["scale_from", "morph_targets"])]
+    pub from: Option<PathBuf>,
     /// Neighbourhood of K edge rings for the fit (K >= 1).
     #[arg(long, value_parser = parse_rings, conflicts_with_all = ["radius", "radius_edges"])]
     pub rings: Option<NonZeroU32>,
@@ -206,6 +218,11 @@ impl BakeArgs {
                 bytes,
                 source: "--max-memory".into(),
             }),
+            family: job::Family {
+                from: self.from.clone(),
+                scale_from: self.scale_from.clone(),
+                same_scale: self.same_scale,
+            },
         }
     }
 }

@@ -451,6 +451,8 @@ pub fn run_batch(job: &BatchJob, progress: &(dyn Fn(usize, usize) + Sync)) -> Re
     let start = Instant::now();
     job.settings.options()?; // setting errors once, before any file
     let (inputs, skipped) = expand_inputs_noting(&job.inputs)?;
+    // One scale for every file (`--scale-from`, `--same-scale`), found before any is baked.
+    let settings = job.settings.for_batch(&inputs)?;
     let out_dir = &job.out_dir;
     let outputs: Vec<PathBuf> = inputs.iter().map(|i| output_for(i, out_dir)).collect();
     // Per output, the first two inputs mapping to it: a clash is the other one of them.
@@ -523,7 +525,7 @@ pub fn run_batch(job: &BatchJob, progress: &(dyn Fn(usize, usize) + Sync)) -> Re
                     input: inputs[k].clone(),
                     output: outputs[k].clone(),
                     report: None,
-                    settings: job.settings.clone(),
+                    settings: settings.clone(),
                 };
                 bake_file_in(&single, &mut |_, _| {}, budget.as_ref())
             }

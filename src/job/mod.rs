@@ -117,6 +117,21 @@ pub struct BakeSettings {
     /// Memory the bake may use; `None`: `CURVBAKE_MAX_MEMORY`, else the machine's
     /// available memory (see [`memory::limit`]).
     pub max_memory: Option<Limit>,
+    /// How this bake follows other files of its asset family (LODs); all off by default.
+    pub family: Family,
+}
+
+/// How a bake follows other files of its asset family (LODs of one model): the values of a
+/// baked source, or one length scale for all.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Family {
+    /// `--from FILE`: the values are FILE's baked curvature at the closest surface point
+    /// (FILE baked now, in memory, at these settings when it has no bake record).
+    pub from: Option<PathBuf>,
+    /// `--scale-from FILE`: `--scale` at the length FILE's bake recorded (world units).
+    pub scale_from: Option<PathBuf>,
+    /// `--same-scale` (batch): every input at the scale of the first input (in path order).
+    pub same_scale: bool,
 }
 
 impl Default for BakeSettings {
@@ -137,6 +152,7 @@ impl Default for BakeSettings {
             materials: Vec::new(),
             profile: None,
             max_memory: None,
+            family: Family::default(),
         }
     }
 }
@@ -163,6 +179,7 @@ impl BakeSettings {
         if self.effects.is_none() && self.profile.is_none() && !self.materials.is_empty() {
             bail_usage!("--material needs --effects or --profile");
         }
+        self.family_conflicts()?;
         Ok(BakeOptions {
             curvature,
             provenance: Provenance::Preset(self.preset),
@@ -172,7 +189,78 @@ impl BakeSettings {
             weld_tolerance: self.weld_tolerance,
             space: self.space,
             replace_colors: self.replace_vertex_colors,
+            from: None,
         })
+    }
+
+    /// The family settings' usage errors (before any file is read).
+    fn family_conflicts(&self) -> Result<()> {
+        let f = &self.family;
+        if f.scale_from.is_some() {
+            if self.curvature.scale.is_some() {
+                bail_usage!("--scale-from conflicts with --scale: give one length scale");
+            }
+            if f.from.is_some() {
+                bail_usage!("--scale-from conflicts with --from: the values of --from are the source's, at its scale");
+            }
+        }
+        if f.from.is_some() {
+            if f.same_scale {
+                bail_usage!("--same-scale conflicts with --from: the values of --from are the source's, at its scale");
+            }
+            if self.morph_targets {
+                bail_usage!("--from cannot be combined with --morph-targets (the source's values have no morph deltas)");
+            }
+            if self.effects == Some(EffectsChoice::Auto) {
+                bail_usage!("--from conflicts with --effects auto: the calibration fixes the curvature; calibrate the source and give its profile (--profile)");
+            }
+        }
+        Ok(())
+    }
+
+    /// The settings every input of a batch is baked with: [`BakeSettings::with_scale_from`],
+    /// and with `--same-scale`, `--scale` at the length the first of `inputs` records when
+    /// baked with these settings (its given `--scale` resolved on it, or the scale auto
+    /// chooses for it; the largest over its meshes), in world units. Errors name that input.
+    pub fn for_batch(&self, inputs: &[PathBuf]) -> Result<BakeSettings> {
+        let mut s = self.with_scale_from()?;
+        let units = matches!(
+            s.curvature.scale,
+            Some(crate::curvature::ScaleLength::Units(_))
+        );
+        let Some(first) = inputs.first().filter(|_| s.family.same_scale && !units) else {
+            return Ok(s);
+        };
+        let label = || format!("--same-scale: {}", first.display());
+        let opts = s.options()?;
+        let mut doc = crate::load::load_input_with(first, s.allow_external_uris, s.obj_normals)
+            .with_context(label)?;
+        let report = bake::bake(&mut doc, &opts, &mut |_, _| {}).with_context(label)?;
+        let length = report
+            .primitives
+            .iter()
+            .filter_map(|p| p.scale.as_ref().map(|sc| sc.length))
+            .fold(None, |m: Option<f64>, l| Some(m.map_or(l, |m| m.max(l))));
+        let Some(length) = length else {
+            bail_usage!(
+                "{}: its bake records no length scale; give --scale LEN|Xd",
+                label()
+            );
+        };
+        s.curvature.scale = Some(crate::curvature::ScaleLength::Units(length));
+        s.family.same_scale = false;
+        Ok(s)
+    }
+
+    /// These settings with `--scale-from FILE` replaced by `--scale` at FILE's recorded
+    /// length (unchanged without it).
+    pub fn with_scale_from(&self) -> Result<BakeSettings> {
+        let mut s = self.clone();
+        if let Some(file) = s.family.scale_from.take() {
+            let length = recorded_scale(&file, self.allow_external_uris)?;
+            s.curvature.scale = Some(crate::curvature::ScaleLength::Units(length));
+        }
+        Ok(s)
     }
 
     /// The memory limit in force (see [`memory::limit`]).
@@ -218,7 +306,8 @@ fn bake_file_in(
     budget: Option<&batch::Budget>,
 ) -> Result<Report> {
     let start = Instant::now();
-    let s = &job.settings;
+    let settings = job.settings.with_scale_from()?;
+    let s = &settings;
     let mut opts = s.options()?;
     write::Format::from_path(&job.output)?;
     let (input, output) = (job.input.as_path(), job.output.as_path());
@@ -245,14 +334,25 @@ fn bake_file_in(
     if !guard.is_protected(output) {
         guard.claim(output, "-o")?;
     }
+    if let Some(src) = &s.family.from {
+        guard.protect(src, "the --from source");
+    }
     if let Some(rp) = &job.report {
         guard.claim(rp, "--report")?;
+    }
+    if let Some(src) = &s.family.from {
+        let source = load_source(src, s, &opts, &limit)?;
+        if let Ok(n) = source.first_record().normalization.mode.parse() {
+            opts.curvature.normalize = n; // the values' normalisation, for the pack's checks
+        }
+        opts.from = Some(std::sync::Arc::new(source));
     }
     let changed = apply_effects(&mut doc, s).with_context(|| input_file.clone())?;
     apply_calibrated_curvature(&doc, &s.curvature, &mut opts)
         .with_context(|| input_file.clone())?;
     let mut report = bake::bake(&mut doc, &opts, progress).with_context(|| input_file.clone())?;
     let mut protected = vec![input.to_path_buf()];
+    protected.extend(s.family.from.clone());
     protected.extend(write::referenced_files(&doc));
     let mut plan = write::prepare(
         &doc,
@@ -268,6 +368,10 @@ fn bake_file_in(
         j["input"] = serde_json::json!(input_file);
         j["output"] = serde_json::json!(output.display().to_string());
         j["materials_set"] = serde_json::json!(changed);
+        if let Some(src) = &opts.from {
+            let values = if src.baked_now { "baked" } else { "recorded" };
+            j["from"] = serde_json::json!({"file": src.file, "values": values});
+        }
         j["seconds_total"] = serde_json::json!(start.elapsed().as_secs_f64());
         if let Some(peak) = peak_rss_bytes() {
             j["peak_rss_bytes"] = serde_json::json!(peak);
@@ -281,6 +385,87 @@ fn bake_file_in(
     }
     plan.commit()?;
     Ok(report)
+}
+
+/// The `--from` source: its recorded values, or (no bake record in it) its values baked now,
+/// in memory, at these settings (float values under the bake's attribute name, so nothing is
+/// lost to a colour encoding). Curvature flags are refused for a baked source: its values are
+/// used as they are. Errors name the source as `--from FILE`.
+fn load_source(
+    path: &Path,
+    s: &BakeSettings,
+    opts: &BakeOptions,
+    limit: &Option<Limit>,
+) -> Result<bake::from::Source> {
+    let label = || format!("--from {}", path.display());
+    let name = path.file_name().map_or_else(
+        || path.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    );
+    check_load(path, limit).with_context(label)?;
+    let mut doc = crate::load::load_input_with(path, s.allow_external_uris, s.obj_normals)
+        .with_context(label)?;
+    if let Some(src) = bake::from::Source::read(&doc, &name, false).with_context(label)? {
+        let c = &s.curvature;
+        let flags = [
+            ("--method", c.method.is_some()),
+            ("--scale", c.scale.is_some()),
+            (
+                c.neighborhood_flag().unwrap_or(""),
+                c.neighborhood.is_some(),
+            ),
+            ("--degree", c.degree.is_some()),
+            ("--smooth", c.smooth.is_some()),
+            ("--normalize", c.normalize.is_some()),
+        ];
+        if let Some((flag, _)) = flags.iter().find(|(_, on)| *on) {
+            bail_usage!("{flag} conflicts with --from {}: it is baked already and its values are used as they are (curvature flags apply to an unbaked source)", path.display());
+        }
+        return Ok(src);
+    }
+    let mut o = opts.clone();
+    if o.pack != Pack::Custom {
+        o.pack = Pack::Custom;
+        o.attribute = BakeSettings::default().attribute;
+    }
+    bake::bake(&mut doc, &o, &mut |_, _| {}).with_context(label)?;
+    match bake::from::Source::read(&doc, &name, true).with_context(label)? {
+        Some(src) => Ok(src),
+        None => bail!(
+            "--from {}: none of its primitives can be baked",
+            path.display()
+        ),
+    }
+}
+
+/// The largest length scale recorded in `file`'s verified bake records (`--scale-from`), in
+/// the units of their `space` (world by default). Errors name the file.
+pub fn recorded_scale(file: &Path, allow_external_uris: bool) -> Result<f64> {
+    let label = || format!("--scale-from {}", file.display());
+    let doc = crate::load::load_input(file, allow_external_uris).with_context(label)?;
+    let mut baked = 0;
+    let mut length: Option<f64> = None;
+    for mesh in doc.array("meshes") {
+        for pj in crate::gltf::array(mesh, "primitives") {
+            if let bake::record::RecordStatus::Verified(r, _) = bake::BakeRecord::check(&doc, pj) {
+                baked += 1;
+                if let Some(sc) = r.scale.as_ref().filter(|sc| sc.length > 0.0) {
+                    length = Some(length.map_or(sc.length, |l: f64| l.max(sc.length)));
+                }
+            }
+        }
+    }
+    match length {
+        Some(l) => Ok(l),
+        None if baked == 0 => bail!(
+            "{}: no bake record in it (bake it with --scale LEN|Xd first)",
+            label()
+        ),
+        None => bail!(
+            "{}: its {baked} bake record(s) hold no scale (bake it with --scale LEN|Xd first)",
+            label()
+        ),
+    }
 }
 
 /// Refuses to load `input` when its file alone would exceed `limit` (see
@@ -378,6 +563,13 @@ fn apply_calibrated_curvature(
     let Some(&(first, r)) = radii.first() else {
         return Ok(());
     };
+    if let Some(src) = &opts.from {
+        // The values are the source's: they must be the calibrated curvature already.
+        if src.first_record().preset != Provenance::Calibrated.name() {
+            bail_usage!("material {first} is calibrated (curvature radius {r} x diagonal) but --from {} was not baked with calibrated lighting; bake the source with --effects auto or --profile first", src.file);
+        }
+        return Ok(());
+    }
     if let Some(&(i, r2)) = radii.iter().find(|(_, x)| *x != r) {
         bail!("materials {first} and {i} were calibrated at different curvature radii ({r} and {r2} x diagonal), but one curvature attribute is baked; calibrate them together");
     }

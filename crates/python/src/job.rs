@@ -152,6 +152,7 @@ pub fn settings(f: &Flags) -> Result<BakeSettings> {
         materials: f.materials.clone(),
         profile: f.profile.clone(),
         max_memory,
+        family: Default::default(),
     })
 }
 

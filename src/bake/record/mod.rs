@@ -49,6 +49,7 @@
 //! | `morph_targets` | `[{target, accessor}]` | with `--morph-targets`: per target, the delta attribute's accessor |
 //! | `auto` | object ([`AutoRecord`]) | with `--preset auto`: the noise it measured and what it chose |
 //! | `warnings` | `[string]` | where the estimate is known to be unreliable (cotan on an irregular triangulation) |
+//! | `from` | `{file, mesh, values, max_distance, max_distance_fraction}` | `--from`: the values are that file's mesh's, sampled at the closest surface point (`values`: `recorded`, read from its bake, or `baked`, baked now at this bake's settings); `method`, `preset`, `options`, `scale`, `normalization` and `auto` are the source's |
 use crate::curvature::auto::AutoChoice;
 use crate::curvature::{
     Degree, Estimator, Neighborhood, Normalize, Options, ScaleLength, Smoothing,
@@ -135,6 +136,25 @@ pub struct BakeRecord {
     /// otherwise.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub warnings: Vec<String>,
+    /// With `--from`: the file whose values these are.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub from: Option<FromRecord>,
+}
+
+/// `--from`: the values are another file's baked curvature at the closest surface point.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FromRecord {
+    /// The source's file name (as given, without its folder).
+    pub file: String,
+    /// The source mesh whose surface was sampled.
+    pub mesh: usize,
+    /// `recorded` (read from the source's bake) or `baked` (the source had no bake record:
+    /// baked now at this bake's settings, in memory).
+    pub values: String,
+    /// Largest distance from a vertex to the source surface, in the units of `space`.
+    pub max_distance: f64,
+    /// `max_distance` over the source mesh's bounding-box diagonal.
+    pub max_distance_fraction: f64,
 }
 
 /// What `--preset auto` measured and chose for the welded group (`extras.curvbake.auto`,
@@ -460,6 +480,8 @@ pub(super) struct RecordInputs<'a> {
     pub auto: Option<&'a AutoChoice>,
     pub scale: Option<&'a ScaleRecord>,
     pub warnings: &'a [String],
+    /// `--from`: the source mesh's record (whose settings the values have) and the source.
+    pub from: Option<(&'a BakeRecord, &'a FromRecord)>,
 }
 
 /// The record of one primitive; accessor indices of the principal and morph attributes are
@@ -468,7 +490,7 @@ pub(super) fn build_record(r: &RecordInputs, pj: &Value) -> BakeRecord {
     let index = |v: &Value| v.as_u64().expect("curvbake wrote this index") as usize;
     let n = r.options.normalize;
     let layout = r.pack.layout();
-    BakeRecord {
+    let mut rec = BakeRecord {
         generator: concat!("curvbake ", env!("CARGO_PKG_VERSION")).into(),
         quantity: "mean_curvature".into(),
         sign: BakeRecord::SIGN.into(),
@@ -523,7 +545,19 @@ pub(super) fn build_record(r: &RecordInputs, pj: &Value) -> BakeRecord {
         }),
         auto: r.auto.map(AutoRecord::new),
         warnings: r.warnings.to_vec(),
+        from: None,
+    };
+    if let Some((source, from)) = r.from {
+        // The values are the source's: so are the settings they were baked at.
+        rec.method = source.method.clone();
+        rec.preset = source.preset.clone();
+        rec.options = source.options;
+        rec.scale = source.scale.clone();
+        rec.normalization = source.normalization.clone();
+        rec.auto = source.auto.clone();
+        rec.from = Some(from.clone());
     }
+    rec
 }
 
 /// Puts the record in the primitive's extras (created if absent). glTF allows `extras` of any
