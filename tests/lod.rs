@@ -305,12 +305,12 @@ fn lods_at_a_shared_scale_agree_through_the_cli() {
             r >= 0.95 && (0.9..=1.1).contains(&q),
             "{name} --scale-from: Pearson {r:.3}, p95 ratio {q:.3}"
         );
-        // The batch: both files at the first one's scale.
+        // The batch: both files at the scale of the first in path order (a-lod0, given last).
         let out = dir.join("out");
         ok(&[
             "bake",
-            s(&p0),
             s(&p1),
+            s(&p0),
             "--out-dir",
             s(&out),
             "--scale",

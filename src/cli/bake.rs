@@ -71,8 +71,8 @@ pub struct BakeArgs {
     /// --space), so this mesh is baked at the same scale.
     #[arg(long, value_name = "FILE", conflicts_with_all = ["scale", "method", "rings", "radius", "radius_edges", "smooth"])]
     pub scale_from: Option<PathBuf>,
-    /// Batch: one scale for every input: the first input's (in path order) --scale (or, with
-    /// auto, its chosen scale), in world units.
+    /// Batch: every input at one scale: that of the first input in path order (--scale Xd
+    /// resolved on it, or the scale auto chooses for it); --scale LEN is used as it is.
     #[arg(long, requires = "out_dir")]
     pub same_scale: bool,
     /// The values are FILE's baked curvature at the closest point of its surface (FILE baked

@@ -219,16 +219,19 @@ impl BakeSettings {
     }
 
     /// The settings every input of a batch is baked with: [`BakeSettings::with_scale_from`],
-    /// and with `--same-scale`, `--scale` at the length the first of `inputs` records when
-    /// baked with these settings (its given `--scale` resolved on it, or the scale auto
-    /// chooses for it; the largest over its meshes), in world units. Errors name that input.
+    /// and with `--same-scale`, `--scale` at the length the first of `inputs` in path order
+    /// (the order `--shard` deals them in, so every shard agrees) records when baked with these
+    /// settings (its given `--scale Xd` resolved on it, or the scale auto chooses for it; the
+    /// largest over its meshes), in the units of `--space`. A `--scale LEN` in units is every
+    /// file's as it is. Errors name that input.
     pub fn for_batch(&self, inputs: &[PathBuf]) -> Result<BakeSettings> {
         let mut s = self.with_scale_from()?;
         let units = matches!(
             s.curvature.scale,
             Some(crate::curvature::ScaleLength::Units(_))
         );
-        let Some(first) = inputs.first().filter(|_| s.family.same_scale && !units) else {
+        let first = inputs.iter().min_by(|a, b| a.as_path().cmp(b.as_path()));
+        let Some(first) = first.filter(|_| s.family.same_scale && !units) else {
             return Ok(s);
         };
         let label = || format!("--same-scale: {}", first.display());

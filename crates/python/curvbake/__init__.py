@@ -89,7 +89,9 @@ def bake(input: PathLike, output: PathLike, **options: Any) -> dict:
     ``principal=True``, ``morph_targets=True``, ``weld_tolerance=``, ``space=``, ``obj_normals=``,
     ``obj_crease_angle=``, ``effects=`` (a list or comma-separated string), ``material=`` (a name or
     index, or a list), ``profile=`` (a profile file, or the dict :func:`calibrate` returns),
-    ``max_memory=`` (``"8G"`` or bytes), ``report=`` (a path for the JSON report),
+    ``max_memory=`` (``"8G"`` or bytes), ``scale=`` (``"0.02d"`` or a length), ``scale_from=``
+    (a baked file whose recorded scale to reuse), ``from_=`` (``--from``: a baked file whose
+    values to sample at the closest surface point), ``report=`` (a path for the JSON report),
     ``allow_external_uris=True``, ``overwrite_input=True``; and ``threads=``.
 
     The output is written atomically (nothing is written on error). Returns the report (the JSON
@@ -105,7 +107,8 @@ def bake_many(inputs: Iterable[PathLike], out_dir: PathLike, **options: Any) -> 
 
     ``inputs``: files and folders (a folder's .gltf/.glb/.obj files). Each input becomes
     ``out_dir/<stem>.glb`` (``<stem>.gltf`` for a .gltf input). Files are baked in parallel; a file
-    that fails is reported and the others go on. Options as :func:`bake` (without ``report=``).
+    that fails is reported and the others go on. Options as :func:`bake` (without ``report=``), and
+    ``same_scale=True``: every file at the scale of the first input in path order (``--same-scale``).
 
     Returns one entry per input, the entries of the CLI's ``--summary`` JSON: ``input``,
     ``output``, ``status`` (``"ok"`` or ``"failed"``), ``baked``/``skipped`` primitive counts and

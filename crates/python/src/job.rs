@@ -45,6 +45,14 @@ pub struct Flags {
     /// A profile file (`--profile`) or its JSON.
     pub profile: Option<Profile>,
     pub max_memory: Option<String>,
+    /// `--scale LEN|Xd`.
+    pub scale: Option<String>,
+    /// `--scale-from FILE`.
+    pub scale_from: Option<PathBuf>,
+    /// `--same-scale` (`bake_many`).
+    pub same_scale: bool,
+    /// `--from FILE`.
+    pub from: Option<PathBuf>,
 }
 
 /// `s` parsed by `T`'s `FromStr` for `flag`; a failure is a usage error whose line is the
@@ -91,8 +99,7 @@ fn curvature_flags(f: &Flags) -> Result<(Preset, CurvatureFlags)> {
         smooth: f.smooth,
         normalize: parse("--normalize", f.normalize.as_deref())?,
         principal: f.principal,
-        // The length-scale method (`--scale`) is not exposed to Python yet.
-        scale: None,
+        scale: parse("--scale", f.scale.as_deref())?,
     };
     Ok((preset, c))
 }
@@ -152,7 +159,11 @@ pub fn settings(f: &Flags) -> Result<BakeSettings> {
         materials: f.materials.clone(),
         profile: f.profile.clone(),
         max_memory,
-        family: Default::default(),
+        family: job::Family {
+            from: f.from.clone(),
+            scale_from: f.scale_from.clone(),
+            same_scale: f.same_scale,
+        },
     })
 }
 
@@ -169,6 +180,11 @@ fn report_json(r: &curvbake::bake::Report, input: &Path, output: &Path) -> Value
 
 /// `curvbake bake INPUT -o OUTPUT [--report R]` ([`job::bake_file`]).
 pub fn bake_file(input: &Path, output: &Path, report: Option<PathBuf>, f: &Flags) -> Result<Value> {
+    if f.same_scale {
+        return Err(Error::usage(
+            "--same-scale is for several files: use bake_many (or scale_from= a baked file)",
+        ));
+    }
     let job = BakeJob {
         input: input.to_path_buf(),
         output: output.to_path_buf(),
@@ -196,6 +212,8 @@ pub fn bake_many(
     let settings = settings(f)?;
     settings.options()?;
     let inputs = batch::expand_inputs(inputs)?;
+    // One scale for every file (`scale_from=`, `same_scale=`), found before any is baked.
+    let settings = settings.for_batch(&inputs)?;
     std::fs::create_dir_all(out_dir)
         .map_err(|e| Error::io(format!("--out-dir {}: {e}", out_dir.display())))?;
     let outputs: Vec<PathBuf> = inputs

@@ -177,6 +177,11 @@ fn flags_from(py: Python<'_>, options: Option<&Bound<'_, PyDict>>) -> PyResult<C
             "effects" => f.effects = Some(opt_list(&v).map_err(bad)?.join(",")),
             "material" | "materials" => f.materials = opt_list(&v).map_err(bad)?,
             "max_memory" => f.max_memory = Some(opt_str(&v).map_err(bad)?),
+            "scale" => f.scale = Some(opt_str(&v).map_err(bad)?),
+            "scale_from" => f.scale_from = Some(v.extract::<PathBuf>().map_err(bad)?),
+            "same_scale" => f.same_scale = v.extract().map_err(bad)?,
+            // `from` is a Python keyword: `from_=` (or `**{"from": ...}`).
+            "from" | "from_" => f.from = Some(v.extract::<PathBuf>().map_err(bad)?),
             "profile" => f.profile = Some(profile(py, &v).map_err(bad)?),
             "report" => report = Some(v.extract::<PathBuf>().map_err(bad)?),
             "threads" => threads = Some(v.extract::<usize>().map_err(bad)?),
