@@ -53,5 +53,6 @@ pub mod obj;
 mod par;
 pub mod preview;
 pub mod shading;
+pub mod view;
 
 pub use error::{Context, Error, ErrorKind, Result};

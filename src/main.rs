@@ -31,6 +31,8 @@ enum Command {
     Calibrate(cli::calibrate::CalibrateArgs),
     /// Render the paper's Figure 3 and a ray-traced reference to a PNG on the CPU.
     Preview(cli::preview::PreviewArgs),
+    /// Write a self-contained HTML page to tune the curvature lighting of a mesh by eye.
+    View(cli::view::ViewArgs),
 }
 
 fn main() {
@@ -49,6 +51,7 @@ fn main() {
         Command::Shader(args) => cli::shader::run(args),
         Command::Calibrate(args) => cli::calibrate::run(args),
         Command::Preview(args) => cli::preview::run(args),
+        Command::View(args) => cli::view::run(args),
     };
     if let Err(e) = result {
         eline!("curvbake: error: {e}");

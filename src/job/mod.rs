@@ -5,8 +5,8 @@
 //! - [`bake_file`]: one input -> one baked output (memory checks, load, effects and profile
 //!   edits, the calibrated-curvature policy, the bake, the atomic write, the report);
 //!   [`batch::run_batch`] runs it over many inputs.
-//! - [`calibrate_file`], [`preview_file`], [`inspect_file`], [`shader_text`]: the other
-//!   commands.
+//! - [`calibrate_file`], [`preview_file`], [`inspect_file`], [`shader_text`], [`view_file`]:
+//!   the other commands.
 //!
 //! **Invariant:** a material whose lighting was calibrated is always baked with the curvature
 //! it was calibrated on ([`crate::lighting::curvature_options`]); settings that would change
@@ -14,10 +14,12 @@
 
 pub mod batch;
 mod tools;
+mod view;
 
 pub use tools::{
     calibrate_file, inspect_file, preview_file, shader_text, CalibrateJob, PreviewJob, ShaderJob,
 };
+pub use view::{view_file, ViewJob};
 
 use crate::bake::space::SpaceMode;
 use crate::bake::{self, BakeOptions, Provenance, Report};
