@@ -260,6 +260,7 @@ pub fn page(doc: &Document, o: &ViewOptions, title: &str, mut notes: Vec<String>
         "vertices": n,
         "triangles": surface.mesh.triangles.len(),
         "effects": effects.to_json(),
+        "defaults": Effects::defaults(EffectSet::ALL).to_json(),
         "scale": scale,
         "normalization": baked.record.normalization.mode,
         "materials": materials,

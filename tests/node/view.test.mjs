@@ -74,6 +74,12 @@ async function renderAndModel(page) {
   const gb = new Float32Array(new Uint8Array(Buffer.from(g.data, 'base64')).buffer);
   assert.equal(g.width, img.width);
   assert.equal(g.height, img.height);
+  // The AO overlay on the left (st.left 1: ambient x AO, 2: the AO itself) needs each pixel's AO.
+  let ao = null;
+  if (st.left) {
+    const a = await page.evaluate(() => window.curvbakeView.gbuffer('ao'));
+    ao = new Float32Array(new Uint8Array(Buffer.from(a.data, 'base64')).buffer);
+  }
   const p = st.params;
   // Effects the page does not tune take their neutral parameters (exactly the identity).
   const params = [p.alpha ?? 0, p.mu ?? 0, p.sigma ?? 1, p.lambda ?? 0, p.gamma ?? 1].map(f);
@@ -87,10 +93,13 @@ async function renderAndModel(page) {
       const c = gb[i];
       const n = [gb[i + 1], gb[i + 2], gb[i + 3]];
       if (Math.hypot(...n) < 0.5) continue; // the background (cleared to 0); a mesh pixel has a unit normal
-      pixels.push({ i, curved: x >= st.split });
+      const curved = x >= st.split;
+      pixels.push({ i, curved, ao: ao && ao[i] });
       for (const L of lights) {
+        // The standard side's ambient term with the overlay: times the pixel's AO (in f32, as the shader).
+        const sa = !curved && st.left === 1 ? f(L.a * ao[i]) : L.a;
         shade.push([c, ...n, ...L.l, L.a, L.a, L.a, L.d, L.d, L.d, 0, 0, 0, ...params]);
-        standard.push([...n, ...L.l, L.a, L.a, L.a, L.d, L.d, L.d, 0, 0, 0]);
+        standard.push([...n, ...L.l, sa, sa, sa, L.d, L.d, L.d, 0, 0, 0]);
       }
     }
   }
@@ -99,9 +108,10 @@ async function renderAndModel(page) {
   const want = pixels.map((px, j) => {
     let sum = 0;
     for (let q = 0; q < k; q++) sum += (px.curved ? m.shade : m.standard)[j * k + q][0];
-    let other = 0;
-    for (let q = 0; q < k; q++) other += (px.curved ? m.standard : m.shade)[j * k + q][0];
-    return { ...px, want: srgb8(sum), other: srgb8(other) };
+    if (!px.curved && st.left === 2) sum = px.ao; // the AO itself, grey
+    let plain = 0;
+    for (let q = 0; q < k; q++) plain += m.standard[j * k + q][0];
+    return { ...px, want: srgb8(sum), plain: srgb8(plain) };
   });
   return { st, img, want };
 }
@@ -125,6 +135,15 @@ function assertModel(r, label) {
   assert.ok(w.pixels > 2000 && w.curvedPixels > 1000 && w.pixels - w.curvedPixels > 1000, `${label}: the cow covers both sides (${w.pixels}, ${w.curvedPixels})`);
   assert.ok(w.standard <= PIXEL_TOLERANCE, `${label}: standard side ${w.standard.toFixed(3)}/255 from the f64 model`);
   assert.ok(w.curved <= PIXEL_TOLERANCE, `${label}: curvature side ${w.curved.toFixed(3)}/255 from the f64 model`);
+}
+
+/** Ticks or unticks the checkbox `id` as a user does (a change event). */
+async function tick(page, id, checked) {
+  await page.evaluate(([id, checked]) => {
+    const el = document.getElementById(id);
+    el.checked = checked;
+    el.dispatchEvent(new Event('change'));
+  }, [id, checked]);
 }
 
 /** Moves the slider `id` to `value` as a user does (an input event), or picks `value` in a select. */
@@ -188,7 +207,61 @@ test('rendered pixels are the f64 model within 0.5/255 on both sides, before and
   await set(page, 'azimuth', -60);
   const studio = await renderAndModel(page);
   assert.equal(studio.st.lights.length, 2, 'studio: key and fill');
+  const [key, fill] = studio.st.lights;
+  assert.deepEqual([key.role, key.diffuse, fill.role, fill.diffuse], ['key', 0.65 * 0.6, 'fill', 0.65 * 0.25]);
+  assert.ok(Math.abs(key.dir.reduce((s, x, k) => s + x * fill.dir[k], 0)) < 1e-12, 'the fill is 90 degrees from the key');
   assertModel(studio, 'studio rig, scale x1.7, albedo 0.65, light azimuth -60');
+
+  // Overcast: no directional light, the ambient term is all the light; A_A is what shows.
+  await set(page, 'rig', 'overcast');
+  const sky = await renderAndModel(page);
+  assert.equal(sky.st.ambient, 0.65 * 0.8);
+  assert.deepEqual(sky.st.lights.map((l) => l.diffuse), [0]);
+  assertModel(sky, 'overcast rig');
+  await tick(page, 'on-ambient_attenuation', false);
+  const flat = await renderAndModel(page);
+  assert.equal(flat.st.params.lambda, 0, 'an effect turned off takes its neutral parameters');
+  assert.equal(flat.st.effects.ambient_attenuation, undefined);
+  assertModel(flat, 'overcast rig, ambient attenuation off');
+  let darker = 0;
+  sky.want.forEach((px, j) => {
+    if (px.curved && flat.want[j].want - px.want >= 2) darker++;
+  });
+  console.log(`overcast: A_A darkens ${darker} checked pixels by >= 2/255`);
+  assert.ok(darker > 100, `A_A darkens ${darker} pixels under the overcast sky`);
+  await tick(page, 'on-diffuse_gain', false);
+  const none = await renderAndModel(page);
+  assertModel(none, 'overcast rig, both effects off');
+  // Both effects off: the curvature side is the standard model (the snippet's neutral parameters).
+  let offBy = 0;
+  for (const px of none.want) {
+    if (px.curved) for (let c = 0; c < 3; c++) offBy = Math.max(offBy, Math.abs(none.img.rgba[px.i + c] - px.plain));
+  }
+  assert.ok(offBy <= PIXEL_TOLERANCE, `both effects off: the curvature side is ${offBy}/255 from the standard model`);
+  await page.close();
+  assert.deepEqual(browser.blocked, []);
+  assert.deepEqual(browser.errors, []);
+});
+
+test('the ray-traced AO overlay: the left side is the standard model with ambient x AO, or the AO itself', async () => {
+  const { page } = await openPage();
+  const modes = await page.evaluate(() => [...document.getElementById('left').options].map((o) => o.value));
+  assert.deepEqual(modes, ['0', '1', '2'], 'a page with AO offers the overlay');
+  const base = await renderAndModel(page);
+  await set(page, 'left', 1);
+  const times = await renderAndModel(page);
+  assert.equal(times.st.left, 1);
+  assertModel(times, 'left side: standard, ambient x AO');
+  let darker = 0;
+  times.want.forEach((px, j) => {
+    if (!px.curved && base.want[j].want - px.want >= 2) darker++;
+  });
+  console.log(`AO overlay: darkens ${darker} checked standard-side pixels by >= 2/255`);
+  assert.ok(darker > 100, `the AO darkens ${darker} pixels`);
+  await set(page, 'left', 2);
+  const grey = await renderAndModel(page);
+  assertModel(grey, 'left side: the ray-traced AO');
+  assert.equal(await page.evaluate(() => document.getElementById('label-left').textContent), 'ray-traced AO');
   await page.close();
   assert.deepEqual(browser.blocked, []);
   assert.deepEqual(browser.errors, []);
@@ -227,11 +300,25 @@ test('an exported profile, baked with --profile, gives the material exactly the 
   assert.equal(download.suggestedFilename(), 'spot.profile.json');
   const file = path.join(dir, 'exported.profile.json');
   await download.saveAs(file);
+  const shown = JSON.parse(await page.evaluate(() => document.getElementById('profile').textContent));
+  assert.deepEqual(JSON.parse(fs.readFileSync(file, 'utf8')), shown, 'the file is the profile the page shows');
+  // An effect turned off is left out of the profile (and so out of the baked material).
+  await tick(page, 'on-diffuse_gain', false);
+  const stOff = await page.evaluate(() => window.curvbakeView.state());
+  const [download2] = await Promise.all([page.waitForEvent('download'), page.click('#export')]);
+  const fileOff = path.join(dir, 'exported-off.profile.json');
+  await download2.saveAs(fileOff);
   await page.close();
   const out = path.join(dir, 'tuned.glb');
   execFileSync(bin, ['bake', path.join(dir, 'spot.glb'), '-o', out, '--profile', file, '-q']);
   const lighting = readAsset(out).json.materials[0].extras.curvature_lighting;
   assert.deepEqual(lighting, { ...st.effects, scale: st.scale });
+  assert.deepEqual(lighting, shown.materials['0']);
+  const outOff = path.join(dir, 'tuned-off.glb');
+  execFileSync(bin, ['bake', path.join(dir, 'spot.glb'), '-o', outOff, '--profile', fileOff, '-q']);
+  const lightingOff = readAsset(outOff).json.materials[0].extras.curvature_lighting;
+  assert.deepEqual(lightingOff, { ambient_attenuation: st.effects.ambient_attenuation, scale: st.scale });
+  assert.deepEqual(lightingOff, { ...stOff.effects, scale: stOff.scale });
   assert.deepEqual(st.effects.diffuse_gain, { alpha: 0.8125, mu: -3.3, sigma: 2.75 });
   assert.equal(st.effects.ambient_attenuation.gamma, 1.6);
   // The page of the tuned asset starts where the first one was left.
@@ -240,7 +327,9 @@ test('an exported profile, baked with --profile, gives the material exactly the 
   await again.goto(pathToFileURL(path.join(dir, 'tuned.html')).href);
   await again.evaluate(() => window.curvbakeView.ready);
   const st2 = await again.evaluate(() => window.curvbakeView.state());
+  const modes = await again.evaluate(() => document.getElementById('left').options.length);
   await again.close();
+  assert.equal(modes, 1, 'no calibration, no --ao: no overlay to offer');
   assert.deepEqual(st2.effects, st.effects);
   assert.equal(st2.scale, st.scale);
   assert.deepEqual(browser.blocked, []);
