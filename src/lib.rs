@@ -55,5 +55,6 @@ mod par;
 pub mod preview;
 pub mod shading;
 pub mod transfer;
+pub mod view;
 
 pub use error::{Context, Error, ErrorKind, Result};
