@@ -54,6 +54,7 @@ pub mod obj;
 mod par;
 pub mod preview;
 pub mod shading;
+pub mod texture;
 pub mod transfer;
 
 pub use error::{Context, Error, ErrorKind, Result};

@@ -31,6 +31,8 @@ enum Command {
     Calibrate(cli::calibrate::CalibrateArgs),
     /// Render the paper's Figure 3 and a ray-traced reference to a PNG on the CPU.
     Preview(cli::preview::PreviewArgs),
+    /// Rasterise the curvature into the mesh's UV layout: an image in the glTF (and a PNG).
+    Texture(cli::texture::TextureArgs),
 }
 
 fn main() {
@@ -49,6 +51,7 @@ fn main() {
         Command::Shader(args) => cli::shader::run(args),
         Command::Calibrate(args) => cli::calibrate::run(args),
         Command::Preview(args) => cli::preview::run(args),
+        Command::Texture(args) => cli::texture::run(args),
     };
     if let Err(e) = result {
         eline!("curvbake: error: {e}");

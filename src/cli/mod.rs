@@ -7,6 +7,7 @@ pub mod calibrate;
 pub mod out;
 pub mod preview;
 pub mod shader;
+pub mod texture;
 
 /// `curvbake inspect FILE`: one call to [`curvbake::job::inspect_file`], printed.
 pub mod inspect {

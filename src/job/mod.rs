@@ -5,6 +5,8 @@
 //! - [`bake_file`]: one input -> one baked output (memory checks, load, effects and profile
 //!   edits, the calibrated-curvature policy, the bake, the atomic write, the report);
 //!   [`batch::run_batch`] runs it over many inputs.
+//! - [`texture_file`]: the curvature rasterised into the mesh's UV layout, as an image in
+//!   the glTF (and a PNG file).
 //! - [`calibrate_file`], [`preview_file`], [`inspect_file`], [`shader_text`]: the other
 //!   commands.
 //!
@@ -13,7 +15,10 @@
 //! it are refused. This is enforced here, for every caller, and nowhere else.
 
 pub mod batch;
+mod texture;
 mod tools;
+
+pub use texture::{texture_file, MapReport, TextureJob, TextureReport, TextureSettings};
 
 pub use tools::{
     calibrate_file, inspect_file, preview_file, shader_text, CalibrateJob, PreviewJob, ShaderJob,

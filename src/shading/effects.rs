@@ -10,6 +10,10 @@ use serde_json::{json, Map, Value};
 /// The key under a material's `extras` that holds its effects.
 pub const EXTRAS_KEY: &str = "curvature_lighting";
 
+/// The key beside the effects that records a curvature map (`curvbake texture`; the schema is
+/// in `texture::embed`).
+pub const MAP_KEY: &str = "curvature_map";
+
 /// Diffuse gain `G_D(C) = 1 + alpha * exp(-(C + mu)^2 / sigma)`: amplitude `alpha`, peak at
 /// `C = -mu`, bell width `sigma > 0` (see `shading::model` for the safe form).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -271,9 +275,9 @@ impl Effects {
                 lighting_scale(v)?;
                 continue;
             }
-            if k == "calibration" {
+            if k == "calibration" || k == MAP_KEY {
                 if !val.is_object() {
-                    bail!("'{EXTRAS_KEY}.calibration' must be an object");
+                    bail!("'{EXTRAS_KEY}.{k}' must be an object");
                 }
                 continue;
             }
@@ -310,7 +314,7 @@ impl Effects {
     /// from), so a calibrated profile reaches the material whole.
     pub fn to_json_from(&self, source: &Value) -> Value {
         let mut v = self.to_json();
-        for key in ["scale", "calibration"] {
+        for key in ["scale", "calibration", MAP_KEY] {
             if let Some(x) = source.get(key) {
                 v[key] = x.clone();
             }
