@@ -15,53 +15,78 @@ const M: usize = 128;
 /// Map size: about one texel per grid step along the major circle.
 const SIZE: usize = 256;
 
+/// Bumps around the major and minor circles of [`charted`]: finer than a 16x decimation
+/// of the 256 x 128 grid resolves (about 5 of its vertices per wave).
+const WAVES: (f64, f64) = (12.0, 6.0);
+
 /// A vertex's grid cell (i, j) and whether it lies on its chart's edge.
 type GridVertex = (usize, usize, bool);
 
-/// A torus (R = 1, r = 0.4) cut into 2 x 2 UV charts, each in its own quarter of the unit
-/// square with a 0.06-wide gutter: every vertex on a chart edge is split by UV (same
-/// position, one copy per chart). Returns the builder, the UV of each vertex and, per
-/// vertex, its grid cell (i, j) and whether it lies on its chart's edge.
-fn charted_torus() -> (Builder, Vec<[f64; 2]>, Vec<GridVertex>) {
-    let mut pos = Vec::new();
-    let mut uvs = Vec::new();
-    let mut info = Vec::new();
-    let mut tris = Vec::new();
+/// A torus grid cut into UV charts: positions, UVs, per vertex its [`GridVertex`], triangles.
+struct Charted {
+    pos: Vec<[f64; 3]>,
+    uvs: Vec<[f64; 2]>,
+    info: Vec<GridVertex>,
+    tris: Vec<[u32; 3]>,
+}
+
+/// A torus (R = 1, minor radius 0.4 plus `bump * sin(a theta) cos(b phi)`, (a, b) = [`WAVES`]) on an `n` x `m`
+/// grid cut into 2 x 2 UV charts, each in its own quarter of the unit square with a
+/// 0.06-wide gutter: every vertex on a chart edge is split by UV (same position, one copy
+/// per chart).
+fn charted(n: usize, m: usize, bump: f64) -> Charted {
+    let mut c = Charted {
+        pos: Vec::new(),
+        uvs: Vec::new(),
+        info: Vec::new(),
+        tris: Vec::new(),
+    };
     for (a, b) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
-        let (i0, j0) = (a * N / 2, b * M / 2);
-        let base = pos.len() as u32;
-        let w = M / 2 + 1;
-        for i in i0..=i0 + N / 2 {
-            for j in j0..=j0 + M / 2 {
+        let (i0, j0) = (a * n / 2, b * m / 2);
+        let base = c.pos.len() as u32;
+        let w = m / 2 + 1;
+        for i in i0..=i0 + n / 2 {
+            for j in j0..=j0 + m / 2 {
                 // Angles from the wrapped indices, so copies of a position are bitwise equal.
-                let t = (i % N) as f64 / N as f64 * std::f64::consts::TAU;
-                let p = (j % M) as f64 / M as f64 * std::f64::consts::TAU;
-                let rr = 1.0 + 0.4 * p.cos();
-                pos.push([rr * t.cos(), rr * t.sin(), 0.4 * p.sin()]);
-                let u = a as f64 * 0.5 + 0.03 + (i - i0) as f64 / (N / 2) as f64 * 0.44;
-                let v = b as f64 * 0.5 + 0.03 + (j - j0) as f64 / (M / 2) as f64 * 0.44;
-                uvs.push([u, v]);
-                let edge = i == i0 || i == i0 + N / 2 || j == j0 || j == j0 + M / 2;
-                info.push((i % N, j % M, edge));
+                let t = (i % n) as f64 / n as f64 * std::f64::consts::TAU;
+                let p = (j % m) as f64 / m as f64 * std::f64::consts::TAU;
+                let r = 0.4 + bump * (WAVES.0 * t).sin() * (WAVES.1 * p).cos();
+                let rr = 1.0 + r * p.cos();
+                c.pos.push([rr * t.cos(), rr * t.sin(), r * p.sin()]);
+                let u = a as f64 * 0.5 + 0.03 + (i - i0) as f64 / (n / 2) as f64 * 0.44;
+                let v = b as f64 * 0.5 + 0.03 + (j - j0) as f64 / (m / 2) as f64 * 0.44;
+                c.uvs.push([u, v]);
+                let edge = i == i0 || i == i0 + n / 2 || j == j0 || j == j0 + m / 2;
+                c.info.push((i % n, j % m, edge));
             }
         }
-        for di in 0..N / 2 {
-            for dj in 0..M / 2 {
+        for di in 0..n / 2 {
+            for dj in 0..m / 2 {
                 let q = |x: usize, y: usize| base + (x * w + y) as u32;
                 let (v00, v10, v01, v11) =
                     (q(di, dj), q(di + 1, dj), q(di, dj + 1), q(di + 1, dj + 1));
-                tris.push([v00, v10, v11]);
-                tris.push([v00, v11, v01]);
+                c.tris.push([v00, v10, v11]);
+                c.tris.push([v00, v11, v01]);
             }
         }
     }
+    c
+}
+
+/// One mesh of one primitive with POSITION, TEXCOORD_0 and indices.
+fn uv_asset(pos: &[[f64; 3]], uvs: &[[f64; 2]], tris: &[[u32; 3]]) -> Builder {
     let mut b = Builder::new();
-    let prim = b.tri_primitive(&pos, &tris);
-    let uv = b.vec2(&uvs);
-    let mut prim = prim;
+    let mut prim = b.tri_primitive(pos, tris);
+    let uv = b.vec2(uvs);
     prim["attributes"]["TEXCOORD_0"] = json!(uv);
     b.mesh("torus", vec![prim]);
-    (b, uvs, info)
+    b
+}
+
+/// The smooth torus at N x M as an asset, the UV of each vertex and its [`GridVertex`].
+fn charted_torus() -> (Builder, Vec<[f64; 2]>, Vec<GridVertex>) {
+    let c = charted(N, M, 0.0);
+    (uv_asset(&c.pos, &c.uvs, &c.tris), c.uvs, c.info)
 }
 
 /// The map as decoded values (row-major), from the PNG, with the record's rule.
@@ -122,6 +147,7 @@ fn bake_both(dir: &Path, channels: Channels, depth: Depth) -> (Value, usize, Vec
         input: input.clone(),
         output: out.clone(),
         image: Some(image.clone()),
+        from: None,
         settings: TextureSettings {
             map: MapOptions {
                 size: SIZE,
@@ -365,6 +391,7 @@ fn overlapping_and_mirrored_uvs_are_counted() {
         input,
         output: out,
         image: None,
+        from: None,
         settings: TextureSettings {
             map: MapOptions {
                 size: 128,
@@ -391,4 +418,155 @@ fn overlapping_and_mirrored_uvs_are_counted() {
             .unwrap()
             > 0
     );
+}
+
+/// Pearson's correlation of two equally long series.
+fn pearson(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len() as f64;
+    let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
+    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
+    for (x, y) in a.iter().zip(b) {
+        sab += (x - ma) * (y - mb);
+        saa += (x - ma).powi(2);
+        sbb += (y - mb).powi(2);
+    }
+    sab / (saa * sbb).sqrt()
+}
+
+/// `c` decimated by meshoptimizer to about `1 / factor` of its triangles (vertices are a
+/// subset of `c`'s, so the UVs carry over; chart seams are kept as seams), compacted;
+/// without grid cells.
+fn decimate(c: &Charted, factor: usize) -> Charted {
+    let flat: Vec<u32> = c.tris.iter().flatten().copied().collect();
+    let p32: Vec<[f32; 3]> = c.pos.iter().map(|p| p.map(|x| x as f32)).collect();
+    let kept = meshopt::simplify_decoder(
+        &flat,
+        &p32,
+        flat.len() / factor,
+        1.0,
+        meshopt::SimplifyOptions::None,
+        None,
+    );
+    let mut remap = vec![u32::MAX; c.pos.len()];
+    let (mut pos, mut uvs) = (Vec::new(), Vec::new());
+    let idx: Vec<u32> = kept
+        .iter()
+        .map(|&v| {
+            if remap[v as usize] == u32::MAX {
+                remap[v as usize] = pos.len() as u32;
+                pos.push(c.pos[v as usize]);
+                uvs.push(c.uvs[v as usize]);
+            }
+            remap[v as usize]
+        })
+        .collect();
+    let tris = idx.chunks(3).map(|t| [t[0], t[1], t[2]]).collect();
+    Charted {
+        pos,
+        uvs,
+        info: Vec::new(),
+        tris,
+    }
+}
+
+#[test]
+fn a_16x_decimated_mesh_carries_its_source_curvature() {
+    let dir = temp_dir("texture-from");
+    let high = charted(256, 128, 0.04);
+    let high_path = dir.join("high.glb");
+    std::fs::write(&high_path, uv_asset(&high.pos, &high.uvs, &high.tris).glb()).unwrap();
+    let Charted {
+        pos: lpos,
+        uvs: luvs,
+        tris: ltris,
+        ..
+    } = decimate(&high, 16);
+    let ratio = high.tris.len() as f64 / ltris.len() as f64;
+    assert!((14.0..=18.0).contains(&ratio), "decimated {ratio}x");
+    let low_path = dir.join("low.glb");
+    std::fs::write(&low_path, uv_asset(&lpos, &luvs, &ltris).glb()).unwrap();
+    // The source's own values, by the bake with the same settings.
+    let baked = dir.join("high.baked.glb");
+    let bj = BakeJob {
+        input: high_path.clone(),
+        output: baked.clone(),
+        report: None,
+        settings: BakeSettings::default(),
+    };
+    job::bake_file(&bj, &mut |_, _| {}).unwrap();
+    let bjson = read_json_any(&baked);
+    let acc = bjson["meshes"][0]["primitives"][0]["attributes"]["_CURVATURE"]
+        .as_u64()
+        .unwrap();
+    let want: Vec<f64> = read_f32_accessor(&bjson, &glb_bin(&baked).unwrap(), acc as usize)
+        .into_iter()
+        .map(f64::from)
+        .collect();
+    // Where each source vertex lies on the low-poly, in its UVs.
+    let tree = curvbake::lighting::bvh::NearestBvh::build(&lpos, &ltris);
+    let at: Vec<[f64; 2]> = high
+        .pos
+        .iter()
+        .map(|&p| {
+            let n = tree.nearest(p).unwrap();
+            let t = ltris[n.triangle as usize];
+            std::array::from_fn(|k| (0..3).map(|c| n.weights[c] * luvs[t[c] as usize][k]).sum())
+        })
+        .collect();
+    for (cage, name) in [
+        (
+            curvbake::curvature::ScaleLength::Units(-1.0),
+            "own curvature (control)",
+        ),
+        (curvbake::job::DEFAULT_CAGE, "along the normal"),
+        (
+            curvbake::curvature::ScaleLength::Units(1e-12),
+            "closest point",
+        ),
+    ] {
+        let out = dir.join("low.curv.glb");
+        let image = dir.join("low.png");
+        let job = TextureJob {
+            input: low_path.clone(),
+            output: out.clone(),
+            image: Some(image.clone()),
+            from: (cage.resolve(1.0) > 0.0).then(|| high_path.clone()),
+            settings: TextureSettings {
+                map: MapOptions {
+                    size: 512,
+                    samples: 4,
+                    padding: None,
+                },
+                cage,
+                ..TextureSettings::default()
+            },
+        };
+        let r = job::texture_file(&job).unwrap();
+        let j = read_json_any(&out);
+        let record = &j["materials"][0]["extras"]["curvature_lighting"]["curvature_map"];
+        let (size, map) = decode_png(&std::fs::read(&image).unwrap(), record);
+        let got: Vec<f64> = at.iter().map(|&uv| bilinear(&map, size, uv)).collect();
+        let rho = pearson(&got, &want);
+        eprintln!(
+            "{name}: Pearson {rho:.5} over {} source vertices ({} low triangles); {:?}",
+            want.len(),
+            ltris.len(),
+            r.maps[0].projection
+        );
+        let Some(p) = r.maps[0].projection else {
+            // The low-poly's own curvature misses the waves: the test tells the two apart.
+            assert_eq!(record["source"], "self");
+            assert!(rho < 0.5, "{name}: Pearson {rho}");
+            continue;
+        };
+        assert_eq!(record["source"], "high-poly");
+        assert!(rho >= 0.98, "{name}: Pearson {rho}");
+        assert_eq!(p.missed, 0);
+        let samples = p.ray_hits + p.closest_point;
+        if cage == curvbake::job::DEFAULT_CAGE {
+            assert!(p.ray_hits as f64 > 0.99 * samples as f64, "{p:?}");
+        } else {
+            assert!(p.closest_point as f64 > 0.9 * samples as f64, "{p:?}");
+        }
+    }
 }

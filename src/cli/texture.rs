@@ -24,6 +24,14 @@ pub struct TextureArgs {
     /// Also write the map as this PNG file.
     #[arg(long, value_name = "FILE.png")]
     pub image: Option<PathBuf>,
+    /// Bake the curvature of this high-poly source (.gltf, .glb, .obj; same mesh space as the
+    /// input) into the input's UVs instead of the input's own.
+    #[arg(long, value_name = "HIGH")]
+    pub from: Option<PathBuf>,
+    /// With --from: how far along the input's normal, either way, a texel looks for the source
+    /// before taking its closest point: a length (mesh units) or a diagonal fraction (`0.02d`).
+    #[arg(long, value_name = "LEN", value_parser = parse_cage, requires = "from")]
+    pub cage: Option<ScaleLength>,
     /// Map width and height in texels.
     #[arg(long, default_value_t = 2048, value_name = "PX")]
     pub size: usize,
@@ -115,6 +123,7 @@ impl TextureArgs {
             input: self.input.clone(),
             output: self.output.clone(),
             image: self.image.clone(),
+            from: self.from.clone(),
             settings: TextureSettings {
                 bake,
                 map: MapOptions {
@@ -126,9 +135,17 @@ impl TextureArgs {
                 channels: self.channels,
                 depth: Depth::from_bits(self.bits)?,
                 range: self.range,
+                cage: self.cage.unwrap_or(job::DEFAULT_CAGE),
             },
         })
     }
+}
+
+/// `--cage`: a length or a diagonal fraction, as `--scale` spells them.
+fn parse_cage(s: &str) -> std::result::Result<ScaleLength, String> {
+    s.parse::<ScaleLength>().map_err(|_| {
+        format!("--cage must be a length > 0 (e.g. 0.05) or a fraction of the bounding-box diagonal (e.g. 0.02d), got '{s}'")
+    })
 }
 
 /// Runs the job and prints one line per map.
@@ -172,6 +189,12 @@ fn summary(a: &TextureArgs, r: &TextureReport) -> String {
             if m.robust { "robust" } else { "fixed" },
             m.clipped,
         ));
+        if let (Some(p), Some(cage)) = (&m.projection, r.cage) {
+            s.push_str(&format!(
+                "  from the source: {} texel samples along the normal within {cage:.4}, {} at the closest point, {} without a value\n",
+                p.ray_hits, p.closest_point, p.missed
+            ));
+        }
     }
     s.push_str(&format!(
         "wrote {} in {:.2} s\n",

@@ -18,7 +18,9 @@ pub mod batch;
 mod texture;
 mod tools;
 
-pub use texture::{texture_file, MapReport, TextureJob, TextureReport, TextureSettings};
+pub use texture::{
+    texture_file, MapReport, TextureJob, TextureReport, TextureSettings, DEFAULT_CAGE,
+};
 
 pub use tools::{
     calibrate_file, inspect_file, preview_file, shader_text, CalibrateJob, PreviewJob, ShaderJob,

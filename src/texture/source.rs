@@ -125,11 +125,9 @@ impl SurfaceValue for Projection<'_> {
             // A hit at the point itself counts for either ray: both start just behind it.
             let eps = -1e-6 * self.cage;
             let front = bvh.closest(o, d, eps, self.cage);
-            let rear = bvh.closest(o, back, eps, self.cage);
-            let best = match (front, rear) {
-                (Some(a), Some(b)) => Some(if a.t <= b.t { a } else { b }),
-                (a, b) => a.or(b),
-            };
+            // Behind, only nearer than the front hit (the rear ray's boxes cull beyond it).
+            let rear = bvh.closest(o, back, eps, front.map_or(self.cage, |h| h.t));
+            let best = rear.or(front);
             if let Some(h) = best {
                 self.hits.fetch_add(1, Ordering::Relaxed);
                 return Some(self.source.at(h.triangle, h.u, h.v));

@@ -56,20 +56,52 @@ fn index(v: &Value, key: &str) -> Result<Option<usize>> {
     }
 }
 
+/// A primitive's values per vertex: `None` when it was not baked.
+pub type Values<'a> = &'a dyn Fn(usize, usize) -> Result<Option<Vec<f64>>>;
+
+/// The triangles the triangle-mode primitives declare (index or POSITION count / 3), for the
+/// memory estimate; 0 where a count is missing.
+pub fn triangle_count(doc: &Document) -> u64 {
+    let accessors = doc.array("accessors");
+    let count = |i: Option<u64>| {
+        i.and_then(|i| accessors.get(i as usize))
+            .and_then(|a| a.get("count"))
+            .and_then(Value::as_u64)
+            .unwrap_or(0)
+    };
+    let mut total = 0u64;
+    for mesh in doc.array("meshes") {
+        for pj in array(mesh, "primitives") {
+            let ix = pj.get("indices").and_then(Value::as_u64);
+            let pos = pj
+                .get("attributes")
+                .and_then(|a| a.get("POSITION"))
+                .and_then(Value::as_u64);
+            total = total.saturating_add(count(ix.or(pos)) / 3);
+        }
+    }
+    total
+}
+
 /// Gathers `prims` by material (ascending). `values(mesh, prim)` gives a primitive's baked
-/// values per vertex (`None`: the primitive was not baked; it is left out). Errors name the
-/// mesh, primitive and accessor.
+/// values per vertex (a primitive it gives `None` for is left out); without `values` every
+/// primitive is gathered and [`UvSurface::values`] stays empty (a source supplies them).
+/// Errors name the mesh, primitive and accessor.
 pub fn gather(
     doc: &Document,
     prims: &[(usize, usize)],
     uv: u32,
-    values: &dyn Fn(usize, usize) -> Result<Option<Vec<f64>>>,
+    values: Option<Values>,
 ) -> Result<Vec<UvSurface>> {
     let mut out: Vec<UvSurface> = Vec::new();
     for &(m, p) in prims {
         let ctx = || format!("mesh {m} primitive {p}");
-        let Some(vals) = values(m, p).with_context(ctx)? else {
-            continue;
+        let vals = match values {
+            Some(f) => match f(m, p).with_context(ctx)? {
+                Some(v) => Some(v),
+                None => continue,
+            },
+            None => None,
         };
         let pj = &doc.json["meshes"][m]["primitives"][p];
         let attrs = &pj["attributes"];
@@ -99,7 +131,7 @@ pub fn gather(
             .with_context(|| format!("mesh {m} primitive {p}: {key} accessor {uv_acc}"))?;
         if uvs.layout.components != 2
             || uvs.layout.count != positions.len()
-            || vals.len() != positions.len()
+            || vals.as_ref().is_some_and(|v| v.len() != positions.len())
         {
             bail!("mesh {m} primitive {p}: {key} accessor {uv_acc} must be VEC2 with POSITION's {} elements", positions.len());
         }
@@ -114,19 +146,7 @@ pub fn gather(
                 .filter(|v| v.len() == positions.len()),
             None => None,
         };
-        let indices = match index(pj, "indices").with_context(ctx)? {
-            Some(ix) => Some(
-                accessor::decode_indices(doc, ix)
-                    .with_context(|| format!("mesh {m} primitive {p}: accessor {ix}"))?,
-            ),
-            None => None,
-        };
-        let mode = pj
-            .get("mode")
-            .and_then(Value::as_u64)
-            .unwrap_or(geometry::TRIANGLES);
-        let tris =
-            geometry::triangles(mode, indices.as_deref(), positions.len()).with_context(ctx)?;
+        let tris = triangles_of(doc, m, p, positions.len())?;
         let off = s.positions.len();
         if off + positions.len() > u32::MAX as usize {
             bail!("mesh {m} primitive {p}: more than 2^32 vertices under material {material}");
@@ -144,8 +164,73 @@ pub fn gather(
             _ => None,
         };
         s.positions.extend(positions);
-        s.values.extend(vals);
+        s.values.extend(vals.into_iter().flatten());
     }
     out.sort_by_key(|s| s.material);
+    Ok(out)
+}
+
+/// The triangles of primitive (`m`, `p`) with `vertices` vertices (its indices, or the
+/// implicit order, in its mode). Errors name the primitive and accessor.
+fn triangles_of(doc: &Document, m: usize, p: usize, vertices: usize) -> Result<Vec<[u32; 3]>> {
+    let ctx = || format!("mesh {m} primitive {p}");
+    let pj = &doc.json["meshes"][m]["primitives"][p];
+    let indices = match index(pj, "indices").with_context(ctx)? {
+        Some(ix) => Some(
+            accessor::decode_indices(doc, ix)
+                .with_context(|| format!("mesh {m} primitive {p}: accessor {ix}"))?,
+        ),
+        None => None,
+    };
+    let mode = pj
+        .get("mode")
+        .and_then(Value::as_u64)
+        .unwrap_or(geometry::TRIANGLES);
+    geometry::triangles(mode, indices.as_deref(), vertices).with_context(ctx)
+}
+
+/// A triangle soup with one value per vertex: a `--from` source.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Soup {
+    /// Mesh-space positions.
+    pub positions: Vec<[f64; 3]>,
+    /// Vertex indices per triangle.
+    pub triangles: Vec<[u32; 3]>,
+    /// One value per vertex.
+    pub values: Vec<f64>,
+}
+
+/// Every primitive of `prims` that `values` gives values for, concatenated in mesh space
+/// (no node transforms: the source and the low-poly share one frame). Errors name the mesh,
+/// primitive and accessor.
+pub fn soup(doc: &Document, prims: &[(usize, usize)], values: Values) -> Result<Soup> {
+    let mut out = Soup::default();
+    for &(m, p) in prims {
+        let ctx = || format!("mesh {m} primitive {p}");
+        let Some(vals) = values(m, p).with_context(ctx)? else {
+            continue;
+        };
+        let attrs = &doc.json["meshes"][m]["primitives"][p]["attributes"];
+        let pos_acc = index(attrs, "POSITION")
+            .with_context(ctx)?
+            .expect("selected with POSITION");
+        let positions = accessor::decode_vec3(doc, pos_acc, "POSITION").with_context(ctx)?;
+        if vals.len() != positions.len() {
+            bail!(
+                "mesh {m} primitive {p}: {} values for {} vertices",
+                vals.len(),
+                positions.len()
+            );
+        }
+        let tris = triangles_of(doc, m, p, positions.len())?;
+        let off = out.positions.len();
+        if off + positions.len() > u32::MAX as usize {
+            bail!("mesh {m} primitive {p}: the source has more than 2^32 vertices");
+        }
+        out.triangles
+            .extend(tris.into_iter().map(|t| t.map(|v| v + off as u32)));
+        out.positions.extend(positions);
+        out.values.extend(vals);
+    }
     Ok(out)
 }
