@@ -10,7 +10,6 @@
 //! (`shader_snippets/curvature_lighting.glsl`, embedded at build time), verbatim.
 
 mod html;
-pub mod rig;
 
 use crate::bake::record::BakeRecord;
 use crate::gltf::pack::{Pack, ValueEncoding};
@@ -266,7 +265,7 @@ pub fn page(doc: &Document, o: &ViewOptions, title: &str, mut notes: Vec<String>
         "materials": materials,
         "calibration": calibration,
         "albedo": crate::lighting::DEFAULT_ALBEDO,
-        "rigs": rig::presets(),
+        "rigs": crate::lighting::rig::Rig::all_json(),
         "notes": notes,
     });
     let html = html::render(&html::Inputs {
