@@ -77,7 +77,8 @@ def test_every_readme_command_runs(tmp_path: Path):
     assert ran == len(commands) - sum(program(c) in NOT_RUN for c in commands)
     # The tour's outputs are there and not empty (a command that exits 0 and writes nothing fails).
     for name in ["spot.glb", "spot.json", "fandisk.gltf", "curvature_lighting.glsl", "spot.profile.json",
-                 "spot.lit.glb", "spot.png", "summary.json", "batch/spot.glb"]:
+                 "spot.lit.glb", "spot.png", "spot.overcast.json", "spot.html", "spot.scale.glb",
+                 "spot.map.glb", "spot.curvature.png", "summary.json", "batch/spot.glb"]:
         path = REPO / "out" / "tour" / name
         assert path.is_file() and path.stat().st_size > 0, f"the tour did not write {path}"
 
