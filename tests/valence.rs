@@ -34,14 +34,29 @@ fn flat_fan(n: u32) -> TriMesh {
     TriMesh::new(p, t)
 }
 
-/// Runs `f`, asserting it finishes within `limit` (a ceiling against quadratic cost). Timed
-/// sections run one at a time (the test harness runs tests in parallel on 2 cores).
+/// CPU time (user + system, every thread) of this process and of its reaped children.
+fn cpu_time() -> Duration {
+    let of = |who: libc::c_int| {
+        // SAFETY: a plain out-parameter.
+        let mut u = unsafe { std::mem::zeroed::<libc::rusage>() };
+        assert_eq!(unsafe { libc::getrusage(who, &mut u) }, 0, "getrusage");
+        let tv = |t: libc::timeval| Duration::new(t.tv_sec as u64, t.tv_usec as u32 * 1000);
+        tv(u.ru_utime) + tv(u.ru_stime)
+    };
+    of(libc::RUSAGE_SELF) + of(libc::RUSAGE_CHILDREN)
+}
+
+/// Runs `f`, asserting it finishes within `limit` (a ceiling against quadratic cost). The time
+/// taken is the smaller of the wall time and the CPU time spent meanwhile (this process and the
+/// children it ran), so neither other processes on a loaded machine (wall) nor the work's own
+/// threads (CPU) inflate it; a quadratic path inflates both. Timed sections run one at a time
+/// (the test harness runs tests in parallel).
 fn within<T>(what: &str, limit: Duration, f: impl FnOnce() -> T) -> T {
     static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
     let _guard = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
-    let start = Instant::now();
+    let (start, cpu) = (Instant::now(), cpu_time());
     let r = f();
-    let took = start.elapsed();
+    let took = start.elapsed().min(cpu_time() - cpu);
     assert!(
         took < limit,
         "{what}: {took:?} exceeds {limit:?} (quadratic in the valence?)"
