@@ -448,6 +448,17 @@ fn files_used(inputs: &[PathBuf]) -> Used {
 /// (`a.obj`, `a.glb`) both fail, also when they fall in different shards. With a shard, only
 /// its inputs are baked and summarised. `progress(done, total)` is called per finished file.
 pub fn run_batch(job: &BatchJob, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<BatchSummary> {
+    run_batch_until(job, progress, &|| false)
+}
+
+/// [`run_batch`], stopping early: a file not yet started once `cancelled()` returns true is
+/// not baked (its outcome says so); files already started finish. For front ends that honour
+/// an interrupt between files (the Python package).
+pub fn run_batch_until(
+    job: &BatchJob,
+    progress: &(dyn Fn(usize, usize) + Sync),
+    cancelled: &(dyn Fn() -> bool + Sync),
+) -> Result<BatchSummary> {
     let start = Instant::now();
     job.settings.options()?; // setting errors once, before any file
     let (inputs, skipped) = expand_inputs_noting(&job.inputs)?;
@@ -508,6 +519,10 @@ pub fn run_batch(job: &BatchJob, progress: &(dyn Fn(usize, usize) + Sync)) -> Re
     let files = largest_first(&inputs, &selected, &|k| {
         let t = Instant::now();
         let result = match (clash(k), taken(k)) {
+            _ if cancelled() => Err(Error::usage(format!(
+                "{}: not baked: the batch was cancelled",
+                inputs[k].display()
+            ))),
             (Some(j), _) => Err(Error::usage(format!(
                 "{}: its output {} is also the output of {}; bake them into different folders",
                 inputs[k].display(),

@@ -6,7 +6,7 @@ use crate::run::Cancel;
 use curvbake::curvature::flags::{self, CurvatureFlags};
 use curvbake::curvature::{Neighborhood, Options, Preset};
 use curvbake::gltf::pack::Pack;
-use curvbake::job::batch::{self, BatchSummary, FileOutcome};
+use curvbake::job::batch::{self, BatchJob};
 use curvbake::job::{self, BakeJob, BakeSettings, CalibrateJob, EffectsChoice, Profile, ShaderJob};
 use curvbake::lighting::calibrate::CalibrateOptions;
 use curvbake::memory::Limit;
@@ -16,7 +16,6 @@ use curvbake::{Context, Error, ErrorKind, Result};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
-use std::time::Instant;
 
 /// The `bake` flags a call gave, as the CLI spells them (`None`/empty: the CLI's default).
 #[derive(Debug, Clone, Default)]
@@ -199,66 +198,23 @@ pub fn bake_file(input: &Path, output: &Path, report: Option<PathBuf>, f: &Flags
 
 /// `curvbake bake INPUT... --out-dir DIR`: the summary's entries (with each failure's `kind`).
 ///
-/// The files are baked as [`batch::run_batch`] bakes them (settings checked and inputs
-/// expanded first, one [`job::bake_file`] per file in parallel, outputs named by
-/// [`batch::output_for`], two inputs with one output both failing), in this loop so that a
-/// file not yet started when `cancel` is set is left out.
+/// [`batch::run_batch_until`] bakes them: settings checked and inputs expanded first, the
+/// outputs guarded, one memory limit for the batch, files in parallel; a file not yet started
+/// when `cancel` is set is not baked.
 pub fn bake_many(
     inputs: &[PathBuf],
     out_dir: &Path,
     f: &Flags,
     cancel: &Cancel,
 ) -> Result<Vec<Value>> {
-    use rayon::prelude::*;
-    let start = Instant::now();
-    let settings = settings(f)?;
-    settings.options()?;
-    let inputs = batch::expand_inputs(inputs)?;
-    // One scale for every file (`scale_from=`, `same_scale=`), found before any is baked.
-    let settings = settings.for_batch(&inputs)?;
-    std::fs::create_dir_all(out_dir)
-        .map_err(|e| Error::io(format!("--out-dir {}: {e}", out_dir.display())))?;
-    let outputs: Vec<PathBuf> = inputs
-        .iter()
-        .map(|i| batch::output_for(i, out_dir))
-        .collect();
-    let clash = |k: usize| (0..outputs.len()).find(|&j| j != k && outputs[j] == outputs[k]);
-    let files: Vec<FileOutcome> = (0..inputs.len())
-        .into_par_iter()
-        .filter(|_| !cancel.requested())
-        .map(|k| {
-            let t = Instant::now();
-            let result = match clash(k) {
-                Some(j) => Err(Error::usage(format!(
-                    "{}: its output {} is also the output of {}; bake them into different folders",
-                    inputs[k].display(),
-                    outputs[k].display(),
-                    inputs[j].display()
-                ))),
-                None => job::bake_file(
-                    &BakeJob {
-                        input: inputs[k].clone(),
-                        output: outputs[k].clone(),
-                        report: None,
-                        settings: settings.clone(),
-                    },
-                    &mut |_, _| {},
-                ),
-            };
-            FileOutcome {
-                input: inputs[k].clone(),
-                output: outputs[k].clone(),
-                seconds: t.elapsed().as_secs_f64(),
-                result,
-            }
-        })
-        .collect();
-    let summary = BatchSummary {
+    let job = BatchJob {
+        inputs: inputs.to_vec(),
+        out_dir: out_dir.to_path_buf(),
+        settings: settings(f)?,
         shard: None,
-        skipped: Vec::new(),
-        files,
-        seconds_total: start.elapsed().as_secs_f64(),
+        summary: None,
     };
+    let summary = batch::run_batch_until(&job, &|_, _| {}, &|| cancel.requested())?;
     let json = summary.to_json();
     let mut entries = json["files"].as_array().cloned().unwrap_or_default();
     for (e, f) in entries.iter_mut().zip(&summary.files) {
