@@ -89,7 +89,8 @@ pub fn curvature(
     .context("welding")?;
     let reordered = bake::prepare_welded(&mut welded, 1.0);
     let mut t = Timings::default();
-    let (curv, auto, warnings) = bake::estimate_welded(&welded.mesh, &bake_opts, 0, &mut t)?;
+    let (est, warnings) = bake::estimate_welded(&welded.mesh, &bake_opts, 0, &mut t)?;
+    let (curv, auto) = (est.curvature, est.auto);
     let remap = &welded.remap;
     let scatter32 =
         |v: &[f64]| -> Vec<f32> { remap.iter().map(|&w| v[w as usize] as f32).collect() };

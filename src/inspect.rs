@@ -373,8 +373,9 @@ fn record_row(m: usize, p: usize, r: &BakeRecord) -> Vec<String> {
             // The scale method with its length: `scale 0.0123 (0.01d)`, the fraction as the
             // record writes it.
             Some(s) => format!(
-                "{} {} ({}d)",
+                "{}{} {} ({}d)",
                 r.method,
+                if s.auto { " auto" } else { "" },
                 fmt_num(s.length),
                 Value::from(s.diagonal_fraction)
             ),

@@ -33,7 +33,6 @@ pub use report::{PrimitiveReport, Report, Stats, Timings};
 pub use space::{Space, SpaceMode};
 use write::{Estimated, Scattered};
 
-use crate::curvature::auto::AutoChoice;
 use crate::curvature::{self, Curvature, Options};
 use crate::gltf::fields::opt_index;
 use crate::gltf::pack::{self, Pack};
@@ -360,25 +359,36 @@ fn select(
 }
 
 /// With `--method cotan`: a warning when the triangulation is too irregular for the cotangent
-/// formula ([`curvature::cotan::tangential_ratio`] above its measured threshold), else none.
+/// formula ([`curvature::cotan::tangential_ratio`] above its measured threshold) and one when
+/// the positions are too noisy for it ([`curvature::cotan::noise`]), else none.
 fn cotan_warning(
     mesh: &crate::mesh::TriMesh,
     topo: &Topology,
     opts: &BakeOptions,
     group: usize,
 ) -> Vec<String> {
-    use crate::curvature::cotan::{tangential_ratio, TANGENTIAL_WARN};
+    use crate::curvature::cotan::{noise, tangential_ratio, NOISE_WARN, TANGENTIAL_WARN};
     if !matches!(opts.curvature.method, curvature::Method::Cotan(_)) {
         return Vec::new();
     }
+    let mut out = Vec::new();
     let r = tangential_ratio(&mesh.positions, topo);
-    if r <= TANGENTIAL_WARN {
-        return Vec::new();
+    if r > TANGENTIAL_WARN {
+        out.push(format!(
+            "group {group}: the triangulation is too irregular for cotan (tangential ratio {r:.4} > {TANGENTIAL_WARN}; \
+             measured cotan errors 30-45 % on such meshes): use --preset auto or --method quadric"
+        ));
     }
-    vec![format!(
-        "group {group}: the triangulation is too irregular for cotan (tangential ratio {r:.4} > {TANGENTIAL_WARN}; \
-         measured cotan errors 30-45 % on such meshes): use --preset auto or --method quadric"
-    )]
+    let (nu, rel) = noise(&mesh.positions, topo);
+    if rel > NOISE_WARN {
+        out.push(format!(
+            "group {group}: the vertex positions are noisy for cotan (measured noise {:.1} % of the mean edge length, \
+             predicted cotan error {:.0} % of the median |H|): use --preset auto or --scale",
+            100.0 * nu,
+            100.0 * rel
+        ));
+    }
+    out
 }
 
 /// The welded mesh in estimate units (`scale`, from [`space::estimate_scale`]), renumbered
@@ -393,13 +403,14 @@ pub(crate) fn prepare_welded(welded: &mut Welded, scale: f64) -> bool {
 
 /// The estimate of a prepared welded mesh as the bake writes it: options checked, one
 /// topology for the estimate and the cotan check, mean values finite and within f32's range.
-/// Returns the curvature, auto's choice and the cotan warning (if any); sets `t.estimate`.
+/// Returns the estimate (curvature, auto's choice, the scale it ran at) and the cotan
+/// warnings (if any); sets `t.estimate`.
 pub(crate) fn estimate_welded(
     mesh: &TriMesh,
     opts: &BakeOptions,
     group: usize,
     t: &mut Timings,
-) -> Result<(Curvature, Option<AutoChoice>, Vec<String>)> {
+) -> Result<(curvature::Estimate, Vec<String>)> {
     let clock = Instant::now();
     opts.curvature.validate().context("estimating curvature")?;
     let topo = Topology::build(mesh).context("estimating curvature")?;
@@ -407,15 +418,12 @@ pub(crate) fn estimate_welded(
         topology: Some(&topo),
         normals: &[],
     };
-    let curvature::Estimate {
-        curvature: curv,
-        auto,
-    } = curvature::estimate(mesh, &opts.curvature, inputs).context("estimating curvature")?;
+    let est = curvature::estimate(mesh, &opts.curvature, inputs).context("estimating curvature")?;
     t.estimate = clock.elapsed().as_secs_f64();
     let warnings = cotan_warning(mesh, &topo, opts, group);
-    check_finite(&curv.mean, "mean curvature")?;
-    fits_f32(&curv.mean, "mean curvature", &mesh.positions, opts)?;
-    Ok((curv, auto, warnings))
+    check_finite(&est.curvature.mean, "mean curvature")?;
+    fits_f32(&est.curvature.mean, "mean curvature", &mesh.positions, opts)?;
+    Ok((est, warnings))
 }
 
 /// Whether `curv` carries principal curvatures to write (asked for and returned by the
@@ -468,7 +476,8 @@ fn bake_group(doc: &mut Document, ctx: &GroupCtx, state: &mut BakeState) -> Resu
     let reordered = prepare_welded(&mut welded, gg.scale);
     t.weld = clock.elapsed().as_secs_f64();
 
-    let (curv, auto, warnings) = estimate_welded(&welded.mesh, opts, ctx.index, &mut t)?;
+    let (est, warnings) = estimate_welded(&welded.mesh, opts, ctx.index, &mut t)?;
+    let (curv, auto, scale) = (est.curvature, est.auto, est.scale);
     state.notes.extend(warnings.iter().cloned());
     // Estimated in mesh units (an extreme world scale): the scale-free values hold as they are,
     // and the normalisation length is the world one.
@@ -501,7 +510,7 @@ fn bake_group(doc: &mut Document, ctx: &GroupCtx, state: &mut BakeState) -> Resu
             ctx,
             &gg,
             &welded,
-            (&curv, auto.as_ref()),
+            (&curv, auto.as_ref(), scale.as_ref()),
             &mut state.notes,
             &mut state.budget,
         )?;
@@ -519,7 +528,8 @@ fn bake_group(doc: &mut Document, ctx: &GroupCtx, state: &mut BakeState) -> Resu
     };
     t.morph = clock.elapsed().as_secs_f64();
 
-    let scale = record::ScaleRecord::new(&opts.curvature, &welded.mesh, ctx.space.units());
+    let scale = scale
+        .map(|s| record::ScaleRecord::new(&s, &opts.curvature, &welded.mesh, ctx.space.units()));
     let est = Estimated {
         gg: &gg,
         welded: &welded,

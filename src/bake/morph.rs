@@ -3,7 +3,7 @@
 
 use super::group::{check_finite, GroupCtx, GroupGeometry};
 use crate::curvature::auto::AutoChoice;
-use crate::curvature::{self, Curvature, Inputs, Method, Normalize};
+use crate::curvature::{self, Curvature, Inputs, Method, Normalize, ScaleLength, ScaleUsed};
 use crate::gltf::{accessor, Document};
 use crate::mesh::weld::Welded;
 use crate::mesh::TriMesh;
@@ -17,7 +17,7 @@ pub(super) fn morph_deltas(
     ctx: &GroupCtx,
     gg: &GroupGeometry,
     welded: &Welded,
-    (base, auto): (&Curvature, Option<&AutoChoice>),
+    (base, auto, scale): (&Curvature, Option<&AutoChoice>, Option<&ScaleUsed>),
     notes: &mut Vec<String>,
     budget: &mut usize,
 ) -> Result<Vec<Option<Arc<Vec<f64>>>>> {
@@ -37,6 +37,10 @@ pub(super) fn morph_deltas(
     let mut topts = opts.curvature;
     if let (Method::Auto(a), Some(choice)) = (&mut topts.method, auto) {
         *a = choice.frozen();
+    }
+    // A chosen scale is kept too: a delta is the shape's change, not a changed choice.
+    if let (Method::Scale(s), Some(used)) = (&mut topts.method, scale) {
+        s.length = ScaleLength::Units(used.length);
     }
     if !matches!(topts.normalize, Normalize::None) {
         topts.normalize = Normalize::Length(base.normalization_factor);

@@ -63,9 +63,10 @@ pub struct BakeArgs {
     pub method: Option<Estimator>,
     /// Curvature of the surface at one length scale: LEN in the units of --space, or a
     /// fraction of the bounding-box diagonal with a `d` suffix (`0.01d`). The same scale gives
-    /// the same values on every tessellation (LODs, re-exports, noisy scans). --degree 4 fits
-    /// a quartic jet (less bias on clean meshes, more noise).
-    #[arg(long, value_name = "LEN", conflicts_with_all = ["method", "rings", "radius", "radius_edges", "smooth"])]
+    /// the same values on every tessellation (LODs, re-exports, noisy scans); `auto` chooses
+    /// it from the data per mesh (recorded). --degree 4 fits a quartic jet (less bias on clean
+    /// meshes, more noise).
+    #[arg(long, value_name = "LEN|Xd|auto", conflicts_with_all = ["method", "rings", "radius", "radius_edges", "smooth"])]
     pub scale: Option<ScaleLength>,
     /// Neighbourhood of K edge rings for the fit (K >= 1).
     #[arg(long, value_parser = parse_rings, conflicts_with_all = ["radius", "radius_edges"])]

@@ -335,8 +335,8 @@ fn noise_at(
 
 /// What the subsample measured (medians over the samples).
 #[derive(Debug, Clone, Copy, Default)]
-struct Measured {
-    nu: f64,
+pub(super) struct Measured {
+    pub(super) nu: f64,
     nu_p90: f64,
     /// Median degree-4 H noise over median |H|: the relative noise a quartic fit would show.
     rho4: f64,
@@ -345,10 +345,16 @@ struct Measured {
     samples: usize,
     /// Share of the measured samples that are under-resolved (`res > RES_COARSE`).
     coarse: f64,
+    /// Median |H| of the quartic fits (1/mesh units).
+    pub(super) h: f64,
 }
 
 /// Measures noise and H-noise factors on the subsample (module comment, step 2).
-fn measure_noise(positions: &[[f64; 3]], topo: &Topology, edges: &[[f64; 3]]) -> Measured {
+pub(super) fn measure_noise(
+    positions: &[[f64; 3]],
+    topo: &Topology,
+    edges: &[[f64; 3]],
+) -> Measured {
     let n = topo.vertex_count();
     let count = n.min(SAMPLES_BASE + n / SAMPLES_PER).min(SAMPLES_MAX);
     if count == 0 {
@@ -379,6 +385,7 @@ fn measure_noise(positions: &[[f64; 3]], topo: &Topology, edges: &[[f64; 3]]) ->
         bias2: if bias2.is_finite() { bias2 } else { 0.0 },
         samples: ok.len(),
         coarse,
+        h,
     }
 }
 

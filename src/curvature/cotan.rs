@@ -318,6 +318,28 @@ pub fn tangential_ratio(positions: &[[f64; 3]], topo: &Topology) -> f64 {
 /// (measured: errors below 1 % up to 0.0043, 30-45 % from 0.0072).
 pub const TANGENTIAL_WARN: f64 = 0.005;
 
+/// Relative H noise of the cotan formula above which the bake warns (its error is then
+/// 10 % of the median |H| or more).
+pub const NOISE_WARN: f64 = 0.1;
+
+/// H noise of the cotan formula per unit of normal noise in mean edges, times the mean
+/// edge: `sd(H) ~ COTAN_NOISE_GAIN sigma / e^2` for vertex noise sigma on edges e (the
+/// Laplacian's weights sum to ~ 4 / e^2 over the one-ring area; measured on the f32 sphere).
+pub const COTAN_NOISE_GAIN: f64 = 3.0;
+
+/// The noise cotan sees: the measured normal noise in mean edges (a quartic fit's residual in
+/// small balls, as the auto preset measures it) and the relative H noise it predicts for the
+/// cotan formula, `COTAN_NOISE_GAIN nu / (e median |H|)`. The tangential ratio does not see
+/// noise (f32 rounding 1e4 from the origin leaves it at 0.0004 with cotan 75 % wrong); cotan,
+/// a second difference over one ring, amplifies it by 1 / e. Cost O(samples).
+pub fn noise(positions: &[[f64; 3]], topo: &Topology) -> (f64, f64) {
+    let edges = super::auto::local_edges(positions, topo);
+    let m = super::auto::measure_noise(positions, topo, &edges);
+    let e = topo.mean_edge_length(positions);
+    let rel = COTAN_NOISE_GAIN * m.nu / (e * m.h);
+    (m.nu, if rel.is_finite() { rel } else { 0.0 })
+}
+
 /// The record of an interior vertex from its cotangent H and angle-deficit K
 /// (`k = H +- sqrt(max(H^2 - K, 0))`).
 fn interior(topo: &Topology, v: usize, h: f64, kg: f64) -> VertexCurvature {

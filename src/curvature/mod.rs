@@ -19,6 +19,7 @@ mod options;
 mod per_vertex;
 pub mod quadric;
 pub mod scale;
+pub mod scale_auto;
 pub mod smooth;
 
 pub use options::{
@@ -97,6 +98,17 @@ pub struct Estimate {
     pub curvature: Curvature,
     /// What [`Method::Auto`] measured and chose (`None` for the other methods).
     pub auto: Option<auto::AutoChoice>,
+    /// The length [`Method::Scale`] ran at (`None` for the other methods).
+    pub scale: Option<ScaleUsed>,
+}
+
+/// The length scale an estimate ran at, and what `--scale auto` measured to choose it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScaleUsed {
+    /// In mesh units.
+    pub length: f64,
+    /// [`ScaleLength::Auto`]'s measurements (`None` for a given length).
+    pub chosen: Option<scale_auto::ScaleChoice>,
 }
 
 /// Per-vertex mean curvature of `mesh` (and optionally principal curvatures), following
@@ -137,6 +149,7 @@ pub fn estimate(mesh: &TriMesh, opts: &Options, inputs: Inputs) -> Result<Estima
         };
         fit.params(mel, diag, opts.principal)
     };
+    let mut used = None;
     let (mut c, smoothing, choice) = match &opts.method {
         Method::Auto(a) => {
             let (c, ch) = auto::estimate_auto(pos, topo, normals, a, opts.principal);
@@ -152,11 +165,19 @@ pub fn estimate(mesh: &TriMesh, opts: &Options, inputs: Inputs) -> Result<Estima
             (c, Some(q.smoothing), None)
         }
         Method::Scale(s) => {
+            let (length, chosen) = match s.length.resolve(mesh.bbox_diagonal()) {
+                Some(l) => (l, None),
+                None => {
+                    let ch = scale_auto::choose(pos, topo);
+                    (ch.length, Some(ch))
+                }
+            };
             let p = scale::ScaleParams {
-                scale: s.length.resolve(mesh.bbox_diagonal()),
+                scale: length,
                 degree: s.degree.get(),
                 directions: opts.principal,
             };
+            used = Some(ScaleUsed { length, chosen });
             (
                 scale::estimate_all(pos, topo, &p, opts.principal),
                 None,
@@ -203,6 +224,7 @@ pub fn estimate(mesh: &TriMesh, opts: &Options, inputs: Inputs) -> Result<Estima
     Ok(Estimate {
         curvature: c,
         auto: choice,
+        scale: used,
     })
 }
 

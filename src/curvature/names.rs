@@ -32,9 +32,13 @@ impl fmt::Display for Estimator {
 
 impl FromStr for ScaleLength {
     type Err = Error;
-    /// `--scale`: a length (`0.02`, mesh or world units) or a diagonal fraction (`0.01d`).
+    /// `--scale`: a length (`0.02`, mesh or world units), a diagonal fraction (`0.01d`) or
+    /// `auto` (chosen from the data).
     fn from_str(text: &str) -> Result<ScaleLength> {
         let t = text.trim();
+        if t.eq_ignore_ascii_case("auto") {
+            return Ok(ScaleLength::Auto);
+        }
         let (num, diagonal) = match t.strip_suffix('d') {
             Some(n) => (n, true),
             None => (t, false),
@@ -43,7 +47,7 @@ impl FromStr for ScaleLength {
             Ok(x) if x.is_finite() && x > 0.0 && diagonal => Ok(ScaleLength::Diagonal(x)),
             Ok(x) if x.is_finite() && x > 0.0 => Ok(ScaleLength::Units(x)),
             _ => crate::bail_usage!(
-                "--scale must be a length > 0 (e.g. 0.02) or a fraction of the bounding-box diagonal (e.g. 0.01d), got '{text}'"
+                "--scale must be a length > 0 (e.g. 0.02), a fraction of the bounding-box diagonal (e.g. 0.01d) or auto, got '{text}'"
             ),
         }
     }
@@ -164,6 +168,7 @@ mod tests {
             " 0.01d".parse::<ScaleLength>().unwrap(),
             ScaleLength::Diagonal(0.01)
         );
+        assert_eq!("Auto".parse::<ScaleLength>().unwrap(), ScaleLength::Auto);
         for bad in ["0", "-1", "nan", "inf", "0.01dd", "d", "abc", ""] {
             let e = bad.parse::<ScaleLength>().unwrap_err().to_string();
             assert!(

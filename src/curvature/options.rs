@@ -195,29 +195,37 @@ pub struct CotanOptions {
     pub smoothing: Smoothing,
 }
 
-/// The length scale of [`Method::Scale`] (`--scale LEN` or `--scale Xd`).
+/// The length scale of [`Method::Scale`] (`--scale LEN`, `--scale Xd` or `--scale auto`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ScaleLength {
     /// In mesh units (world units after `--space world`'s scaling).
     Units(f64),
     /// A fraction of the mesh's bounding-box diagonal (the same relative size on any mesh).
     Diagonal(f64),
+    /// Chosen from the data, per welded mesh ([`super::scale_auto`]); the estimate reports
+    /// the length it chose.
+    Auto,
 }
 
 impl ScaleLength {
-    /// The length in mesh units on a mesh of bounding-box diagonal `diagonal`.
-    pub fn resolve(self, diagonal: f64) -> f64 {
+    /// The length in mesh units on a mesh of bounding-box diagonal `diagonal`; `None` for
+    /// [`ScaleLength::Auto`], whose length only the mesh's data decide.
+    pub fn resolve(self, diagonal: f64) -> Option<f64> {
         match self {
-            ScaleLength::Units(l) => l,
-            ScaleLength::Diagonal(x) => x * diagonal,
+            ScaleLength::Units(l) => Some(l),
+            ScaleLength::Diagonal(x) => Some(x * diagonal),
+            ScaleLength::Auto => None,
         }
     }
 
-    /// The neighbourhood of the same radius (the record's and bench ids' flat form).
+    /// The neighbourhood of the same radius (the record's and bench ids' flat form); for
+    /// [`ScaleLength::Auto`] the smallest ball it may choose, in mean edges (the chosen length
+    /// is recorded beside it).
     pub fn neighborhood(self) -> Neighborhood {
         match self {
             ScaleLength::Units(l) => Neighborhood::Radius(l),
             ScaleLength::Diagonal(x) => Neighborhood::RadiusDiagonal(x),
+            ScaleLength::Auto => Neighborhood::RadiusEdges(super::scale_auto::FLOOR_EDGES),
         }
     }
 }

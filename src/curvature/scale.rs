@@ -73,6 +73,8 @@ pub struct Prepared {
     normals: Vec<[f64; 3]>,
     areas: Vec<f64>,
     classes: u64,
+    /// Mean vertex area (mesh units squared; 0 when undefined).
+    mean_area: f64,
 }
 
 impl Prepared {
@@ -88,19 +90,31 @@ impl Prepared {
         } else {
             areas.iter_mut().for_each(|a| *a = 1.0);
         }
+        let mut pre = Prepared {
+            normals,
+            areas,
+            classes: 1,
+            mean_area: if mean.is_finite() { mean } else { 0.0 },
+        };
+        pre.set_scale(scale);
+        pre
+    }
+
+    /// Sets the subsampling for balls of `scale` (mesh units), keeping normals and areas.
+    pub fn set_scale(&mut self, scale: f64) {
         // Expected points in the ball: its disc's area over the mean area per vertex.
         let r = CUTOFF_SIGMAS * SIGMA_PER_SCALE * scale;
-        let expected = std::f64::consts::PI * r * r / mean;
-        let classes = if expected.is_finite() && expected > TARGET_POINTS {
+        let expected = std::f64::consts::PI * r * r / self.mean_area;
+        self.classes = if expected.is_finite() && expected > TARGET_POINTS {
             (expected / TARGET_POINTS).ceil().min(1e9) as u64
         } else {
             1
         };
-        Prepared {
-            normals,
-            areas,
-            classes,
-        }
+    }
+
+    /// Vertex `v`'s area over the mean vertex area.
+    pub fn area(&self, v: usize) -> f64 {
+        self.areas[v]
     }
 
     /// Whether vertex `w` is in the kept class of a subsampled ball (a fixed hash of its index).
@@ -307,6 +321,84 @@ pub fn curvature_at(
         }
     }
     VertexCurvature::zero(count, fallback)
+}
+
+/// What the scale chooser ([`super::scale_auto`]) reads of the degree-2 fit at one vertex and
+/// scale.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Probe {
+    /// Mean curvature (1/mesh units).
+    pub h: f64,
+    /// Principal curvatures, `k1 >= k2`.
+    pub k1: f64,
+    /// See `k1`.
+    pub k2: f64,
+    /// Standard deviation of `h` per unit of independent normal noise on the points (1/mesh
+    /// units squared): `sd(h) = sigma * factor`, from the fit's linear weights
+    /// `w = W^(1/2) Q R^-T g` (g picks `a + c`).
+    pub factor: f64,
+    /// Weighted RMS residual of the fit (mesh units).
+    pub resid: f64,
+}
+
+/// The degree-2 fit at `v` for `scale` with its noise factor and residual ([`Probe`]); None
+/// where the fit is undefined.
+pub fn probe(
+    positions: &[[f64; 3]],
+    topo: &Topology,
+    pre: &Prepared,
+    v: usize,
+    scale: f64,
+    s: &mut ScaleScratch,
+) -> Option<Probe> {
+    if topo.is_isolated(v) {
+        return None;
+    }
+    let nsum = gather(positions, topo, pre, v, scale, s);
+    let n = normalized(nsum).or_else(|| normalized(pre.normals[v]))?;
+    let (t1, t2) = frame(n);
+    let (r, _) = fit_model(Model::Poly(2), t1, t2, n, false, s).ok()?;
+    let m = s.local.len();
+    let mut extent2: f64 = 0.0;
+    for &(q, _) in &s.local {
+        extent2 = extent2.max(dot(q, t1).powi(2) + dot(q, t2).powi(2));
+    }
+    let inv = 1.0 / extent2.sqrt();
+    let mut a = nalgebra::DMatrix::<f64>::zeros(m, 6);
+    let mut z = nalgebra::DVector::<f64>::zeros(m);
+    let mut wsum = 0.0;
+    for (i, &(q, w)) in s.local.iter().enumerate() {
+        let (u, t) = (dot(q, t1) * inv, dot(q, t2) * inv);
+        let sw = w.sqrt();
+        for (j, x) in [u, t, u * u, u * t, t * t, 1.0].into_iter().enumerate() {
+            a[(i, j)] = x * sw;
+        }
+        z[i] = dot(q, n) * sw;
+        wsum += w;
+    }
+    let qr = a.qr();
+    let rr = qr.r();
+    let mut g = nalgebra::DVector::zeros(6);
+    g[2] = 1.0;
+    g[4] = 1.0;
+    let y = rr.transpose().solve_lower_triangular(&g)?;
+    let q = qr.q();
+    let t = &q * y;
+    let var: f64 = t.iter().zip(&s.local).map(|(t, &(_, w))| w * t * t).sum();
+    let factor = inv * inv * var.sqrt();
+    let proj = q.transpose() * &z;
+    let rss = (z.norm_squared() - proj.norm_squared()).max(0.0);
+    let resid = (rss / wsum).sqrt();
+    let ok = [r.mean, r.k1, r.k2, factor, resid]
+        .iter()
+        .all(|x| x.is_finite());
+    ok.then_some(Probe {
+        h: r.mean,
+        k1: r.k1,
+        k2: r.k2,
+        factor,
+        resid,
+    })
 }
 
 /// Per-vertex mean curvature at one length scale for all vertices (principal curvatures and

@@ -43,7 +43,7 @@
 //! | `method` | string | `quadric`, `cotan` or `scale` |
 //! | `preset` | string | the preset the options started from |
 //! | `options` | object | every estimator option ([`RecordedOptions`]) and the weld tolerance |
-//! | `scale` | `{length, diagonal_fraction, units}` | the `scale` method (`--scale`): its length scale in the baked units and as a fraction of the welded group's bounding-box diagonal |
+//! | `scale` | `{length, diagonal_fraction, units, auto?}` | the `scale` method (`--scale`): its length scale in the baked units and as a fraction of the welded group's bounding-box diagonal; `auto: true` where `--scale auto` chose it |
 //! | `welded_vertices` | integer | vertices of the welded group the estimate ran on |
 //! | `principal` | `{attribute, accessor, components}` | with `--principal`: the VEC2 (k1, k2) attribute |
 //! | `morph_targets` | `[{target, accessor}]` | with `--morph-targets`: per target, the delta attribute's accessor |
@@ -51,7 +51,7 @@
 //! | `warnings` | `[string]` | where the estimate is known to be unreliable (cotan on an irregular triangulation) |
 use crate::curvature::auto::AutoChoice;
 use crate::curvature::{
-    Degree, Estimator, Neighborhood, Normalize, Options, ScaleLength, Smoothing,
+    Degree, Estimator, Neighborhood, Normalize, Options, ScaleLength, ScaleUsed, Smoothing,
 };
 use crate::gltf::pack::{self, Encoding, Pack, ValueEncoding};
 use crate::gltf::Document;
@@ -289,26 +289,40 @@ pub struct ScaleRecord {
     pub diagonal_fraction: f64,
     /// The units of `length`: those of `space` (`world` or `mesh`).
     pub units: String,
+    /// `--scale auto`: the length was chosen from the data (absent for a given length).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub auto: bool,
 }
 
 impl ScaleRecord {
-    /// The record of `o`'s scale on the welded `mesh` (None unless `o` is the scale method).
-    pub fn new(o: &Options, mesh: &crate::mesh::TriMesh, space: &str) -> Option<ScaleRecord> {
-        let crate::curvature::Method::Scale(s) = o.method else {
-            return None;
-        };
+    /// The record of the scale `used` on the welded `mesh` (a diagonal fraction as `o` asked
+    /// for it, not rounded through the length).
+    pub fn new(
+        used: &ScaleUsed,
+        o: &Options,
+        mesh: &crate::mesh::TriMesh,
+        space: &str,
+    ) -> ScaleRecord {
         let diagonal = mesh.bbox_diagonal();
-        let length = s.length.resolve(diagonal);
-        let diagonal_fraction = match s.length {
-            ScaleLength::Diagonal(x) => x, // as asked, not rounded through the length
-            ScaleLength::Units(_) if diagonal > 0.0 => length / diagonal,
-            ScaleLength::Units(_) => 0.0,
-        };
-        Some(ScaleRecord {
+        let length = used.length;
+        let diagonal_fraction = match o.method {
+            crate::curvature::Method::Scale(s) => match s.length {
+                ScaleLength::Diagonal(x) => Some(x),
+                _ => None,
+            },
+            _ => None,
+        }
+        .unwrap_or(if diagonal > 0.0 {
+            length / diagonal
+        } else {
+            0.0
+        });
+        ScaleRecord {
             length,
             diagonal_fraction,
             units: space.trim_start_matches("1/").to_string(),
-        })
+            auto: used.chosen.is_some(),
+        }
     }
 }
 
