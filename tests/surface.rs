@@ -515,3 +515,105 @@ fn auto_table() {
         println!("| {name} noise 0.1 mean edge, default | {r:.3} | {q:.3} |");
     }
 }
+
+/// `--scale auto`'s choice on `mesh` and the values at it.
+fn auto_scale(mesh: &TriMesh) -> (f64, Vec<f64>) {
+    let topo = Topology::build(mesh).unwrap();
+    let c = curvbake::curvature::scale_auto::choose(&mesh.positions, &topo);
+    (c.length, scale_curvature(mesh, c.length))
+}
+
+/// One mesh's `--scale auto` rows: its chosen scale; the noisy copy's (0.1 mean edge, seed
+/// 11) scale ratio, Pearson and p95 ratio against the clean bake; each decimation's scale
+/// ratio, whether it resolves the original's scale (at least its floor, 2 of its mean edges),
+/// Pearson and p95 ratio at nearest points.
+struct AutoRows {
+    scale: f64,
+    edges: f64,
+    diagonal: f64,
+    noisy: (f64, f64, f64),
+    lods: Vec<(usize, f64, bool, f64, f64)>,
+}
+
+fn auto_rows(mesh: &TriMesh, factors: &[usize]) -> AutoRows {
+    let (s, h) = auto_scale(mesh);
+    let (sn, hn) = auto_scale(&noisy(mesh, 0.1, 11));
+    let lods = factors
+        .iter()
+        .map(|&f| {
+            let c = decimate(mesh, f);
+            let (sc, hc) = auto_scale(&c);
+            let floor = curvbake::curvature::scale_auto::FLOOR_EDGES * mean_edge(&c);
+            let (r, q) = compare(mesh, &h, &c, &hc);
+            (f, sc / s, s >= floor, r, q)
+        })
+        .collect();
+    AutoRows {
+        scale: s,
+        edges: s / mean_edge(mesh),
+        diagonal: s / mesh.bbox_diagonal(),
+        noisy: (sn / s, pearson(&h, &hn), p95_abs(&hn) / p95_abs(&h)),
+        lods,
+    }
+}
+
+/// `--scale auto` is a property of the surface: on the horse scan, its noisy copy (0.1 mean
+/// edge) chooses a scale within 1.25x with values at Pearson >= 0.95 and a p95 |H| ratio of
+/// 0.9-1.1, and its 4x decimation (which resolves the scale) chooses within 1.25x; on the
+/// fandisk (fixtures) the noisy copy meets the same bounds.
+#[test]
+fn auto_scale_is_a_surface_property() {
+    let mut cases = vec![("fandisk.obj", vec![])];
+    if Path::new("/work/shared/real-meshes/horse.obj").exists() {
+        cases.push(("horse.obj", vec![4]));
+    }
+    for (name, factors) in cases {
+        let a = auto_rows(&real(name), &factors);
+        let (ratio, r, q) = a.noisy;
+        assert!(
+            (0.8..=1.25).contains(&ratio) && r >= 0.95 && (0.9..=1.1).contains(&q),
+            "{name} noisy: scale ratio {ratio:.3}, Pearson {r:.3}, p95 ratio {q:.3}"
+        );
+        for (f, ratio, resolved, ..) in a.lods {
+            assert!(
+                resolved,
+                "{name} {f}x must resolve the scale for this bound"
+            );
+            assert!(
+                (0.8..=1.25).contains(&ratio),
+                "{name} {f}x: scale ratio {ratio:.3}"
+            );
+        }
+    }
+}
+
+/// The `--scale auto` table of bench/results/surface-invariance.md.
+#[test]
+#[ignore]
+fn auto_scale_table() {
+    println!("| mesh | scale (mean edges) | scale / diagonal | noisy 0.1: scale ratio | Pearson | p95 ratio | 4x: scale ratio | resolved | Pearson | p95 ratio | 16x: scale ratio | resolved | Pearson | p95 ratio |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for name in [
+        "horse.obj",
+        "beetle.obj",
+        "spot.obj",
+        "cow.obj",
+        "fandisk.obj",
+        "suzanne.obj",
+        "teapot.obj",
+    ] {
+        let a = auto_rows(&real(name), &[4, 16]);
+        let (nr, np, nq) = a.noisy;
+        print!(
+            "| {name} | {:.2} | {:.4} | {nr:.3} | {np:.3} | {nq:.3} |",
+            a.edges, a.diagonal
+        );
+        for (_, ratio, resolved, r, q) in a.lods {
+            print!(
+                " {ratio:.3} | {} | {r:.3} | {q:.3} |",
+                if resolved { "yes" } else { "no" }
+            );
+        }
+        println!("  (scale {:.6})", a.scale);
+    }
+}
