@@ -617,3 +617,64 @@ fn auto_scale_table() {
         println!("  (scale {:.6})", a.scale);
     }
 }
+
+/// `--method cotan` warns when the positions are too noisy for it, naming the measured noise
+/// in mean edges: on f32 spheres 1e4 from the origin (quantisation noise 0.35 % of an edge)
+/// and on a sphere with normal noise of 0.2 % of an edge, where cotan is 20-70 % wrong (the
+/// warning asks for a predicted error of 10 % or more),
+/// and not on the same spheres in f64 or on the clean ellipsoid, where it is within 1 %.
+#[test]
+fn cotan_warns_on_noisy_positions() {
+    use curvbake::curvature::{flags, Estimator, Preset};
+    let cotan = flags::resolve(
+        Preset::Auto,
+        &flags::CurvatureFlags {
+            method: Some(Estimator::Cotan),
+            ..Default::default()
+        },
+        &curvbake::gltf::pack::Pack::Custom,
+    )
+    .unwrap();
+    let d = 1e4 / 3f64.sqrt();
+    let mut noisy = shapes::geodesic_sphere(60, 1.0);
+    shapes::add_normal_noise(&mut noisy, 0.002, 3);
+    let cases = [
+        (
+            shapes::offset_to_f32(&shapes::geodesic_sphere(30, 1.0), [d, d, d]),
+            true,
+        ),
+        (
+            shapes::offset_to_f32(&shapes::geodesic_sphere(60, 1.0), [d, d, d]),
+            true,
+        ),
+        (noisy, true),
+        (shapes::geodesic_sphere(60, 1.0), false),
+        (shapes::ellipsoid(5, [1.0, 0.7, 0.4]), false),
+    ];
+    for (k, (s, warns)) in cases.iter().enumerate() {
+        let out = curvbake::arrays::curvature(
+            std::borrow::Cow::Borrowed(&s.mesh.positions),
+            std::borrow::Cow::Borrowed(&s.mesh.triangles),
+            &cotan,
+        )
+        .unwrap();
+        let mean: Vec<f64> = out.mean.iter().map(|&h| h as f64).collect();
+        let err = shapes::relative_error(&mean, s);
+        let noted = out.warnings.iter().find(|w| w.contains("noisy for cotan"));
+        assert_eq!(
+            noted.is_some(),
+            *warns,
+            "case {k}: error {err:.3}, {:?}",
+            out.warnings
+        );
+        if let Some(w) = noted {
+            assert!(err >= 0.1, "case {k}: warned at error {err:.3}");
+            assert!(
+                w.contains("measured noise") && w.contains("% of the mean edge"),
+                "{w}"
+            );
+        } else {
+            assert!(err < 0.01, "case {k}: error {err:.3} without a warning");
+        }
+    }
+}
