@@ -12,6 +12,7 @@
 
 pub mod cases;
 pub mod export;
+pub mod invariance;
 pub mod library;
 pub mod npy;
 pub mod pareto;

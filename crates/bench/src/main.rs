@@ -26,6 +26,24 @@ struct Cli {
 enum Command {
     /// Write bench/README.md from the sections in bench/results (or check it is up to date).
     Readme(ReadmeArgs),
+    /// Invariance rows: decimations and noisy copies of real meshes; triangulations,
+    /// decimations, noise and an f32 offset of an analytic surface; Pearson and p95 |H| ratio
+    /// against the finest mesh for the default bake, `--scale auto` (with its scale ratio) and
+    /// one shared `--scale` (Markdown on stdout).
+    Invariance(InvarianceArgs),
+}
+
+#[derive(clap::Args, Debug)]
+struct InvarianceArgs {
+    /// OBJ meshes (default: the workspace's fixtures/real-meshes/*.obj).
+    meshes: Vec<PathBuf>,
+    /// Python with pymeshlab for the quadric decimations (default: the workspace's
+    /// .venv/bin/python when it exists; `none` skips those rows).
+    #[arg(long)]
+    python: Option<PathBuf>,
+    /// Leave out the analytic rows.
+    #[arg(long)]
+    no_analytic: bool,
 }
 
 #[derive(clap::Args, Debug)]
@@ -265,10 +283,51 @@ fn run_readme(a: &ReadmeArgs) -> Result<()> {
     Ok(())
 }
 
+/// `curvbake-bench invariance`.
+fn run_invariance(a: &InvarianceArgs) -> Result<()> {
+    let mut meshes = a.meshes.clone();
+    if meshes.is_empty() {
+        let dir = bench::workspace().join("fixtures/real-meshes");
+        for e in std::fs::read_dir(&dir).with_context(|| dir.display())? {
+            let p = e.with_context(|| dir.display())?.path();
+            if p.extension().is_some_and(|x| x == "obj") {
+                meshes.push(p);
+            }
+        }
+        meshes.sort();
+    }
+    let python = match &a.python {
+        Some(p) if p.as_os_str() == "none" => None,
+        Some(p) => Some(p.clone()),
+        None => bench::invariance::default_python(),
+    };
+    let py = python.as_deref();
+    let mut rows = Vec::new();
+    for path in &meshes {
+        let mesh = bench::invariance::read_obj(path)?;
+        let name = path
+            .file_name()
+            .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+        eprintln!("invariance: {name}");
+        rows.extend(bench::invariance::mesh_rows(&name, &mesh, py)?);
+    }
+    if !a.no_analytic {
+        eprintln!("invariance: the analytic ellipsoid");
+        rows.extend(bench::invariance::analytic_rows(py)?);
+    }
+    print!("{}", bench::invariance::markdown(&rows));
+    if !a.no_analytic {
+        let acc = bench::invariance::accuracy_rows()?;
+        print!("\n{}", bench::invariance::accuracy_markdown(&acc));
+    }
+    Ok(())
+}
+
 fn main() {
     let cli = Cli::parse();
     let result = match &cli.command {
         Some(Command::Readme(a)) => run_readme(a),
+        Some(Command::Invariance(a)) => run_invariance(a),
         None => run(cli.bench),
     };
     if let Err(e) = result {

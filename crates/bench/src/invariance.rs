@@ -1,0 +1,678 @@
+//! Invariance rows of `curvbake-bench invariance`: whether a bake measures the surface, not
+//! the mesh. Each row compares a variant of a mesh (a decimation, another triangulation of the
+//! same analytic surface, a noisy copy, an f32 copy far from the origin) with the finest mesh,
+//! for three bakes: the default (`--preset auto`), `--scale auto` (each mesh chooses its own
+//! scale; the row gives the ratio of the variant's choice to the finest mesh's) and one shared
+//! `--scale` (the finest mesh's `--scale auto` length, raised to 3 of the variant's mean edges
+//! where it is below). Columns: the Pearson correlation and the p95 |H| ratio of the values at
+//! the finest mesh's vertices (the variant's values at the closest point of its surface,
+//! interpolated barycentrically; noisy and f32 copies share the vertices and are compared
+//! vertex by vertex).
+
+use curvbake::curvature::scale::{estimate_all, ScaleParams};
+use curvbake::curvature::scale_auto::{choose, FLOOR_EDGES};
+use curvbake::curvature::{estimate, Options};
+use curvbake::mesh::shapes::{self, Rng, Sampling};
+use curvbake::mesh::topology::Topology;
+use curvbake::mesh::TriMesh;
+use curvbake::{Context, Result};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// `mesh` decimated to ~1/`factor` of its triangles by meshoptimizer's simplifier (no error
+/// bound), unreferenced vertices dropped.
+pub fn decimate(mesh: &TriMesh, factor: usize) -> TriMesh {
+    let bytes: Vec<u8> = mesh
+        .positions
+        .iter()
+        .flat_map(|p| p.map(|c| c as f32))
+        .flat_map(|c| c.to_le_bytes())
+        .collect();
+    let adapter = meshopt::VertexDataAdapter::new(&bytes, 12, 0).expect("tight f32 positions");
+    let idx: Vec<u32> = mesh.triangles.iter().flatten().copied().collect();
+    let target = (idx.len() / factor) / 3 * 3;
+    let out = meshopt::simplify(
+        &idx,
+        &adapter,
+        target,
+        1.0,
+        meshopt::SimplifyOptions::None,
+        None,
+    );
+    let mut remap = vec![u32::MAX; mesh.positions.len()];
+    let mut positions = Vec::new();
+    for &i in &out {
+        if remap[i as usize] == u32::MAX {
+            remap[i as usize] = positions.len() as u32;
+            positions.push(mesh.positions[i as usize]);
+        }
+    }
+    let triangles = out
+        .chunks_exact(3)
+        .map(|c| [c[0], c[1], c[2]].map(|i| remap[i as usize]))
+        .collect();
+    TriMesh::new(positions, triangles)
+}
+
+/// `mesh` with Gaussian noise of `sigma_edges` mean edges along its vertex normals (seeded).
+pub fn noisy(mesh: &TriMesh, sigma_edges: f64, seed: u64) -> Result<TriMesh> {
+    let topo = Topology::build(mesh)?;
+    let normals = curvbake::mesh::normals::vertex_normals(&mesh.positions, &topo);
+    let sigma = sigma_edges * topo.mean_edge_length(&mesh.positions);
+    let mut rng = Rng::new(seed);
+    let positions = mesh
+        .positions
+        .iter()
+        .zip(&normals)
+        .map(|(p, n)| {
+            let d = sigma * rng.normal();
+            [p[0] + d * n[0], p[1] + d * n[1], p[2] + d * n[2]]
+        })
+        .collect();
+    Ok(TriMesh::new(positions, mesh.triangles.clone()))
+}
+
+/// Positions and triangles of an OBJ file (`v` and `f` lines, polygons as fans).
+pub fn read_obj(path: &Path) -> Result<TriMesh> {
+    let text = std::fs::read_to_string(path).with_context(|| path.display())?;
+    let (mut p, mut t) = (Vec::new(), Vec::new());
+    for line in text.lines() {
+        let mut it = line.split_whitespace();
+        match it.next() {
+            Some("v") => {
+                let c: Vec<f64> = it.take(3).filter_map(|x| x.parse().ok()).collect();
+                if c.len() == 3 {
+                    p.push([c[0], c[1], c[2]]);
+                }
+            }
+            Some("f") => {
+                let n = p.len() as i64;
+                let idx: Vec<u32> = it
+                    .filter_map(|f| f.split('/').next()?.parse::<i64>().ok())
+                    .map(|i| (if i < 0 { n + i } else { i - 1 }) as u32)
+                    .collect();
+                for k in 1..idx.len().saturating_sub(1) {
+                    t.push([idx[0], idx[k], idx[k + 1]]);
+                }
+            }
+            _ => {}
+        }
+    }
+    let mesh = TriMesh::new(p, t);
+    mesh.validate().with_context(|| path.display())?;
+    Ok(mesh)
+}
+
+/// A uniform grid over the vertices of a mesh for nearest-vertex queries.
+struct Grid {
+    lo: [f64; 3],
+    cell: f64,
+    dims: [usize; 3],
+    start: Vec<u32>,
+    items: Vec<u32>,
+}
+
+impl Grid {
+    fn new(p: &[[f64; 3]]) -> Grid {
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for q in p {
+            for k in 0..3 {
+                lo[k] = lo[k].min(q[k]);
+                hi[k] = hi[k].max(q[k]);
+            }
+        }
+        let ext: Vec<f64> = (0..3).map(|k| (hi[k] - lo[k]).max(1e-12)).collect();
+        let vol = ext[0] * ext[1] * ext[2];
+        let cell = (vol / p.len() as f64)
+            .cbrt()
+            .max(ext[0].max(ext[1]).max(ext[2]) / 512.0);
+        let dims = [0, 1, 2].map(|k| (ext[k] / cell) as usize + 1);
+        let mut counts = vec![0u32; dims[0] * dims[1] * dims[2] + 1];
+        let mut g = Grid {
+            lo,
+            cell,
+            dims,
+            start: Vec::new(),
+            items: vec![0; p.len()],
+        };
+        let cells: Vec<usize> = p.iter().map(|q| g.index(g.coords(*q))).collect();
+        for &c in &cells {
+            counts[c + 1] += 1;
+        }
+        for i in 1..counts.len() {
+            counts[i] += counts[i - 1];
+        }
+        g.start = counts.clone();
+        for (i, &c) in cells.iter().enumerate() {
+            g.items[counts[c] as usize] = i as u32;
+            counts[c] += 1;
+        }
+        g
+    }
+
+    fn coords(&self, q: [f64; 3]) -> [usize; 3] {
+        [0, 1, 2]
+            .map(|k| (((q[k] - self.lo[k]) / self.cell).max(0.0) as usize).min(self.dims[k] - 1))
+    }
+
+    fn index(&self, c: [usize; 3]) -> usize {
+        (c[2] * self.dims[1] + c[1]) * self.dims[0] + c[0]
+    }
+
+    /// The nearest point of `p` to `q` (searching growing shells of cells).
+    fn nearest(&self, p: &[[f64; 3]], q: [f64; 3]) -> usize {
+        let c = self.coords(q);
+        let (mut best, mut bd) = (0usize, f64::INFINITY);
+        for r in 0..self.dims.iter().max().copied().unwrap() {
+            if bd.sqrt() < (r as f64 - 1.0) * self.cell {
+                break;
+            }
+            let lo = c.map(|x| x.saturating_sub(r));
+            let hi = [0, 1, 2].map(|k| (c[k] + r).min(self.dims[k] - 1));
+            for z in lo[2]..=hi[2] {
+                for y in lo[1]..=hi[1] {
+                    for x in lo[0]..=hi[0] {
+                        let shell = [x, y, z].iter().zip(&c).any(|(a, b)| a.abs_diff(*b) == r);
+                        if !shell {
+                            continue;
+                        }
+                        let cell = self.index([x, y, z]);
+                        for &i in
+                            &self.items[self.start[cell] as usize..self.start[cell + 1] as usize]
+                        {
+                            let d = dist2(p[i as usize], q);
+                            if d < bd {
+                                (best, bd) = (i as usize, d);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        best
+    }
+}
+
+fn dist2(a: [f64; 3], b: [f64; 3]) -> f64 {
+    (0..3).map(|k| (a[k] - b[k]).powi(2)).sum()
+}
+
+/// The closest point of triangle (a, b, c) to q as barycentric weights (Ericson's
+/// Real-Time Collision Detection, 5.1.5).
+fn closest_barycentric(q: [f64; 3], a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> [f64; 3] {
+    let s = |x: [f64; 3], y: [f64; 3]| [x[0] - y[0], x[1] - y[1], x[2] - y[2]];
+    let d = |x: [f64; 3], y: [f64; 3]| x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
+    let (ab, ac, ap) = (s(b, a), s(c, a), s(q, a));
+    let (d1, d2) = (d(ab, ap), d(ac, ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return [1.0, 0.0, 0.0];
+    }
+    let bp = s(q, b);
+    let (d3, d4) = (d(ab, bp), d(ac, bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return [0.0, 1.0, 0.0];
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        let v = d1 / (d1 - d3);
+        return [1.0 - v, v, 0.0];
+    }
+    let cp = s(q, c);
+    let (d5, d6) = (d(ab, cp), d(ac, cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return [0.0, 0.0, 1.0];
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        let w = d2 / (d2 - d6);
+        return [1.0 - w, 0.0, w];
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return [0.0, 1.0 - w, w];
+    }
+    let denom = 1.0 / (va + vb + vc);
+    let (v, w) = (vb * denom, vc * denom);
+    [1.0 - v - w, v, w]
+}
+
+/// `values` of `coarse` sampled at each vertex of `fine`: the closest point on the triangles
+/// around the nearest coarse vertex, interpolated barycentrically.
+pub fn sample_at(fine: &TriMesh, coarse: &TriMesh, values: &[f64]) -> Vec<f64> {
+    let grid = Grid::new(&coarse.positions);
+    let mut tris_of = vec![Vec::new(); coarse.positions.len()];
+    for (t, tri) in coarse.triangles.iter().enumerate() {
+        for &i in tri {
+            tris_of[i as usize].push(t);
+        }
+    }
+    let p = &coarse.positions;
+    fine.positions
+        .iter()
+        .map(|&q| {
+            let v = grid.nearest(p, q);
+            let (mut best, mut bd) = (values[v], dist2(p[v], q));
+            for &t in &tris_of[v] {
+                let [a, b, c] = coarse.triangles[t].map(|i| i as usize);
+                let w = closest_barycentric(q, p[a], p[b], p[c]);
+                let x = [0, 1, 2].map(|k| w[0] * p[a][k] + w[1] * p[b][k] + w[2] * p[c][k]);
+                let dd = dist2(x, q);
+                if dd < bd {
+                    bd = dd;
+                    best = w[0] * values[a] + w[1] * values[b] + w[2] * values[c];
+                }
+            }
+            best
+        })
+        .collect()
+}
+
+/// Pearson correlation of `a` and `b` (equal lengths).
+pub fn pearson(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len() as f64;
+    let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
+    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
+    for (x, y) in a.iter().zip(b) {
+        sab += (x - ma) * (y - mb);
+        saa += (x - ma).powi(2);
+        sbb += (y - mb).powi(2);
+    }
+    sab / (saa * sbb).sqrt()
+}
+
+/// 95th percentile of |a|.
+pub fn p95_abs(a: &[f64]) -> f64 {
+    let mut v: Vec<f64> = a.iter().map(|x| x.abs()).collect();
+    v.sort_by(f64::total_cmp);
+    v.get((v.len().max(1) - 1) * 95 / 100)
+        .copied()
+        .unwrap_or(0.0)
+}
+
+/// The values of `mesh` at one length scale (degree 2, the `--scale` bake).
+pub fn at_scale(mesh: &TriMesh, scale: f64) -> Result<Vec<f64>> {
+    let topo = Topology::build(mesh)?;
+    let p = ScaleParams {
+        scale,
+        degree: 2,
+        directions: false,
+    };
+    Ok(estimate_all(&mesh.positions, &topo, &p, false).mean)
+}
+
+/// `--scale auto` on `mesh`: the chosen length and the values at it.
+pub fn auto_scale(mesh: &TriMesh) -> Result<(f64, Vec<f64>)> {
+    let topo = Topology::build(mesh)?;
+    let c = choose(&mesh.positions, &topo);
+    Ok((c.length, at_scale(mesh, c.length)?))
+}
+
+/// The default bake's values (`--preset auto`).
+pub fn default_values(mesh: &TriMesh) -> Result<Vec<f64>> {
+    Ok(estimate(mesh, &Options::default(), Default::default())?
+        .curvature
+        .mean)
+}
+
+/// `mesh` as an OBJ file (positions and triangles).
+fn write_obj(mesh: &TriMesh, path: &Path) -> Result<()> {
+    let mut s = String::new();
+    for p in &mesh.positions {
+        let _ = writeln!(s, "v {:e} {:e} {:e}", p[0], p[1], p[2]);
+    }
+    for t in &mesh.triangles {
+        let _ = writeln!(s, "f {} {} {}", t[0] + 1, t[1] + 1, t[2] + 1);
+    }
+    std::fs::write(path, s).with_context(|| path.display())
+}
+
+/// `mesh` decimated to ~1/f of its faces for each f of `factors` by MeshLab's quadric
+/// edge collapse (`crates/bench/scripts/quadric_decimate.py`, run by `python` with
+/// pymeshlab); the files go through a temporary folder that is removed afterwards.
+pub fn quadric_decimate(mesh: &TriMesh, factors: &[usize], python: &Path) -> Result<Vec<TriMesh>> {
+    let dir = std::env::temp_dir().join(format!("curvbake-invariance-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).with_context(|| dir.display())?;
+    let run = || -> Result<Vec<TriMesh>> {
+        let input = dir.join("in.obj");
+        write_obj(mesh, &input)?;
+        let script = crate::workspace().join("crates/bench/scripts/quadric_decimate.py");
+        let status = std::process::Command::new(python)
+            .arg(&script)
+            .arg(&input)
+            .arg(dir.join("out"))
+            .args(factors.iter().map(|f| f.to_string()))
+            .status()
+            .with_context(|| python.display())?;
+        if !status.success() {
+            curvbake::bail!(
+                "{}: {} failed ({status})",
+                python.display(),
+                script.display()
+            );
+        }
+        factors
+            .iter()
+            .map(|f| read_obj(&dir.join(format!("out-{f}.obj"))))
+            .collect()
+    };
+    let out = run();
+    let _ = std::fs::remove_dir_all(&dir);
+    out
+}
+
+/// A regular anisotropic triangulation of the ellipsoid with semi-axes `axes`: the UV
+/// sphere of 400 x 25 quads mapped by the axes (triangles about 8:1 at the equator, fans
+/// at the poles); 9602 vertices, with the exact normals and H.
+pub fn anisotropic_ellipsoid(axes: [f64; 3]) -> shapes::AnalyticSurface {
+    let mut s = shapes::uv_sphere(400, 25, 1.0);
+    let [a, b, c] = axes.map(|x| 1.0 / (x * x));
+    for (p, (n, h)) in s
+        .mesh
+        .positions
+        .iter_mut()
+        .zip(s.normals.iter_mut().zip(&mut s.mean))
+    {
+        *p = [p[0] * axes[0], p[1] * axes[1], p[2] * axes[2]];
+        // F = a x^2 + b y^2 + c z^2 - 1: gradient g = 2 (a x, b y, c z), Hessian 2 diag(a, b, c);
+        // H = (|g|^2 tr(Hess) - g^T Hess g) / (2 |g|^3), positive on the convex side.
+        let g = [2.0 * a * p[0], 2.0 * b * p[1], 2.0 * c * p[2]];
+        let g2 = g[0] * g[0] + g[1] * g[1] + g[2] * g[2];
+        let ghg = 2.0 * (a * g[0] * g[0] + b * g[1] * g[1] + c * g[2] * g[2]);
+        let len = g2.sqrt();
+        *n = g.map(|x| x / len);
+        *h = (g2 * 2.0 * (a + b + c) - ghg) / (2.0 * g2 * len);
+    }
+    s
+}
+
+/// Pearson and p95 |H| ratio of one bake of a variant against the finest mesh's.
+#[derive(Debug, Clone, Copy)]
+pub struct Agreement {
+    /// Pearson correlation of the values.
+    pub pearson: f64,
+    /// p95 |H| of the variant's values over the finest mesh's.
+    pub p95_ratio: f64,
+}
+
+/// One invariance row.
+#[derive(Debug, Clone)]
+pub struct Row {
+    /// The finest mesh.
+    pub mesh: String,
+    /// What the variant is.
+    pub case: String,
+    /// The default bakes.
+    pub default: Agreement,
+    /// `--scale auto`: the variant's chosen scale over the finest mesh's.
+    pub scale_ratio: f64,
+    /// Whether the variant resolves the finest mesh's chosen scale: it is at least
+    /// [`FLOOR_EDGES`] of the variant's mean edges, or the variant has the same vertices.
+    pub resolved: bool,
+    /// The `--scale auto` bakes.
+    pub auto: Agreement,
+    /// The shared scale in the variant's mean edges.
+    pub shared_edges: f64,
+    /// The shared scale over the finest mesh's bounding-box diagonal.
+    pub shared_diagonal: f64,
+    /// Both meshes baked at the shared scale.
+    pub shared: Agreement,
+}
+
+/// The finest mesh of a family with its bakes, and the comparisons against it.
+struct Finest<'a> {
+    name: String,
+    mesh: &'a TriMesh,
+    default: Vec<f64>,
+    scale: f64,
+    auto: Vec<f64>,
+    /// Bakes of `mesh` at other shared scales (by length).
+    shared: Vec<(f64, Vec<f64>)>,
+}
+
+impl<'a> Finest<'a> {
+    fn new(name: &str, mesh: &'a TriMesh) -> Result<Finest<'a>> {
+        let (scale, auto) = auto_scale(mesh)?;
+        Ok(Finest {
+            name: name.to_string(),
+            mesh,
+            default: default_values(mesh)?,
+            scale,
+            auto,
+            shared: Vec::new(),
+        })
+    }
+
+    fn values_at(&mut self, s: f64) -> Result<Vec<f64>> {
+        if s == self.scale {
+            return Ok(self.auto.clone());
+        }
+        if let Some((_, v)) = self.shared.iter().find(|(l, _)| *l == s) {
+            return Ok(v.clone());
+        }
+        let v = at_scale(self.mesh, s)?;
+        self.shared.push((s, v.clone()));
+        Ok(v)
+    }
+
+    /// The row of `variant` (`same_vertices`: compared vertex by vertex).
+    fn row(&mut self, case: &str, variant: &TriMesh, same_vertices: bool) -> Result<Row> {
+        let e = shapes::mean_edge_length(variant);
+        let shared = self.scale.max(3.0 * e);
+        let base_shared = self.values_at(shared)?;
+        let mesh: &TriMesh = self.mesh;
+        let agree = |base: &[f64], values: Vec<f64>| {
+            let sampled = if same_vertices {
+                values
+            } else {
+                sample_at(mesh, variant, &values)
+            };
+            Agreement {
+                pearson: pearson(base, &sampled),
+                p95_ratio: p95_abs(&sampled) / p95_abs(base),
+            }
+        };
+        let (sv, hv) = auto_scale(variant)?;
+        Ok(Row {
+            mesh: self.name.clone(),
+            case: case.to_string(),
+            default: agree(&self.default, default_values(variant)?),
+            scale_ratio: sv / self.scale,
+            resolved: same_vertices || self.scale >= FLOOR_EDGES * e,
+            auto: agree(&self.auto, hv),
+            shared_edges: shared / e,
+            shared_diagonal: shared / self.mesh.bbox_diagonal(),
+            shared: agree(&base_shared, at_scale(variant, shared)?),
+        })
+    }
+
+    /// The header row of the family: the finest mesh against itself, naming its chosen scale.
+    fn own_row(&self) -> Row {
+        let same = Agreement {
+            pearson: 1.0,
+            p95_ratio: 1.0,
+        };
+        let e = shapes::mean_edge_length(self.mesh);
+        Row {
+            mesh: self.name.clone(),
+            case: format!(
+                "finest: {} vertices, `--scale auto` {:.4e} ({:.2} mean edges)",
+                self.mesh.positions.len(),
+                self.scale,
+                self.scale / e
+            ),
+            default: same,
+            scale_ratio: 1.0,
+            resolved: true,
+            auto: same,
+            shared_edges: self.scale / e,
+            shared_diagonal: self.scale / self.mesh.bbox_diagonal(),
+            shared: same,
+        }
+    }
+}
+
+/// The decimation rows of `f`: meshoptimizer's simplifier to 1/4 and 1/16 of the triangles,
+/// and the quadric edge collapse (pymeshlab) to the same counts when `python` is given.
+fn decimation_rows(f: &mut Finest, python: Option<&Path>) -> Result<Vec<Row>> {
+    let mut rows = Vec::new();
+    for factor in [4, 16] {
+        let m = decimate(f.mesh, factor);
+        rows.push(f.row(&format!("meshopt {factor}x"), &m, false)?);
+    }
+    if let Some(py) = python {
+        let ms = quadric_decimate(f.mesh, &[4, 16], py)?;
+        for (factor, m) in [4, 16].into_iter().zip(&ms) {
+            rows.push(f.row(&format!("quadric {factor}x"), m, false)?);
+        }
+    }
+    Ok(rows)
+}
+
+/// The rows of one real (finest) mesh: its decimations and noise of 0.05, 0.1 and 0.2 mean
+/// edges along the vertex normals (seed 11).
+pub fn mesh_rows(name: &str, mesh: &TriMesh, python: Option<&Path>) -> Result<Vec<Row>> {
+    let mut f = Finest::new(name, mesh)?;
+    let mut rows = vec![f.own_row()];
+    rows.extend(decimation_rows(&mut f, python)?);
+    for sigma in [0.05, 0.1, 0.2] {
+        let m = noisy(mesh, sigma, 11)?;
+        rows.push(f.row(&format!("noise {sigma} mean edge"), &m, true)?);
+    }
+    Ok(rows)
+}
+
+/// The analytic rows: the ellipsoid with semi-axes 1, 0.7, 0.4, regular (subdivided
+/// icosahedron) at 40962 vertices as the finest mesh; three other triangulations of it at
+/// ~10k vertices (regular, uniform random points, [`anisotropic_ellipsoid`]); its
+/// decimations; noise along the true normals (seed 17); the f32 copy 1e4 from the origin.
+pub fn analytic_rows(python: Option<&Path>) -> Result<Vec<Row>> {
+    let axes = [1.0, 0.7, 0.4];
+    let fine = shapes::ellipsoid(6, axes);
+    let mut f = Finest::new("ellipsoid", &fine.mesh)?;
+    let mut rows = vec![f.own_row()];
+    let others = [
+        ("regular 10k", shapes::ellipsoid(5, axes).mesh),
+        (
+            "uniform random 10k",
+            shapes::random_ellipsoid(10_242, axes, Sampling::Uniform, 5)?.mesh,
+        ),
+        ("anisotropic 9.6k (8:1)", anisotropic_ellipsoid(axes).mesh),
+    ];
+    for (name, m) in &others {
+        rows.push(f.row(name, m, false)?);
+    }
+    rows.extend(decimation_rows(&mut f, python)?);
+    for sigma in [0.05, 0.1, 0.2] {
+        let mut n = fine.clone();
+        shapes::add_normal_noise(&mut n, sigma, 17);
+        rows.push(f.row(&format!("noise {sigma} mean edge"), &n.mesh, true)?);
+    }
+    let far = shapes::offset_to_f32(&fine, [1e4, -1e4, 1e4]);
+    rows.push(f.row("f32, 1e4 from the origin", &far.mesh, true)?);
+    Ok(rows)
+}
+
+/// The rows as a Markdown table.
+pub fn markdown(rows: &[Row]) -> String {
+    let mut out = String::from(
+        "| mesh | variant | default: Pearson | p95 ratio | `--scale auto`: scale ratio | resolved | Pearson | p95 ratio | shared `--scale` (variant edges / diagonal) | Pearson | p95 ratio |\n\
+         | --- | --- | ---: | ---: | ---: | --- | ---: | ---: | ---: | ---: | ---: |\n",
+    );
+    for r in rows {
+        let _ = writeln!(
+            out,
+            "| {} | {} | {:.3} | {:.3} | {:.3} | {} | {:.3} | {:.3} | {:.2} / {:.4} | {:.3} | {:.3} |",
+            r.mesh,
+            r.case,
+            r.default.pearson,
+            r.default.p95_ratio,
+            r.scale_ratio,
+            if r.resolved { "yes" } else { "no" },
+            r.auto.pearson,
+            r.auto.p95_ratio,
+            r.shared_edges,
+            r.shared_diagonal,
+            r.shared.pearson,
+            r.shared.p95_ratio
+        );
+    }
+    out
+}
+
+/// The workspace's `.venv/bin/python` when it exists (it has pymeshlab).
+pub fn default_python() -> Option<PathBuf> {
+    let p = crate::workspace().join(".venv/bin/python");
+    p.exists().then_some(p)
+}
+
+/// One row of the analytic accuracy table: the relative error (`shapes::relative_error`) of
+/// the default bake and of `--scale auto` against the exact H.
+#[derive(Debug, Clone)]
+pub struct AccuracyRow {
+    /// Surface and triangulation.
+    pub surface: String,
+    /// Noise along the true normals, in mean edges.
+    pub noise: f64,
+    /// The default bake's error.
+    pub default: f64,
+    /// `--scale auto`'s error.
+    pub auto: f64,
+    /// The length `--scale auto` chose, in mean edges.
+    pub auto_edges: f64,
+}
+
+/// The analytic accuracy rows: the ellipsoid (semi-axes 1, 0.7, 0.4) regular, uniform random
+/// and anisotropic at ~10k vertices and its f32 copy 1e4 from the origin, each clean and with
+/// noise of 0.05 and 0.2 mean edges along the true normals (seed 17).
+pub fn accuracy_rows() -> Result<Vec<AccuracyRow>> {
+    let axes = [1.0, 0.7, 0.4];
+    let regular = shapes::ellipsoid(5, axes);
+    let surfaces = [
+        ("ellipsoid regular 10k", regular.clone()),
+        (
+            "ellipsoid uniform random 10k",
+            shapes::random_ellipsoid(10_242, axes, Sampling::Uniform, 5)?,
+        ),
+        ("ellipsoid anisotropic 9.6k", anisotropic_ellipsoid(axes)),
+        (
+            "ellipsoid regular 10k, f32 1e4 from the origin",
+            shapes::offset_to_f32(&regular, [1e4, -1e4, 1e4]),
+        ),
+    ];
+    let mut rows = Vec::new();
+    for (name, clean) in surfaces {
+        for noise in [0.0, 0.05, 0.2] {
+            let mut s = clean.clone();
+            if noise > 0.0 {
+                shapes::add_normal_noise(&mut s, noise, 17);
+            }
+            let (length, h) = auto_scale(&s.mesh)?;
+            rows.push(AccuracyRow {
+                surface: name.to_string(),
+                noise,
+                default: shapes::relative_error(&default_values(&s.mesh)?, &s),
+                auto: shapes::relative_error(&h, &s),
+                auto_edges: length / shapes::mean_edge_length(&s.mesh),
+            });
+        }
+    }
+    Ok(rows)
+}
+
+/// The accuracy rows as a Markdown table.
+pub fn accuracy_markdown(rows: &[AccuracyRow]) -> String {
+    let mut out = String::from(
+        "| surface | noise (mean edges) | default | `--scale auto` | its scale (mean edges) |\n\
+         | --- | ---: | ---: | ---: | ---: |\n",
+    );
+    for r in rows {
+        let _ = writeln!(
+            out,
+            "| {} | {} | {:.4} | {:.4} | {:.2} |",
+            r.surface, r.noise, r.default, r.auto, r.auto_edges
+        );
+    }
+    out
+}
