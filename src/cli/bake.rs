@@ -68,6 +68,18 @@ pub struct BakeArgs {
     /// meshes, more noise).
     #[arg(long, value_name = "LEN|Xd|auto", conflicts_with_all = ["method", "rings", "radius", "radius_edges", "smooth"])]
     pub scale: Option<ScaleLength>,
+    /// Reuse the length scale recorded in FILE's bake (a baked LOD0, in the units of its
+    /// --space), so this mesh is baked at the same scale.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["scale", "method", "rings", "radius", "radius_edges", "smooth"])]
+    pub scale_from: Option<PathBuf>,
+    /// Batch: every input at one scale: that of the first input in path order (--scale Xd
+    /// resolved on it, or the scale auto chooses for it); --scale LEN is used as it is.
+    #[arg(long, requires = "out_dir")]
+    pub same_scale: bool,
+    /// The values are FILE's baked curvature at the closest point of its surface (FILE baked
+    /// now, at these settings, when it has no bake record): LODs shade exactly like LOD0.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["scale_from", "morph_targets"])]
+    pub from: Option<PathBuf>,
     /// Neighbourhood of K edge rings for the fit (K >= 1).
     #[arg(long, value_parser = parse_rings, conflicts_with_all = ["radius", "radius_edges"])]
     pub rings: Option<NonZeroU32>,
@@ -129,6 +141,12 @@ pub struct BakeArgs {
     /// `auto`: both, calibrated against ray-traced AO and inscattering (see `calibrate`).
     #[arg(long, value_name = "LIST", value_parser = parse_effects)]
     pub effects: Option<EffectsChoice>,
+    /// With --effects auto: the light rig to calibrate under (sun-sky, overcast, studio).
+    #[arg(long, default_value = "sun-sky", value_name = "RIG")]
+    pub rig: curvbake::lighting::rig::Rig,
+    /// With --effects auto: albedo of the one-bounce reference (Lambertian).
+    #[arg(long, default_value_t = curvbake::lighting::DEFAULT_ALBEDO)]
+    pub albedo: f64,
     /// Material (index or exact name) that --effects/--profile apply to; repeatable. Default: all.
     #[arg(long = "material", value_name = "NAME_OR_INDEX")]
     pub materials: Vec<String>,
@@ -203,10 +221,17 @@ impl BakeArgs {
             effects: self.effects,
             materials: self.materials.clone(),
             profile: self.profile.clone().map(Profile::File),
+            rig: self.rig,
+            albedo: self.albedo,
             max_memory: self.max_memory.map(|bytes| Limit {
                 bytes,
                 source: "--max-memory".into(),
             }),
+            family: job::Family {
+                from: self.from.clone(),
+                scale_from: self.scale_from.clone(),
+                same_scale: self.same_scale,
+            },
         }
     }
 }

@@ -45,6 +45,14 @@ pub struct Flags {
     /// A profile file (`--profile`) or its JSON.
     pub profile: Option<Profile>,
     pub max_memory: Option<String>,
+    /// `--scale LEN|Xd`.
+    pub scale: Option<String>,
+    /// `--scale-from FILE`.
+    pub scale_from: Option<PathBuf>,
+    /// `--same-scale` (`bake_many`).
+    pub same_scale: bool,
+    /// `--from FILE`.
+    pub from: Option<PathBuf>,
 }
 
 /// `s` parsed by `T`'s `FromStr` for `flag`; a failure is a usage error whose line is the
@@ -91,8 +99,7 @@ fn curvature_flags(f: &Flags) -> Result<(Preset, CurvatureFlags)> {
         smooth: f.smooth,
         normalize: parse("--normalize", f.normalize.as_deref())?,
         principal: f.principal,
-        // The length-scale method (`--scale`) is not exposed to Python yet.
-        scale: None,
+        scale: parse("--scale", f.scale.as_deref())?,
     };
     Ok((preset, c))
 }
@@ -151,7 +158,14 @@ pub fn settings(f: &Flags) -> Result<BakeSettings> {
         effects: f.effects.as_deref().map(effects_choice).transpose()?,
         materials: f.materials.clone(),
         profile: f.profile.clone(),
+        rig: d.rig,
+        albedo: d.albedo,
         max_memory,
+        family: job::Family {
+            from: f.from.clone(),
+            scale_from: f.scale_from.clone(),
+            same_scale: f.same_scale,
+        },
     })
 }
 
@@ -168,6 +182,11 @@ fn report_json(r: &curvbake::bake::Report, input: &Path, output: &Path) -> Value
 
 /// `curvbake bake INPUT -o OUTPUT [--report R]` ([`job::bake_file`]).
 pub fn bake_file(input: &Path, output: &Path, report: Option<PathBuf>, f: &Flags) -> Result<Value> {
+    if f.same_scale {
+        return Err(Error::usage(
+            "--same-scale is for several files: use bake_many (or scale_from= a baked file)",
+        ));
+    }
     let job = BakeJob {
         input: input.to_path_buf(),
         output: output.to_path_buf(),
@@ -195,6 +214,8 @@ pub fn bake_many(
     let settings = settings(f)?;
     settings.options()?;
     let inputs = batch::expand_inputs(inputs)?;
+    // One scale for every file (`scale_from=`, `same_scale=`), found before any is baked.
+    let settings = settings.for_batch(&inputs)?;
     std::fs::create_dir_all(out_dir)
         .map_err(|e| Error::io(format!("--out-dir {}: {e}", out_dir.display())))?;
     let outputs: Vec<PathBuf> = inputs
@@ -307,6 +328,7 @@ pub fn calibrate(input: &Path, output: &Path, c: &CalibrateFlags) -> Result<Valu
                 c.radii.clone()
             },
             weld_tolerance: c.weld_tolerance.unwrap_or(d.weld_tolerance),
+            rig: d.rig,
         },
         allow_external_uris: c.allow_external_uris,
         max_memory: None,
