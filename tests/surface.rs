@@ -378,10 +378,15 @@ fn lods_at_one_scale_agree() {
 }
 
 /// A noisy copy (0.1 mean edge along the normals) at the scale of 3 mean edges of the 4x
-/// LOD: Pearson >= 0.95 and p95 ratio 0.9-1.1 with the clean mesh, on every fixture mesh.
+/// LOD: Pearson >= 0.95 and p95 ratio 0.9-1.1 with the clean mesh, on spot, cow and the
+/// fandisk (fixtures) and on the horse scan where the shared meshes are present.
 #[test]
 fn noise_does_not_move_the_values() {
-    for name in ["spot.obj", "cow.obj", "fandisk.obj"] {
+    let mut names = vec!["spot.obj", "cow.obj", "fandisk.obj"];
+    if Path::new("/work/shared/real-meshes/horse.obj").exists() {
+        names.push("horse.obj");
+    }
+    for name in names {
         let mesh = real(name);
         let s = 3.0 * mean_edge(&decimate(&mesh, 4));
         let h = scale_curvature(&mesh, s);
