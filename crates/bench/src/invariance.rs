@@ -676,3 +676,66 @@ pub fn accuracy_markdown(rows: &[AccuracyRow]) -> String {
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The anisotropic ellipsoid carries the exact H: 1 on the unit sphere, and at the pole
+    /// (0, 0, c) of semi-axes (a, b, c) the mean of c / a^2 and c / b^2.
+    #[test]
+    fn anisotropic_ellipsoid_has_the_exact_mean_curvature() {
+        let s = anisotropic_ellipsoid([1.0; 3]);
+        assert!(s.mean.iter().all(|h| (h - 1.0).abs() < 1e-12));
+        let (a, b, c) = (1.0, 0.7, 0.4);
+        let s = anisotropic_ellipsoid([a, b, c]);
+        let pole = (0..s.mesh.positions.len())
+            .max_by(|&i, &j| s.mesh.positions[i][2].total_cmp(&s.mesh.positions[j][2]))
+            .unwrap();
+        let want = (c / (a * a) + c / (b * b)) / 2.0;
+        assert!((s.mean[pole] - want).abs() < 1e-12, "{}", s.mean[pole]);
+        assert!((s.normals[pole][2] - 1.0).abs() < 1e-12);
+    }
+
+    /// A mesh sampled on itself gives its own values, and a linear field sampled on a
+    /// decimated copy stays within the field's change over one coarse edge.
+    #[test]
+    fn sampling_at_closest_points_interpolates() {
+        let fine = shapes::ellipsoid(4, [1.0, 0.7, 0.4]).mesh;
+        let field = |p: [f64; 3]| p[0] + 2.0 * p[1] - p[2];
+        let values: Vec<f64> = fine.positions.iter().map(|&p| field(p)).collect();
+        assert_eq!(sample_at(&fine, &fine, &values), values);
+        let coarse = decimate(&fine, 4);
+        let cv: Vec<f64> = coarse.positions.iter().map(|&p| field(p)).collect();
+        let e = shapes::mean_edge_length(&coarse);
+        for (got, want) in sample_at(&fine, &coarse, &cv).iter().zip(&values) {
+            assert!((got - want).abs() < 6f64.sqrt() * e, "{got} vs {want}");
+        }
+        assert!(pearson(&values, &sample_at(&fine, &coarse, &cv)) > 0.999);
+    }
+
+    /// The ellipsoid at 10k against a coarser regular triangulation, its meshopt 4x copy and a
+    /// noisy copy: the shared scale's values agree and `--scale auto` chooses within 1.25x.
+    #[test]
+    fn the_ellipsoid_rows_agree() {
+        let axes = [1.0, 0.7, 0.4];
+        let fine = shapes::ellipsoid(5, axes);
+        let mut noisy = fine.clone();
+        shapes::add_normal_noise(&mut noisy, 0.1, 17);
+        let mut f = Finest::new("ellipsoid", &fine.mesh).unwrap();
+        let rows = [
+            f.row("regular", &shapes::ellipsoid(4, axes).mesh, false),
+            f.row("meshopt 4x", &decimate(&fine.mesh, 4), false),
+            f.row("noise", &noisy.mesh, true),
+        ];
+        for r in rows.map(Result::unwrap) {
+            assert!(
+                r.shared.pearson > 0.99
+                    && (0.95..=1.05).contains(&r.shared.p95_ratio)
+                    && (0.8..=1.25).contains(&r.scale_ratio),
+                "{}: {r:?}",
+                r.case
+            );
+        }
+    }
+}
