@@ -530,7 +530,10 @@ fn a_16x_decimated_mesh_carries_its_source_curvature() {
             input: low_path.clone(),
             output: out.clone(),
             image: Some(image.clone()),
-            from: (cage.resolve(1.0) > 0.0).then(|| high_path.clone()),
+            from: cage
+                .resolve(1.0)
+                .is_some_and(|c| c > 0.0)
+                .then(|| high_path.clone()),
             settings: TextureSettings {
                 map: MapOptions {
                     size: 512,

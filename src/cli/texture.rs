@@ -143,7 +143,8 @@ impl TextureArgs {
 
 /// `--cage`: a length or a diagonal fraction, as `--scale` spells them.
 fn parse_cage(s: &str) -> std::result::Result<ScaleLength, String> {
-    s.parse::<ScaleLength>().map_err(|_| {
+    let cage = s.parse::<ScaleLength>().ok();
+    cage.filter(|c| *c != ScaleLength::Auto).ok_or_else(|| {
         format!("--cage must be a length > 0 (e.g. 0.05) or a fraction of the bounding-box diagonal (e.g. 0.02d), got '{s}'")
     })
 }
