@@ -97,7 +97,6 @@ fn decode_png(bytes: &[u8], record: &Value) -> (usize, Vec<f64>) {
     let info = r.next_frame(&mut buf).unwrap();
     let size = info.width as usize;
     let bits = record["bits"].as_u64().unwrap();
-    let range = record["range"].as_f64().unwrap();
     let channels = match info.color_type {
         png::ColorType::Grayscale => 1,
         png::ColorType::Rgb => 3,
@@ -110,14 +109,27 @@ fn decode_png(bytes: &[u8], record: &Value) -> (usize, Vec<f64>) {
             _ => buf[k] as f64 / max,
         }
     };
+    // The recorded rule, H = r * k[0] + g * k[1] + k[2] (a grey image has no green: 0).
+    assert_eq!(record["decode"], "H = r * k[0] + g * k[1] + k[2]");
+    let k: Vec<f64> = record["coefficients"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    let want_channels = match record["channels"].as_str().unwrap() {
+        "signed" => 1,
+        "concave-convex" => 3,
+        c => panic!("channels {c}"),
+    };
+    assert_eq!(channels, want_channels);
     let values = (0..size * size)
-        .map(|t| match record["channels"].as_str().unwrap() {
-            "signed" => {
-                assert_eq!(channels, 1);
-                (2.0 * code(t) - 1.0) * range
-            }
-            "concave-convex" => (code(3 * t + 1) - code(3 * t)) * range,
-            c => panic!("channels {c}"),
+        .map(|t| {
+            let (r, g) = match channels {
+                1 => (code(t), 0.0),
+                _ => (code(3 * t), code(3 * t + 1)),
+            };
+            r * k[0] + g * k[1] + k[2]
         })
         .collect();
     (size, values)

@@ -44,6 +44,11 @@ pub struct ShaderArgs {
     /// subset of keys; output: the same keys with one result per row.
     #[arg(long, value_name = "FILE.json", conflicts_with_all = ["lang", "effects", "scene"])]
     pub eval_grid: Option<PathBuf>,
+    /// The map variant: the curvature sampled and decoded from a `curvbake texture` map
+    /// (curv_sample_map, curv_map_decode) instead of the vertex attribute. With --scene it is
+    /// chosen when a material records a map.
+    #[arg(long, conflicts_with_all = ["scene", "eval_grid"])]
+    pub map: bool,
 }
 
 /// `curvbake shader`: the text on stdout, written only once everything succeeded.
@@ -54,13 +59,17 @@ pub fn run(args: ShaderArgs) -> Result<()> {
             lang,
             path: path.clone(),
         },
-        (None, Some(lang), None) => ShaderJob::Snippet {
-            lang,
-            effects: match args.effects {
+        (None, Some(lang), None) => {
+            let effects = match args.effects {
                 Some(e) => e,
                 None => Effects::from_list("diffuse-gain,ambient-attenuation")?,
-            },
-        },
+            };
+            if args.map {
+                ShaderJob::MapSnippet { lang, effects }
+            } else {
+                ShaderJob::Snippet { lang, effects }
+            }
+        }
         (None, None, _) => curvbake::bail_usage!("give --lang wgsl|glsl"),
     };
     let text = job::shader_text(&job)?;

@@ -6,6 +6,7 @@ use crate::lighting::calibrate::{self, CalibrateOptions, Outcome};
 use crate::memory::{self, Limit};
 use crate::preview::{self, render::Figure, PreviewOptions, Timings};
 use crate::shading::effects::Effects;
+use crate::shading::snippet::CurvatureSource;
 use crate::shading::{grid, scene, snippet, Language};
 use crate::{bail_usage, Context, Result};
 use std::path::PathBuf;
@@ -114,6 +115,13 @@ pub enum ShaderJob {
     },
     /// The f64 reference model evaluated at the inputs of this JSON file, as JSON.
     EvalGrid(PathBuf),
+    /// The map variant of a snippet: the curvature sampled from a `curvbake texture` map.
+    MapSnippet {
+        /// WGSL or GLSL.
+        lang: Language,
+        /// The effects to include (at least one: the standard model reads no curvature).
+        effects: Effects,
+    },
 }
 
 /// The text of a [`ShaderJob`] (a snippet, or the evaluated grid's JSON line).
@@ -133,9 +141,24 @@ pub fn shader_text(job: &ShaderJob) -> Result<String> {
             let json = crate::gltf::read_json(path)?;
             let materials = scene::material_effects(&json).with_context(|| path.display())?;
             let effects = scene::union(&materials);
-            let notes = scene::notes(&path.display().to_string(), &materials, &effects);
-            snippet::emit_with_notes(*lang, &effects, &notes)
+            let mut notes = scene::notes(&path.display().to_string(), &materials, &effects);
+            let maps = crate::texture::embed::map_notes(&json);
+            let source = if maps.is_empty() || effects.is_empty() {
+                CurvatureSource::Attribute
+            } else {
+                CurvatureSource::Map
+            };
+            notes.extend(maps);
+            snippet::emit_from(*lang, &effects, source, &notes)
         }
         ShaderJob::Snippet { lang, effects } => snippet::emit(*lang, effects),
+        ShaderJob::MapSnippet { lang, effects } => {
+            if effects.is_empty() {
+                crate::bail_usage!(
+                    "--map needs at least one effect: the standard model reads no curvature"
+                );
+            }
+            snippet::emit_from(*lang, effects, CurvatureSource::Map, &[])
+        }
     })
 }

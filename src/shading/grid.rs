@@ -9,6 +9,8 @@
 //! - `"shade"`: `[c, n.xyz, l.xyz, ambient.rgb, diffuse.rgb, specular.rgb, alpha, mu, sigma,
 //!   lambda, gamma]` (21 numbers; both effects)
 //! - `"standard"`: `[n.xyz, l.xyz, ambient.rgb, diffuse.rgb, specular.rgb]` (15 numbers)
+//! - `"map_decode"`: `[r, g, k0, k1, k2]` (a curvature map texel's red and green, the map's
+//!   coefficients: [`model::map_decode`])
 //!
 //! Output: the same keys, each an array with one result per row (a number, or `[r, g, b]`).
 
@@ -31,9 +33,10 @@ pub fn evaluate(input: &Value) -> Result<Value> {
             "from_baked" => 2,
             "shade" => 21,
             "standard" => 15,
+            "map_decode" => 5,
             other => bail!(
                 "unknown grid key '{other}' (expected diffuse_gain, ambient_attenuation, \
-                 from_baked, shade or standard)"
+                 from_baked, shade, standard or map_decode)"
             ),
         };
         let Some(rows) = rows.as_array() else {
@@ -46,6 +49,7 @@ pub fn evaluate(input: &Value) -> Result<Value> {
                 "diffuse_gain" => Value::from(model::diffuse_gain(r[0], r[1], r[2], r[3])),
                 "ambient_attenuation" => Value::from(model::ambient_attenuation(r[0], r[1], r[2])),
                 "from_baked" => Value::from(model::curv_from_baked(r[0], r[1])),
+                "map_decode" => Value::from(model::map_decode([r[0], r[1]], [r[2], r[3], r[4]])),
                 "shade" => {
                     let effects = Effects {
                         diffuse_gain: Some(DiffuseGain {
@@ -105,6 +109,7 @@ mod tests {
             "diffuse_gain": [[2.0, 0.75, -2.0, 4.0], [0.0, 0.5, -2.0, 4.0]],
             "ambient_attenuation": [[5.0, 0.1, 1.0]],
             "from_baked": [[0.5, 2.0]],
+            "map_decode": [[0.75, 0.0, 4.0, 0.0, -2.0], [0.25, 0.5, -2.0, 2.0, 0.0]],
             "standard": [[0, 0, 1, 0, 0, 1, 0.1, 0.1, 0.1, 0.5, 0.5, 0.5, 0, 0, 0]],
         }))
         .unwrap();
@@ -115,6 +120,7 @@ mod tests {
         );
         assert_eq!(out["ambient_attenuation"][0], json!(0.75));
         assert_eq!(out["from_baked"][0], json!(-1.0));
+        assert_eq!(out["map_decode"], json!([1.0, 0.5]));
         assert_eq!(out["standard"][0], json!([0.6, 0.6, 0.6]));
     }
 

@@ -43,6 +43,16 @@ pub fn curv_from_baked(h: f64, scale: f64) -> f64 {
     -(h.clamp(-bound, bound) * scale)
 }
 
+/// The mean curvature `H` a curvature map texel decodes to: `r * k[0] + g * k[1] + k[2]`
+/// (`texel`: the sampled red and green; `k`: the map's recorded coefficients, see
+/// `texture::encode`), in the safe form: the channels saturated to [0, 1], each coefficient
+/// clamped to `+-C_MAX`, so the result is finite for finite inputs. Cost: a few flops.
+pub fn map_decode(texel: [f64; 2], k: [f64; 3]) -> f64 {
+    let t = texel.map(|x| if x > 0.0 { x.min(1.0) } else { 0.0 });
+    let w = k.map(|x| x.clamp(-C_MAX, C_MAX));
+    t[0] * w[0] + t[1] * w[1] + w[2]
+}
+
 /// Diffuse gain `G_D(C) = 1 + alpha * exp(-(C + mu)^2 / sigma)` in the safe form (module docs):
 /// `sigma` guarded to `>= SIGMA_MIN`, exponent floored at -100. Finite for finite inputs.
 pub fn diffuse_gain(c: f64, alpha: f64, mu: f64, sigma: f64) -> f64 {

@@ -3,12 +3,17 @@
 //! in the material's `extras.curvature_lighting.curvature_map`.
 //!
 //! The record is the map's schema, documented once here (and in docs/output-format.md):
-//! `{"texture": T, "texCoord": N, "name": "...", "channels": "signed"|"concave-convex",
-//! "bits": 8|16, "range": R, "range_from": "robust"|"fixed", "decode": "...", "size": S,
-//! "normalize": "...", "normalization_factor": F, "source": "self"|"high-poly"}`. Optimisers
-//! renumber textures but keep names and extras: find the texture by `name` when `texture`
-//! does not name it.
+//! `{"texture": T, "texCoord": N, "name": "...", "quantity": "mean_curvature",
+//! "channels": "signed"|"concave-convex", "bits": 8|16, "range": R,
+//! "range_from": "robust"|"fixed", "decode": "H = r * k[0] + g * k[1] + k[2]",
+//! "coefficients": [k0, k1, k2], "color_space": "linear", "size": S, "normalize": "...",
+//! "normalization_factor": F, "source": "self"|"high-poly"}`: `range` is the |H| at full
+//! scale, `coefficients` the decode rule's (signed: `[2R, 0, -R]`, concave-convex:
+//! `[-R, R, 0]`; the snippets' `curv_map_decode` takes them as is), `r` and `g` the sampled
+//! channels in [0, 1] (read as linear data, not sRGB). Optimisers renumber textures but keep
+//! names and extras: find the texture by `name` when `texture` does not name it.
 
+use super::encode::DECODE_RULE;
 use super::EncodedMap;
 use crate::gltf::append::{append_aligned, ensure_buffer0};
 use crate::gltf::fields::usize_field;
@@ -48,11 +53,14 @@ pub fn record_json(map: &EncodedMap, record: &MapRecord, texture: usize, name: &
         "texture": texture,
         "texCoord": record.texcoord,
         "name": name,
+        "quantity": "mean_curvature",
         "channels": map.channels.name(),
         "bits": map.depth.bits(),
         "range": map.range,
         "range_from": if map.robust { "robust" } else { "fixed" },
-        "decode": map.channels.decode_rule(),
+        "decode": DECODE_RULE,
+        "coefficients": map.channels.coefficients(map.range),
+        "color_space": "linear",
         "size": record.size,
         "normalize": record.normalize,
         "normalization_factor": record.normalization_factor,
@@ -160,4 +168,37 @@ pub fn explicit_materials(doc: &mut Document, prims: &[(usize, usize)]) -> Resul
         doc.json["meshes"][m]["primitives"][p]["material"] = json!(index);
     }
     Ok(added.map_or(0, |_| 1))
+}
+
+/// One header note per material recording a map (`shader --scene`): where the map is and
+/// the coefficients to decode it with. Values are printed as recorded (a record that is not
+/// an object, or lacks a key, prints what is there).
+pub fn map_notes(json: &Value) -> Vec<String> {
+    let Some(materials) = json.get("materials").and_then(Value::as_array) else {
+        return Vec::new();
+    };
+    let mut out = Vec::new();
+    for (i, m) in materials.iter().enumerate() {
+        let Some(r) = m
+            .get("extras")
+            .and_then(|x| x.get(EXTRAS_KEY))
+            .and_then(|x| x.get(MAP_KEY))
+        else {
+            continue;
+        };
+        let field = |k: &str| r.get(k).map_or("?".to_string(), Value::to_string);
+        if out.is_empty() {
+            out.push("Curvature maps (h = curv_sample_map(map, uv, k), linear data):".into());
+        }
+        out.push(format!(
+            "material {i}: texture {} {} (TEXCOORD_{}), {} {}-bit: k = {}",
+            field("texture"),
+            field("name"),
+            field("texCoord"),
+            field("channels"),
+            field("bits"),
+            field("coefficients")
+        ));
+    }
+    out
 }

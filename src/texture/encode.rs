@@ -9,6 +9,12 @@ use crate::{bail_usage, Error, Result};
 use std::fmt;
 use std::str::FromStr;
 
+/// The decode rule every layout shares, as recorded (`r`, `g`: the sampled red and green in
+/// [0, 1], as a GPU's fetch of the linear, unsigned-normalised texture returns them; `k`: the
+/// recorded coefficients). A grey PNG loaded as one channel reads `g = 0`; the signed layout
+/// never uses it.
+pub const DECODE_RULE: &str = "H = r * k[0] + g * k[1] + k[2]";
+
 /// Share of covered texels whose |H| the robust range keeps unclipped.
 pub const ROBUST_QUANTILE: f64 = 0.99;
 
@@ -31,11 +37,12 @@ impl Channels {
         }
     }
 
-    /// The decode rule, as recorded (`r`, `g`: the sampled channels in [0, 1]).
-    pub fn decode_rule(self) -> &'static str {
+    /// The decode coefficients `k` of [`DECODE_RULE`] for `range`: signed `[2R, 0, -R]`,
+    /// concave-convex `[-R, R, 0]` (the snippets' `curv_map_decode` takes them as is).
+    pub fn coefficients(self, range: f64) -> [f64; 3] {
         match self {
-            Channels::Signed => "H = (2 * r - 1) * range",
-            Channels::Dual => "H = (g - r) * range",
+            Channels::Signed => [2.0 * range, 0.0, -range],
+            Channels::Dual => [-range, range, 0.0],
         }
     }
 
@@ -171,13 +178,12 @@ pub fn encode(values: &[f64], channels: Channels, depth: Depth, range: f64) -> E
     Encoded { codes, clipped }
 }
 
-/// The value a reader decodes from texel codes (`codes`: one texel's channels).
+/// The value a reader decodes from texel codes (`codes`: one texel's channels), by
+/// [`DECODE_RULE`] with [`Channels::coefficients`].
 pub fn decode(codes: &[u16], channels: Channels, depth: Depth, range: f64) -> f64 {
     let t = |c: u16| c as f64 / depth.max_code();
-    match channels {
-        Channels::Signed => (2.0 * t(codes[0]) - 1.0) * range,
-        Channels::Dual => (t(codes[1]) - t(codes[0])) * range,
-    }
+    let g = if codes.len() > 1 { t(codes[1]) } else { 0.0 };
+    crate::shading::model::map_decode([t(codes[0]), g], channels.coefficients(range))
 }
 
 /// The largest decode error of an unclipped value: half a code step of the layout.
