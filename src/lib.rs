@@ -56,5 +56,6 @@ pub mod preview;
 pub mod shading;
 pub mod texture;
 pub mod transfer;
+pub mod view;
 
 pub use error::{Context, Error, ErrorKind, Result};
