@@ -178,6 +178,13 @@ fn bake_both(dir: &Path, channels: Channels, depth: Depth) -> (Value, usize, Vec
     let png_bytes = std::fs::read(&image).unwrap();
     // The embedded image is the file's bytes, through texture -> image -> bufferView.
     let tex = &j["textures"][record["texture"].as_u64().unwrap() as usize];
+    // The carrier: the material's occlusion slot names the same texture, at strength 0 (no
+    // occlusion), so glTF tools keep the map; the record says so.
+    assert_eq!(record["slot"], "occlusionTexture");
+    assert_eq!(
+        j["materials"][0]["occlusionTexture"],
+        serde_json::json!({"index": record["texture"], "texCoord": 0, "strength": 0.0})
+    );
     let img = &j["images"][tex["source"].as_u64().unwrap() as usize];
     assert_eq!(img["mimeType"], "image/png");
     let view = &j["bufferViews"][img["bufferView"].as_u64().unwrap() as usize];

@@ -65,8 +65,12 @@ pub fn record_json(map: &EncodedMap, record: &MapRecord, texture: usize, name: &
         "normalize": record.normalize,
         "normalization_factor": record.normalization_factor,
         "source": if record.from_source { "high-poly" } else { "self" },
+        "slot": Value::Null,
     })
 }
+
+/// The material slot that carries the map (see the module docs).
+pub const CARRIER_SLOT: &str = "occlusionTexture";
 
 /// Appends the image, sampler and texture of `map` and records it on `material` (which must
 /// exist); returns the texture index. Only appends: nothing existing is renumbered.
@@ -120,13 +124,23 @@ pub fn embed(
     let Some(extras) = extras.as_object_mut() else {
         bail!("material {material}: 'extras' is not an object, cannot add '{EXTRAS_KEY}'")
     };
-    let lighting = extras
+    let Some(lighting) = extras
         .entry(EXTRAS_KEY)
-        .or_insert_with(|| Value::Object(Map::new()));
-    let Some(lighting) = lighting.as_object_mut() else {
+        .or_insert_with(|| Value::Object(Map::new()))
+        .as_object_mut()
+    else {
         bail!("material {material}: 'extras.{EXTRAS_KEY}' is not an object")
     };
-    lighting.insert(MAP_KEY.into(), record_json(map, record, texture, &name));
+    let mut rec = record_json(map, record, texture, &name);
+    lighting.insert(MAP_KEY.into(), Value::Null);
+    if !mat.contains_key(CARRIER_SLOT) {
+        mat.insert(
+            CARRIER_SLOT.into(),
+            json!({"index": texture, "texCoord": record.texcoord, "strength": 0.0}),
+        );
+        rec["slot"] = json!(CARRIER_SLOT);
+    }
+    mat["extras"][EXTRAS_KEY][MAP_KEY] = rec;
     Ok(texture)
 }
 
@@ -201,4 +215,69 @@ pub fn map_notes(json: &Value) -> Vec<String> {
         ));
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::gltf::SourceKind;
+    use crate::texture::{Channels, Depth};
+
+    fn doc(materials: Value) -> Document {
+        Document {
+            json: json!({"asset": {"version": "2.0"}, "materials": materials,
+                         "buffers": [{"byteLength": 4}]}),
+            buffers: vec![vec![0; 4]],
+            path: "m.glb".into(),
+            kind: SourceKind::Glb,
+        }
+    }
+
+    fn map() -> EncodedMap {
+        EncodedMap {
+            png: vec![1, 2, 3],
+            channels: Channels::Signed,
+            depth: Depth::Sixteen,
+            range: 2.0,
+            robust: true,
+            clipped: 0,
+        }
+    }
+
+    fn record() -> MapRecord {
+        MapRecord {
+            texcoord: 1,
+            size: 4,
+            normalize: "bbox".into(),
+            normalization_factor: 3.0,
+            from_source: false,
+        }
+    }
+
+    #[test]
+    fn the_occlusion_slot_carries_the_map_only_when_free() {
+        let own = json!({"index": 7, "strength": 0.5});
+        let mut d = doc(json!([{"name": "free"}, {"occlusionTexture": own}]));
+        let t0 = embed(&mut d, &map(), 0, &record()).unwrap();
+        let t1 = embed(&mut d, &map(), 1, &record()).unwrap();
+        assert_eq!((t0, t1), (0, 1));
+        let m = &d.json["materials"];
+        assert_eq!(
+            m[0]["occlusionTexture"],
+            json!({"index": 0, "texCoord": 1, "strength": 0.0})
+        );
+        assert_eq!(m[0]["extras"][EXTRAS_KEY][MAP_KEY]["slot"], CARRIER_SLOT);
+        // A material's own occlusion texture is left alone; the record names no slot.
+        assert_eq!(m[1]["occlusionTexture"], own);
+        let r = &m[1]["extras"][EXTRAS_KEY][MAP_KEY];
+        assert_eq!(r["slot"], Value::Null);
+        assert_eq!(r["texture"], 1);
+        assert_eq!(r["coefficients"], json!([4.0, 0.0, -2.0]));
+        // Appended: the PNG at the end of buffer 0, 4-byte aligned.
+        assert_eq!(
+            d.json["buffers"][0]["byteLength"],
+            json!(d.buffers[0].len())
+        );
+        assert_eq!(d.json["images"][1]["name"], "curvature_map_1");
+    }
 }
