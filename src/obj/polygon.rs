@@ -9,7 +9,9 @@
 
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 use spade::handles::{FixedFaceHandle, PossiblyOuterTag};
-use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
+use spade::{
+    ConstrainedDelaunayTriangulation, HierarchyHintGenerator, HintGenerator, Point2, Triangulation,
+};
 use std::collections::HashMap;
 
 /// How a polygon was triangulated.
@@ -165,16 +167,33 @@ fn cdt_inside_triangles(points: &[[f64; 2]]) -> Result<Vec<[u32; 3]>, FallbackRe
     cdt_inside_triangles_with(points, points.len() > INCREMENTAL_MAX)
 }
 
-/// [`cdt_inside_triangles`] with the construction chosen by the caller (`bulk`).
+/// [`cdt_inside_triangles`] with the construction chosen by the caller (`randomized`).
 fn cdt_inside_triangles_with(
     points: &[[f64; 2]],
-    bulk: bool,
+    randomized: bool,
 ) -> Result<Vec<[u32; 3]>, FallbackReason> {
-    let (cdt, corner_of_vertex, walks) = if !bulk {
-        constrain_incrementally(points)?
+    if randomized {
+        match constrain_randomized(points)? {
+            Some((cdt, corner_of_vertex, walks)) => {
+                inside_triangles(&cdt, &corner_of_vertex, &walks, points)
+            }
+            None => Ok(Vec::new()), // every corner on one line
+        }
     } else {
-        bulk_load_constrained(points)?
-    };
+        let (cdt, corner_of_vertex, walks) = constrain_incrementally(points)?;
+        inside_triangles(&cdt, &corner_of_vertex, &walks, points)
+    }
+}
+
+/// The faces of a constrained triangulation of the outline `points` that lie inside it, as
+/// corner indices wound like the outline: parity of the walked edges crossed from the outer
+/// face. Err when their area is not the outline's (overlapping windings).
+fn inside_triangles<L: HintGenerator<f64>>(
+    cdt: &ConstrainedDelaunayTriangulation<Point2<f64>, (), (), (), L>,
+    corner_of_vertex: &[u32],
+    walks: &Walks,
+    points: &[[f64; 2]],
+) -> Result<Vec<[u32; 3]>, FallbackReason> {
     if cdt.num_inner_faces() == 0 {
         return Ok(Vec::new()); // all corners on a line after projection
     }
@@ -233,11 +252,11 @@ fn cdt_inside_triangles_with(
 }
 
 /// Polygons with up to this many corners insert corners and then edges one by one in outline
-/// order (the triangulation every existing output was made with); larger ones bulk-load both.
-/// Incremental insertion locates each corner by walking from the previous one (O(sqrt(n)) per
-/// corner for scattered outlines, more for clusters of nearly coincident corners: a
-/// 300k-corner self-intersecting n-gon took 22-26 s), and each constraint costs the edges it
-/// crosses; spade's bulk CDT loader is O(n log n).
+/// order (the triangulation every existing output was made with); larger ones in a shuffled
+/// order ([`constrain_randomized`]). In outline order each corner is located by walking from
+/// the previous one (O(sqrt(n)) per corner for scattered outlines: a 300k-corner
+/// self-intersecting n-gon took 22-26 s), and collinear corners inserted before the first
+/// triangle cost O(k log k) each.
 const INCREMENTAL_MAX: usize = 256;
 
 type Cdt = ConstrainedDelaunayTriangulation<Point2<f64>>;
@@ -289,59 +308,84 @@ fn constrain_incrementally(points: &[[f64; 2]]) -> Result<Constrained, FallbackR
     Ok((cdt, corner_of_vertex, walks))
 }
 
-/// The same triangulation problem in O(n log n): the distinct corner positions (equal
-/// coordinates, -0 = +0, share a vertex; spade keeps their order, so vertex k is the k-th
-/// distinct position) and the outline edges walked an odd number of times are bulk-loaded
-/// together. Any conflict between constraints (crossing or overlapping edges) means the
-/// outline is not simple.
-fn bulk_load_constrained(points: &[[f64; 2]]) -> Result<Constrained, FallbackReason> {
+/// The hierarchy-located triangulation of [`constrain_randomized`].
+type RandomizedCdt =
+    ConstrainedDelaunayTriangulation<Point2<f64>, (), (), (), HierarchyHintGenerator<f64>>;
+
+/// The same triangulation problem in O(n log n) expected for any outline: randomized
+/// incremental construction. The distinct corner positions (equal coordinates, -0 = +0, share
+/// a vertex) are inserted three non-collinear ones first, then in a fixed pseudo-random order,
+/// each located through spade's point hierarchy (O(log n) expected), with O(1) expected flips
+/// per insertion (Clarkson and Shor) whatever the corners' arrangement; then every outline edge
+/// walked an odd number of times is added as a constraint. spade's bulk loader is not used: it
+/// sweeps around a centre, which is quadratic on corners along lines or rays through it
+/// (n - 1 corners on a line and an apex: 31 s for 100k), and so is any insertion order that
+/// starts with a long collinear run. None when every corner lies on one line. Err when a
+/// constraint crosses another (the outline is not simple).
+fn constrain_randomized(
+    points: &[[f64; 2]],
+) -> Result<Option<(RandomizedCdt, Vec<u32>, Walks)>, FallbackReason> {
     let key = |p: &[f64; 2]| [(p[0] + 0.0).to_bits(), (p[1] + 0.0).to_bits()];
     let mut order: Vec<u32> = (0..points.len() as u32).collect();
     order.sort_unstable_by_key(|&i| (key(&points[i as usize]), i));
-    // first[i]: the first corner at corner i's position.
-    let mut first = vec![u32::MAX; points.len()];
+    // unique_of[i]: corner i's distinct position; first_corner[u]: the first corner there.
+    let mut unique_of = vec![0u32; points.len()];
+    let mut first_corner: Vec<u32> = Vec::new();
     for run in order.chunk_by(|&a, &b| key(&points[a as usize]) == key(&points[b as usize])) {
+        let u = first_corner.len() as u32;
+        first_corner.push(*run.iter().min().expect("chunks are not empty"));
         for &i in run {
-            first[i as usize] = run[0];
+            unique_of[i as usize] = u;
         }
     }
-    let mut vertex_of = vec![u32::MAX; points.len()];
-    let mut corner_of_vertex: Vec<u32> = Vec::new();
-    let mut unique: Vec<Point2<f64>> = Vec::new();
-    for i in 0..points.len() {
-        let f = first[i] as usize;
-        if f == i {
-            vertex_of[i] = unique.len() as u32;
-            corner_of_vertex.push(i as u32);
-            unique.push(Point2::new(points[i][0], points[i][1]));
-        } else {
-            vertex_of[i] = vertex_of[f];
+    let at = |u: usize| points[first_corner[u] as usize];
+    let Some(triple) = non_collinear_triple(first_corner.len(), at) else {
+        return Ok(None);
+    };
+    let seed = hierarchy_first(triple, first_corner.len(), at);
+    // Insertion order: the seed, then the rest shuffled (SplitMix64, fixed seed).
+    let mut rest: Vec<u32> = (0..first_corner.len() as u32)
+        .filter(|u| !seed.contains(&(*u as usize)))
+        .collect();
+    let mut state = 0x9E37_79B9_7F4A_7C15u64;
+    for i in (1..rest.len()).rev() {
+        let j = (split_mix(&mut state) % (i as u64 + 1)) as usize;
+        rest.swap(i, j);
+    }
+    let mut cdt = RandomizedCdt::new();
+    let mut vertex_of_unique = vec![u32::MAX; first_corner.len()];
+    let mut corner_of_vertex: Vec<u32> = vec![u32::MAX; first_corner.len()];
+    for u in seed.into_iter().chain(rest.iter().map(|&u| u as usize)) {
+        let p = at(u);
+        let h = cdt
+            .insert(Point2::new(p[0], p[1]))
+            .map_err(|_| FallbackReason::Numeric)?;
+        // Distinct positions give distinct vertices, numbered in insertion order.
+        if h.index() >= corner_of_vertex.len() || corner_of_vertex[h.index()] != u32::MAX {
+            return Err(FallbackReason::Numeric);
         }
+        corner_of_vertex[h.index()] = first_corner[u];
+        vertex_of_unique[u] = h.index() as u32;
     }
     let mut outline = Walks::new();
     for i in 0..points.len() {
-        let (a, b) = (vertex_of[i], vertex_of[(i + 1) % points.len()]);
+        let [a, b] =
+            [i, (i + 1) % points.len()].map(|c| vertex_of_unique[unique_of[c] as usize] as usize);
         if a != b {
-            *outline.entry(ordered(a as usize, b as usize)).or_insert(0) += 1;
+            *outline.entry(ordered(a, b)).or_insert(0) += 1;
         }
     }
-    let mut edges: Vec<[usize; 2]> = outline
+    let mut edges: Vec<(usize, usize)> = outline
         .iter()
         .filter(|(_, &c)| c % 2 == 1)
-        .map(|(&(a, b), _)| [a, b])
+        .map(|(&e, _)| e)
         .collect();
     edges.sort_unstable(); // HashMap order is not deterministic
-    let mut conflict = false;
-    let cdt = Cdt::try_bulk_load_cdt(unique.clone(), edges, |_| conflict = true)
-        .map_err(|_| FallbackReason::Numeric)?;
-    if conflict {
-        return Err(FallbackReason::SelfIntersecting);
-    }
-    // Vertex order is documented as preserved; check it rather than trust it.
-    if cdt.num_vertices() != unique.len()
-        || cdt.vertices().zip(&unique).any(|(v, p)| v.position() != *p)
-    {
-        return Err(FallbackReason::Numeric);
+    let fix = spade::handles::FixedVertexHandle::from_index;
+    for (a, b) in edges {
+        if cdt.try_add_constraint(fix(a), fix(b)).is_empty() {
+            return Err(FallbackReason::SelfIntersecting);
+        }
     }
     // Constraints split where they pass through a corner: every constraint piece flips.
     let walks = cdt
@@ -352,7 +396,78 @@ fn bulk_load_constrained(points: &[[f64; 2]]) -> Result<Constrained, FallbackRea
             (ordered(a.fix().index(), b.fix().index()), 1)
         })
         .collect();
-    Ok((cdt, corner_of_vertex, walks))
+    Ok(Some((cdt, corner_of_vertex, walks)))
+}
+
+/// Three of the `n` points `at(0..n)` that are not collinear (exactly, as spade's predicates
+/// decide), or None when all are on one line: point 0, the point farthest from it, and the
+/// point farthest from the line through both, if its distance is beyond the f64 rounding of
+/// the determinant. Cost: O(n).
+fn non_collinear_triple(n: usize, at: impl Fn(usize) -> [f64; 2]) -> Option<[usize; 3]> {
+    let a = at(0);
+    let d2 = |p: [f64; 2]| (p[0] - a[0]).powi(2) + (p[1] - a[1]).powi(2);
+    let b = (1..n).max_by(|&i, &j| d2(at(i)).total_cmp(&d2(at(j))))?;
+    let e = [at(b)[0] - a[0], at(b)[1] - a[1]];
+    let (mut best, mut c) = (0.0, None);
+    for i in 1..n {
+        let q = [at(i)[0] - a[0], at(i)[1] - a[1]];
+        let det = (e[0] * q[1] - e[1] * q[0]).abs();
+        // The determinant's rounding error is below 1e-15 of its terms' magnitude.
+        if det > 1e-12 * ((e[0] * q[1]).abs() + (e[1] * q[0]).abs()) && det > best {
+            (best, c) = (det, Some(i));
+        }
+    }
+    Some([0, b, c?])
+}
+
+/// The seed `triple` reordered so that its first point has no line through it holding more
+/// than half of the `n` points `at(0..n)` (one of three non-collinear points always qualifies:
+/// two lines through different points share at most one point).
+///
+/// Why: every level of spade's point hierarchy starts with vertex 0 and then takes every
+/// 16^l-th vertex inserted; while a level's vertices are all on one line, each insertion into
+/// it sorts them all (O(k log k)). With vertex 0 off every majority line, a level stays
+/// collinear for k random insertions with probability at most 2^-(k - 1), whatever the outline
+/// (n - 1 corners on a line and an apex: 3 s for 100k corners with vertex 0 on the line).
+/// Cost: O(n) per candidate (Boyer-Moore majority vote over directions).
+fn hierarchy_first(triple: [usize; 3], n: usize, at: impl Fn(usize) -> [f64; 2]) -> [usize; 3] {
+    let collinear = |o: [f64; 2], p: [f64; 2], q: [f64; 2]| {
+        let (d, e) = ([p[0] - o[0], p[1] - o[1]], [q[0] - o[0], q[1] - o[1]]);
+        let cross = d[0] * e[1] - d[1] * e[0];
+        cross.abs() <= 1e-12 * ((d[0] * e[1]).abs() + (d[1] * e[0]).abs())
+    };
+    let has_majority_line = |v: usize| {
+        let o = at(v);
+        let (mut candidate, mut votes) = (o, 0usize);
+        for i in (0..n).filter(|&i| i != v) {
+            if votes == 0 {
+                (candidate, votes) = (at(i), 1);
+            } else if collinear(o, candidate, at(i)) {
+                votes += 1;
+            } else {
+                votes -= 1;
+            }
+        }
+        let on = (0..n)
+            .filter(|&i| i != v && (at(i) == candidate || collinear(o, candidate, at(i))))
+            .count();
+        votes > 0 && 2 * on > n
+    };
+    let first = (0..3).find(|&k| !has_majority_line(triple[k])).unwrap_or(0);
+    [
+        triple[first],
+        triple[(first + 1) % 3],
+        triple[(first + 2) % 3],
+    ]
+}
+
+/// SplitMix64: a small, fixed pseudo-random sequence.
+fn split_mix(state: &mut u64) -> u64 {
+    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    let mut z = *state;
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
 }
 
 fn ordered(a: usize, b: usize) -> (usize, usize) {
@@ -542,8 +657,11 @@ mod tests {
     }
 
     /// Inside triangles as sorted corner triples, for comparing triangulations.
-    fn triangle_set(points: &[[f64; 2]], bulk: bool) -> Result<Vec<[u32; 3]>, FallbackReason> {
-        let mut out = cdt_inside_triangles_with(points, bulk)?;
+    fn triangle_set(
+        points: &[[f64; 2]],
+        randomized: bool,
+    ) -> Result<Vec<[u32; 3]>, FallbackReason> {
+        let mut out = cdt_inside_triangles_with(points, randomized)?;
         for t in out.iter_mut() {
             t.sort_unstable();
         }
@@ -552,7 +670,7 @@ mod tests {
     }
 
     #[test]
-    fn bulk_loading_gives_the_incremental_triangulation() {
+    fn randomized_insertion_gives_the_incremental_triangulation() {
         // Star-shaped outlines with random radii (points in general position, so the
         // constrained Delaunay triangulation is unique): both paths give the same triangles.
         let mut s = 0x0bad_cafe_1234_5678u64;
@@ -569,6 +687,98 @@ mod tests {
             assert_eq!(inc.len(), n - 2, "case {case}");
             assert_eq!(inc, triangle_set(&pts, true).unwrap(), "case {case}");
         }
+    }
+
+    /// n - 1 corners on the segment y = 0, x in [0, 1], and an apex above its middle.
+    fn run_and_apex(n: usize) -> Vec<[f64; 2]> {
+        let mut pts: Vec<[f64; 2]> = (0..n - 1)
+            .map(|i| [i as f64 / (n - 2) as f64, 0.0])
+            .collect();
+        pts.push([0.5, 1.0]);
+        pts
+    }
+
+    #[test]
+    fn collinear_runs_give_the_incremental_triangulation() {
+        // n - 1 corners on a line and an apex: the only triangulation is the apex's fan.
+        let n = 3000;
+        let pts = run_and_apex(n);
+        let randomized = triangle_set(&pts, true).unwrap();
+        let apex = (n - 1) as u32;
+        let fan: Vec<[u32; 3]> = (0..n as u32 - 2).map(|i| [i, i + 1, apex]).collect();
+        assert_eq!(randomized, fan);
+        assert_eq!(randomized, triangle_set(&pts, false).unwrap());
+        // A subdivided edge through the middle of an outline symmetric about it (so spade's
+        // centre lies on the run): exact area, the incremental construction's triangles.
+        let mut sym: Vec<[f64; 2]> = (0..=2000).map(|i| [i as f64 / 1000.0 - 1.0, 0.0]).collect();
+        sym.extend([[2.0, -1.0], [2.0, 1.0], [-2.0, 1.0], [-2.0, -1.0]]);
+        let tris = triangle_set(&sym, true).unwrap();
+        assert_eq!(tris.len(), sym.len() - 2);
+        let c = lift(&sym);
+        let total: f64 = tris.iter().map(|&t| area2(&c, t).abs() / 2.0).sum();
+        let expect = signed_area2(&sym).abs() / 2.0;
+        assert!(
+            (total - expect).abs() < 1e-9 * expect,
+            "{total} vs {expect}"
+        );
+        assert_eq!(tris, triangle_set(&sym, false).unwrap());
+        // Repeated corners (a keyhole) and every corner on one line.
+        let mut key: Vec<[f64; 2]> = (0..=400).map(|i| [i as f64 / 100.0, 0.0]).collect();
+        key.extend([
+            [4.0, 4.0],
+            [0.0, 4.0],
+            [0.0, 0.0],
+            [1.0, 1.0],
+            [1.0, 3.0],
+            [3.0, 3.0],
+            [3.0, 1.0],
+            [1.0, 1.0],
+        ]);
+        let tris = triangle_set(&key, true).unwrap();
+        let total: f64 = tris
+            .iter()
+            .map(|&t| area2(&lift(&key), t).abs() / 2.0)
+            .sum();
+        assert!((total - 12.0).abs() < 1e-9, "{total}");
+        // Its square hole's corners are co-circular: the diagonals may differ, not the count
+        // (distinct corners + 2 x holes - 2).
+        assert_eq!(tris.len(), 407);
+        let line: Vec<[f64; 2]> = (0..1000).map(|i| [i as f64, 2.0 * i as f64]).collect();
+        assert_eq!(triangle_set(&line, true), Ok(Vec::new()));
+    }
+
+    #[test]
+    fn the_hierarchy_starts_off_every_majority_line() {
+        // Corners on a line and one apex, the apex given last in the triple: it goes first,
+        // the only point with no line through it holding most corners.
+        let pts = run_and_apex(1000);
+        let at = |i: usize| pts[i];
+        assert_eq!(hierarchy_first([0, 998, 999], 1000, at), [999, 0, 998]);
+        // A scattered outline (no majority line anywhere): the triple as found.
+        let circle: Vec<[f64; 2]> = (0..1000)
+            .map(|i| {
+                let a = (i * 37 % 1000) as f64 / 1000.0 * std::f64::consts::TAU;
+                [a.cos(), a.sin()]
+            })
+            .collect();
+        let t = non_collinear_triple(1000, |i| circle[i]).unwrap();
+        assert_eq!(hierarchy_first(t, 1000, |i| circle[i]), t);
+        // Two lines crossing at the first point: that point is on both, another one goes first.
+        let mut cross: Vec<[f64; 2]> = vec![[0.0, 0.0]];
+        for i in 1..600 {
+            cross.push([i as f64, 0.0]);
+        }
+        for i in 1..400 {
+            cross.push([0.0, i as f64]);
+        }
+        let t = non_collinear_triple(cross.len(), |i| cross[i]).unwrap();
+        assert_eq!(t[0], 0);
+        let first = hierarchy_first(t, cross.len(), |i| cross[i])[0];
+        assert_ne!(first, 0);
+        assert!(
+            cross[first][0] == 0.0,
+            "off the x axis, which holds most corners"
+        );
     }
 
     #[test]
