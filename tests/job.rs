@@ -97,21 +97,43 @@ fn a_library_bake_with_a_calibrated_profile_bakes_the_calibrated_curvature() {
         "{e}"
     );
     assert!(!refused.exists());
-    // So is the scale method (a different estimator, whatever its length).
-    let scale = BakeSettings {
+    // The calibration's radius is a `--scale` fraction: `--scale {r}d` is that same curvature
+    // (the same bytes); any other length is refused.
+    let same = BakeSettings {
         curvature: CurvatureFlags {
             scale: Some(curvbake::curvature::ScaleLength::Diagonal(RADIUS)),
             ..CurvatureFlags::default()
         },
-        ..settings
+        ..settings.clone()
     };
-    let e = bake_file(&job(&spot, refused.clone(), scale), &mut |_, _| {}).unwrap_err();
-    assert_eq!(e.kind(), ErrorKind::Usage, "{e}");
-    assert!(
-        e.to_string()
-            .contains("--scale conflicts with calibrated lighting"),
-        "{e}"
+    let again = dir.join("again.glb");
+    bake_file(&job(&spot, again.clone(), same), &mut |_, _| {}).unwrap();
+    assert_eq!(std::fs::read(&again).unwrap(), std::fs::read(&out).unwrap());
+    assert_eq!(record["method"], json!("scale"), "{record}");
+    assert_eq!(
+        record["scale"]["diagonal_fraction"],
+        json!(RADIUS),
+        "{record}"
     );
+    for length in [
+        curvbake::curvature::ScaleLength::Diagonal(2.0 * RADIUS),
+        curvbake::curvature::ScaleLength::Units(0.05),
+    ] {
+        let other = BakeSettings {
+            curvature: CurvatureFlags {
+                scale: Some(length),
+                ..CurvatureFlags::default()
+            },
+            ..settings.clone()
+        };
+        let e = bake_file(&job(&spot, refused.clone(), other), &mut |_, _| {}).unwrap_err();
+        assert_eq!(e.kind(), ErrorKind::Usage, "{e}");
+        assert!(
+            e.to_string()
+                .contains("a length scale (--scale, --scale-from, --same-scale) conflicts with calibrated lighting"),
+            "{e}"
+        );
+    }
     assert!(!refused.exists());
 }
 

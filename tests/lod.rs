@@ -35,20 +35,29 @@ fn read_obj(path: &Path) -> TriMesh {
     TriMesh::new(p, t)
 }
 
-/// A real mesh: fixtures first, then the shared scans.
+/// A real mesh: fixtures first, then the shared scans, then the sample meshes pymeshlab ships
+/// (the Stanford bunny, an airplane) in the Python venv, when present.
 fn real(name: &str) -> Option<TriMesh> {
-    [
+    let mut dirs = vec![
         root("fixtures/real-meshes"),
         PathBuf::from("/work/shared/real-meshes"),
-    ]
-    .iter()
-    .map(|d| d.join(name))
-    .find(|p| p.exists())
-    .map(|p| read_obj(&p))
+    ];
+    if let Ok(libs) = std::fs::read_dir(root(".venv/lib")) {
+        let mut l: Vec<PathBuf> = libs
+            .flatten()
+            .map(|e| e.path().join("site-packages/pymeshlab/tests/sample_meshes"))
+            .collect();
+        l.sort();
+        dirs.extend(l);
+    }
+    dirs.iter()
+        .map(|d| d.join(name))
+        .find(|p| p.exists())
+        .map(|p| read_obj(&p))
 }
 
 /// `mesh` decimated to ~1/`factor` of its triangles by meshoptimizer's simplifier (no error
-/// bound), unreferenced vertices dropped.
+/// bound; open borders kept, as an LOD keeps them), unreferenced vertices dropped.
 fn decimate(mesh: &TriMesh, factor: usize) -> TriMesh {
     let bytes: Vec<u8> = mesh
         .positions
@@ -59,7 +68,7 @@ fn decimate(mesh: &TriMesh, factor: usize) -> TriMesh {
     let adapter = meshopt::VertexDataAdapter::new(&bytes, 12, 0).unwrap();
     let idx: Vec<u32> = mesh.triangles.iter().flatten().copied().collect();
     let target = (idx.len() / factor) / 3 * 3;
-    let opts = meshopt::SimplifyOptions::None;
+    let opts = meshopt::SimplifyOptions::LockBorder;
     let out = meshopt::simplify(&idx, &adapter, target, 1.0, opts, None);
     let mut remap = vec![u32::MAX; mesh.positions.len()];
     let mut positions = Vec::new();
@@ -78,9 +87,18 @@ fn decimate(mesh: &TriMesh, factor: usize) -> TriMesh {
 
 /// Writes `meshes` (one glTF mesh and node each) as a GLB at `path`.
 fn write_glb(path: &Path, meshes: &[&TriMesh]) {
+    write_glb_with(path, meshes, false);
+}
+
+/// [`write_glb`], with one material on every primitive when `material`.
+fn write_glb_with(path: &Path, meshes: &[&TriMesh], material: bool) {
     let mut b = Builder::new();
+    let mat = material.then(|| b.material("M", None));
     for (i, m) in meshes.iter().enumerate() {
-        let prim = b.tri_primitive(&m.positions, &m.triangles);
+        let mut prim = b.tri_primitive(&m.positions, &m.triangles);
+        if let Some(k) = mat {
+            prim["material"] = k.into();
+        }
         b.mesh(&format!("m{i}"), vec![prim]);
     }
     std::fs::write(path, b.glb()).unwrap();
@@ -362,4 +380,343 @@ fn all_meshes_of_a_file_share_one_scale() {
     let fa = ra["scale"]["diagonal_fraction"].as_f64().unwrap();
     assert!(fa > fb && fb > 0.05, "each mesh's own fraction: {fa}, {fb}");
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// H of `m` at the length scale `len` (the estimator of `--scale`), in 1/mesh units.
+fn at_scale(m: &TriMesh, len: f64) -> Vec<f64> {
+    use curvbake::curvature::{self as c, Degree, Method, ScaleLength, ScaleOptions};
+    let mut o = c::Options::from_preset(c::Preset::Fast);
+    o.method = Method::Scale(ScaleOptions {
+        length: ScaleLength::Units(len),
+        degree: Degree::Two,
+    });
+    o.normalize = c::Normalize::None;
+    c::estimate(m, &o, c::Inputs::default())
+        .unwrap()
+        .curvature
+        .mean
+}
+
+/// Mesh `name` (as stored: f32 positions) and its 1/`factor` LOD, both at one scale of 3 mean
+/// edges of the LOD: (Pearson, p95 ratio) at the mesh's vertices, or `None` without the mesh.
+fn shared_scale_agreement(name: &str, factor: usize) -> Option<(f64, f64)> {
+    let lod0 = as_stored(&real(name)?);
+    let lod = decimate(&lod0, factor);
+    let len = 3.0 * curvbake::mesh::shapes::mean_edge_length(&lod);
+    Some(agreement(
+        &lod0,
+        &at_scale(&lod0, len),
+        &lod,
+        &at_scale(&lod, len),
+    ))
+}
+
+/// The issue's bounds at one shared scale of 3 coarse mean edges: 4x Pearson >= 0.95 and
+/// p95 ratio in 0.9-1.1, 16x Pearson >= 0.90. Every failure is listed, not just the first.
+fn check_bounds(cases: &[(&str, usize)]) {
+    let mut failed = Vec::new();
+    let mut measured = 0;
+    for &(name, factor) in cases {
+        let Some((r, q)) = shared_scale_agreement(name, factor) else {
+            eprintln!("{name}: not present, skipped");
+            continue;
+        };
+        measured += 1;
+        eprintln!("{name} {factor}x: Pearson {r:.4}, p95 ratio {q:.3}");
+        let ok = match factor {
+            4 => r >= 0.95 && (0.9..=1.1).contains(&q),
+            _ => r >= 0.90,
+        };
+        if !ok {
+            failed.push(format!(
+                "{name} {factor}x: Pearson {r:.4}, p95 ratio {q:.3}"
+            ));
+        }
+    }
+    assert!(measured > 0, "no mesh was present");
+    assert!(failed.is_empty(), "bounds missed: {failed:?}");
+}
+
+/// Real meshes whose LODs meet the bounds (bench/results/lod.md, "LODs at one shared
+/// scale"); spot is in fixtures, the others in the shared scans or the venv when present.
+#[test]
+fn lods_at_one_shared_scale_meet_the_bounds() {
+    check_bounds(&[
+        ("spot.obj", 4),
+        ("spot.obj", 16),
+        ("horse.obj", 4),
+        ("horse.obj", 16),
+        ("cow.obj", 16),
+        ("bunny.obj", 4),
+        ("bunny.obj", 16),
+    ]);
+}
+
+/// The LODs that miss the bounds today (measured numbers and reasons in bench/results/lod.md):
+/// kept at the issue's bounds, not loosened.
+#[test]
+#[ignore = "known misses of the shared-scale LOD bounds: cow 4x, fandisk, teapot, beetle (see bench/results/lod.md)"]
+fn lods_at_one_shared_scale_known_misses() {
+    check_bounds(&[
+        ("cow.obj", 4),
+        ("fandisk.obj", 4),
+        ("fandisk.obj", 16),
+        ("teapot.obj", 4),
+        ("teapot.obj", 16),
+        ("beetle.obj", 4),
+        ("beetle.obj", 16),
+    ]);
+}
+
+/// `m` with seeded Gaussian noise of `sigma` mean edges along its vertex normals.
+fn noisy(m: &TriMesh, sigma: f64) -> TriMesh {
+    let topo = curvbake::mesh::topology::Topology::build(m).unwrap();
+    let n = curvbake::mesh::normals::vertex_normals(&m.positions, &topo);
+    let e = sigma * topo.mean_edge_length(&m.positions);
+    let mut rng = curvbake::mesh::shapes::Rng::new(11);
+    let p = m.positions.iter().zip(&n).map(|(p, n)| {
+        let d = e * rng.normal();
+        [p[0] + d * n[0], p[1] + d * n[1], p[2] + d * n[2]]
+    });
+    TriMesh::new(p.collect(), m.triangles.clone())
+}
+
+/// What a mesh's lighting curvature is compared with: its 4x LOD (values sampled at the mesh's
+/// vertices' closest points) or a copy with noise of 0.1 mean edge along the normals (vertex
+/// by vertex).
+#[derive(Clone, Copy, PartialEq, Debug)]
+enum Variant {
+    Lod,
+    Noisy,
+}
+
+/// One comparison of lighting curvatures: the radii each bake recorded (fractions of its
+/// diagonal), the lengths (mesh units), Pearson and the p95 |H| ratio.
+#[derive(Debug)]
+struct Lit {
+    radii: [f64; 2],
+    lengths: [f64; 2],
+    pearson: f64,
+    ratio: f64,
+}
+
+/// A real mesh written with one material, with its variants, in `dir`.
+struct Family {
+    dir: PathBuf,
+    lod0: TriMesh,
+    variants: Vec<(Variant, TriMesh, PathBuf)>,
+}
+
+impl Family {
+    fn new(name: &str, tag: &str) -> Option<Family> {
+        let dir = temp_dir(&format!("lod-{tag}-{name}"));
+        let lod0 = real(name)?;
+        write_glb_with(&dir.join("lod0.glb"), &[&lod0], true);
+        let variants = [
+            (Variant::Lod, decimate(&lod0, 4)),
+            (Variant::Noisy, noisy(&lod0, 0.1)),
+        ]
+        .into_iter()
+        .map(|(v, m)| {
+            let p = dir.join(format!("{v:?}.glb"));
+            write_glb_with(&p, &[&m], true);
+            (v, m, p)
+        })
+        .collect();
+        Some(Family {
+            dir,
+            lod0,
+            variants,
+        })
+    }
+
+    /// Bakes `input` with `flags` (into the family's folder as `out`): its record and values.
+    fn bake(&self, input: &Path, out: &str, flags: &[&str]) -> (Value, Vec<f64>) {
+        let o = self.dir.join(out);
+        let mut args = vec!["bake", s(input), "-o", s(&o), "-q"];
+        args.extend_from_slice(flags);
+        ok(&args);
+        let b = baked(&o, 0);
+        assert_eq!(b.0["preset"], "calibrated");
+        assert_eq!(
+            b.0["method"], "scale",
+            "the calibration's radius is a --scale"
+        );
+        b
+    }
+
+    /// `lod0`'s bake against variant `v`'s.
+    fn compare(&self, v: Variant, b0: &(Value, Vec<f64>), b1: &(Value, Vec<f64>)) -> Lit {
+        let m = &self.variants.iter().find(|x| x.0 == v).unwrap().1;
+        let (src, dst) = (as_stored(&self.lod0), as_stored(m));
+        let (pearson, ratio) = match v {
+            Variant::Lod => agreement(&src, &b0.1, &dst, &b1.1),
+            Variant::Noisy => (pearson(&b0.1, &b1.1), p95_abs(&b1.1) / p95_abs(&b0.1)),
+        };
+        let f = |r: &Value, k: &str| r["scale"][k].as_f64().unwrap();
+        Lit {
+            radii: [f(&b0.0, "diagonal_fraction"), f(&b1.0, "diagonal_fraction")],
+            lengths: [f(&b0.0, "length"), f(&b1.0, "length")],
+            pearson,
+            ratio,
+        }
+    }
+}
+
+impl Drop for Family {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.dir);
+    }
+}
+
+/// The lighting curvature of `--effects auto` (every file calibrated on its own) of each mesh
+/// against the variants listed with it: the lines that miss Pearson >= 0.95 and p95 ratio
+/// 0.9-1.1, and how many cases were measured.
+fn auto_lighting(cases: &[(&str, &[Variant])]) -> (Vec<String>, usize) {
+    let (mut failed, mut measured) = (Vec::new(), 0);
+    for &(name, wanted) in cases {
+        let Some(fam) = Family::new(name, "auto") else {
+            eprintln!("{name}: not present, skipped");
+            continue;
+        };
+        let auto = ["--effects", "auto"];
+        let b0 = fam.bake(&fam.dir.join("lod0.glb"), "b0.glb", &auto);
+        for (v, _, input) in fam.variants.iter().filter(|x| wanted.contains(&x.0)) {
+            let b1 = fam.bake(input, &format!("b-{v:?}.glb"), &auto);
+            let l = fam.compare(*v, &b0, &b1);
+            let line = format!("{name} {v:?} --effects auto: {l:?}");
+            eprintln!("{line}");
+            measured += 1;
+            if !(l.pearson >= 0.95 && (0.9..=1.1).contains(&l.ratio)) {
+                failed.push(line);
+            }
+        }
+    }
+    (failed, measured)
+}
+
+const BOTH: &[Variant] = &[Variant::Lod, Variant::Noisy];
+const NOISY: &[Variant] = &[Variant::Noisy];
+const LOD: &[Variant] = &[Variant::Lod];
+
+/// The bounds on the scans whose 4x LOD resolves the radius they calibrate at (2 of the LOD's
+/// mean edges or more: the horse, the Stanford bunny), and on the noisy copies that meet them
+/// (bench/results/lod.md); spot is in fixtures, the others where present.
+#[test]
+fn lighting_curvature_of_a_mesh_its_lod_and_a_noisy_copy_agree() {
+    let (failed, measured) = auto_lighting(&[
+        ("horse.obj", BOTH),
+        ("bunny.obj", BOTH),
+        ("spot.obj", NOISY),
+        ("fandisk.obj", NOISY),
+        ("airplane.obj", NOISY),
+        ("beetle.obj", NOISY),
+    ]);
+    assert!(measured > 0, "no mesh was present");
+    assert!(failed.is_empty(), "bounds missed: {failed:?}");
+}
+
+/// The cases that miss (measured numbers and reasons in bench/results/lod.md): 4x LODs that
+/// do not resolve the calibrated radius (mean edge above half of 0.04 x diagonal), and the
+/// noisy copies of cow and teapot. Kept at the bounds, not loosened.
+#[test]
+#[ignore = "known misses of the lighting-curvature bounds: LODs that do not resolve the radius, cow and teapot noisy (see bench/results/lod.md)"]
+fn lighting_curvature_known_misses() {
+    let (failed, _) = auto_lighting(&[
+        ("airplane.obj", LOD),
+        ("spot.obj", LOD),
+        ("cow.obj", BOTH),
+        ("fandisk.obj", LOD),
+        ("teapot.obj", BOTH),
+        ("beetle.obj", LOD),
+    ]);
+    assert!(failed.is_empty(), "bounds missed: {failed:?}");
+}
+
+/// A profile calibrated on LOD0 applied to its 4x LOD with `bake --profile`: the same
+/// parameters on both (the profile's object as it is), the same radius, a curvature at the same
+/// world scale (each length the radius times its mesh's diagonal, within 0.5 % of each other),
+/// and, where the LOD resolves the radius ([`RESOLVED_EDGES`] of its mean edges or more), the
+/// LOD's values agree with LOD0's: Pearson >= 0.95, p95 ratio 0.9-1.1.
+#[test]
+fn a_profile_calibrated_on_lod0_applies_to_its_lod() {
+    use curvbake::lighting::calibrate::RESOLVED_EDGES;
+    for name in ["horse.obj", "spot.obj"] {
+        let Some(fam) = Family::new(name, "profile") else {
+            continue;
+        };
+        let (input, prof) = (fam.dir.join("lod0.glb"), fam.dir.join("lod0.profile.json"));
+        ok(&["calibrate", s(&input), "-o", s(&prof), "-q"]);
+        let p: Value = serde_json::from_slice(&std::fs::read(&prof).unwrap()).unwrap();
+        let r = p["curvature_radius"].as_f64().unwrap();
+        let flags = ["--profile", s(&prof)];
+        let (lod, lod_input) = (&fam.variants[0].1, &fam.variants[0].2);
+        let b0 = fam.bake(&input, "b0.glb", &flags);
+        let b1 = fam.bake(lod_input, "b1.glb", &flags);
+        for b in ["b0.glb", "b1.glb"] {
+            let json = read_json_any(&fam.dir.join(b));
+            let lit = &json["materials"][0]["extras"]["curvature_lighting"];
+            assert_eq!(
+                lit, &p["materials"]["M"],
+                "{name} {b}: the profile's parameters"
+            );
+        }
+        let l = fam.compare(Variant::Lod, &b0, &b1);
+        assert_eq!(l.radii, [r, r], "{name}: one profile, one radius");
+        let d = [&fam.lod0, lod].map(|m| as_stored(m).bbox_diagonal());
+        for (len, diag) in l.lengths.iter().zip(d) {
+            assert!((len - r * diag).abs() <= 1e-9 * len, "{name}: {l:?}");
+        }
+        let world = l.lengths[1] / l.lengths[0];
+        assert!((world - 1.0).abs() <= 0.005, "{name}: lengths {l:?}");
+        let e = curvbake::mesh::shapes::mean_edge_length(&as_stored(lod)) / d[1];
+        let resolved = r >= RESOLVED_EDGES * e;
+        eprintln!("{name} 4x --profile: {l:?}, world-scale ratio {world:.5}, LOD edge/diagonal {e:.4}, resolved {resolved}");
+        if resolved {
+            assert!(
+                l.pearson >= 0.95 && (0.9..=1.1).contains(&l.ratio),
+                "{name}: {l:?}"
+            );
+        }
+    }
+}
+
+/// Every mesh and variant with `--effects auto` and with a profile from LOD0: the numbers of
+/// bench/results/lod.md (prints, asserts nothing).
+#[test]
+#[ignore = "measurement: prints the table of bench/results/lod.md"]
+fn lighting_table() {
+    for name in [
+        "horse.obj",
+        "bunny.obj",
+        "airplane.obj",
+        "spot.obj",
+        "cow.obj",
+        "fandisk.obj",
+        "teapot.obj",
+        "beetle.obj",
+    ] {
+        let Some(fam) = Family::new(name, "table") else {
+            continue;
+        };
+        let input = fam.dir.join("lod0.glb");
+        let prof = fam.dir.join("p.json");
+        ok(&["calibrate", s(&input), "-o", s(&prof), "-q"]);
+        let pf = ["--profile", s(&prof)];
+        let auto = ["--effects", "auto"];
+        let b0 = fam.bake(&input, "b0.glb", &pf);
+        for (v, m, path) in &fam.variants {
+            let ba = fam.bake(path, &format!("a-{v:?}.glb"), &auto);
+            let bp = fam.bake(path, &format!("p-{v:?}.glb"), &pf);
+            let e = curvbake::mesh::shapes::mean_edge_length(m) / m.bbox_diagonal();
+            let e0 = curvbake::mesh::shapes::mean_edge_length(&fam.lod0) / fam.lod0.bbox_diagonal();
+            for (label, b1) in [("auto", &ba), ("profile", &bp)] {
+                let l = fam.compare(*v, &b0, b1);
+                println!(
+                    "| {name} | {v:?} | {label} | {:.4} / {:.4} | {:.3} / {:.3} | {:.4} | {:.3} |",
+                    e0, e, l.radii[0], l.radii[1], l.pearson, l.ratio
+                );
+            }
+        }
+    }
 }

@@ -215,7 +215,8 @@ pub fn bake(
 
 /// `--scale Xd` on a file of several groups (meshes): the options with the length resolved
 /// once against the bounding-box diagonal of all of them together, in bake units, so every
-/// mesh of one asset is baked at one scale. `None` (the options as they are) otherwise.
+/// mesh of one asset is baked at one scale. `None` (the options as they are) otherwise, and for
+/// calibrated lighting (whose radius is a fraction of each mesh's diagonal, as calibrated).
 fn file_scale(
     doc: &Document,
     opts: &BakeOptions,
@@ -226,6 +227,9 @@ fn file_scale(
     let curvature::Method::Scale(sc) = opts.curvature.method else {
         return Ok(None);
     };
+    if opts.provenance == Provenance::Calibrated {
+        return Ok(None); // calibrated per mesh, at its own diagonal (`lighting::calibrate`)
+    }
     let curvature::ScaleLength::Diagonal(x) = sc.length else {
         return Ok(None);
     };

@@ -31,7 +31,7 @@ pub use view::{view_file, ViewJob};
 use crate::bake::space::SpaceMode;
 use crate::bake::{self, BakeOptions, Provenance, Report};
 use crate::curvature::flags::{self, CurvatureFlags};
-use crate::curvature::{Normalize, Preset};
+use crate::curvature::{Normalize, Preset, ScaleLength};
 use crate::files::OutputGuard;
 use crate::gltf::pack::Pack;
 use crate::gltf::write::{self, WriteOptions};
@@ -219,6 +219,9 @@ impl BakeSettings {
                 bail_usage!("--scale-from conflicts with --from: the values of --from are the source's, at its scale");
             }
         }
+        if (f.scale_from.is_some() || f.same_scale) && self.effects == Some(EffectsChoice::Auto) {
+            bail_usage!("--scale-from and --same-scale conflict with --effects auto: the calibration fixes the scale (its radius x each mesh's diagonal)");
+        }
         if f.from.is_some() {
             if f.same_scale {
                 bail_usage!("--same-scale conflicts with --from: the values of --from are the source's, at its scale");
@@ -241,10 +244,7 @@ impl BakeSettings {
     /// file's as it is. Errors name that input.
     pub fn for_batch(&self, inputs: &[PathBuf]) -> Result<BakeSettings> {
         let mut s = self.with_scale_from()?;
-        let units = matches!(
-            s.curvature.scale,
-            Some(crate::curvature::ScaleLength::Units(_))
-        );
+        let units = matches!(s.curvature.scale, Some(ScaleLength::Units(_)));
         let first = inputs.iter().min_by(|a, b| a.as_path().cmp(b.as_path()));
         let Some(first) = first.filter(|_| s.family.same_scale && !units) else {
             return Ok(s);
@@ -265,7 +265,7 @@ impl BakeSettings {
                 label()
             );
         };
-        s.curvature.scale = Some(crate::curvature::ScaleLength::Units(length));
+        s.curvature.scale = Some(ScaleLength::Units(length));
         s.family.same_scale = false;
         Ok(s)
     }
@@ -276,7 +276,7 @@ impl BakeSettings {
         let mut s = self.clone();
         if let Some(file) = s.family.scale_from.take() {
             let length = recorded_scale(&file, self.allow_external_uris)?;
-            s.curvature.scale = Some(crate::curvature::ScaleLength::Units(length));
+            s.curvature.scale = Some(ScaleLength::Units(length));
         }
         Ok(s)
     }
@@ -606,7 +606,11 @@ fn apply_calibrated_curvature(
     }
     let set = [
         ("--method", flags.method.is_some()),
-        ("--scale", flags.scale.is_some()),
+        (
+            "a length scale (--scale, --scale-from, --same-scale)",
+            // `--scale {r}d` is the calibrated curvature itself.
+            flags.scale.is_some_and(|l| l != ScaleLength::Diagonal(r)),
+        ),
         (
             flags.neighborhood_flag().unwrap_or(""),
             flags.neighborhood.is_some(),
@@ -619,7 +623,7 @@ fn apply_calibrated_curvature(
         ),
     ];
     if let Some((flag, _)) = set.iter().find(|(_, on)| *on) {
-        bail_usage!("{flag} conflicts with calibrated lighting: the calibration fixes the curvature (quadric, metric ball of {r} x diagonal, --normalize bbox)");
+        bail_usage!("{flag} conflicts with calibrated lighting: the calibration fixes the curvature (--scale {r}d, the radius its parameters were fitted at, on each mesh; --normalize bbox)");
     }
     opts.curvature = lighting::curvature_options(r);
     opts.curvature.principal = flags.principal;

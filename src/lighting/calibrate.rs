@@ -120,6 +120,9 @@ pub struct MaterialCalibration {
     pub ambient_k: Option<f64>,
     /// The curvature radius the parameters apply to (fraction of the diagonal).
     pub curvature_radius: f64,
+    /// The smallest radius the meshes resolve ([`RESOLVED_EDGES`] mean edges, a fraction of
+    /// the diagonal): only candidates at or above it compete (the largest when none is).
+    pub radius_floor: f64,
     /// The ambient scale `k` (only with ambient attenuation).
     pub ambient_scale: Option<f64>,
     /// How well the ambient attenuation fits the AO reference.
@@ -161,6 +164,8 @@ pub struct Outcome {
     pub materials: Vec<MaterialCalibration>,
     /// The radius chosen for the asset (fraction of the diagonal).
     pub curvature_radius: f64,
+    /// The smallest radius every mesh resolves ([`MaterialCalibration::radius_floor`]).
+    pub radius_floor: f64,
     /// Wall time per stage.
     pub timings: Timings,
     /// Rays traced: AO / inscattering hemisphere rays, and shadow rays of the direct light.
@@ -281,19 +286,28 @@ pub fn calibrate_sources(
         }
         terms.iter().sum::<f64>() / terms.len().max(1) as f64
     };
-    let best = (0..o.radii.len())
-        .min_by(|&a, &b| score(a).total_cmp(&score(b)))
+    // Only the radii every mesh resolves compete (the largest alone when none does).
+    let floor = radius_floor(sources);
+    let largest = (0..o.radii.len())
+        .max_by(|&a, &b| o.radii[a].total_cmp(&o.radii[b]))
         .unwrap_or(0);
+    let resolved = |i: usize| o.radii[i] >= floor;
+    let any = (0..o.radii.len()).any(resolved);
+    let best = (0..o.radii.len())
+        .filter(|&i| if any { resolved(i) } else { i == largest })
+        .min_by(|&a, &b| score(a).total_cmp(&score(b)))
+        .unwrap_or(largest);
     let materials = requests
         .iter()
         .zip(&pools)
         .zip(&fits)
-        .map(|((r, p), f)| material_result(r, p, f, best, o))
+        .map(|((r, p), f)| material_result(r, p, f, (best, floor), o))
         .collect();
     timings.fit = t.elapsed().as_secs_f64();
     Ok(Outcome {
         materials,
         curvature_radius: o.radii[best],
+        radius_floor: floor,
         timings,
         hemisphere_rays,
         shadow_rays,
@@ -301,11 +315,35 @@ pub fn calibrate_sources(
     })
 }
 
+/// Mean edges per length scale below which a mesh does not resolve a scale: the scale fit's
+/// sigma (half the scale) reaches the mean edge there, and below it the fit's own floor (sigma at
+/// least the local mean edge) sets the scale instead of the radius ([`crate::curvature::scale`]).
+pub const RESOLVED_EDGES: f64 = 2.0;
+
+/// The smallest candidate radius (fraction of the diagonal) every mesh of `sources` resolves:
+/// the largest over the meshes of [`RESOLVED_EDGES`] mean edges over the mesh's diagonal.
+fn radius_floor(sources: &[MeshSource]) -> f64 {
+    sources
+        .iter()
+        .map(|s| {
+            let m = &s.welded.mesh;
+            let d = m.bbox_diagonal();
+            let e = crate::mesh::topology::Topology::build(m)
+                .map_or(0.0, |t| t.mean_edge_length(&m.positions));
+            if d > 0.0 && e.is_finite() {
+                RESOLVED_EDGES * e / d
+            } else {
+                0.0
+            }
+        })
+        .fold(0.0, f64::max)
+}
+
 fn material_result(
     r: &Request,
     p: &Pool,
     f: &[(Option<AmbientFit>, Option<GainFit>)],
-    best: usize,
+    (best, radius_floor): (usize, f64),
     o: &CalibrateOptions,
 ) -> MaterialCalibration {
     let (a, g) = f[best];
@@ -397,6 +435,7 @@ fn material_result(
         fitted,
         ambient_k: a.map(|a| a.k),
         curvature_radius: o.radii[best],
+        radius_floor,
         ambient_scale: a.filter(|_| use_a).map(|a| a.k),
         check,
         ambient,
@@ -591,9 +630,11 @@ impl MaterialCalibration {
         };
         let mut cal = json!({
             "generator": concat!("curvbake ", env!("CARGO_PKG_VERSION")),
-            "curvature": "C = -H * scale, H = the baked _CURVATURE: mean curvature times the mesh's bounding-box diagonal (normalization bbox) from a degree-2 quadric fit over a metric ball of curvature_radius (no smoothing)",
+            "curvature": "C = -H * scale, H = the baked _CURVATURE: mean curvature times the mesh's bounding-box diagonal (normalization bbox) of the surface at the length scale curvature_radius (bake --scale curvature_radius d: a Gaussian- and area-weighted degree-2 fit, the same on every tessellation)",
             "units": "curvature_radius and ao_distance are fractions of the mesh's bounding-box diagonal; rms are weighted by vertex area (the gain's also by the sum over lights of the vertex's direct light squared: the diffuse term's error light by light)",
             "curvature_radius": self.curvature_radius,
+            "radius_floor": self.radius_floor,
+            "radius_floor_note": format!("the smallest candidate radius the mesh resolves ({RESOLVED_EDGES} mean edges over the diagonal); only candidates at or above it compete, the largest alone when none is"),
         });
         if let Some(k) = self.ambient_scale {
             cal["ambient_scale"] = json!(k);

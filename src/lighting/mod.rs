@@ -29,7 +29,7 @@ pub mod rig;
 pub mod sampling;
 pub mod source;
 
-use crate::curvature::{self, Neighborhood, Normalize, Options, Preset};
+use crate::curvature::{self, Normalize, Options, Preset};
 use crate::mesh::normals::vertex_normals;
 use crate::mesh::topology::Topology;
 use crate::mesh::TriMesh;
@@ -171,20 +171,22 @@ pub fn orientation(mesh: &TriMesh) -> f64 {
     }
 }
 
-/// The curvature the lighting uses at metric radius `radius` (a fraction of the diagonal):
-/// a degree-2 quadric fit (the paper's) over the metric ball of `radius` x diagonal, no
-/// smoothing, normalised by the diagonal (`--normalize bbox`), so a baked value `H` gives
-/// the model's `C = -H` (scale 1). `curvbake bake` uses exactly these options for a
-/// material with a calibration, so the baked values and the parameters agree as written.
+/// The curvature the lighting uses at radius `radius` (a fraction of the diagonal): the
+/// surface's curvature at the length scale `radius` x diagonal, the fit of `--scale` (a
+/// Gaussian- and area-weighted degree-2 fit, [`curvature::scale`]), normalised by the diagonal
+/// (`--normalize bbox`), so a baked value `H` gives the model's `C = -H` (scale 1). The
+/// calibration's radius is that scale: the same on every tessellation of the surface, so
+/// parameters calibrated on one LOD apply to the others. `curvbake bake` uses exactly these
+/// options for a material with a calibration, so the baked values and the parameters agree as
+/// written.
 pub fn curvature_options(radius: f64) -> Options {
-    // `fast` is the paper's unsmoothed degree-2 fit; only the neighbourhood and units differ.
-    let fast = Options::from_preset(Preset::Fast);
     Options {
-        method: fast
-            .method
-            .with_fixed(Some(Neighborhood::RadiusDiagonal(radius)), None, None),
+        method: curvature::Method::Scale(curvature::ScaleOptions {
+            length: curvature::ScaleLength::Diagonal(radius),
+            degree: curvature::Degree::Two,
+        }),
         normalize: Normalize::BBox,
-        ..fast
+        ..Options::from_preset(Preset::Fast)
     }
 }
 
