@@ -2,16 +2,25 @@
 //! self-contained), a sampler (linear, mipmapped, clamped), a texture, and the map's record
 //! in the material's `extras.curvature_lighting.curvature_map`.
 //!
-//! The record is the map's schema, documented once here (and in docs/output-format.md):
+//! The record is the map's schema, documented once here (and in docs/texture.md):
 //! `{"texture": T, "texCoord": N, "name": "...", "quantity": "mean_curvature",
 //! "channels": "signed"|"concave-convex", "bits": 8|16, "range": R,
 //! "range_from": "robust"|"fixed", "decode": "H = r * k[0] + g * k[1] + k[2]",
 //! "coefficients": [k0, k1, k2], "color_space": "linear", "size": S, "normalize": "...",
-//! "normalization_factor": F, "source": "self"|"high-poly"}`: `range` is the |H| at full
-//! scale, `coefficients` the decode rule's (signed: `[2R, 0, -R]`, concave-convex:
-//! `[-R, R, 0]`; the snippets' `curv_map_decode` takes them as is), `r` and `g` the sampled
-//! channels in [0, 1] (read as linear data, not sRGB). Optimisers renumber textures but keep
-//! names and extras: find the texture by `name` when `texture` does not name it.
+//! "normalization_factor": F, "source": "self"|"high-poly", "slot": "occlusionTexture"|null}`:
+//! `range` is the |H| at full scale, `coefficients` the decode rule's (signed: `[2R, 0, -R]`,
+//! concave-convex: `[-R, R, 0]`; the snippets' `curv_map_decode` takes them as is), `r` and
+//! `g` the sampled channels in [0, 1] (read as linear data, not sRGB).
+//!
+//! The carrier: a texture that only extras name is unused to glTF tools, and they drop it
+//! (glTF-Transform writes the image without its texture and sampler, `prune` deletes it;
+//! gltfpack keeps the image without a texture). So when the material has no occlusion
+//! texture, the map is also its `occlusionTexture` with `strength` 0, which the glTF spec
+//! defines as no occlusion (`1 + strength * (r - 1)` = 1), and the record says `"slot":
+//! "occlusionTexture"`: tools then keep, renumber and (gltfpack's UV quantisation) transform
+//! the reference, and engines load it as linear data. Readers take the texture and its
+//! `KHR_texture_transform` from the slot when the record names one, else from `texture`, else
+//! by the texture's or image's `name` (optimisers renumber textures but keep image names).
 
 use super::encode::DECODE_RULE;
 use super::EncodedMap;

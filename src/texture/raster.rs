@@ -72,7 +72,9 @@ pub fn barycentric(p: [[f64; 2]; 3], q: [f64; 2]) -> [f64; 3] {
 pub struct RasterCounts {
     /// Triangles with zero or non-finite UV area (cover nothing).
     pub degenerate_triangles: usize,
-    /// Triangles whose UVs wind clockwise (mirrored), rasterised like the others.
+    /// Triangles whose UVs wind against the majority of the set (mirrored shells; which way
+    /// the majority winds depends on the UV convention, so neither way is "mirrored" by
+    /// itself), rasterised like the others.
     pub mirrored_triangles: usize,
     /// Triangles reaching outside the unit square (only the part inside is rasterised).
     pub outside_triangles: usize,
@@ -107,6 +109,7 @@ pub fn prepare(uvs: &[[f64; 2]], triangles: &[[u32; 3]], width: usize, height: u
     let mut bins: Vec<Vec<u32>> = vec![Vec::new(); bands];
     let mut counts = RasterCounts::default();
     let mut edges = Vec::with_capacity(triangles.len());
+    let (mut clockwise, mut anticlockwise) = (0, 0);
     for (i, t) in triangles.iter().enumerate() {
         let uv = t.map(|v| uvs[v as usize]);
         let p = uv.map(|q| [q[0] * width as f64, q[1] * height as f64]);
@@ -115,7 +118,9 @@ pub fn prepare(uvs: &[[f64; 2]], triangles: &[[u32; 3]], width: usize, height: u
             None => counts.degenerate_triangles += 1,
             Some(e) => {
                 if e.sign < 0.0 {
-                    counts.mirrored_triangles += 1;
+                    clockwise += 1;
+                } else {
+                    anticlockwise += 1;
                 }
                 if uv.iter().flatten().any(|&c| !(0.0..=1.0).contains(&c)) {
                     counts.outside_triangles += 1;
@@ -133,6 +138,7 @@ pub fn prepare(uvs: &[[f64; 2]], triangles: &[[u32; 3]], width: usize, height: u
         }
         edges.push(e);
     }
+    counts.mirrored_triangles = clockwise.min(anticlockwise);
     Prepared {
         edges,
         bins,
@@ -229,6 +235,10 @@ mod tests {
         assert!(o.iter().all(|&t| t != EMPTY));
         assert_eq!(overlapping, 0, "the shared diagonal is no overlap");
         assert_eq!(prep.counts.mirrored_triangles, 1);
+        // A set winding one way only has no mirrored triangle, either way round.
+        for t in [[0, 1, 2], [0, 3, 2]] {
+            assert_eq!(prepare(&uvs, &[t, t], 8, 8).counts.mirrored_triangles, 0);
+        }
         let first = o.iter().filter(|&&t| t == 0).count();
         assert!(
             (first as f64 - o.len() as f64 / 2.0).abs() <= 16.0 * 4.0,
