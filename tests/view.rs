@@ -279,3 +279,133 @@ fn the_page_never_overwrites_the_input_and_errors_write_nothing() {
     assert_eq!(names, ["spot.obj"], "nothing written beside the input");
     std::fs::remove_dir_all(dir).unwrap();
 }
+
+/// A calibrated material (its profile baked in): the page traces the AO overlay by default,
+/// with the calibration record's rays, distance and seed, carries the record into the profile it
+/// exports, and says that the fitted ambient scale is the engine's to apply.
+#[test]
+fn a_calibrated_material_gets_the_ao_overlay_traced_as_its_record_says() {
+    let dir = temp_dir("view-calibrated");
+    let profile = dir.join("p.json");
+    let lit = dir.join("cal.glb");
+    for args in [
+        vec![
+            "calibrate",
+            root(SPOT).to_str().unwrap(),
+            "-o",
+            profile.to_str().unwrap(),
+            "--rays",
+            "8",
+            "--radius",
+            "0.01",
+            "--effects",
+            "ambient-attenuation",
+            "-q",
+        ],
+        vec![
+            "bake",
+            root(SPOT).to_str().unwrap(),
+            "-o",
+            lit.to_str().unwrap(),
+            "--profile",
+            profile.to_str().unwrap(),
+            "-q",
+        ],
+    ] {
+        let o = curvbake(&args, &[]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    let record =
+        read_json_any(&lit)["materials"][0]["extras"]["curvature_lighting"]["calibration"].clone();
+    assert_eq!(record["rays_per_vertex"], 8);
+    let p = view(&lit, dir.join("cal.html"), ViewOptions::default()).unwrap();
+    assert_eq!(p["data"]["calibration"], record);
+    let ao = f32s(&p["geometry"]["ao"]);
+    assert_eq!(ao.len(), p["data"]["vertices"].as_u64().unwrap() as usize);
+    assert!(
+        ao.iter().all(|a| (a * 8.0).fract() == 0.0) && ao.iter().any(|a| (a * 8.0) % 2.0 == 1.0),
+        "AO in multiples of 1/8 (the record's 8 rays), not of the default's"
+    );
+    let notes = p["data"]["notes"].to_string();
+    assert!(notes.contains("ambient_scale"), "{notes}");
+    // --ao off wins over the record.
+    let off = ViewOptions {
+        ao: AoChoice::Off,
+        ..Default::default()
+    };
+    let p = view(&lit, dir.join("off.html"), off).unwrap();
+    assert!(p["geometry"]["ao"].is_null());
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+/// Two materials with different curvature lighting on one mesh (and two primitives sharing one
+/// POSITION accessor): the page starts from the effects any of them calls for, lists both
+/// materials for the profile and says that the profile gives both the page's values. Baked
+/// with effects on one material only, the other's primitives carry no curvature: the page
+/// draws the rest and says what it left out.
+#[test]
+fn materials_that_differ_are_named_and_unbaked_primitives_are_left_out() {
+    let dir = temp_dir("view-materials");
+    let input = root("fixtures/generated/multi_primitive.glb");
+    let profile = dir.join("p.json");
+    std::fs::write(
+        &profile,
+        r#"{"materials": {"0": {"diffuse_gain": {"alpha": 0.5, "mu": -2, "sigma": 4}},
+                          "1": {"ambient_attenuation": {"lambda": 0.2, "gamma": 1.5}}}}"#,
+    )
+    .unwrap();
+    let bake = |out: &Path, extra: &[&str]| {
+        let mut args = vec![
+            "bake",
+            input.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "-q",
+        ];
+        args.extend_from_slice(extra);
+        let o = curvbake(&args, &[]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    };
+    let both = dir.join("both.glb");
+    bake(&both, &["--profile", profile.to_str().unwrap()]);
+    let notes = |p: &Value| p["data"]["notes"].to_string();
+    let p = view(&both, dir.join("both0.html"), ViewOptions::default()).unwrap();
+    assert_eq!(p["data"]["materials"], serde_json::json!([0, 1]));
+    assert!(notes(&p).contains("differ"), "{}", notes(&p));
+    assert!(!notes(&p).contains("not shown"), "{}", notes(&p));
+    let e = Effects::from_json(&p["data"]["effects"]).unwrap();
+    assert_eq!(e.diffuse_gain.unwrap().alpha, 0.5);
+    assert_eq!(e.ambient_attenuation.unwrap().lambda, 0.2);
+    let full = p["data"]["triangles"].as_u64().unwrap();
+    for mesh in [0, 1] {
+        let options = ViewOptions {
+            mesh,
+            ..Default::default()
+        };
+        let p = view(&both, dir.join(format!("both-{mesh}.html")), options).unwrap();
+        let n = p["data"]["vertices"].as_u64().unwrap() as usize;
+        let h = f32s(&p["geometry"]["h"]);
+        assert_eq!(h.len(), n);
+        assert!(h.iter().all(|x| x.is_finite()));
+        assert_eq!(f32s(&p["geometry"]["positions"]).len(), 3 * n);
+        assert_eq!(f32s(&p["geometry"]["normals"]).len(), 3 * n);
+    }
+    let one = dir.join("one.glb");
+    bake(&one, &["--effects", "diffuse-gain", "--material", "0"]);
+    let p = view(&one, dir.join("one.html"), ViewOptions::default()).unwrap();
+    assert_eq!(p["data"]["materials"], serde_json::json!([0]));
+    assert!(notes(&p).contains("not shown"), "{}", notes(&p));
+    assert!(!notes(&p).contains("differ"), "{}", notes(&p));
+    let part = p["data"]["triangles"].as_u64().unwrap();
+    assert!(part > 0 && part < full, "{part} of {full} triangles drawn");
+    let tri = curvbake::gltf::datauri::base64_decode(
+        p["geometry"]["indices"].as_str().unwrap().as_bytes(),
+    )
+    .unwrap();
+    let n = p["data"]["vertices"].as_u64().unwrap() as u32;
+    assert_eq!(tri.len() as u64, 12 * part);
+    assert!(tri
+        .chunks_exact(4)
+        .all(|c| u32::from_le_bytes(c.try_into().unwrap()) < n));
+    std::fs::remove_dir_all(dir).unwrap();
+}

@@ -1,7 +1,6 @@
 //! The page's bytes: the template (`page.html`), the vendored three.js build, the shipped
 //! GLSL snippet and the mesh, all in one HTML file.
 
-use crate::lighting::Surface;
 use crate::Result;
 use serde_json::{json, Value};
 
@@ -24,11 +23,15 @@ const MARK: &str = "/*CURVBAKE_PAYLOAD*/null";
 pub struct Inputs<'a> {
     /// The settings the page starts from (title, effects, scale, rigs, notes...).
     pub data: Value,
-    /// The welded mesh and its outward unit normals.
-    pub surface: &'a Surface,
-    /// Baked `H` per welded vertex.
+    /// Vertex positions (mesh units).
+    pub positions: &'a [[f64; 3]],
+    /// Outward unit vertex normals.
+    pub normals: &'a [[f64; 3]],
+    /// Triangles (vertex indices).
+    pub triangles: &'a [[u32; 3]],
+    /// Baked `H` per vertex.
     pub h: &'a [f64],
-    /// AO per welded vertex, if any.
+    /// AO per vertex, if any.
     pub ao: Option<&'a [f64]>,
 }
 
@@ -36,15 +39,13 @@ pub struct Inputs<'a> {
 /// page hands to WebGL as is); the payload is one JSON value whose `</` are escaped so no
 /// string in it can end the script element.
 pub fn render(i: &Inputs) -> Result<String> {
-    let s = i.surface;
     let f32s = |it: &mut dyn Iterator<Item = f64>| {
         let bytes: Vec<u8> = it.flat_map(|x| (x as f32).to_le_bytes()).collect();
         base64(&bytes)
     };
-    let positions = f32s(&mut s.mesh.positions.iter().flatten().copied());
-    let normals = f32s(&mut s.normals.iter().flatten().copied());
-    let indices: Vec<u8> = s
-        .mesh
+    let positions = f32s(&mut i.positions.iter().flatten().copied());
+    let normals = f32s(&mut i.normals.iter().flatten().copied());
+    let indices: Vec<u8> = i
         .triangles
         .iter()
         .flatten()
