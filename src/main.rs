@@ -33,6 +33,8 @@ enum Command {
     Preview(cli::preview::PreviewArgs),
     /// Write a self-contained HTML page to tune the curvature lighting of a mesh by eye.
     View(cli::view::ViewArgs),
+    /// Rasterise the curvature into the mesh's UV layout: an image in the glTF (and a PNG).
+    Texture(cli::texture::TextureArgs),
 }
 
 fn main() {
@@ -52,6 +54,7 @@ fn main() {
         Command::Calibrate(args) => cli::calibrate::run(args),
         Command::Preview(args) => cli::preview::run(args),
         Command::View(args) => cli::view::run(args),
+        Command::Texture(args) => cli::texture::run(args),
     };
     if let Err(e) = result {
         eline!("curvbake: error: {e}");
