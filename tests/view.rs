@@ -409,3 +409,61 @@ fn materials_that_differ_are_named_and_unbaked_primitives_are_left_out() {
         .all(|c| u32::from_le_bytes(c.try_into().unwrap()) < n));
     std::fs::remove_dir_all(dir).unwrap();
 }
+
+/// A baked value that is not finite (a file edited after the bake) is refused with the
+/// primitive, the accessor and the vertex, and no page is written.
+#[test]
+fn a_non_finite_baked_value_is_refused_naming_where_it_is() {
+    let dir = temp_dir("view-non-finite");
+    let lit = dir.join("lit.glb");
+    let o = curvbake(
+        &[
+            "bake",
+            root(SPOT).to_str().unwrap(),
+            "-o",
+            lit.to_str().unwrap(),
+            "-q",
+        ],
+        &[],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let json = read_json_any(&lit);
+    let acc = json["meshes"][0]["primitives"][0]["extras"]["curvbake"]["accessor"]
+        .as_u64()
+        .unwrap() as usize;
+    let a = &json["accessors"][acc];
+    let bv = &json["bufferViews"][a["bufferView"].as_u64().unwrap() as usize];
+    let components = match a["type"].as_str().unwrap() {
+        "SCALAR" => 1,
+        "VEC2" => 2,
+        "VEC3" => 3,
+        _ => 4,
+    };
+    let at = bv["byteOffset"].as_u64().unwrap_or(0) + a["byteOffset"].as_u64().unwrap_or(0);
+    // GLB: 12-byte header, JSON chunk (8-byte header + its length), BIN chunk header.
+    let mut bytes = std::fs::read(&lit).unwrap();
+    let json_len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
+    let start = 20 + json_len + 8 + at as usize;
+    for c in 0..components {
+        bytes[start + 4 * c..start + 4 * c + 4].copy_from_slice(&f32::NAN.to_le_bytes());
+    }
+    std::fs::write(&lit, &bytes).unwrap();
+    let page = dir.join("lit.html");
+    let e = view(&lit, page.clone(), ViewOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("mesh 0 primitive 0")
+            && e.contains(&format!("accessor {acc}"))
+            && e.contains("vertex 0")
+            && e.contains("not finite"),
+        "{e}"
+    );
+    assert!(!page.exists(), "no page written");
+    assert_eq!(
+        std::fs::read(&lit).unwrap(),
+        bytes,
+        "the input is unchanged"
+    );
+    std::fs::remove_dir_all(dir).unwrap();
+}
