@@ -97,7 +97,6 @@ fn decode_png(bytes: &[u8], record: &Value) -> (usize, Vec<f64>) {
     let info = r.next_frame(&mut buf).unwrap();
     let size = info.width as usize;
     let bits = record["bits"].as_u64().unwrap();
-    let range = record["range"].as_f64().unwrap();
     let channels = match info.color_type {
         png::ColorType::Grayscale => 1,
         png::ColorType::Rgb => 3,
@@ -110,14 +109,27 @@ fn decode_png(bytes: &[u8], record: &Value) -> (usize, Vec<f64>) {
             _ => buf[k] as f64 / max,
         }
     };
+    // The recorded rule, H = r * k[0] + g * k[1] + k[2] (a grey image has no green: 0).
+    assert_eq!(record["decode"], "H = r * k[0] + g * k[1] + k[2]");
+    let k: Vec<f64> = record["coefficients"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    let want_channels = match record["channels"].as_str().unwrap() {
+        "signed" => 1,
+        "concave-convex" => 3,
+        c => panic!("channels {c}"),
+    };
+    assert_eq!(channels, want_channels);
     let values = (0..size * size)
-        .map(|t| match record["channels"].as_str().unwrap() {
-            "signed" => {
-                assert_eq!(channels, 1);
-                (2.0 * code(t) - 1.0) * range
-            }
-            "concave-convex" => (code(3 * t + 1) - code(3 * t)) * range,
-            c => panic!("channels {c}"),
+        .map(|t| {
+            let (r, g) = match channels {
+                1 => (code(t), 0.0),
+                _ => (code(3 * t), code(3 * t + 1)),
+            };
+            r * k[0] + g * k[1] + k[2]
         })
         .collect();
     (size, values)
@@ -166,6 +178,13 @@ fn bake_both(dir: &Path, channels: Channels, depth: Depth) -> (Value, usize, Vec
     let png_bytes = std::fs::read(&image).unwrap();
     // The embedded image is the file's bytes, through texture -> image -> bufferView.
     let tex = &j["textures"][record["texture"].as_u64().unwrap() as usize];
+    // The carrier: the material's occlusion slot names the same texture, at strength 0 (no
+    // occlusion), so glTF tools keep the map; the record says so.
+    assert_eq!(record["slot"], "occlusionTexture");
+    assert_eq!(
+        j["materials"][0]["occlusionTexture"],
+        serde_json::json!({"index": record["texture"], "texCoord": 0, "strength": 0.0})
+    );
     let img = &j["images"][tex["source"].as_u64().unwrap() as usize];
     assert_eq!(img["mimeType"], "image/png");
     let view = &j["bufferViews"][img["bufferView"].as_u64().unwrap() as usize];
@@ -530,7 +549,10 @@ fn a_16x_decimated_mesh_carries_its_source_curvature() {
             input: low_path.clone(),
             output: out.clone(),
             image: Some(image.clone()),
-            from: (cage.resolve(1.0) > 0.0).then(|| high_path.clone()),
+            from: cage
+                .resolve(1.0)
+                .is_some_and(|c| c > 0.0)
+                .then(|| high_path.clone()),
             settings: TextureSettings {
                 map: MapOptions {
                     size: 512,
