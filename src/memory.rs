@@ -158,11 +158,13 @@ pub fn calibrate_need(doc: &Document, radii: usize) -> u64 {
         .saturating_add(t.saturating_mul(per_triangle))
 }
 
-/// Bytes a preview of `doc` at `size` x `size` pixels allocates beyond the document: a
-/// calibration's needs (it traces the same references at one radius) plus the image and
-/// its per-pixel buffers (f64 colour and reference, depth, normal).
-pub fn preview_need(doc: &Document, size: usize) -> u64 {
-    let pixels = (size as u64).saturating_mul(size as u64);
+/// Bytes a preview of `doc` with `views` views of `size` x `size` pixels allocates beyond
+/// the document: a calibration's needs (it traces the same references at one radius) plus
+/// the image and its per-pixel buffers (f64 colour and reference, depth, normal).
+pub fn preview_need(doc: &Document, size: usize, views: usize) -> u64 {
+    let pixels = (size as u64)
+        .saturating_mul(size as u64)
+        .saturating_mul(views as u64);
     calibrate_need(doc, 1).saturating_add(pixels.saturating_mul(128))
 }
 

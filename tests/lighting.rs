@@ -221,6 +221,7 @@ fn preview_options(effects: EffectsSource) -> PreviewOptions {
         rays: rays(16, 0.05),
         weld_tolerance: 0.0,
         rig: Rig::default(),
+        views: 1,
     }
 }
 
@@ -232,12 +233,7 @@ fn neutral_parameters_give_the_standard_panel_pixel_for_pixel() {
                          "ambient_attenuation": {"lambda": 0.0, "gamma": 1.0}});
     let (fig, _) =
         preview::preview(&mut doc, &preview_options(EffectsSource::Profile(neutral))).unwrap();
-    let (w, n) = (fig.image.width, 48);
-    let panel = |p: usize| -> Vec<u8> {
-        (0..n)
-            .flat_map(|y| fig.image.rgb[(y * w + p * n) * 3..(y * w + p * n + n) * 3].to_vec())
-            .collect()
-    };
+    let panel = |p: usize| fig.panel_image(p);
     assert_eq!(panel(1), panel(2));
     assert!(fig.lit_pixels > 200);
     assert_eq!(fig.rms_standard, fig.rms_modulated);
@@ -246,7 +242,7 @@ fn neutral_parameters_give_the_standard_panel_pixel_for_pixel() {
         curvbake::load::load_input(&root("fixtures/real-meshes/spot.obj"), false).unwrap();
     let e = Effects::from_list("diffuse-gain,ambient-attenuation").unwrap();
     let (fig2, _) = preview::preview(&mut doc, &preview_options(EffectsSource::List(e))).unwrap();
-    assert_ne!(fig2.image, fig.image);
+    assert_ne!(fig2.panel_image(2), fig.panel_image(2));
 }
 
 #[test]
@@ -364,12 +360,7 @@ fn a_calibration_with_every_effect_off_previews_as_the_standard_against_the_full
         doc.json["materials"][0]["extras"]["curvature_lighting"],
         lighting
     );
-    let panel = |fig: &preview::render::Figure, p: usize| -> Vec<u8> {
-        let (w, n) = (fig.image.width, 48);
-        (0..n)
-            .flat_map(|y| fig.image.rgb[(y * w + p * n) * 3..(y * w + p * n + n) * 3].to_vec())
-            .collect()
-    };
+    let panel = |fig: &preview::Figure, p: usize| fig.panel_image(p);
     // Modulated = standard; the reference still has the AO and the bounce the calibration
     // measured: without those measurements in the record it would be direct light only.
     assert!(panel(&fig, 1) == panel(&fig, 2));
@@ -445,7 +436,8 @@ fn preview_traces_only_the_vertices_in_view_and_renders_the_same_pixels() {
         )
     };
     let (a, b) = (fig(&all), fig(&part));
-    assert!(a.image == b.image && a.rms_modulated == b.rms_modulated);
+    let sc = render::scales(std::slice::from_ref(&a), &m);
+    assert!(a.paint(&sc) == b.paint(&sc) && a.rms() == b.rms());
     // The masked pass really skipped the rest: AO 1 and no bounce outside the view.
     assert!((0..s.vertex_count())
         .filter(|&v| !seen[v])

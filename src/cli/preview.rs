@@ -15,8 +15,10 @@ use std::path::PathBuf;
   curvbake preview spot.obj -o spot.png                       # calibrates, then renders\n  \
   curvbake preview lit.glb -o lit.png --view 120,30 --size 512  # the file's own effects\n  \
   curvbake preview a.glb -o a.png --profile a.profile.json --light 0,1,0\n\n\
-Panels: G_D (false colour) | standard | curvature-modulated | ray-traced reference;\n\
-strip: G_D scale | |standard - reference| x4 | |modulated - reference| x4 | modulated - standard x4.")]
+Panels (each titled, false colours over a colour bar with values and units):\n\
+curvature C | standard | curvature lighting | ray-traced reference;\n\
+G_D (or k A_A) | error: standard | error: curvature lighting | curvature lighting - standard;\n\
+a caption states the rig, the effects and parameters, and the RMS figures.")]
 pub struct PreviewArgs {
     /// Input .gltf, .glb or .obj.
     pub input: PathBuf,
@@ -26,9 +28,13 @@ pub struct PreviewArgs {
     /// Mesh index to render.
     #[arg(long, default_value_t = 0)]
     pub mesh: usize,
-    /// Pixels per panel side (the image is 4 x 2 panels).
-    #[arg(long, default_value_t = 256)]
+    /// Pixels per panel side (each view is 4 x 2 titled panels; 256 gives a figure of about
+    /// 1070 x 740 pixels).
+    #[arg(long, default_value_t = curvbake::preview::DEFAULT_SIZE)]
     pub size: usize,
+    /// Views around the mesh (1 to 12): azimuths AZ + 360 i / N, each with its own panels.
+    #[arg(long, default_value_t = 1, value_name = "N")]
+    pub views: usize,
     /// View direction AZIMUTH,ELEVATION in degrees (azimuth about +Y from +Z).
     #[arg(
         long,
@@ -107,6 +113,7 @@ pub fn run(a: PreviewArgs) -> Result<()> {
         rays: a.rays.options()?,
         weld_tolerance: a.weld_tolerance,
         rig: a.rays.rig,
+        views: a.views,
     };
     let (fig, t) = job::preview_file(&PreviewJob {
         input: a.input.clone(),

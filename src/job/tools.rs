@@ -4,7 +4,7 @@
 use crate::gltf::write;
 use crate::lighting::calibrate::{self, CalibrateOptions, Outcome};
 use crate::memory::{self, Limit};
-use crate::preview::{self, render::Figure, PreviewOptions, Timings};
+use crate::preview::{self, Figure, PreviewOptions, Timings};
 use crate::shading::effects::Effects;
 use crate::shading::{grid, scene, snippet, Language};
 use crate::{bail_usage, Context, Result};
@@ -83,7 +83,8 @@ pub fn preview_file(job: &PreviewJob) -> Result<(Figure, Timings)> {
     let mut doc = crate::load::load_input(&job.input, job.allow_external_uris)?;
     super::guard_inputs(&doc, &job.input).claim(&job.output, "-o")?;
     let held: usize = doc.buffers.iter().map(Vec::len).sum();
-    let need = memory::preview_need(&doc, job.options.size).saturating_add(held as u64);
+    let need =
+        memory::preview_need(&doc, job.options.size, job.options.views).saturating_add(held as u64);
     memory::check(need, &limit, "the preview").with_context(|| input.clone())?;
     let (fig, t) = preview::preview(&mut doc, &job.options).with_context(|| input.clone())?;
     write::atomic_write(&job.output, fig.image.png()?)

@@ -22,7 +22,7 @@ use rayon::prelude::*;
 
 /// Direct irradiance per vertex and light: `D_j(p) = max(n . L_j, 0) * V(p + eps n, L_j)`,
 /// for unit lights; the lights come in groups of `weights.len()` (one image each, see
-/// [`LightSet`]) and an image's direct light is `sum_k weights[k] D_k` ([`Self::image`]).
+/// [`LightSet`]) and an image's direct light is `sum_k weights[k] D_k`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DirectLight {
     /// Number of lights.

@@ -91,3 +91,52 @@ pub fn false_colour(t: f64) -> [u8; 3] {
     let f = t - i as f64;
     std::array::from_fn(|k| byte(STOPS[i][k] + f * (STOPS[i + 1][k] - STOPS[i][k])))
 }
+
+/// Diverging colour of `t` in [-1, 1]: blue (-1) -> light grey (0) -> red (+1); clamped,
+/// non-finite as 0.
+pub fn diverging(t: f64) -> [u8; 3] {
+    const BLUE: [f64; 3] = [0.15, 0.35, 0.85];
+    const MID: [f64; 3] = [0.92, 0.92, 0.92];
+    const RED: [f64; 3] = [0.80, 0.15, 0.12];
+    let t = if t.is_finite() {
+        t.clamp(-1.0, 1.0)
+    } else {
+        0.0
+    };
+    let end = if t < 0.0 { BLUE } else { RED };
+    let f = t.abs();
+    std::array::from_fn(|k| byte(MID[k] + f * (end[k] - MID[k])))
+}
+
+impl Image {
+    /// Fills the rectangle at (x, y) of `w` x `h` pixels, clipped to the image.
+    pub fn fill(&mut self, x: usize, y: usize, w: usize, h: usize, c: [u8; 3]) {
+        for yy in y..(y + h).min(self.height) {
+            for xx in x..(x + w).min(self.width) {
+                self.set(xx, yy, c);
+            }
+        }
+    }
+
+    /// Copies `src` with its top-left corner at (x, y), clipped to the image.
+    pub fn blit(&mut self, src: &Image, x: usize, y: usize) {
+        let w = src.width.min(self.width.saturating_sub(x));
+        for yy in 0..src.height.min(self.height.saturating_sub(y)) {
+            let to = ((y + yy) * self.width + x) * 3;
+            let from = yy * src.width * 3;
+            self.rgb[to..to + 3 * w].copy_from_slice(&src.rgb[from..from + 3 * w]);
+        }
+    }
+
+    /// The `w` x `h` pixels at (x, y), as an image (clipped to this one).
+    pub fn crop(&self, x: usize, y: usize, w: usize, h: usize) -> Image {
+        let mut out = Image::new(w, h, [0; 3]);
+        for yy in 0..h.min(self.height.saturating_sub(y)) {
+            for xx in 0..w.min(self.width.saturating_sub(x)) {
+                let i = ((y + yy) * self.width + x + xx) * 3;
+                out.set(xx, yy, [self.rgb[i], self.rgb[i + 1], self.rgb[i + 2]]);
+            }
+        }
+        out
+    }
+}

@@ -9,8 +9,11 @@
 //! [`render::render`]. Deterministic bytes for any thread count.
 
 pub mod camera;
+pub mod caption;
+pub mod figure;
 pub mod image;
 pub mod render;
+pub mod text;
 
 use crate::curvature::{self, Normalize, Options};
 use crate::gltf::{materials, Document};
@@ -22,7 +25,9 @@ use crate::lighting::{ao::ambient_occlusion, curvature_options, RayOptions, Surf
 use crate::shading::effects::{lighting_scale, Effect, EffectSet, Effects, EXTRAS_KEY};
 use crate::{bail, Context, Result};
 use camera::Camera;
-use render::{Figure, Inputs, MaterialShading};
+pub use figure::Figure;
+use figure::Shot;
+use render::{Inputs, MaterialShading};
 use serde_json::Value;
 use std::time::Instant;
 
@@ -60,7 +65,17 @@ pub struct PreviewOptions {
     pub weld_tolerance: f64,
     /// The light rig the figure is lit by (and `auto` calibrates under).
     pub rig: Rig,
+    /// Views around the mesh, `1..=MAX_VIEWS`: azimuths `azimuth + 360 i / views`, each
+    /// with its own panels (and, without `light`, its own light at the upper left).
+    pub views: usize,
 }
+
+/// The default pixels per panel side: a one-view figure of about 1070 x 770 pixels with
+/// 16-pixel titles, which reads at 100 % on a laptop screen.
+pub const DEFAULT_SIZE: usize = 256;
+
+/// Most views one figure holds.
+pub const MAX_VIEWS: usize = 12;
 
 /// The default light in view space (right, up, towards the camera).
 pub const DEFAULT_LIGHT_VIEW: [f64; 3] = [-0.45, 0.6, 0.65];
@@ -87,6 +102,9 @@ pub fn preview(doc: &mut Document, o: &PreviewOptions) -> Result<(Figure, Timing
             o.size
         );
     }
+    if !(1..=MAX_VIEWS).contains(&o.views) {
+        bail!("--views must be in 1..={MAX_VIEWS}, got {}", o.views);
+    }
     o.rays.validate()?;
     let mut tm = Timings::default();
     // Primitives without a material get the bake's added one (the look is the same).
@@ -108,15 +126,110 @@ pub fn preview(doc: &mut Document, o: &PreviewOptions) -> Result<(Figure, Timing
         }
     }
     let clock = Instant::now();
-    resolve_effects(doc, o, &src, &used).with_context(|| ctx.clone())?;
+    let source = resolve_effects(doc, o, &src, &used).with_context(|| ctx.clone())?;
     tm.calibrate = clock.elapsed().as_secs_f64();
 
     let clock = Instant::now();
     let surface = Surface::new(src.welded.mesh.clone()).with_context(|| ctx.clone())?;
+    let shaded = shade_materials(doc, &surface, &used, &ctx)?;
+    let (fields, shading, radii) = (shaded.fields, shaded.materials, shaded.radii);
+    tm.curvature = clock.elapsed().as_secs_f64();
+    let tri_mat: Vec<usize> = src
+        .triangle_material
+        .iter()
+        .map(|m| used.iter().position(|u| u == m).expect("collected above"))
+        .collect();
+
+    let mut shots = Vec::with_capacity(o.views);
+    for v in 0..o.views {
+        let azimuth = o.azimuth + 360.0 * v as f64 / o.views as f64;
+        let cam = Camera::frame(&surface.positions, azimuth, o.elevation);
+        let light = match o.light {
+            Some(l) => crate::mesh::normalized(l)
+                .ok_or_else(|| crate::Error::new("--light must be a non-zero direction"))?,
+            None => cam.view_to_world(DEFAULT_LIGHT_VIEW),
+        };
+        let clock = Instant::now();
+        let any_ao = shading
+            .iter()
+            .any(|m| m.reference.contains(Effect::AmbientAttenuation));
+        let any_g = shading
+            .iter()
+            .any(|m| m.reference.contains(Effect::DiffuseGain));
+        // Only the vertices of triangles in view are read (same pixels as tracing them all).
+        let seen = if any_g || any_ao {
+            render::visible_vertices(&surface, &cam, o.size)
+        } else {
+            Vec::new()
+        };
+        let lights = o.rig.around(light, cam.forward.map(|x| -x));
+        let (ao, indirect) = references(&surface, o, &seen, &lights, any_ao, any_g);
+        tm.trace += clock.elapsed().as_secs_f64();
+        let clock = Instant::now();
+        let view = render::render(
+            &Inputs {
+                surface: &surface,
+                triangle_material: &tri_mat,
+                materials: &shading,
+                fields: &fields,
+                ao: &ao,
+                indirect: &indirect,
+                rig: o.rig,
+                lights: &lights,
+            },
+            &cam,
+            o.size,
+        );
+        tm.render += clock.elapsed().as_secs_f64();
+        shots.push(Shot {
+            view,
+            azimuth,
+            elevation: o.elevation,
+        });
+    }
+    let clock = Instant::now();
+    let views: Vec<render::View> = shots.iter().map(|s| s.view.clone()).collect();
+    let scales = render::scales(&views, &shading);
+    let names: Vec<String> = used.iter().map(|m| material_label(doc, *m)).collect();
+    let lines = caption::lines(&caption::Caption {
+        mesh: o.mesh,
+        mesh_name: src.name.as_deref(),
+        options: o,
+        source,
+        materials: &shading,
+        names: &names,
+        radii: &radii,
+        shots: &shots,
+    });
+    let fig = figure::compose(&shots, scales, &lines, o.rig.spec().name);
+    tm.render += clock.elapsed().as_secs_f64();
+    Ok((fig, tm))
+}
+
+/// How the materials of a preview shade, and the curvature fields they read.
+struct Shaded {
+    /// Curvature `H` per vertex, one field per distinct calibrated radius (or the default).
+    fields: Vec<Vec<f64>>,
+    /// Per material of `used`.
+    materials: Vec<MaterialShading>,
+    /// Per material, its calibrated radius (`None`: the default bake's curvature).
+    radii: Vec<Option<f64>>,
+}
+
+/// The shading of each material in `used` (effects, ambient scale, base colour, which
+/// curvature field), estimating each distinct curvature once. Errors name `ctx` and the
+/// material.
+fn shade_materials(
+    doc: &Document,
+    surface: &Surface,
+    used: &[Option<usize>],
+    ctx: &str,
+) -> Result<Shaded> {
     let mut fields: Vec<Vec<f64>> = Vec::new();
     let mut keys: Vec<Option<f64>> = Vec::new(); // calibrated radius, or None = default bake
     let mut shading = Vec::new();
-    for m in &used {
+    let mut radii = Vec::new();
+    for m in used {
         let lj = m
             .and_then(|i| doc.json.get("materials")?.get(i))
             .and_then(|x| x.get("extras")?.get(EXTRAS_KEY))
@@ -146,7 +259,7 @@ pub fn preview(doc: &mut Document, o: &PreviewOptions) -> Result<(Figure, Timing
                 };
                 fields.push(
                     curvature::estimate(&surface.mesh, &opts, curvature::Inputs::default())
-                        .with_context(|| ctx.clone())?
+                        .with_context(|| ctx.to_string())?
                         .curvature
                         .mean,
                 );
@@ -169,6 +282,7 @@ pub fn preview(doc: &mut Document, o: &PreviewOptions) -> Result<(Figure, Timing
                     .is_some()
             })
             .collect();
+        radii.push(radius);
         shading.push(MaterialShading {
             base: base_color(&doc.json, *m),
             reference: effects.set() | measured,
@@ -178,52 +292,22 @@ pub fn preview(doc: &mut Document, o: &PreviewOptions) -> Result<(Figure, Timing
             scale: lj.as_ref().map_or(Ok(1.0), lighting_scale)?,
         });
     }
-    tm.curvature = clock.elapsed().as_secs_f64();
-    let tri_mat: Vec<usize> = src
-        .triangle_material
-        .iter()
-        .map(|m| used.iter().position(|u| u == m).expect("collected above"))
-        .collect();
+    Ok(Shaded {
+        fields,
+        materials: shading,
+        radii,
+    })
+}
 
-    let cam = Camera::frame(&surface.positions, o.azimuth, o.elevation);
-    let light = match o.light {
-        Some(l) => crate::mesh::normalized(l)
-            .ok_or_else(|| crate::Error::new("--light must be a non-zero direction"))?,
-        None => cam.view_to_world(DEFAULT_LIGHT_VIEW),
-    };
-    let clock = Instant::now();
-    let any_ao = shading
-        .iter()
-        .any(|m| m.reference.contains(Effect::AmbientAttenuation));
-    let any_g = shading
-        .iter()
-        .any(|m| m.reference.contains(Effect::DiffuseGain));
-    // Only the vertices of triangles in view are read (same pixels as tracing them all).
-    let seen = if any_g || any_ao {
-        render::visible_vertices(&surface, &cam, o.size)
-    } else {
-        Vec::new()
-    };
-    let lights = o.rig.around(light, cam.forward.map(|x| -x));
-    let (ao, indirect) = references(&surface, o, &seen, &lights, any_ao, any_g);
-    tm.trace = clock.elapsed().as_secs_f64();
-    let clock = Instant::now();
-    let fig = render::render(
-        &Inputs {
-            surface: &surface,
-            triangle_material: &tri_mat,
-            materials: &shading,
-            fields: &fields,
-            ao: &ao,
-            indirect: &indirect,
-            rig: o.rig,
-            lights: &lights,
+/// `material 2 'name'`, or `the default material` for primitives without one.
+fn material_label(doc: &Document, m: Option<usize>) -> String {
+    match m {
+        None => "the default material".into(),
+        Some(i) => match doc.json["materials"][i]["name"].as_str() {
+            Some(n) => format!("material {i} '{n}'"),
+            None => format!("material {i}"),
         },
-        &cam,
-        o.size,
-    );
-    tm.render = clock.elapsed().as_secs_f64();
-    Ok((fig, tm))
+    }
 }
 
 /// The references at the vertices `seen`: the ambient one (AO, with the sky's bounce under a
@@ -255,13 +339,14 @@ fn references(
     (ao, indirect)
 }
 
-/// Writes the effects `o.effects` asks for into the materials of `used`.
+/// Writes the effects `o.effects` asks for into the materials of `used`; returns where they
+/// came from, for the caption.
 fn resolve_effects(
     doc: &mut Document,
     o: &PreviewOptions,
     src: &crate::lighting::source::MeshSource,
     used: &[Option<usize>],
-) -> Result<()> {
+) -> Result<&'static str> {
     let mats: Vec<usize> = used.iter().flatten().copied().collect();
     // A material calls for effects, or was calibrated (possibly with every effect left off
     // by the shading check: then the standard model is the calibrated answer).
@@ -275,7 +360,7 @@ fn resolve_effects(
         })
     };
     match &o.effects {
-        EffectsSource::File if calls(doc) => Ok(()),
+        EffectsSource::File if calls(doc) => Ok("from the file"),
         EffectsSource::File | EffectsSource::Auto => {
             if mats.is_empty() {
                 bail!("the mesh's primitives have no material to calibrate");
@@ -298,17 +383,17 @@ fn resolve_effects(
             for m in out.materials {
                 materials::set_lighting(&mut doc.json, m.material, m.to_json())?;
             }
-            Ok(())
+            Ok("calibrated now")
         }
         EffectsSource::List(e) => {
             for &i in &mats {
                 materials::set_effects(&mut doc.json, i, e)?;
             }
-            Ok(())
+            Ok("with default parameters")
         }
         EffectsSource::Profile(p) => {
             materials::apply_profile(&mut doc.json, p, &[]).context("--profile")?;
-            Ok(())
+            Ok("from --profile")
         }
     }
 }

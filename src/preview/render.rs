@@ -1,11 +1,7 @@
-//! The preview's pixels: one camera ray per pixel through the BVH, shaded four ways with the
-//! f64 model ([`crate::shading::model`]), laid out as the paper's Figure 3 plus the
-//! ray-traced reference and a difference strip.
-//!
-//! Layout (panels of `size` x `size`): top row `G_D` in false colour, standard ambient and
-//! diffuse, curvature-modulated, ray-traced reference (ambient x AO, direct with shadows and
-//! one bounce); bottom strip: the `G_D` colour scale, `|standard - reference| x 4`,
-//! `|modulated - reference| x 4`, `(modulated - standard) x 4` (signed: green = 0).
+//! The preview's pixels: one camera ray per pixel through the BVH, shaded every way the
+//! figure shows ([`PANELS`]) with the f64 model ([`crate::shading::model`]): the paper's
+//! Figure 3 (curvature, standard, curvature-modulated) plus the ray-traced reference, the
+//! model's factor and the error maps. [`super::figure`] lays the panels out and labels them.
 //!
 //! Lighting: the [`Rig`]'s, `ambient = rig ambient * base`, each light's `diffuse = its
 //! intensity * base`, no specular; with the ambient scale `k` of a calibration folded into
@@ -13,16 +9,16 @@
 //! once).
 
 use super::camera::Camera;
-use super::image::{byte, false_colour, srgb, Image};
+use super::image::{byte, diverging, false_colour, srgb, Image};
 use crate::lighting::bvh::Hit;
 use crate::lighting::rig::{LightSet, Rig};
 use crate::lighting::Surface;
 use crate::shading::effects::{Effect, EffectSet, Effects};
-use crate::shading::model::{curv_from_baked, diffuse_gain, shade, standard};
+use crate::shading::model::{ambient_attenuation, curv_from_baked, diffuse_gain, shade, standard};
 use rayon::prelude::*;
 
 /// Background (display value).
-const BACKGROUND: [u8; 3] = [38, 38, 42];
+pub const BACKGROUND: [u8; 3] = [38, 38, 42];
 /// Rows per parallel work item (fixed: results do not depend on the thread count).
 const ROWS: usize = 8;
 
@@ -66,38 +62,24 @@ pub struct Inputs<'a> {
     pub lights: &'a LightSet,
 }
 
-/// The rendered figure and how close each model image is to the reference.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Figure {
-    /// The whole figure.
-    pub image: Image,
-    /// Pixels of the mesh that the light reaches directly (n . l > 0, not shadowed).
-    pub lit_pixels: usize,
-    /// RMS over lit pixels of display values in [0, 1] (sRGB, all channels).
-    pub rms_standard: f64,
-    /// The same for the curvature-modulated image.
-    pub rms_modulated: f64,
-}
-
-impl Figure {
-    /// The modulated image's error against the standard's, for the summary line: a ratio when
-    /// the standard's error is at least one 8-bit step (1/255); below that the ratio measures
-    /// only rounding (it reaches 10^300 when the standard matches the reference exactly).
-    pub fn ratio_text(&self) -> String {
-        const STEP: f64 = 1.0 / 255.0;
-        if self.rms_standard >= STEP {
-            format!("{:.2}x", self.rms_modulated / self.rms_standard)
-        } else {
-            "standard within one 8-bit step of the reference".into()
-        }
-    }
-}
+const MISS: Px = Px {
+    hit: false,
+    lit: false,
+    c: 0.0,
+    gd: 1.0,
+    aa: 1.0,
+    std: BACKGROUND,
+    modu: BACKGROUND,
+    refr: BACKGROUND,
+};
 
 #[derive(Clone, Copy)]
 struct Px {
     hit: bool,
     lit: bool,
+    c: f64,
     gd: f64,
+    aa: f64,
     std: [u8; 3],
     modu: [u8; 3],
     refr: [u8; 3],
@@ -112,14 +94,7 @@ fn interp(v: &[f64], t: [u32; 3], b: [f64; 3]) -> f64 {
 }
 
 fn pixel(inp: &Inputs, cam: &Camera, x: usize, y: usize, size: usize) -> Px {
-    let miss = Px {
-        hit: false,
-        lit: false,
-        gd: 1.0,
-        std: BACKGROUND,
-        modu: BACKGROUND,
-        refr: BACKGROUND,
-    };
+    let miss = MISS;
     let s = inp.surface;
     let d = cam.ray(x, y, size);
     let Some(h) = camera_hit(s, cam, x, y, size) else {
@@ -194,10 +169,16 @@ fn pixel(inp: &Inputs, cam: &Camera, x: usize, y: usize, size: usize) -> Px {
         .effects
         .diffuse_gain
         .map_or(1.0, |g| diffuse_gain(c, g.alpha, g.mu, g.sigma));
+    let aa = m
+        .effects
+        .ambient_attenuation
+        .map_or(1.0, |a| m.k * ambient_attenuation(c, a.lambda, a.gamma));
     Px {
         hit: true,
         lit: visible,
+        c,
         gd,
+        aa,
         std: display(std),
         modu: display(modu),
         refr: display(refr),
@@ -235,20 +216,46 @@ pub fn visible_vertices(s: &Surface, cam: &Camera, size: usize) -> Vec<bool> {
     mask
 }
 
-/// Renders the figure at `size` pixels per panel. Deterministic for any thread count.
-/// Cost: `size^2` camera rays and up to `size^2` shadow rays.
-pub fn render(inp: &Inputs, cam: &Camera, size: usize) -> Figure {
-    let mut px = vec![
-        Px {
-            hit: false,
-            lit: false,
-            gd: 1.0,
-            std: BACKGROUND,
-            modu: BACKGROUND,
-            refr: BACKGROUND
-        };
-        size * size
-    ];
+/// One view's pixels, shaded every way the figure shows them.
+#[derive(Clone)]
+pub struct View {
+    /// Pixels per panel side.
+    pub size: usize,
+    px: Vec<Px>,
+    /// Pixels of the mesh the rig's light reaches directly (n . l > 0, not shadowed); every
+    /// mesh pixel under a rig without directional lights.
+    pub lit_pixels: usize,
+    /// Sum over lit pixels and channels of the squared display-value error of the standard
+    /// image against the reference.
+    pub se_standard: f64,
+    /// The same for the curvature-lit image.
+    pub se_modulated: f64,
+}
+
+impl View {
+    /// RMS over lit pixels of display values in [0, 1] (sRGB, all channels): the standard
+    /// image's and the curvature-lit image's against the reference.
+    pub fn rms(&self) -> (f64, f64) {
+        rms(self.lit_pixels, self.se_standard, self.se_modulated)
+    }
+}
+
+/// RMS over `lit` pixels (three channels each) from sums of squared errors; 0 without pixels.
+pub fn rms(lit: usize, se_standard: f64, se_modulated: f64) -> (f64, f64) {
+    let r = |se: f64| {
+        if lit > 0 {
+            (se / (3 * lit) as f64).sqrt()
+        } else {
+            0.0
+        }
+    };
+    (r(se_standard), r(se_modulated))
+}
+
+/// Casts the rays of one view at `size` pixels per panel and shades each pixel. Deterministic
+/// for any thread count. Cost: `size^2` camera rays and up to `size^2` shadow rays per light.
+pub fn render(inp: &Inputs, cam: &Camera, size: usize) -> View {
+    let mut px = vec![MISS; size * size];
     px.par_chunks_mut(ROWS * size)
         .enumerate()
         .for_each(|(c, chunk)| {
@@ -257,76 +264,188 @@ pub fn render(inp: &Inputs, cam: &Camera, size: usize) -> Figure {
                 *o = pixel(inp, cam, k % size, k / size, size);
             }
         });
-    // G_D colour range: 1 to the largest (or smallest) 1 + alpha over the materials.
+    let (mut lit, mut se_std, mut se_mod) = (0usize, 0.0, 0.0);
+    for p in px.iter().filter(|p| p.hit && p.lit) {
+        lit += 1;
+        for k in 0..3 {
+            let (r, s, m) = (
+                p.refr[k] as f64 / 255.0,
+                p.std[k] as f64 / 255.0,
+                p.modu[k] as f64 / 255.0,
+            );
+            se_std += (s - r) * (s - r);
+            se_mod += (m - r) * (m - r);
+        }
+    }
+    View {
+        size,
+        px,
+        lit_pixels: lit,
+        se_standard: se_std,
+        se_modulated: se_mod,
+    }
+}
+
+/// Panels of one view, in the order [`View::paint`] returns them.
+pub const PANELS: [Panel; 8] = [
+    Panel::Curvature,
+    Panel::Standard,
+    Panel::Modulated,
+    Panel::Reference,
+    Panel::Factor,
+    Panel::ErrorStandard,
+    Panel::ErrorModulated,
+    Panel::Difference,
+];
+
+/// What one panel of a view shows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Panel {
+    /// `C` in a diverging colour map (blue convex, red concave), symmetric about 0.
+    Curvature,
+    /// The standard model: ambient + diffuse.
+    Standard,
+    /// The curvature lighting model (the material's effects).
+    Modulated,
+    /// The ray-traced reference under the rig.
+    Reference,
+    /// The model's factor in false colour: `G_D` where a material has the diffuse gain,
+    /// else `k * A_A`.
+    Factor,
+    /// `|standard - reference|` (display values) in false colour, 0 to [`ERROR_RANGE`].
+    ErrorStandard,
+    /// `|curvature lighting - reference|`, as [`Panel::ErrorStandard`].
+    ErrorModulated,
+    /// `curvature lighting - standard`, signed, -[`ERROR_RANGE`] to +[`ERROR_RANGE`].
+    Difference,
+}
+
+/// The error maps' full scale, display values (the maps show differences times 4).
+pub const ERROR_RANGE: f64 = 0.25;
+
+/// Which model factor the [`Panel::Factor`] shows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Factor {
+    /// The diffuse gain `G_D(C)`.
+    Gain,
+    /// The ambient factor `k * A_A(C)`.
+    Ambient,
+}
+
+/// The value ranges of the false-colour panels, common to every view of a figure.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Scales {
+    /// `C` from `-curvature` (convex) to `+curvature` (concave): the 95th percentile of `|C|`
+    /// over the mesh pixels, rounded up to two significant digits (1 when that is 0).
+    pub curvature: f64,
+    /// What the factor panel shows.
+    pub factor: Factor,
+    /// Its range, low to high.
+    pub factor_range: (f64, f64),
+}
+
+/// `x > 0` rounded up to two significant digits.
+fn round_up_2(x: f64) -> f64 {
+    let e = 10f64.powf(x.log10().floor() - 1.0);
+    (x / e).ceil() * e
+}
+
+/// The scales of `views` (of one figure) for `materials`.
+pub fn scales(views: &[View], materials: &[MaterialShading]) -> Scales {
+    let mut c: Vec<f64> = views
+        .iter()
+        .flat_map(|v| v.px.iter().filter(|p| p.hit).map(|p| p.c.abs()))
+        .filter(|x| x.is_finite())
+        .collect();
+    c.sort_by(f64::total_cmp);
+    let p95 = c.get((c.len() * 95 / 100).min(c.len().saturating_sub(1)));
+    let curvature = match p95 {
+        Some(&x) if x > 0.0 => round_up_2(x),
+        _ => 1.0,
+    };
+    let gain = materials.iter().any(|m| m.effects.diffuse_gain.is_some());
+    let ambient = materials
+        .iter()
+        .any(|m| m.effects.ambient_attenuation.is_some());
+    let factor = if ambient && !gain {
+        Factor::Ambient
+    } else {
+        Factor::Gain
+    };
     let (mut lo, mut hi) = (1.0f64, 1.0f64);
-    for m in inp.materials {
-        if let Some(g) = m.effects.diffuse_gain {
-            lo = lo.min(1.0 + g.alpha);
-            hi = hi.max(1.0 + g.alpha);
+    match factor {
+        // 1 to the largest (or smallest) 1 + alpha over the materials.
+        Factor::Gain => {
+            for g in materials.iter().filter_map(|m| m.effects.diffuse_gain) {
+                lo = lo.min(1.0 + g.alpha);
+                hi = hi.max(1.0 + g.alpha);
+            }
+        }
+        Factor::Ambient => {
+            for p in views.iter().flat_map(|v| v.px.iter().filter(|p| p.hit)) {
+                lo = lo.min(p.aa);
+                hi = hi.max(p.aa);
+            }
         }
     }
     if hi - lo <= 1e-12 {
         hi = lo + 1.0;
     }
-    let mut img = Image::new(4 * size, 2 * size, BACKGROUND);
-    let (mut lit, mut se_std, mut se_mod) = (0usize, 0.0, 0.0);
-    let diff = |a: [u8; 3], b: [u8; 3]| -> f64 {
-        (0..3)
-            .map(|k| (a[k] as f64 - b[k] as f64).abs())
-            .sum::<f64>()
-            / (3.0 * 255.0)
-    };
-    for y in 0..size {
-        // Colour scale of the G_D panel: top = hi, bottom = lo.
-        let legend = false_colour(1.0 - y as f64 / (size.max(2) - 1) as f64);
-        for x in 0..size / 8 {
-            img.set(size / 2 - size / 16 + x, size + y, legend);
-        }
-        for x in 0..size {
-            let p = &px[y * size + x];
-            if !p.hit {
-                continue;
+    Scales {
+        curvature,
+        factor,
+        factor_range: (lo, hi),
+    }
+}
+
+/// Mean absolute difference of two display colours, in [0, 1].
+fn diff(a: [u8; 3], b: [u8; 3]) -> f64 {
+    (0..3)
+        .map(|k| (a[k] as f64 - b[k] as f64).abs())
+        .sum::<f64>()
+        / (3.0 * 255.0)
+}
+
+impl View {
+    /// The colour of `panel` at a mesh pixel `p`.
+    fn colour(p: &Px, panel: Panel, sc: &Scales) -> [u8; 3] {
+        let (lo, hi) = sc.factor_range;
+        match panel {
+            Panel::Curvature => diverging(p.c / sc.curvature),
+            Panel::Standard => p.std,
+            Panel::Modulated => p.modu,
+            Panel::Reference => p.refr,
+            Panel::Factor => {
+                let v = match sc.factor {
+                    Factor::Gain => p.gd,
+                    Factor::Ambient => p.aa,
+                };
+                false_colour((v - lo) / (hi - lo))
             }
-            img.set(x, y, false_colour((p.gd - lo) / (hi - lo)));
-            img.set(size + x, y, p.std);
-            img.set(2 * size + x, y, p.modu);
-            img.set(3 * size + x, y, p.refr);
-            img.set(size + x, size + y, false_colour(4.0 * diff(p.std, p.refr)));
-            img.set(
-                2 * size + x,
-                size + y,
-                false_colour(4.0 * diff(p.modu, p.refr)),
-            );
-            let signed = (0..3)
-                .map(|k| p.modu[k] as f64 - p.std[k] as f64)
-                .sum::<f64>()
-                / (3.0 * 255.0);
-            img.set(3 * size + x, size + y, false_colour(0.5 + 2.0 * signed));
-            if p.lit {
-                lit += 1;
-                for k in 0..3 {
-                    let (r, s, m) = (
-                        p.refr[k] as f64 / 255.0,
-                        p.std[k] as f64 / 255.0,
-                        p.modu[k] as f64 / 255.0,
-                    );
-                    se_std += (s - r) * (s - r);
-                    se_mod += (m - r) * (m - r);
-                }
+            Panel::ErrorStandard => false_colour(diff(p.std, p.refr) / ERROR_RANGE),
+            Panel::ErrorModulated => false_colour(diff(p.modu, p.refr) / ERROR_RANGE),
+            Panel::Difference => {
+                let signed = (0..3)
+                    .map(|k| p.modu[k] as f64 - p.std[k] as f64)
+                    .sum::<f64>()
+                    / (3.0 * 255.0);
+                false_colour(0.5 + 0.5 * signed / ERROR_RANGE)
             }
         }
     }
-    let rms = |se: f64| {
-        if lit > 0 {
-            (se / (3 * lit) as f64).sqrt()
-        } else {
-            0.0
-        }
-    };
-    Figure {
-        image: img,
-        lit_pixels: lit,
-        rms_standard: rms(se_std),
-        rms_modulated: rms(se_mod),
+
+    /// The panel images ([`PANELS`] order), `size` x `size` each, background where the mesh
+    /// is not.
+    pub fn paint(&self, sc: &Scales) -> Vec<Image> {
+        PANELS
+            .iter()
+            .map(|&panel| {
+                let mut img = Image::new(self.size, self.size, BACKGROUND);
+                for (i, p) in self.px.iter().enumerate().filter(|(_, p)| p.hit) {
+                    img.set(i % self.size, i / self.size, View::colour(p, panel, sc));
+                }
+                img
+            })
+            .collect()
     }
 }

@@ -141,6 +141,7 @@ fn main() {
                 rays: o.rays,
                 weld_tolerance: 0.0,
                 rig: o.rig,
+                views: 1,
             };
             let t = Instant::now();
             let (fig, tm) = preview::preview(&mut d, &po).unwrap();
