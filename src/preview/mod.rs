@@ -141,6 +141,7 @@ pub fn preview(doc: &mut Document, o: &PreviewOptions) -> Result<(Figure, Timing
         .collect();
 
     let mut shots = Vec::with_capacity(o.views);
+    let mut sky_ao = None;
     for v in 0..o.views {
         let azimuth = o.azimuth + 360.0 * v as f64 / o.views as f64;
         let cam = Camera::frame(&surface.positions, azimuth, o.elevation);
@@ -163,7 +164,7 @@ pub fn preview(doc: &mut Document, o: &PreviewOptions) -> Result<(Figure, Timing
             Vec::new()
         };
         let lights = o.rig.around(light, cam.forward.map(|x| -x));
-        let (ao, indirect) = references(&surface, o, &seen, &lights, any_ao, any_g);
+        let (ao, indirect) = references(&surface, o, &seen, &lights, (any_ao, any_g), &mut sky_ao);
         tm.trace += clock.elapsed().as_secs_f64();
         let clock = Instant::now();
         let view = render::render(
@@ -312,29 +313,31 @@ fn material_label(doc: &Document, m: Option<usize>) -> String {
 
 /// The references at the vertices `seen`: the ambient one (AO, with the sky's bounce under a
 /// rig whose dome bounces) with `any_ao`, and the lights' bounce with `any_g` (zeros under a
-/// rig without lights).
+/// rig without lights). `sky_ao` keeps the AO of every vertex (what the sky's bounce reads)
+/// from one view to the next.
 fn references(
     surface: &Surface,
     o: &PreviewOptions,
     seen: &[bool],
     lights: &LightSet,
-    any_ao: bool,
-    any_g: bool,
+    (any_ao, any_g): (bool, bool),
+    sky_ao: &mut Option<Vec<f64>>,
 ) -> (Vec<f64>, Vec<f64>) {
+    let sky = o.rig.spec().ambient.bounce;
     let (mut ao, indirect) = if any_g && o.rig.has_lights() {
         // The bounce reads the direct light at every hit point: all vertices.
         let direct = direct_light(surface, lights);
-        let ins = inscattering(surface, &o.rays, seen, &direct, any_ao, false);
+        let ins = inscattering(surface, &o.rays, seen, &direct, any_ao && !sky, false);
         (ins.ao, ins.indirect)
-    } else if any_ao && !o.rig.spec().ambient.bounce {
+    } else if any_ao && !sky {
         (ambient_occlusion(surface, &o.rays, seen), Vec::new())
     } else {
         (Vec::new(), vec![0.0; surface.vertex_count()])
     };
-    if any_ao && o.rig.spec().ambient.bounce {
-        // The sky's bounce reads the AO at every hit point: all vertices.
-        let all = ambient_occlusion(surface, &o.rays, &[]);
-        ao = sky_with_bounce(surface, &o.rays, seen, &all);
+    if any_ao && sky {
+        // The sky's bounce reads the AO at every hit point: all vertices, traced once.
+        let all = sky_ao.get_or_insert_with(|| ambient_occlusion(surface, &o.rays, &[]));
+        ao = sky_with_bounce(surface, &o.rays, seen, all);
     }
     (ao, indirect)
 }

@@ -2,10 +2,12 @@
 //! ~100k-vertex bumpy sphere (and the 48k-vertex horse scan when /work/shared or
 //! fixtures hold it), and the preview at 1024 x 1024 pixels per panel on bundled meshes
 //! with effects from a profile (so the preview time excludes the calibration, reported on
-//! its own). Median of `--repeats` runs (default 3); the rayon thread count is printed.
+//! its own), and the preview of the 100k-vertex sphere with its profile at the default size
+//! under each rig. Median of `--repeats` runs (default 3); the rayon thread count is printed.
 //! Run: `cargo bench -p curvbake-bench --bench lighting_speed [-- --repeats N]`.
 
 use curvbake::lighting::calibrate::{self, CalibrateOptions};
+use curvbake::lighting::rig::Rig;
 use curvbake::lighting::source::MeshSource;
 use curvbake::mesh::shapes::geodesic_sphere;
 use curvbake::mesh::weld::Welded;
@@ -94,6 +96,11 @@ fn main() {
         out.hemisphere_rays,
         out.shadow_rays
     );
+    preview_100k(
+        &src,
+        &calibrate::profile_json(&out, &serde_json::json!({})),
+        repeats,
+    );
     let fixtures = curvbake_bench::workspace().join("fixtures/real-meshes");
     for horse in [
         Path::new("/work/shared/real-meshes/horse.obj").to_path_buf(),
@@ -159,4 +166,64 @@ fn main() {
             tm.render
         );
     }
+}
+
+/// The preview of the ~100k-vertex bumpy sphere (written as an OBJ) with its calibrated
+/// profile, at the default size and at 1024 pixels per panel, under each rig: whole
+/// `preview` call plus PNG encoding, median of `repeats`.
+fn preview_100k(src: &MeshSource, profile: &serde_json::Value, repeats: usize) {
+    let dir = std::env::temp_dir().join(format!("curvbake-bench-preview-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("bumpy.obj");
+    let m = &src.welded.mesh;
+    let mut obj = String::with_capacity(m.positions.len() * 40);
+    for p in &m.positions {
+        obj.push_str(&format!("v {} {} {}\n", p[0], p[1], p[2]));
+    }
+    for t in &m.triangles {
+        obj.push_str(&format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1));
+    }
+    std::fs::write(&path, obj).unwrap();
+    let doc = curvbake::load::load_input(&path, false).unwrap();
+    for (size, rig) in [
+        (preview::DEFAULT_SIZE, Rig::SunSky),
+        (preview::DEFAULT_SIZE, Rig::Overcast),
+        (preview::DEFAULT_SIZE, Rig::Studio),
+        (1024, Rig::SunSky),
+    ] {
+        let mut times = Vec::new();
+        let mut stages = None;
+        let cpu0 = cpu_seconds();
+        for _ in 0..repeats {
+            let mut d = doc.clone();
+            let po = PreviewOptions {
+                mesh: 0,
+                size,
+                azimuth: 30.0,
+                elevation: 20.0,
+                light: None,
+                effects: EffectsSource::Profile(profile.clone()),
+                rays: curvbake::lighting::RayOptions::default(),
+                weld_tolerance: 0.0,
+                rig,
+                views: 1,
+            };
+            let t = Instant::now();
+            let (fig, tm) = preview::preview(&mut d, &po).unwrap();
+            let png = fig.image.png().unwrap();
+            times.push(t.elapsed().as_secs_f64());
+            stages = Some((tm, png.len(), fig.image.width, fig.image.height));
+        }
+        let (tm, bytes, w, h) = stages.unwrap();
+        let cpu = (cpu_seconds() - cpu0) / repeats as f64;
+        println!(
+            "preview bumpy sphere {} vertices with a profile, rig {rig}, {size} px/panel ({w} x {h} image): median {:.2} s wall, {cpu:.2} s CPU (curvature {:.2}, trace {:.2}, render {:.2}, PNG {bytes} bytes)",
+            m.positions.len(),
+            median(times),
+            tm.curvature,
+            tm.trace,
+            tm.render
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }
