@@ -278,3 +278,246 @@ fn views_give_as_many_times_the_view_panels_each_the_figure_of_its_azimuth() {
     bad.views = 13;
     assert!(preview::preview(&mut doc, &bad).is_err());
 }
+
+/// One bundled real mesh calibrated (`--effects auto`, default rays and radii) and previewed
+/// (four views around it, 128 pixels per panel) under one rig.
+struct RigRow {
+    mesh: &'static str,
+    vertices: usize,
+    rig: Rig,
+    /// The effects written, with their parameters, and the ambient scale `k`.
+    effects: curvbake::shading::effects::Effects,
+    ambient_scale: Option<f64>,
+    /// The AO fit's weighted RMS and the best constant's (against the rig's ambient
+    /// reference: AO, or sky visibility plus its bounce).
+    ao_fit: (f64, f64),
+    /// The shading check: image RMS of the standard model and of the effects written.
+    check: (f64, f64),
+    /// The preview: image RMS (display values, lit pixels) of the standard and the
+    /// curvature-lit images against the rig's reference, and the lit pixels.
+    image: (f64, f64),
+    lit: usize,
+}
+
+/// The bundled real meshes of the rig table.
+const RIG_MESHES: [&str; 5] = ["spot", "cow", "fandisk", "suzanne", "teapot"];
+
+fn rig_row(mesh: &'static str, rig: Rig) -> RigRow {
+    use curvbake::lighting::calibrate::{self, CalibrateOptions};
+    let path = root(&format!("fixtures/real-meshes/{mesh}.obj"));
+    let doc = curvbake::load::load_input(&path, false).unwrap();
+    let co = CalibrateOptions {
+        rig,
+        ..CalibrateOptions::default()
+    };
+    let req = calibrate::requests(&doc.json, &[], calibrate::auto_effects(rig)).unwrap();
+    let out = calibrate::calibrate(&doc, &req, &co).unwrap();
+    assert_eq!(out.materials.len(), 1, "{mesh}: one material");
+    let m = &out.materials[0];
+    let a = m
+        .ambient
+        .expect("auto fits the ambient attenuation under every rig");
+    let c = m.check.expect("auto is always checked");
+    let mut d = doc.clone();
+    let po = PreviewOptions {
+        mesh: 0,
+        size: 128,
+        azimuth: 30.0,
+        elevation: 20.0,
+        light: None,
+        effects: EffectsSource::Profile(calibrate::profile_json(&out, &doc.json)),
+        rays: RayOptions::default(),
+        weld_tolerance: 0.0,
+        rig,
+        views: 4,
+    };
+    let fig = preview::preview(&mut d, &po).unwrap().0;
+    RigRow {
+        mesh,
+        vertices: m.vertices,
+        rig,
+        effects: m.effects,
+        ambient_scale: m.ambient_scale,
+        ao_fit: (a.rms, a.constant_rms),
+        check: (c.standard, c.rms(m.effects.set())),
+        image: (fig.rms_standard, fig.rms_modulated),
+        lit: fig.lit_pixels,
+    }
+}
+
+fn rig_rows() -> Vec<RigRow> {
+    let mut rows = Vec::new();
+    for mesh in RIG_MESHES {
+        for rig in Rig::ALL {
+            rows.push(rig_row(mesh, rig));
+        }
+    }
+    rows
+}
+
+/// What the rig table's targets say of `rows`, one line per target: (target, measured,
+/// met).
+fn rig_targets(rows: &[RigRow]) -> Vec<(String, String, bool)> {
+    use curvbake::shading::effects::Effect;
+    let ratio = |x: (f64, f64)| x.1 / x.0;
+    let fit = |r: &RigRow| r.ao_fit.0 / r.ao_fit.1;
+    let overcast: Vec<&RigRow> = rows.iter().filter(|r| r.rig == Rig::Overcast).collect();
+    let list = |f: &dyn Fn(&RigRow) -> String, of: &[&RigRow]| -> String {
+        of.iter()
+            .map(|r| format!("{} {}", r.mesh, f(r)))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let due: Vec<&RigRow> = overcast
+        .iter()
+        .copied()
+        .filter(|r| fit(r) <= 0.85)
+        .collect();
+    let strong: Vec<&RigRow> = overcast.iter().copied().filter(|r| fit(r) <= 0.8).collect();
+    let all: Vec<&RigRow> = rows.iter().collect();
+    vec![
+        (
+            "under `overcast`, ambient attenuation on wherever the AO fit is <= 0.85x".into(),
+            format!(
+                "fit <= 0.85x on {}; on: {}",
+                list(&|r| format!("{:.2}x", fit(r)), &due),
+                list(
+                    &|r| (if r.effects.set().contains(Effect::AmbientAttenuation) {
+                        "yes"
+                    } else {
+                        "no"
+                    })
+                    .into(),
+                    &due
+                )
+            ),
+            due.iter()
+                .all(|r| r.effects.set().contains(Effect::AmbientAttenuation)),
+        ),
+        (
+            "under `overcast`, the curvature-lit image closer to the reference on every mesh"
+                .into(),
+            list(&|r| format!("{:.2}x", ratio(r.image)), &overcast),
+            overcast.iter().all(|r| r.image.1 < r.image.0),
+        ),
+        (
+            "under `overcast`, <= 0.9x where the AO fit is <= 0.8x".into(),
+            list(&|r| format!("{:.2}x", ratio(r.image)), &strong),
+            strong.iter().all(|r| r.image.1 <= 0.9 * r.image.0),
+        ),
+        (
+            "under every rig, the check never writes an effect that makes its image worse".into(),
+            format!(
+                "largest check ratio {:.3}x",
+                all.iter().map(|r| ratio(r.check)).fold(0.0, f64::max)
+            ),
+            all.iter().all(|r| r.check.1 <= r.check.0),
+        ),
+    ]
+}
+
+/// Under `--rig overcast` the sky's light is the ambient term (sky times visibility, plus its
+/// bounce): `--effects auto` turns the ambient attenuation on wherever the AO fit is good, and
+/// the curvature-lit image is closer to the reference; under every rig the check never writes
+/// an effect that makes its image worse. The numbers are bench/results/rigs.md's.
+#[test]
+fn under_overcast_the_ambient_attenuation_is_on_and_closer_and_no_rig_makes_an_image_worse() {
+    let rows = rig_rows();
+    for (target, measured, met) in rig_targets(&rows) {
+        assert!(met, "{target}: {measured}");
+    }
+}
+
+/// Writes bench/results/rigs.md (or prints it without `CURVBAKE_RIGS_MD`):
+/// `CURVBAKE_RIGS_MD=bench/results/rigs.md cargo test --release --test preview -- --ignored rig_table`.
+#[test]
+#[ignore]
+fn rig_table() {
+    let t = std::time::Instant::now();
+    let rows = rig_rows();
+    let secs = t.elapsed().as_secs_f64();
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|m| m.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".into());
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let date = std::process::Command::new("date")
+        .args(["-u", "+%Y-%m-%d %H:%M UTC"])
+        .output()
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        .unwrap_or_default();
+    let mut md = String::new();
+    md += "# Lighting rigs: what `--effects auto` turns on, and the images against each rig's reference\n\n";
+    md += &format!(
+        "- Machine: {cpu} ({cores} logical cores, {} {})\n",
+        std::env::consts::OS,
+        std::env::consts::ARCH
+    );
+    md += &format!("- Date: {date} (all rows in {secs:.0} s)\n");
+    md += "- Command: `CURVBAKE_RIGS_MD=bench/results/rigs.md cargo test --release --test preview -- --ignored rig_table` (the test `under_overcast_the_ambient_attenuation_is_on_and_closer_and_no_rig_makes_an_image_worse` asserts the targets on the same rows)\n\n";
+    md += "Per bundled real mesh (`fixtures/real-meshes`) and rig: `curvbake calibrate MESH --rig RIG` \
+(`--effects auto`: both effects under a rig with a directional light, ambient attenuation alone \
+under `overcast`; 128 rays per vertex, AO distance 0.05, albedo 0.8, radii 0.005-0.04 x diagonal), \
+then `curvbake preview MESH --profile PROFILE --rig RIG --views 4 --size 128 --view 30,20` \
+(four views 90 degrees apart). AO fit: weighted RMS of `k * A_A(C)` against the rig's ambient \
+reference (AO; under `overcast` sky visibility plus its one bounce) over the best constant's. \
+Check: the shading check's image RMS (linear, the rig's lit pairs over the 32 light \
+directions) of the standard model and of the effects written. Image: the preview's RMS over lit \
+pixels of display values against the ray-traced reference of the rig, standard / curvature \
+lighting.\n\n";
+    md += "| mesh (welded vertices) | rig | turned on | AO fit / best constant | ratio | check RMS: standard / written | image RMS: standard / curvature lighting | ratio | lit pixels |\n";
+    md += "| --- | --- | --- | --- | ---: | --- | --- | ---: | ---: |\n";
+    for r in &rows {
+        let mut on = Vec::new();
+        if let Some(a) = r.effects.ambient_attenuation {
+            on.push(format!(
+                "A_A (λ {:.3}, γ {:.3}, k {:.3})",
+                a.lambda,
+                a.gamma,
+                r.ambient_scale.unwrap_or(1.0)
+            ));
+        }
+        if let Some(g) = r.effects.diffuse_gain {
+            on.push(format!(
+                "G_D (α {:.3}, μ {:.2}, σ {:.2})",
+                g.alpha, g.mu, g.sigma
+            ));
+        }
+        let on = if on.is_empty() {
+            "none".to_string()
+        } else {
+            on.join(" + ")
+        };
+        md += &format!(
+            "| {} ({}) | {} | {on} | {:.4} / {:.4} | {:.2}x | {:.4} / {:.4} | {:.4} / {:.4} | {:.2}x | {} |\n",
+            r.mesh,
+            r.vertices,
+            r.rig,
+            r.ao_fit.0,
+            r.ao_fit.1,
+            r.ao_fit.0 / r.ao_fit.1,
+            r.check.0,
+            r.check.1,
+            r.image.0,
+            r.image.1,
+            r.image.1 / r.image.0,
+            r.lit
+        );
+    }
+    md += "\n## Targets\n\n| target | measured | verdict |\n| --- | --- | --- |\n";
+    for (target, measured, met) in rig_targets(&rows) {
+        md += &format!(
+            "| {target} | {measured} | {} |\n",
+            if met { "met" } else { "**missed**" }
+        );
+    }
+    match std::env::var_os("CURVBAKE_RIGS_MD") {
+        Some(p) => std::fs::write(&p, &md).unwrap(),
+        None => print!("{md}"),
+    }
+}
