@@ -31,6 +31,10 @@ enum Command {
     Calibrate(cli::calibrate::CalibrateArgs),
     /// Render the paper's Figure 3 and a ray-traced reference to a PNG on the CPU.
     Preview(cli::preview::PreviewArgs),
+    /// Write a self-contained HTML page to tune the curvature lighting of a mesh by eye.
+    View(cli::view::ViewArgs),
+    /// Rasterise the curvature into the mesh's UV layout: an image in the glTF (and a PNG).
+    Texture(cli::texture::TextureArgs),
 }
 
 fn main() {
@@ -49,6 +53,8 @@ fn main() {
         Command::Shader(args) => cli::shader::run(args),
         Command::Calibrate(args) => cli::calibrate::run(args),
         Command::Preview(args) => cli::preview::run(args),
+        Command::View(args) => cli::view::run(args),
+        Command::Texture(args) => cli::texture::run(args),
     };
     if let Err(e) = result {
         eline!("curvbake: error: {e}");
