@@ -516,6 +516,20 @@ lighting.\n\n";
             if met { "met" } else { "**missed**" }
         );
     }
+    let worst = rows
+        .iter()
+        .max_by(|a, b| (a.image.1 / a.image.0).total_cmp(&(b.image.1 / b.image.0)))
+        .expect("rows");
+    md += &format!(
+        "\nNot a target, measured: the preview's curvature-lit image against the standard's over \
+all rows, at most {:.3}x ({} under `{}`). The preview counts a pixel as lit when some light \
+reaches it and none that faces it is shadowed (the model images have no shadows; the check \
+judges the model with the reference's shadowed direct light), so under `studio` a pixel in the \
+key's shadow but lit by the fill is not counted.\n",
+        worst.image.1 / worst.image.0,
+        worst.mesh,
+        worst.rig
+    );
     match std::env::var_os("CURVBAKE_RIGS_MD") {
         Some(p) => std::fs::write(&p, &md).unwrap(),
         None => print!("{md}"),

@@ -90,8 +90,14 @@ pub fn lines(c: &Caption) -> Vec<String> {
         None => "key light at the upper left of each view".into(),
     };
     let spec = o.rig.spec();
+    // A rig without directional lights has no key to place.
+    let head = if o.rig.has_lights() {
+        format!("{mesh} · {views} · {light}")
+    } else {
+        format!("{mesh} · {views}")
+    };
     let mut out = vec![
-        format!("{mesh} · {views} · {light}"),
+        head,
         format!(
             "rig {}: {} · reference ray-traced, {} rays per vertex, AO distance {} × diagonal, albedo {}",
             spec.name,

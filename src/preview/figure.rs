@@ -59,8 +59,9 @@ pub struct Placed {
 pub struct Figure {
     /// The whole figure.
     pub image: Image,
-    /// Pixels of the mesh that the light reaches directly (n . l > 0, not shadowed), over all
-    /// views; every mesh pixel under a rig without directional lights.
+    /// Pixels of the mesh that the lights reach directly (some light with n . l > 0, none of
+    /// those shadowed), over all views; every mesh pixel under a rig without directional
+    /// lights.
     pub lit_pixels: usize,
     /// RMS over lit pixels of display values in [0, 1] (sRGB, all channels), all views.
     pub rms_standard: f64,

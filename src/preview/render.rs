@@ -120,7 +120,9 @@ fn pixel(inp: &Inputs, cam: &Camera, x: usize, y: usize, size: usize) -> Px {
     let amb = m.base.map(|v| v * inp.rig.ambient());
     // The ambient term once (with the first light, or none), then each light's diffuse.
     let (mut std, mut modu) = ([0.0; 3], [0.0; 3]);
-    let (mut direct, mut visible) = (0.0, !inp.rig.has_lights());
+    // Lit: some light reaches the point and none that faces it is shadowed (the model has no
+    // shadows, so only there is its light the reference's).
+    let (mut direct, mut visible, mut shadowed) = (0.0, !inp.rig.has_lights(), false);
     let add = |acc: &mut [f64; 3], x: [f64; 3]| (0..3).for_each(|k| acc[k] += x[k]);
     // A rig without lights: the ambient term with a light of intensity 0.
     let dark = [([0.0, 1.0, 0.0], 0.0)];
@@ -143,14 +145,15 @@ fn pixel(inp: &Inputs, cam: &Camera, x: usize, y: usize, size: usize) -> Px {
             shade(c, n, l, a.map(|v| v * k), dif, [0.0; 3], &m.effects),
         );
         let ndl = crate::mesh::dot(n, l).max(0.0);
-        let lit = ndl > 0.0
-            && w > 0.0
-            && !s
-                .bvh
-                .occluded(s.bvh.local(org), l.map(|v| v as f32), 0.0, f32::INFINITY);
-        if lit {
-            visible = true;
-            direct += w * ndl;
+        if ndl > 0.0 && w > 0.0 {
+            if s.bvh
+                .occluded(s.bvh.local(org), l.map(|v| v as f32), 0.0, f32::INFINITY)
+            {
+                shadowed = true;
+            } else {
+                visible = true;
+                direct += w * ndl;
+            }
         }
     }
     let ao = if m.reference.contains(Effect::AmbientAttenuation) {
@@ -175,7 +178,7 @@ fn pixel(inp: &Inputs, cam: &Camera, x: usize, y: usize, size: usize) -> Px {
         .map_or(1.0, |a| m.k * ambient_attenuation(c, a.lambda, a.gamma));
     Px {
         hit: true,
-        lit: visible,
+        lit: visible && !shadowed,
         c,
         gd,
         aa,
@@ -222,8 +225,9 @@ pub struct View {
     /// Pixels per panel side.
     pub size: usize,
     px: Vec<Px>,
-    /// Pixels of the mesh the rig's light reaches directly (n . l > 0, not shadowed); every
-    /// mesh pixel under a rig without directional lights.
+    /// Pixels of the mesh the rig's lights reach directly: some light with n . l > 0, and none
+    /// of those shadowed (the model images have no shadows); every mesh pixel under a rig
+    /// without directional lights.
     pub lit_pixels: usize,
     /// Sum over lit pixels and channels of the squared display-value error of the standard
     /// image against the reference.
