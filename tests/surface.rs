@@ -378,10 +378,15 @@ fn lods_at_one_scale_agree() {
 }
 
 /// A noisy copy (0.1 mean edge along the normals) at the scale of 3 mean edges of the 4x
-/// LOD: Pearson >= 0.95 and p95 ratio 0.9-1.1 with the clean mesh, on every fixture mesh.
+/// LOD: Pearson >= 0.95 and p95 ratio 0.9-1.1 with the clean mesh, on spot, cow and the
+/// fandisk (fixtures) and on the horse scan where the shared meshes are present.
 #[test]
 fn noise_does_not_move_the_values() {
-    for name in ["spot.obj", "cow.obj", "fandisk.obj"] {
+    let mut names = vec!["spot.obj", "cow.obj", "fandisk.obj"];
+    if Path::new("/work/shared/real-meshes/horse.obj").exists() {
+        names.push("horse.obj");
+    }
+    for name in names {
         let mesh = real(name);
         let s = 3.0 * mean_edge(&decimate(&mesh, 4));
         let h = scale_curvature(&mesh, s);
@@ -513,5 +518,168 @@ fn auto_table() {
         let hn = auto(&noisy(&mesh, 0.1, 11));
         let (r, q) = (pearson(&h, &hn), p95_abs(&hn) / p95_abs(&h));
         println!("| {name} noise 0.1 mean edge, default | {r:.3} | {q:.3} |");
+    }
+}
+
+/// `--scale auto`'s choice on `mesh` and the values at it.
+fn auto_scale(mesh: &TriMesh) -> (f64, Vec<f64>) {
+    let topo = Topology::build(mesh).unwrap();
+    let c = curvbake::curvature::scale_auto::choose(&mesh.positions, &topo);
+    (c.length, scale_curvature(mesh, c.length))
+}
+
+/// One mesh's `--scale auto` rows: its chosen scale; the noisy copy's (0.1 mean edge, seed
+/// 11) scale ratio, Pearson and p95 ratio against the clean bake; each decimation's scale
+/// ratio, whether it resolves the original's scale (at least its floor, 2 of its mean edges),
+/// Pearson and p95 ratio at nearest points.
+struct AutoRows {
+    scale: f64,
+    edges: f64,
+    diagonal: f64,
+    noisy: (f64, f64, f64),
+    lods: Vec<(usize, f64, bool, f64, f64)>,
+}
+
+fn auto_rows(mesh: &TriMesh, factors: &[usize]) -> AutoRows {
+    let (s, h) = auto_scale(mesh);
+    let (sn, hn) = auto_scale(&noisy(mesh, 0.1, 11));
+    let lods = factors
+        .iter()
+        .map(|&f| {
+            let c = decimate(mesh, f);
+            let (sc, hc) = auto_scale(&c);
+            let floor = curvbake::curvature::scale_auto::FLOOR_EDGES * mean_edge(&c);
+            let (r, q) = compare(mesh, &h, &c, &hc);
+            (f, sc / s, s >= floor, r, q)
+        })
+        .collect();
+    AutoRows {
+        scale: s,
+        edges: s / mean_edge(mesh),
+        diagonal: s / mesh.bbox_diagonal(),
+        noisy: (sn / s, pearson(&h, &hn), p95_abs(&hn) / p95_abs(&h)),
+        lods,
+    }
+}
+
+/// `--scale auto` is a property of the surface: on the horse scan, its noisy copy (0.1 mean
+/// edge) chooses a scale within 1.25x with values at Pearson >= 0.95 and a p95 |H| ratio of
+/// 0.9-1.1, and its 4x decimation (which resolves the scale) chooses within 1.25x; on the
+/// fandisk (fixtures) the noisy copy meets the same bounds.
+#[test]
+fn auto_scale_is_a_surface_property() {
+    let mut cases = vec![("fandisk.obj", vec![])];
+    if Path::new("/work/shared/real-meshes/horse.obj").exists() {
+        cases.push(("horse.obj", vec![4]));
+    }
+    for (name, factors) in cases {
+        let a = auto_rows(&real(name), &factors);
+        let (ratio, r, q) = a.noisy;
+        assert!(
+            (0.8..=1.25).contains(&ratio) && r >= 0.95 && (0.9..=1.1).contains(&q),
+            "{name} noisy: scale ratio {ratio:.3}, Pearson {r:.3}, p95 ratio {q:.3}"
+        );
+        for (f, ratio, resolved, ..) in a.lods {
+            assert!(
+                resolved,
+                "{name} {f}x must resolve the scale for this bound"
+            );
+            assert!(
+                (0.8..=1.25).contains(&ratio),
+                "{name} {f}x: scale ratio {ratio:.3}"
+            );
+        }
+    }
+}
+
+/// The `--scale auto` table of bench/results/surface-invariance.md.
+#[test]
+#[ignore]
+fn auto_scale_table() {
+    println!("| mesh | scale (mean edges) | scale / diagonal | noisy 0.1: scale ratio | Pearson | p95 ratio | 4x: scale ratio | resolved | Pearson | p95 ratio | 16x: scale ratio | resolved | Pearson | p95 ratio |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for name in [
+        "horse.obj",
+        "beetle.obj",
+        "spot.obj",
+        "cow.obj",
+        "fandisk.obj",
+        "suzanne.obj",
+        "teapot.obj",
+    ] {
+        let a = auto_rows(&real(name), &[4, 16]);
+        let (nr, np, nq) = a.noisy;
+        print!(
+            "| {name} | {:.2} | {:.4} | {nr:.3} | {np:.3} | {nq:.3} |",
+            a.edges, a.diagonal
+        );
+        for (_, ratio, resolved, r, q) in a.lods {
+            print!(
+                " {ratio:.3} | {} | {r:.3} | {q:.3} |",
+                if resolved { "yes" } else { "no" }
+            );
+        }
+        println!("  (scale {:.6})", a.scale);
+    }
+}
+
+/// `--method cotan` warns when the positions are too noisy for it, naming the measured noise
+/// in mean edges: on f32 spheres 1e4 from the origin (quantisation noise 0.35 % of an edge)
+/// and on a sphere with normal noise of 0.2 % of an edge, where cotan is 20-70 % wrong (the
+/// warning asks for a predicted error of 10 % or more),
+/// and not on the same spheres in f64 or on the clean ellipsoid, where it is within 1 %.
+#[test]
+fn cotan_warns_on_noisy_positions() {
+    use curvbake::curvature::{flags, Estimator, Preset};
+    let cotan = flags::resolve(
+        Preset::Auto,
+        &flags::CurvatureFlags {
+            method: Some(Estimator::Cotan),
+            ..Default::default()
+        },
+        &curvbake::gltf::pack::Pack::Custom,
+    )
+    .unwrap();
+    let d = 1e4 / 3f64.sqrt();
+    let mut noisy = shapes::geodesic_sphere(60, 1.0);
+    shapes::add_normal_noise(&mut noisy, 0.002, 3);
+    let cases = [
+        (
+            shapes::offset_to_f32(&shapes::geodesic_sphere(30, 1.0), [d, d, d]),
+            true,
+        ),
+        (
+            shapes::offset_to_f32(&shapes::geodesic_sphere(60, 1.0), [d, d, d]),
+            true,
+        ),
+        (noisy, true),
+        (shapes::geodesic_sphere(60, 1.0), false),
+        (shapes::ellipsoid(5, [1.0, 0.7, 0.4]), false),
+    ];
+    for (k, (s, warns)) in cases.iter().enumerate() {
+        let out = curvbake::arrays::curvature(
+            std::borrow::Cow::Borrowed(&s.mesh.positions),
+            std::borrow::Cow::Borrowed(&s.mesh.triangles),
+            &cotan,
+        )
+        .unwrap();
+        let mean: Vec<f64> = out.mean.iter().map(|&h| h as f64).collect();
+        let err = shapes::relative_error(&mean, s);
+        let noted = out.warnings.iter().find(|w| w.contains("noisy for cotan"));
+        assert_eq!(
+            noted.is_some(),
+            *warns,
+            "case {k}: error {err:.3}, {:?}",
+            out.warnings
+        );
+        if let Some(w) = noted {
+            assert!(err >= 0.1, "case {k}: warned at error {err:.3}");
+            assert!(
+                w.contains("measured noise") && w.contains("% of the mean edge"),
+                "{w}"
+            );
+        } else {
+            assert!(err < 0.01, "case {k}: error {err:.3} without a warning");
+        }
     }
 }
