@@ -462,7 +462,7 @@ fn rig_table() {
     md += "- Command: `CURVBAKE_RIGS_MD=bench/results/rigs.md cargo test --release --test preview -- --ignored rig_table` (the test `under_overcast_the_ambient_attenuation_is_on_and_closer_and_no_rig_makes_an_image_worse` asserts the targets on the same rows)\n\n";
     md += "Per bundled real mesh (`fixtures/real-meshes`) and rig: `curvbake calibrate MESH --rig RIG` \
 (`--effects auto`: both effects under a rig with a directional light, ambient attenuation alone \
-under `overcast`; 128 rays per vertex, AO distance 0.05, albedo 0.8, radii 0.005-0.04 x diagonal), \
+under `overcast`; 128 rays per vertex, AO distance 0.05, albedo 0.8, radii 0.005-0.04 x diagonal, those the mesh resolves), \
 then `curvbake preview MESH --profile PROFILE --rig RIG --views 4 --size 128 --view 30,20` \
 (four views 90 degrees apart). AO fit: weighted RMS of `k * A_A(C)` against the rig's ambient \
 reference (AO; under `overcast` sky visibility plus its one bounce) over the best constant's. \
