@@ -652,7 +652,16 @@ fn a_profile_calibrated_on_lod0_applies_to_its_lod() {
         let flags = ["--profile", s(&prof)];
         let (lod, lod_input) = (&fam.variants[0].1, &fam.variants[0].2);
         let b0 = fam.bake(&input, "b0.glb", &flags);
-        let b1 = fam.bake(lod_input, "b1.glb", &flags);
+        let rep = fam.dir.join("b1.report.json");
+        let b1 = fam.bake(
+            lod_input,
+            "b1.glb",
+            &[flags[0], flags[1], "--report", s(&rep)],
+        );
+        let rep: Value = serde_json::from_slice(&std::fs::read(&rep).unwrap()).unwrap();
+        let note = rep["notes"]
+            .to_string()
+            .contains("calibrated curvature radius");
         for b in ["b0.glb", "b1.glb"] {
             let json = read_json_any(&fam.dir.join(b));
             let lit = &json["materials"][0]["extras"]["curvature_lighting"];
@@ -672,6 +681,8 @@ fn a_profile_calibrated_on_lod0_applies_to_its_lod() {
         let e = curvbake::mesh::shapes::mean_edge_length(&as_stored(lod)) / d[1];
         let resolved = r >= RESOLVED_EDGES * e;
         eprintln!("{name} 4x --profile: {l:?}, world-scale ratio {world:.5}, LOD edge/diagonal {e:.4}, resolved {resolved}");
+        // A LOD that does not resolve the radius is told so (a note in the report).
+        assert_eq!(note, !resolved, "{name}: {}", rep["notes"]);
         if resolved {
             assert!(
                 l.pearson >= 0.95 && (0.9..=1.1).contains(&l.ratio),

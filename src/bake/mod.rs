@@ -476,6 +476,36 @@ fn cotan_warning(
     )]
 }
 
+/// With calibrated lighting: a note when the mesh does not resolve the calibrated radius (fewer
+/// than [`RESOLVED_EDGES`](crate::lighting::calibrate::RESOLVED_EDGES) of its mean edges per
+/// radius, as a coarse LOD baked with LOD0's profile): its curvature is then set by its own
+/// sampling, not by the radius, and is smoother than a finer mesh's at that radius.
+fn calibrated_scale_note(
+    mesh: &TriMesh,
+    topo: &Topology,
+    opts: &BakeOptions,
+    group: usize,
+) -> Option<String> {
+    use crate::lighting::calibrate::RESOLVED_EDGES;
+    if opts.provenance != Provenance::Calibrated {
+        return None;
+    }
+    let curvature::Method::Scale(sc) = opts.curvature.method else {
+        return None;
+    };
+    let curvature::ScaleLength::Diagonal(r) = sc.length else {
+        return None;
+    };
+    let edges = r * mesh.bbox_diagonal() / topo.mean_edge_length(&mesh.positions);
+    (edges.is_finite() && edges < RESOLVED_EDGES).then(|| {
+        format!(
+            "group {group}: the calibrated curvature radius ({r} x diagonal) is {edges:.2} mean edges of this mesh, \
+             fewer than the {RESOLVED_EDGES} that resolve it: its curvature follows the mesh's sampling and is smoother \
+             than a finer mesh's at that radius (for a coarse LOD: bake it --from a finer LOD baked with the profile)"
+        )
+    })
+}
+
 /// The welded mesh in estimate units (`scale`, from [`space::estimate_scale`]), renumbered
 /// spatially when its numbering has no locality (much faster estimates on large meshes;
 /// surface-ordered meshes are left as they are, mesh/order.rs says what renumbering can
@@ -488,7 +518,8 @@ pub(crate) fn prepare_welded(welded: &mut Welded, scale: f64) -> bool {
 
 /// The estimate of a prepared welded mesh as the bake writes it: options checked, one
 /// topology for the estimate and the cotan check, mean values finite and within f32's range.
-/// Returns the curvature, auto's choice and the cotan warning (if any); sets `t.estimate`.
+/// Returns the curvature, auto's choice and the notes (the cotan warning, a calibrated radius the
+/// mesh does not resolve); sets `t.estimate`.
 pub(crate) fn estimate_welded(
     mesh: &TriMesh,
     opts: &BakeOptions,
@@ -507,7 +538,8 @@ pub(crate) fn estimate_welded(
         auto,
     } = curvature::estimate(mesh, &opts.curvature, inputs).context("estimating curvature")?;
     t.estimate = clock.elapsed().as_secs_f64();
-    let warnings = cotan_warning(mesh, &topo, opts, group);
+    let mut warnings = cotan_warning(mesh, &topo, opts, group);
+    warnings.extend(calibrated_scale_note(mesh, &topo, opts, group));
     check_finite(&curv.mean, "mean curvature")?;
     fits_f32(&curv.mean, "mean curvature", &mesh.positions, opts)?;
     Ok((curv, auto, warnings))
