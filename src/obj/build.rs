@@ -165,7 +165,8 @@ impl<'a> Builder<'a> {
         }
         self.vertex_index.clear();
         prims.retain(|(_, p)| !p.triangles.is_empty());
-        if let Some(sm) = self.smoothing {
+        let missing = prims.iter().any(|(_, p)| p.normals.is_empty());
+        if let (Some(sm), true) = (self.smoothing, missing) {
             let positions = &self.parsed.positions;
             let ids = self
                 .position_ids
@@ -458,21 +459,19 @@ struct PositionIds {
 }
 
 impl PositionIds {
+    /// One pass in file order: a position's class is the first position with its bits.
     fn new(positions: &[f32]) -> Self {
-        use rayon::slice::ParallelSliceMut;
-        let key = |i: u32| {
-            let i = 3 * i as usize;
-            [0, 1, 2].map(|k| positions[i + k].to_bits())
-        };
         let n = positions.len() / 3;
-        let mut order: Vec<u32> = (0..n as u32).collect();
-        order.par_sort_unstable_by_key(|&i| (key(i), i));
-        let mut class = vec![0u32; n];
-        for run in order.chunk_by(|&a, &b| key(a) == key(b)) {
-            for &i in run {
-                class[i as usize] = run[0];
-            }
-        }
+        let mut first: foldhash::HashMap<[u32; 3], u32> = foldhash::HashMap::default();
+        first.reserve(n);
+        let class = positions
+            .chunks_exact(3)
+            .zip(0u32..)
+            .map(|(p, i)| {
+                let key = [p[0].to_bits(), p[1].to_bits(), p[2].to_bits()];
+                *first.entry(key).or_insert(i)
+            })
+            .collect();
         PositionIds {
             class,
             local: vec![u32::MAX; n],
@@ -531,8 +530,16 @@ impl PrimitiveData {
         // The new vertex of each (old vertex, normal bits): the first inline, others in a map.
         let mut first: Vec<([u32; 3], u32)> = vec![([0; 3], u32::MAX); self.positions.len()];
         let mut more: foldhash::HashMap<(u32, [u32; 3]), u32> = Default::default();
-        let (mut pos, mut uv, mut col, mut nrm, mut src) =
-            (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        // Most vertices keep one normal: room for one new vertex each.
+        let n = self.positions.len();
+        let cap = |on: bool| if on { n } else { 0 };
+        let (mut pos, mut uv, mut col, mut nrm, mut src) = (
+            Vec::with_capacity(n),
+            Vec::with_capacity(cap(!self.texcoords.is_empty())),
+            Vec::with_capacity(cap(!self.colors.is_empty())),
+            Vec::with_capacity(n),
+            Vec::with_capacity(n),
+        );
         for (c, v) in self.triangles.iter_mut().flatten().enumerate() {
             let n = corner[c];
             let bits = n.map(f32::to_bits);

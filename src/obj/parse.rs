@@ -194,8 +194,27 @@ fn is_ws(b: u8) -> bool {
     b == b' ' || (b'\t'..=b'\r').contains(&b)
 }
 
-fn words(line: &[u8]) -> impl Iterator<Item = &[u8]> {
-    line.split(|&b| is_ws(b)).filter(|w| !w.is_empty())
+/// The words of a line (runs of bytes between white space).
+fn words(line: &[u8]) -> Words<'_> {
+    Words { rest: line }
+}
+
+/// Iterator of [`words`]: one pass over the bytes, no per-byte closure.
+struct Words<'a> {
+    rest: &'a [u8],
+}
+
+impl<'a> Iterator for Words<'a> {
+    type Item = &'a [u8];
+
+    fn next(&mut self) -> Option<&'a [u8]> {
+        let s = self.rest;
+        let start = s.iter().position(|&b| !is_ws(b))?;
+        let len = s[start..].iter().position(|&b| is_ws(b));
+        let end = len.map_or(s.len(), |l| start + l);
+        self.rest = &s[end..];
+        Some(&s[start..end])
+    }
 }
 
 fn parse_part(bytes: &[u8]) -> Part {
@@ -227,7 +246,7 @@ fn parse_part(bytes: &[u8]) -> Part {
         }
         pos = end + 1;
         let result = if line.is_ascii() {
-            r.statement(line, line_str(line), first_line)
+            r.statement(line, None, first_line)
         } else {
             // Lossy UTF-8, with Unicode white space made ASCII so the byte tokenizer splits
             // where tobj did; names are taken from the lossy text itself.
@@ -236,7 +255,7 @@ fn parse_part(bytes: &[u8]) -> Part {
                 .chars()
                 .map(|c| if c.is_whitespace() { ' ' } else { c })
                 .collect();
-            r.statement(spaced.as_bytes(), &text, first_line)
+            r.statement(spaced.as_bytes(), Some(&text), first_line)
         };
         if let Err(e) = result {
             r.out.error = Some((first_line, e));
@@ -251,8 +270,106 @@ fn line_str(line: &[u8]) -> &str {
     std::str::from_utf8(line).unwrap_or_default()
 }
 
+/// A number as `str::parse::<f32>` reads it (same grammar, same bits).
 fn parse_f32(w: &[u8]) -> Option<f32> {
-    line_str(w).parse().ok()
+    decimal_f32(w).or_else(|| line_str(w).parse().ok())
+}
+
+/// Powers of ten exact in f64.
+const POW10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+/// The common plain decimals (`[+-]digits[.digits][e[+-]digits]`, at most 19 significant
+/// digits, magnitude in 1e-30..1e30) correctly rounded to f32, or None (then `str::parse`
+/// decides). m * 10^e with m < 2^53 and |e| <= 22 is one correctly rounded f64 operation on
+/// exact operands; rounding that f64 to f32 again is the correct f32 unless it lies exactly
+/// halfway between two f32 (any other f32 midpoint between it and the true value would be a
+/// nearer f64), and that case is left to `str::parse`.
+fn decimal_f32(w: &[u8]) -> Option<f32> {
+    let (neg, s) = match w.first()? {
+        b'-' => (true, &w[1..]),
+        b'+' => (false, &w[1..]),
+        _ => (false, w),
+    };
+    let (mut m, mut significant, mut exp10) = (0u64, 0u32, 0i32);
+    let mut digit = |d: u8, m: &mut u64| -> Option<()> {
+        if *m != 0 || d != b'0' {
+            significant += 1;
+            if significant > 19 {
+                return None;
+            }
+            *m = *m * 10 + u64::from(d - b'0');
+        }
+        Some(())
+    };
+    let mut i = 0;
+    while i < s.len() && s[i].is_ascii_digit() {
+        digit(s[i], &mut m)?;
+        i += 1;
+    }
+    if i == 0 {
+        return None;
+    }
+    if s.get(i) == Some(&b'.') {
+        i += 1;
+        let start = i;
+        while i < s.len() && s[i].is_ascii_digit() {
+            digit(s[i], &mut m)?;
+            exp10 -= 1;
+            i += 1;
+        }
+        if i == start {
+            return None;
+        }
+    }
+    if matches!(s.get(i), Some(b'e' | b'E')) {
+        i += 1;
+        let eneg = match s.get(i) {
+            Some(b'-') => {
+                i += 1;
+                true
+            }
+            Some(b'+') => {
+                i += 1;
+                false
+            }
+            _ => false,
+        };
+        let start = i;
+        let mut e = 0i32;
+        while i < s.len() && s[i].is_ascii_digit() && i - start < 4 {
+            e = e * 10 + i32::from(s[i] - b'0');
+            i += 1;
+        }
+        if i == start {
+            return None;
+        }
+        exp10 += if eneg { -e } else { e };
+    }
+    if i != s.len() {
+        return None;
+    }
+    let sign = if neg { -1.0f32 } else { 1.0 };
+    if m == 0 {
+        return Some(sign * 0.0);
+    }
+    if m >= 1 << 53 || exp10.unsigned_abs() > 22 {
+        return None;
+    }
+    let p = POW10[exp10.unsigned_abs() as usize];
+    let v = if exp10 < 0 {
+        m as f64 / p
+    } else {
+        m as f64 * p
+    };
+    // f64 keeps 29 bits more than f32: exactly halfway is 1 followed by 28 zeros.
+    let halfway = v.to_bits() & ((1 << 29) - 1) == 1 << 28;
+    if halfway || !(1e-30..=1e30).contains(&v) {
+        return None;
+    }
+    Some(sign * v as f32)
 }
 
 /// tobj's `isize::from_str` of an index.
@@ -262,12 +379,17 @@ fn parse_index(w: &[u8]) -> Option<i64> {
         Some(b'+') => (false, &w[1..]),
         _ => (false, w),
     };
-    if digits.is_empty() || digits.len() > 18 || !digits.iter().all(u8::is_ascii_digit) {
+    if digits.is_empty() || digits.len() > 18 {
         return line_str(w).parse::<isize>().ok().map(|x| x as i64);
     }
-    let x = digits
-        .iter()
-        .fold(0i64, |acc, &d| acc * 10 + i64::from(d - b'0'));
+    let mut x = 0i64;
+    for &d in digits {
+        let v = d.wrapping_sub(b'0');
+        if v > 9 {
+            return line_str(w).parse::<isize>().ok().map(|x| x as i64);
+        }
+        x = x * 10 + i64::from(v);
+    }
     Some(if neg { -x } else { x })
 }
 
@@ -311,8 +433,15 @@ impl Part {
         });
     }
 
-    /// Reads one logical line: `line` as bytes to tokenize, `text` for names.
-    fn statement(&mut self, line: &[u8], text: &str, line_no: usize) -> Result<(), LineError> {
+    /// Reads one logical line: `line` as bytes to tokenize, `text` for names (None: `line`
+    /// is ASCII and is the text).
+    fn statement(
+        &mut self,
+        line: &[u8],
+        text: Option<&str>,
+        line_no: usize,
+    ) -> Result<(), LineError> {
+        let text = || text.unwrap_or_else(|| line_str(line));
         let mut w = words(line);
         match w.next() {
             None | Some(b"#") => {}
@@ -322,11 +451,11 @@ impl Part {
             Some(b"f") => self.face(w, false)?,
             Some(b"l") => self.face(w, true)?,
             Some(b"o") | Some(b"g") => {
-                self.event(EventKind::Name(name_after_first_char(text)), line_no)
+                self.event(EventKind::Name(name_after_first_char(text())), line_no)
             }
-            Some(b"mtllib") => self.event(EventKind::Mtllib(after_first_space(text)), line_no),
+            Some(b"mtllib") => self.event(EventKind::Mtllib(after_first_space(text())), line_no),
             Some(b"usemtl") => {
-                let name = after_first_space(text);
+                let name = after_first_space(text());
                 if name.is_empty() {
                     return Err(LineError::Material);
                 }
@@ -380,7 +509,9 @@ impl Part {
         Ok(())
     }
 
-    fn face<'a>(&mut self, w: impl Iterator<Item = &'a [u8]>, line: bool) -> Result<(), LineError> {
+    /// `f` or `l` (`line`) with the rest of its line in `w`: corners `v`, `v/vt`, `v//vn`,
+    /// `v/vt/vn`, read byte by byte (the hot loop of a scan).
+    fn face(&mut self, w: Words<'_>, line: bool) -> Result<(), LineError> {
         let counts = self.counts();
         let mut face = Face {
             arity: 0,
@@ -392,24 +523,42 @@ impl Part {
         if self.faces_before_s.is_some() {
             face.group = self.group;
         }
-        for corner in w {
+        let s = w.rest;
+        let mut i = 0;
+        loop {
+            while i < s.len() && is_ws(s[i]) {
+                i += 1;
+            }
+            if i == s.len() {
+                break;
+            }
             let mut idx = [MISSING; 3];
             let mut named = [false; 3];
-            for (slot, part) in corner.split(|&b| b == b'/').enumerate() {
-                if part.is_empty() {
-                    continue;
+            let mut slot = 0;
+            loop {
+                let start = i;
+                while i < s.len() && s[i] != b'/' && !is_ws(s[i]) {
+                    i += 1;
                 }
-                if slot >= 3 {
-                    return Err(LineError::Face);
+                if i > start {
+                    if slot >= 3 {
+                        return Err(LineError::Face);
+                    }
+                    named[slot] = true;
+                    let x = parse_index(&s[start..i]).ok_or(LineError::Face)?;
+                    if x < 0 {
+                        let at = self.out.corners.len();
+                        self.relative
+                            .push((at, slot as u8, counts[slot] as i64 + x));
+                    } else {
+                        idx[slot] = encode(x - 1);
+                    }
                 }
-                named[slot] = true;
-                let x = parse_index(part).ok_or(LineError::Face)?;
-                if x < 0 {
-                    let at = self.out.corners.len();
-                    self.relative
-                        .push((at, slot as u8, counts[slot] as i64 + x));
+                if i < s.len() && s[i] == b'/' {
+                    slot += 1;
+                    i += 1;
                 } else {
-                    idx[slot] = encode(x - 1);
+                    break;
                 }
             }
             face.uv &= named[1];
@@ -508,4 +657,106 @@ fn merge(parts: Vec<Part>, bytes: &[u8]) -> Parsed {
 pub(super) fn text_of_line(bytes: &[u8], line: usize) -> Cow<'_, str> {
     let raw = bytes.split(|&b| b == b'\n').nth(line.saturating_sub(1));
     String::from_utf8_lossy(raw.unwrap_or_default())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `parse_f32` must give `str::parse`'s bits (or its refusal) for every word.
+    fn same_as_std(w: &str) {
+        let ours = parse_f32(w.as_bytes()).map(f32::to_bits);
+        let std = w.parse::<f32>().ok().map(f32::to_bits);
+        assert_eq!(ours, std, "{w:?}");
+    }
+
+    #[test]
+    fn numbers_read_as_str_parse_reads_them() {
+        for w in [
+            "0",
+            "-0",
+            "+0",
+            "0.0",
+            "-0.000",
+            "1",
+            "-1",
+            "+1.5",
+            "1.",
+            ".5",
+            "-.5",
+            "1e5",
+            "1E5",
+            "1e+5",
+            "1e-5",
+            "1.5e-07",
+            "1e",
+            "1e+",
+            "e5",
+            "-",
+            "+",
+            ".",
+            "1..2",
+            "1.2.3",
+            "1,5",
+            "0x10",
+            "inf",
+            "-inf",
+            "NaN",
+            "infinity",
+            "1e39",
+            "-1e39",
+            "1e-46",
+            "1e-40",
+            "3.4028235e38",
+            "3.4028236e38",
+            "1.17549435e-38",
+            "00000000000000000000001.5",
+            "0.000000000000000000000000000123",
+            "12345678901234567890",
+            "1234567890123456789",
+            "9007199254740993",
+            "0.1",
+            "0.2",
+            "0.3",
+            "16777217",
+            "16777216.5",
+            "33554435",
+            "1.00000005960464477539062500001",
+            "1.000000059604644775390625",
+            "0.011507454",
+            "0.00013157532",
+            "-0.00202200",
+            "1e0000",
+            "1e00022",
+            "2e-22",
+        ] {
+            same_as_std(w);
+        }
+    }
+
+    #[test]
+    fn random_f32_words_read_as_str_parse_reads_them() {
+        let mut s = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            s
+        };
+        for _ in 0..200_000 {
+            let r = next();
+            let x = f32::from_bits(r as u32);
+            if !x.is_finite() {
+                continue;
+            }
+            same_as_std(&format!("{x}"));
+            same_as_std(&format!("{x:e}"));
+            let digits = (r >> 40) as usize % 12;
+            same_as_std(&format!("{x:.digits$}"));
+            // Decimals near halfway between two f32: the f32 midpoint, printed in full.
+            let mid = (f64::from(x) + f64::from(f32::from_bits(r as u32 + 1))) / 2.0;
+            same_as_std(&format!("{mid:.20e}"));
+            same_as_std(&format!("{}", (r >> 11) % 100_000_000_000));
+        }
+    }
 }
