@@ -236,17 +236,27 @@ impl<'a> Builder<'a> {
 
     /// Appends a 4-byte aligned bufferView holding `data` (as [`append`] lays it out); returns
     /// its index.
-    fn push_view(&mut self, data: &[u8], target: u64) -> usize {
-        let offset = append::append_aligned(&mut self.bin, data);
+    fn push_view<T, const W: usize>(
+        &mut self,
+        values: &[T],
+        le_bytes: impl Fn(&T) -> [u8; W],
+        target: u64,
+    ) -> usize {
+        let offset = append::append_aligned(&mut self.bin, &[]);
+        let len = values.len() * W;
+        self.bin.resize(offset + len, 0);
+        for (out, v) in self.bin[offset..].chunks_exact_mut(W).zip(values) {
+            out.copy_from_slice(&le_bytes(v));
+        }
         self.buffer_views
-            .push(append::view_json(offset, data.len(), target));
+            .push(append::view_json(offset, len, target));
         self.buffer_views.len() - 1
     }
 
     /// Appends a float accessor over `values` (VEC2/VEC3); POSITION gets min/max.
     fn push_float_accessor<const N: usize>(&mut self, values: &[[f32; N]], min_max: bool) -> usize {
         let flat = values.as_flattened();
-        let view = self.push_view(&append::f32_bytes(flat), ARRAY_BUFFER);
+        let view = self.push_view(flat, |x| x.to_le_bytes(), ARRAY_BUFFER);
         let mut acc = json!({
             "bufferView": view,
             "componentType": FLOAT,
@@ -279,16 +289,14 @@ impl<'a> Builder<'a> {
             attributes.insert("COLOR_0".into(), json!(color));
         }
         // u16 indices when they fit, as exporters do; u32 otherwise.
-        let flat = prim.triangles.iter().flatten();
-        let (bytes, component): (Vec<u8>, u32) = if prim.positions.len() <= u16::MAX as usize {
-            (
-                flat.flat_map(|&i| (i as u16).to_le_bytes()).collect(),
-                UNSIGNED_SHORT,
-            )
+        let flat = prim.triangles.as_flattened();
+        let (view, component) = if prim.positions.len() <= u16::MAX as usize {
+            let view = self.push_view(flat, |&i| (i as u16).to_le_bytes(), ELEMENT_ARRAY_BUFFER);
+            (view, UNSIGNED_SHORT)
         } else {
-            (flat.flat_map(|&i| i.to_le_bytes()).collect(), UNSIGNED_INT)
+            let view = self.push_view(flat, |i| i.to_le_bytes(), ELEMENT_ARRAY_BUFFER);
+            (view, UNSIGNED_INT)
         };
-        let view = self.push_view(&bytes, ELEMENT_ARRAY_BUFFER);
         self.accessors.push(json!({
             "bufferView": view,
             "componentType": component,
@@ -354,6 +362,26 @@ impl<'a> Builder<'a> {
                 continue;
             }
             stats.polygons += 1;
+            let layout = (mat, has_uv, has_normal);
+            if arity == 3 {
+                let key = |&[v, t, n]: &[u32; 3]| {
+                    let t = if has_uv { t } else { MISSING };
+                    let n = if has_normal { n } else { MISSING };
+                    [v, t, n]
+                };
+                let keys = [&corners[0], &corners[1], &corners[2]].map(key);
+                let slot = Self::primitive_slot(prims, layout);
+                if !self.add_triangle(&mut prims[slot].1, slot, keys, face.group) {
+                    stats.polygons_degenerate += 1;
+                    if stats.notes.len() < MAX_NOTES {
+                        stats.notes.push(format!(
+                            "object '{object}' face {}: triangle repeats a vertex: dropped",
+                            *face_number
+                        ));
+                    }
+                }
+                continue;
+            }
             corner_pos.clear();
             corner_key.clear();
             for &[v, t, n] in corners {
@@ -395,14 +423,7 @@ impl<'a> Builder<'a> {
                 a != b && b != c && a != c
             });
             // Vertices only for corners that a kept triangle uses, so no vertex is left unused.
-            let layout = (mat, has_uv, has_normal);
-            let slot = match prims.iter().rposition(|(l, _)| *l == layout) {
-                Some(s) => s,
-                None => {
-                    prims.push((layout, PrimitiveData::default()));
-                    prims.len() - 1
-                }
-            };
+            let slot = Self::primitive_slot(prims, layout);
             let prim = &mut prims[slot].1;
             let before = prim.triangles.len();
             for t in &local {
@@ -426,6 +447,48 @@ impl<'a> Builder<'a> {
                 note(stats, "triangle repeats a vertex: dropped".to_owned());
             }
         }
+    }
+
+    /// The index in `prims` of the primitive with `layout`, created (last) on first use.
+    fn primitive_slot(prims: &mut Vec<(Layout, PrimitiveData)>, layout: Layout) -> usize {
+        match prims.iter().rposition(|(l, _)| *l == layout) {
+            Some(s) => s,
+            None => {
+                prims.push((layout, PrimitiveData::default()));
+                prims.len() - 1
+            }
+        }
+    }
+
+    /// Adds one triangle face (index triplets `keys`, smoothing group `group`) to primitive
+    /// `slot`, creating its vertices in corner order; what [`Self::add_faces`] does for a face
+    /// of three corners. Returns false (nothing added) when two corners are one triplet.
+    fn add_triangle(
+        &mut self,
+        prim: &mut PrimitiveData,
+        slot: usize,
+        keys: [[u32; 3]; 3],
+        group: u32,
+    ) -> bool {
+        let [a, b, c] = keys;
+        if a == b || b == c || a == c {
+            return false;
+        }
+        let p = self.parsed;
+        let tri = keys.map(|key| match self.vertex_index.get(slot as u32, key) {
+            Some(v) => v,
+            None => {
+                let at = 3 * key[0] as usize;
+                let xyz = &p.positions[at..at + 3];
+                let position = [xyz[0], xyz[1], xyz[2]].map(f64::from);
+                let v = prim.push_vertex(key, position, p, self.colors);
+                self.vertex_index.insert(slot as u32, key, v);
+                v
+            }
+        });
+        prim.triangles.push(tri);
+        prim.groups.push(group);
+        true
     }
 }
 

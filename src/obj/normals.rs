@@ -128,10 +128,19 @@ fn corner_normals_counted(
         around: &around,
         smoothing,
     };
-    let solved: Vec<(Vec<[f32; 3]>, usize)> =
-        cuts.par_windows(2).map(|w| ctx.solve(w[0]..w[1])).collect();
-    let comparisons = solved.iter().map(|s| s.1).sum();
-    let slot_normal: Vec<[f32; 3]> = solved.into_iter().flat_map(|s| s.0).collect();
+    // Each block writes its own run of slots (every slot is written).
+    let mut slot_normal = vec![[0.0f32; 3]; start[id_count]];
+    let mut runs = Vec::with_capacity(cuts.len());
+    let mut rest = &mut slot_normal[..];
+    for w in cuts.windows(2) {
+        let (run, tail) = rest.split_at_mut(start[w[1]] - start[w[0]]);
+        runs.push((w[0]..w[1], run));
+        rest = tail;
+    }
+    let comparisons = runs
+        .into_par_iter()
+        .map(|(ids, run)| ctx.solve(ids, run))
+        .sum();
     let out = slot_of
         .par_iter()
         .map(|&s| slot_normal[s as usize])
@@ -153,24 +162,13 @@ struct Around<'a> {
 }
 
 impl Around<'_> {
-    /// The corner normal of every slot of the ids in `ids`, in slot order, and the number of
-    /// class pairs compared.
-    fn solve(&self, ids: std::ops::Range<usize>) -> (Vec<[f32; 3]>, usize) {
-        let (normals, units, groups, smoothing) =
-            (self.normals, self.units, self.groups, self.smoothing);
-        // A triangle's class at a position: triangles of one class get the same corner normal.
-        // Groups: the group (0 = flat: the triangle alone); crease: the exact unit normal (a
-        // zero-area triangle alone). `None` = a class of its own.
-        let class_key = |t: usize| -> Option<[u64; 3]> {
-            match smoothing {
-                Smoothing::Groups => (groups[t] != 0).then(|| [groups[t] as u64, 0, 0]),
-                Smoothing::Crease { .. } => units[t].map(|u| u.map(|x| (x + 0.0).to_bits())),
-            }
-        };
+    /// Writes the corner normal of every slot of the ids in `ids` into `out` (their slots, in
+    /// order); returns the number of class pairs compared.
+    fn solve(&self, ids: std::ops::Range<usize>, out: &mut [[f32; 3]]) -> usize {
         let base = self.start[ids.start];
-        let mut out = vec![[0.0f32, 0.0, 1.0]; self.start[ids.end] - base];
-        let mut items: Vec<(Option<[u64; 3]>, u32, u32)> = Vec::new();
+        let mut items: Vec<Item> = Vec::new();
         let mut classes: Vec<Class> = Vec::new();
+        let mut masks: Vec<u64> = Vec::new();
         let mut comparisons = 0;
         for id in ids {
             let (s0, s1) = (self.start[id], self.start[id + 1]);
@@ -179,70 +177,189 @@ impl Around<'_> {
                 self.around[s0..s1]
                     .iter()
                     .zip(s0 as u32..)
-                    .map(|(&o, slot)| (class_key(o as usize), o, slot)),
+                    .map(|(&o, slot)| (self.class_key(o as usize), o, slot)),
             );
             // Triangles are distinct per id, so the slot never decides the order.
             items.sort_unstable();
-            // Classes: (sum of normals, representative unit, first item, end item).
-            classes.clear();
-            let mut i = 0;
-            while i < items.len() {
-                let mut j = i + 1;
-                if items[i].0.is_some() {
-                    while j < items.len() && items[j].0 == items[i].0 {
-                        j += 1;
-                    }
-                }
-                let mut sum = [0.0; 3];
-                for it in &items[i..j] {
-                    let n = normals[it.1 as usize];
-                    for k in 0..3 {
-                        sum[k] += n[k];
-                    }
-                }
-                classes.push((sum, units[items[i].1 as usize], i, j));
-                i = j;
-            }
+            self.classes(&items, &mut classes);
             let d = classes.len();
-            let stride = d.div_ceil(MAX_CLASSES).max(1);
-            for c in 0..d {
-                let (own, u, lo, hi) = classes[c];
-                let mut sum = own;
-                if let (Smoothing::Crease { cos_angle }, Some(x), true) =
-                    (smoothing, u, items[lo].0.is_some())
-                {
-                    // Summed in class order (not own class first), so classes that are smooth
-                    // with the same set get bit-identical normals (seam twins, one-region fans).
-                    sum = [0.0; 3];
-                    if c % stride != 0 {
-                        sum = own;
-                    }
-                    comparisons += d.div_ceil(stride);
-                    for (j, &(sj, uj, lj, _)) in classes.iter().enumerate().step_by(stride) {
-                        let w = if j == c { 1.0 } else { stride as f64 };
-                        let smooth = j == c
-                            || items[lj].0.is_some() && {
-                                let y = uj.expect("a keyed crease class has a unit normal");
-                                x[0] * y[0] + x[1] * y[1] + x[2] * y[2] >= cos_angle
-                            };
-                        if smooth {
-                            for k in 0..3 {
-                                sum[k] += sj[k] * w;
-                            }
+            comparisons += match self.smoothing {
+                Smoothing::Crease { cos_angle } if d <= 64 => {
+                    self.crease_by_masks(&items, &classes, cos_angle, &mut masks, out, base)
+                }
+                _ => self.sampled(&items, &classes, out, base),
+            };
+        }
+        comparisons
+    }
+
+    /// A triangle's class at a position: triangles of one class get the same corner normal.
+    /// Groups: the group (0 = flat: the triangle alone); crease: the exact unit normal (a
+    /// zero-area triangle alone). `None` = a class of its own.
+    fn class_key(&self, t: usize) -> Option<[u64; 3]> {
+        match self.smoothing {
+            Smoothing::Groups => (self.groups[t] != 0).then(|| [self.groups[t] as u64, 0, 0]),
+            Smoothing::Crease { .. } => self.units[t].map(|u| u.map(|x| (x + 0.0).to_bits())),
+        }
+    }
+
+    /// The classes of a position's sorted items: runs of one key (a `None` item alone), each
+    /// with the sum of its triangles' normals in item order.
+    fn classes(&self, items: &[Item], classes: &mut Vec<Class>) {
+        classes.clear();
+        let mut i = 0;
+        while i < items.len() {
+            let mut j = i + 1;
+            if items[i].0.is_some() {
+                while j < items.len() && items[j].0 == items[i].0 {
+                    j += 1;
+                }
+            }
+            let mut sum = [0.0; 3];
+            for it in &items[i..j] {
+                let n = self.normals[it.1 as usize];
+                for k in 0..3 {
+                    sum[k] += n[k];
+                }
+            }
+            classes.push((sum, self.units[items[i].1 as usize], i, j));
+            i = j;
+        }
+    }
+
+    /// Writes each item's normal: its class's sum (crease: the sum over the classes smooth
+    /// with it, in class order), normalised; a zero sum takes the triangle's own unit normal,
+    /// else +Z. Above `MAX_CLASSES` classes a crease class compares against an even sample
+    /// of them, weighted by the stride. Returns the class pairs compared.
+    fn sampled(
+        &self,
+        items: &[Item],
+        classes: &[Class],
+        out: &mut [[f32; 3]],
+        base: usize,
+    ) -> usize {
+        let d = classes.len();
+        let stride = d.div_ceil(MAX_CLASSES).max(1);
+        let mut comparisons = 0;
+        for c in 0..d {
+            let (own, u, lo, hi) = classes[c];
+            let mut sum = own;
+            if let (Smoothing::Crease { cos_angle }, Some(x), true) =
+                (self.smoothing, u, items[lo].0.is_some())
+            {
+                // Summed in class order (not own class first), so classes that are smooth
+                // with the same set get bit-identical normals (seam twins, one-region fans).
+                sum = [0.0; 3];
+                if c % stride != 0 {
+                    sum = own;
+                }
+                comparisons += d.div_ceil(stride);
+                for (j, &(sj, uj, lj, _)) in classes.iter().enumerate().step_by(stride) {
+                    let w = if j == c { 1.0 } else { stride as f64 };
+                    let smooth = j == c
+                        || items[lj].0.is_some() && {
+                            let y = uj.expect("a keyed crease class has a unit normal");
+                            dot(x, y) >= cos_angle
+                        };
+                    if smooth {
+                        for k in 0..3 {
+                            sum[k] += sj[k] * w;
                         }
                     }
                 }
-                for it in &items[lo..hi] {
-                    let n = unit(sum)
-                        .or(units[it.1 as usize])
-                        .unwrap_or([0.0, 0.0, 1.0]);
-                    out[it.2 as usize - base] = n.map(|x| x as f32);
+            }
+            self.write(items, lo..hi, sum, out, base);
+        }
+        comparisons
+    }
+
+    /// [`Self::sampled`] for a crease angle and at most 64 classes, with the same result:
+    /// the smooth pairs as one bit mask per class (each pair's dot product once: it is
+    /// symmetric), and one sum and normalisation per distinct mask (on a smooth surface every
+    /// class of a position has the same mask).
+    fn crease_by_masks(
+        &self,
+        items: &[Item],
+        classes: &[Class],
+        cos_angle: f64,
+        masks: &mut Vec<u64>,
+        out: &mut [[f32; 3]],
+        base: usize,
+    ) -> usize {
+        let d = classes.len();
+        let keyed = |c: usize| items[classes[c].2].0.is_some();
+        masks.clear();
+        masks.resize(d, 0);
+        let mut comparisons = 0;
+        for c in 0..d {
+            if !keyed(c) {
+                continue;
+            }
+            comparisons += d;
+            masks[c] |= 1 << c;
+            let x = classes[c]
+                .1
+                .expect("a keyed crease class has a unit normal");
+            for j in c + 1..d {
+                if keyed(j) {
+                    let y = classes[j]
+                        .1
+                        .expect("a keyed crease class has a unit normal");
+                    if dot(x, y) >= cos_angle {
+                        masks[c] |= 1 << j;
+                        masks[j] |= 1 << c;
+                    }
                 }
             }
         }
-        (out, comparisons)
+        let mut last: Option<(u64, [f64; 3])> = None;
+        for c in 0..d {
+            let (own, _, lo, hi) = classes[c];
+            let sum = if !keyed(c) {
+                own
+            } else if let Some((_, sum)) = last.filter(|l| l.0 == masks[c]) {
+                sum
+            } else {
+                let mut sum = [0.0; 3];
+                for (j, class) in classes.iter().enumerate() {
+                    if masks[c] >> j & 1 == 1 {
+                        for k in 0..3 {
+                            sum[k] += class.0[k];
+                        }
+                    }
+                }
+                last = Some((masks[c], sum));
+                sum
+            };
+            self.write(items, lo..hi, sum, out, base);
+        }
+        comparisons
+    }
+
+    /// Writes `sum` normalised (or the triangle's unit normal, or +Z) to the slots of
+    /// `items[range]`.
+    fn write(
+        &self,
+        items: &[Item],
+        range: std::ops::Range<usize>,
+        sum: [f64; 3],
+        out: &mut [[f32; 3]],
+        base: usize,
+    ) {
+        let n = unit(sum);
+        for it in &items[range] {
+            let n = n.or(self.units[it.1 as usize]).unwrap_or([0.0, 0.0, 1.0]);
+            out[it.2 as usize - base] = n.map(|x| x as f32);
+        }
     }
 }
+
+fn dot(x: [f64; 3], y: [f64; 3]) -> f64 {
+    x[0] * y[0] + x[1] * y[1] + x[2] * y[2]
+}
+
+/// A triangle at a position: (class key, triangle, slot).
+type Item = (Option<[u64; 3]>, u32, u32);
 
 /// Triangles of one class around a position: (sum of their normals, representative unit
 /// normal, first item, end item) in the position's sorted item list.

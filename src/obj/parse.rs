@@ -50,7 +50,7 @@ impl std::fmt::Display for LineError {
 }
 
 /// One `f` or `l` statement.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub(super) struct Face {
     /// Corners (consecutive in [`Parsed::corners`]).
     pub arity: u32,
@@ -588,25 +588,34 @@ fn read_floats<'a>(
 /// Concatenates the ranges in file order: offsets for counts, lines and faces; relative indices
 /// resolved; the group in force carried into each range. Stops after the first range with an
 /// error (nothing after it was read).
-fn merge(parts: Vec<Part>, bytes: &[u8]) -> Parsed {
+fn merge(mut parts: Vec<Part>, bytes: &[u8]) -> Parsed {
     let stop = parts
         .iter()
         .position(|r| r.out.error.is_some())
         .map_or(parts.len(), |i| i + 1);
-    let sum = |f: fn(&Parsed) -> usize| parts[..stop].iter().map(|r| f(&r.out)).sum::<usize>();
+    parts.truncate(stop);
+    // Each range's counts, first corner and first face in the whole file, and its faces.
+    let mut offsets = Vec::with_capacity(parts.len());
+    let (mut counts, mut corner0, mut face0) = ([0usize; 4], 0, 0);
+    for r in &parts {
+        offsets.push((counts, corner0, face0, r.out.faces.len()));
+        for (c, n) in counts.iter_mut().zip(r.out.counts()) {
+            *c += n;
+        }
+        corner0 += r.out.corners.len();
+        face0 += r.out.faces.len();
+    }
     let mut all = Parsed {
-        positions: Vec::with_capacity(sum(|p| p.positions.len())),
-        colors: Vec::with_capacity(sum(|p| p.colors.len())),
-        texcoords: Vec::with_capacity(sum(|p| p.texcoords.len())),
-        normals: Vec::with_capacity(sum(|p| p.normals.len())),
-        corners: Vec::with_capacity(sum(|p| p.corners.len())),
-        faces: Vec::with_capacity(sum(|p| p.faces.len())),
+        positions: concat(&mut parts, |p| &mut p.positions),
+        colors: concat(&mut parts, |p| &mut p.colors),
+        texcoords: concat(&mut parts, |p| &mut p.texcoords),
+        normals: concat(&mut parts, |p| &mut p.normals),
+        corners: concat(&mut parts, |p| &mut p.corners),
+        faces: concat(&mut parts, |p| &mut p.faces),
         ..Parsed::default()
     };
     let (mut lines, mut group) = (0usize, 0u32);
-    for r in parts.into_iter().take(stop) {
-        let counts = all.counts();
-        let (corner0, face0) = (all.corners.len(), all.faces.len());
+    for (r, (counts, corner0, face0, faces)) in parts.into_iter().zip(offsets) {
         let Part {
             out,
             relative,
@@ -614,17 +623,10 @@ fn merge(parts: Vec<Part>, bytes: &[u8]) -> Parsed {
             lines: range_lines,
             ..
         } = r;
-        all.positions.extend_from_slice(&out.positions);
-        all.colors.extend_from_slice(&out.colors);
-        all.texcoords.extend_from_slice(&out.texcoords);
-        all.normals.extend_from_slice(&out.normals);
-        all.corners.extend_from_slice(&out.corners);
-        all.faces.extend_from_slice(&out.faces);
-        drop(out.corners);
         for (c, slot, local) in relative {
             all.corners[corner0 + c][slot as usize] = encode(counts[slot as usize] as i64 + local);
         }
-        let carried = faces_before_s.unwrap_or(out.faces.len());
+        let carried = faces_before_s.unwrap_or(faces);
         for f in &mut all.faces[face0..face0 + carried] {
             f.group = group;
         }
@@ -650,6 +652,29 @@ fn merge(parts: Vec<Part>, bytes: &[u8]) -> Parsed {
     // tobj's line count at the end: the newlines read, plus an unterminated last line.
     let newlines = memchr::memchr_iter(b'\n', bytes).count();
     all.last_line = newlines + usize::from(!bytes.ends_with(b"\n") || newlines == 0);
+    all
+}
+
+/// One array of every range's [`Parsed`], concatenated in range order (each range copied on
+/// its own task; the ranges' arrays are freed).
+fn concat<T: Copy + Default + Send + Sync>(
+    parts: &mut [Part],
+    field: impl Fn(&mut Parsed) -> &mut Vec<T>,
+) -> Vec<T> {
+    let pieces: Vec<Vec<T>> = parts
+        .iter_mut()
+        .map(|p| std::mem::take(field(&mut p.out)))
+        .collect();
+    let mut all = vec![T::default(); pieces.iter().map(Vec::len).sum()];
+    let mut jobs = Vec::with_capacity(pieces.len());
+    let mut rest = &mut all[..];
+    for piece in &pieces {
+        let (run, tail) = rest.split_at_mut(piece.len());
+        jobs.push((run, &piece[..]));
+        rest = tail;
+    }
+    jobs.into_par_iter()
+        .for_each(|(run, piece)| run.copy_from_slice(piece));
     all
 }
 
