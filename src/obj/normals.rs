@@ -323,8 +323,8 @@ impl Around<'_> {
                 let mut sum = [0.0; 3];
                 for (j, class) in classes.iter().enumerate() {
                     if masks[c] >> j & 1 == 1 {
-                        for k in 0..3 {
-                            sum[k] += class.0[k];
+                        for (s, x) in sum.iter_mut().zip(class.0) {
+                            *s += x;
                         }
                     }
                 }

@@ -12,8 +12,8 @@ seconds of the library call over the runs and its error in the core's metric on 
 With --files, LIST is a text file of mesh paths (.obj or .glb, one per line): the files curvbake
 bakes in the same run. One loop, in this one process, reads each file (OBJ with
 `igl.read_triangle_mesh`, GLB with numpy from its BIN chunk) and runs `principal_curvature` on
-it; the JSON gives the loop's median wall seconds over the runs, the read part of it, the
-files, vertices and bytes.
+it; the JSON gives the loop's median wall seconds over the runs, the read part of it, its CPU
+seconds (all threads of this process), the files, vertices and bytes.
 """
 
 from __future__ import annotations
@@ -46,9 +46,9 @@ def read_mesh(igl, path: Path) -> tuple[np.ndarray, np.ndarray]:
 def run_files(igl, paths: list[Path], repeats: int) -> dict:
     """The read + estimate loop over `paths`, `repeats` times: medians of the whole loop and of
     its reads."""
-    totals, reads, vertices = [], [], 0
+    totals, reads, cpus, vertices = [], [], [], 0
     for _ in range(max(1, repeats)):
-        start, read, vertices = time.perf_counter(), 0.0, 0
+        start, cpu, read, vertices = time.perf_counter(), time.process_time(), 0.0, 0
         for path in paths:
             r0 = time.perf_counter()
             V, F = read_mesh(igl, path)
@@ -58,9 +58,11 @@ def run_files(igl, paths: list[Path], repeats: int) -> dict:
                 raise SystemExit(f"{path}: libigl returned non-finite curvature")
             vertices += len(V)
         totals.append(time.perf_counter() - start)
+        cpus.append(time.process_time() - cpu)
         reads.append(read)
     return {"seconds": statistics.median(totals), "read_seconds": statistics.median(reads),
-            "files": len(paths), "vertices": vertices, "bytes": sum(p.stat().st_size for p in paths)}
+            "cpu_seconds": statistics.median(cpus), "files": len(paths), "vertices": vertices,
+            "bytes": sum(p.stat().st_size for p in paths)}
 
 
 def main() -> int:

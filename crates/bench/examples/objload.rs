@@ -1,6 +1,7 @@
 //! OBJ import speed of one build, in-process: `curvbake::load::load_input` (read, parse,
-//! normals, the glTF document) on each file, `--repeats` times; prints min and median seconds
-//! and MB/s per file, and a digest of the document so two builds can be checked for equal
+//! normals, the glTF document) on each file, `--repeats` times; prints min and median wall
+//! seconds and MB/s per file, the mean CPU seconds per import (user + system, all threads:
+//! what a shared machine's load does not inflate), and a digest of the document so two builds can be checked for equal
 //! output.
 //!
 //!     cargo run --release -p curvbake-bench --example objload -- [--repeats N] FILE.obj...
@@ -16,7 +17,7 @@
 
 use curvbake::Result;
 use curvbake_bench::cases::{self, Surface};
-use curvbake_bench::library::mesh_obj;
+use curvbake_bench::library::{cpu_seconds, mesh_obj};
 use curvbake_bench::speed::mesh_glb;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -77,22 +78,25 @@ fn main() -> Result<()> {
         let bytes = std::fs::metadata(&file)?.len() as f64;
         let mut times = Vec::new();
         let mut digest = 0u64;
+        let mut cpu = 0.0;
         for _ in 0..repeats.max(1) {
-            let t = Instant::now();
+            let (t, c) = (Instant::now(), cpu_seconds(false));
             let doc = curvbake::load::load_input(&file, false)?;
             times.push(t.elapsed().as_secs_f64());
+            cpu += cpu_seconds(false) - c;
             digest = fnv(&doc.buffers[0]) ^ fnv(doc.json.to_string().as_bytes());
         }
+        let cpu = cpu / times.len() as f64;
         times.sort_by(f64::total_cmp);
         let (min, med) = (times[0], times[times.len() / 2]);
+        let mb = bytes / 1e6;
         println!(
-            "{}: {:.1} MB, min {:.4} s ({:.0} MB/s), median {:.4} s ({:.0} MB/s), digest {digest:016x}",
+            "{}: {mb:.1} MB, wall min {min:.4} s ({:.0} MB/s), median {med:.4} s ({:.0} MB/s), \
+             CPU {cpu:.4} s per import ({:.0} MB per CPU second), digest {digest:016x}",
             file.display(),
-            bytes / 1e6,
-            min,
-            bytes / 1e6 / min,
-            med,
-            bytes / 1e6 / med
+            mb / min,
+            mb / med,
+            mb / cpu,
         );
     }
     Ok(())

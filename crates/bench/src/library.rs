@@ -11,6 +11,11 @@
 //! OBJ import: `load::load_input` in-process (read + parse + the glTF document), as MB/s of the
 //! file, and the whole `curvbake bake` process; libigl's `read_triangle_mesh` and its read +
 //! `principal_curvature` on the same file.
+//!
+//! Beside each wall time, the CPU seconds (user + system, all threads) of the same work: on a
+//! shared machine other processes stretch wall times by their load, CPU seconds much less, so
+//! the CPU ratio against libigl is the steadier one (on an idle machine curvbake's wall time is
+//! lower than its CPU time by up to the core count, libigl's loop runs on one core).
 
 use super::cases::{self, Surface};
 use super::speed::{mesh_glb, SpeedConfig};
@@ -46,6 +51,8 @@ pub struct BatchRecord {
     pub files_per_s: f64,
     /// Median process seconds per vertex, microseconds.
     pub us_per_vertex: f64,
+    /// CPU seconds of the batch process (user + system, all threads): median over the runs.
+    pub cpu_s: f64,
     /// The same meshes merged into one file, one process: median seconds.
     pub merged_s: f64,
     /// (batch median - merged median) / files, milliseconds.
@@ -55,6 +62,10 @@ pub struct BatchRecord {
     pub libigl_read_s: Option<f64>,
     /// libigl loop over the batch median.
     pub speedup_vs_libigl: Option<f64>,
+    /// CPU seconds of libigl's loop (the Python process's, over the loop).
+    pub libigl_cpu_s: Option<f64>,
+    /// libigl's loop CPU over the batch's CPU.
+    pub cpu_speedup_vs_libigl: Option<f64>,
 }
 
 /// The import of one OBJ scan.
@@ -68,14 +79,21 @@ pub struct ObjImportRecord {
     pub import_s: f64,
     pub import_min_s: f64,
     pub import_mb_per_s: f64,
+    /// CPU seconds per import (user + system, all threads; mean over the runs).
+    pub import_cpu_s: f64,
     /// Whole `curvbake bake FILE -o OUT --preset fast` process: median seconds.
     pub process_s: f64,
+    /// The same process's CPU seconds: median.
+    pub process_cpu_s: f64,
     pub libigl_read_s: Option<f64>,
     pub libigl_read_mb_per_s: Option<f64>,
     /// libigl read + `principal_curvature(r=2)`: median seconds.
     pub libigl_total_s: Option<f64>,
     /// libigl read + estimate over the whole curvbake process.
     pub speedup_vs_libigl: Option<f64>,
+    /// libigl read + estimate CPU seconds, and their ratio to the curvbake process's.
+    pub libigl_cpu_s: Option<f64>,
+    pub cpu_speedup_vs_libigl: Option<f64>,
 }
 
 /// The batch's meshes: `n` files, sizes log-spaced over 5k-20k vertices, the regular
@@ -144,11 +162,28 @@ fn put(path: &Path, bytes: &[u8]) -> Result<()> {
     std::fs::write(path, bytes).with_context(|| format!("cannot write {}", path.display()))
 }
 
-/// Spawns `curvbake bake ARGS -q` `repeats` times: (min, median, max) wall seconds.
-fn time_bake(exe: &Path, args: &[&std::ffi::OsStr], repeats: u32) -> Result<[f64; 3]> {
-    let mut times = Vec::new();
+/// CPU seconds (user + system) of this process (`children`: false) or of its waited-for
+/// children (true), from Linux `/proc/self/stat` (0 elsewhere).
+pub fn cpu_seconds(children: bool) -> f64 {
+    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    // The fields after the command name (which may hold spaces) start at field 3: utime,
+    // stime, cutime, cstime are fields 14-17, in clock ticks of 1/100 s.
+    let rest = stat.rsplit_once(')').map_or("", |r| r.1);
+    let ticks: f64 = rest
+        .split_whitespace()
+        .skip(if children { 13 } else { 11 })
+        .take(2)
+        .filter_map(|t| t.parse::<f64>().ok())
+        .sum();
+    ticks / 100.0
+}
+
+/// Spawns `curvbake bake ARGS -q` `repeats` times: (min, median, max) wall seconds and the
+/// median CPU seconds of the process.
+fn time_bake(exe: &Path, args: &[&std::ffi::OsStr], repeats: u32) -> Result<([f64; 3], f64)> {
+    let (mut times, mut cpus) = (Vec::new(), Vec::new());
     for _ in 0..repeats.max(1) {
-        let t = Instant::now();
+        let (t, c) = (Instant::now(), cpu_seconds(true));
         let o = Command::new(exe)
             .arg("bake")
             .args(args)
@@ -156,24 +191,34 @@ fn time_bake(exe: &Path, args: &[&std::ffi::OsStr], repeats: u32) -> Result<[f64
             .output()
             .with_context(|| format!("cannot run {}", exe.display()))?;
         times.push(t.elapsed().as_secs_f64());
+        cpus.push(cpu_seconds(true) - c);
         if !o.status.success() {
             bail!("bake failed: {}", String::from_utf8_lossy(&o.stderr).trim());
         }
     }
     let min = times.iter().copied().fold(f64::INFINITY, f64::min);
     let max = times.iter().copied().fold(0.0, f64::max);
-    Ok([min, median(&times), max])
+    Ok(([min, median(&times), max], median(&cpus)))
 }
 
-/// libigl's loop over `files` (`speed_peer.py --files`): (seconds, read seconds), or `None`
-/// with a note when there is no Python or it failed.
+/// What the libigl peer measured over a list of files (medians over its runs).
+#[derive(Debug, Clone, Copy)]
+struct Peer {
+    seconds: f64,
+    read_seconds: f64,
+    /// None when the peer script does not report it.
+    cpu_seconds: Option<f64>,
+}
+
+/// libigl's loop over `files` (`speed_peer.py --files`), or `None` with a note when there is
+/// no Python or it failed.
 fn libigl_files(
     config: &SpeedConfig,
     files: &[PathBuf],
     repeats: u32,
     label: &str,
     notes: &mut Vec<String>,
-) -> Result<Option<(f64, f64)>> {
+) -> Result<Option<Peer>> {
     let Some(python) = &config.python else {
         return Ok(None);
     };
@@ -198,7 +243,11 @@ fn libigl_files(
     }
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).context("libigl peer output")?;
     match (v["seconds"].as_f64(), v["read_seconds"].as_f64()) {
-        (Some(s), Some(r)) => Ok(Some((s, r))),
+        (Some(seconds), Some(read_seconds)) => Ok(Some(Peer {
+            seconds,
+            read_seconds,
+            cpu_seconds: v["cpu_seconds"].as_f64(),
+        })),
         _ => bail!("libigl peer printed no seconds/read_seconds: {v}"),
     }
 }
@@ -243,11 +292,11 @@ pub fn batch_rows(
             let mut args: Vec<&std::ffi::OsStr> =
                 vec![dir.as_os_str(), "--out-dir".as_ref(), out_dir.as_os_str()];
             args.extend(flags.iter().map(std::ffi::OsStr::new));
-            let process_s = time_bake(&config.curvbake, &args, reps)?;
+            let (process_s, cpu_s) = time_bake(&config.curvbake, &args, reps)?;
             let mut args: Vec<&std::ffi::OsStr> =
                 vec![merged_in.as_os_str(), "-o".as_ref(), merged_out.as_os_str()];
             args.extend(flags.iter().map(std::ffi::OsStr::new));
-            let merged_s = time_bake(&config.curvbake, &args, reps)?[1];
+            let merged_s = time_bake(&config.curvbake, &args, reps)?.0[1];
             let n = meshes.len() as f64;
             let r = BatchRecord {
                 format: format.into(),
@@ -258,11 +307,14 @@ pub fn batch_rows(
                 process_s,
                 files_per_s: n / process_s[1],
                 us_per_vertex: process_s[1] / vertices as f64 * 1e6,
+                cpu_s,
                 merged_s,
                 per_file_overhead_ms: (process_s[1] - merged_s) / n * 1e3,
-                libigl_s: peer.map(|p| p.0),
-                libigl_read_s: peer.map(|p| p.1),
-                speedup_vs_libigl: peer.map(|p| p.0 / process_s[1]),
+                libigl_s: peer.map(|p| p.seconds),
+                libigl_read_s: peer.map(|p| p.read_seconds),
+                speedup_vs_libigl: peer.map(|p| p.seconds / process_s[1]),
+                libigl_cpu_s: peer.and_then(|p| p.cpu_seconds),
+                cpu_speedup_vs_libigl: peer.and_then(|p| p.cpu_seconds).map(|c| c / cpu_s),
             };
             progress(&format!(
                 "speed: batch {} x {format} {preset}: {:.3} s ({:.0} files/s)",
@@ -304,13 +356,15 @@ pub fn obj_rows(
             .with_context(|| format!("cannot read {}", path.display()))?
             .len();
         let mut times = Vec::new();
-        let mut vertices = 0;
+        let (mut vertices, mut cpu) = (0, 0.0);
         for _ in 0..config.repeats.max(1) {
-            let t = Instant::now();
+            let (t, c) = (Instant::now(), cpu_seconds(false));
             let doc = curvbake::load::load_input(path, false)?;
             times.push(t.elapsed().as_secs_f64());
+            cpu += cpu_seconds(false) - c;
             vertices = position_count(&doc);
         }
+        let import_cpu_s = cpu / times.len() as f64;
         let import_s = median(&times);
         let out = config.work.join("scan-out.glb");
         let args: Vec<&std::ffi::OsStr> = vec![
@@ -320,7 +374,9 @@ pub fn obj_rows(
             "--preset".as_ref(),
             "fast".as_ref(),
         ];
-        let process_s = time_bake(&config.curvbake, &args, config.repeats.clamp(1, 3))?[1];
+        let (walls, process_cpu_s) =
+            time_bake(&config.curvbake, &args, config.repeats.clamp(1, 3))?;
+        let process_s = walls[1];
         let _ = std::fs::remove_file(&out);
         let name = path
             .file_name()
@@ -340,11 +396,15 @@ pub fn obj_rows(
             import_s,
             import_min_s: times.iter().copied().fold(f64::INFINITY, f64::min),
             import_mb_per_s: mb / import_s,
+            import_cpu_s,
             process_s,
-            libigl_read_s: peer.map(|p| p.1),
-            libigl_read_mb_per_s: peer.map(|p| mb / p.1),
-            libigl_total_s: peer.map(|p| p.0),
-            speedup_vs_libigl: peer.map(|p| p.0 / process_s),
+            process_cpu_s,
+            libigl_read_s: peer.map(|p| p.read_seconds),
+            libigl_read_mb_per_s: peer.map(|p| mb / p.read_seconds),
+            libigl_total_s: peer.map(|p| p.seconds),
+            speedup_vs_libigl: peer.map(|p| p.seconds / process_s),
+            libigl_cpu_s: peer.and_then(|p| p.cpu_seconds),
+            cpu_speedup_vs_libigl: peer.and_then(|p| p.cpu_seconds).map(|c| c / process_cpu_s),
         };
         progress(&format!(
             "speed: OBJ import {} ({:.1} MB): {:.3} s ({:.0} MB/s)",
@@ -380,12 +440,12 @@ pub fn markdown(batch: &[BatchRecord], obj: &[ObjImportRecord]) -> String {
     let mut s = String::new();
     if !batch.is_empty() {
         s += "\n## Many small files: one `curvbake bake DIR --out-dir OUT` process\n\n";
-        s += "| format | preset | files | vertices | process min / median / max | files/s | µs/vertex | same meshes merged in one file | per-file overhead | libigl read + r2 loop (of which read) | speed-up |\n";
-        s += "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n";
+        s += "| format | preset | files | vertices | process min / median / max | files/s | µs/vertex | same meshes merged in one file | per-file overhead | libigl read + r2 loop (of which read) | speed-up | CPU s: curvbake / libigl | CPU speed-up |\n";
+        s += "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n";
         for r in batch {
             let _ = writeln!(
                 s,
-                "| {} | {} | {} | {} | {:.3} / {:.3} / {:.3} s | {:.0} | {:.2} | {:.3} s | {:.2} ms | {} | {} |",
+                "| {} | {} | {} | {} | {:.3} / {:.3} / {:.3} s | {:.0} | {:.2} | {:.3} s | {:.2} ms | {} | {} | {:.2} / {} | {} |",
                 r.format,
                 r.preset,
                 r.files,
@@ -402,43 +462,57 @@ pub fn markdown(batch: &[BatchRecord], obj: &[ObjImportRecord]) -> String {
                     _ => "not run".into(),
                 },
                 r.speedup_vs_libigl.map_or("–".into(), |v| format!("{v:.1}x")),
+                r.cpu_s,
+                r.libigl_cpu_s.map_or("–".into(), |v| format!("{v:.2}")),
+                r.cpu_speedup_vs_libigl
+                    .map_or("–".into(), |v| format!("{v:.1}x")),
             );
         }
         s += "\nFiles: the regular analytic surfaces in turn, 5k-20k vertices (log-spaced sizes). \
               Per-file overhead: (batch - merged) / files. libigl: one Python process reads each \
               file (OBJ: `read_triangle_mesh`; GLB: numpy) and runs `principal_curvature(r=2)`, \
               timed from the first read to the last estimate (interpreter start not counted), \
-              one run; speed-up: libigl loop over the batch's median process time.\n";
+              one run; speed-up: libigl loop over the batch's median process time. CPU: user + system \
+              seconds of the batch process (median) and of libigl's loop; CPU speed-up: their ratio.\n";
     }
     if !obj.is_empty() {
         s += "\n## OBJ import\n\n";
-        s += "| file | MB | vertices | import median (min) | MB/s | whole `bake --preset fast` | libigl read (MB/s) | libigl read + r2 | speed-up |\n";
-        s += "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n";
+        s += "| file | MB | vertices | import median (min) | MB/s | import CPU (MB per CPU s) | whole `bake --preset fast` (CPU) | libigl read (MB/s) | libigl read + r2 (CPU) | speed-up | CPU speed-up |\n";
+        s += "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n";
         for r in obj {
             let _ = writeln!(
                 s,
-                "| {} | {:.1} | {} | {:.3} s ({:.3} s) | {:.0} | {:.3} s | {} | {} | {} |",
+                "| {} | {:.1} | {} | {:.3} s ({:.3} s) | {:.0} | {:.3} s ({:.0}) | {:.3} s ({:.2} s) | {} | {} | {} | {} |",
                 r.file,
                 r.bytes as f64 / 1e6,
                 r.vertices,
                 r.import_s,
                 r.import_min_s,
                 r.import_mb_per_s,
+                r.import_cpu_s,
+                r.bytes as f64 / 1e6 / r.import_cpu_s,
                 r.process_s,
+                r.process_cpu_s,
                 match (r.libigl_read_s, r.libigl_read_mb_per_s) {
                     (Some(t), Some(m)) => format!("{t:.3} s ({m:.0})"),
                     _ => "not run".into(),
                 },
-                r.libigl_total_s
-                    .map_or("not run".into(), |t| format!("{t:.3} s")),
+                match (r.libigl_total_s, r.libigl_cpu_s) {
+                    (Some(t), Some(c)) => format!("{t:.3} s ({c:.2} s)"),
+                    (Some(t), None) => format!("{t:.3} s"),
+                    _ => "not run".into(),
+                },
                 r.speedup_vs_libigl
+                    .map_or("–".into(), |v| format!("{v:.1}x")),
+                r.cpu_speedup_vs_libigl
                     .map_or("–".into(), |v| format!("{v:.1}x")),
             );
         }
         s += "\nImport: `curvbake::load::load_input` in-process (read, parse, normals, the glTF \
               document), median of the runs; MB/s of the file. `scan-sphere.obj`: a generated \
               noisy geodesic sphere with `vn` normals (noise 0.05 mean edge lengths). Speed-up: \
-              libigl read + estimate over the whole curvbake process.\n";
+              libigl read + estimate over the whole curvbake process; CPU speed-up: the same in \
+              CPU seconds (user + system). Import CPU: mean per import, all threads.\n";
     }
     s
 }
