@@ -728,22 +728,41 @@ fn listing(dir: &Path) -> BTreeMap<String, Vec<u8>> {
 /// Runs one command with the deadline; (exit code or None for a signal/timeout, stderr,
 /// elapsed, timed out).
 fn run_case(dir: &Path, args: &[String]) -> (Option<i32>, String, Duration, bool) {
+    let r = run_capturing(dir, args);
+    (r.code, r.stderr, r.took, r.timed_out)
+}
+
+/// What one run of the binary did.
+struct Ran {
+    /// The exit code, None for a signal or a timeout.
+    code: Option<i32>,
+    stdout: Vec<u8>,
+    stderr: String,
+    took: Duration,
+    timed_out: bool,
+}
+
+/// Runs one command in `dir` with the deadline, capturing stdout and stderr.
+fn run_capturing(dir: &Path, args: &[String]) -> Ran {
     let start = Instant::now();
     let mut child = Command::new(bin())
         .args(args)
         .current_dir(dir)
         .env("RAYON_NUM_THREADS", "1")
         .stdin(Stdio::null())
-        .stdout(Stdio::null())
+        .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let mut err_pipe = child.stderr.take().unwrap();
-    let reader = std::thread::spawn(move || {
-        let mut v = Vec::new();
-        let _ = std::io::Read::read_to_end(&mut err_pipe, &mut v);
-        v
-    });
+    let drain = |mut pipe: Box<dyn std::io::Read + Send>| {
+        std::thread::spawn(move || {
+            let mut v = Vec::new();
+            let _ = pipe.read_to_end(&mut v);
+            v
+        })
+    };
+    let out = drain(Box::new(child.stdout.take().unwrap()));
+    let err = drain(Box::new(child.stderr.take().unwrap()));
     let (status, timed_out) = loop {
         if let Some(st) = child.try_wait().unwrap() {
             break (st, false);
@@ -754,12 +773,26 @@ fn run_case(dir: &Path, args: &[String]) -> (Option<i32>, String, Duration, bool
         }
         std::thread::sleep(Duration::from_millis(2));
     };
-    let err = String::from_utf8_lossy(&reader.join().unwrap()).into_owned();
-    (status.code(), err, start.elapsed(), timed_out)
+    let stdout = out.join().unwrap();
+    let stderr = String::from_utf8_lossy(&err.join().unwrap()).into_owned();
+    Ran {
+        code: status.code().filter(|_| !timed_out),
+        stdout,
+        stderr,
+        took: start.elapsed(),
+        timed_out,
+    }
 }
 
-/// Every this many cases, a successful bake's output is also run through glTF-Validator.
-const VALIDATE_EVERY: usize = 10;
+/// Every this many cases (`CURVBAKE_MUTATION_VALIDATE_EVERY`, default 10), a successful
+/// bake's output is also run through glTF-Validator.
+fn validate_every() -> usize {
+    std::env::var("CURVBAKE_MUTATION_VALIDATE_EVERY")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .filter(|&k| k > 0)
+        .unwrap_or(10)
+}
 
 /// (input, output) pairs kept for the validator.
 static VALIDATE: Mutex<Vec<(PathBuf, PathBuf)>> = Mutex::new(Vec::new());
@@ -807,23 +840,55 @@ fn validate_sample(work: &Path) -> Option<Vec<String>> {
         String::from_utf8_lossy(&o.stderr)
     );
     let mut bad = Vec::new();
+    // Error codes over the sample: inherited from the input / introduced by the bake.
+    let (mut kept, mut fresh) = (BTreeMap::<String, usize>::new(), BTreeMap::new());
+    let code = |e: &Value| {
+        e.as_str()
+            .unwrap_or("")
+            .split(' ')
+            .next()
+            .unwrap_or("")
+            .to_string()
+    };
+    let (mut checked, mut reexported) = (0, 0);
     for line in String::from_utf8_lossy(&o.stdout).lines() {
         let v: Value = serde_json::from_str(line).unwrap();
+        checked += 1;
+        reexported += usize::from(v["reexported"] == true);
+        for (list, tally) in [("kept", &mut kept), ("fresh", &mut fresh)] {
+            for e in v[list].as_array().into_iter().flatten() {
+                *tally.entry(code(e)).or_insert(0) += 1;
+            }
+        }
         if v["fresh"].as_array().is_some_and(|f| !f.is_empty()) {
             // Kept with its input for reproduction, like the other failures.
             let out = PathBuf::from(v["output"].as_str().unwrap_or_default());
-            let case = out.parent().unwrap_or(Path::new("."));
+            // The case's folder under work/validate (a batch's output is in its out/).
+            let validate = work.join("validate");
+            let case = out
+                .strip_prefix(&validate)
+                .ok()
+                .and_then(|r| r.components().next())
+                .map_or(validate.clone(), |c| validate.join(c));
             let keep = failure_dir().join(format!(
                 "validator-{}",
                 case.file_name().unwrap_or_default().to_string_lossy()
             ));
             let _ = std::fs::remove_dir_all(&keep);
-            copy_dir(case, &keep);
-            bad.push(format!("{}: {}", keep.display(), v["fresh"]));
+            copy_tree(&case, &keep);
+            let all = v["fresh"].as_array().cloned().unwrap_or_default();
+            let first: Vec<&str> = all.iter().take(3).filter_map(Value::as_str).collect();
+            bad.push(format!(
+                "{}: {} new errors: {}",
+                keep.display(),
+                all.len(),
+                first.join("; ")
+            ));
         }
     }
     eprintln!(
-        "mutation: glTF-Validator over {} sampled outputs: {} with new errors",
+        "mutation: glTF-Validator over {} sampled outputs ({checked} with a readable input, \
+         {reexported} meshopt inputs judged by a decoded re-export): {} with new errors; errors inherited from the input: {kept:?}; new: {fresh:?}",
         pairs.len(),
         bad.len()
     );
@@ -835,12 +900,333 @@ fn failure_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("mutation-failures")
 }
 
-/// Outcome counters: [bake ok, bake refused, inspect ok, inspect refused].
-static OUTCOMES: [AtomicUsize; 4] = [const { AtomicUsize::new(0) }; 4];
+/// Outcome counters: [bake ok, bake refused, inspect ok, inspect refused, batches, batch
+/// files baked, batch files failed].
+static OUTCOMES: [AtomicUsize; 7] = [const { AtomicUsize::new(0) }; 7];
+
+/// Adds up to two bake options (each flag once, never a usage clash) and `--preset fast` unless
+/// a preset was picked; a batch gets batch options instead of `--report`.
+fn add_bake_options(r: &mut Rng, args: &mut Vec<String>, batch: bool) {
+    let opts: &[&[&str]] = &[
+        &[],
+        &["--preset", "fast"],
+        &["--principal"],
+        &["--morph-targets"],
+        &["--pack", "color:r"],
+        &["--pack", "texcoord:1"],
+        &["--normalize", "bbox"],
+        &["--method", "cotan"],
+        &["--report", "r.json"],
+        &["--weld-tolerance", "0.01"],
+        &["--effects", "diffuse-gain"],
+        &["--pack", "color1"],
+        &["--pack", "portable"],
+    ];
+    let batch_opts: &[&[&str]] = &[
+        &["--summary", "s.json"],
+        &["--max-memory", "200M"],
+        &["--shard", "0/1"],
+        &["--same-scale"],
+    ];
+    for _ in 0..r.below(3) {
+        let o = if batch && r.chance(40) {
+            r.pick(batch_opts)
+        } else {
+            r.pick(opts)
+        };
+        // Each flag once; --morph-targets and colour packing is a usage error, and so is
+        // --report in a batch.
+        let clash = |a: &str| {
+            args.iter().any(|x| x == a)
+                || (a == "--pack" && args.iter().any(|x| x == "--morph-targets"))
+                || (a == "--morph-targets" && args.iter().any(|x| x == "color:r"))
+                || (batch && a == "--report")
+        };
+        if !o.is_empty() && !clash(o[0]) {
+            args.extend(o.iter().map(|s| s.to_string()));
+        }
+    }
+    if !args.iter().any(|a| a == "--preset") {
+        args.extend(["--preset".into(), "fast".into()]); // keep cases quick
+    }
+}
+
+/// The share of cases (percent) that bake several mutated inputs in one batch.
+const BATCH_PERCENT: u64 = 15;
+
+/// Every file under `dir` (relative path -> bytes), recursively.
+fn tree(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    fn walk(base: &Path, d: &Path, m: &mut BTreeMap<String, Vec<u8>>) {
+        let Ok(rd) = std::fs::read_dir(d) else {
+            return;
+        };
+        for e in rd {
+            let p = e.unwrap().path();
+            let key = p.strip_prefix(base).unwrap().to_string_lossy().into_owned();
+            if p.is_dir() {
+                m.insert(key, b"<dir>".to_vec());
+                walk(base, &p, m);
+            } else {
+                m.insert(key, std::fs::read(&p).unwrap_or_default());
+            }
+        }
+    }
+    let mut m = BTreeMap::new();
+    walk(dir, dir, &mut m);
+    m
+}
+
+/// The file names a `.gltf` output references (buffers and images with a plain URI).
+fn referenced_names(gltf: &Path) -> Vec<String> {
+    let Ok(j) = serde_json::from_slice::<Value>(&std::fs::read(gltf).unwrap_or_default()) else {
+        return Vec::new();
+    };
+    ["buffers", "images"]
+        .iter()
+        .filter_map(|k| j[*k].as_array())
+        .flatten()
+        .filter_map(|b| b["uri"].as_str())
+        .filter(|u| !u.starts_with("data:"))
+        .map(str::to_string)
+        .collect()
+}
+
+/// A batch case: two to four distinct seeds, most of them mutated, each in its own folder
+/// (`inK/`), given as a file, `./` spelling, folder or glob (sometimes twice under two
+/// spellings), baked with `--out-dir out`. Beyond the single-file promises: the run exits 1
+/// exactly when a file failed; the summary (stdout or `--summary`) lists every input once, as
+/// ok with an output that inspects or failed with an error naming it; stderr is one error
+/// line per failed file plus the count; the output folder holds the outputs of the files that
+/// succeeded (and the files their `.gltf`s name), nothing else.
+fn batch_case(i: usize, r: &mut Rng, seeds: &[Seed], work: &Path) -> Option<String> {
+    let dir = work.join(format!("case-{i}"));
+    std::fs::create_dir_all(&dir).unwrap();
+    let stem = |s: &Seed| Path::new(s.name()).file_stem().unwrap().to_owned();
+    let k = 2 + r.below(3);
+    let mut picked: Vec<usize> = Vec::new();
+    for _ in 0..50 {
+        let c = r.below(seeds.len());
+        if picked.len() < k && !picked.iter().any(|&p| stem(&seeds[p]) == stem(&seeds[c])) {
+            picked.push(c);
+        }
+    }
+    let mut args: Vec<String> = vec!["bake".into()];
+    let mut written: Vec<(String, Vec<u8>)> = Vec::new();
+    for (j, &s) in picked.iter().enumerate() {
+        let files = if r.chance(80) {
+            mutate(r, &seeds[s])
+        } else {
+            seeds[s].files.clone()
+        };
+        for (n, b) in files {
+            let rel = format!("in{j}/{n}");
+            std::fs::create_dir_all(dir.join(format!("in{j}"))).unwrap();
+            std::fs::write(dir.join(&rel), &b).unwrap();
+            written.push((rel, b));
+        }
+        let name = seeds[s].name();
+        let spellings = [
+            format!("in{j}/{name}"),
+            format!("./in{j}/{name}"),
+            format!("in{j}"),
+            format!("in{j}/*"),
+            format!("in{j}/./{name}"),
+        ];
+        args.push(r.pick(&spellings).clone());
+        if r.chance(10) {
+            args.push(r.pick(&spellings).clone());
+        }
+    }
+    args.extend(["--out-dir".into(), "out".into(), "-q".into()]);
+    add_bake_options(r, &mut args, true);
+    let summary_file = args.iter().any(|a| a == "--summary");
+    let before = tree(&dir);
+    let ran = run_capturing(&dir, &args);
+    let mut problems = Vec::new();
+    if ran.timed_out {
+        problems.push(format!("did not finish in {CASE_LIMIT:?}"));
+    }
+    let out_dir = dir.join("out");
+    let mut after = tree(&dir);
+    after.retain(|k, _| !k.starts_with("out") && k != "s.json");
+    if after != before {
+        problems.push("an input or a file beside it changed".into());
+    }
+    let lines: Vec<&str> = ran.stderr.lines().collect();
+    match ran.code {
+        Some(c @ (0 | 1)) => {
+            let text = if summary_file {
+                std::fs::read(dir.join("s.json")).unwrap_or_default()
+            } else {
+                ran.stdout.clone()
+            };
+            match serde_json::from_slice::<Value>(&text) {
+                Ok(summary) => check_batch_summary(&summary, c, &lines, &dir, &picked, seeds)
+                    .into_iter()
+                    .for_each(|p| problems.push(p)),
+                // The whole batch refused before any work: one line, no output.
+                Err(_) if c == 1 => {
+                    if lines.len() != 1 || !lines[0].starts_with("curvbake: error: ") {
+                        problems.push(format!("no summary and {} stderr lines", lines.len()));
+                    }
+                    if !tree(&out_dir).is_empty() {
+                        problems.push("no summary but outputs were written".into());
+                    }
+                }
+                Err(e) => problems.push(format!("exit 0 without a summary: {e}")),
+            }
+            if i % validate_every() == 0 && problems.is_empty() {
+                keep_batch_for_validation(i, &dir, work, &picked, seeds);
+            }
+        }
+        other => problems.push(format!("exit {other:?} (panic or signal)")),
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    if problems.is_empty() {
+        return None;
+    }
+    let keep = failure_dir().join(format!("case-{i}"));
+    let _ = std::fs::remove_dir_all(&keep);
+    for (rel, b) in &written {
+        let p = keep.join(rel);
+        std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+        std::fs::write(p, b).unwrap();
+    }
+    let short: String = ran.stderr.chars().take(600).collect();
+    Some(format!(
+        "batch case {i} ({:.1?}): {}\n    cd {} && curvbake {}\n    stderr: {short}",
+        ran.took,
+        problems.join("; "),
+        keep.display(),
+        args.join(" ")
+    ))
+}
+
+/// The promises a batch's summary, stderr and output folder keep (see [`batch_case`]).
+fn check_batch_summary(
+    summary: &Value,
+    code: i32,
+    lines: &[&str],
+    dir: &Path,
+    picked: &[usize],
+    seeds: &[Seed],
+) -> Vec<String> {
+    let mut problems = Vec::new();
+    let files = summary["files"].as_array().cloned().unwrap_or_default();
+    let n = |k: &str| summary[k].as_u64().unwrap_or(u64::MAX) as usize;
+    let failed = files.iter().filter(|f| f["status"] == "failed").count();
+    OUTCOMES[4].fetch_add(1, Ordering::Relaxed);
+    OUTCOMES[5].fetch_add(files.len() - failed, Ordering::Relaxed);
+    OUTCOMES[6].fetch_add(failed, Ordering::Relaxed);
+    if n("inputs") != picked.len() || files.len() != picked.len() {
+        problems.push(format!(
+            "{} inputs, the summary lists {} ({} files)",
+            picked.len(),
+            n("inputs"),
+            files.len()
+        ));
+    }
+    if n("failed") != failed || n("ok") + failed != files.len() {
+        problems.push("the summary's counts do not match its files".into());
+    }
+    if (code == 1) != (failed > 0) {
+        problems.push(format!("exit {code} with {failed} failed files"));
+    }
+    let errors = lines
+        .iter()
+        .filter(|l| l.starts_with("curvbake: error: "))
+        .count();
+    if errors != failed + usize::from(failed > 0)
+        || lines.iter().any(|l| !l.starts_with("curvbake: "))
+    {
+        problems.push(format!(
+            "{} stderr lines ({errors} errors) for {failed} failed files",
+            lines.len()
+        ));
+    }
+    let mut allowed: Vec<String> = Vec::new();
+    for f in &files {
+        let input = f["input"].as_str().unwrap_or_default();
+        let name = Path::new(input)
+            .file_name()
+            .unwrap_or_default()
+            .to_string_lossy();
+        if !picked.iter().any(|&p| seeds[p].name() == name) {
+            problems.push(format!("the summary lists an unknown input {input}"));
+        }
+        match f["status"].as_str() {
+            Some("ok") => {
+                let out = dir.join(f["output"].as_str().unwrap_or_default());
+                let (c, e, _, _) = run_case(dir, &["inspect".into(), out.display().to_string()]);
+                if !out.is_file() {
+                    problems.push(format!("{input}: ok but no output"));
+                } else if c != Some(0)
+                    && run_case(dir, &["inspect".into(), input.into()]).0 == Some(0)
+                {
+                    problems.push(format!("{input}: its own output does not inspect: {e}"));
+                }
+                allowed.push(out.file_name().unwrap().to_string_lossy().into_owned());
+                allowed.extend(referenced_names(&out));
+            }
+            Some("failed") => {
+                let e = f["error"].as_str().unwrap_or_default();
+                if !e.contains(name.as_ref()) {
+                    problems.push(format!("{input}: the error does not name it: {e}"));
+                }
+                if !lines.iter().any(|l| l.ends_with(e)) {
+                    problems.push(format!("{input}: its error is not on stderr"));
+                }
+            }
+            other => problems.push(format!("{input}: status {other:?}")),
+        }
+    }
+    for k in tree(&dir.join("out")).keys() {
+        if !allowed.contains(k) {
+            problems.push(format!("out/{k} is no output of a baked file"));
+        }
+    }
+    problems
+}
+
+/// Copies every file under `from` to the same place under `to`.
+fn copy_tree(from: &Path, to: &Path) {
+    for rel in tree(from).keys() {
+        let (src, dst) = (from.join(rel), to.join(rel));
+        if src.is_file() {
+            std::fs::create_dir_all(dst.parent().unwrap()).unwrap();
+            std::fs::copy(src, dst).unwrap();
+        }
+    }
+}
+
+/// Keeps a successful batch's folder and queues its (input, output) pairs for the validator.
+fn keep_batch_for_validation(i: usize, dir: &Path, work: &Path, picked: &[usize], seeds: &[Seed]) {
+    let keep = work.join("validate").join(format!("batch-{i}"));
+    copy_tree(dir, &keep);
+    for (j, &s) in picked.iter().enumerate() {
+        let name = seeds[s].name();
+        let stem = Path::new(name).file_stem().unwrap().to_string_lossy();
+        let ext = if name.ends_with(".gltf") {
+            "gltf"
+        } else {
+            "glb"
+        };
+        let out = keep.join(format!("out/{stem}.{ext}"));
+        if out.is_file() {
+            VALIDATE
+                .lock()
+                .unwrap()
+                .push((keep.join(format!("in{j}/{name}")), out));
+        }
+    }
+}
 
 /// Runs case `i`; returns a failure description, or None.
 fn one_case(i: usize, seed0: u64, seeds: &[Seed], work: &Path) -> Option<String> {
     let mut r = Rng(seed0 ^ (i as u64).wrapping_mul(0xA24B_AED4_963E_E407));
+    if r.chance(BATCH_PERCENT) {
+        return batch_case(i, &mut r, seeds, work);
+    }
     let seed = &seeds[r.below(seeds.len())];
     let files = mutate(&mut r, seed);
     let dir = work.join(format!("case-{i}"));
@@ -860,36 +1246,7 @@ fn one_case(i: usize, seed0: u64, seeds: &[Seed], work: &Path) -> Option<String>
             out.into(),
             "-q".into(),
         ]);
-        let opts: &[&[&str]] = &[
-            &[],
-            &["--preset", "fast"],
-            &["--principal"],
-            &["--morph-targets"],
-            &["--pack", "color:r"],
-            &["--pack", "texcoord:1"],
-            &["--normalize", "bbox"],
-            &["--method", "cotan"],
-            &["--report", "r.json"],
-            &["--weld-tolerance", "0.01"],
-            &["--effects", "diffuse-gain"],
-            &["--pack", "color1"],
-            &["--pack", "portable"],
-        ];
-        for _ in 0..r.below(3) {
-            let o = r.pick(opts);
-            // Each flag once; --morph-targets and colour packing is a usage error.
-            let clash = |a: &str| {
-                args.iter().any(|x| x == a)
-                    || (a == "--pack" && args.iter().any(|x| x == "--morph-targets"))
-                    || (a == "--morph-targets" && args.iter().any(|x| x == "color:r"))
-            };
-            if !o.is_empty() && !clash(o[0]) {
-                args.extend(o.iter().map(|s| s.to_string()));
-            }
-        }
-        if !args.iter().any(|a| a == "--preset") {
-            args.extend(["--preset".into(), "fast".into()]); // keep cases quick
-        }
+        add_bake_options(&mut r, &mut args, false);
     } else {
         args.extend(["inspect".into(), input.clone()]);
     }
@@ -918,7 +1275,7 @@ fn one_case(i: usize, seed0: u64, seeds: &[Seed], work: &Path) -> Option<String>
                         if c3 == Some(0) {
                             problems.push(format!("its own output does not inspect: {e2}"));
                         }
-                    } else if i % VALIDATE_EVERY == 0 {
+                    } else if i % validate_every() == 0 {
                         // Kept (with its input) for the glTF-Validator pass at the end.
                         let keep = work.join("validate").join(format!("case-{i}"));
                         copy_dir(&dir, &keep);
@@ -1012,12 +1369,16 @@ fn mutated_fixtures_keep_every_safety_promise() {
     let n = |k: usize| OUTCOMES[k].load(Ordering::Relaxed);
     eprintln!(
         "mutation: {cases} cases from {} seeds in {took:.1?} on {threads} threads (seed {seed0}); \
-         bake: {} baked, {} refused; inspect: {} read, {} refused",
+         bake: {} baked, {} refused; inspect: {} read, {} refused; {} batches: {} files baked, \
+         {} refused",
         seeds.len(),
         n(0),
         n(1),
         n(2),
-        n(3)
+        n(3),
+        n(4),
+        n(5),
+        n(6)
     );
     let invalid = validate_sample(&work).unwrap_or_default();
     let _ = std::fs::remove_dir_all(&work);
