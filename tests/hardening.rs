@@ -618,6 +618,50 @@ fn inspect_is_bounded_by_the_bytes_present() {
     eprintln!("inspect, 1500 accessors aliasing one 1 MB view: {t:?}");
 }
 
+/// An OBJ with one polygon: `n - 1` corners on the segment y = 0, x in [0, 1], and an apex
+/// above its middle (simple: its triangulation is the apex's fan of n - 2 triangles).
+fn run_and_apex_obj(n: usize) -> String {
+    let mut text = String::new();
+    for i in 0..n - 1 {
+        text += &format!("v {} 0 0\n", i as f64 / (n - 2) as f64);
+    }
+    text += "v 0.5 1 0\nf";
+    for i in 1..=n {
+        text += &format!(" {i}");
+    }
+    text + "\n"
+}
+
+#[test]
+fn large_obj_polygons_along_a_line_import_and_bake_in_bounded_time() {
+    // Corners along a line through the triangulator's centre: 11 s of work each for the
+    // import and the bake of 100k corners when they were bulk-loaded by a sweep around that
+    // centre (0.6 s and 1.1 s now; 300k corners: bench/results/hardening.md).
+    let dir = temp_dir("h11-polygon");
+    let input = dir.join("run100k.obj");
+    std::fs::write(&input, run_and_apex_obj(100_000)).unwrap();
+    let (o, t) = timed_ok_or_clear(&["inspect", s(&input)], "inspect of a 100k-corner polygon");
+    assert!(o.status.success(), "{}", stderr(&o));
+    // The fan of the apex: n - 2 triangles, 3 (n - 2) indices.
+    let listing = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        listing.contains(&(3 * (100_000 - 2)).to_string()),
+        "{listing}"
+    );
+    eprintln!("inspect of a 100k-corner polygon along a line: {t:?}");
+    let out = dir.join("o.glb");
+    let (o, t) = timed_ok_or_clear(
+        &["bake", s(&input), "-o", s(&out), "-q"],
+        "bake of a 100k-corner polygon",
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let j = read_json_any(&out);
+    let import = &j["asset"]["extras"]["curvbake_obj_import"];
+    assert_eq!(import["polygons_triangulated_cdt"], json!(1), "{import}");
+    assert_eq!(import["polygons_fan_fallback"], json!(0), "{import}");
+    eprintln!("bake of a 100k-corner polygon along a line: {t:?}");
+}
+
 #[test]
 fn morph_targets_sharing_one_accessor_are_counted() {
     let dir = temp_dir("h8-morph");

@@ -10,10 +10,14 @@
 //! - exit 0 of a bake leaves an output that `curvbake inspect` reads back;
 //! - the input and every file beside it are unchanged;
 //! - every tenth successful bake's output has no glTF-Validator error its input did not have
-//!   (the npm package in tests/node; skipped without node unless `CURVBAKE_REQUIRE_ALL=1`).
+//!   (the npm package in tests/node; skipped without node unless `CURVBAKE_REQUIRE_ALL=1`);
+//!   a meshopt input is also judged by a decoded re-export (see tests/node/validate-pairs.mjs).
 //!
-//! `CURVBAKE_MUTATION_CASES` (default 2000) and `CURVBAKE_MUTATION_SEED` (default 8) set the
-//! run; failing inputs are kept under `target/mutation-failures/` with the command to rerun.
+//! About one case in seven is a batch of several mutated inputs (see [`batch_case`] for what
+//! it must keep).
+//!
+//! `CURVBAKE_MUTATION_CASES` (default 2000), `CURVBAKE_MUTATION_SEED` (default 8) and
+//! `CURVBAKE_MUTATION_VALIDATE_EVERY` (default 10) set the run; failing inputs are kept under `target/mutation-failures/` with the command to rerun.
 //! `CURVBAKE_TEST_BIN` runs another build of the binary.
 
 mod common;
