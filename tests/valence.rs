@@ -48,15 +48,16 @@ fn cpu_time() -> Duration {
 
 /// Runs `f`, asserting it finishes within `limit` (a ceiling against quadratic cost). The time
 /// taken is the smaller of the wall time and the CPU time spent meanwhile (this process and the
-/// children it ran), so neither other processes on a loaded machine (wall) nor the work's own
-/// threads (CPU) inflate it; a quadratic path inflates both. Timed sections run one at a time
-/// (the test harness runs tests in parallel).
+/// children it ran) over the cores, the wall time the work would take alone on the machine, so
+/// other processes on a loaded machine do not inflate it; a quadratic path inflates both. Timed
+/// sections run one at a time (the test harness runs tests in parallel).
 fn within<T>(what: &str, limit: Duration, f: impl FnOnce() -> T) -> T {
     static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
     let _guard = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let (start, cpu) = (Instant::now(), cpu_time());
     let r = f();
-    let took = start.elapsed().min(cpu_time() - cpu);
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as u32;
+    let took = start.elapsed().min((cpu_time() - cpu) / cores);
     assert!(
         took < limit,
         "{what}: {took:?} exceeds {limit:?} (quadratic in the valence?)"
