@@ -299,14 +299,15 @@ fn compare(base: &TriMesh, hb: &[f64], other: &TriMesh, ho: &[f64]) -> (f64, f64
     (pearson(hb, &sampled), p95_abs(&sampled) / p95_abs(hb))
 }
 
+/// A real mesh of the fixtures: `fixtures/real-meshes/` or `fixtures/scans/` (the horse scan
+/// and the beetle).
 fn real(name: &str) -> TriMesh {
-    let local = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("fixtures/real-meshes")
-        .join(name);
+    let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures");
+    let local = fixtures.join("real-meshes").join(name);
     let path = if local.exists() {
         local
     } else {
-        Path::new("/work/shared/real-meshes").join(name)
+        fixtures.join("scans").join(name)
     };
     read_obj(&path)
 }
@@ -354,15 +355,10 @@ fn real_rows(name: &str, mesh: &TriMesh) -> Vec<Row> {
 }
 
 /// The LOD bounds of the issue at 3 coarse mean edges: 4x decimation Pearson >= 0.95 and
-/// p95 ratio 0.9-1.1, 16x Pearson >= 0.90; asserted on spot (fixtures) and on the horse scan
-/// where the shared meshes are present (7 MB, not copied into fixtures).
+/// p95 ratio 0.9-1.1, 16x Pearson >= 0.90; asserted on spot and on the horse scan.
 #[test]
 fn lods_at_one_scale_agree() {
-    let mut names = vec!["spot.obj"];
-    if Path::new("/work/shared/real-meshes/horse.obj").exists() {
-        names.push("horse.obj");
-    }
-    for name in names {
+    for name in ["spot.obj", "horse.obj"] {
         let mesh = real(name);
         for (factor, min_r, ratio) in [(4, 0.95, 0.9..=1.1), (16, 0.90, 0.8..=1.2)] {
             let c = decimate(&mesh, factor);
@@ -378,15 +374,11 @@ fn lods_at_one_scale_agree() {
 }
 
 /// A noisy copy (0.1 mean edge along the normals) at the scale of 3 mean edges of the 4x
-/// LOD: Pearson >= 0.95 and p95 ratio 0.9-1.1 with the clean mesh, on spot, cow and the
-/// fandisk (fixtures) and on the horse scan where the shared meshes are present.
+/// LOD: Pearson >= 0.95 and p95 ratio 0.9-1.1 with the clean mesh, on spot, cow, the fandisk
+/// and the horse scan.
 #[test]
 fn noise_does_not_move_the_values() {
-    let mut names = vec!["spot.obj", "cow.obj", "fandisk.obj"];
-    if Path::new("/work/shared/real-meshes/horse.obj").exists() {
-        names.push("horse.obj");
-    }
-    for name in names {
+    for name in ["spot.obj", "cow.obj", "fandisk.obj", "horse.obj"] {
         let mesh = real(name);
         let s = 3.0 * mean_edge(&decimate(&mesh, 4));
         let h = scale_curvature(&mesh, s);
@@ -568,11 +560,7 @@ fn auto_rows(mesh: &TriMesh, factors: &[usize]) -> AutoRows {
 /// fandisk (fixtures) the noisy copy meets the same bounds.
 #[test]
 fn auto_scale_is_a_surface_property() {
-    let mut cases = vec![("fandisk.obj", vec![])];
-    if Path::new("/work/shared/real-meshes/horse.obj").exists() {
-        cases.push(("horse.obj", vec![4]));
-    }
-    for (name, factors) in cases {
+    for (name, factors) in [("fandisk.obj", vec![]), ("horse.obj", vec![4])] {
         let a = auto_rows(&real(name), &factors);
         let (ratio, r, q) = a.noisy;
         assert!(
