@@ -1241,6 +1241,33 @@ fn color1_and_portable_never_write_color_1_without_color_0() {
         .is_none());
 }
 
+// ---- dangling references ---------------------------------------------------------------------
+
+#[test]
+fn a_reference_to_a_missing_accessor_is_refused_not_resolved_to_the_baked_data() {
+    // TEXCOORD_0 names the accessor index the bake's curvature would take (also spelled as a
+    // float, which JSON does not tell apart): before, the output's TEXCOORD_0 read the
+    // curvature (a SCALAR) and glTF-Validator reported it.
+    let dir = temp_dir("h-dangling");
+    let n = sphere().json["accessors"].as_array().unwrap().len();
+    let count = format!("the file has {n} accessors");
+    for spelled in [json!(n), json!(n as f64), json!(n + 4)] {
+        let mut b = sphere();
+        b.json["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_0"] = spelled.clone();
+        let input = dir.join("in.glb");
+        std::fs::write(&input, b.glb()).unwrap();
+        let out = dir.join("out.glb");
+        for args in [
+            &["bake", s(&input), "-o", s(&out), "-q"][..],
+            &["inspect", s(&input)][..],
+        ] {
+            let e = fails(&run(args), &["in.glb", "TEXCOORD_0", &count]);
+            assert!(e.contains("mesh 0 primitive 0"), "{spelled}: {e}");
+        }
+        assert!(!out.exists(), "{spelled}: nothing written");
+    }
+}
+
 // ---- in-place re-bakes ---------------------------------------------------------------------------------
 
 /// `f.glb` baked in place with `args` (after `--overwrite-input`); the bytes written.

@@ -35,6 +35,9 @@ fn load_inner(path: &Path, opts: ReadOptions) -> Result<Document> {
     });
     let mut file_bytes = Some(bytes);
     safety::refuse_compression(&json)?;
+    if let Some(what) = super::refs::dangling_accessor_ref(&json) {
+        bail!("{what}");
+    }
     if json
         .get("asset")
         .and_then(|a| a.get("version"))

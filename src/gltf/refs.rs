@@ -25,6 +25,65 @@ pub enum AccessorRef {
     Other(String),
 }
 
+/// The first reference of a primitive (attribute, morph target attribute, indices), a skin or
+/// an animation sampler to an accessor the file does not have (an integer, or a float with an
+/// integer value), described; None when every one
+/// names an existing accessor. Such a file is refused: an accessor the bake appends would take
+/// the missing index, and the dangling reference would silently name the new data (a
+/// `TEXCOORD_0` reading the curvature). O(size of the JSON).
+pub fn dangling_accessor_ref(json: &Value) -> Option<String> {
+    let n = array(json, "accessors").len() as u64;
+    // JSON does not tell 4 from 4.0; neither do other readers (glTF-Validator).
+    let index = |v: &Value| {
+        v.as_u64().or_else(|| {
+            v.as_f64()
+                .filter(|f| f.fract() == 0.0 && (0.0..9e15).contains(f))
+                .map(|f| f as u64)
+        })
+    };
+    let bad = |v: Option<&Value>| v.and_then(index).filter(|&a| a >= n);
+    let named = |what: String, a: u64| {
+        Some(format!(
+            "{what} names accessor {a}, but the file has {n} accessors"
+        ))
+    };
+    for (m, mesh) in array(json, "meshes").iter().enumerate() {
+        for (p, pj) in array(mesh, "primitives").iter().enumerate() {
+            let attrs = pj.get("attributes").and_then(Value::as_object);
+            for (k, v) in attrs.into_iter().flatten() {
+                if let Some(a) = bad(Some(v)) {
+                    return named(format!("mesh {m} primitive {p} attribute {k}"), a);
+                }
+            }
+            for (t, tj) in array(pj, "targets").iter().enumerate() {
+                for (k, v) in tj.as_object().into_iter().flatten() {
+                    if let Some(a) = bad(Some(v)) {
+                        return named(format!("mesh {m} primitive {p} target {t} {k}"), a);
+                    }
+                }
+            }
+            if let Some(a) = bad(pj.get("indices")) {
+                return named(format!("mesh {m} primitive {p} indices"), a);
+            }
+        }
+    }
+    for (s, skin) in array(json, "skins").iter().enumerate() {
+        if let Some(a) = bad(skin.get("inverseBindMatrices")) {
+            return named(format!("skin {s} inverseBindMatrices"), a);
+        }
+    }
+    for (i, anim) in array(json, "animations").iter().enumerate() {
+        for (s, sampler) in array(anim, "samplers").iter().enumerate() {
+            for key in ["input", "output"] {
+                if let Some(a) = bad(sampler.get(key)) {
+                    return named(format!("animation {i} sampler {s} {key}"), a);
+                }
+            }
+        }
+    }
+    None
+}
+
 /// References to every accessor index (`out[a]` lists the references to accessor `a`; indices
 /// beyond the `accessors` array are dropped). O(size of the JSON).
 pub fn accessor_refs(json: &Value) -> Vec<Vec<AccessorRef>> {

@@ -85,7 +85,8 @@ for (const { input, output } of pairs) {
     inJson = gltfJson(input);
   }
   if (known === null) continue;
-  const meshopt = MESHOPT.some((e) => (inJson?.extensionsUsed ?? []).includes(e));
+  const used = Array.isArray(inJson?.extensionsUsed) ? inJson.extensionsUsed : [];
+  const meshopt = MESHOPT.some((e) => used.includes(e));
   if (meshopt) {
     const again = input.endsWith('.glb') ? await reexportErrors(input) : null;
     if (again === null) continue; // its data cannot be checked: nothing to compare against
@@ -94,7 +95,9 @@ for (const { input, output } of pairs) {
   const outJson = gltfJson(output);
   const added = (pointer) => {
     const m = /^\/(accessors|bufferViews)\/(\d+)/.exec(pointer ?? '');
-    return m !== null && inJson !== null && Number(m[2]) >= (inJson[m[1]]?.length ?? 0);
+    if (m === null || inJson === null) return false;
+    const list = inJson[m[1]];
+    return Number(m[2]) >= (Array.isArray(list) ? list.length : 0);
   };
   // glTF-Transform recomputes bounds on write, so a decoded input's wrong min/max is judged
   // here: inherited when the accessor is the input's, its declared bounds unchanged.
@@ -102,11 +105,19 @@ for (const { input, output } of pairs) {
     const b = /^\/accessors\/(\d+)\/(min|max)/.exec(m.pointer ?? '');
     if (!meshopt || b === null || added(m.pointer) || outJson === null) return false;
     const [k, key] = [Number(b[1]), b[2]];
-    return same(inJson.accessors?.[k]?.[key], outJson.accessors?.[k]?.[key]);
+    const at = (j) => (Array.isArray(j?.accessors) ? j.accessors[k]?.[key] : undefined);
+    return same(at(inJson), at(outJson));
   };
   const fresh = [];
   const kept = [];
-  for (const m of await errors(output)) {
+  let found;
+  try {
+    found = await errors(output);
+  } catch (e) {
+    console.log(JSON.stringify({ output, fresh: [`the validator cannot read it: ${e}`], kept, reexported: meshopt }));
+    continue;
+  }
+  for (const m of found) {
     const line = `${m.code} at ${m.pointer}: ${m.message}`;
     const inherited = (known.has(m.code) && !added(m.pointer)) || inheritedBounds(m);
     (inherited ? kept : fresh).push(line);
