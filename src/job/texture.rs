@@ -246,7 +246,11 @@ pub fn texture_file(job: &TextureJob) -> Result<TextureReport> {
             .collect(),
         ..TextureReport::default()
     };
-    let cage = values.as_ref().map(|_| s.cage.resolve(diagonal(&surfaces)));
+    // A cage of `auto` (no length of its own) is the default cage.
+    let cage = values.as_ref().and_then(|_| {
+        let d = diagonal(&surfaces);
+        s.cage.resolve(d).or(DEFAULT_CAGE.resolve(d))
+    });
     let mut image_bytes = None;
     for sfc in &surfaces {
         let (map_report, png) = one_map(&mut doc, sfc, s, &record, values.as_ref().zip(cage))
