@@ -35,13 +35,11 @@ fn read_obj(path: &Path) -> TriMesh {
     TriMesh::new(p, t)
 }
 
-/// A real mesh: fixtures first, then the shared scans, then the sample meshes pymeshlab ships
-/// (the Stanford bunny, an airplane) in the Python venv, when present.
+/// A real mesh: fixtures (`real-meshes`, then `scans`), then the sample meshes pymeshlab ships
+/// (the Stanford bunny, an airplane) in the Python venv `scripts/setup.sh` installs. A mesh
+/// found nowhere fails the test (a missing mesh must not pass as a skipped case).
 fn real(name: &str) -> Option<TriMesh> {
-    let mut dirs = vec![
-        root("fixtures/real-meshes"),
-        PathBuf::from("/work/shared/real-meshes"),
-    ];
+    let mut dirs = vec![root("fixtures/real-meshes"), root("fixtures/scans")];
     if let Ok(libs) = std::fs::read_dir(root(".venv/lib")) {
         let mut l: Vec<PathBuf> = libs
             .flatten()
@@ -299,11 +297,11 @@ fn family_flags_refuse_what_they_cannot_do_with_one_line() {
 
 /// The issue's LOD bounds through the CLI: LOD0 baked at 3 coarse mean edges; the 4x LOD baked
 /// with `--scale-from` LOD0, and both baked as a batch with `--same-scale`: Pearson >= 0.95
-/// and p95 ratio 0.9-1.1 at LOD0's vertices, on spot and (where present) the horse scan.
+/// and p95 ratio 0.9-1.1 at LOD0's vertices, on spot and the horse scan.
 #[test]
 fn lods_at_a_shared_scale_agree_through_the_cli() {
     for name in ["spot.obj", "horse.obj"] {
-        let Some(lod0) = real(name) else { continue };
+        let lod0 = real(name).unwrap_or_else(|| panic!("{name}: not found"));
         let dir = temp_dir(&format!("lod-scale-{name}"));
         let lod = decimate(&lod0, 4);
         let (p0, p1) = (dir.join("a-lod0.glb"), dir.join("b-lod1.glb"));
@@ -418,8 +416,7 @@ fn check_bounds(cases: &[(&str, usize)]) {
     let mut measured = 0;
     for &(name, factor) in cases {
         let Some((r, q)) = shared_scale_agreement(name, factor) else {
-            eprintln!("{name}: not present, skipped");
-            continue;
+            panic!("{name}: not found in fixtures or the venv's pymeshlab sample meshes (scripts/setup.sh)");
         };
         measured += 1;
         eprintln!("{name} {factor}x: Pearson {r:.4}, p95 ratio {q:.3}");
@@ -438,7 +435,7 @@ fn check_bounds(cases: &[(&str, usize)]) {
 }
 
 /// Real meshes whose LODs meet the bounds (bench/results/lod.md, "LODs at one shared
-/// scale"); spot is in fixtures, the others in the shared scans or the venv when present.
+/// scale"); the meshes are in fixtures, the bunny in the venv (see `real`).
 #[test]
 fn lods_at_one_shared_scale_meet_the_bounds() {
     check_bounds(&[
@@ -576,8 +573,7 @@ fn auto_lighting(cases: &[(&str, &[Variant])]) -> (Vec<String>, usize) {
     let (mut failed, mut measured) = (Vec::new(), 0);
     for &(name, wanted) in cases {
         let Some(fam) = Family::new(name, "auto") else {
-            eprintln!("{name}: not present, skipped");
-            continue;
+            panic!("{name}: not found in fixtures or the venv's pymeshlab sample meshes (scripts/setup.sh)");
         };
         let auto = ["--effects", "auto"];
         let b0 = fam.bake(&fam.dir.join("lod0.glb"), "b0.glb", &auto);
@@ -601,7 +597,7 @@ const LOD: &[Variant] = &[Variant::Lod];
 
 /// The bounds on the scans whose 4x LOD resolves the radius they calibrate at (2 of the LOD's
 /// mean edges or more: the horse, the Stanford bunny), and on the noisy copies that meet them
-/// (bench/results/lod.md); spot is in fixtures, the others where present.
+/// (bench/results/lod.md); meshes as `real` finds them.
 #[test]
 fn lighting_curvature_of_a_mesh_its_lod_and_a_noisy_copy_agree() {
     let (failed, measured) = auto_lighting(&[
