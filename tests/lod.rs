@@ -6,6 +6,7 @@ mod common;
 
 use common::*;
 use curvbake::lighting::bvh::{closest_on_triangle, NearestBvh};
+use curvbake::mesh::shapes::{p95_abs, pearson};
 use curvbake::mesh::TriMesh;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -145,24 +146,6 @@ fn sampled(source: &TriMesh, values: &[f64], target: &TriMesh) -> Vec<f64> {
             (0..3).map(|k| n.weights[k] * values[t[k] as usize]).sum()
         })
         .collect()
-}
-
-fn pearson(a: &[f64], b: &[f64]) -> f64 {
-    let n = a.len() as f64;
-    let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
-    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
-    for (x, y) in a.iter().zip(b) {
-        sab += (x - ma) * (y - mb);
-        saa += (x - ma).powi(2);
-        sbb += (y - mb).powi(2);
-    }
-    sab / (saa * sbb).sqrt()
-}
-
-fn p95_abs(a: &[f64]) -> f64 {
-    let mut v: Vec<f64> = a.iter().map(|x| x.abs()).collect();
-    v.sort_by(f64::total_cmp);
-    v[(v.len() - 1) * 95 / 100]
 }
 
 /// The 4x LOD's values against LOD0's at LOD0's vertices: (Pearson, p95 |H| ratio).

@@ -8,9 +8,10 @@
 //! of bench/results/surface-invariance.md.
 
 use curvbake::curvature::scale::{estimate_all, ScaleParams};
-use curvbake::mesh::shapes::{self, Rng};
+use curvbake::mesh::shapes::{self, p95_abs, pearson, Rng};
 use curvbake::mesh::topology::Topology;
 use curvbake::mesh::TriMesh;
+use curvbake::transfer::SurfaceSampler;
 use std::path::Path;
 
 /// Positions and triangles of an OBJ file (`v` and `f` lines, polygons as fans).
@@ -109,188 +110,12 @@ fn scale_curvature_degree(mesh: &TriMesh, scale: f64, degree: u8) -> Vec<f64> {
     estimate_all(&mesh.positions, &topo, &p, false).mean
 }
 
-/// A uniform grid over the vertices of a mesh for nearest-vertex queries.
-struct Grid {
-    lo: [f64; 3],
-    cell: f64,
-    dims: [usize; 3],
-    start: Vec<u32>,
-    items: Vec<u32>,
-}
-
-impl Grid {
-    fn new(p: &[[f64; 3]]) -> Grid {
-        let mut lo = [f64::INFINITY; 3];
-        let mut hi = [f64::NEG_INFINITY; 3];
-        for q in p {
-            for k in 0..3 {
-                lo[k] = lo[k].min(q[k]);
-                hi[k] = hi[k].max(q[k]);
-            }
-        }
-        let ext: Vec<f64> = (0..3).map(|k| (hi[k] - lo[k]).max(1e-12)).collect();
-        let vol = ext[0] * ext[1] * ext[2];
-        let cell = (vol / p.len() as f64)
-            .cbrt()
-            .max(ext[0].max(ext[1]).max(ext[2]) / 512.0);
-        let dims = [0, 1, 2].map(|k| (ext[k] / cell) as usize + 1);
-        let mut counts = vec![0u32; dims[0] * dims[1] * dims[2] + 1];
-        let mut g = Grid {
-            lo,
-            cell,
-            dims,
-            start: Vec::new(),
-            items: vec![0; p.len()],
-        };
-        let cells: Vec<usize> = p.iter().map(|q| g.index(g.coords(*q))).collect();
-        for &c in &cells {
-            counts[c + 1] += 1;
-        }
-        for i in 1..counts.len() {
-            counts[i] += counts[i - 1];
-        }
-        g.start = counts.clone();
-        for (i, &c) in cells.iter().enumerate() {
-            g.items[counts[c] as usize] = i as u32;
-            counts[c] += 1;
-        }
-        g
-    }
-
-    fn coords(&self, q: [f64; 3]) -> [usize; 3] {
-        [0, 1, 2]
-            .map(|k| (((q[k] - self.lo[k]) / self.cell).max(0.0) as usize).min(self.dims[k] - 1))
-    }
-
-    fn index(&self, c: [usize; 3]) -> usize {
-        (c[2] * self.dims[1] + c[1]) * self.dims[0] + c[0]
-    }
-
-    /// The nearest point of `p` to `q` (searching growing shells of cells).
-    fn nearest(&self, p: &[[f64; 3]], q: [f64; 3]) -> usize {
-        let c = self.coords(q);
-        let (mut best, mut bd) = (0usize, f64::INFINITY);
-        for r in 0..self.dims.iter().max().copied().unwrap() {
-            if bd.sqrt() < (r as f64 - 1.0) * self.cell {
-                break;
-            }
-            let lo = c.map(|x| x.saturating_sub(r));
-            let hi = [0, 1, 2].map(|k| (c[k] + r).min(self.dims[k] - 1));
-            for z in lo[2]..=hi[2] {
-                for y in lo[1]..=hi[1] {
-                    for x in lo[0]..=hi[0] {
-                        let shell = [x, y, z].iter().zip(&c).any(|(a, b)| a.abs_diff(*b) == r);
-                        if !shell {
-                            continue;
-                        }
-                        let cell = self.index([x, y, z]);
-                        for &i in
-                            &self.items[self.start[cell] as usize..self.start[cell + 1] as usize]
-                        {
-                            let d = dist2(p[i as usize], q);
-                            if d < bd {
-                                (best, bd) = (i as usize, d);
-                            }
-                        }
-                    }
-                }
-            }
-        }
-        best
-    }
-}
-
-fn dist2(a: [f64; 3], b: [f64; 3]) -> f64 {
-    (0..3).map(|k| (a[k] - b[k]).powi(2)).sum()
-}
-
-/// The closest point of triangle (a, b, c) to q as barycentric weights (Ericson's
-/// Real-Time Collision Detection, 5.1.5).
-fn closest_barycentric(q: [f64; 3], a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> [f64; 3] {
-    let s = |x: [f64; 3], y: [f64; 3]| [x[0] - y[0], x[1] - y[1], x[2] - y[2]];
-    let d = |x: [f64; 3], y: [f64; 3]| x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
-    let (ab, ac, ap) = (s(b, a), s(c, a), s(q, a));
-    let (d1, d2) = (d(ab, ap), d(ac, ap));
-    if d1 <= 0.0 && d2 <= 0.0 {
-        return [1.0, 0.0, 0.0];
-    }
-    let bp = s(q, b);
-    let (d3, d4) = (d(ab, bp), d(ac, bp));
-    if d3 >= 0.0 && d4 <= d3 {
-        return [0.0, 1.0, 0.0];
-    }
-    let vc = d1 * d4 - d3 * d2;
-    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
-        let v = d1 / (d1 - d3);
-        return [1.0 - v, v, 0.0];
-    }
-    let cp = s(q, c);
-    let (d5, d6) = (d(ab, cp), d(ac, cp));
-    if d6 >= 0.0 && d5 <= d6 {
-        return [0.0, 0.0, 1.0];
-    }
-    let vb = d5 * d2 - d1 * d6;
-    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
-        let w = d2 / (d2 - d6);
-        return [1.0 - w, 0.0, w];
-    }
-    let va = d3 * d6 - d5 * d4;
-    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
-        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-        return [0.0, 1.0 - w, w];
-    }
-    let denom = 1.0 / (va + vb + vc);
-    let (v, w) = (vb * denom, vc * denom);
-    [1.0 - v - w, v, w]
-}
-
-/// `values` of `coarse` sampled at each vertex of `fine`: the closest point on the triangles
-/// around the nearest coarse vertex, interpolated barycentrically.
+/// `values` of `coarse` at each vertex of `fine`: at the exact closest point of `coarse`'s
+/// surface, interpolated barycentrically (the library's sampler, as `bake --from` uses it).
 fn sample_at(fine: &TriMesh, coarse: &TriMesh, values: &[f64]) -> Vec<f64> {
-    let grid = Grid::new(&coarse.positions);
-    let mut tris_of = vec![Vec::new(); coarse.positions.len()];
-    for (t, tri) in coarse.triangles.iter().enumerate() {
-        for &i in tri {
-            tris_of[i as usize].push(t);
-        }
-    }
-    let p = &coarse.positions;
-    fine.positions
-        .iter()
-        .map(|&q| {
-            let v = grid.nearest(p, q);
-            let (mut best, mut bd) = (values[v], dist2(p[v], q));
-            for &t in &tris_of[v] {
-                let [a, b, c] = coarse.triangles[t].map(|i| i as usize);
-                let w = closest_barycentric(q, p[a], p[b], p[c]);
-                let x = [0, 1, 2].map(|k| w[0] * p[a][k] + w[1] * p[b][k] + w[2] * p[c][k]);
-                let dd = dist2(x, q);
-                if dd < bd {
-                    bd = dd;
-                    best = w[0] * values[a] + w[1] * values[b] + w[2] * values[c];
-                }
-            }
-            best
-        })
-        .collect()
-}
-
-fn pearson(a: &[f64], b: &[f64]) -> f64 {
-    let n = a.len() as f64;
-    let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
-    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
-    for (x, y) in a.iter().zip(b) {
-        sab += (x - ma) * (y - mb);
-        saa += (x - ma).powi(2);
-        sbb += (y - mb).powi(2);
-    }
-    sab / (saa * sbb).sqrt()
-}
-
-fn p95_abs(a: &[f64]) -> f64 {
-    let mut v: Vec<f64> = a.iter().map(|x| x.abs()).collect();
-    v.sort_by(f64::total_cmp);
-    v[(v.len() - 1) * 95 / 100]
+    let sampler =
+        SurfaceSampler::new(&coarse.positions, &coarse.triangles, values.to_vec(), 1).unwrap();
+    sampler.sample_all(&fine.positions).unwrap().values
 }
 
 /// Pearson and p95 |H| ratio of `other`'s values at `base`'s vertices against `base`'s.

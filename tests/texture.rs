@@ -5,6 +5,7 @@ mod common;
 
 use common::*;
 use curvbake::job::{self, BakeJob, BakeSettings, TextureJob, TextureSettings};
+use curvbake::mesh::shapes::pearson;
 use curvbake::texture::{Channels, Depth, MapOptions, RangeChoice};
 use serde_json::{json, Value};
 use std::path::Path;
@@ -437,19 +438,6 @@ fn overlapping_and_mirrored_uvs_are_counted() {
             .unwrap()
             > 0
     );
-}
-
-/// Pearson's correlation of two equally long series.
-fn pearson(a: &[f64], b: &[f64]) -> f64 {
-    let n = a.len() as f64;
-    let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
-    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
-    for (x, y) in a.iter().zip(b) {
-        sab += (x - ma) * (y - mb);
-        saa += (x - ma).powi(2);
-        sbb += (y - mb).powi(2);
-    }
-    sab / (saa * sbb).sqrt()
 }
 
 /// `c` decimated by meshoptimizer to about `1 / factor` of its triangles (vertices are a

@@ -475,6 +475,30 @@ pub fn add_normal_noise(s: &mut AnalyticSurface, sigma_edges: f64, seed: u64) {
     }
 }
 
+/// Pearson's correlation of two equally long series (NaN when either is constant): how well
+/// one curvature field follows another (LODs, noisy copies, transferred values).
+pub fn pearson(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len() as f64;
+    let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
+    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
+    for (x, y) in a.iter().zip(b) {
+        sab += (x - ma) * (y - mb);
+        saa += (x - ma) * (x - ma);
+        sbb += (y - mb) * (y - mb);
+    }
+    sab / (saa * sbb).sqrt()
+}
+
+/// The 95th percentile of `|a|` (0 for an empty series): a robust magnitude of a field, whose
+/// ratio between two meshes says whether one is flatter.
+pub fn p95_abs(a: &[f64]) -> f64 {
+    let mut v: Vec<f64> = a.iter().map(|x| x.abs()).collect();
+    v.sort_by(f64::total_cmp);
+    v.get((v.len().max(1) - 1) * 95 / 100)
+        .copied()
+        .unwrap_or(0.0)
+}
+
 /// The accuracy metric: `sqrt(mean((|h| - |H|)^2)) / mean(|H|)` over interior vertices
 /// (magnitudes, so it scores the value independently of orientation). Returns infinity if
 /// lengths differ or nothing is scored.

@@ -408,18 +408,6 @@ fn obj_mesh(name: &str) -> curvbake::mesh::TriMesh {
     curvbake::mesh::TriMesh::new(pos, tris)
 }
 
-fn pearson(a: &[f64], b: &[f64]) -> f64 {
-    let n = a.len() as f64;
-    let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
-    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
-    for (x, y) in a.iter().zip(b) {
-        sab += (x - ma) * (y - mb);
-        saa += (x - ma) * (x - ma);
-        sbb += (y - mb) * (y - mb);
-    }
-    sab / (saa * sbb).sqrt()
-}
-
 #[test]
 fn auto_on_noisy_real_meshes_correlates_with_auto_on_the_originals() {
     use curvbake::mesh::normals::vertex_normals;
@@ -468,7 +456,7 @@ fn auto_on_noisy_real_meshes_correlates_with_auto_on_the_originals() {
             .filter(|&v| !topo.is_isolated(v))
             .collect();
         let (x, y): (Vec<f64>, Vec<f64>) = keep.iter().map(|&v| (a.mean[v], b.mean[v])).unzip();
-        let r = pearson(&x, &y);
+        let r = curvbake::mesh::shapes::pearson(&x, &y);
         eprintln!("{name}: Pearson {r:.4}");
         assert!(r >= bound, "{name}: Pearson {r} < {bound}");
     }
