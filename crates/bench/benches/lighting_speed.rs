@@ -1,6 +1,5 @@
 //! Lighting speed: calibration (both effects, 128 rays per vertex, the default) of a
-//! ~100k-vertex bumpy sphere (and the 48k-vertex horse scan when /work/shared or
-//! fixtures hold it), and the preview at 1024 x 1024 pixels per panel on bundled meshes
+//! ~100k-vertex bumpy sphere and the 48k-vertex horse scan (`fixtures/scans`), and the preview at 1024 x 1024 pixels per panel on bundled meshes
 //! with effects from a profile (so the preview time excludes the calibration, reported on
 //! its own), and the preview of the 100k-vertex sphere with its profile at the default size
 //! under each rig. Median of `--repeats` runs (default 3); the rayon thread count is printed.
@@ -13,7 +12,6 @@ use curvbake::mesh::shapes::geodesic_sphere;
 use curvbake::mesh::weld::Welded;
 use curvbake::preview::{self, EffectsSource, PreviewOptions};
 use curvbake::shading::effects::Effects;
-use std::path::Path;
 use std::time::Instant;
 
 /// Process CPU time (user + system, all threads), seconds, from /proc/self/stat (Linux,
@@ -102,13 +100,8 @@ fn main() {
         repeats,
     );
     let fixtures = curvbake_bench::workspace().join("fixtures/real-meshes");
-    for horse in [
-        Path::new("/work/shared/real-meshes/horse.obj").to_path_buf(),
-        fixtures.join("horse.obj"),
-    ] {
-        if !horse.exists() {
-            continue;
-        }
+    {
+        let horse = curvbake_bench::workspace().join("fixtures/scans/horse.obj");
         let doc = curvbake::load::load_input(&horse, false).unwrap();
         let rq = calibrate::requests(&doc.json, &[], both).unwrap();
         let t = Instant::now();
@@ -123,7 +116,6 @@ fn main() {
             out.timings.curvature,
             out.timings.fit
         );
-        break;
     }
     for mesh in ["spot", "cow", "fandisk"] {
         let path = fixtures.join(format!("{mesh}.obj"));
