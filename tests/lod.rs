@@ -58,30 +58,7 @@ fn real(name: &str) -> Option<TriMesh> {
 /// `mesh` decimated to ~1/`factor` of its triangles by meshoptimizer's simplifier (no error
 /// bound; open borders kept, as an LOD keeps them), unreferenced vertices dropped.
 fn decimate(mesh: &TriMesh, factor: usize) -> TriMesh {
-    let bytes: Vec<u8> = mesh
-        .positions
-        .iter()
-        .flat_map(|p| p.map(|c| c as f32))
-        .flat_map(f32::to_le_bytes)
-        .collect();
-    let adapter = meshopt::VertexDataAdapter::new(&bytes, 12, 0).unwrap();
-    let idx: Vec<u32> = mesh.triangles.iter().flatten().copied().collect();
-    let target = (idx.len() / factor) / 3 * 3;
-    let opts = meshopt::SimplifyOptions::LockBorder;
-    let out = meshopt::simplify(&idx, &adapter, target, 1.0, opts, None);
-    let mut remap = vec![u32::MAX; mesh.positions.len()];
-    let mut positions = Vec::new();
-    for &i in &out {
-        if remap[i as usize] == u32::MAX {
-            remap[i as usize] = positions.len() as u32;
-            positions.push(mesh.positions[i as usize]);
-        }
-    }
-    let triangles = out
-        .chunks_exact(3)
-        .map(|c| [c[0], c[1], c[2]].map(|i| remap[i as usize]))
-        .collect();
-    TriMesh::new(positions, triangles)
+    curvbake::mesh::shapes::decimate(mesh, factor, true)
 }
 
 /// Writes `meshes` (one glTF mesh and node each) as a GLB at `path`.

@@ -8,7 +8,17 @@
 //! of bench/results/surface-invariance.md.
 
 use curvbake::curvature::scale::{estimate_all, ScaleParams};
-use curvbake::mesh::shapes::{self, p95_abs, pearson, Rng};
+use curvbake::mesh::shapes::{self, p95_abs, pearson};
+
+/// A meshopt LOD (open borders free to move).
+fn decimate(mesh: &TriMesh, factor: usize) -> TriMesh {
+    shapes::decimate(mesh, factor, false)
+}
+
+/// `mesh` with seeded normal noise of `sigma_edges` mean edges.
+fn noisy(mesh: &TriMesh, sigma_edges: f64, seed: u64) -> TriMesh {
+    shapes::noisy(mesh, sigma_edges, seed).unwrap()
+}
 use curvbake::mesh::topology::Topology;
 use curvbake::mesh::TriMesh;
 use curvbake::transfer::SurfaceSampler;
@@ -41,59 +51,6 @@ fn read_obj(path: &Path) -> TriMesh {
         }
     }
     TriMesh::new(p, t)
-}
-
-/// `mesh` decimated to ~1/`factor` of its triangles by meshoptimizer's simplifier (no error
-/// bound), unreferenced vertices dropped.
-fn decimate(mesh: &TriMesh, factor: usize) -> TriMesh {
-    let flat: Vec<f32> = mesh
-        .positions
-        .iter()
-        .flat_map(|p| p.map(|c| c as f32))
-        .collect();
-    let bytes: Vec<u8> = flat.iter().flat_map(|c| c.to_le_bytes()).collect();
-    let adapter = meshopt::VertexDataAdapter::new(&bytes, 12, 0).unwrap();
-    let idx: Vec<u32> = mesh.triangles.iter().flatten().copied().collect();
-    let target = (idx.len() / factor) / 3 * 3;
-    let out = meshopt::simplify(
-        &idx,
-        &adapter,
-        target,
-        1.0,
-        meshopt::SimplifyOptions::None,
-        None,
-    );
-    let mut remap = vec![u32::MAX; mesh.positions.len()];
-    let mut positions = Vec::new();
-    for &i in &out {
-        if remap[i as usize] == u32::MAX {
-            remap[i as usize] = positions.len() as u32;
-            positions.push(mesh.positions[i as usize]);
-        }
-    }
-    let triangles = out
-        .chunks_exact(3)
-        .map(|c| [c[0], c[1], c[2]].map(|i| remap[i as usize]))
-        .collect();
-    TriMesh::new(positions, triangles)
-}
-
-/// `mesh` with Gaussian noise of `sigma_edges` mean edges along its vertex normals (seeded).
-fn noisy(mesh: &TriMesh, sigma_edges: f64, seed: u64) -> TriMesh {
-    let topo = Topology::build(mesh).unwrap();
-    let normals = curvbake::mesh::normals::vertex_normals(&mesh.positions, &topo);
-    let sigma = sigma_edges * topo.mean_edge_length(&mesh.positions);
-    let mut rng = Rng::new(seed);
-    let positions = mesh
-        .positions
-        .iter()
-        .zip(&normals)
-        .map(|(p, n)| {
-            let d = sigma * rng.normal();
-            [p[0] + d * n[0], p[1] + d * n[1], p[2] + d * n[2]]
-        })
-        .collect();
-    TriMesh::new(positions, mesh.triangles.clone())
 }
 
 fn scale_curvature(mesh: &TriMesh, scale: f64) -> Vec<f64> {

@@ -475,6 +475,58 @@ pub fn add_normal_noise(s: &mut AnalyticSurface, sigma_edges: f64, seed: u64) {
     }
 }
 
+/// `mesh` decimated to about 1/`factor` of its triangles by meshoptimizer's simplifier (no
+/// error bound; `lock_border` keeps open borders, as a hand-made LOD does), unreferenced
+/// vertices dropped: the LODs the invariance tests and bench compare against.
+pub fn decimate(mesh: &TriMesh, factor: usize, lock_border: bool) -> TriMesh {
+    let bytes: Vec<u8> = mesh
+        .positions
+        .iter()
+        .flat_map(|p| p.map(|c| c as f32))
+        .flat_map(f32::to_le_bytes)
+        .collect();
+    let adapter = meshopt::VertexDataAdapter::new(&bytes, 12, 0).expect("tight f32 positions");
+    let idx: Vec<u32> = mesh.triangles.iter().flatten().copied().collect();
+    let target = (idx.len() / factor) / 3 * 3;
+    let opts = if lock_border {
+        meshopt::SimplifyOptions::LockBorder
+    } else {
+        meshopt::SimplifyOptions::None
+    };
+    let out = meshopt::simplify(&idx, &adapter, target, 1.0, opts, None);
+    let mut remap = vec![u32::MAX; mesh.positions.len()];
+    let mut positions = Vec::new();
+    for &i in &out {
+        if remap[i as usize] == u32::MAX {
+            remap[i as usize] = positions.len() as u32;
+            positions.push(mesh.positions[i as usize]);
+        }
+    }
+    let triangles = out
+        .chunks_exact(3)
+        .map(|c| [c[0], c[1], c[2]].map(|i| remap[i as usize]))
+        .collect();
+    TriMesh::new(positions, triangles)
+}
+
+/// `mesh` with Gaussian noise of `sigma_edges` mean edges along its vertex normals (seeded).
+pub fn noisy(mesh: &TriMesh, sigma_edges: f64, seed: u64) -> crate::Result<TriMesh> {
+    let topo = Topology::build(mesh)?;
+    let normals = super::normals::vertex_normals(&mesh.positions, &topo);
+    let sigma = sigma_edges * topo.mean_edge_length(&mesh.positions);
+    let mut rng = Rng::new(seed);
+    let positions = mesh
+        .positions
+        .iter()
+        .zip(&normals)
+        .map(|(p, n)| {
+            let d = sigma * rng.normal();
+            [p[0] + d * n[0], p[1] + d * n[1], p[2] + d * n[2]]
+        })
+        .collect();
+    Ok(TriMesh::new(positions, mesh.triangles.clone()))
+}
+
 /// Pearson's correlation of two equally long series (NaN when either is constant): how well
 /// one curvature field follows another (LODs, noisy copies, transferred values).
 pub fn pearson(a: &[f64], b: &[f64]) -> f64 {

@@ -12,66 +12,18 @@
 use curvbake::curvature::scale::{estimate_all, ScaleParams};
 use curvbake::curvature::scale_auto::{choose, FLOOR_EDGES};
 use curvbake::curvature::{estimate, Options};
-use curvbake::mesh::shapes::{self, p95_abs, pearson, Rng, Sampling};
+use curvbake::mesh::shapes::{self, noisy, p95_abs, pearson, Sampling};
+
+/// The meshopt LODs of the rows (open borders free to move).
+fn decimate(mesh: &TriMesh, factor: usize) -> TriMesh {
+    shapes::decimate(mesh, factor, false)
+}
 use curvbake::mesh::topology::Topology;
 use curvbake::mesh::TriMesh;
 use curvbake::transfer::SurfaceSampler;
 use curvbake::{Context, Result};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-
-/// `mesh` decimated to ~1/`factor` of its triangles by meshoptimizer's simplifier (no error
-/// bound), unreferenced vertices dropped.
-pub fn decimate(mesh: &TriMesh, factor: usize) -> TriMesh {
-    let bytes: Vec<u8> = mesh
-        .positions
-        .iter()
-        .flat_map(|p| p.map(|c| c as f32))
-        .flat_map(|c| c.to_le_bytes())
-        .collect();
-    let adapter = meshopt::VertexDataAdapter::new(&bytes, 12, 0).expect("tight f32 positions");
-    let idx: Vec<u32> = mesh.triangles.iter().flatten().copied().collect();
-    let target = (idx.len() / factor) / 3 * 3;
-    let out = meshopt::simplify(
-        &idx,
-        &adapter,
-        target,
-        1.0,
-        meshopt::SimplifyOptions::None,
-        None,
-    );
-    let mut remap = vec![u32::MAX; mesh.positions.len()];
-    let mut positions = Vec::new();
-    for &i in &out {
-        if remap[i as usize] == u32::MAX {
-            remap[i as usize] = positions.len() as u32;
-            positions.push(mesh.positions[i as usize]);
-        }
-    }
-    let triangles = out
-        .chunks_exact(3)
-        .map(|c| [c[0], c[1], c[2]].map(|i| remap[i as usize]))
-        .collect();
-    TriMesh::new(positions, triangles)
-}
-
-/// `mesh` with Gaussian noise of `sigma_edges` mean edges along its vertex normals (seeded).
-pub fn noisy(mesh: &TriMesh, sigma_edges: f64, seed: u64) -> Result<TriMesh> {
-    let topo = Topology::build(mesh)?;
-    let normals = curvbake::mesh::normals::vertex_normals(&mesh.positions, &topo);
-    let sigma = sigma_edges * topo.mean_edge_length(&mesh.positions);
-    let mut rng = Rng::new(seed);
-    let positions = mesh
-        .positions
-        .iter()
-        .zip(&normals)
-        .map(|(p, n)| {
-            let d = sigma * rng.normal();
-            [p[0] + d * n[0], p[1] + d * n[1], p[2] + d * n[2]]
-        })
-        .collect();
-    Ok(TriMesh::new(positions, mesh.triangles.clone()))
-}
 
 /// Positions and triangles of an OBJ file (`v` and `f` lines, polygons as fans).
 pub fn read_obj(path: &Path) -> Result<TriMesh> {
