@@ -295,6 +295,31 @@ fn auto_table() {
     }
 }
 
+/// The default bake of a real scan is a property of its surface under noise: a copy with
+/// noise 0.1 mean edge along the normals (two seeds) and one with 0.05 correlate at >= 0.95
+/// with the clean bake, their 95th percentile of |H| within 0.9-1.1 of it. Measured on the
+/// horse scan: 0.974 / 0.994 (0.05), 0.959 / 0.999 (0.1). Before the smoothing stopped at its
+/// first plateau, the noisy copies took 128 smoothing steps: 0.774 / 0.88.
+#[test]
+fn the_default_keeps_a_scans_detail_under_noise() {
+    let auto = |m: &TriMesh| {
+        curvbake::curvature::estimate(m, &Default::default(), Default::default())
+            .unwrap()
+            .curvature
+            .mean
+    };
+    let mesh = real("horse.obj");
+    let h = auto(&mesh);
+    for (sigma, seed) in [(0.1, 11), (0.1, 5), (0.05, 11)] {
+        let hn = auto(&noisy(&mesh, sigma, seed));
+        let (r, q) = (pearson(&h, &hn), p95_abs(&hn) / p95_abs(&h));
+        assert!(
+            r >= 0.95 && (0.9..=1.1).contains(&q),
+            "noise {sigma} seed {seed}: Pearson {r:.3}, p95 ratio {q:.3}"
+        );
+    }
+}
+
 /// `--scale auto`'s choice on `mesh` and the values at it.
 fn auto_scale(mesh: &TriMesh) -> (f64, Vec<f64>) {
     let topo = Topology::build(mesh).unwrap();

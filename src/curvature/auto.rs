@@ -28,8 +28,9 @@
 //!    noise falls as radius^-3 while its bias grows as radius^2 (minimum-MSE radius
 //!    ~ nu^(1/5)).
 //! 5. **Smoothing** (noisy meshes): the scale minimising the discrepancy between consecutive
-//!    doublings of Laplacian smoothing (`select_smoothing`), at most 16 steps where the
-//!    residuals are mostly surface detail ([`DETAIL_RATIO`]).
+//!    doublings of Laplacian smoothing (`select_smoothing`) up to its first plateau (a
+//!    doubling that removes surface detail along with the noise, [`PLATEAU`]), at most 16
+//!    steps where the residuals are mostly surface detail ([`DETAIL_RATIO`]).
 //!
 //! The measurements behind each threshold are in `bench/results/auto.md`. Explicit options
 //! override single aspects (see [`AutoOverrides`]); auto still measures and
@@ -94,6 +95,9 @@ pub const NU_CLEAN: f64 = 0.001;
 pub const QUARTIC_MARGIN: f64 = 4.0;
 /// Smoothing scales (cumulative Laplacian steps of step 0.5) `select_smoothing` compares.
 pub const SCALES: [u32; 9] = [0, 2, 4, 8, 16, 32, 64, 128, 256];
+/// A doubling of the smoothing that lowers the discrepancy by less than this factor ends the
+/// search (`select_smoothing`): midway between pure noise's `1/sqrt(2)` and no change.
+pub const PLATEAU: f64 = 0.85;
 /// Step of the smoothing scales.
 pub const STEP: f64 = 0.5;
 /// Resolution (local mean edge x largest |principal curvature| of a quadratic fit in the
@@ -511,12 +515,23 @@ fn rms_diff(a: &[f64], b: &[f64]) -> f64 {
 /// left at scale k is what the next doubling removes), smoothing bias makes it grow (it
 /// roughly doubles with k), and `D(k)^2 ~ noise(k)^2 + bias(k)^2` tracks the error of `h_k`,
 /// so the scale minimising `D` balances them (the principle of Lepski's method, 1991,
-/// applied to the global discrepancy). Scales beyond `max_steps` are not considered. Returns
-/// the field and the chosen steps.
+/// applied to the global discrepancy).
+///
+/// The walk up the doublings stops at the first one that does not lower `D` by the factor
+/// [`PLATEAU`]: white noise smoothed by diffusion loses variance as 1/k, so a doubling that
+/// removes only noise lowers `D` by about `1/sqrt(2)`; one that lowers it by less removes
+/// surface detail as well as noise. A real scan's detail spans every scale, so its `D` keeps
+/// falling slowly long after the noise is gone (measured on a horse scan with noise 0.1
+/// mean edge: ratios 1.02, 0.99, 0.93, 0.87, 0.81, 0.80 from 2 steps on), and the global
+/// minimum lies at 128 steps, which erases the detail; smooth analytic surfaces fall by 0.42-
+/// 0.76 per doubling until the bias turns `D` up, so there the first plateau is the minimum.
+/// Of the two scales at the plateau the one with the smaller `D` is taken. Scales beyond
+/// `max_steps` are not considered. Returns the field and the chosen steps.
 fn select_smoothing(h: &[f64], topo: &Topology, op: &Smoother, max_steps: u32) -> (Vec<f64>, u32) {
     let mut buf = Vec::new();
     let mut prev = h.to_vec();
     let mut best: Option<(f64, u32, Vec<f64>)> = None;
+    let mut last = f64::INFINITY;
     for w in SCALES.windows(2).filter(|w| w[1] <= max_steps) {
         let mut next = prev.clone();
         op.run(topo, &mut next, &mut buf, w[1] - w[0], STEP);
@@ -525,6 +540,11 @@ fn select_smoothing(h: &[f64], topo: &Topology, op: &Smoother, max_steps: u32) -
         if best.as_ref().is_none_or(|b| d < b.0) {
             best = Some((d, w[0], std::mem::take(&mut prev)));
         }
+        // `!(d < ..)`: a NaN discrepancy stops the walk too.
+        if !(d < PLATEAU * last) {
+            break;
+        }
+        last = d;
         prev = next;
     }
     match best {

@@ -413,8 +413,8 @@ fn auto_on_noisy_real_meshes_correlates_with_auto_on_the_originals() {
     use curvbake::mesh::normals::vertex_normals;
     use curvbake::mesh::topology::Topology;
     // Target: Pearson >= 0.95 between auto on a copy with noise 0.1 mean edge along
-    // the vertex normals and auto on the original. Measured: spot 0.959, cow 0.968, fandisk
-    // 0.973, suzanne 0.975 — met; teapot 0.724 — MISSED, asserted at its measured value:
+    // the vertex normals and auto on the original. Measured: spot 0.959, cow 0.985, fandisk
+    // 0.982, suzanne 0.975 — met; teapot 0.724 — MISSED, asserted at its measured value:
     // the spout's rim (vertices ~1900-2080 of the welded mesh, an open tube of few segments)
     // reads H ~ 14 on the original and 1 or -10 on the noisy copy, whatever the neighbourhood
     // and smoothing (2-4 rings x 0-32 steps: at most 0.72).
