@@ -523,8 +523,8 @@ fn rms_diff(a: &[f64], b: &[f64]) -> f64 {
 /// surface detail as well as noise. A real scan's detail spans every scale, so its `D` keeps
 /// falling slowly long after the noise is gone (measured on a horse scan with noise 0.1
 /// mean edge: ratios 1.02, 0.99, 0.93, 0.87, 0.81, 0.80 from 2 steps on), and the global
-/// minimum lies at 128 steps, which erases the detail; smooth analytic surfaces fall by 0.42-
-/// 0.76 per doubling until the bias turns `D` up, so there the first plateau is the minimum.
+/// minimum lies at 128 steps, which erases the detail; smooth analytic surfaces fall by 0.33-
+/// 0.80 per doubling until the bias turns `D` up, so there the first plateau is the minimum.
 /// Of the two scales at the plateau the one with the smaller `D` is taken. Scales beyond
 /// `max_steps` are not considered. Returns the field and the chosen steps.
 fn select_smoothing(h: &[f64], topo: &Topology, op: &Smoother, max_steps: u32) -> (Vec<f64>, u32) {
