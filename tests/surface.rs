@@ -450,6 +450,9 @@ fn cotan_warns_on_noisy_positions() {
         (noisy, true),
         (shapes::geodesic_sphere(60, 1.0), false),
         (shapes::ellipsoid(5, [1.0, 0.7, 0.4]), false),
+        // Coarse and clean: cotan is off by its sampling (5-7 %), not by noise.
+        (shapes::uv_ellipsoid(32, 16, [2.0, 1.0, 0.5]), false),
+        (shapes::uv_ellipsoid(24, 12, [1.0, 0.7, 0.4]), false),
     ];
     for (k, (s, warns)) in cases.iter().enumerate() {
         let out = curvbake::arrays::curvature(
@@ -474,7 +477,9 @@ fn cotan_warns_on_noisy_positions() {
                 "{w}"
             );
         } else {
-            assert!(err < 0.01, "case {k}: error {err:.3} without a warning");
+            // Fine clean meshes: cotan is within 1 %; coarse ones: within the warning's 10 %.
+            let bound = if k >= 5 { 0.1 } else { 0.01 };
+            assert!(err < bound, "case {k}: error {err:.3} without a warning");
         }
     }
 }

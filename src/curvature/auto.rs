@@ -351,6 +351,9 @@ pub(super) struct Measured {
     coarse: f64,
     /// Median |H| of the quartic fits (1/mesh units).
     pub(super) h: f64,
+    /// Median noise of the resolved samples alone (`res <= RES_COARSE`; 0 where fewer than a
+    /// quarter are resolved): the noise without the residual of shape the sampling leaves.
+    pub(super) nu_resolved: f64,
 }
 
 /// Measures noise and H-noise factors on the subsample (module comment, step 2).
@@ -382,7 +385,18 @@ pub(super) fn measure_noise(
     let h = percentile(&hs, 50.0);
     let rho4 = percentile(&sd4, 50.0) / h;
     let bias2 = percentile(&col(|s| s.bias2), 50.0) / h;
+    let resolved: Vec<f64> = ok
+        .iter()
+        .filter(|s| s.res <= RES_COARSE)
+        .map(|s| s.nu)
+        .collect();
+    let nu_resolved = if resolved.len() * 4 >= ok.len().max(1) {
+        percentile(&resolved, 50.0)
+    } else {
+        0.0
+    };
     Measured {
+        nu_resolved,
         nu: percentile(&nus, 50.0),
         nu_p90: percentile(&nus, 90.0),
         rho4: if rho4.is_finite() { rho4 } else { 0.0 },

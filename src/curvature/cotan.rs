@@ -328,16 +328,18 @@ pub const NOISE_WARN: f64 = 0.1;
 pub const COTAN_NOISE_GAIN: f64 = 3.0;
 
 /// The noise cotan sees: the measured normal noise in mean edges (a quartic fit's residual in
-/// small balls, as the auto preset measures it) and the relative H noise it predicts for the
-/// cotan formula, `COTAN_NOISE_GAIN nu / (e median |H|)`. The tangential ratio does not see
-/// noise (f32 rounding 1e4 from the origin leaves it at 0.0004 with cotan 75 % wrong); cotan,
-/// a second difference over one ring, amplifies it by 1 / e. Cost O(samples).
+/// small balls, as the auto preset measures it, at the samples whose ball the surface does not
+/// turn through: elsewhere the residual is the shape a coarse sampling leaves, which is not
+/// noise) and the relative H noise it predicts for the cotan formula,
+/// `COTAN_NOISE_GAIN nu / (e median |H|)`. The tangential ratio does not see noise (f32
+/// rounding 1e4 from the origin leaves it at 0.0004 with cotan 75 % wrong); cotan, a second
+/// difference over one ring, amplifies it by 1 / e. Cost O(samples).
 pub fn noise(positions: &[[f64; 3]], topo: &Topology) -> (f64, f64) {
     let edges = super::auto::local_edges(positions, topo);
     let m = super::auto::measure_noise(positions, topo, &edges);
     let e = topo.mean_edge_length(positions);
-    let rel = COTAN_NOISE_GAIN * m.nu / (e * m.h);
-    (m.nu, if rel.is_finite() { rel } else { 0.0 })
+    let rel = COTAN_NOISE_GAIN * m.nu_resolved / (e * m.h);
+    (m.nu_resolved, if rel.is_finite() { rel } else { 0.0 })
 }
 
 /// The record of an interior vertex from its cotangent H and angle-deficit K

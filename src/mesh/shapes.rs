@@ -434,6 +434,15 @@ pub fn uv_sphere(n_lon: u32, n_lat: u32, radius: f64) -> AnalyticSurface {
     closed(TriMesh::new(p, t), normals, vec![1.0 / radius; n])
 }
 
+/// [`uv_sphere`] of unit radius mapped by the semi-axes `[a, b, c]`: a latitude-longitude
+/// ellipsoid (anisotropic triangles where the axes differ, fans at the poles), with the exact
+/// ellipsoid normals and H.
+pub fn uv_ellipsoid(n_lon: u32, n_lat: u32, axes: [f64; 3]) -> AnalyticSurface {
+    let mut m = uv_sphere(n_lon, n_lat, 1.0).mesh;
+    let (normals, mean) = ellipsoid_truth(&mut m.positions, axes);
+    closed(m, normals, mean)
+}
+
 /// Mean length of the mesh's unique edges (degenerate triangles ignored); 0 if invalid/empty.
 pub fn mean_edge_length(mesh: &TriMesh) -> f64 {
     Topology::build(mesh)

@@ -139,25 +139,7 @@ pub fn quadric_decimate(mesh: &TriMesh, factors: &[usize], python: &Path) -> Res
 /// sphere of 400 x 25 quads mapped by the axes (triangles about 8:1 at the equator, fans
 /// at the poles); 9602 vertices, with the exact normals and H.
 pub fn anisotropic_ellipsoid(axes: [f64; 3]) -> shapes::AnalyticSurface {
-    let mut s = shapes::uv_sphere(400, 25, 1.0);
-    let [a, b, c] = axes.map(|x| 1.0 / (x * x));
-    for (p, (n, h)) in s
-        .mesh
-        .positions
-        .iter_mut()
-        .zip(s.normals.iter_mut().zip(&mut s.mean))
-    {
-        *p = [p[0] * axes[0], p[1] * axes[1], p[2] * axes[2]];
-        // F = a x^2 + b y^2 + c z^2 - 1: gradient g = 2 (a x, b y, c z), Hessian 2 diag(a, b, c);
-        // H = (|g|^2 tr(Hess) - g^T Hess g) / (2 |g|^3), positive on the convex side.
-        let g = [2.0 * a * p[0], 2.0 * b * p[1], 2.0 * c * p[2]];
-        let g2 = g[0] * g[0] + g[1] * g[1] + g[2] * g[2];
-        let ghg = 2.0 * (a * g[0] * g[0] + b * g[1] * g[1] + c * g[2] * g[2]);
-        let len = g2.sqrt();
-        *n = g.map(|x| x / len);
-        *h = (g2 * 2.0 * (a + b + c) - ghg) / (2.0 * g2 * len);
-    }
-    s
+    shapes::uv_ellipsoid(400, 25, axes)
 }
 
 /// Pearson and p95 |H| ratio of one bake of a variant against the finest mesh's.
