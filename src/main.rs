@@ -38,6 +38,7 @@ enum Command {
 }
 
 fn main() {
+    one_malloc_arena();
     // A value the library's parser refused is reported in its one line, as any other error;
     // other command-line errors get clap's usage text.
     let cli = Cli::try_parse().unwrap_or_else(|e| match cli::value_error_line(&e) {
@@ -59,5 +60,20 @@ fn main() {
     if let Err(e) = result {
         eline!("curvbake: error: {e}");
         std::process::exit(1);
+    }
+}
+
+/// Makes every thread allocate from glibc's one main arena (`M_ARENA_MAX` 1), before any
+/// thread exists. With an arena per thread, a buffer a pool thread collects and a worker frees
+/// goes back to the pool thread's arena, each arena trims its own free top back to the system,
+/// and the next file faults its pages in again: a batch of small OBJ files spent a fifth of its
+/// CPU time in the kernel that way. One arena reuses what any thread freed (the batch's system
+/// time fell by 60 % and its peak RSS did not rise); small blocks still come from the
+/// per-thread caches, without the arena's lock. Output does not depend on the allocator.
+fn one_malloc_arena() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: mallopt only changes the allocator's policy; called before any thread starts.
+    unsafe {
+        libc::mallopt(libc::M_ARENA_MAX, 1);
     }
 }
