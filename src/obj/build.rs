@@ -554,12 +554,18 @@ fn generate_normals(
     if prims.iter().all(|(_, p)| !p.normals.is_empty()) {
         return 0;
     }
-    let (mut pos, mut idv, mut tris, mut groups) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let vertices: usize = prims.iter().map(|(_, p)| p.positions.len()).sum();
+    let (mut pos, mut idv) = (Vec::with_capacity(vertices), Vec::with_capacity(vertices));
     let mut touched = Vec::new();
     let mut first_tri = Vec::with_capacity(prims.len());
+    // One primitive (the common case) is solved on its own arrays; several are concatenated
+    // with their vertices renumbered.
+    let (mut tris, mut groups) = (Vec::new(), Vec::new());
+    let mut triangles = 0;
     for (_, p) in prims.iter() {
         let off = pos.len() as u32;
-        first_tri.push(tris.len());
+        first_tri.push(triangles);
+        triangles += p.triangles.len();
         for (v, &source) in p.positions.iter().zip(&p.source) {
             let class = ids.class[source as usize] as usize;
             if ids.local[class] == u32::MAX {
@@ -569,17 +575,24 @@ fn generate_normals(
             idv.push(ids.local[class]);
             pos.push(v.map(f64::from));
         }
-        tris.extend(p.triangles.iter().map(|t| t.map(|i| i + off)));
-        groups.extend_from_slice(&p.groups);
+        if prims.len() > 1 {
+            tris.extend(p.triangles.iter().map(|t| t.map(|i| i + off)));
+            groups.extend_from_slice(&p.groups);
+        }
     }
-    let corner = normals::corner_normals(&pos, &idv, touched.len(), &tris, &groups, smoothing);
+    let (tris, groups): (&[[u32; 3]], &[u32]) = match &*prims {
+        [(_, p)] => (&p.triangles, &p.groups),
+        _ => (&tris, &groups),
+    };
+    let mesh = (&pos[..], &idv[..], touched.len());
+    let (corner, _) = normals::corner_normals_counted(mesh, tris, groups, smoothing);
     for &class in &touched {
         ids.local[class] = u32::MAX;
     }
     let mut generated = 0;
     for ((_, p), &t0) in prims.iter_mut().zip(&first_tri) {
         if p.normals.is_empty() {
-            p.split_by_corner_normals(&corner[3 * t0..3 * (t0 + p.triangles.len())]);
+            p.split_by_corner_normals(&corner, 3 * t0);
             generated += p.positions.len();
         }
     }
@@ -587,9 +600,10 @@ fn generate_normals(
 }
 
 impl PrimitiveData {
-    /// Sets NORMAL from one normal per corner, duplicating a vertex (position, texcoord,
-    /// colour) for every distinct normal its corners get. Vertex order: first use.
-    fn split_by_corner_normals(&mut self, corner: &[[f32; 3]]) {
+    /// Sets NORMAL from one normal per corner (this primitive's corners from `corner0` on in
+    /// `corner`), duplicating a vertex (position, texcoord, colour) for every distinct normal
+    /// its corners get. Vertex order: first use.
+    fn split_by_corner_normals(&mut self, corner: &normals::CornerSlots, corner0: usize) {
         // The new vertex of each (old vertex, normal bits): the first inline, others in a map.
         let mut first: Vec<([u32; 3], u32)> = vec![([0; 3], u32::MAX); self.positions.len()];
         let mut more: foldhash::HashMap<(u32, [u32; 3]), u32> = Default::default();
@@ -604,7 +618,7 @@ impl PrimitiveData {
             Vec::with_capacity(n),
         );
         for (c, v) in self.triangles.iter_mut().flatten().enumerate() {
-            let n = corner[c];
+            let n = corner.get(corner0 + c);
             let bits = n.map(f32::to_bits);
             let i = *v as usize;
             let (fb, fv) = first[i];

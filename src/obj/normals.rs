@@ -60,17 +60,34 @@ pub fn corner_normals(
     smoothing: Smoothing,
 ) -> Vec<[f32; 3]> {
     let mesh = (positions, position_id, id_count);
-    corner_normals_counted(mesh, triangles, groups, smoothing).0
+    let (slots, _) = corner_normals_counted(mesh, triangles, groups, smoothing);
+    (0..3 * triangles.len()).map(|c| slots.get(c)).collect()
 }
 
-/// [`corner_normals`] (positions, position ids, id count), also returning how many pairs of
-/// classes were compared (the crease test), which bounds its cost.
-fn corner_normals_counted(
+/// The result of [`corner_normals`] before it is gathered per corner: the normal of each
+/// (position, triangle) slot and the slot of each corner. The OBJ import reads it in place,
+/// which saves a pass and 12 B per corner.
+pub(super) struct CornerSlots {
+    slot_normal: Vec<[f32; 3]>,
+    slot_of: Vec<u32>,
+}
+
+impl CornerSlots {
+    /// The normal of corner `c` (corner k of triangle t at `3 t + k`).
+    #[inline]
+    pub(super) fn get(&self, c: usize) -> [f32; 3] {
+        self.slot_normal[self.slot_of[c] as usize]
+    }
+}
+
+/// [`corner_normals`] as [`CornerSlots`] (positions, position ids, id count), also returning
+/// how many pairs of classes were compared (the crease test), which bounds its cost.
+pub(super) fn corner_normals_counted(
     (positions, position_id, id_count): (&[[f64; 3]], &[u32], usize),
     triangles: &[[u32; 3]],
     groups: &[u32],
     smoothing: Smoothing,
-) -> (Vec<[f32; 3]>, usize) {
+) -> (CornerSlots, usize) {
     let normals: Vec<[f64; 3]> = triangles
         .par_iter()
         .map(|&t| face_normal(positions, t))
@@ -141,11 +158,11 @@ fn corner_normals_counted(
         .into_par_iter()
         .map(|(ids, run)| ctx.solve(ids, run))
         .sum();
-    let out = slot_of
-        .par_iter()
-        .map(|&s| slot_normal[s as usize])
-        .collect();
-    (out, comparisons)
+    let slots = CornerSlots {
+        slot_normal,
+        slot_of,
+    };
+    (slots, comparisons)
 }
 
 /// Slots per parallel block of [`corner_normals`].
@@ -458,7 +475,8 @@ mod tests {
             let mesh = (&p[..], &ids[..], p.len());
             let (normals, c) =
                 corner_normals_counted(mesh, &t, &g, Smoothing::Crease { cos_angle: 0.5 });
-            assert!(normals.iter().flatten().all(|x| x.is_finite()));
+            let corners = (0..3 * t.len()).map(|c| normals.get(c));
+            assert!(corners.flatten().all(|x| x.is_finite()));
             c
         };
         let (small, large) = (count(20_000), count(40_000));

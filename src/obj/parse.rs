@@ -655,23 +655,29 @@ fn merge(mut parts: Vec<Part>, bytes: &[u8]) -> Parsed {
     all
 }
 
-/// One array of every range's [`Parsed`], concatenated in range order (each range copied on
-/// its own task; the ranges' arrays are freed).
+/// One array of every range's [`Parsed`], concatenated in range order; the ranges' arrays are
+/// freed. The first range's array is kept and grown in place (a file of one range is not
+/// copied at all); the later ranges are copied each on its own task.
 fn concat<T: Copy + Default + Send + Sync>(
     parts: &mut [Part],
     field: impl Fn(&mut Parsed) -> &mut Vec<T>,
 ) -> Vec<T> {
-    let pieces: Vec<Vec<T>> = parts
-        .iter_mut()
-        .map(|p| std::mem::take(field(&mut p.out)))
-        .collect();
-    let mut all = vec![T::default(); pieces.iter().map(Vec::len).sum()];
+    let mut pieces = parts.iter_mut().map(|p| std::mem::take(field(&mut p.out)));
+    let mut all = pieces.next().unwrap_or_default();
+    let pieces: Vec<Vec<T>> = pieces.collect();
+    let first = all.len();
+    let rest: usize = pieces.iter().map(Vec::len).sum();
+    if rest == 0 {
+        return all;
+    }
+    all.reserve_exact(rest);
+    all.resize(first + rest, T::default());
     let mut jobs = Vec::with_capacity(pieces.len());
-    let mut rest = &mut all[..];
+    let mut tail = &mut all[first..];
     for piece in &pieces {
-        let (run, tail) = rest.split_at_mut(piece.len());
+        let (run, after) = tail.split_at_mut(piece.len());
         jobs.push((run, &piece[..]));
-        rest = tail;
+        tail = after;
     }
     jobs.into_par_iter()
         .for_each(|(run, piece)| run.copy_from_slice(piece));
