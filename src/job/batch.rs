@@ -385,10 +385,26 @@ impl Drop for Reservation<'_> {
     }
 }
 
+/// Files smaller than this (bytes) are baked on their worker alone while enough others wait
+/// ([`on_workers`]): at 5k-50k vertices a file's parallel loops are short, and handing each
+/// to the shared pool from a thread outside it (a wake-up and a wait per loop, about fifty per
+/// file) cost the batch more than they saved: 5,700 context switches for 108 files.
+const ALONE_BELOW: u64 = 4 << 20;
+
 /// `f(0..n)` on as many threads of their own as rayon has workers, results in index order.
 /// Files wait on the memory [`Budget`] here, outside rayon's pool, so a worker waiting in
 /// a bake's own parallel loop never picks up another file and blocks on its budget.
-fn on_workers<T: Send>(n: usize, f: impl Fn(usize) -> T + Sync) -> Vec<T> {
+///
+/// Item k for which `alone(k)` holds runs on its worker's own one-thread pool (its parallel
+/// loops inline, no other thread involved) as long as at least as many items as there are
+/// workers are still to be taken, so every core has a file; the others, and the last ones,
+/// use the shared pool. Outputs do not depend on it (fixed chunks: the same bytes for any
+/// thread count).
+fn on_workers<T: Send>(
+    n: usize,
+    alone: impl Fn(usize) -> bool + Sync,
+    f: impl Fn(usize) -> T + Sync,
+) -> Vec<T> {
     let next = AtomicUsize::new(0);
     let threads = rayon::current_num_threads().clamp(1, n.max(1));
     let mut parts: Vec<(usize, T)> = std::thread::scope(|scope| {
@@ -396,12 +412,27 @@ fn on_workers<T: Send>(n: usize, f: impl Fn(usize) -> T + Sync) -> Vec<T> {
             .map(|_| {
                 scope.spawn(|| {
                     let mut mine = Vec::new();
+                    // Made on first need; one that cannot be made leaves the shared pool.
+                    let mut own: Option<Option<rayon::ThreadPool>> = None;
                     loop {
                         let k = next.fetch_add(1, Ordering::Relaxed);
                         if k >= n {
                             break mine;
                         }
-                        mine.push((k, f(k)));
+                        let waiting = n - k - 1;
+                        let pool = if threads > 1 && waiting >= threads && alone(k) {
+                            own.get_or_insert_with(|| {
+                                rayon::ThreadPoolBuilder::new().num_threads(1).build().ok()
+                            })
+                            .as_ref()
+                        } else {
+                            None
+                        };
+                        let result = match pool {
+                            Some(pool) => pool.install(|| f(k)),
+                            None => f(k),
+                        };
+                        mine.push((k, result));
                     }
                 })
             })
@@ -565,7 +596,8 @@ pub fn run_batch_until(
 /// order. Scheduling only (outputs do not depend on it): each worker ([`on_workers`]) takes the
 /// largest input not yet started (by file size) whenever it finishes one, so the long files
 /// start first and the small ones fill in beside them, and no worker idles at the end while
-/// another still has a large file ahead of it. A file's own parallel loops run on the pool.
+/// another still has a large file ahead of it. A file's own parallel loops run on the shared
+/// pool, or inline for a small file while enough others wait ([`ALONE_BELOW`]).
 fn largest_first(
     inputs: &[PathBuf],
     selected: &[usize],
@@ -574,7 +606,13 @@ fn largest_first(
     let size = |k: usize| std::fs::metadata(&inputs[k]).map_or(0, |m| m.len());
     let mut order: Vec<(u64, usize)> = selected.iter().map(|&k| (size(k), k)).collect();
     order.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
-    let outcomes = on_workers(order.len(), |i| bake(order[i].1));
+    // A .gltf's size is its JSON's; its buffers may be large.
+    let gltf = |k: usize| {
+        let ext = inputs[k].extension();
+        ext.is_some_and(|e| e.eq_ignore_ascii_case("gltf"))
+    };
+    let alone = |i: usize| order[i].0 < ALONE_BELOW && !gltf(order[i].1);
+    let outcomes = on_workers(order.len(), alone, |i| bake(order[i].1));
     let mut all: Vec<(usize, FileOutcome)> = order.iter().map(|&(_, k)| k).zip(outcomes).collect();
     all.sort_by_key(|(k, _)| *k);
     all.into_iter().map(|(_, f)| f).collect()
