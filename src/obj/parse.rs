@@ -537,6 +537,14 @@ impl Part {
             let mut slot = 0;
             loop {
                 let start = i;
+                // Plain digits are read as they are scanned; anything else (a sign, other
+                // bytes, many digits) goes to `parse_index`.
+                let mut plain = 0i64;
+                while i < s.len() && s[i].is_ascii_digit() {
+                    plain = plain.wrapping_mul(10).wrapping_add(i64::from(s[i] - b'0'));
+                    i += 1;
+                }
+                let digits_end = i;
                 while i < s.len() && s[i] != b'/' && !is_ws(s[i]) {
                     i += 1;
                 }
@@ -545,7 +553,11 @@ impl Part {
                         return Err(LineError::Face);
                     }
                     named[slot] = true;
-                    let x = parse_index(&s[start..i]).ok_or(LineError::Face)?;
+                    let x = if i == digits_end && i - start <= 18 {
+                        plain
+                    } else {
+                        parse_index(&s[start..i]).ok_or(LineError::Face)?
+                    };
                     if x < 0 {
                         let at = self.out.corners.len();
                         self.relative
