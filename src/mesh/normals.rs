@@ -51,48 +51,23 @@ fn fan_edges(t: [u32; 3], v: u32) -> (u32, u32) {
 pub fn vertex_normal(positions: &[[f64; 3]], topo: &Topology, v: usize) -> [f64; 3] {
     let tris = topo.triangles_of(v);
     let vv = v as u32;
-    if tris.len() <= PAIRWISE_MAX {
-        // One pass over the fan for its edges and its area sum (what the consistent case
-        // returns); an inconsistent fan is summed again below with its signs.
-        let mut e = [(0u32, 0u32); PAIRWISE_MAX];
-        let mut sum = [0.0; 3];
-        for (slot, &t) in e.iter_mut().zip(tris) {
-            let tri = topo.triangles[t as usize];
-            *slot = fan_edges(tri, vv);
-            sum = add(sum, triangle_area_vector(positions, tri));
-        }
-        if distinct_edges(&e[..tris.len()]) {
-            return normalized(sum).unwrap_or([0.0; 3]);
-        }
-    } else if consistently_wound(topo, vv, tris) {
-        let mut sum = [0.0; 3];
+    let consistent = consistently_wound(topo, vv, tris);
+    let mut sum = [0.0; 3];
+    if consistent {
         for &t in tris {
             sum = add(
                 sum,
                 triangle_area_vector(positions, topo.triangles[t as usize]),
             );
         }
-        return normalized(sum).unwrap_or([0.0; 3]);
-    }
-    let sign = orient_fan(positions, topo, vv, tris);
-    let mut sum = [0.0; 3];
-    for (&t, &s) in tris.iter().zip(&sign) {
-        let a = triangle_area_vector(positions, topo.triangles[t as usize]);
-        sum = add(sum, scale(a, s));
-    }
-    normalized(sum).unwrap_or([0.0; 3])
-}
-
-/// No two of a fan's (next, prev) pairs share their next or their prev: the pairwise test of
-/// [`consistently_wound`].
-#[inline]
-fn distinct_edges(e: &[(u32, u32)]) -> bool {
-    for (i, &(ni, pi)) in e.iter().enumerate() {
-        if e[i + 1..].iter().any(|&(nj, pj)| ni == nj || pi == pj) {
-            return false;
+    } else {
+        let sign = orient_fan(positions, topo, vv, tris);
+        for (&t, &s) in tris.iter().zip(&sign) {
+            let a = triangle_area_vector(positions, topo.triangles[t as usize]);
+            sum = add(sum, scale(a, s));
         }
     }
-    true
+    normalized(sum).unwrap_or([0.0; 3])
 }
 
 /// Fans up to this many triangles are checked and oriented pairwise (no allocation); larger
@@ -108,7 +83,13 @@ fn consistently_wound(topo: &Topology, v: u32, tris: &[u32]) -> bool {
         for (slot, &t) in e.iter_mut().zip(tris) {
             *slot = fan_edges(topo.triangles[t as usize], v);
         }
-        return distinct_edges(&e[..tris.len()]);
+        let e = &e[..tris.len()];
+        for (i, &(ni, pi)) in e.iter().enumerate() {
+            if e[i + 1..].iter().any(|&(nj, pj)| ni == nj || pi == pj) {
+                return false;
+            }
+        }
+        return true;
     }
     let (mut next, mut prev): (Vec<u32>, Vec<u32>) = tris
         .iter()
