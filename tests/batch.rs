@@ -257,3 +257,60 @@ fn shards_are_disjoint_and_together_bake_exactly_the_whole_batch() {
         assert_eq!(e.lines().count(), 1, "{e}");
     }
 }
+
+/// Small files run on their worker's own one-thread pool while enough others wait, the last
+/// ones on the shared pool: every output is still what a single bake writes, byte for byte,
+/// for several worker counts.
+#[test]
+fn small_files_baked_alone_write_what_single_bakes_write() {
+    let dir = temp_dir("batch_alone");
+    let src = dir.join("src");
+    std::fs::create_dir_all(&src).unwrap();
+    for name in ["cow", "fandisk", "spot", "suzanne", "teapot"] {
+        let from = root(&format!("fixtures/real-meshes/{name}.obj"));
+        std::fs::copy(from, src.join(format!("{name}.obj"))).unwrap();
+    }
+    std::fs::write(src.join("a.glb"), seam_split_sphere(true).glb()).unwrap();
+    std::fs::write(src.join("b.glb"), multi_primitive().glb()).unwrap();
+    let single = dir.join("single");
+    std::fs::create_dir_all(&single).unwrap();
+    for input in std::fs::read_dir(&src).unwrap().map(|e| e.unwrap().path()) {
+        let stem = input.file_stem().unwrap().to_string_lossy().into_owned();
+        let out = single.join(format!("{stem}.glb"));
+        let o = curvbake(
+            &[
+                "bake",
+                input.to_str().unwrap(),
+                "-o",
+                out.to_str().unwrap(),
+                "-q",
+            ],
+            &[],
+        );
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    let want = files_in(&single);
+    assert_eq!(want.len(), 7);
+    for threads in ["1", "2", "3"] {
+        let out = dir.join(format!("out{threads}"));
+        let o = curvbake(
+            &[
+                "bake",
+                src.to_str().unwrap(),
+                "--out-dir",
+                out.to_str().unwrap(),
+                "-q",
+            ],
+            &[("RAYON_NUM_THREADS", threads)],
+        );
+        assert!(o.status.success(), "{}", stderr(&o));
+        let got = files_in(&out);
+        assert_eq!(
+            got.keys().collect::<Vec<_>>(),
+            want.keys().collect::<Vec<_>>()
+        );
+        for (name, bytes) in &want {
+            assert!(got[name] == *bytes, "{name} with {threads} threads");
+        }
+    }
+}
