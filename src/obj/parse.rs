@@ -537,6 +537,14 @@ impl Part {
             let mut slot = 0;
             loop {
                 let start = i;
+                // Plain digits are read as they are scanned; anything else (a sign, other
+                // bytes, many digits) goes to `parse_index`.
+                let mut plain = 0i64;
+                while i < s.len() && s[i].is_ascii_digit() {
+                    plain = plain.wrapping_mul(10).wrapping_add(i64::from(s[i] - b'0'));
+                    i += 1;
+                }
+                let digits_end = i;
                 while i < s.len() && s[i] != b'/' && !is_ws(s[i]) {
                     i += 1;
                 }
@@ -545,7 +553,11 @@ impl Part {
                         return Err(LineError::Face);
                     }
                     named[slot] = true;
-                    let x = parse_index(&s[start..i]).ok_or(LineError::Face)?;
+                    let x = if i == digits_end && i - start <= 18 {
+                        plain
+                    } else {
+                        parse_index(&s[start..i]).ok_or(LineError::Face)?
+                    };
                     if x < 0 {
                         let at = self.out.corners.len();
                         self.relative
@@ -655,23 +667,29 @@ fn merge(mut parts: Vec<Part>, bytes: &[u8]) -> Parsed {
     all
 }
 
-/// One array of every range's [`Parsed`], concatenated in range order (each range copied on
-/// its own task; the ranges' arrays are freed).
+/// One array of every range's [`Parsed`], concatenated in range order; the ranges' arrays are
+/// freed. The first range's array is kept and grown in place (a file of one range is not
+/// copied at all); the later ranges are copied each on its own task.
 fn concat<T: Copy + Default + Send + Sync>(
     parts: &mut [Part],
     field: impl Fn(&mut Parsed) -> &mut Vec<T>,
 ) -> Vec<T> {
-    let pieces: Vec<Vec<T>> = parts
-        .iter_mut()
-        .map(|p| std::mem::take(field(&mut p.out)))
-        .collect();
-    let mut all = vec![T::default(); pieces.iter().map(Vec::len).sum()];
+    let mut pieces = parts.iter_mut().map(|p| std::mem::take(field(&mut p.out)));
+    let mut all = pieces.next().unwrap_or_default();
+    let pieces: Vec<Vec<T>> = pieces.collect();
+    let first = all.len();
+    let rest: usize = pieces.iter().map(Vec::len).sum();
+    if rest == 0 {
+        return all;
+    }
+    all.reserve_exact(rest);
+    all.resize(first + rest, T::default());
     let mut jobs = Vec::with_capacity(pieces.len());
-    let mut rest = &mut all[..];
+    let mut tail = &mut all[first..];
     for piece in &pieces {
-        let (run, tail) = rest.split_at_mut(piece.len());
+        let (run, after) = tail.split_at_mut(piece.len());
         jobs.push((run, &piece[..]));
-        rest = tail;
+        tail = after;
     }
     jobs.into_par_iter()
         .for_each(|(run, piece)| run.copy_from_slice(piece));
