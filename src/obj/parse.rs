@@ -288,41 +288,55 @@ const POW10: [f64; 23] = [
 /// halfway between two f32 (any other f32 midpoint between it and the true value would be a
 /// nearer f64), and that case is left to `str::parse`.
 fn decimal_f32(w: &[u8]) -> Option<f32> {
-    let (neg, s) = match w.first()? {
-        b'-' => (true, &w[1..]),
-        b'+' => (false, &w[1..]),
-        _ => (false, w),
-    };
-    let (mut m, mut significant, mut exp10) = (0u64, 0u32, 0i32);
-    let mut digit = |d: u8, m: &mut u64| -> Option<()> {
-        if *m != 0 || d != b'0' {
-            significant += 1;
-            if significant > 19 {
-                return None;
-            }
-            *m = *m * 10 + u64::from(d - b'0');
-        }
-        Some(())
-    };
-    let mut i = 0;
-    while i < s.len() && s[i].is_ascii_digit() {
-        digit(s[i], &mut m)?;
-        i += 1;
+    match decimal_prefix(w)? {
+        (x, n) if n == w.len() => Some(x),
+        _ => None,
     }
+}
+
+/// [`decimal_f32`] of the decimal at the start of `w` and the bytes it takes, or None where
+/// that decimal is not one it reads (its grammar read up to the first byte that cannot
+/// continue it: the caller checks what follows).
+#[inline]
+fn decimal_prefix(w: &[u8]) -> Option<(f32, usize)> {
+    let (neg, skip) = match w.first()? {
+        b'-' => (true, 1),
+        b'+' => (false, 1),
+        _ => (false, 0),
+    };
+    let s = &w[skip..];
+    // Leading zeros are not significant; every digit after the first other one is. Past 19
+    // significant digits the mantissa may wrap, but the number is then refused anyway.
+    let zeros = |mut i: usize| {
+        while s.get(i) == Some(&b'0') {
+            i += 1;
+        }
+        i
+    };
+    let mut m = 0u64;
+    let first = zeros(0);
+    let mut i = digits(s, first, &mut m);
     if i == 0 {
         return None;
     }
+    let mut significant = i - first;
+    let mut exp10 = 0i32;
     if s.get(i) == Some(&b'.') {
-        i += 1;
-        let start = i;
-        while i < s.len() && s[i].is_ascii_digit() {
-            digit(s[i], &mut m)?;
-            exp10 -= 1;
-            i += 1;
-        }
+        let start = i + 1;
+        let first = if significant == 0 {
+            zeros(start)
+        } else {
+            start
+        };
+        i = digits(s, first, &mut m);
         if i == start {
             return None;
         }
+        significant += i - first;
+        exp10 = 0i32.wrapping_sub((i - start) as i32);
+    }
+    if significant > 19 {
+        return None;
     }
     if matches!(s.get(i), Some(b'e' | b'E')) {
         i += 1;
@@ -346,30 +360,57 @@ fn decimal_f32(w: &[u8]) -> Option<f32> {
         if i == start {
             return None;
         }
-        exp10 += if eneg { -e } else { e };
-    }
-    if i != s.len() {
-        return None;
+        exp10 = exp10.wrapping_add(if eneg { -e } else { e });
     }
     let sign = if neg { -1.0f32 } else { 1.0 };
     if m == 0 {
-        return Some(sign * 0.0);
+        return Some((sign * 0.0, skip + i));
     }
     if m >= 1 << 53 || exp10.unsigned_abs() > 22 {
         return None;
     }
     let p = POW10[exp10.unsigned_abs() as usize];
-    let v = if exp10 < 0 {
-        m as f64 / p
-    } else {
-        m as f64 * p
-    };
+    // m < 2^53: exact as a signed integer, whose conversion is one instruction.
+    let m = m as i64 as f64;
+    let v = if exp10 < 0 { m / p } else { m * p };
     // f64 keeps 29 bits more than f32: exactly halfway is 1 followed by 28 zeros.
     let halfway = v.to_bits() & ((1 << 29) - 1) == 1 << 28;
     if halfway || !(1e-30..=1e30).contains(&v) {
         return None;
     }
-    Some(sign * v as f32)
+    Some((sign * v as f32, skip + i))
+}
+
+/// The run of ASCII digits in `s` from `i` appended to `m` (`m * 10 + d` per digit, wrapping):
+/// the index after it. Four digits at a time where four bytes are left.
+#[inline]
+fn digits(s: &[u8], mut i: usize, m: &mut u64) -> usize {
+    let mut acc = *m;
+    while let Some(four) = s.get(i..i + 4) {
+        let v = u32::from_le_bytes([four[0], four[1], four[2], four[3]]);
+        // Every byte in b'0'..=b'9': high nibble 3, and adding 6 does not carry out of it.
+        if v & 0xF0F0_F0F0 != 0x3030_3030
+            || v.wrapping_add(0x0606_0606) & 0xF0F0_F0F0 != 0x3030_3030
+        {
+            break;
+        }
+        let d = v - 0x3030_3030;
+        // Bytes d0 d1 d2 d3 (first digit lowest) -> d0*1000 + d1*100 + d2*10 + d3.
+        let pairs = (d & 0x000F_000F) * 10 + ((d >> 8) & 0x000F_000F);
+        let x = (pairs & 0xFFFF) * 100 + (pairs >> 16);
+        acc = acc.wrapping_mul(10_000).wrapping_add(u64::from(x));
+        i += 4;
+    }
+    while let Some(&b) = s.get(i) {
+        let d = b.wrapping_sub(b'0');
+        if d > 9 {
+            break;
+        }
+        acc = acc.wrapping_mul(10).wrapping_add(u64::from(d));
+        i += 1;
+    }
+    *m = acc;
+    i
 }
 
 /// tobj's `isize::from_str` of an index.
@@ -445,10 +486,18 @@ impl Part {
         let mut w = words(line);
         match w.next() {
             None | Some(b"#") => {}
-            Some(b"v") => self.vertex(w)?,
+            Some(b"v") => {
+                if !self.plain_position(w.rest) {
+                    self.vertex(w)?
+                }
+            }
             Some(b"vt") => read_floats(&mut w, &mut self.out.texcoords, 2, LineError::Texcoord)?,
             Some(b"vn") => read_floats(&mut w, &mut self.out.normals, 3, LineError::Normal)?,
-            Some(b"f") => self.face(w, false)?,
+            Some(b"f") => {
+                if !self.plain_face(w.rest) {
+                    self.face(w, false)?
+                }
+            }
             Some(b"l") => self.face(w, true)?,
             Some(b"o") | Some(b"g") => {
                 self.event(EventKind::Name(name_after_first_char(text())), line_no)
@@ -472,6 +521,36 @@ impl Part {
             Some(_) => {}
         }
         Ok(())
+    }
+
+    /// The common `v x y z` (three words [`decimal_f32`] reads, nothing after) read in one
+    /// pass over `rest`, what [`Part::vertex`] would read of it; false (nothing read) for any
+    /// other line, which then goes to [`Part::vertex`].
+    #[inline]
+    fn plain_position(&mut self, rest: &[u8]) -> bool {
+        let mut xyz = [0.0f32; 3];
+        let mut i = 0;
+        for c in &mut xyz {
+            while i < rest.len() && is_ws(rest[i]) {
+                i += 1;
+            }
+            match decimal_prefix(&rest[i..]) {
+                Some((x, n)) if rest.get(i + n).is_none_or(|&b| is_ws(b)) => {
+                    *c = x;
+                    i += n;
+                }
+                _ => return false,
+            }
+        }
+        while i < rest.len() && is_ws(rest[i]) {
+            i += 1;
+        }
+        if i != rest.len() {
+            return false;
+        }
+        self.out.positions.extend_from_slice(&xyz);
+        self.out.v_lines += 1;
+        true
     }
 
     /// `v x y z`, `v x y z w` or `v x y z r g b`.
@@ -507,6 +586,56 @@ impl Part {
             }
         }
         Ok(())
+    }
+
+    /// The common `f` of position indices only (`f 1 2 3`: plain digits, at most 18 each)
+    /// read in one pass over `rest`, what [`Part::face`] would read of it; false (nothing
+    /// read) for any other line, which then goes to [`Part::face`].
+    #[inline]
+    fn plain_face(&mut self, rest: &[u8]) -> bool {
+        let before = self.out.corners.len();
+        let mut arity = 0u32;
+        let mut i = 0;
+        loop {
+            while i < rest.len() && is_ws(rest[i]) {
+                i += 1;
+            }
+            if i == rest.len() {
+                break;
+            }
+            let start = i;
+            let mut x = 0i64;
+            while let Some(&b) = rest.get(i) {
+                let d = b.wrapping_sub(b'0');
+                if d > 9 {
+                    break;
+                }
+                x = x * 10 + i64::from(d);
+                i += 1;
+                if i - start > 18 {
+                    break;
+                }
+            }
+            if i == start || i - start > 18 || rest.get(i).is_some_and(|&b| !is_ws(b)) {
+                self.out.corners.truncate(before);
+                return false;
+            }
+            self.out.corners.push([encode(x - 1), MISSING, MISSING]);
+            arity += 1;
+        }
+        let group = if self.faces_before_s.is_some() {
+            self.group
+        } else {
+            0
+        };
+        self.out.faces.push(Face {
+            arity,
+            group,
+            uv: arity == 0,
+            normal: arity == 0,
+            line: false,
+        });
+        true
     }
 
     /// `f` or `l` (`line`) with the rest of its line in `w`: corners `v`, `v/vt`, `v//vn`,
@@ -774,6 +903,129 @@ mod tests {
             "2e-22",
         ] {
             same_as_std(w);
+        }
+    }
+
+    /// A `v` line read by the one-pass path (or refused by it and read by `vertex`) gives what
+    /// `vertex` alone gives: the same floats, counts and error.
+    fn same_as_vertex(line: &str) {
+        let mut fast = Part::default();
+        let fast_result = fast.statement(line.as_bytes(), None, 1);
+        let mut slow = Part::default();
+        let mut w = words(line.as_bytes());
+        assert_eq!(w.next(), Some(&b"v"[..]), "{line:?}");
+        let slow_result = slow.vertex(w);
+        assert_eq!(fast_result, slow_result, "{line:?}");
+        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(
+            bits(&fast.out.positions),
+            bits(&slow.out.positions),
+            "{line:?}"
+        );
+        assert_eq!(bits(&fast.out.colors), bits(&slow.out.colors), "{line:?}");
+        assert_eq!(fast.out.v_lines, slow.out.v_lines, "{line:?}");
+        assert_eq!(fast.out.v_colored, slow.out.v_colored, "{line:?}");
+    }
+
+    #[test]
+    fn plain_positions_read_as_vertex_reads_them() {
+        for line in [
+            "v 1 2 3",
+            "v  -0.5257311\t0.8506508   0  ",
+            "v 1 2 3\r",
+            "v 1 2",
+            "v 1 2 3 4",
+            "v 1 2 3 0",
+            "v 1 2 3 0.5 0.5 0.5",
+            "v 1 2 3 0.5 0.5",
+            "v 1. 2 3",
+            "v .5 2 3",
+            "v 1e5 -2E-3 +3e+07",
+            "v 1e12345 2 3",
+            "v 1,5 2 3",
+            "v 1 2 3#",
+            "v 1 2 3 # comment",
+            "v inf 2 3",
+            "v 1 2 NaN",
+            "v 12345678901234567890 0 0",
+            "v 0.000000000000000000000000000123 1 1",
+            "v 3.4028236e38 0 0",
+            "v 1e-46 0 0",
+            "v 1x 2 3",
+            "v - 2 3",
+            "v",
+            "v ",
+        ] {
+            same_as_vertex(line);
+        }
+        let mut s = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            s
+        };
+        for _ in 0..50_000 {
+            let r = [next(), next(), next()];
+            let [x, y, z] = r.map(|r| f32::from_bits(r as u32));
+            let d = (r[0] >> 40) as usize % 12;
+            same_as_vertex(&format!("v {x} {y} {z}"));
+            same_as_vertex(&format!("v {x:e} {y:.d$} {z:.d$}"));
+            same_as_vertex(&format!("v {x:.d$} {y:.d$} {z:.d$} {}", (r[1] >> 50) % 3));
+        }
+    }
+
+    /// An `f` line read by the one-pass path (or refused by it and read by `face`) gives what
+    /// `face` alone gives: the same corners, faces, relative indices and error.
+    fn same_as_face(line: &str, group: Option<u32>) {
+        let setup = |p: &mut Part| {
+            p.out.positions = vec![0.0; 30];
+            if let Some(g) = group {
+                p.faces_before_s = Some(0);
+                p.group = g;
+            }
+        };
+        let (mut fast, mut slow) = (Part::default(), Part::default());
+        setup(&mut fast);
+        setup(&mut slow);
+        let fast_result = fast.statement(line.as_bytes(), None, 1);
+        let mut w = words(line.as_bytes());
+        assert_eq!(w.next(), Some(&b"f"[..]), "{line:?}");
+        let slow_result = slow.face(w, false);
+        assert_eq!(fast_result, slow_result, "{line:?}");
+        assert_eq!(fast.out.corners, slow.out.corners, "{line:?}");
+        assert_eq!(fast.out.faces, slow.out.faces, "{line:?}");
+        assert_eq!(fast.relative, slow.relative, "{line:?}");
+    }
+
+    #[test]
+    fn plain_faces_read_as_face_reads_them() {
+        for line in [
+            "f 1 2 3",
+            "f 1 2 3 4 5",
+            "f\t1  2\t3 \r",
+            "f",
+            "f ",
+            "f 1",
+            "f 0 2 3",
+            "f 1 2 3#",
+            "f 1 2 # 3",
+            "f -1 -2 -3",
+            "f +1 2 3",
+            "f 1/1 2/2 3/3",
+            "f 1//1 2//2 3//3",
+            "f 1/2/3 4/5/6 7/8/9",
+            "f 1 2 3/",
+            "f 1 2 x",
+            "f 1 2 3x",
+            "f 4294967294 4294967295 4294967296",
+            "f 999999999999999999 1 2",
+            "f 1000000000000000000 1 2",
+            "f 0000000000000000001 1 2",
+            "f 12345678901234567890123 1 2",
+        ] {
+            same_as_face(line, None);
+            same_as_face(line, Some(7));
         }
     }
 
