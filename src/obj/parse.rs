@@ -382,25 +382,10 @@ fn decimal_prefix(w: &[u8]) -> Option<(f32, usize)> {
 }
 
 /// The run of ASCII digits in `s` from `i` appended to `m` (`m * 10 + d` per digit, wrapping):
-/// the index after it. Four digits at a time where four bytes are left.
+/// the index after it.
 #[inline]
 fn digits(s: &[u8], mut i: usize, m: &mut u64) -> usize {
     let mut acc = *m;
-    while let Some(four) = s.get(i..i + 4) {
-        let v = u32::from_le_bytes([four[0], four[1], four[2], four[3]]);
-        // Every byte in b'0'..=b'9': high nibble 3, and adding 6 does not carry out of it.
-        if v & 0xF0F0_F0F0 != 0x3030_3030
-            || v.wrapping_add(0x0606_0606) & 0xF0F0_F0F0 != 0x3030_3030
-        {
-            break;
-        }
-        let d = v - 0x3030_3030;
-        // Bytes d0 d1 d2 d3 (first digit lowest) -> d0*1000 + d1*100 + d2*10 + d3.
-        let pairs = (d & 0x000F_000F) * 10 + ((d >> 8) & 0x000F_000F);
-        let x = (pairs & 0xFFFF) * 100 + (pairs >> 16);
-        acc = acc.wrapping_mul(10_000).wrapping_add(u64::from(x));
-        i += 4;
-    }
     while let Some(&b) = s.get(i) {
         let d = b.wrapping_sub(b'0');
         if d > 9 {
