@@ -891,6 +891,16 @@ mod tests {
         }
     }
 
+    /// Marsaglia's xorshift64 from `s` (non-zero): the tests' deterministic random words.
+    fn xorshift(mut s: u64) -> impl FnMut() -> u64 {
+        move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            s
+        }
+    }
+
     /// A `v` line read by the one-pass path (or refused by it and read by `vertex`) gives what
     /// `vertex` alone gives: the same floats, counts and error.
     fn same_as_vertex(line: &str) {
@@ -943,13 +953,7 @@ mod tests {
         ] {
             same_as_vertex(line);
         }
-        let mut s = 0x2545_f491_4f6c_dd1du64;
-        let mut next = || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            s
-        };
+        let mut next = xorshift(0x2545_f491_4f6c_dd1du64);
         for _ in 0..50_000 {
             let r = [next(), next(), next()];
             let [x, y, z] = r.map(|r| f32::from_bits(r as u32));
@@ -1016,13 +1020,7 @@ mod tests {
 
     #[test]
     fn random_f32_words_read_as_str_parse_reads_them() {
-        let mut s = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            s
-        };
+        let mut next = xorshift(0x9e37_79b9_7f4a_7c15u64);
         for _ in 0..200_000 {
             let r = next();
             let x = f32::from_bits(r as u32);
